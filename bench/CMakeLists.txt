@@ -1,0 +1,5 @@
+# Google Benchmark programs; run them from the build tree, e.g. build/bench/core_bench.
+add_executable(core_bench core_bench.cpp)
+target_link_libraries(core_bench PRIVATE fmp::core benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(core_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(core_bench)

@@ -1,0 +1,17 @@
+// Registration of the `fmp` subcommands; each returns through exceptions, never exit().
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace fmp::cli {
+
+/// The action a parsed subcommand runs; returns the process exit code.
+using Action = std::function<int()>;
+
+/// Adds `fmp robot ...`; sets `action` when one of its subcommands is chosen.
+void addRobotCommands(CLI::App& app, Action& action);
+/// Adds `fmp db ...`.
+void addDbCommands(CLI::App& app, Action& action);
+
+}  // namespace fmp::cli

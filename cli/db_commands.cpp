@@ -1,0 +1,70 @@
+// `fmp db init|info|query|check`: create, inspect and query fmp databases.
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "fmp/db/database.h"
+#include "fmp/db/inspect.h"
+#include "fmp/db/schema.h"
+
+namespace fmp::cli {
+
+void addDbCommands(CLI::App& app, Action& action) {
+  CLI::App* db = app.add_subcommand("db", "Create, inspect, query and check fmp SQLite databases");
+  db->require_subcommand(1);
+  auto path = std::make_shared<std::string>();
+
+  CLI::App* init = db->add_subcommand("init", "Create a database (or migrate an older one) at PATH");
+  init->add_option("PATH", *path, "Database file")->required();
+  init->callback([&action, path] {
+    action = [path] {
+      const db::Database d = db::Database::open(*path, db::OpenMode::ReadWrite);
+      std::cout << *path << ": fmp database, schema version " << d.schemaVersion() << "\n";
+      return 0;
+    };
+  });
+
+  CLI::App* info = db->add_subcommand("info", "Schema version, size and row counts per table");
+  info->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
+  info->callback([&action, path] {
+    action = [path] {
+      db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
+      const db::DbInfo i = db::describe(d);
+      std::cout << i.path << ": schema version " << i.schema_version << ", journal " << i.journal_mode
+                << ", " << i.page_count * i.page_size / 1024 << " KiB\n";
+      for (const db::TableCount& t : i.tables) std::cout << "  " << t.table << ": " << t.rows << " rows\n";
+      return 0;
+    };
+  });
+
+  auto sql = std::make_shared<std::string>();
+  auto csv = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false);
+  CLI::App* query = db->add_subcommand("query", "Run SQL on a read-only connection and print the rows");
+  query->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
+  query->add_option("SQL", *sql, "SQL statement")->required();
+  auto* csv_flag = query->add_flag("--csv", *csv, "CSV output (RFC 4180)");
+  query->add_flag("--json", *json, "JSON output (array of objects)")->excludes(csv_flag);
+  query->callback([&action, path, sql, csv, json] {
+    action = [=] {
+      db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
+      const db::QueryFormat format = *csv ? db::QueryFormat::Csv : *json ? db::QueryFormat::Json : db::QueryFormat::Table;
+      db::runQuery(d, *sql, format, std::cout);
+      return 0;
+    };
+  });
+
+  CLI::App* check = db->add_subcommand("check", "Integrity and foreign-key check");
+  check->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
+  check->callback([&action, path] {
+    action = [path] {
+      db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
+      const db::CheckReport r = db::check(d);
+      for (const std::string& p : r.problems) std::cout << "  " << p << "\n";
+      std::cout << *path << ": " << (r.ok ? "ok" : std::to_string(r.problems.size()) + " problem(s)") << "\n";
+      return r.ok ? 0 : 1;
+    };
+  });
+}
+
+}  // namespace fmp::cli

@@ -1,0 +1,272 @@
+// `fmp robot info|fk|check`: inspect a URDF as fmp sees it.
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "commands.h"
+#include "fmp/core/collision_world.h"
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/core/robot_model.h"
+#include "fmp/core/self_collision.h"
+#include "fmp/core/version.h"
+
+namespace fmp::cli {
+namespace {
+
+struct RobotArgs {
+  std::string urdf{FMP_DEFAULT_URDF};
+  std::vector<std::string> package_paths;
+  std::string base_link, tip_link, config;
+  std::vector<std::string> held;
+};
+
+void addRobotOptions(CLI::App* cmd, RobotArgs& args) {
+  cmd->add_option("--urdf", args.urdf, "Robot URDF file (default: fmp's own UR5e)");
+  cmd->add_option("--package-path", args.package_paths,
+                  "Directory searched for package:// mesh URIs (repeatable)");
+  cmd->add_option("--base-link", args.base_link, "First link of the planning chain (default: URDF root)");
+  cmd->add_option("--tip-link", args.tip_link, "End-effector link (default: end of the longest chain)");
+  cmd->add_option("--hold", args.held, "Value of a joint outside the chain, NAME=VALUE (repeatable)");
+  cmd->add_option("--config", args.config,
+                  "Robot config JSON with disabled self-collision pairs (default: <urdf>.fmp.json)");
+}
+
+RobotModel loadRobot(const RobotArgs& args) {
+  RobotLoadOptions options;
+  options.package_paths = args.package_paths;
+  options.base_link = args.base_link;
+  options.tip_link = args.tip_link;
+  options.config_path = args.config;
+  for (const std::string& h : args.held) {
+    const auto eq = h.find('=');
+    if (eq == std::string::npos) throw Error("--hold " + h + ": expected NAME=VALUE");
+    try {
+      options.held_joint_values[h.substr(0, eq)] = std::stod(h.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw Error("--hold " + h + ": '" + h.substr(eq + 1) + "' is not a number");
+    }
+  }
+  return RobotModel::fromUrdfFile(args.urdf, options);
+}
+
+Eigen::VectorXd parseConfiguration(const std::string& text) {
+  std::string s = text;
+  for (char& c : s) {
+    if (c == ',' || c == '[' || c == ']') c = ' ';
+  }
+  std::istringstream in(s);
+  std::vector<double> values;
+  std::string token;
+  while (in >> token) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(token, &used));
+      if (used != token.size()) throw std::invalid_argument(token);
+    } catch (const std::exception&) {
+      throw Error("--q: '" + token + "' is not a number (expected \"q1,q2,...\" in rad or m)");
+    }
+  }
+  return Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+nlohmann::json poseJson(const Eigen::Isometry3d& pose) {
+  const Eigen::Quaterniond quat(pose.linear());
+  const Eigen::Vector3d& t = pose.translation();
+  return {{"xyz", {t.x(), t.y(), t.z()}}, {"quat_wxyz", {quat.w(), quat.x(), quat.y(), quat.z()}}};
+}
+
+std::string shapeText(const PlacedShape& placed) {
+  std::ostringstream s;
+  s << std::setprecision(4);
+  std::visit(
+      [&](const auto& shape) {
+        using T = std::decay_t<decltype(shape)>;
+        if constexpr (std::is_same_v<T, Box>) {
+          s << "box " << shape.size_m.x() << " x " << shape.size_m.y() << " x " << shape.size_m.z() << " m";
+        } else if constexpr (std::is_same_v<T, Cylinder>) {
+          s << "cylinder r=" << shape.radius_m << " l=" << shape.length_m << " m";
+        } else if constexpr (std::is_same_v<T, Sphere>) {
+          s << "sphere r=" << shape.radius_m << " m";
+        } else if constexpr (std::is_same_v<T, Capsule>) {
+          s << "capsule r=" << shape.radius_m << " l=" << shape.length_m << " m";
+        } else {
+          s << "mesh " << shape.source << " (" << shape.mesh->vertices.size() << " vertices, "
+            << shape.mesh->faces.size() << " triangles; convex hull)";
+        }
+      },
+      placed.shape);
+  const Eigen::Vector3d& t = placed.parent_T_shape.translation();
+  s << " at (" << t.x() << ", " << t.y() << ", " << t.z() << ")";
+  return s.str();
+}
+
+int robotInfo(const RobotArgs& args) {
+  const RobotModel robot = loadRobot(args);
+  std::cout << "robot " << robot.name() << " (" << robot.source() << ")\n"
+            << "  dof " << robot.dof() << ", base " << robot.links()[static_cast<size_t>(robot.baseLink())].name
+            << ", tip " << robot.links()[static_cast<size_t>(robot.tipLink())].name << "\n"
+            << "joints:\n";
+  for (const Joint& j : robot.joints()) {
+    std::cout << "  " << std::left << std::setw(22) << j.name << std::setw(11) << jointTypeName(j.type);
+    if (j.chain_index >= 0) {
+      std::cout << "q[" << j.chain_index << "]";
+    } else if (j.mimic_of >= 0) {
+      std::cout << "mimics " << robot.joints()[static_cast<size_t>(j.mimic_of)].name;
+    } else if (j.movable()) {
+      std::cout << "held at " << j.held_value;
+    }
+    if (j.type == JointType::Revolute || j.type == JointType::Prismatic) {
+      std::cout << "  limits [" << j.lower << ", " << j.upper << "]";
+    }
+    std::cout << "\n";
+  }
+  std::cout << "links (collision shapes in the link frame):\n";
+  for (const Link& l : robot.links()) {
+    std::cout << "  " << l.name;
+    if (l.body != robot.findLink(l.name)) std::cout << " (fixed to " << robot.links()[static_cast<size_t>(l.body)].name << ")";
+    std::cout << "\n";
+    for (const PlacedShape& s : l.collision) std::cout << "    " << shapeText(s) << "\n";
+  }
+  int adjacent = 0;
+  for (const DisabledPair& p : robot.disabledPairs()) adjacent += p.reason == "adjacent";
+  std::cout << "self-collision: " << adjacent << " adjacent pairs, "
+            << robot.disabledPairs().size() - static_cast<size_t>(adjacent) << " more disabled"
+            << (robot.configPath().empty() ? " (no robot config file; run `fmp robot check --write-config`)"
+                                           : " (from " + robot.configPath() + ")")
+            << "\n";
+  return 0;
+}
+
+int robotFk(const RobotArgs& args, const std::string& q_text, bool json) {
+  const RobotModel robot = loadRobot(args);
+  const Eigen::VectorXd q = parseConfiguration(q_text);
+  KinematicsData data(robot);
+  forwardKinematics(robot, data, q);
+  if (json) {
+    nlohmann::json out;
+    out["robot"] = robot.name();
+    out["base_link"] = robot.links()[static_cast<size_t>(robot.baseLink())].name;
+    out["q"] = std::vector<double>(q.data(), q.data() + q.size());
+    for (size_t i = 0; i < robot.links().size(); ++i) out["links"][robot.links()[i].name] = poseJson(data.base_T_link[i]);
+    out["end_effector"] = poseJson(endEffectorPose(robot, data));
+    out["end_effector"]["link"] = robot.links()[static_cast<size_t>(robot.tipLink())].name;
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "poses in the frame of " << robot.links()[static_cast<size_t>(robot.baseLink())].name
+            << " (x y z in m, quaternion w x y z)\n"
+            << std::fixed << std::setprecision(6);
+  auto print = [&](const std::string& name, const Eigen::Isometry3d& pose) {
+    const Eigen::Quaterniond quat(pose.linear());
+    const Eigen::Vector3d& t = pose.translation();
+    std::cout << "  " << std::left << std::setw(20) << name << std::right << std::setw(10) << t.x()
+              << std::setw(11) << t.y() << std::setw(11) << t.z() << "   " << std::setw(9) << quat.w()
+              << std::setw(10) << quat.x() << std::setw(10) << quat.y() << std::setw(10) << quat.z() << "\n";
+  };
+  for (size_t i = 0; i < robot.links().size(); ++i) print(robot.links()[i].name, data.base_T_link[i]);
+  print("end effector", endEffectorPose(robot, data));
+  return 0;
+}
+
+int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::string& write_config,
+               bool write_default) {
+  RobotModel robot = loadRobot(args);
+  int problems = 0;
+  std::cout << "robot " << robot.name() << ": loads, " << robot.dof() << " DOF, "
+            << robot.links().size() << " links, " << robot.bodies().size() << " rigid bodies\n";
+  for (int i = 0; i < robot.dof(); ++i) {
+    const Joint& j = robot.joints()[static_cast<size_t>(robot.chainJoints()[static_cast<size_t>(i)])];
+    if (j.type != JointType::Continuous && !(j.upper > j.lower)) {
+      std::cout << "  problem: joint '" << j.name << "' has an empty range\n";
+      ++problems;
+    }
+  }
+  for (int body : robot.bodies()) {
+    bool has = false;
+    for (const Link& l : robot.links()) has = has || (l.body == body && !l.collision.empty());
+    const bool moves = !robot.ancestorJoints(body).empty();
+    if (!has && moves) std::cout << "  note: body '" << robot.links()[static_cast<size_t>(body)].name << "' has no collision geometry\n";
+  }
+  SelfCollisionSettings settings;
+  settings.samples = samples;
+  settings.seed = seed;
+  const SelfCollisionReport report = computeDisabledPairs(robot, settings);
+  std::cout << "self-collision sampling (" << report.samples << " samples, seed " << seed << "): "
+            << report.adjacent.size() << " adjacent, " << report.disabled.size() << " disabled, "
+            << report.enabled_pairs << " pairs checked\n";
+  for (const DisabledPair& p : report.disabled) {
+    std::cout << "  disable " << p.link_a << " - " << p.link_b << " (" << p.reason << ")\n";
+  }
+  // Compare with the stored list, if any.
+  if (!robot.configPath().empty()) {
+    auto key = [](const DisabledPair& p) { return std::minmax(p.link_a, p.link_b); };
+    std::set<std::pair<std::string, std::string>> stored, fresh;
+    for (const DisabledPair& p : robot.disabledPairs()) if (p.reason != "adjacent") stored.insert(key(p));
+    for (const DisabledPair& p : report.disabled) fresh.insert(key(p));
+    std::cout << "stored config " << robot.configPath() << ": "
+              << (stored == fresh ? "matches the sampling pass" : "differs from the sampling pass") << "\n";
+  }
+  robot.setDisabledPairs(report.disabled);
+  CollisionWorld world(robot);
+  const Eigen::VectorXd neutral = robot.neutralConfiguration();
+  if (world.inSelfCollision(neutral)) {
+    std::cout << "  problem: the neutral configuration is in self collision\n";
+    ++problems;
+  } else {
+    std::cout << "neutral configuration: free of self collision\n";
+  }
+  std::string out = write_config;
+  if (out.empty() && write_default) {
+    std::filesystem::path p(robot.source());
+    out = p.replace_extension(".fmp.json").string();
+  }
+  if (!out.empty()) {
+    nlohmann::json prov{{"code_version", codeVersion()}, {"samples", samples}, {"seed", seed}};
+    robot.saveConfig(out, prov.dump());
+    std::cout << "wrote " << out << "\n";
+  }
+  std::cout << (problems == 0 ? "ok" : std::to_string(problems) + " problem(s)") << "\n";
+  return problems == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+void addRobotCommands(CLI::App& app, Action& action) {
+  CLI::App* robot = app.add_subcommand("robot", "Inspect a robot: joints, links, FK, self-collision");
+  robot->require_subcommand(1);
+
+  auto args = std::make_shared<RobotArgs>();
+  CLI::App* info = robot->add_subcommand("info", "DOF, joints, limits, links and collision shapes");
+  addRobotOptions(info, *args);
+  info->callback([&action, args] { action = [args] { return robotInfo(*args); }; });
+
+  auto q = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* fk = robot->add_subcommand("fk", "Pose of every link and the end effector at q");
+  addRobotOptions(fk, *args);
+  fk->add_option("--q", *q, "Configuration \"q1,...,qn\" (rad / m), planning-chain order")->required();
+  fk->add_flag("--json", *json, "Print JSON instead of a table");
+  fk->callback([&action, args, q, json] { action = [args, q, json] { return robotFk(*args, *q, *json); }; });
+
+  auto samples = std::make_shared<int>(20000);
+  auto seed = std::make_shared<uint64_t>(1);
+  auto write = std::make_shared<std::string>();
+  auto write_default = std::make_shared<bool>(false);
+  CLI::App* check = robot->add_subcommand("check", "Load, find never-colliding pairs by sampling, sanity report");
+  addRobotOptions(check, *args);
+  check->add_option("--samples", *samples, "Random configurations for the self-collision pass")->capture_default_str();
+  check->add_option("--seed", *seed, "Seed of the sampling pass")->capture_default_str();
+  auto* w = check->add_option("--write-config-to", *write, "Write the robot config (disabled pairs) to this file");
+  check->add_flag("--write-config", *write_default, "Write the robot config beside the URDF (<urdf>.fmp.json)")->excludes(w);
+  check->callback([&action, args, samples, seed, write, write_default] {
+    action = [=] { return robotCheck(*args, *samples, *seed, *write, *write_default); };
+  });
+}
+
+}  // namespace fmp::cli

@@ -1,0 +1,453 @@
+// CollisionWorld: Bullet shapes, AABB prefilter and GJK/EPA signed distances per pair.
+#include "fmp/core/collision_world.h"
+
+#include <BulletCollision/CollisionShapes/btBoxShape.h>
+#include <BulletCollision/CollisionShapes/btBvhTriangleMeshShape.h>
+#include <BulletCollision/CollisionShapes/btCapsuleShape.h>
+#include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletCollision/CollisionShapes/btCylinderShape.h>
+#include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <BulletCollision/CollisionShapes/btTriangleCallback.h>
+#include <BulletCollision/CollisionShapes/btTriangleMesh.h>
+#include <BulletCollision/CollisionShapes/btTriangleShape.h>
+#include <BulletCollision/NarrowPhaseCollision/btGjkEpa2.h>
+
+#include <algorithm>
+#include <limits>
+
+#include "bullet_convert.h"
+#include "fmp/core/error.h"
+
+namespace fmp {
+namespace {
+
+/// Immutable Bullet data for one shape, shared read-only between clones. Members are declared
+/// in dependency order: the BVH shape points into `triangles`, so it is destroyed first.
+struct BulletShape {
+  std::unique_ptr<btTriangleMesh> triangles;
+  std::unique_ptr<btCollisionShape> shape;
+  /// Radius Bullet keeps as margin (spheres, capsules); GJK runs on the core without it.
+  double core_margin{0.0};
+  bool concave{false};
+
+  const btConvexShape* convex() const { return static_cast<const btConvexShape*>(shape.get()); }
+};
+
+std::shared_ptr<const BulletShape> makeShape(const Shape& shape, bool robot_link,
+                                             const std::string& name) {
+  auto out = std::make_shared<BulletShape>();
+  if (const auto* box = std::get_if<Box>(&shape)) {
+    if (!(box->size_m.minCoeff() > 0)) throw Error(name + ": box size must be > 0");
+    out->shape = std::make_unique<btBoxShape>(toBullet(Eigen::Vector3d(box->size_m / 2)));
+    out->shape->setMargin(0);
+  } else if (const auto* cyl = std::get_if<Cylinder>(&shape)) {
+    if (!(cyl->radius_m > 0 && cyl->length_m > 0)) throw Error(name + ": cylinder radius and length must be > 0");
+    out->shape = std::make_unique<btCylinderShapeZ>(btVector3(cyl->radius_m, cyl->radius_m, cyl->length_m / 2));
+    out->shape->setMargin(0);
+  } else if (const auto* sph = std::get_if<Sphere>(&shape)) {
+    if (!(sph->radius_m > 0)) throw Error(name + ": sphere radius must be > 0");
+    out->shape = std::make_unique<btSphereShape>(sph->radius_m);  // radius is the margin
+    out->core_margin = sph->radius_m;
+  } else if (const auto* cap = std::get_if<Capsule>(&shape)) {
+    if (!(cap->radius_m > 0 && cap->length_m >= 0)) throw Error(name + ": capsule radius must be > 0 and length >= 0");
+    out->shape = std::make_unique<btCapsuleShapeZ>(cap->radius_m, cap->length_m);
+    out->core_margin = cap->radius_m;
+  } else {
+    const auto& mesh = std::get<Mesh>(shape);
+    if (!mesh.mesh || mesh.mesh->faces.empty()) throw Error(name + ": mesh is empty");
+    if (robot_link) {
+      auto hull = std::make_unique<btConvexHullShape>();
+      for (const Eigen::Vector3d& v : mesh.mesh->vertices) hull->addPoint(toBullet(v), false);
+      hull->recalcLocalAabb();
+      hull->optimizeConvexHull();
+      hull->setMargin(0);
+      out->shape = std::move(hull);
+    } else {
+      out->triangles = std::make_unique<btTriangleMesh>(true, false);
+      const auto& v = mesh.mesh->vertices;
+      for (const Eigen::Vector3i& f : mesh.mesh->faces) {
+        for (int k = 0; k < 3; ++k) {
+          if (f[k] < 0 || static_cast<size_t>(f[k]) >= v.size()) {
+            throw Error(name + ": mesh face index " + std::to_string(f[k]) + " out of range");
+          }
+        }
+        out->triangles->addTriangle(toBullet(v[static_cast<size_t>(f[0])]), toBullet(v[static_cast<size_t>(f[1])]),
+                                    toBullet(v[static_cast<size_t>(f[2])]), false);
+      }
+      out->shape = std::make_unique<btBvhTriangleMeshShape>(out->triangles.get(), true, true);
+      out->shape->setMargin(0);
+      out->concave = true;
+    }
+  }
+  return out;
+}
+
+struct RobotElement {
+  int link{-1};
+  int body{-1};
+  std::shared_ptr<const BulletShape> shape;
+  btTransform link_T_shape;
+};
+
+struct ObstacleEntry {
+  Obstacle description;
+  std::shared_ptr<const BulletShape> shape;
+  btTransform base_T_shape;
+  btTransform shape_T_base;
+  btVector3 aabb_min, aabb_max;
+};
+
+/// Signed distance of one convex pair; witnesses on the true surfaces (margins added back).
+struct PairResult {
+  double distance{std::numeric_limits<double>::infinity()};
+  btVector3 point_a{0, 0, 0}, point_b{0, 0, 0};
+  btVector3 normal{0, 0, 1};  ///< from b towards a
+};
+
+PairResult convexDistance(const btConvexShape* a, double margin_a, const btTransform& ta,
+                          const btConvexShape* b, double margin_b, const btTransform& tb) {
+  PairResult out;
+  btVector3 guess = ta.getOrigin() - tb.getOrigin();
+  if (guess.length2() < 1e-18) guess = btVector3(1, 0, 0);
+  btGjkEpaSolver2::sResults r;
+  double core = 0.0;
+  if (btGjkEpaSolver2::Distance(a, ta, b, tb, guess, r)) {
+    core = r.distance;
+  } else if (btGjkEpaSolver2::Penetration(a, ta, b, tb, guess, r, false)) {
+    core = r.distance;  // negative depth
+  } else {
+    // GJK/EPA failed: the cores touch. Report contact (conservative).
+    out.distance = -(margin_a + margin_b);
+    out.point_a = ta.getOrigin();
+    out.point_b = tb.getOrigin();
+    out.normal = guess.normalized();
+    return out;
+  }
+  // gjkepa2 reports the normal in shape a's local frame; the witnesses are in world frame.
+  btVector3 normal = ta.getBasis() * r.normal;
+  if (normal.length2() < 1e-18 || !std::isfinite(normal.length2())) normal = guess.normalized();
+  normal.normalize();
+  out.distance = core - margin_a - margin_b;
+  out.normal = normal;
+  out.point_a = r.witnesses[0] - normal * margin_a;
+  out.point_b = r.witnesses[1] + normal * margin_b;
+  return out;
+}
+
+/// Nearest triangle of a BVH mesh to a convex robot element, within the query box.
+class TriangleScan : public btTriangleCallback {
+ public:
+  TriangleScan(const btConvexShape* robot, double robot_margin, const btTransform& base_T_robot,
+               const btTransform& base_T_mesh, bool stop_at_contact)
+      : robot_(robot), margin_(robot_margin), robot_tf_(base_T_robot), mesh_tf_(base_T_mesh),
+        stop_at_contact_(stop_at_contact) {}
+
+  void processTriangle(btVector3* tri, int, int) override {
+    if (stop_at_contact_ && best_.distance <= 0) return;
+    btTriangleShape triangle(tri[0], tri[1], tri[2]);
+    triangle.setMargin(0);
+    const PairResult r = convexDistance(robot_, margin_, robot_tf_, &triangle, 0.0, mesh_tf_);
+    if (r.distance < best_.distance) best_ = r;
+  }
+  const PairResult& best() const { return best_; }
+
+ private:
+  const btConvexShape* robot_;
+  double margin_;
+  btTransform robot_tf_, mesh_tf_;
+  bool stop_at_contact_;
+  PairResult best_;
+};
+
+bool overlaps(const btVector3& amin, const btVector3& amax, const btVector3& bmin,
+              const btVector3& bmax, double pad) {
+  return amin.x() <= bmax.x() + pad && bmin.x() <= amax.x() + pad && amin.y() <= bmax.y() + pad &&
+         bmin.y() <= amax.y() + pad && amin.z() <= bmax.z() + pad && bmin.z() <= amax.z() + pad;
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  const RobotModel* robot;
+  std::vector<RobotElement> elements;
+  std::vector<std::pair<int, int>> self_pairs;      ///< enabled element pairs
+  std::vector<std::pair<int, int>> nonadjacent_pairs;  ///< every non-adjacent element pair
+  std::vector<ObstacleEntry> obstacles;
+  KinematicsData kin;
+  std::vector<btTransform> element_tf;
+  std::vector<btVector3> element_min, element_max;
+
+  explicit Impl(const RobotModel& model) : robot(&model), kin(model) {
+    const auto& links = model.links();
+    for (size_t l = 0; l < links.size(); ++l) {
+      for (size_t c = 0; c < links[l].collision.size(); ++c) {
+        const PlacedShape& placed = links[l].collision[c];
+        RobotElement e;
+        e.link = static_cast<int>(l);
+        e.body = links[l].body;
+        e.shape = makeShape(placed.shape, true,
+                            model.source() + ": link '" + links[l].name + "' collision " + std::to_string(c));
+        e.link_T_shape = toBullet(placed.parent_T_shape);
+        elements.push_back(std::move(e));
+      }
+    }
+    for (size_t i = 0; i < elements.size(); ++i) {
+      for (size_t j = i + 1; j < elements.size(); ++j) {
+        const int a = elements[i].body, b = elements[j].body;
+        if (a == b || model.adjacent(a, b)) continue;
+        nonadjacent_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+        if (!model.collisionDisabled(a, b)) self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      }
+    }
+    element_tf.resize(elements.size());
+    element_min.resize(elements.size());
+    element_max.resize(elements.size());
+  }
+
+  void update(const Eigen::VectorXd& q) {
+    forwardKinematics(*robot, kin, q);
+    for (size_t i = 0; i < elements.size(); ++i) {
+      const RobotElement& e = elements[i];
+      element_tf[i] = toBullet(kin.base_T_link[static_cast<size_t>(e.link)]) * e.link_T_shape;
+      e.shape->shape->getAabb(element_tf[i], element_min[i], element_max[i]);
+    }
+  }
+
+  /// Element vs obstacle, only when their boxes are within `pad`.
+  PairResult elementObstacle(size_t i, const ObstacleEntry& o, double pad, bool stop_at_contact) const {
+    const RobotElement& e = elements[i];
+    if (!overlaps(element_min[i], element_max[i], o.aabb_min, o.aabb_max, pad)) return {};
+    if (!o.shape->concave) {
+      if (e.shape->shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE &&
+          o.shape->shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE) {
+        PairResult r;
+        const btVector3 d = element_tf[i].getOrigin() - o.base_T_shape.getOrigin();
+        const double len = d.length();
+        r.normal = len > 1e-12 ? d / len : btVector3(0, 0, 1);
+        r.distance = len - e.shape->core_margin - o.shape->core_margin;
+        r.point_a = element_tf[i].getOrigin() - r.normal * e.shape->core_margin;
+        r.point_b = o.base_T_shape.getOrigin() + r.normal * o.shape->core_margin;
+        return r;
+      }
+      return convexDistance(e.shape->convex(), e.shape->core_margin, element_tf[i],
+                            o.shape->convex(), o.shape->core_margin, o.base_T_shape);
+    }
+    btVector3 lmin, lmax;
+    e.shape->shape->getAabb(o.shape_T_base * element_tf[i], lmin, lmax);
+    const btVector3 padv(pad, pad, pad);
+    lmin -= padv;
+    lmax += padv;
+    TriangleScan scan(e.shape->convex(), e.shape->core_margin, element_tf[i], o.base_T_shape, stop_at_contact);
+    static_cast<const btBvhTriangleMeshShape*>(o.shape->shape.get())->processAllTriangles(&scan, lmin, lmax);
+    return scan.best();
+  }
+
+  PairResult elementPair(int i, int j, double pad) const {
+    const size_t a = static_cast<size_t>(i), b = static_cast<size_t>(j);
+    if (!overlaps(element_min[a], element_max[a], element_min[b], element_max[b], pad)) return {};
+    return convexDistance(elements[a].shape->convex(), elements[a].shape->core_margin, element_tf[a],
+                          elements[b].shape->convex(), elements[b].shape->core_margin, element_tf[b]);
+  }
+
+  bool sceneContact() const {
+    for (size_t i = 0; i < elements.size(); ++i) {
+      for (const ObstacleEntry& o : obstacles) {
+        if (elementObstacle(i, o, 0.0, true).distance <= 0) return true;
+      }
+    }
+    return false;
+  }
+
+  bool selfContact() const {
+    for (const auto& [i, j] : self_pairs) {
+      if (elementPair(i, j, 0.0).distance <= 0) return true;
+    }
+    return false;
+  }
+
+  Proximity toProximity(size_t element, const PairResult& r) const {
+    Proximity p;
+    p.link = elements[element].body;
+    p.distance_m = r.distance;
+    p.point_on_link_base = toEigen(r.point_a);
+    p.point_on_other_base = toEigen(r.point_b);
+    p.normal_base = toEigen(r.normal);
+    return p;
+  }
+};
+
+CollisionWorld::CollisionWorld(const RobotModel& robot) : impl_(std::make_unique<Impl>(robot)) {}
+CollisionWorld::CollisionWorld(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
+CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
+
+std::unique_ptr<CollisionWorld> CollisionWorld::clone() const {
+  return std::unique_ptr<CollisionWorld>(new CollisionWorld(std::make_unique<Impl>(*impl_)));
+}
+
+const RobotModel& CollisionWorld::robot() const { return *impl_->robot; }
+const KinematicsData& CollisionWorld::kinematics() const { return impl_->kin; }
+int CollisionWorld::obstacleCount() const { return static_cast<int>(impl_->obstacles.size()); }
+
+const Obstacle& CollisionWorld::obstacle(int index) const {
+  if (index < 0 || index >= obstacleCount()) {
+    throw Error("collision world: obstacle index " + std::to_string(index) + " out of range [0, " +
+                std::to_string(obstacleCount()) + ")");
+  }
+  return impl_->obstacles[static_cast<size_t>(index)].description;
+}
+
+int CollisionWorld::addObstacle(const Obstacle& obstacle) {
+  ObstacleEntry entry;
+  entry.description = obstacle;
+  entry.shape = makeShape(obstacle.shape, false,
+                          "obstacle '" + obstacle.name + "' (" + shapeKind(obstacle.shape) + ")");
+  entry.base_T_shape = toBullet(obstacle.base_T_shape);
+  entry.shape_T_base = entry.base_T_shape.inverse();
+  entry.shape->shape->getAabb(entry.base_T_shape, entry.aabb_min, entry.aabb_max);
+  impl_->obstacles.push_back(std::move(entry));
+  return obstacleCount() - 1;
+}
+
+void CollisionWorld::setObstacles(const std::vector<Obstacle>& obstacles) {
+  clearObstacles();
+  for (const Obstacle& o : obstacles) addObstacle(o);
+}
+
+void CollisionWorld::clearObstacles() { impl_->obstacles.clear(); }
+
+bool CollisionWorld::inCollision(const Eigen::VectorXd& q) {
+  impl_->update(q);
+  return impl_->sceneContact() || impl_->selfContact();
+}
+
+bool CollisionWorld::inSceneCollision(const Eigen::VectorXd& q) {
+  impl_->update(q);
+  return impl_->sceneContact();
+}
+
+bool CollisionWorld::inSelfCollision(const Eigen::VectorXd& q) {
+  impl_->update(q);
+  return impl_->selfContact();
+}
+
+SignedDistance CollisionWorld::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
+  impl_->update(q);
+  SignedDistance out;
+  out.distance_m = threshold_m;
+  for (size_t i = 0; i < impl_->elements.size(); ++i) {
+    for (size_t o = 0; o < impl_->obstacles.size(); ++o) {
+      const PairResult r = impl_->elementObstacle(i, impl_->obstacles[o], threshold_m, false);
+      if (r.distance < out.distance_m) {
+        out.distance_m = r.distance;
+        out.beyond_threshold = false;
+        out.nearest = impl_->toProximity(i, r);
+        out.nearest.obstacle = static_cast<int>(o);
+      }
+    }
+  }
+  return out;
+}
+
+SignedDistance CollisionWorld::selfDistance(const Eigen::VectorXd& q, double threshold_m) {
+  impl_->update(q);
+  SignedDistance out;
+  out.distance_m = threshold_m;
+  for (const auto& [i, j] : impl_->self_pairs) {
+    const PairResult r = impl_->elementPair(i, j, threshold_m);
+    if (r.distance < out.distance_m) {
+      out.distance_m = r.distance;
+      out.beyond_threshold = false;
+      out.nearest = impl_->toProximity(static_cast<size_t>(i), r);
+      out.nearest.other_link = impl_->elements[static_cast<size_t>(j)].body;
+    }
+  }
+  return out;
+}
+
+std::vector<Proximity> CollisionWorld::linkProximities(const Eigen::VectorXd& q, double threshold_m,
+                                                       bool include_self) {
+  impl_->update(q);
+  std::vector<Proximity> scene_best(impl_->robot->links().size());
+  std::vector<Proximity> self_best(impl_->robot->links().size());
+  for (auto& p : scene_best) p.distance_m = threshold_m;
+  for (auto& p : self_best) p.distance_m = threshold_m;
+  for (size_t i = 0; i < impl_->elements.size(); ++i) {
+    for (size_t o = 0; o < impl_->obstacles.size(); ++o) {
+      const PairResult r = impl_->elementObstacle(i, impl_->obstacles[o], threshold_m, false);
+      Proximity& best = scene_best[static_cast<size_t>(impl_->elements[i].body)];
+      if (r.distance < best.distance_m) {
+        best = impl_->toProximity(i, r);
+        best.obstacle = static_cast<int>(o);
+      }
+    }
+  }
+  if (include_self) {
+    for (const auto& [i, j] : impl_->self_pairs) {
+      const PairResult r = impl_->elementPair(i, j, threshold_m);
+      const int body_i = impl_->elements[static_cast<size_t>(i)].body;
+      const int body_j = impl_->elements[static_cast<size_t>(j)].body;
+      if (r.distance < self_best[static_cast<size_t>(body_i)].distance_m) {
+        Proximity p = impl_->toProximity(static_cast<size_t>(i), r);
+        p.other_link = body_j;
+        self_best[static_cast<size_t>(body_i)] = p;
+      }
+      if (r.distance < self_best[static_cast<size_t>(body_j)].distance_m) {
+        Proximity p = impl_->toProximity(static_cast<size_t>(j), r);
+        p.point_on_link_base = toEigen(r.point_b);
+        p.point_on_other_base = toEigen(r.point_a);
+        p.normal_base = -toEigen(r.normal);
+        p.other_link = body_i;
+        self_best[static_cast<size_t>(body_j)] = p;
+      }
+    }
+  }
+  std::vector<Proximity> out;
+  for (size_t l = 0; l < scene_best.size(); ++l) {
+    if (scene_best[l].link >= 0) out.push_back(scene_best[l]);
+    if (self_best[l].link >= 0) out.push_back(self_best[l]);
+  }
+  return out;
+}
+
+std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen::VectorXd& q,
+                                                                    bool include_disabled) {
+  impl_->update(q);
+  std::vector<std::pair<int, int>> out;
+  const auto& pairs = include_disabled ? impl_->nonadjacent_pairs : impl_->self_pairs;
+  for (const auto& [i, j] : pairs) {
+    std::pair<int, int> bodies{impl_->elements[static_cast<size_t>(i)].body,
+                               impl_->elements[static_cast<size_t>(j)].body};
+    if (bodies.first > bodies.second) std::swap(bodies.first, bodies.second);
+    if (std::find(out.begin(), out.end(), bodies) != out.end()) continue;
+    if (impl_->elementPair(i, j, 0.0).distance <= 0) out.push_back(bodies);
+  }
+  return out;
+}
+
+BatchResult CollisionWorld::checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                                       const BatchOptions& options) {
+  BatchResult result;
+  result.flagged.reserve(configurations.size());
+  for (size_t k = 0; k < configurations.size(); ++k) {
+    bool flag;
+    if (options.clearance_m > 0) {
+      flag = sceneDistance(configurations[k], options.clearance_m).distance_m < options.clearance_m;
+    } else {
+      impl_->update(configurations[k]);
+      flag = impl_->sceneContact();
+    }
+    if (!flag && options.include_self) flag = impl_->selfContact();
+    result.flagged.push_back(flag ? 1 : 0);
+    ++result.checked;
+    if (flag) {
+      ++result.flagged_count;
+      if (result.first_flagged < 0) result.first_flagged = static_cast<int>(k);
+      if (options.stop_at_first) break;
+    }
+  }
+  return result;
+}
+
+}  // namespace fmp

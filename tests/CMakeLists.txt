@@ -1,0 +1,19 @@
+# GoogleTest suites, one <unit>_test.cpp per unit, discovered by CTest.
+set(FMP_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+function(fmp_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE FMP_TEST_DATA_DIR="${FMP_TEST_DATA_DIR}"
+                                             FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  fmp_apply_common(${name})
+  set(labels unit)
+  if(ARG_LABELS)
+    set(labels ${ARG_LABELS})
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(db)
