@@ -18,7 +18,7 @@ void addDbCommands(CLI::App& app, Action& action) {
   init->add_option("PATH", *path, "Database file")->required();
   init->callback([&action, path] {
     action = [path] {
-      const db::Database d = db::Database::open(*path, db::OpenMode::ReadWrite);
+      db::Database d = db::Database::open(*path, db::OpenMode::ReadWrite);
       std::cout << *path << ": fmp database, schema version " << d.schemaVersion() << "\n";
       return 0;
     };

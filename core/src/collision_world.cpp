@@ -104,8 +104,11 @@ struct PairResult {
   btVector3 normal{0, 0, 1};  ///< from b towards a
 };
 
+/// With `need_depth` false, overlapping cores return at once as contact (-margins) without
+/// running EPA: boolean queries only need the sign.
 PairResult convexDistance(const btConvexShape* a, double margin_a, const btTransform& ta,
-                          const btConvexShape* b, double margin_b, const btTransform& tb) {
+                          const btConvexShape* b, double margin_b, const btTransform& tb,
+                          bool need_depth = true) {
   PairResult out;
   btVector3 guess = ta.getOrigin() - tb.getOrigin();
   if (guess.length2() < 1e-18) guess = btVector3(1, 0, 0);
@@ -113,6 +116,9 @@ PairResult convexDistance(const btConvexShape* a, double margin_a, const btTrans
   double core = 0.0;
   if (btGjkEpaSolver2::Distance(a, ta, b, tb, guess, r)) {
     core = r.distance;
+  } else if (!need_depth && r.status == btGjkEpaSolver2::sResults::Penetrating) {
+    out.distance = -(margin_a + margin_b) - 1e-12;
+    return out;
   } else if (btGjkEpaSolver2::Penetration(a, ta, b, tb, guess, r, false)) {
     core = r.distance;  // negative depth
   } else {
@@ -146,7 +152,8 @@ class TriangleScan : public btTriangleCallback {
     if (stop_at_contact_ && best_.distance <= 0) return;
     btTriangleShape triangle(tri[0], tri[1], tri[2]);
     triangle.setMargin(0);
-    const PairResult r = convexDistance(robot_, margin_, robot_tf_, &triangle, 0.0, mesh_tf_);
+    const PairResult r =
+        convexDistance(robot_, margin_, robot_tf_, &triangle, 0.0, mesh_tf_, !stop_at_contact_);
     if (r.distance < best_.distance) best_ = r;
   }
   const PairResult& best() const { return best_; }
@@ -230,7 +237,7 @@ struct CollisionWorld::Impl {
         return r;
       }
       return convexDistance(e.shape->convex(), e.shape->core_margin, element_tf[i],
-                            o.shape->convex(), o.shape->core_margin, o.base_T_shape);
+                            o.shape->convex(), o.shape->core_margin, o.base_T_shape, !stop_at_contact);
     }
     btVector3 lmin, lmax;
     e.shape->shape->getAabb(o.shape_T_base * element_tf[i], lmin, lmax);
@@ -242,11 +249,12 @@ struct CollisionWorld::Impl {
     return scan.best();
   }
 
-  PairResult elementPair(int i, int j, double pad) const {
+  PairResult elementPair(int i, int j, double pad, bool need_depth = true) const {
     const size_t a = static_cast<size_t>(i), b = static_cast<size_t>(j);
     if (!overlaps(element_min[a], element_max[a], element_min[b], element_max[b], pad)) return {};
     return convexDistance(elements[a].shape->convex(), elements[a].shape->core_margin, element_tf[a],
-                          elements[b].shape->convex(), elements[b].shape->core_margin, element_tf[b]);
+                          elements[b].shape->convex(), elements[b].shape->core_margin, element_tf[b],
+                          need_depth);
   }
 
   bool sceneContact() const {
@@ -260,7 +268,7 @@ struct CollisionWorld::Impl {
 
   bool selfContact() const {
     for (const auto& [i, j] : self_pairs) {
-      if (elementPair(i, j, 0.0).distance <= 0) return true;
+      if (elementPair(i, j, 0.0, false).distance <= 0) return true;
     }
     return false;
   }
@@ -421,7 +429,7 @@ std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen:
                                impl_->elements[static_cast<size_t>(j)].body};
     if (bodies.first > bodies.second) std::swap(bodies.first, bodies.second);
     if (std::find(out.begin(), out.end(), bodies) != out.end()) continue;
-    if (impl_->elementPair(i, j, 0.0).distance <= 0) out.push_back(bodies);
+    if (impl_->elementPair(i, j, 0.0, false).distance <= 0) out.push_back(bodies);
   }
   return out;
 }

@@ -1,0 +1,35 @@
+// Provenance: the `runs` row every stage opens before writing and closes when it ends.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace fmp::db {
+
+class Database;
+
+/// What a run declares about itself when it begins.
+struct RunInfo {
+  std::string kind;             ///< stage: "generate", "expert", "train", "eval", "import", "merge"
+  std::optional<int64_t> seed;  ///< global seed of the run, if it uses randomness
+  std::string settings_json;    ///< the stage's full Settings as JSON; empty means "{}"
+  std::string note;             ///< free text (e.g. the command line); empty stores NULL
+};
+
+/// Inserts a `runs` row with status 'running', the code version (fmp::codeVersion()), the host
+/// name and the UTC start time; returns its id. Data rows the run writes carry this id.
+/// Throws fmp::Error when `kind` is empty or `settings_json` is not valid JSON.
+int64_t beginRun(Database& db, const RunInfo& info);
+
+/// Sets `status` ("done", "failed" or "interrupted") and the UTC end time of run `run_id`.
+/// Throws fmp::Error for another status, an unknown id, or a run that has already ended.
+void endRun(Database& db, int64_t run_id, const std::string& status);
+
+/// The current UTC time as ISO-8601 with milliseconds: "2024-05-01T12:34:56.789Z".
+std::string utcNow();
+
+/// This machine's host name (gethostname), or "unknown" if it cannot be read.
+std::string hostName();
+
+}  // namespace fmp::db

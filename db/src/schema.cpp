@@ -1,0 +1,257 @@
+// Schema v1 of fmp databases and the migration runner; db/README.md documents every column.
+#include "fmp/db/schema.h"
+
+#include <string>
+
+#include "fmp/core/error.h"
+#include "fmp/db/database.h"
+
+namespace fmp::db {
+namespace {
+
+// Conventions used below (see db/README.md):
+// - every data row names the run that wrote it (run_id -> runs), the provenance rule;
+// - times are ISO-8601 UTC text "YYYY-MM-DDTHH:MM:SS.sssZ";
+// - an array column X is a little-endian blob with a JSON shape in X_shape; the CHECKs pin its
+//   type, rank and byte count so a writer bug cannot store an undecodable array.
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE runs (
+  id            INTEGER PRIMARY KEY,
+  kind          TEXT NOT NULL CHECK (kind <> ''),
+  code_version  TEXT NOT NULL,
+  seed          INTEGER,
+  settings_json TEXT NOT NULL CHECK (json_valid(settings_json)),
+  host          TEXT,
+  started_at    TEXT NOT NULL,
+  ended_at      TEXT,
+  status        TEXT NOT NULL DEFAULT 'running'
+                CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
+  note          TEXT
+);
+
+CREATE TABLE robots (
+  id               INTEGER PRIMARY KEY,
+  run_id           INTEGER NOT NULL REFERENCES runs(id),
+  name             TEXT NOT NULL,
+  urdf_path        TEXT NOT NULL,
+  urdf_hash        TEXT NOT NULL,
+  dof              INTEGER NOT NULL CHECK (dof > 0),
+  joint_names_json TEXT NOT NULL
+                   CHECK (json_valid(joint_names_json) AND json_type(joint_names_json) = 'array'
+                          AND json_array_length(joint_names_json) = dof),
+  base_link        TEXT NOT NULL,
+  tip_link         TEXT NOT NULL,
+  config_json      TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(config_json)),
+  created_at       TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+
+CREATE TABLE specs (
+  id         INTEGER PRIMARY KEY,
+  run_id     INTEGER NOT NULL REFERENCES runs(id),
+  name       TEXT NOT NULL,
+  family     TEXT NOT NULL,
+  split      TEXT NOT NULL CHECK (split IN ('train', 'val', 'heldout')),
+  json       TEXT NOT NULL CHECK (json_valid(json)),
+  hash       TEXT NOT NULL UNIQUE,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+
+CREATE TABLE scenes (
+  id                  INTEGER PRIMARY KEY,
+  run_id              INTEGER NOT NULL REFERENCES runs(id),
+  spec_id             INTEGER REFERENCES specs(id),
+  family              TEXT NOT NULL,
+  seed                INTEGER,
+  base_pose           BLOB NOT NULL CHECK (typeof(base_pose) = 'blob' AND length(base_pose) = 128),
+  base_pose_shape     TEXT NOT NULL DEFAULT '[4,4]' CHECK (json(base_pose_shape) = '[4,4]'),
+  obstacles_json      TEXT NOT NULL DEFAULT '[]' CHECK (json_valid(obstacles_json)),
+  mesh_vertices       BLOB,
+  mesh_vertices_shape TEXT,
+  mesh_faces          BLOB,
+  mesh_faces_shape    TEXT,
+  points              BLOB,
+  points_shape        TEXT,
+  created_at          TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  CHECK ((mesh_vertices IS NULL) = (mesh_vertices_shape IS NULL)),
+  CHECK (mesh_vertices IS NULL OR (typeof(mesh_vertices) = 'blob'
+         AND json_valid(mesh_vertices_shape) AND json_array_length(mesh_vertices_shape) = 2
+         AND json_extract(mesh_vertices_shape, '$[1]') = 3
+         AND length(mesh_vertices) = 12 * json_extract(mesh_vertices_shape, '$[0]'))),
+  CHECK ((mesh_faces IS NULL) = (mesh_faces_shape IS NULL)),
+  CHECK (mesh_faces IS NULL OR (typeof(mesh_faces) = 'blob'
+         AND json_valid(mesh_faces_shape) AND json_array_length(mesh_faces_shape) = 2
+         AND json_extract(mesh_faces_shape, '$[1]') = 3
+         AND length(mesh_faces) = 12 * json_extract(mesh_faces_shape, '$[0]'))),
+  CHECK ((points IS NULL) = (points_shape IS NULL)),
+  CHECK (points IS NULL OR (typeof(points) = 'blob'
+         AND json_valid(points_shape) AND json_array_length(points_shape) = 2
+         AND json_extract(points_shape, '$[1]') = 3
+         AND length(points) = 12 * json_extract(points_shape, '$[0]')))
+);
+
+CREATE TABLE problems (
+  id              INTEGER PRIMARY KEY,
+  run_id          INTEGER NOT NULL REFERENCES runs(id),
+  scene_id        INTEGER NOT NULL REFERENCES scenes(id),
+  robot_id        INTEGER NOT NULL REFERENCES robots(id),
+  family          TEXT NOT NULL,
+  split           TEXT NOT NULL CHECK (split IN ('train', 'val', 'heldout')),
+  seed            INTEGER,
+  start           BLOB NOT NULL,
+  start_shape     TEXT NOT NULL,
+  goal            BLOB NOT NULL,
+  goal_shape      TEXT NOT NULL,
+  goal_pose       BLOB NOT NULL CHECK (typeof(goal_pose) = 'blob' AND length(goal_pose) = 128),
+  goal_pose_shape TEXT NOT NULL DEFAULT '[4,4]' CHECK (json(goal_pose_shape) = '[4,4]'),
+  target_region   TEXT,
+  created_at      TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  CHECK (typeof(start) = 'blob' AND json_valid(start_shape)
+         AND json_array_length(start_shape) = 1
+         AND length(start) = 8 * json_extract(start_shape, '$[0]')),
+  CHECK (typeof(goal) = 'blob' AND json(goal_shape) = json(start_shape)
+         AND length(goal) = length(start))
+);
+
+CREATE TABLE trajectories (
+  id                INTEGER PRIMARY KEY,
+  run_id            INTEGER NOT NULL REFERENCES runs(id),
+  problem_id        INTEGER NOT NULL REFERENCES problems(id),
+  planner           TEXT NOT NULL,
+  status            TEXT NOT NULL,
+  waypoints         BLOB,
+  waypoints_shape   TEXT,
+  time_s            REAL,
+  length_rad        REAL,
+  smoothness        REAL,
+  jerk              REAL,
+  solver_stats_json TEXT CHECK (solver_stats_json IS NULL OR json_valid(solver_stats_json)),
+  seed              INTEGER,
+  created_at        TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+  CHECK ((waypoints IS NULL) = (waypoints_shape IS NULL)),
+  CHECK (waypoints IS NULL OR (typeof(waypoints) = 'blob'
+         AND json_valid(waypoints_shape) AND json_array_length(waypoints_shape) = 2
+         AND length(waypoints) = 8 * json_extract(waypoints_shape, '$[0]')
+                                   * json_extract(waypoints_shape, '$[1]')))
+);
+
+CREATE TABLE models (
+  id                 INTEGER PRIMARY KEY,
+  run_id             INTEGER NOT NULL REFERENCES runs(id),
+  name               TEXT NOT NULL,
+  path               TEXT NOT NULL,
+  file_hash          TEXT,
+  config_json        TEXT NOT NULL CHECK (json_valid(config_json)),
+  normalization_json TEXT NOT NULL CHECK (json_valid(normalization_json)),
+  stats_json         TEXT CHECK (stats_json IS NULL OR json_valid(stats_json)),
+  dataset_hash       TEXT NOT NULL,
+  created_at         TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+
+CREATE TABLE eval_runs (
+  id            INTEGER PRIMARY KEY,
+  run_id        INTEGER NOT NULL REFERENCES runs(id),
+  suite_hash    TEXT NOT NULL,
+  planner       TEXT NOT NULL,
+  model_id      INTEGER REFERENCES models(id),
+  settings_json TEXT NOT NULL CHECK (json_valid(settings_json)),
+  started_at    TEXT NOT NULL,
+  ended_at      TEXT
+);
+
+CREATE TABLE eval_results (
+  id                 INTEGER PRIMARY KEY,
+  eval_run_id        INTEGER NOT NULL REFERENCES eval_runs(id),
+  problem_id         INTEGER NOT NULL REFERENCES problems(id),
+  trajectory_id      INTEGER REFERENCES trajectories(id),
+  status             TEXT NOT NULL,
+  time_s             REAL,
+  success_5cm        INTEGER NOT NULL CHECK (success_5cm IN (0, 1)),
+  success_1cm        INTEGER NOT NULL CHECK (success_1cm IN (0, 1)),
+  length_rad         REAL,
+  smoothness         REAL,
+  jerk               REAL,
+  candidates_checked INTEGER CHECK (candidates_checked >= 0),
+  min_clearance_m    REAL,
+  details_json       TEXT CHECK (details_json IS NULL OR json_valid(details_json)),
+  UNIQUE (eval_run_id, problem_id),
+  CHECK (success_1cm <= success_5cm)
+);
+
+CREATE INDEX robots_by_urdf_hash ON robots(urdf_hash);
+CREATE INDEX specs_by_family ON specs(family, split);
+CREATE INDEX scenes_by_spec ON scenes(spec_id);
+CREATE INDEX scenes_by_run ON scenes(run_id);
+CREATE INDEX problems_by_scene ON problems(scene_id);
+CREATE INDEX problems_by_split_family ON problems(split, family);
+CREATE INDEX problems_by_run ON problems(run_id);
+CREATE INDEX trajectories_by_problem ON trajectories(problem_id, planner);
+CREATE INDEX trajectories_by_run ON trajectories(run_id);
+CREATE INDEX eval_runs_by_run ON eval_runs(run_id);
+CREATE INDEX eval_results_by_eval_run ON eval_results(eval_run_id);
+CREATE INDEX eval_results_by_problem ON eval_results(problem_id);
+)sql";
+
+}  // namespace
+
+const std::vector<Migration>& migrations() {
+  // Append new steps here; never edit a step that has shipped (existing files already ran it).
+  static const std::vector<Migration> kMigrations = {
+      {1, kSchemaV1},
+  };
+  return kMigrations;
+}
+
+void migrate(Database& db) {
+  if (migrations().back().version != kSchemaVersion) {
+    throw Error("fmp::db: the last migration is version " +
+                std::to_string(migrations().back().version) + " but kSchemaVersion is " +
+                std::to_string(kSchemaVersion));
+  }
+  migrate(db, migrations());
+}
+
+void migrate(Database& db, const std::vector<Migration>& steps) {
+  for (size_t i = 0; i < steps.size(); ++i) {
+    if (steps[i].version != static_cast<int>(i) + 1) {
+      throw Error("fmp::db: migration #" + std::to_string(i) + " has version " +
+                  std::to_string(steps[i].version) + ", expected " + std::to_string(i + 1));
+    }
+  }
+  const int target = steps.empty() ? 0 : steps.back().version;
+  const auto check = [&](int current) {
+    if (current > target) {
+      throw Error(db.path() + ": schema version " + std::to_string(current) +
+                  " is newer than this fmp build supports (" + std::to_string(target) +
+                  "); upgrade fmp");
+    }
+    if (current < target && db.readOnly()) {
+      throw Error(db.path() + ": schema version " + std::to_string(current) +
+                  " needs migrating to " + std::to_string(target) +
+                  " but the database is open read-only");
+    }
+  };
+  int current = db.schemaVersion();
+  check(current);
+  if (current == target) return;
+
+  Transaction transaction(db);
+  current = db.schemaVersion();  // another process may have migrated while we waited
+  check(current);
+  if (current == target) return;
+  for (const Migration& step : steps) {
+    if (step.version <= current) continue;
+    try {
+      db.exec(step.sql);
+    } catch (const Error& e) {
+      throw Error(db.path() + ": migration to schema version " + std::to_string(step.version) +
+                  " failed, the file stays at version " + std::to_string(current) + ": " +
+                  e.what());
+    }
+  }
+  // PRAGMAs take no parameters; both values are integers this code controls.
+  db.exec("PRAGMA user_version = " + std::to_string(target));
+  db.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+  transaction.commit();
+}
+
+}  // namespace fmp::db

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package fmp needs (idempotent), then configures and builds it.
+# Usage: scripts/setup.sh [--build-dir DIR] [--sanitize] [--no-build]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+BUILD_DIR=build
+SANITIZE=OFF
+BUILD=1
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build-dir) BUILD_DIR="$2"; shift 2 ;;
+    --sanitize) SANITIZE=ON; shift ;;
+    --no-build) BUILD=0; shift ;;
+    -h|--help) sed -n '2,3p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libbullet-dev libompl-dev coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
+  liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libconsole-bridge-dev libassimp-dev
+  libsqlite3-dev sqlite3 nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
+  libboost-filesystem-dev libboost-serialization-dev libboost-system-dev libboost-program-options-dev
+  libtorch-dev libopenblas0-pthread
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-matplotlib
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [[ ${#missing[@]} -gt 0 ]]; then
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  $SUDO apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all ${#PACKAGES[@]} Debian packages present"
+fi
+
+# Debian's LibTorch on the reference BLAS is ~40x slower: make sure OpenBLAS is the provider.
+if command -v update-alternatives >/dev/null; then
+  for alt in libblas.so.3-x86_64-linux-gnu liblapack.so.3-x86_64-linux-gnu; do
+    best=$(update-alternatives --list "$alt" 2>/dev/null | grep openblas-pthread | head -n1 || true)
+    if [[ -n "$best" ]]; then
+      ${SUDO:-} update-alternatives --set "$alt" "$best" >/dev/null 2>&1 || true
+    fi
+  done
+fi
+
+[[ $BUILD -eq 1 ]] || exit 0
+echo "setup: configuring $BUILD_DIR (Release, sanitize=$SANITIZE)"
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFMP_SANITIZE="$SANITIZE" >/dev/null
+echo "setup: building with $(nproc) jobs"
+cmake --build "$BUILD_DIR" -j "$(nproc)"
+echo "setup: done; the fmp command is $BUILD_DIR/cli/fmp"

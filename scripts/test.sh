@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Builds (incrementally) and runs the test suite; long tests (label "slow") only with --slow.
+# Usage: scripts/test.sh [--sanitize] [--slow]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+BUILD_DIR=build
+SANITIZE=OFF
+LABELS=(-LE slow)
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --sanitize) SANITIZE=ON; BUILD_DIR=build-asan; shift ;;
+    --slow) LABELS=(); shift ;;
+    -h|--help) sed -n '2,3p' "$0"; exit 0 ;;
+    *) echo "test.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+
+if [[ ! -f "$BUILD_DIR/build.ninja" ]]; then
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFMP_SANITIZE="$SANITIZE" >/dev/null
+fi
+cmake --build "$BUILD_DIR" -j "$(nproc)"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${LABELS[@]}"

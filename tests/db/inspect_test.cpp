@@ -1,0 +1,193 @@
+// Tests of fmp::db inspection: describe, runQuery output formats and check().
+#include "fmp/db/inspect.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "fixtures.h"
+#include "fmp/core/error.h"
+#include "fmp/db/database.h"
+#include "fmp/db/schema.h"
+
+namespace fmp::db {
+namespace {
+
+using test::errorMessage;
+using test::hasSubstr;
+using test::TempDir;
+
+// A table exercising every storage class, a comma, quotes, a newline and an empty blob.
+void fillSample(Database& db) {
+  db.exec(
+      "CREATE TABLE sample (id INTEGER, name TEXT, v REAL, b BLOB, n);"
+      "INSERT INTO sample VALUES (1, 'plain', 1.5, x'010203', NULL);"
+      "INSERT INTO sample VALUES (2, 'a,b', -0.25, NULL, 'say \"hi\"');"
+      "INSERT INTO sample VALUES (3, 'line1' || char(10) || 'line2', 3.0, x'', 7);");
+}
+
+const char* kSampleQuery = "SELECT id, name, v, b, n AS note FROM sample ORDER BY id";
+
+std::string query(Database& db, const std::string& sql, QueryFormat format, int64_t* rows) {
+  std::ostringstream out;
+  *rows = runQuery(db, sql, format, out);
+  return out.str();
+}
+
+TEST(InspectTest, CsvQuotesPerRfc4180) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  fillSample(db);
+  int64_t rows = -1;
+  EXPECT_EQ(query(db, kSampleQuery, QueryFormat::Csv, &rows),
+            "id,name,v,b,note\n"
+            "1,plain,1.5,<blob 3 bytes>,\n"
+            "2,\"a,b\",-0.25,,\"say \"\"hi\"\"\"\n"
+            "3,\"line1\nline2\",3.0,<blob 0 bytes>,7\n");
+  EXPECT_EQ(rows, 3);
+}
+
+TEST(InspectTest, TableAlignsColumns) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  fillSample(db);
+  int64_t rows = -1;
+  EXPECT_EQ(query(db, kSampleQuery, QueryFormat::Table, &rows),
+            "id  name          v      b               note\n"
+            "--  ------------  -----  --------------  --------\n"
+            "1   plain         1.5    <blob 3 bytes>  NULL\n"
+            "2   a,b           -0.25  NULL            say \"hi\"\n"
+            "3   line1\\nline2  3.0    <blob 0 bytes>  7\n");
+  EXPECT_EQ(rows, 3);
+}
+
+TEST(InspectTest, JsonIsAnArrayOfObjects) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  fillSample(db);
+  int64_t rows = -1;
+  EXPECT_EQ(query(db, kSampleQuery, QueryFormat::Json, &rows),
+            "[\n"
+            "{\"id\":1,\"name\":\"plain\",\"v\":1.5,\"b\":{\"blob_bytes\":3},\"note\":null},\n"
+            "{\"id\":2,\"name\":\"a,b\",\"v\":-0.25,\"b\":null,\"note\":\"say \\\"hi\\\"\"},\n"
+            "{\"id\":3,\"name\":\"line1\\nline2\",\"v\":3.0,\"b\":{\"blob_bytes\":0},\"note\":7}\n"
+            "]\n");
+  EXPECT_EQ(rows, 3);
+  EXPECT_EQ(query(db, "SELECT 1 AS a, 2 AS a", QueryFormat::Json, &rows),
+            "[\n{\"a\":1,\"a_2\":2}\n]\n");
+}
+
+TEST(InspectTest, EmptyResultsPrintOnlyTheHeader) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  int64_t rows = -1;
+  EXPECT_EQ(query(db, "SELECT id, kind FROM runs", QueryFormat::Csv, &rows), "id,kind\n");
+  EXPECT_EQ(rows, 0);
+  EXPECT_EQ(query(db, "SELECT id, kind FROM runs", QueryFormat::Table, &rows),
+            "id  kind\n--  ----\n");
+  EXPECT_EQ(query(db, "SELECT id, kind FROM runs", QueryFormat::Json, &rows), "[]\n");
+}
+
+TEST(InspectTest, RealsPrintWithTheFewestDigitsThatRoundTrip) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  int64_t rows = -1;
+  EXPECT_EQ(query(db, "SELECT 0.1, 1.0/3.0, 1e300, 2.0, 9e999", QueryFormat::Csv, &rows),
+            "0.1,1.0/3.0,1e300,2.0,9e999\n0.1,0.3333333333333333,1e+300,2.0,inf\n");
+}
+
+TEST(InspectTest, QueryOnReadOnlyHandleWorksAndSqlErrorsAreReported) {
+  TempDir dir;
+  const std::string path = dir.file("a.db");
+  {
+    Database db = Database::open(path);
+    test::insertRun(db);
+  }
+  Database dut = Database::open(path, OpenMode::ReadOnly);
+  int64_t rows = -1;
+  EXPECT_EQ(query(dut, "SELECT id, kind, status FROM runs", QueryFormat::Csv, &rows),
+            "id,kind,status\n1,test,running\n");
+  EXPECT_EQ(rows, 1);
+  std::ostringstream out;
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { runQuery(dut, "SELECT * FROM nope", QueryFormat::Csv, out); }),
+                "no such table: nope"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { runQuery(dut, "DELETE FROM runs", QueryFormat::Table, out); }),
+                "attempt to write a readonly database"));
+  EXPECT_EQ(test::queryInt(dut, "SELECT count(*) FROM runs"), 1);
+}
+
+TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
+  TempDir dir;
+  const std::string path = dir.file("a.db");
+  {
+    Database db = Database::open(path);
+    const int64_t run = test::insertRun(db);
+    test::insertRun(db);
+    test::insertScene(db, run);
+  }
+  Database dut = Database::open(path, OpenMode::ReadOnly);
+  const DbInfo info = describe(dut);
+  EXPECT_EQ(info.path, path);
+  EXPECT_EQ(info.schema_version, kSchemaVersion);
+  EXPECT_EQ(info.journal_mode, "wal");
+  EXPECT_GT(info.page_count, 0);
+  EXPECT_EQ(info.page_size, 4096);
+  std::vector<std::string> names;
+  for (const auto& table : info.tables) names.push_back(table.table);
+  EXPECT_EQ(names, (std::vector<std::string>{"eval_results", "eval_runs", "models", "problems",
+                                             "robots", "runs", "scenes", "specs", "trajectories"}));
+  const auto rowsOf = [&](const std::string& name) {
+    for (const auto& table : info.tables) {
+      if (table.table == name) return table.rows;
+    }
+    return int64_t{-1};
+  };
+  EXPECT_EQ(rowsOf("runs"), 2);
+  EXPECT_EQ(rowsOf("scenes"), 1);
+  EXPECT_EQ(rowsOf("problems"), 0);
+
+  std::ostringstream out;
+  printInfo(info, out);
+  EXPECT_TRUE(hasSubstr(out.str(), "schema_version: 1\njournal_mode: wal\n"));
+  EXPECT_TRUE(hasSubstr(out.str(), "  runs          2\n"));
+}
+
+TEST(InspectTest, CheckPassesOnAHealthyDatabase) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  const int64_t run = test::insertRun(db);
+  test::insertProblem(db, run, test::insertScene(db, run), test::insertRobot(db, run));
+  const CheckReport report = check(db);
+  EXPECT_TRUE(report.ok);
+  EXPECT_TRUE(report.problems.empty());
+}
+
+TEST(InspectTest, CheckReportsForeignKeyViolations) {
+  TempDir dir;
+  const std::string path = dir.file("a.db");
+  {
+    Database db = Database::open(path);
+    const int64_t run = test::insertRun(db);
+    const int64_t robot = test::insertRobot(db, run);
+    db.exec("PRAGMA foreign_keys = OFF");
+    test::insertProblem(db, run, /*scene_id=*/41, robot);
+    db.exec(
+        "INSERT INTO trajectories (run_id, problem_id, planner, status) "
+        "VALUES (7, 1, 'rrtc', 'timeout')");
+  }
+  Database dut = Database::open(path, OpenMode::ReadOnly);
+  const CheckReport report = check(dut);
+  EXPECT_FALSE(report.ok);
+  std::vector<std::string> problems = report.problems;
+  std::sort(problems.begin(), problems.end());
+  EXPECT_EQ(problems, (std::vector<std::string>{
+                          "foreign key: problems rowid 1: scene_id = 41 has no row in scenes",
+                          "foreign key: trajectories rowid 1: run_id = 7 has no row in runs",
+                      }));
+}
+
+}  // namespace
+}  // namespace fmp::db

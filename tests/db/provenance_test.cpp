@@ -1,0 +1,118 @@
+// Tests of fmp::db provenance: runs rows record code version, host, seed, settings and times.
+#include "fmp/db/provenance.h"
+
+#include <gtest/gtest.h>
+
+#include <ctime>
+#include <regex>
+
+#include "fixtures.h"
+#include "fmp/core/error.h"
+#include "fmp/core/version.h"
+#include "fmp/db/database.h"
+
+namespace fmp::db {
+namespace {
+
+using test::errorMessage;
+using test::hasSubstr;
+using test::TempDir;
+
+const std::regex kIso8601Utc(R"(\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}\.\d{3}Z)");
+
+// Seconds since the epoch of a utcNow() string (milliseconds dropped).
+std::time_t parseUtc(const std::string& text) {
+  std::tm tm{};
+  EXPECT_NE(strptime(text.c_str(), "%Y-%m-%dT%H:%M:%S", &tm), nullptr) << text;
+  return timegm(&tm);
+}
+
+TEST(ProvenanceTest, UtcNowIsIso8601NearTheSystemClock) {
+  const std::time_t before = std::time(nullptr);
+  const std::string now = utcNow();
+  const std::time_t after = std::time(nullptr);
+  EXPECT_TRUE(std::regex_match(now, kIso8601Utc)) << now;
+  EXPECT_GE(parseUtc(now), before);
+  EXPECT_LE(parseUtc(now), after);
+}
+
+TEST(ProvenanceTest, BeginRunRecordsCodeVersionHostSeedSettingsAndStart) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  RunInfo info;
+  info.kind = "generate";
+  info.seed = 42;
+  info.settings_json = R"({"points_per_scene":4096})";
+  info.note = "fmp generate --seed 42";
+  const std::string before = utcNow();
+  const int64_t id = beginRun(db, info);
+  const std::string after = utcNow();
+
+  Statement row = db.prepare(
+      "SELECT kind, code_version, seed, settings_json, host, started_at, ended_at, status, note "
+      "FROM runs WHERE id = ?1");
+  row.bind(1, id);
+  ASSERT_TRUE(row.step());
+  EXPECT_EQ(row.columnText(0), "generate");
+  EXPECT_EQ(row.columnText(1), std::string(fmp::codeVersion()));
+  EXPECT_FALSE(row.columnText(1).empty());
+  EXPECT_EQ(row.columnInt64(2), 42);
+  EXPECT_EQ(row.columnText(3), R"({"points_per_scene":4096})");
+  EXPECT_EQ(row.columnText(4), hostName());
+  EXPECT_NE(row.columnText(4), "");
+  const std::string started = row.columnText(5);
+  EXPECT_TRUE(std::regex_match(started, kIso8601Utc)) << started;
+  EXPECT_LE(before, started);  // fixed-width ISO-8601 sorts as time does
+  EXPECT_LE(started, after);
+  EXPECT_TRUE(row.columnIsNull(6));
+  EXPECT_EQ(row.columnText(7), "running");
+  EXPECT_EQ(row.columnText(8), "fmp generate --seed 42");
+  EXPECT_FALSE(row.step());
+}
+
+TEST(ProvenanceTest, EndRunRecordsStatusAndEndTimeOnce) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  const int64_t id = beginRun(db, {"expert", std::nullopt, "", ""});
+  endRun(db, id, "done");
+
+  Statement row = db.prepare(
+      "SELECT status, started_at, ended_at, seed, settings_json, note "
+      "FROM runs WHERE id = ?1");
+  row.bind(1, id);
+  ASSERT_TRUE(row.step());
+  EXPECT_EQ(row.columnText(0), "done");
+  EXPECT_TRUE(std::regex_match(row.columnText(2), kIso8601Utc)) << row.columnText(2);
+  EXPECT_LE(row.columnText(1), row.columnText(2));
+  EXPECT_TRUE(row.columnIsNull(3));    // no seed given
+  EXPECT_EQ(row.columnText(4), "{}");  // empty settings stored as an empty object
+  EXPECT_TRUE(row.columnIsNull(5));    // empty note stored as NULL
+
+  EXPECT_EQ(
+      errorMessage([&] { endRun(db, id, "failed"); }),
+      db.path() + ": runs.status: run " + std::to_string(id) + " has already ended as 'done'");
+  EXPECT_EQ(errorMessage([&] { endRun(db, 999, "done"); }),
+            db.path() + ": runs.id: no run with id 999");
+  const int64_t other = beginRun(db, {"eval", 1, "{}", ""});
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { endRun(db, other, "running"); }), "got 'running'"));
+  endRun(db, other, "interrupted");
+  EXPECT_EQ(test::queryText(db, "SELECT status FROM runs WHERE id = " + std::to_string(other)),
+            "interrupted");
+}
+
+TEST(ProvenanceTest, BeginRunRejectsBadInput) {
+  TempDir dir;
+  Database db = Database::open(dir.file("a.db"));
+  EXPECT_EQ(errorMessage([&] {
+              beginRun(db, {"train", 1, "{not json", ""});
+            }),
+            db.path() + ": runs.settings_json: not valid JSON: '{not json'");
+  EXPECT_EQ(errorMessage([&] {
+              beginRun(db, {"", 1, "{}", ""});
+            }),
+            db.path() + ": runs.kind: must not be empty");
+  EXPECT_EQ(test::queryInt(db, "SELECT count(*) FROM runs"), 0);
+}
+
+}  // namespace
+}  // namespace fmp::db

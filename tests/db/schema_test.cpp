@@ -1,0 +1,229 @@
+// Tests of the fmp schema: migrations from empty files, atomic failure, v1 constraints.
+#include "fmp/db/schema.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <fstream>
+#include <set>
+
+#include "fixtures.h"
+#include "fmp/core/error.h"
+#include "fmp/db/blob.h"
+#include "fmp/db/database.h"
+
+namespace fmp::db {
+namespace {
+
+using test::errorMessage;
+using test::hasSubstr;
+using test::queryInt;
+using test::TempDir;
+
+std::set<std::string> namesOf(Database& db, const std::string& type) {
+  Statement statement =
+      db.prepare("SELECT name FROM sqlite_master WHERE type = ?1 AND name NOT LIKE 'sqlite_%'");
+  statement.bind(1, type);
+  std::set<std::string> names;
+  while (statement.step()) names.insert(statement.columnText(0));
+  return names;
+}
+
+const std::set<std::string> kV1Tables = {"runs",   "robots",    "specs",
+                                         "scenes", "problems",  "trajectories",
+                                         "models", "eval_runs", "eval_results"};
+
+TEST(SchemaTest, MigrationsAreNumberedWithoutGapsUpToTheSchemaVersion) {
+  ASSERT_FALSE(migrations().empty());
+  for (size_t i = 0; i < migrations().size(); ++i) {
+    EXPECT_EQ(migrations()[i].version, static_cast<int>(i) + 1);
+  }
+  EXPECT_EQ(migrations().back().version, kSchemaVersion);
+  EXPECT_EQ(kApplicationId, 0x464D5031);
+}
+
+TEST(SchemaTest, MigrationFromEmptyFileCreatesAllTables) {
+  TempDir dir;
+  // A zero-byte file and an SQLite file at version 0 with no tables are both "new".
+  const std::string zero = dir.file("zero.db");
+  std::ofstream(zero).close();
+  const std::string blank = dir.file("blank.db");
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(blank.c_str(), &raw), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(raw, "CREATE TABLE t (a); DROP TABLE t;", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  for (const std::string& path : {zero, blank}) {
+    SCOPED_TRACE(path);
+    Database dut = Database::open(path);
+    EXPECT_EQ(dut.schemaVersion(), 1);
+    EXPECT_EQ(queryInt(dut, "PRAGMA application_id"), kApplicationId);
+    EXPECT_EQ(namesOf(dut, "table"), kV1Tables);
+    const std::set<std::string> indexes = namesOf(dut, "index");
+    for (const char* index : {"problems_by_scene", "trajectories_by_problem",
+                              "eval_results_by_eval_run", "scenes_by_spec"}) {
+      EXPECT_EQ(indexes.count(index), 1u) << index;
+    }
+    for (const std::string& table : kV1Tables) {
+      EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM " + table), 0) << table;
+    }
+  }
+}
+
+TEST(SchemaTest, FailedMigrationLeavesTheOldVersion) {
+  TempDir dir;
+  Database dut = Database::open(dir.file("a.db"));
+  std::vector<Migration> steps = migrations();
+  steps.push_back({2, "CREATE TABLE extra (a); INSERT INTO no_such_table VALUES (1);"});
+  const std::string message = errorMessage([&] { migrate(dut, steps); });
+  EXPECT_TRUE(
+      hasSubstr(message, "migration to schema version 2 failed, the file stays at version 1"));
+  EXPECT_TRUE(hasSubstr(message, "no such table: no_such_table"));
+  EXPECT_EQ(dut.schemaVersion(), 1);
+  EXPECT_EQ(namesOf(dut, "table"), kV1Tables);  // `extra` was rolled back
+  EXPECT_FALSE(dut.inTransaction());
+}
+
+TEST(SchemaTest, AppendedMigrationUpgradesAndOlderBuildsRefuseTheResult) {
+  TempDir dir;
+  const std::string path = dir.file("a.db");
+  {
+    Database dut = Database::open(path);
+    std::vector<Migration> steps = migrations();
+    steps.push_back({2, "ALTER TABLE runs ADD COLUMN slurm_job TEXT;"});
+    migrate(dut, steps);
+    EXPECT_EQ(dut.schemaVersion(), 2);
+    dut.exec(
+        "INSERT INTO runs (kind, code_version, settings_json, started_at, slurm_job) "
+        "VALUES ('generate', 'v', '{}', 't', '123_4')");
+    migrate(dut, steps);  // nothing left to do
+    EXPECT_EQ(dut.schemaVersion(), 2);
+  }
+  EXPECT_EQ(errorMessage([&] { Database::open(path); }),
+            path + ": schema version 2 is newer than this fmp build supports (1); upgrade fmp");
+}
+
+TEST(SchemaTest, MigrationListsWithGapsAreRejected) {
+  TempDir dir;
+  Database dut = Database::open(dir.file("a.db"));
+  const std::vector<Migration> steps = {{1, "SELECT 1;"}, {3, "SELECT 1;"}};
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { migrate(dut, steps); }),
+                        "migration #1 has version 3, expected 2"));
+}
+
+TEST(SchemaTest, ReadOnlyDatabaseIsNotMigrated) {
+  TempDir dir;
+  const std::string path = dir.file("a.db");
+  { Database::open(path); }
+  Database dut = Database::open(path, OpenMode::ReadOnly);
+  std::vector<Migration> steps = migrations();
+  steps.push_back({2, "CREATE TABLE extra (a);"});
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { migrate(dut, steps); }), "open read-only"));
+  EXPECT_NO_THROW(migrate(dut));  // already current: nothing to write
+}
+
+class SchemaV1Test : public ::testing::Test {
+ protected:
+  TempDir dir_;
+  Database db_ = Database::open(dir_.file("v1.db"));
+  int64_t run_ = test::insertRun(db_);
+  int64_t robot_ = test::insertRobot(db_, run_);
+  int64_t scene_ = test::insertScene(db_, run_);
+  int64_t problem_ = test::insertProblem(db_, run_, scene_, robot_);
+};
+
+TEST_F(SchemaV1Test, SplitMustBeTrainValOrHeldout) {
+  const std::string message = errorMessage([&] {
+    db_.exec("UPDATE problems SET split = 'test' WHERE id = " + std::to_string(problem_));
+  });
+  EXPECT_TRUE(hasSubstr(message, "CHECK constraint failed"));
+  EXPECT_NO_THROW(db_.exec("UPDATE problems SET split = 'heldout'"));
+}
+
+TEST_F(SchemaV1Test, RunStatusIsOneOfFour) {
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { db_.exec("UPDATE runs SET status = 'ok'"); }),
+                        "CHECK constraint failed"));
+  for (const char* status : {"running", "done", "failed", "interrupted"}) {
+    EXPECT_NO_THROW(db_.exec(std::string("UPDATE runs SET status = '") + status + "'"));
+  }
+}
+
+TEST_F(SchemaV1Test, ArrayBlobsMustMatchTheirShape) {
+  Statement insert = db_.prepare(
+      "INSERT INTO scenes (run_id, family, base_pose, points, points_shape) "
+      "VALUES (?1, 'box', ?2, ?3, ?4)");
+  insert.bind(1, run_);
+  insert.bind(2, encodePose(Eigen::Isometry3d::Identity()).bytes);
+  const Array points = encodeF32Points({{0.f, 0.f, 0.f}, {1.f, 2.f, 3.f}});
+  insert.bind(3, points.bytes);
+  insert.bind(4, "[3,3]");  // 2 points stored, 3 claimed
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { insert.run(); }), "CHECK constraint failed"));
+  insert.bind(4, "[2, 3]");  // whitespace is fine
+  EXPECT_NO_THROW(insert.run());
+  insert.bindNull(4);  // a blob without its shape
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { insert.run(); }), "CHECK constraint failed"));
+
+  // The goal must have the start's length.
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          db_.exec("UPDATE problems SET goal = zeroblob(24), goal_shape = '[3]'");
+                        }),
+                        "CHECK constraint failed"));
+  // Failed trajectories store no waypoints; successful ones a [T, dof] array.
+  EXPECT_NO_THROW(
+      db_.exec("INSERT INTO trajectories (run_id, problem_id, planner, status) "
+               "VALUES (1, 1, 'rrtc', 'timeout')"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] {
+                  db_.exec(
+                      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, "
+                      "waypoints_shape) VALUES (1, 1, 'rrtc', 'exact', zeroblob(40), '[3,2]')");
+                }),
+                "CHECK constraint failed"));
+  EXPECT_NO_THROW(
+      db_.exec("INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, "
+               "waypoints_shape) VALUES (1, 1, 'rrtc', 'exact', zeroblob(48), '[3,2]')"));
+}
+
+TEST_F(SchemaV1Test, RobotJointNamesMatchDof) {
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { db_.exec("UPDATE robots SET dof = 3"); }),
+                        "CHECK constraint failed"));
+}
+
+TEST_F(SchemaV1Test, OneResultPerProblemAndEvalRun) {
+  db_.exec(
+      "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) "
+      "VALUES (1, 'sha256:ab', 'fmp-n', '{}', 't')");
+  const std::string insert =
+      "INSERT INTO eval_results (eval_run_id, problem_id, status, success_5cm, success_1cm) "
+      "VALUES (1, 1, 'solved', 1, 0)";
+  db_.exec(insert);
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { db_.exec(insert); }),
+                        "UNIQUE constraint failed: eval_results.eval_run_id, "
+                        "eval_results.problem_id"));
+  // A 1 cm success is also a 5 cm success.
+  EXPECT_TRUE(hasSubstr(
+      errorMessage([&] { db_.exec("UPDATE eval_results SET success_5cm = 0, success_1cm = 1"); }),
+      "CHECK constraint failed"));
+}
+
+TEST_F(SchemaV1Test, SpecHashIsUnique) {
+  const std::string insert =
+      "INSERT INTO specs (run_id, name, family, split, json, hash) "
+      "VALUES (1, 'shelf', 'shelf', 'train', '{}', 'sha256:01')";
+  db_.exec(insert);
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { db_.exec(insert); }), "UNIQUE constraint failed: specs.hash"));
+}
+
+TEST_F(SchemaV1Test, CreatedAtDefaultsToUtcIso8601) {
+  const std::string created = test::queryText(db_, "SELECT created_at FROM problems");
+  ASSERT_EQ(created.size(), 24u) << created;
+  EXPECT_EQ(created[10], 'T');
+  EXPECT_EQ(created[19], '.');
+  EXPECT_EQ(created.back(), 'Z');
+}
+
+}  // namespace
+}  // namespace fmp::db
