@@ -5,7 +5,9 @@ fmp_stage_library(core SOURCES
   src/log.cpp
   src/mesh_io.cpp
   src/robot_model.cpp
+  src/hash.cpp
   src/self_collision.cpp
+  src/tessellate.cpp
   ${FMP_VERSION_CPP})
 add_dependencies(fmp_core fmp_version_file)
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)

@@ -191,12 +191,23 @@ CREATE INDEX eval_results_by_eval_run ON eval_results(eval_run_id);
 CREATE INDEX eval_results_by_problem ON eval_results(problem_id);
 )sql";
 
+// v2: what the generator needs to resume jobs and explain its sampling.
+constexpr const char* kSchemaV2 = R"sql(
+ALTER TABLE scenes ADD COLUMN scene_index INTEGER;
+ALTER TABLE scenes ADD COLUMN metadata_json TEXT NOT NULL DEFAULT '{}'
+  CHECK (json_valid(metadata_json));
+ALTER TABLE problems ADD COLUMN problem_index INTEGER;
+ALTER TABLE problems ADD COLUMN start_kind TEXT;
+CREATE INDEX scenes_by_spec_seed ON scenes(spec_id, seed);
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
   // Append new steps here; never edit a step that has shipped (existing files already ran it).
   static const std::vector<Migration> kMigrations = {
       {1, kSchemaV1},
+      {2, kSchemaV2},
   };
   return kMigrations;
 }

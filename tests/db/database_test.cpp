@@ -66,7 +66,7 @@ TEST(DatabaseTest, CreateThenReopenHasCurrentSchemaAndWal) {
   EXPECT_EQ(rawQueryInt(path, "PRAGMA application_id"), 0x464D5031);
 
   Database dut = Database::open(path);
-  EXPECT_EQ(dut.schemaVersion(), 1);
+  EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
   EXPECT_EQ(queryText(dut, "PRAGMA journal_mode"), "wal");
   EXPECT_EQ(queryInt(dut, "PRAGMA foreign_keys"), 1);
   EXPECT_EQ(queryInt(dut, "PRAGMA busy_timeout"), 10000);
@@ -290,7 +290,7 @@ TEST(DatabaseTest, NewerSchemaVersionIsRejected) {
   { Database::open(path); }
   rawExec(path, "PRAGMA user_version = 99;");
   const std::string expected =
-      path + ": schema version 99 is newer than this fmp build supports (1); upgrade fmp";
+      path + ": schema version 99 is newer than this fmp build supports (" + std::to_string(kSchemaVersion) + "); upgrade fmp";
   EXPECT_EQ(errorMessage([&] { Database::open(path); }), expected);
   EXPECT_EQ(errorMessage([&] { Database::open(path, OpenMode::ReadOnly); }), expected);
   EXPECT_EQ(rawQueryInt(path, "PRAGMA user_version"), 99);
@@ -329,7 +329,7 @@ TEST(DatabaseTest, ReadOnlyNeedsAnExistingCurrentFmpFile) {
   const std::string old = dir.file("old.db");
   rawExec(old, "PRAGMA application_id = 1179471921; CREATE TABLE runs (id INTEGER);");
   const std::string message = errorMessage([&] { Database::open(old, OpenMode::ReadOnly); });
-  EXPECT_TRUE(hasSubstr(message, old + ": schema version 0 is older than this fmp build's (1)"));
+  EXPECT_TRUE(hasSubstr(message, old + ": schema version 0 is older than this fmp build's (" + std::to_string(kSchemaVersion) + ")"));
   EXPECT_TRUE(hasSubstr(message, "fmp db init"));
 }
 

@@ -151,7 +151,7 @@ TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
 
   std::ostringstream out;
   printInfo(info, out);
-  EXPECT_TRUE(hasSubstr(out.str(), "schema_version: 1\njournal_mode: wal\n"));
+  EXPECT_TRUE(hasSubstr(out.str(), "schema_version: " + std::to_string(kSchemaVersion) + "\njournal_mode: wal\n"));
   EXPECT_TRUE(hasSubstr(out.str(), "  runs          2\n"));
 }
 

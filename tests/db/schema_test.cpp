@@ -58,7 +58,7 @@ TEST(SchemaTest, MigrationFromEmptyFileCreatesAllTables) {
   for (const std::string& path : {zero, blank}) {
     SCOPED_TRACE(path);
     Database dut = Database::open(path);
-    EXPECT_EQ(dut.schemaVersion(), 1);
+    EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
     EXPECT_EQ(queryInt(dut, "PRAGMA application_id"), kApplicationId);
     EXPECT_EQ(namesOf(dut, "table"), kV1Tables);
     const std::set<std::string> indexes = namesOf(dut, "index");
@@ -76,12 +76,14 @@ TEST(SchemaTest, FailedMigrationLeavesTheOldVersion) {
   TempDir dir;
   Database dut = Database::open(dir.file("a.db"));
   std::vector<Migration> steps = migrations();
-  steps.push_back({2, "CREATE TABLE extra (a); INSERT INTO no_such_table VALUES (1);"});
+  const int next = kSchemaVersion + 1;
+  steps.push_back({next, "CREATE TABLE extra (a); INSERT INTO no_such_table VALUES (1);"});
   const std::string message = errorMessage([&] { migrate(dut, steps); });
-  EXPECT_TRUE(
-      hasSubstr(message, "migration to schema version 2 failed, the file stays at version 1"));
+  EXPECT_TRUE(hasSubstr(message, "migration to schema version " + std::to_string(next) +
+                                     " failed, the file stays at version " +
+                                     std::to_string(kSchemaVersion)));
   EXPECT_TRUE(hasSubstr(message, "no such table: no_such_table"));
-  EXPECT_EQ(dut.schemaVersion(), 1);
+  EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
   EXPECT_EQ(namesOf(dut, "table"), kV1Tables);  // `extra` was rolled back
   EXPECT_FALSE(dut.inTransaction());
 }
@@ -92,17 +94,19 @@ TEST(SchemaTest, AppendedMigrationUpgradesAndOlderBuildsRefuseTheResult) {
   {
     Database dut = Database::open(path);
     std::vector<Migration> steps = migrations();
-    steps.push_back({2, "ALTER TABLE runs ADD COLUMN slurm_job TEXT;"});
+    steps.push_back({kSchemaVersion + 1, "ALTER TABLE runs ADD COLUMN slurm_job TEXT;"});
     migrate(dut, steps);
-    EXPECT_EQ(dut.schemaVersion(), 2);
+    EXPECT_EQ(dut.schemaVersion(), kSchemaVersion + 1);
     dut.exec(
         "INSERT INTO runs (kind, code_version, settings_json, started_at, slurm_job) "
         "VALUES ('generate', 'v', '{}', 't', '123_4')");
     migrate(dut, steps);  // nothing left to do
-    EXPECT_EQ(dut.schemaVersion(), 2);
+    EXPECT_EQ(dut.schemaVersion(), kSchemaVersion + 1);
   }
   EXPECT_EQ(errorMessage([&] { Database::open(path); }),
-            path + ": schema version 2 is newer than this fmp build supports (1); upgrade fmp");
+            path + ": schema version " + std::to_string(kSchemaVersion + 1) +
+                " is newer than this fmp build supports (" + std::to_string(kSchemaVersion) +
+                "); upgrade fmp");
 }
 
 TEST(SchemaTest, MigrationListsWithGapsAreRejected) {
@@ -119,9 +123,35 @@ TEST(SchemaTest, ReadOnlyDatabaseIsNotMigrated) {
   { Database::open(path); }
   Database dut = Database::open(path, OpenMode::ReadOnly);
   std::vector<Migration> steps = migrations();
-  steps.push_back({2, "CREATE TABLE extra (a);"});
+  steps.push_back({kSchemaVersion + 1, "CREATE TABLE extra (a);"});
   EXPECT_TRUE(hasSubstr(errorMessage([&] { migrate(dut, steps); }), "open read-only"));
   EXPECT_NO_THROW(migrate(dut));  // already current: nothing to write
+}
+
+TEST(SchemaTest, VersionOneFileIsMigratedKeepingItsRows) {
+  TempDir dir;
+  const std::string path = dir.file("old.db");
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    const std::string sql = std::string(migrations()[0].sql) +
+                            "PRAGMA user_version = 1; PRAGMA application_id = " +
+                            std::to_string(kApplicationId) +
+                            "; INSERT INTO runs (kind, code_version, settings_json, started_at) "
+                            "VALUES ('generate', 'old', '{}', 't');";
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  Database dut = Database::open(path);
+  EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM runs WHERE code_version = 'old'"), 1);
+  // v2 columns exist after the migration.
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('scenes') WHERE name IN "
+                          "('scene_index', 'metadata_json')"),
+            2);
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('problems') WHERE name IN "
+                          "('problem_index', 'start_kind')"),
+            2);
 }
 
 class SchemaV1Test : public ::testing::Test {
