@@ -13,5 +13,11 @@ using Action = std::function<int()>;
 void addRobotCommands(CLI::App& app, Action& action);
 /// Adds `fmp db ...`.
 void addDbCommands(CLI::App& app, Action& action);
+/// Adds `fmp spec validate|prompt`.
+void addSpecCommands(CLI::App& app, Action& action);
+/// Adds `fmp scene export` and `fmp import mesh|moveit`.
+void addSceneCommands(CLI::App& app, Action& action);
+/// Adds `fmp generate`.
+void addGenerateCommands(CLI::App& app, Action& action);
 
 }  // namespace fmp::cli

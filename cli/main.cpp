@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   fmp::cli::Action action;
   fmp::cli::addRobotCommands(app, action);
   fmp::cli::addDbCommands(app, action);
+  fmp::cli::addSpecCommands(app, action);
+  fmp::cli::addGenerateCommands(app, action);
+  fmp::cli::addSceneCommands(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,6 +6,7 @@ fmp_stage_library(core SOURCES
   src/mesh_io.cpp
   src/robot_model.cpp
   src/hash.cpp
+  src/raycast.cpp
   src/self_collision.cpp
   src/tessellate.cpp
   ${FMP_VERSION_CPP})

@@ -1,3 +1,25 @@
-# fmp::generator — placeholder library until its issue lands.
-fmp_stage_library(generator SOURCES src/generator.cpp)
-target_link_libraries(fmp_generator PUBLIC fmp::core)
+# fmp::generator — specs, CGAL meshes, scene assembly, point clouds, problems, shards, import/export.
+find_package(CGAL REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+# The spec JSON Schema is compiled in, so `fmp` validates specs wherever it runs.
+set(FMP_SPEC_SCHEMA "${PROJECT_SOURCE_DIR}/scenes/schema/spec.schema.json")
+set(FMP_SPEC_SCHEMA_CPP "${CMAKE_CURRENT_BINARY_DIR}/generated/spec_schema.cpp")
+add_custom_command(
+  OUTPUT ${FMP_SPEC_SCHEMA_CPP}
+  COMMAND ${CMAKE_COMMAND} -DIN=${FMP_SPEC_SCHEMA} -DOUT=${FMP_SPEC_SCHEMA_CPP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  DEPENDS ${FMP_SPEC_SCHEMA} ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  COMMENT "Embedding the spec JSON Schema")
+
+fmp_stage_library(generator SOURCES
+  src/generator.cpp
+  src/scene_store.cpp
+  src/spec_validator.cpp
+  src/scene_io.cpp
+  src/point_cloud.cpp
+  ${FMP_SPEC_SCHEMA_CPP})
+target_link_libraries(fmp_generator
+  PUBLIC fmp::core fmp::db nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp)
+target_compile_definitions(fmp_generator PRIVATE FMP_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")

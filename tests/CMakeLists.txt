@@ -17,3 +17,4 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(db)
+add_subdirectory(generator)

@@ -1,0 +1,91 @@
+// Surface sampling and ray-cast depth views of scene meshes.
+#include "fmp/generator/point_cloud.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fmp/core/error.h"
+#include "fmp/core/raycast.h"
+#include "fmp/core/rng.h"
+#include "fmp/core/tessellate.h"
+
+namespace fmp::generator {
+
+TriangleMesh obstaclesMesh(const std::vector<Obstacle>& obstacles, int segments) {
+  TriangleMesh out;
+  for (const Obstacle& o : obstacles) appendTransformed(out, tessellate(o.shape, segments), o.base_T_shape);
+  return out;
+}
+
+std::vector<Eigen::Vector3f> sampleSurface(const TriangleMesh& mesh, int count, uint64_t seed) {
+  if (mesh.faces.empty()) throw Error("point cloud: the scene mesh has no triangles");
+  std::vector<double> cumulative;
+  cumulative.reserve(mesh.faces.size());
+  double total = 0.0;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a).cross(mesh.vertices[static_cast<size_t>(f[2])] - a).norm();
+    cumulative.push_back(total);
+  }
+  if (!(total > 0)) throw Error("point cloud: the scene mesh has zero area");
+  Rng rng(seed);
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(static_cast<size_t>(std::max(count, 0)));
+  for (int i = 0; i < count; ++i) {
+    const double pick = uniform01(rng) * total;
+    const size_t t = std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin()),
+                              cumulative.size() - 1);
+    const Eigen::Vector3i& f = mesh.faces[t];
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    const Eigen::Vector3d p = a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) + v * (mesh.vertices[static_cast<size_t>(f[2])] - a);
+    points.push_back(p.cast<float>());
+  }
+  return points;
+}
+
+Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
+  if (x.norm() < 1e-9) x = Eigen::Vector3d::UnitX();
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear().col(0) = x;
+  pose.linear().col(1) = y;
+  pose.linear().col(2) = z;
+  pose.translation() = eye;
+  return pose;
+}
+
+std::vector<Eigen::Vector3f> renderDepthPoints(const TriangleMesh& mesh, const DepthCamera& camera,
+                                               int count, uint64_t seed) {
+  if (camera.width < 1 || camera.height < 1) throw Error("depth camera: width and height must be >= 1");
+  const RayCaster caster(mesh);
+  const double fx = (camera.width / 2.0) / std::tan(camera.horizontal_fov_deg * M_PI / 360.0);
+  Rng rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<Eigen::Vector3f> hits;
+  const Eigen::Vector3d eye = camera.base_T_camera.translation();
+  for (int v = 0; v < camera.height; ++v) {
+    for (int u = 0; u < camera.width; ++u) {
+      const Eigen::Vector3d ray_cam((u + 0.5 - camera.width / 2.0) / fx, (v + 0.5 - camera.height / 2.0) / fx, 1.0);
+      const Eigen::Vector3d dir = (camera.base_T_camera.linear() * ray_cam).normalized();
+      const std::optional<double> d = caster.cast(eye, dir, camera.max_range_m);
+      if (!d) continue;
+      const double range = *d + (camera.noise_std_m > 0 ? camera.noise_std_m * noise(rng) : 0.0);
+      hits.push_back((eye + dir * range).cast<float>());
+    }
+  }
+  if (hits.empty() || count <= 0) return {};
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(static_cast<size_t>(count));
+  for (int i = 0; i < count; ++i) out.push_back(hits[static_cast<size_t>(rng() % hits.size())]);
+  return out;
+}
+
+}  // namespace fmp::generator

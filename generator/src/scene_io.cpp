@@ -1,0 +1,1 @@
+// Placeholder: scene export and MoveIt / mesh import (written next).

@@ -1,0 +1,250 @@
+// Reading and writing scenes, problems and robots rows (schema v2).
+#include "fmp/generator/scene_store.h"
+
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/db/blob.h"
+
+namespace fmp::generator {
+
+nlohmann::json poseToJson(const Eigen::Isometry3d& pose) {
+  const Eigen::Quaterniond q(pose.linear());
+  const Eigen::Vector3d& t = pose.translation();
+  return {{"xyz", {t.x(), t.y(), t.z()}}, {"quat_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+}
+
+namespace {
+
+double number(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) throw Error(where + "/" + key + ": expected a number");
+  return j[key].get<double>();
+}
+
+std::vector<double> numbers(const nlohmann::json& j, const char* key, size_t n, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() != n) {
+    throw Error(where + "/" + key + ": expected an array of " + std::to_string(n) + " numbers");
+  }
+  std::vector<double> out;
+  for (const auto& v : j[key]) {
+    if (!v.is_number()) throw Error(where + "/" + key + ": expected numbers, got " + v.dump());
+    out.push_back(v.get<double>());
+  }
+  return out;
+}
+
+}  // namespace
+
+Eigen::Isometry3d poseFromJson(const nlohmann::json& json, const std::string& where) {
+  const std::vector<double> t = numbers(json, "xyz", 3, where);
+  const std::vector<double> q = numbers(json, "quat_wxyz", 4, where);
+  Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
+  if (!(quat.norm() > 1e-9)) throw Error(where + "/quat_wxyz: zero quaternion");
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = quat.normalized().toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
+  return pose;
+}
+
+nlohmann::json obstaclesToJson(const std::vector<Obstacle>& obstacles) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Obstacle& o : obstacles) {
+    nlohmann::json j{{"name", o.name}, {"kind", shapeKind(o.shape)}, {"pose", poseToJson(o.base_T_shape)}};
+    if (const auto* b = std::get_if<Box>(&o.shape)) {
+      j["size"] = {b->size_m.x(), b->size_m.y(), b->size_m.z()};
+    } else if (const auto* c = std::get_if<Cylinder>(&o.shape)) {
+      j["radius"] = c->radius_m;
+      j["length"] = c->length_m;
+    } else if (const auto* s = std::get_if<Sphere>(&o.shape)) {
+      j["radius"] = s->radius_m;
+    } else if (const auto* c = std::get_if<Capsule>(&o.shape)) {
+      j["radius"] = c->radius_m;
+      j["length"] = c->length_m;
+    } else {
+      const Mesh& m = std::get<Mesh>(o.shape);
+      nlohmann::json v = nlohmann::json::array(), f = nlohmann::json::array();
+      for (const Eigen::Vector3d& p : m.mesh->vertices) v.push_back({p.x(), p.y(), p.z()});
+      for (const Eigen::Vector3i& t : m.mesh->faces) f.push_back({t.x(), t.y(), t.z()});
+      j["vertices"] = v;
+      j["faces"] = f;
+      j["source"] = m.source;
+    }
+    out.push_back(j);
+  }
+  return out;
+}
+
+std::vector<Obstacle> obstaclesFromJson(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_array()) throw Error(where + ": expected an array of obstacles");
+  std::vector<Obstacle> out;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const std::string at = where + "/" + std::to_string(i);
+    const nlohmann::json& j = json[i];
+    Obstacle o;
+    o.name = j.value("name", "obstacle_" + std::to_string(i));
+    o.base_T_shape = poseFromJson(j.value("pose", nlohmann::json::object()), at + "/pose");
+    const std::string kind = j.value("kind", "");
+    if (kind == "box") {
+      const std::vector<double> s = numbers(j, "size", 3, at);
+      o.shape = Box{Eigen::Vector3d(s[0], s[1], s[2])};
+    } else if (kind == "cylinder") {
+      o.shape = Cylinder{number(j, "radius", at), number(j, "length", at)};
+    } else if (kind == "sphere") {
+      o.shape = Sphere{number(j, "radius", at)};
+    } else if (kind == "capsule") {
+      o.shape = Capsule{number(j, "radius", at), number(j, "length", at)};
+    } else if (kind == "mesh") {
+      auto mesh = std::make_shared<TriangleMesh>();
+      if (!j.contains("vertices") || !j.contains("faces")) throw Error(at + ": mesh needs vertices and faces");
+      for (const auto& v : j["vertices"]) mesh->vertices.emplace_back(v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>());
+      for (const auto& f : j["faces"]) mesh->faces.emplace_back(f.at(0).get<int>(), f.at(1).get<int>(), f.at(2).get<int>());
+      o.shape = Mesh{mesh, j.value("source", std::string())};
+    } else {
+      throw Error(at + "/kind: expected box, cylinder, sphere, capsule or mesh, got '" + kind + "'");
+    }
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+int64_t insertScene(db::Database& db, int64_t run_id, std::optional<int64_t> spec_id, int64_t seed,
+                    std::optional<int64_t> scene_index, const Scene& scene) {
+  db::Statement st = db.prepare(
+      "INSERT INTO scenes (run_id, spec_id, family, seed, base_pose, base_pose_shape, "
+      "obstacles_json, mesh_vertices, mesh_vertices_shape, mesh_faces, mesh_faces_shape, points, "
+      "points_shape, scene_index, metadata_json) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+  st.bind(1, run_id);
+  if (spec_id) st.bind(2, *spec_id); else st.bindNull(2);
+  st.bind(3, scene.family);
+  st.bind(4, seed);
+  db::bindArray(st, 5, 6, db::encodePose(scene.world_T_base));
+  st.bind(7, obstaclesToJson(scene.obstacles).dump());
+  if (!scene.mesh.faces.empty()) {
+    std::vector<Eigen::Vector3f> vertices;
+    vertices.reserve(scene.mesh.vertices.size());
+    for (const Eigen::Vector3d& v : scene.mesh.vertices) vertices.push_back(v.cast<float>());
+    db::bindArray(st, 8, 9, db::encodeF32Points(vertices));
+    db::bindArray(st, 10, 11, db::encodeI32Faces(scene.mesh.faces));
+  } else {
+    st.bindNull(8); st.bindNull(9); st.bindNull(10); st.bindNull(11);
+  }
+  if (!scene.points.empty()) {
+    db::bindArray(st, 12, 13, db::encodeF32Points(scene.points));
+  } else {
+    st.bindNull(12); st.bindNull(13);
+  }
+  if (scene_index) st.bind(14, *scene_index); else st.bindNull(14);
+  st.bind(15, scene.metadata.dump());
+  st.run();
+  return db.lastInsertId();
+}
+
+Scene loadScene(db::Database& db, int64_t id) {
+  db::Statement st = db.prepare(
+      "SELECT family, base_pose, base_pose_shape, obstacles_json, mesh_vertices, "
+      "mesh_vertices_shape, mesh_faces, mesh_faces_shape, points, points_shape, metadata_json "
+      "FROM scenes WHERE id = ?1");
+  st.bind(1, id);
+  if (!st.step()) throw Error(db.path() + ": no scene with id " + std::to_string(id));
+  const std::string where = db.path() + ": scenes/" + std::to_string(id);
+  Scene scene;
+  scene.family = st.columnText(0);
+  scene.world_T_base = db::decodePose(st.columnBlob(1), st.columnText(2), "scenes.base_pose");
+  scene.obstacles = obstaclesFromJson(nlohmann::json::parse(st.columnText(3)), where + "/obstacles_json");
+  if (!st.columnIsNull(4)) {
+    for (const Eigen::Vector3f& v : db::decodeF32Points(st.columnBlob(4), st.columnText(5), "scenes.mesh_vertices")) {
+      scene.mesh.vertices.push_back(v.cast<double>());
+    }
+    scene.mesh.faces = db::decodeI32Faces(st.columnBlob(6), st.columnText(7), "scenes.mesh_faces");
+  }
+  if (!st.columnIsNull(8)) scene.points = db::decodeF32Points(st.columnBlob(8), st.columnText(9), "scenes.points");
+  scene.metadata = nlohmann::json::parse(st.columnText(10));
+  return scene;
+}
+
+int64_t insertProblem(db::Database& db, int64_t run_id, const Problem& p) {
+  if (p.start.size() != p.goal.size()) {
+    throw Error(db.path() + ": problem start has " + std::to_string(p.start.size()) +
+                " values but goal has " + std::to_string(p.goal.size()));
+  }
+  db::Statement st = db.prepare(
+      "INSERT INTO problems (run_id, scene_id, robot_id, family, split, seed, start, start_shape, "
+      "goal, goal_shape, goal_pose, goal_pose_shape, target_region, problem_index, start_kind) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+  st.bind(1, run_id);
+  st.bind(2, p.scene_id);
+  st.bind(3, p.robot_id);
+  st.bind(4, p.family);
+  st.bind(5, p.split);
+  st.bind(6, p.seed);
+  db::bindArray(st, 7, 8, db::encodeF64Vector(p.start));
+  db::bindArray(st, 9, 10, db::encodeF64Vector(p.goal));
+  db::bindArray(st, 11, 12, db::encodePose(p.goal_pose));
+  st.bind(13, p.target_region);
+  if (p.problem_index) st.bind(14, *p.problem_index); else st.bindNull(14);
+  st.bind(15, p.start_kind);
+  st.run();
+  return db.lastInsertId();
+}
+
+Problem loadProblem(db::Database& db, int64_t id) {
+  db::Statement st = db.prepare(
+      "SELECT scene_id, robot_id, family, split, seed, start, start_shape, goal, goal_shape, "
+      "goal_pose, goal_pose_shape, target_region, problem_index, start_kind FROM problems WHERE id = ?1");
+  st.bind(1, id);
+  if (!st.step()) throw Error(db.path() + ": no problem with id " + std::to_string(id));
+  Problem p;
+  p.scene_id = st.columnInt64(0);
+  p.robot_id = st.columnInt64(1);
+  p.family = st.columnText(2);
+  p.split = st.columnText(3);
+  p.seed = st.columnIsNull(4) ? 0 : st.columnInt64(4);
+  p.start = db::decodeF64Vector(st.columnBlob(5), st.columnText(6), "problems.start");
+  p.goal = db::decodeF64Vector(st.columnBlob(7), st.columnText(8), "problems.goal");
+  p.goal_pose = db::decodePose(st.columnBlob(9), st.columnText(10), "problems.goal_pose");
+  p.target_region = st.columnIsNull(11) ? "" : st.columnText(11);
+  if (!st.columnIsNull(12)) p.problem_index = st.columnInt64(12);
+  p.start_kind = st.columnIsNull(13) ? "" : st.columnText(13);
+  return p;
+}
+
+int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
+  const std::string hash = contentHash(robot.urdfText());
+  const std::string base = robot.links()[static_cast<size_t>(robot.baseLink())].name;
+  const std::string tip = robot.links()[static_cast<size_t>(robot.tipLink())].name;
+  {
+    db::Statement find = db.prepare(
+        "SELECT id FROM robots WHERE urdf_hash = ?1 AND base_link = ?2 AND tip_link = ?3 LIMIT 1");
+    find.bind(1, hash);
+    find.bind(2, base);
+    find.bind(3, tip);
+    if (find.step()) return find.columnInt64(0);
+  }
+  nlohmann::json config;
+  nlohmann::json held = nlohmann::json::object();
+  for (const Joint& j : robot.joints()) {
+    if (j.movable() && j.chain_index < 0 && j.mimic_of < 0) held[j.name] = j.held_value;
+  }
+  config["held_joints"] = held;
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const DisabledPair& p : robot.disabledPairs()) pairs.push_back({{"a", p.link_a}, {"b", p.link_b}, {"reason", p.reason}});
+  config["disabled_collision_pairs"] = pairs;
+  config["lower"] = std::vector<double>(robot.lowerLimits().data(), robot.lowerLimits().data() + robot.dof());
+  config["upper"] = std::vector<double>(robot.upperLimits().data(), robot.upperLimits().data() + robot.dof());
+  db::Statement st = db.prepare(
+      "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, base_link, "
+      "tip_link, config_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+  st.bind(1, run_id);
+  st.bind(2, robot.name());
+  st.bind(3, robot.source());
+  st.bind(4, hash);
+  st.bind(5, static_cast<int64_t>(robot.dof()));
+  st.bind(6, nlohmann::json(robot.chainJointNames()).dump());
+  st.bind(7, base);
+  st.bind(8, tip);
+  st.bind(9, config.dump());
+  st.run();
+  return db.lastInsertId();
+}
+
+}  // namespace fmp::generator

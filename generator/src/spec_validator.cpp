@@ -1,0 +1,1 @@
+// Placeholder: the spec validator (written next).

@@ -1,0 +1,1 @@
+# generator tests: one <unit>_test.cpp per unit.
