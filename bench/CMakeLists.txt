@@ -3,3 +3,8 @@ add_executable(core_bench core_bench.cpp)
 target_link_libraries(core_bench PRIVATE fmp::core benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(core_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fmp_apply_common(core_bench)
+
+add_executable(generator_bench generator_bench.cpp)
+target_link_libraries(generator_bench PRIVATE fmp::generator benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(generator_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(generator_bench)

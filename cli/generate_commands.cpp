@@ -1,8 +1,71 @@
-// Placeholder registration (filled in with its commands).
+// `fmp generate`: one resumable, deterministic shard of scenes and problems from a spec.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
 #include "commands.h"
+#include "fmp/core/error.h"
+#include "fmp/generator/generate.h"
 
 namespace fmp::cli {
+namespace {
 
-void addGenerateCommands(CLI::App&, Action&) {}
+Eigen::Vector3d parseVector(const std::string& text, const std::string& flag) {
+  std::stringstream in(text);
+  Eigen::Vector3d v;
+  char comma = 0;
+  if (!(in >> v.x() >> comma >> v.y() >> comma >> v.z())) throw Error(flag + " " + text + ": expected x,y,z");
+  return v;
+}
+
+}  // namespace
+
+void addGenerateCommands(CLI::App& app, Action& action) {
+  auto s = std::make_shared<generator::GenerateSettings>();
+  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto eye = std::make_shared<std::string>("1.2,0.0,1.0");
+  auto look = std::make_shared<std::string>("0.5,0.0,0.0");
+  CLI::App* cmd = app.add_subcommand("generate", "Generate scenes, point clouds and start/goal problems from a spec into a shard");
+  cmd->add_option("--spec", s->spec_path, "Scene family spec (JSON, see scenes/README.md)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", s->out, "Shard database to fill (created if missing; resumes if present)")->required();
+  cmd->add_option("--scenes", s->scenes, "Scenes to generate")->capture_default_str();
+  cmd->add_option("--problems-per-scene", s->problems_per_scene, "Start/goal problems per scene")->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Job seed; scene i uses a seed derived from (seed, family, i)")->capture_default_str();
+  cmd->add_option("--split", s->split, "train | val | heldout (held-out specs only make heldout)")->capture_default_str();
+  cmd->add_option("--points", s->scene.points, "Scene point-cloud size")->capture_default_str();
+  cmd->add_option("--cloud", s->scene.cloud, "surface (area-weighted) | camera (one ray-cast depth view)")->capture_default_str();
+  cmd->add_option("--camera-eye", *eye, "Depth camera position x,y,z (m, base frame)")->capture_default_str();
+  cmd->add_option("--camera-target", *look, "Point the depth camera looks at x,y,z")->capture_default_str();
+  cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e)");
+  cmd->add_option("--placement-tries", s->scene.placement_tries, "Rejection-sampling tries per object")->capture_default_str();
+  cmd->callback([&action, s, urdf, eye, look] {
+    action = [s, urdf, eye, look] {
+      s->scene.camera.base_T_camera = generator::lookAt(parseVector(*eye, "--camera-eye"), parseVector(*look, "--camera-target"));
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const auto start = std::chrono::steady_clock::now();
+      auto last = start;
+      const generator::GenerateReport r = generator::generateShard(*s, robot, [&](int done, int total, int problems) {
+        const auto now = std::chrono::steady_clock::now();
+        if (done < total && now - last < std::chrono::seconds(2)) return;
+        last = now;
+        const double elapsed = std::chrono::duration<double>(now - start).count();
+        const double rate = elapsed > 0 ? done / elapsed : 0.0;
+        spdlog::info("scene {}/{}  {:.2f} scenes/s  {} problems  ETA {:.0f} s", done, total, rate, problems,
+                     rate > 0 ? (total - done) / rate : 0.0);
+      });
+      std::cout << s->out << ": " << r.scenes_written << " scenes and " << r.problems_written << " problems written";
+      if (r.scenes_skipped > 0) std::cout << ", " << r.scenes_skipped << " scenes already present (resumed)";
+      std::cout << " in " << r.seconds << " s (run " << r.run_id << ")\n";
+      if (!r.rejections.empty()) {
+        std::cout << "rejections:\n";
+        for (const auto& [reason, n] : r.rejections) std::cout << "  " << reason << ": " << n << "\n";
+      }
+      return 0;
+    };
+  });
+}
 
 }  // namespace fmp::cli

@@ -1,8 +1,225 @@
-// Placeholder registration (filled in with its commands).
+// `fmp scene export` and `fmp import mesh|moveit`: scenes out to viewers, MoveIt and meshes in.
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
 #include "commands.h"
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/log.h"
+#include "fmp/core/robot_model.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/scene_io.h"
+#include "fmp/generator/scene_store.h"
 
 namespace fmp::cli {
+namespace {
 
-void addSceneCommands(CLI::App&, Action&) {}
+/// "x,y,z" (commas or spaces) as `n` numbers; `option` names the flag in messages.
+std::vector<double> parseNumbers(const std::string& option, const std::string& text, size_t n) {
+  std::string s = text;
+  for (char& c : s) {
+    if (c == ',') c = ' ';
+  }
+  std::istringstream in(s);
+  std::vector<double> values;
+  std::string token;
+  while (in >> token) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(token, &used));
+      if (used != token.size()) throw std::invalid_argument(token);
+    } catch (const std::exception&) {
+      throw Error(option + " " + text + ": '" + token + "' is not a number");
+    }
+  }
+  if (values.size() != n) {
+    throw Error(option + " " + text + ": expected " + std::to_string(n) + " comma-separated numbers, got " +
+                std::to_string(values.size()));
+  }
+  return values;
+}
+
+struct ExportArgs {
+  std::string db, out, format, with_robot, urdf{FMP_DEFAULT_URDF};
+  int64_t scene{0};
+  int64_t problem{0};
+  bool no_points{false};
+};
+
+int sceneExport(const ExportArgs& args) {
+  const generator::ExportFormat format = [&] {
+    if (!args.format.empty()) return generator::exportFormatFromName(args.format);
+    const std::string ext = std::filesystem::path(args.out).extension().string();
+    if (ext.empty()) throw Error("--out " + args.out + ": no extension; give --format gltf|glb|obj|ply");
+    try {
+      return generator::exportFormatFromName(ext.substr(1));
+    } catch (const Error&) {
+      throw Error("--out " + args.out + ": cannot tell the format from '" + ext +
+                  "'; give --format gltf|glb|obj|ply");
+    }
+  }();
+  db::Database db = db::Database::open(args.db, db::OpenMode::ReadOnly);
+  const generator::Scene scene = generator::loadScene(db, args.scene);
+  std::optional<RobotModel> robot;
+  Eigen::VectorXd q;
+  if (!args.with_robot.empty()) {
+    int64_t problem_id = args.problem;
+    if (problem_id == 0) {
+      db::Statement first = db.prepare("SELECT id FROM problems WHERE scene_id = ?1 ORDER BY id LIMIT 1");
+      first.bind(1, args.scene);
+      if (!first.step()) {
+        throw Error(args.db + ": scene " + std::to_string(args.scene) +
+                    " has no problems, so --with-robot has no configuration to show");
+      }
+      problem_id = first.columnInt64(0);
+    }
+    const generator::Problem problem = generator::loadProblem(db, problem_id);
+    if (problem.scene_id != args.scene) {
+      throw Error("--problem " + std::to_string(problem_id) + ": belongs to scene " +
+                  std::to_string(problem.scene_id) + ", not scene " + std::to_string(args.scene));
+    }
+    robot = RobotModel::fromUrdfFile(args.urdf);
+    db::Statement row = db.prepare("SELECT urdf_hash, name, dof FROM robots WHERE id = ?1");
+    row.bind(1, problem.robot_id);
+    if (row.step()) {
+      if (row.columnText(0) != contentHash(robot->urdfText())) {
+        spdlog::warn("{}: differs from the URDF of robots row {} ('{}', hash {}); showing it anyway", args.urdf,
+                     problem.robot_id, row.columnText(1), row.columnText(0));
+      }
+      if (row.columnInt64(2) != robot->dof()) {
+        throw Error("--urdf " + args.urdf + ": robot has " + std::to_string(robot->dof()) +
+                    " joints but problem " + std::to_string(problem_id) + " was made for " +
+                    std::to_string(row.columnInt64(2)));
+      }
+    }
+    q = args.with_robot == "start" ? problem.start : problem.goal;
+    std::cout << "robot " << robot->name() << " at the " << args.with_robot << " of problem " << problem_id << "\n";
+  }
+  generator::exportScene(scene, args.out, format, robot ? &*robot : nullptr, robot ? &q : nullptr,
+                         !args.no_points);
+  std::cout << "wrote " << args.out << " (" << generator::exportFormatName(format) << ", scene "
+            << args.scene << ", " << scene.obstacles.size() << " obstacles"
+            << (args.no_points ? "" : ", " + std::to_string(scene.points.size()) + " points") << ")\n";
+  return 0;
+}
+
+struct ImportArgs {
+  std::string db, mesh, scene_yaml, request_yaml, robot, xyz{"0,0,0"}, rpy{"0,0,0"}, scale{"1"};
+  generator::ImportOptions options;
+};
+
+void addImportOptions(CLI::App* cmd, ImportArgs& args) {
+  cmd->add_option("--db", args.db, "Database file (created if missing)")->required();
+  cmd->add_option("--family", args.options.family, "Scene family of the rows")->capture_default_str();
+  cmd->add_option("--split", args.options.split, "train | val | heldout")
+      ->check(CLI::IsMember({"train", "val", "heldout"}))
+      ->capture_default_str();
+  cmd->add_option("--points", args.options.points, "Surface points sampled for the point cloud")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--seed", args.options.seed, "Seed of the point sampling")->capture_default_str();
+}
+
+int importMeshCommand(const ImportArgs& args) {
+  const std::vector<double> xyz = parseNumbers("--xyz", args.xyz, 3);
+  const std::vector<double> rpy = parseNumbers("--rpy", args.rpy, 3);
+  Eigen::Vector3d scale;
+  if (args.scale.find(',') == std::string::npos) {
+    scale.setConstant(parseNumbers("--scale", args.scale, 1)[0]);
+  } else {
+    const std::vector<double> s = parseNumbers("--scale", args.scale, 3);
+    scale = Eigen::Vector3d(s[0], s[1], s[2]);
+  }
+  // URDF convention: fixed-axis roll, pitch, yaw (R = Rz(yaw) Ry(pitch) Rx(roll)).
+  Eigen::Isometry3d base_T_mesh = Eigen::Isometry3d::Identity();
+  base_T_mesh.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
+  base_T_mesh.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) *
+                          Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+  std::optional<RobotModel> robot;
+  if (!args.robot.empty()) robot = RobotModel::fromUrdfFile(args.robot);
+  db::Database db = db::Database::open(args.db);
+  const int64_t scene_id =
+      generator::importMesh(db, args.mesh, base_T_mesh, scale, robot ? &*robot : nullptr, args.options);
+  db::Statement run = db.prepare("SELECT run_id FROM scenes WHERE id = ?1");
+  run.bind(1, scene_id);
+  run.step();
+  std::cout << args.db << ": imported " << args.mesh << " as scene " << scene_id << " (run "
+            << run.columnInt64(0) << ", family " << args.options.family << ", split " << args.options.split
+            << ")\n";
+  return 0;
+}
+
+int importMoveItCommand(const ImportArgs& args) {
+  const RobotModel robot = RobotModel::fromUrdfFile(args.robot);
+  db::Database db = db::Database::open(args.db);
+  const int64_t scene_id = generator::importMoveIt(db, args.scene_yaml, args.request_yaml, robot, args.options);
+  db::Statement row = db.prepare(
+      "SELECT s.run_id, json_array_length(s.obstacles_json), p.id, p.robot_id FROM scenes s "
+      "LEFT JOIN problems p ON p.scene_id = s.id WHERE s.id = ?1");
+  row.bind(1, scene_id);
+  row.step();
+  std::cout << args.db << ": imported " << args.scene_yaml << " as scene " << scene_id << " ("
+            << row.columnInt64(1) << " obstacles, run " << row.columnInt64(0) << ")";
+  if (!row.columnIsNull(2)) {
+    std::cout << ", problem " << row.columnInt64(2) << " (robot " << row.columnInt64(3) << ") from "
+              << args.request_yaml;
+  }
+  std::cout << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void addSceneCommands(CLI::App& app, Action& action) {
+  CLI::App* scene = app.add_subcommand("scene", "Work with stored scenes");
+  scene->require_subcommand(1);
+  auto ex = std::make_shared<ExportArgs>();
+  CLI::App* exp = scene->add_subcommand(
+      "export", "Write a scene (mesh, point cloud, optionally the robot) as glTF, GLB, OBJ or PLY");
+  exp->add_option("--db", ex->db, "Database file")->required()->check(CLI::ExistingFile);
+  exp->add_option("--scene", ex->scene, "Scene id")->required();
+  exp->add_option("--out", ex->out, "Output file")->required();
+  exp->add_option("--format", ex->format, "gltf | glb | obj | ply (default: from the --out extension)");
+  auto* with_robot = exp->add_option("--with-robot", ex->with_robot,
+                                     "Add the robot's collision geometry at the problem's start or goal")
+                         ->check(CLI::IsMember({"start", "goal"}));
+  exp->add_option("--problem", ex->problem, "Problem id for --with-robot (default: the scene's first)")
+      ->needs(with_robot);
+  exp->add_option("--urdf", ex->urdf, "Robot URDF for --with-robot (default: fmp's own UR5e)");
+  exp->add_flag("--no-points", ex->no_points, "Leave the point cloud out");
+  exp->callback([&action, ex] { action = [ex] { return sceneExport(*ex); }; });
+
+  CLI::App* import = app.add_subcommand("import", "Import scenes from mesh files or MoveIt YAML");
+  import->require_subcommand(1);
+  auto mesh = std::make_shared<ImportArgs>();
+  CLI::App* m = import->add_subcommand("mesh", "Import a mesh file (STL, OBJ, DAE, PLY, glTF...) as one obstacle");
+  m->add_option("--mesh", mesh->mesh, "Mesh file")->required()->check(CLI::ExistingFile);
+  addImportOptions(m, *mesh);
+  m->add_option("--xyz", mesh->xyz, "Mesh frame position in the robot base frame, m (x,y,z)")->capture_default_str();
+  m->add_option("--rpy", mesh->rpy, "Mesh frame roll,pitch,yaw, rad (URDF convention)")->capture_default_str();
+  m->add_option("--scale", mesh->scale, "Scale factor s or sx,sy,sz applied to the file's units")
+      ->capture_default_str();
+  m->add_option("--robot", mesh->robot, "URDF of the robot the scene is for (adds its robots row)");
+  m->callback([&action, mesh] { action = [mesh] { return importMeshCommand(*mesh); }; });
+
+  auto moveit = std::make_shared<ImportArgs>();
+  moveit->robot = FMP_DEFAULT_URDF;
+  CLI::App* mv = import->add_subcommand("moveit", "Import a moveit_msgs/PlanningScene YAML (+ MotionPlanRequest)");
+  mv->add_option("--scene", moveit->scene_yaml, "PlanningScene YAML")->required()->check(CLI::ExistingFile);
+  mv->add_option("--request", moveit->request_yaml, "MotionPlanRequest YAML: adds one problem")
+      ->check(CLI::ExistingFile);
+  mv->add_option("--robot", moveit->robot, "Robot URDF (default: fmp's own UR5e)");
+  addImportOptions(mv, *moveit);
+  mv->callback([&action, moveit] { action = [moveit] { return importMoveItCommand(*moveit); }; });
+}
 
 }  // namespace fmp::cli

@@ -1,6 +1,7 @@
 # fmp::core — errors, logging, seeding, robot model, kinematics, Bullet collision world.
 fmp_stage_library(core SOURCES
   src/collision_world.cpp
+  src/ik.cpp
   src/kinematics.cpp
   src/log.cpp
   src/mesh_io.cpp

@@ -13,7 +13,11 @@ add_custom_command(
   COMMENT "Embedding the spec JSON Schema")
 
 fmp_stage_library(generator SOURCES
+  src/generate.cpp
   src/generator.cpp
+  src/mesh_builder.cpp
+  src/objects.cpp
+  src/spec.cpp
   src/scene_store.cpp
   src/spec_validator.cpp
   src/scene_io.cpp
@@ -21,5 +25,5 @@ fmp_stage_library(generator SOURCES
   ${FMP_SPEC_SCHEMA_CPP})
 target_link_libraries(fmp_generator
   PUBLIC fmp::core fmp::db nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp)
+  PRIVATE yaml-cpp CGAL::CGAL PkgConfig::ASSIMP)
 target_compile_definitions(fmp_generator PRIVATE FMP_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes")

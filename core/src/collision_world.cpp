@@ -174,6 +174,17 @@ bool overlaps(const btVector3& amin, const btVector3& amax, const btVector3& bmi
 
 }  // namespace
 
+double obstacleDistance(const Obstacle& a, const Obstacle& b) {
+  if (std::holds_alternative<Mesh>(a.shape) || std::holds_alternative<Mesh>(b.shape)) {
+    throw Error("obstacleDistance: '" + a.name + "' / '" + b.name + "': meshes are not supported");
+  }
+  const auto sa = makeShape(a.shape, false, "obstacle '" + a.name + "'");
+  const auto sb = makeShape(b.shape, false, "obstacle '" + b.name + "'");
+  return convexDistance(sa->convex(), sa->core_margin, toBullet(a.base_T_shape), sb->convex(),
+                        sb->core_margin, toBullet(b.base_T_shape))
+      .distance;
+}
+
 struct CollisionWorld::Impl {
   const RobotModel* robot;
   std::vector<RobotElement> elements;

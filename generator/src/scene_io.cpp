@@ -1,1 +1,722 @@
-// Placeholder: scene export and MoveIt / mesh import (written next).
+// Scene export through assimp and import of MoveIt YAML scenes/requests and mesh files.
+#include "fmp/generator/scene_io.h"
+
+#include <assimp/Exporter.hpp>
+#include <assimp/material.h>
+#include <assimp/scene.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/core/log.h"
+#include "fmp/core/mesh_io.h"
+#include "fmp/core/tessellate.h"
+#include "fmp/db/provenance.h"
+#include "fmp/generator/point_cloud.h"
+
+namespace fmp::generator {
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Export
+
+/// One part of an exported file: triangles or points, all in the base frame.
+struct ExportPart {
+  std::string name;
+  TriangleMesh mesh;                    ///< triangles (empty for a point part)
+  std::vector<Eigen::Vector3f> points;  ///< points (empty for a triangle part)
+  aiColor4D colour;
+};
+
+aiVector3D toAi(const Eigen::Vector3d& v) {
+  return aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()), static_cast<ai_real>(v.z()));
+}
+
+/// Triangles are written per corner (3 vertices per face) with the face normal, so that every
+/// viewer shades them flat instead of smoothing across the box edges of shared vertices.
+aiMesh* triangleMesh(const ExportPart& part, unsigned material) {
+  auto* out = new aiMesh();
+  out->mName = aiString(part.name);
+  out->mMaterialIndex = material;
+  out->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  const size_t faces = part.mesh.faces.size();
+  out->mNumVertices = static_cast<unsigned>(3 * faces);
+  out->mVertices = new aiVector3D[out->mNumVertices];
+  out->mNormals = new aiVector3D[out->mNumVertices];
+  out->mColors[0] = new aiColor4D[out->mNumVertices];
+  out->mNumFaces = static_cast<unsigned>(faces);
+  out->mFaces = new aiFace[out->mNumFaces];
+  for (size_t f = 0; f < faces; ++f) {
+    const Eigen::Vector3i& t = part.mesh.faces[f];
+    const Eigen::Vector3d& a = part.mesh.vertices[static_cast<size_t>(t[0])];
+    const Eigen::Vector3d& b = part.mesh.vertices[static_cast<size_t>(t[1])];
+    const Eigen::Vector3d& c = part.mesh.vertices[static_cast<size_t>(t[2])];
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    n = n.norm() > 0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitZ();
+    aiFace& face = out->mFaces[f];
+    face.mNumIndices = 3;
+    face.mIndices = new unsigned[3];
+    for (unsigned k = 0; k < 3; ++k) {
+      const unsigned v = static_cast<unsigned>(3 * f) + k;
+      out->mVertices[v] = toAi(part.mesh.vertices[static_cast<size_t>(t[static_cast<int>(k)])]);
+      out->mNormals[v] = toAi(n);
+      out->mColors[0][v] = part.colour;
+      face.mIndices[k] = v;
+    }
+  }
+  return out;
+}
+
+aiMesh* pointMesh(const ExportPart& part, unsigned material) {
+  auto* out = new aiMesh();
+  out->mName = aiString(part.name);
+  out->mMaterialIndex = material;
+  out->mPrimitiveTypes = aiPrimitiveType_POINT;
+  out->mNumVertices = static_cast<unsigned>(part.points.size());
+  out->mVertices = new aiVector3D[out->mNumVertices];
+  out->mColors[0] = new aiColor4D[out->mNumVertices];
+  out->mNumFaces = out->mNumVertices;
+  out->mFaces = new aiFace[out->mNumFaces];
+  for (unsigned i = 0; i < out->mNumVertices; ++i) {
+    const Eigen::Vector3f& p = part.points[i];
+    out->mVertices[i] = aiVector3D(p.x(), p.y(), p.z());
+    out->mColors[0][i] = part.colour;
+    out->mFaces[i].mNumIndices = 1;
+    out->mFaces[i].mIndices = new unsigned[1]{i};
+  }
+  return out;
+}
+
+aiMaterial* material(const ExportPart& part) {
+  auto* m = new aiMaterial();
+  const aiString name(part.name);
+  m->AddProperty(&name, AI_MATKEY_NAME);
+  const aiColor3D diffuse(part.colour.r, part.colour.g, part.colour.b);
+  m->AddProperty(&diffuse, 1, AI_MATKEY_COLOR_DIFFUSE);
+  m->AddProperty(&part.colour, 1, AI_MATKEY_BASE_COLOR);
+  return m;
+}
+
+const char* exporterId(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::Gltf: return "gltf2";
+    case ExportFormat::Glb: return "glb2";
+    case ExportFormat::Obj: return "obj";
+    case ExportFormat::Ply: return "ply";
+  }
+  return "gltf2";
+}
+
+// ---------------------------------------------------------------------------------------------
+// YAML reading with field paths for messages
+
+YAML::Node undefined() { return YAML::Node(YAML::NodeType::Undefined); }
+YAML::Node valid(const YAML::Node& node) { return node.IsDefined() ? node : undefined(); }
+
+/// A YAML node together with its file and field path, for messages.
+struct Field {
+  const std::string* file;
+  std::string path;
+  YAML::Node node;
+
+  // yaml-cpp's missing entries are "zombie" nodes that throw on most calls; absent entries
+  // become valid nodes of type Undefined instead.
+  Field child(const std::string& key) const {
+    return {file, path.empty() ? key : path + "/" + key, node.IsMap() ? valid(node[key]) : undefined()};
+  }
+  Field item(size_t i) const {
+    return {file, path + "/" + std::to_string(i), node.IsSequence() ? valid(node[i]) : undefined()};
+  }
+  bool present() const { return node.IsDefined() && !node.IsNull(); }
+
+  [[noreturn]] void fail(const std::string& message) const {
+    std::string where = *file;
+    if (node.IsDefined() && node.Mark().line >= 0) where += ":" + std::to_string(node.Mark().line + 1);
+    throw Error(where + ": " + (path.empty() ? std::string("(top level)") : path) + ": " + message);
+  }
+};
+
+/// The value as text for messages: scalars as they are, collections in YAML flow style.
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined()) return "nothing";
+  if (node.IsNull()) return "null";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+YAML::Node loadYaml(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw Error(path + ": file not found");
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw Error(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw Error(path + ": cannot read YAML: " + e.what());
+  }
+}
+
+double number(const Field& f) {
+  if (!f.present() || !f.node.IsScalar()) f.fail("expected a number, got " + describe(f.node));
+  double value = 0.0;
+  if (!YAML::convert<double>::decode(f.node, value) || !std::isfinite(value)) {
+    f.fail("expected a finite number, got " + describe(f.node));
+  }
+  return value;
+}
+
+std::string text(const Field& f) {
+  if (!f.node.IsScalar()) f.fail("expected text, got " + describe(f.node));
+  return f.node.Scalar();
+}
+
+/// The node as a sequence (an absent or null one is empty); anything else is an error.
+size_t sequenceSize(const Field& f) {
+  if (!f.present()) return 0;
+  if (!f.node.IsSequence()) f.fail("expected a list, got " + describe(f.node));
+  return f.node.size();
+}
+
+Eigen::Vector3d point3(const Field& f) {
+  if (f.node.IsSequence()) {
+    if (f.node.size() != 3) f.fail("expected 3 numbers [x, y, z], got " + describe(f.node));
+    return {number(f.item(0)), number(f.item(1)), number(f.item(2))};
+  }
+  if (!f.node.IsMap()) f.fail("expected {x, y, z}, got " + describe(f.node));
+  Eigen::Vector3d p;
+  const char* keys[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    const Field c = f.child(keys[k]);
+    p[k] = c.present() ? number(c) : 0.0;  // ROS messages omit zero fields
+  }
+  return p;
+}
+
+/// geometry_msgs/Pose: position {x, y, z}, orientation {x, y, z, w}; absent parts are the
+/// identity. A zero quaternion is read as the identity (as MoveIt does, with a warning).
+Eigen::Isometry3d pose(const Field& f) {
+  if (!f.node.IsMap()) f.fail("expected a pose {position, orientation}, got " + describe(f.node));
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  const Field position = f.child("position");
+  if (position.present()) out.translation() = point3(position);
+  const Field orientation = f.child("orientation");
+  if (orientation.present()) {
+    double q[4] = {0, 0, 0, 0};  // x y z w
+    if (orientation.node.IsSequence()) {
+      if (orientation.node.size() != 4) {
+        orientation.fail("expected 4 numbers [x, y, z, w], got " + describe(orientation.node));
+      }
+      for (size_t k = 0; k < 4; ++k) q[k] = number(orientation.item(k));
+    } else if (orientation.node.IsMap()) {
+      const char* keys[4] = {"x", "y", "z", "w"};
+      for (size_t k = 0; k < 4; ++k) {
+        const Field c = orientation.child(keys[k]);
+        q[k] = c.present() ? number(c) : 0.0;
+      }
+    } else {
+      orientation.fail("expected {x, y, z, w}, got " + describe(orientation.node));
+    }
+    const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
+    if (quat.norm() < 1e-12) {
+      spdlog::warn("{}: {}: zero quaternion, using the identity orientation", *f.file, orientation.path);
+    } else {
+      out.linear() = quat.normalized().toRotationMatrix();
+    }
+  }
+  return out;
+}
+
+/// A shape_msgs/SolidPrimitive.
+Shape primitive(const Field& f) {
+  if (!f.node.IsMap()) f.fail("expected a primitive {type, dimensions}, got " + describe(f.node));
+  const Field type_field = f.child("type");
+  if (!type_field.present() || !type_field.node.IsScalar()) {
+    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " + describe(type_field.node));
+  }
+  const std::string type = lower(type_field.node.Scalar());
+  std::string kind;
+  if (type == "box" || type == "1") {
+    kind = "box";
+  } else if (type == "sphere" || type == "2") {
+    kind = "sphere";
+  } else if (type == "cylinder" || type == "3") {
+    kind = "cylinder";
+  } else if (type == "cone" || type == "4") {
+    type_field.fail("cone primitives are not supported (fmp has no cone shape; use a mesh), got " +
+                    describe(type_field.node));
+  } else {
+    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " + describe(type_field.node));
+  }
+  const Field dims = f.child("dimensions");
+  const size_t expected = kind == "box" ? 3 : kind == "sphere" ? 1 : 2;
+  const char* layout = kind == "box" ? "[x, y, z]" : kind == "sphere" ? "[radius]" : "[height, radius]";
+  if (!dims.node.IsSequence() || dims.node.size() != expected) {
+    dims.fail("expected " + std::to_string(expected) + (expected == 1 ? " number " : " numbers ") +
+              layout + " for a " + kind + ", got " +
+              (dims.node.IsSequence() ? std::to_string(dims.node.size()) + ": " : std::string()) +
+              describe(dims.node));
+  }
+  std::vector<double> d;
+  for (size_t k = 0; k < expected; ++k) {
+    d.push_back(number(dims.item(k)));
+    if (!(d.back() > 0)) dims.fail("expected positive sizes " + std::string(layout) + " in metres, got " + describe(dims.node));
+  }
+  if (kind == "box") return Box{Eigen::Vector3d(d[0], d[1], d[2])};
+  if (kind == "sphere") return Sphere{d[0]};
+  return Cylinder{d[1], d[0]};  // SolidPrimitive: CYLINDER_HEIGHT = 0, CYLINDER_RADIUS = 1
+}
+
+/// A shape_msgs/Mesh.
+Shape meshShape(const Field& f, const std::string& source) {
+  if (!f.node.IsMap()) f.fail("expected a mesh {vertices, triangles}, got " + describe(f.node));
+  auto mesh = std::make_shared<TriangleMesh>();
+  const Field vertices = f.child("vertices");
+  const size_t nv = sequenceSize(vertices);
+  for (size_t v = 0; v < nv; ++v) mesh->vertices.push_back(point3(vertices.item(v)));
+  const Field triangles = f.child("triangles");
+  const size_t nt = sequenceSize(triangles);
+  if (nt == 0) triangles.fail("expected at least one triangle, got " + describe(triangles.node));
+  for (size_t t = 0; t < nt; ++t) {
+    const Field tri = triangles.item(t);
+    const Field idx = tri.node.IsMap() ? tri.child("vertex_indices") : tri;
+    if (!idx.node.IsSequence() || idx.node.size() != 3) {
+      idx.fail("expected 3 vertex indices, got " + describe(idx.node));
+    }
+    Eigen::Vector3i face;
+    for (size_t k = 0; k < 3; ++k) {
+      const double i = number(idx.item(k));
+      if (i != std::floor(i) || i < 0 || i >= static_cast<double>(nv)) {
+        idx.item(k).fail("expected a vertex index in [0, " + std::to_string(nv) + "), got " +
+                         describe(idx.item(k).node));
+      }
+      face[static_cast<int>(k)] = static_cast<int>(i);
+    }
+    mesh->faces.push_back(face);
+  }
+  return Mesh{mesh, source};
+}
+
+bool acceptedFrame(const std::string& frame, const std::string& base_frame) {
+  return frame.empty() || frame == "world" || frame == "/world" ||
+         (!base_frame.empty() && (frame == base_frame || frame == "/" + base_frame));
+}
+
+// ---------------------------------------------------------------------------------------------
+// MotionPlanRequest
+
+/// Values of every chain joint named in a list, by name; checks names against the robot.
+class JointCollector {
+ public:
+  JointCollector(const RobotModel& robot, const std::string& file, std::string what)
+      : robot_(robot), file_(file), what_(std::move(what)), names_(robot.chainJointNames()) {
+    for (const Joint& j : robot.joints()) known_.insert(j.name);
+  }
+
+  void add(const Field& name_field, double value) {
+    const std::string name = text(name_field);
+    if (known_.count(name) == 0) {
+      name_field.fail("unknown joint '" + name + "' (robot '" + robot_.name() + "' has no such joint)");
+    }
+    const auto it = std::find(names_.begin(), names_.end(), name);
+    if (it == names_.end()) return;  // a URDF joint outside the planning chain
+    if (!values_.emplace(name, value).second) name_field.fail("joint '" + name + "' given twice");
+  }
+
+  Eigen::VectorXd finish(const Field& list) const {
+    Eigen::VectorXd q(robot_.dof());
+    for (size_t i = 0; i < names_.size(); ++i) {
+      const auto it = values_.find(names_[i]);
+      if (it == values_.end()) list.fail("missing chain joint '" + names_[i] + "'");
+      q[static_cast<Eigen::Index>(i)] = it->second;
+    }
+    try {
+      robot_.checkConfiguration(q);
+    } catch (const Error& e) {
+      throw Error(file_ + ": " + what_ + ": " + e.what());
+    }
+    return q;
+  }
+
+ private:
+  const RobotModel& robot_;
+  const std::string& file_;
+  std::string what_;
+  std::vector<std::string> names_;
+  std::set<std::string> known_;
+  std::map<std::string, double> values_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Importers
+
+const std::string& linkName(const RobotModel& robot, int link) {
+  return robot.links()[static_cast<size_t>(link)].name;
+}
+
+void checkOptions(const ImportOptions& options) {
+  if (options.split != "train" && options.split != "val" && options.split != "heldout") {
+    throw Error("import: split: expected train, val or heldout, got '" + options.split + "'");
+  }
+  if (options.points < 1) {
+    throw Error("import: points: expected at least 1, got " + std::to_string(options.points));
+  }
+  if (options.family.empty()) throw Error("import: family: expected a name, got ''");
+}
+
+std::string fileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read the file");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return "fnv1a64:" + contentHash(bytes.str());
+}
+
+nlohmann::json optionsJson(const ImportOptions& options) {
+  return {{"family", options.family}, {"split", options.split}, {"points", options.points},
+          {"seed", options.seed}};
+}
+
+nlohmann::json robotJson(const RobotModel& robot) {
+  return {{"name", robot.name()}, {"urdf", robot.source()}, {"urdf_hash", contentHash(robot.urdfText())}};
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+ExportFormat exportFormatFromName(const std::string& name) {
+  const std::string n = lower(name);
+  if (n == "gltf" || n == "gltf2") return ExportFormat::Gltf;
+  if (n == "glb" || n == "glb2") return ExportFormat::Glb;
+  if (n == "obj") return ExportFormat::Obj;
+  if (n == "ply") return ExportFormat::Ply;
+  throw Error("export format: expected gltf, glb, obj or ply, got '" + name + "'");
+}
+
+const char* exportFormatName(ExportFormat format) {
+  switch (format) {
+    case ExportFormat::Gltf: return "gltf";
+    case ExportFormat::Glb: return "glb";
+    case ExportFormat::Obj: return "obj";
+    case ExportFormat::Ply: return "ply";
+  }
+  return "gltf";
+}
+
+void exportScene(const Scene& scene, const std::string& path, ExportFormat format,
+                 const RobotModel* robot, const Eigen::VectorXd* robot_q, bool with_points) {
+  if ((robot == nullptr) != (robot_q == nullptr)) {
+    throw Error(path + ": exporting the robot needs both a robot model and a configuration");
+  }
+  std::vector<ExportPart> parts;
+  ExportPart surface{"scene", scene.mesh.faces.empty() ? obstaclesMesh(scene.obstacles) : scene.mesh, {},
+                     aiColor4D(0.7f, 0.7f, 0.7f, 1.0f)};
+  if (!surface.mesh.faces.empty()) parts.push_back(std::move(surface));
+  if (with_points && !scene.points.empty()) {
+    parts.push_back({"points", {}, scene.points, aiColor4D(0.1f, 0.4f, 0.9f, 1.0f)});
+  }
+  if (robot != nullptr) {
+    KinematicsData data(*robot);
+    try {
+      forwardKinematics(*robot, data, *robot_q);
+    } catch (const Error& e) {
+      throw Error(path + ": robot configuration: " + e.what());
+    }
+    ExportPart body{"robot", {}, {}, aiColor4D(0.95f, 0.55f, 0.1f, 1.0f)};
+    for (size_t l = 0; l < robot->links().size(); ++l) {
+      for (const PlacedShape& s : robot->links()[l].collision) {
+        appendTransformed(body.mesh, tessellate(s.shape), data.base_T_link[l] * s.parent_T_shape);
+      }
+    }
+    if (body.mesh.faces.empty()) {
+      spdlog::warn("{}: robot '{}' has no collision geometry; no robot node written", path, robot->name());
+    } else {
+      parts.push_back(std::move(body));
+    }
+  }
+  if (parts.empty()) throw Error(path + ": the scene has no obstacles, mesh or points to export");
+
+  auto out = std::make_unique<aiScene>();
+  const unsigned n = static_cast<unsigned>(parts.size());
+  out->mNumMeshes = n;
+  out->mMeshes = new aiMesh*[n];
+  out->mNumMaterials = n;
+  out->mMaterials = new aiMaterial*[n];
+  out->mRootNode = new aiNode("base");
+  out->mRootNode->mNumChildren = n;
+  out->mRootNode->mChildren = new aiNode*[n];
+  for (unsigned i = 0; i < n; ++i) {
+    const ExportPart& part = parts[i];
+    out->mMeshes[i] = part.points.empty() ? triangleMesh(part, i) : pointMesh(part, i);
+    out->mMaterials[i] = material(part);
+    auto* node = new aiNode(part.name);
+    node->mParent = out->mRootNode;
+    node->mNumMeshes = 1;
+    node->mMeshes = new unsigned[1]{i};
+    out->mRootNode->mChildren[i] = node;
+  }
+  if (format == ExportFormat::Gltf || format == ExportFormat::Glb) {
+    // glTF is +Y up: (x, y, z)_base -> (x, z, -y)_gltf.
+    out->mRootNode->mTransformation = aiMatrix4x4(1, 0, 0, 0,  //
+                                                  0, 0, 1, 0,  //
+                                                  0, -1, 0, 0,  //
+                                                  0, 0, 0, 1);
+  }
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent)) {
+    throw Error(path + ": directory " + parent.string() + " does not exist");
+  }
+  Assimp::Exporter exporter;
+  if (exporter.Export(out.get(), exporterId(format), path) != AI_SUCCESS) {
+    throw Error(path + ": assimp could not write " + exportFormatName(format) + ": " +
+                exporter.GetErrorString());
+  }
+}
+
+ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame) {
+  const Field root{&yaml_path, "", loadYaml(yaml_path)};
+  if (!root.node.IsMap()) root.fail("expected a moveit_msgs/PlanningScene mapping, got " + describe(root.node));
+  ImportedScene out;
+  const Field name = root.child("name");
+  if (name.present()) out.name = text(name);
+  const Field world = root.child("world");
+  if (world.present() && !world.node.IsMap()) world.fail("expected a mapping, got " + describe(world.node));
+  const Field objects = world.child("collision_objects");
+  const size_t count = sequenceSize(objects);
+  std::set<std::string> ids;
+  for (size_t i = 0; i < count; ++i) {
+    const Field object = objects.item(i);
+    if (!object.node.IsMap()) object.fail("expected a collision object, got " + describe(object.node));
+    const Field id_field = object.child("id");
+    const std::string id = id_field.present() ? text(id_field) : "object_" + std::to_string(i);
+    if (!ids.insert(id).second) id_field.fail("object id '" + id + "' is used twice");
+
+    const Field frame_field = object.child("header").child("frame_id");
+    const std::string frame = frame_field.present() ? text(frame_field) : "";
+    if (!acceptedFrame(frame, base_frame)) {
+      frame_field.fail("object '" + id + "' is in frame '" + frame + "'; expected 'world'" +
+                       (base_frame.empty() ? std::string() : " or the robot base frame '" + base_frame + "'") +
+                       " (there is no TF tree to resolve other frames)");
+    }
+    if (!frame.empty() && out.frame.empty()) out.frame = frame;
+
+    const Field operation = object.child("operation");
+    if (operation.present()) {
+      const std::string op = lower(text(operation));
+      if (op != "0" && op != "add" && op != "+" && op != "2" && op != "append") {
+        operation.fail("object '" + id + "': only ADD (0) and APPEND (2) can be imported, got " +
+                       describe(operation.node));
+      }
+    }
+
+    const Field object_pose = object.child("pose");
+    const Eigen::Isometry3d world_T_object =
+        object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
+
+    std::vector<Obstacle> shapes;
+    auto addShapes = [&](const char* list_key, const char* poses_key, bool is_mesh) {
+      const Field list = object.child(list_key);
+      const Field poses = object.child(poses_key);
+      const size_t n = sequenceSize(list);
+      const size_t np = sequenceSize(poses);
+      if (poses.present() && np != n) {
+        poses.fail("expected " + std::to_string(n) + " poses (one per entry of " + list_key + "), got " +
+                   std::to_string(np));
+      }
+      for (size_t k = 0; k < n; ++k) {
+        Obstacle o;
+        o.shape = is_mesh ? meshShape(list.item(k), yaml_path + ": " + id) : primitive(list.item(k));
+        o.base_T_shape = world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
+        shapes.push_back(std::move(o));
+      }
+    };
+    addShapes("primitives", "primitive_poses", false);
+    addShapes("meshes", "mesh_poses", true);
+    if (object.child("planes").present() && sequenceSize(object.child("planes")) > 0) {
+      object.child("planes").fail("object '" + id + "': planes (infinite half-spaces) cannot be imported");
+    }
+    if (shapes.empty()) object.fail("object '" + id + "' has no primitives or meshes");
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
+      out.obstacles.push_back(std::move(shapes[k]));
+    }
+  }
+  if (out.frame.empty()) out.frame = "world";
+  return out;
+}
+
+ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel& robot) {
+  const Field root{&yaml_path, "", loadYaml(yaml_path)};
+  if (!root.node.IsMap()) root.fail("expected a moveit_msgs/MotionPlanRequest mapping, got " + describe(root.node));
+  ImportedRequest out;
+
+  const Field joint_state = root.child("start_state").child("joint_state");
+  if (!joint_state.node.IsMap()) joint_state.fail("expected {name, position}, got " + describe(joint_state.node));
+  const Field names = joint_state.child("name");
+  const Field positions = joint_state.child("position");
+  const size_t n = sequenceSize(names);
+  if (sequenceSize(positions) != n) {
+    positions.fail("expected " + std::to_string(n) + " positions (one per name), got " +
+                   std::to_string(sequenceSize(positions)));
+  }
+  JointCollector start(robot, yaml_path, "start_state");
+  for (size_t i = 0; i < n; ++i) start.add(names.item(i), number(positions.item(i)));
+  out.start = start.finish(names);
+
+  const Field goals = root.child("goal_constraints");
+  if (sequenceSize(goals) == 0) goals.fail("expected at least one constraint set, got " + describe(goals.node));
+  if (goals.node.size() > 1) {
+    spdlog::warn("{}: goal_constraints: {} sets given, only the first is imported", yaml_path, goals.node.size());
+  }
+  const Field goal = goals.item(0);
+  for (const char* other : {"position_constraints", "orientation_constraints", "visibility_constraints"}) {
+    if (sequenceSize(goal.child(other)) > 0) {
+      spdlog::warn("{}: {}/{}: ignored, only joint constraints are imported", yaml_path, goal.path, other);
+    }
+  }
+  const Field constraints = goal.child("joint_constraints");
+  const size_t nc = sequenceSize(constraints);
+  JointCollector target(robot, yaml_path, "goal_constraints/0");
+  for (size_t i = 0; i < nc; ++i) {
+    const Field c = constraints.item(i);
+    if (!c.node.IsMap()) c.fail("expected {joint_name, position, ...}, got " + describe(c.node));
+    target.add(c.child("joint_name"), number(c.child("position")));
+  }
+  out.goal = target.finish(constraints);
+  return out;
+}
+
+int64_t importMoveIt(db::Database& db, const std::string& scene_yaml, const std::string& request_yaml,
+                     const RobotModel& robot, const ImportOptions& options) {
+  checkOptions(options);
+  const std::string base_frame = linkName(robot, robot.baseLink());
+  const ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
+  if (imported.obstacles.empty()) {
+    throw Error(scene_yaml + ": world/collision_objects: no collision objects to import");
+  }
+  std::optional<ImportedRequest> request;
+  if (!request_yaml.empty()) request = readMoveItRequest(request_yaml, robot);
+
+  Scene scene;
+  scene.family = options.family;
+  scene.obstacles = imported.obstacles;
+  scene.mesh = obstaclesMesh(scene.obstacles);
+  scene.points = sampleSurface(scene.mesh, options.points, options.seed);
+  nlohmann::json source{{"kind", "moveit"}, {"scene_yaml", scene_yaml}, {"scene_hash", fileHash(scene_yaml)},
+                        {"scene_name", imported.name}, {"frame", imported.frame}};
+  if (request) {
+    source["request_yaml"] = request_yaml;
+    source["request_hash"] = fileHash(request_yaml);
+  }
+  scene.metadata["source"] = source;
+  scene.metadata["objects"] = imported.obstacles.size();
+
+  Problem problem;
+  if (request) {
+    CollisionWorld world(robot);
+    world.setObstacles(scene.obstacles);
+    const bool start_hit = world.inCollision(request->start);
+    const bool goal_hit = world.inCollision(request->goal);
+    if (start_hit) spdlog::warn("{}: the start configuration is in collision", request_yaml);
+    if (goal_hit) spdlog::warn("{}: the goal configuration is in collision", request_yaml);
+    scene.metadata["request"] = {{"start_in_collision", start_hit}, {"goal_in_collision", goal_hit}};
+    KinematicsData data(robot);
+    forwardKinematics(robot, data, request->goal);
+    problem.family = options.family;
+    problem.split = options.split;
+    problem.seed = static_cast<int64_t>(options.seed);
+    problem.start = request->start;
+    problem.goal = request->goal;
+    problem.goal_pose = endEffectorPose(robot, data);
+    problem.target_region = "imported";
+    problem.problem_index = 0;
+    problem.start_kind = "imported";
+  }
+
+  nlohmann::json settings{{"source", "moveit"}, {"scene_yaml", scene_yaml}, {"request_yaml", request_yaml},
+                          {"robot", robotJson(robot)}, {"options", optionsJson(options)}};
+  db::Transaction transaction(db);
+  db::RunInfo info;
+  info.kind = "import";
+  info.seed = static_cast<int64_t>(options.seed);
+  info.settings_json = settings.dump();
+  info.note = "import moveit " + scene_yaml + (request_yaml.empty() ? "" : " " + request_yaml);
+  const int64_t run_id = db::beginRun(db, info);
+  const int64_t scene_id = insertScene(db, run_id, std::nullopt, static_cast<int64_t>(options.seed),
+                                       std::nullopt, scene);
+  if (request) {
+    problem.scene_id = scene_id;
+    problem.robot_id = ensureRobot(db, robot, run_id);
+    insertProblem(db, run_id, problem);
+  }
+  db::endRun(db, run_id, "done");
+  transaction.commit();
+  return scene_id;
+}
+
+int64_t importMesh(db::Database& db, const std::string& mesh_path, const Eigen::Isometry3d& base_T_mesh,
+                   const Eigen::Vector3d& scale, const RobotModel* robot, const ImportOptions& options) {
+  checkOptions(options);
+  if (!(scale.array() > 0).all() || !scale.allFinite()) {
+    throw Error(mesh_path + ": scale: expected positive factors, got " + std::to_string(scale.x()) + ", " +
+                std::to_string(scale.y()) + ", " + std::to_string(scale.z()));
+  }
+  Obstacle obstacle;
+  obstacle.name = std::filesystem::path(mesh_path).stem().string();
+  obstacle.shape = Mesh{std::make_shared<const TriangleMesh>(loadMesh(mesh_path, scale)), mesh_path};
+  obstacle.base_T_shape = base_T_mesh;
+
+  Scene scene;
+  scene.family = options.family;
+  scene.obstacles = {obstacle};
+  scene.mesh = obstaclesMesh(scene.obstacles);
+  scene.points = sampleSurface(scene.mesh, options.points, options.seed);
+  scene.metadata["source"] = {{"kind", "mesh"}, {"mesh", mesh_path}, {"mesh_hash", fileHash(mesh_path)},
+                              {"base_T_mesh", poseToJson(base_T_mesh)},
+                              {"scale", {scale.x(), scale.y(), scale.z()}}};
+  if (robot != nullptr) {
+    CollisionWorld world(*robot);
+    world.setObstacles(scene.obstacles);
+    const bool hit = world.inSceneCollision(robot->neutralConfiguration());
+    if (hit) spdlog::warn("{}: the mesh collides with robot '{}' at its neutral configuration", mesh_path, robot->name());
+    scene.metadata["neutral_in_collision"] = hit;
+  }
+
+  nlohmann::json settings{{"source", "mesh"}, {"mesh", mesh_path}, {"base_T_mesh", poseToJson(base_T_mesh)},
+                          {"scale", {scale.x(), scale.y(), scale.z()}}, {"options", optionsJson(options)}};
+  if (robot != nullptr) settings["robot"] = robotJson(*robot);
+  db::Transaction transaction(db);
+  db::RunInfo info;
+  info.kind = "import";
+  info.seed = static_cast<int64_t>(options.seed);
+  info.settings_json = settings.dump();
+  info.note = "import mesh " + mesh_path;
+  const int64_t run_id = db::beginRun(db, info);
+  if (robot != nullptr) ensureRobot(db, *robot, run_id);
+  const int64_t scene_id = insertScene(db, run_id, std::nullopt, static_cast<int64_t>(options.seed),
+                                       std::nullopt, scene);
+  db::endRun(db, run_id, "done");
+  transaction.commit();
+  return scene_id;
+}
+
+}  // namespace fmp::generator

@@ -1,1 +1,4 @@
 # generator tests: one <unit>_test.cpp per unit.
+fmp_add_test(objects_test SOURCES objects_test.cpp LIBS fmp::generator)
+fmp_add_test(generate_test SOURCES generate_test.cpp LIBS fmp::generator)
+fmp_add_test(scene_io_test SOURCES scene_io_test.cpp LIBS fmp::generator)

@@ -47,6 +47,10 @@ struct BatchResult {
   int checked{0};             ///< configurations evaluated (fewer than given on early exit)
 };
 
+/// Signed distance between two convex obstacles (base frame), with Bullet's GJK/EPA; the
+/// generator's placement test. Throws fmp::Error for meshes (concave).
+double obstacleDistance(const Obstacle& a, const Obstacle& b);
+
 /// Robot against scene obstacles with Bullet shapes: primitives stay primitives (box, cylinder,
 /// sphere, capsule), concave meshes become BVH triangle meshes, robot link meshes become convex
 /// hulls. Every shape has margin 0 (exact geometry). Narrow phase is Bullet's GJK/EPA per pair

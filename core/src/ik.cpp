@@ -1,0 +1,62 @@
+// Damped-least-squares IK with joint-limit clamping and random restarts.
+#include "fmp/core/ik.h"
+
+#include <algorithm>
+
+namespace fmp {
+namespace {
+
+/// 6-vector error (position; rotation as angle-axis), base frame.
+Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& current, const Eigen::Isometry3d& target) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = target.translation() - current.translation();
+  const Eigen::AngleAxisd rot(target.linear() * current.linear().transpose());
+  e.tail<3>() = rot.axis() * rot.angle();
+  return e;
+}
+
+}  // namespace
+
+IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
+                 const Eigen::VectorXd& seed, Rng& rng, const IkSettings& settings) {
+  KinematicsData data(model);
+  IkResult best;
+  best.position_error_m = best.rotation_error_rad = std::numeric_limits<double>::infinity();
+  const int tip = model.tipLink();
+  const Eigen::VectorXd& lo = model.lowerLimits();
+  const Eigen::VectorXd& hi = model.upperLimits();
+  const double lambda2 = settings.damping * settings.damping;
+  for (int attempt = 0; attempt <= settings.restarts; ++attempt) {
+    Eigen::VectorXd q = attempt == 0 ? seed : model.randomConfiguration(rng);
+    q = q.cwiseMax(lo).cwiseMin(hi);
+    for (int it = 0; it < settings.max_iterations; ++it) {
+      ++best.iterations;
+      forwardKinematicsUnchecked(model, data, q);
+      const Eigen::Matrix<double, 6, 1> e = poseError(data.base_T_link[static_cast<size_t>(tip)], base_T_target);
+      const double pos = e.head<3>().norm(), rot = e.tail<3>().norm();
+      if (pos + rot < best.position_error_m + best.rotation_error_rad) {
+        best.q = q;
+        best.position_error_m = pos;
+        best.rotation_error_rad = rot;
+      }
+      if (pos < settings.position_tolerance_m && rot < settings.rotation_tolerance_rad) {
+        best.status = IkStatus::Solved;
+        best.attempts = attempt + 1;
+        best.q = q;
+        best.position_error_m = pos;
+        best.rotation_error_rad = rot;
+        return best;
+      }
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> jac = pointJacobian(model, data, tip, Eigen::Vector3d::Zero());
+      const Eigen::Matrix<double, 6, 6> jjt = jac * jac.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
+      Eigen::VectorXd dq = jac.transpose() * jjt.ldlt().solve(e);
+      const double step = dq.cwiseAbs().maxCoeff();
+      if (step > settings.max_step_rad) dq *= settings.max_step_rad / step;
+      q = (q + dq).cwiseMax(lo).cwiseMin(hi);
+    }
+  }
+  best.attempts = settings.restarts + 1;
+  return best;
+}
+
+}  // namespace fmp

@@ -1,0 +1,98 @@
+// Scene assembly, goal/start sampling and resumable shard jobs (`fmp generate`).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/robot_model.h"
+#include "fmp/generator/point_cloud.h"
+#include "fmp/generator/scene_store.h"
+#include "fmp/generator/spec.h"
+
+namespace fmp::generator {
+
+/// A target region instantiated in a scene (base frame).
+struct TargetRegion {
+  std::string id;
+  const TargetSpec* spec{nullptr};
+  Eigen::Isometry3d base_T_surface{Eigen::Isometry3d::Identity()};
+  Eigen::Vector2d size_m{Eigen::Vector2d::Zero()};
+  double headroom_m{1e9};
+  Eigen::Vector3d into_base{Eigen::Vector3d::UnitX()};  ///< the object's +x (into shelves)
+};
+
+/// Rejection counts by reason ("placement:<object>:collision", "goal:<target>:ik_failed", ...).
+using Rejections = std::map<std::string, int>;
+
+struct SceneSettings {
+  int points{4096};
+  std::string cloud{"surface"};  ///< "surface" (area-weighted) or "camera" (one depth view)
+  DepthCamera camera;            ///< used for "camera"; pose in the robot base frame
+  int placement_tries{200};      ///< per object copy
+  double base_clearance_m{0.2};  ///< radius around the base axis kept free of objects
+};
+
+/// A sampled scene and its target regions.
+struct AssembledScene {
+  Scene scene;
+  std::vector<TargetRegion> targets;
+  Rejections rejections;
+};
+
+/// Samples one scene of the spec. Deterministic given `seed`. Throws fmp::Error naming the spec,
+/// object and rejection counts when an object cannot be placed.
+AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSettings& settings);
+
+struct ProblemSettings {
+  int count{10};
+  int tries_per_problem{100};
+  double check_resolution_rad{0.01};  ///< straight-line triviality check step
+};
+
+/// Samples start/goal problems in an assembled scene (robot, scene ids and split left for the
+/// caller). Goals: poses in target regions, IK with restarts, free of collision with the spec's
+/// clearance. Starts: the neutral pose or another target's goal. Rejections are counted.
+std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene,
+                                    const RobotModel& robot, CollisionWorld& world, uint64_t seed,
+                                    const ProblemSettings& settings, Rejections& rejections);
+
+/// The tool pose a target orientation rule gives at `point_base`.
+Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base, Rng& rng);
+
+struct GenerateSettings {
+  std::string spec_path;
+  std::string out;
+  int scenes{10};
+  int problems_per_scene{10};
+  uint64_t seed{1};
+  std::string split{"train"};
+  SceneSettings scene;
+  ProblemSettings problems;
+  int scene_retries{5};  ///< new sub-seeds for a scene that yields no problem
+};
+
+struct GenerateReport {
+  int scenes_written{0};
+  int scenes_skipped{0};  ///< already in the shard (resumed)
+  int problems_written{0};
+  double seconds{0.0};
+  Rejections rejections;
+  int64_t run_id{0};
+};
+
+/// Progress callback: (scenes done, scenes total, problems written so far).
+using Progress = std::function<void(int, int, int)>;
+
+/// Fills `settings.out` with scenes and problems of the spec: one transaction per scene (a kill
+/// loses at most the scene in progress), resumable (scenes already present are skipped),
+/// deterministic (same arguments, same rows). Refuses train/val data from a held-out spec and
+/// held-out data from a training spec.
+GenerateReport generateShard(const GenerateSettings& settings, const RobotModel& robot,
+                             const Progress& progress = nullptr);
+
+}  // namespace fmp::generator

@@ -1,0 +1,98 @@
+// Scene export (glTF / OBJ / PLY via assimp) and import of MoveIt planning scenes and meshes.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fmp/core/geometry.h"
+#include "fmp/core/robot_model.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/scene_store.h"
+
+namespace fmp::generator {
+
+/// File formats `exportScene` writes.
+enum class ExportFormat {
+  Gltf,  ///< glTF 2.0 text (.gltf + .bin beside it); one node per part, points as POINTS
+  Glb,   ///< glTF 2.0 binary (one .glb file); same content as Gltf
+  Obj,   ///< Wavefront OBJ (+ .mtl beside it); one group per part, points as `p` elements
+  Ply,   ///< PLY (ASCII); one merged vertex/face list, parts told apart by vertex colour
+};
+
+/// "gltf", "glb", "obj" or "ply" (case-insensitive). Throws fmp::Error listing the choices.
+ExportFormat exportFormatFromName(const std::string& name);
+/// The lower-case name of the format ("gltf", ...).
+const char* exportFormatName(ExportFormat format);
+
+/// Writes the scene for viewing, everything in the robot base frame (metres):
+/// - node "scene": `scene.mesh`, or `obstaclesMesh(scene.obstacles)` when the mesh is empty;
+/// - node "points": `scene.points` as a point primitive (skipped when `with_points` is false or
+///   the scene has none);
+/// - node "robot": when `robot` and `robot_q` are both given, the robot's collision geometry at
+///   `robot_q` (each link's shapes tessellated and placed with base_T_link * link_T_shape).
+/// Each part has its own material and vertex colour (grey scene, blue points, orange robot).
+/// glTF is +Y up, so glTF/GLB files get a root node rotating the base frame's +Z up to +Y;
+/// OBJ and PLY vertices are the base-frame coordinates as they are. PLY has no nodes: the parts
+/// are one vertex list and points are single-index faces. Throws fmp::Error naming `path` when
+/// the scene has no geometry, `robot_q` is invalid for the robot, or assimp cannot write.
+void exportScene(const Scene& scene, const std::string& path, ExportFormat format,
+                 const RobotModel* robot = nullptr, const Eigen::VectorXd* robot_q = nullptr,
+                 bool with_points = true);
+
+/// Obstacles read from a `moveit_msgs/PlanningScene` YAML document.
+struct ImportedScene {
+  std::string name;                ///< top-level `name` ("" when absent)
+  std::vector<Obstacle> obstacles;  ///< in the robot base frame, one per primitive / mesh
+  std::string frame;               ///< the frame the objects were given in ("world" when none)
+};
+
+/// Reads `world/collision_objects` of a PlanningScene YAML file. Primitives follow
+/// shape_msgs/SolidPrimitive: BOX [x, y, z], SPHERE [radius], CYLINDER [height, radius]; the type
+/// is a name (box, sphere, cylinder) or its constant (1, 2, 3); cones are rejected. Meshes are
+/// shape_msgs/Mesh (vertices {x, y, z}, triangles {vertex_indices}). A shape's pose is the
+/// object `pose` (identity when absent) times its `primitive_poses` / `mesh_poses` entry.
+/// `header/frame_id` must be empty, "world" or `base_frame` (when given): there is no TF tree,
+/// so all of them are taken to be the robot base frame. An object with several shapes gives
+/// obstacles named "<id>/<k>". Throws fmp::Error naming the file, the field path and the value.
+ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame = "");
+
+/// Start and goal configurations (planning-chain order, rad / m) of a MotionPlanRequest.
+struct ImportedRequest {
+  Eigen::VectorXd start;
+  Eigen::VectorXd goal;
+};
+
+/// Reads `start_state/joint_state` and the first `goal_constraints` entry's joint constraints
+/// of a `moveit_msgs/MotionPlanRequest` YAML file, matching joints by name to
+/// `robot.chainJointNames()`. Joints of the URDF outside the chain are ignored. Throws
+/// fmp::Error naming the file, field and joint for a missing chain joint, a name the robot does
+/// not have, mismatched name/position lengths, or values outside the limits.
+ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel& robot);
+
+/// Where and how imported rows are stored.
+struct ImportOptions {
+  std::string family{"imported"};  ///< scenes.family / problems.family
+  std::string split{"heldout"};    ///< train | val | heldout
+  int points{4096};                ///< surface points sampled for the scene point cloud (>= 1)
+  uint64_t seed{1};                ///< seed of the surface sampling
+};
+
+/// Imports a PlanningScene YAML (and, when `request_yaml` is not empty, a MotionPlanRequest as
+/// one problem for `robot`) in one transaction with a `runs` row of kind "import". Returns the
+/// scene id. Nothing is written when anything fails (fmp::Error naming the file and field).
+int64_t importMoveIt(db::Database& db, const std::string& scene_yaml,
+                     const std::string& request_yaml, const RobotModel& robot,
+                     const ImportOptions& options);
+
+/// Imports a triangle mesh file (anything assimp reads) as one concave `Mesh` obstacle named
+/// after the file: vertices scaled by `scale` (per axis) in the file's frame, then placed with
+/// `base_T_mesh`. When `robot` is given its robots row is ensured and the scene metadata records
+/// whether the robot's neutral configuration collides with the mesh. One transaction, one
+/// `runs` row of kind "import"; returns the scene id.
+int64_t importMesh(db::Database& db, const std::string& mesh_path,
+                   const Eigen::Isometry3d& base_T_mesh, const Eigen::Vector3d& scale,
+                   const RobotModel* robot, const ImportOptions& options);
+
+}  // namespace fmp::generator

@@ -1,0 +1,543 @@
+// Scene assembly with Bullet-checked placement, IK goal sampling and resumable shard jobs.
+#include "fmp/generator/generate.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/ik.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/core/rng.h"
+#include "fmp/db/provenance.h"
+#include "fmp/core/tessellate.h"
+#include "fmp/generator/objects.h"
+
+namespace fmp::generator {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+Eigen::Isometry3d poseXyzYaw(double x, double y, double z, double yaw) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, z);
+  t.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return t;
+}
+
+struct PlacedObject {
+  std::string id;       ///< spec id (copies share it)
+  std::string name;     ///< id_k
+  std::string kind;
+  ObjectGeometry geometry;
+  Eigen::Isometry3d world_T_object;
+  std::map<std::string, double> params;
+  std::vector<Obstacle> world_parts;
+};
+
+std::vector<Obstacle> worldParts(const ObjectGeometry& g, const Eigen::Isometry3d& world_T_object,
+                                 const std::string& name) {
+  std::vector<Obstacle> out;
+  for (const Obstacle& p : g.parts) out.push_back({name + "/" + p.name, p.shape, world_T_object * p.base_T_shape});
+  return out;
+}
+
+const Surface* pickSurface(const PlacedObject& object, const std::string& name, Rng& rng) {
+  std::vector<const Surface*> matches;
+  for (const Surface& s : object.geometry.surfaces) {
+    if (s.name == name || (name == "level" && s.name.rfind("level:", 0) == 0)) matches.push_back(&s);
+  }
+  if (matches.empty()) return nullptr;
+  return matches[static_cast<size_t>(rng() % matches.size())];
+}
+
+std::map<std::string, double> sampleParams(const ObjectSpec& o, Rng& rng, const std::string& where) {
+  const auto kind = objectKinds().find(o.kind);
+  if (kind == objectKinds().end()) throw Error(where + "/kind: unknown object kind '" + o.kind + "'");
+  std::map<std::string, double> params = kind->second;
+  for (const auto& [k, d] : o.params) {
+    if (!params.count(k)) throw Error(where + "/params/" + k + ": unknown parameter of a " + o.kind);
+    params[k] = d.sample(rng);
+  }
+  if (o.kind == "dresser") {
+    const int rows = static_cast<int>(std::lround(params["rows"]));
+    const auto pull = o.params.find("pull_out");
+    for (int r = 0; r < rows; ++r) {
+      params["pull_out_" + std::to_string(r)] = pull != o.params.end() ? pull->second.sample(rng) : params["pull_out"];
+    }
+  }
+  return params;
+}
+
+}  // namespace
+
+Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base, Rng& rng) {
+  const TargetSpec& spec = *region.spec;
+  Eigen::Matrix3d r;
+  if (spec.orientation == "horizontal_in") {
+    Eigen::Vector3d z = region.into_base;
+    z.z() = 0;
+    z.normalize();
+    const Eigen::Vector3d x0 = Eigen::Vector3d::UnitZ().cross(z).normalized();
+    const double roll = (uniform01(rng) * 2 - 1) * M_PI;
+    r.col(2) = z;
+    r.col(0) = Eigen::AngleAxisd(roll, z) * x0;
+    r.col(1) = z.cross(r.col(0));
+  } else {
+    const double yaw = (uniform01(rng) * 2 - 1) * M_PI;
+    r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+  }
+  double tilt = spec.tilt_deg.sample(rng) * kDeg;
+  if (spec.orientation == "free" && tilt == 0.0) tilt = M_PI;  // any orientation
+  if (tilt != 0.0) {
+    const double azimuth = uniform01(rng) * 2 * M_PI;
+    const Eigen::Vector3d axis = r * Eigen::Vector3d(std::cos(azimuth), std::sin(azimuth), 0);
+    r = Eigen::AngleAxisd(uniform01(rng) * tilt, axis) * r;
+  }
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = r;
+  pose.translation() = point_base;
+  return pose;
+}
+
+AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSettings& settings) {
+  Rng rng(seed);
+  AssembledScene out;
+  Rejections& rejections = out.rejections;
+  const double ground = spec.ground_z.sample(rng);
+  const Eigen::Isometry3d world_T_base = poseXyzYaw(spec.base_x.sample(rng), spec.base_y.sample(rng),
+                                                    spec.base_z.sample(rng), spec.base_yaw_deg.sample(rng) * kDeg);
+  const Eigen::Vector3d base_axis = world_T_base.translation();
+  const Obstacle keep_out{"robot_base_volume", Cylinder{settings.base_clearance_m, 4.0},
+                          poseXyzYaw(base_axis.x(), base_axis.y(), base_axis.z(), 0.0)};
+  std::vector<PlacedObject> placed;
+  nlohmann::json objects_meta = nlohmann::json::array();
+
+  for (size_t oi = 0; oi < spec.objects.size(); ++oi) {
+    const ObjectSpec& o = spec.objects[oi];
+    const std::string where = spec.path + ": /objects/" + std::to_string(oi);
+    const int copies = std::max(0, o.count.sampleInt(rng));
+    for (int copy = 0; copy < copies; ++copy) {
+      const std::string name = copies > 1 || o.count.kind() != Distribution::Kind::Constant ? o.id + "_" + std::to_string(copy) : o.id;
+      bool done = false;
+      for (int attempt = 0; attempt < settings.placement_tries && !done; ++attempt) {
+        PlacedObject obj;
+        obj.id = o.id;
+        obj.name = name;
+        obj.kind = o.kind;
+        obj.params = sampleParams(o, rng, where);
+        obj.geometry = buildObject(o.kind, obj.params, where);
+        const PlacementSpec& pl = o.place;
+        const std::string& rel = pl.relation;
+        std::vector<const PlacedObject*> ignore;
+        double lift = 0.0;
+        if (rel == "from_base" || rel == "within_reach") {
+          const double dist = rel == "from_base" ? pl.distance.sample(rng)
+                                                 : pl.min_distance.sample(rng) +
+                                                       uniform01(rng) * (pl.max_distance.sample(rng) - pl.min_distance.sample(rng));
+          const double bearing = pl.bearing_deg.sample(rng) * kDeg;
+          const double z = pl.has_z ? pl.z.sample(rng) : ground;
+          obj.world_T_object = poseXyzYaw(dist * std::cos(bearing), dist * std::sin(bearing), z,
+                                          bearing + pl.yaw_deg.sample(rng) * kDeg);
+        } else if (rel == "on" || rel == "inside") {
+          const PlacedObject* support = nullptr;
+          std::vector<const PlacedObject*> candidates;
+          for (const PlacedObject& p : placed) if (p.id == pl.other) candidates.push_back(&p);
+          if (candidates.empty()) throw Error(where + "/place: no placed object with id '" + pl.other + "'");
+          support = candidates[static_cast<size_t>(rng() % candidates.size())];
+          const Surface* surface = pickSurface(*support, pl.surface, rng);
+          if (surface == nullptr) {
+            throw Error(where + "/place/surface: a " + support->kind + " has no surface '" + pl.surface + "'");
+          }
+          const double margin = pl.margin.sample(rng);
+          const double yaw = pl.yaw_deg.sample(rng) * kDeg;
+          // Footprint radius of the object so it stays on the surface whatever its yaw.
+          const Eigen::Vector3d& lo = obj.geometry.min_corner;
+          const Eigen::Vector3d& hi = obj.geometry.max_corner;
+          const double radius = std::hypot(std::max(-lo.x(), hi.x()), std::max(-lo.y(), hi.y()));
+          const double free_x = surface->size_m.x() / 2 - margin - radius;
+          const double free_y = surface->size_m.y() / 2 - margin - radius;
+          if (free_x < 0 || free_y < 0) {
+            ++rejections["placement:" + o.id + ":too_large_for_surface"];
+            continue;
+          }
+          if (hi.z() > surface->headroom_m) {
+            ++rejections["placement:" + o.id + ":too_tall_for_surface"];
+            continue;
+          }
+          const double x = (uniform01(rng) * 2 - 1) * free_x, y = (uniform01(rng) * 2 - 1) * free_y;
+          obj.world_T_object = support->world_T_object * surface->object_T_surface * poseXyzYaw(x, y, 0, yaw);
+          ignore.push_back(support);
+          lift = 5e-4;  // resting contact is not interpenetration
+        } else if (rel == "against_wall") {
+          const PlacedObject* wall = nullptr;
+          for (const PlacedObject& p : placed) if (p.id == pl.other) wall = &p;
+          if (wall == nullptr) throw Error(where + "/place/wall: no placed object with id '" + pl.other + "'");
+          const double depth_back = obj.geometry.max_corner.x();
+          const double wall_front = wall->geometry.min_corner.x();
+          const double z = pl.has_z ? pl.z.sample(rng) : ground;
+          Eigen::Isometry3d pose = wall->world_T_object * poseXyzYaw(wall_front - pl.gap.sample(rng) - depth_back - 1e-3, pl.offset.sample(rng), 0, 0);
+          pose.translation().z() = z;
+          obj.world_T_object = pose;
+          ignore.push_back(wall);
+        } else {
+          throw Error(where + "/place/relation: unknown relation '" + rel + "'");
+        }
+        obj.world_T_object.translation().z() += lift;
+        obj.world_parts = worldParts(obj.geometry, obj.world_T_object, obj.name);
+        // Bullet checks: no interpenetration with placed objects (except the support or
+        // container), and the robot base volume stays clear.
+        bool clash = false;
+        for (const Obstacle& part : obj.world_parts) {
+          if (obstacleDistance(part, keep_out) <= 0) {
+            ++rejections["placement:" + o.id + ":robot_base_volume"];
+            clash = true;
+            break;
+          }
+          for (const PlacedObject& other : placed) {
+            if (std::find(ignore.begin(), ignore.end(), &other) != ignore.end()) continue;
+            for (const Obstacle& q : other.world_parts) {
+              if (obstacleDistance(part, q) <= 0) {
+                ++rejections["placement:" + o.id + ":collides_with:" + other.id];
+                clash = true;
+                break;
+              }
+            }
+            if (clash) break;
+          }
+          if (clash) break;
+        }
+        if (clash) continue;
+        placed.push_back(std::move(obj));
+        done = true;
+      }
+      if (!done) {
+        std::string counts;
+        for (const auto& [reason, n] : rejections) {
+          if (reason.rfind("placement:" + o.id + ":", 0) == 0) counts += (counts.empty() ? "" : ", ") + reason.substr(11 + o.id.size()) + " " + std::to_string(n);
+        }
+        throw Error(where + ": object '" + o.id + "' could not be placed in " + std::to_string(settings.placement_tries) +
+                    " tries (rejections: " + (counts.empty() ? "none" : counts) + ")");
+      }
+    }
+  }
+
+  // Everything into the robot base frame.
+  const Eigen::Isometry3d base_T_world = world_T_base.inverse();
+  Scene& scene = out.scene;
+  scene.family = spec.name;
+  scene.world_T_base = world_T_base;
+  int unions = 0, concatenated = 0;
+  for (const PlacedObject& obj : placed) {
+    for (const Obstacle& part : obj.world_parts) scene.obstacles.push_back({part.name, part.shape, base_T_world * part.base_T_shape});
+    std::string how;
+    const TriangleMesh mesh = objectMesh(obj.geometry, &how);
+    (how == "concatenated" ? concatenated : unions) += 1;
+    appendTransformed(scene.mesh, mesh, base_T_world * obj.world_T_object);
+    nlohmann::json meta{{"id", obj.id}, {"name", obj.name}, {"kind", obj.kind}, {"pose", poseToJson(base_T_world * obj.world_T_object)},
+                        {"parts", obj.geometry.parts.size()}, {"triangles", mesh.faces.size()}, {"mesh", how}};
+    for (const auto& [k, v] : obj.params) meta["params"][k] = v;
+    objects_meta.push_back(meta);
+  }
+  // Target regions.
+  nlohmann::json targets_meta = nlohmann::json::array();
+  for (const TargetSpec& t : spec.targets) {
+    for (const PlacedObject& obj : placed) {
+      if (obj.id != t.object) continue;
+      for (const Surface& s : obj.geometry.surfaces) {
+        if (!(s.name == t.surface || (t.surface == "level" && s.name.rfind("level:", 0) == 0))) continue;
+        TargetRegion region;
+        region.id = t.id;
+        region.spec = &t;
+        region.base_T_surface = base_T_world * obj.world_T_object * s.object_T_surface;
+        region.size_m = s.size_m;
+        region.headroom_m = s.headroom_m;
+        region.into_base = (base_T_world * obj.world_T_object).linear().col(0);
+        out.targets.push_back(region);
+        targets_meta.push_back({{"id", t.id}, {"object", obj.name}, {"surface", s.name}, {"pose", poseToJson(region.base_T_surface)},
+                                {"size", {s.size_m.x(), s.size_m.y()}}, {"headroom", std::min(s.headroom_m, 10.0)}});
+      }
+    }
+  }
+  if (out.targets.empty()) throw Error(spec.path + ": no target region exists in the scene (check /targets object and surface names)");
+  // Point cloud.
+  if (settings.cloud == "camera") {
+    scene.points = renderDepthPoints(scene.mesh, settings.camera, settings.points, mixSeed(seed ^ 0xC0FFEE));
+  } else if (settings.cloud == "surface") {
+    scene.points = sampleSurface(scene.mesh, settings.points, mixSeed(seed ^ 0xC0FFEE));
+  } else {
+    throw Error("point cloud mode '" + settings.cloud + "': expected surface or camera");
+  }
+  scene.metadata = {{"objects", objects_meta}, {"targets", targets_meta}, {"ground_z", ground},
+                    {"mesh_unions", unions}, {"mesh_concatenated", concatenated},
+                    {"triangles", scene.mesh.faces.size()}, {"primitives", scene.obstacles.size()},
+                    {"point_cloud", settings.cloud}};
+  return out;
+}
+
+namespace {
+
+/// "" when q is free with clearance (scene) and has no self collision; otherwise why not
+/// ("self" or "scene:<link>").
+std::string collisionReason(CollisionWorld& world, const Eigen::VectorXd& q, double clearance) {
+  if (world.inSelfCollision(q)) return "self";
+  const SignedDistance d = world.sceneDistance(q, std::max(clearance, 1e-6));
+  if (d.distance_m >= clearance) return "";
+  return "scene:" + world.robot().links()[static_cast<size_t>(d.nearest.link)].name;
+}
+
+bool configurationFree(CollisionWorld& world, const Eigen::VectorXd& q, double clearance) {
+  return collisionReason(world, q, clearance).empty();
+}
+
+bool straightLineFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / step)));
+  std::vector<Eigen::VectorXd> qs;
+  for (int i = 0; i <= n; ++i) qs.push_back(a + (b - a) * (static_cast<double>(i) / n));
+  return world.checkBatch(qs).first_flagged < 0;
+}
+
+struct Goal {
+  Eigen::VectorXd q;
+  Eigen::Isometry3d pose;
+  std::string target;
+};
+
+/// One goal in a weighted-random target region, or none (reason counted).
+std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
+                               CollisionWorld& world, Rng& rng, Rejections& rejections, const std::string& exclude) {
+  std::vector<const TargetRegion*> regions;
+  double total = 0;
+  for (const TargetRegion& r : scene.targets) {
+    if (r.id == exclude && scene.targets.size() > 1) continue;
+    regions.push_back(&r);
+    total += r.spec->weight;
+  }
+  if (regions.empty() || !(total > 0)) return std::nullopt;
+  double pick = uniform01(rng) * total;
+  const TargetRegion* region = regions.back();
+  for (const TargetRegion* r : regions) {
+    if ((pick -= r->spec->weight) < 0) {
+      region = r;
+      break;
+    }
+  }
+  const double margin = region->spec->margin.sample(rng);
+  const double height = std::min(region->spec->height.sample(rng), region->headroom_m - 0.03);
+  const double hx = region->size_m.x() / 2 - margin, hy = region->size_m.y() / 2 - margin;
+  if (hx < 0 || hy < 0 || height < 0) {
+    ++rejections["goal:" + region->id + ":region_too_small"];
+    return std::nullopt;
+  }
+  const Eigen::Vector3d point = region->base_T_surface * Eigen::Vector3d((uniform01(rng) * 2 - 1) * hx, (uniform01(rng) * 2 - 1) * hy, height);
+  const Eigen::Isometry3d pose = targetPose(*region, point, rng);
+  IkSettings ik;
+  ik.restarts = spec.problems.ik_attempts;
+  Eigen::VectorXd seed = robot.neutralConfiguration();
+  if (static_cast<int>(spec.problems.neutral_q.size()) == robot.dof()) {
+    seed = Eigen::Map<const Eigen::VectorXd>(spec.problems.neutral_q.data(), robot.dof());
+  }
+  const IkResult result = solveIk(robot, pose, seed, rng, ik);
+  if (result.status != IkStatus::Solved) {
+    ++rejections["goal:" + region->id + ":ik_failed"];
+    return std::nullopt;
+  }
+  if (const std::string why = collisionReason(world, result.q, spec.problems.clearance_m); !why.empty()) {
+    ++rejections["goal:" + region->id + ":in_collision:" + why];
+    return std::nullopt;
+  }
+  return Goal{result.q, pose, region->id};
+}
+
+}  // namespace
+
+std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
+                                    CollisionWorld& world, uint64_t seed, const ProblemSettings& settings,
+                                    Rejections& rejections) {
+  Rng rng(seed);
+  world.setObstacles(scene.scene.obstacles);
+  Eigen::VectorXd neutral = robot.neutralConfiguration();
+  if (static_cast<int>(spec.problems.neutral_q.size()) == robot.dof()) {
+    neutral = Eigen::Map<const Eigen::VectorXd>(spec.problems.neutral_q.data(), robot.dof());
+    neutral = neutral.cwiseMax(robot.lowerLimits()).cwiseMin(robot.upperLimits());
+  }
+  const bool neutral_free = configurationFree(world, neutral, spec.problems.clearance_m);
+  std::vector<Problem> problems;
+  const int budget = settings.count * settings.tries_per_problem;
+  for (int attempt = 0; attempt < budget && static_cast<int>(problems.size()) < settings.count; ++attempt) {
+    const std::optional<Goal> goal = sampleGoal(spec, scene, robot, world, rng, rejections, "");
+    if (!goal) continue;
+    const double total = spec.problems.start_neutral + spec.problems.start_target;
+    const bool from_neutral = uniform01(rng) * total < spec.problems.start_neutral;
+    Problem p;
+    if (from_neutral) {
+      if (!neutral_free) {
+        ++rejections["start:neutral:in_collision"];
+        continue;
+      }
+      p.start = neutral;
+      p.start_kind = "neutral";
+    } else {
+      const std::optional<Goal> start = sampleGoal(spec, scene, robot, world, rng, rejections, goal->target);
+      if (!start) {
+        ++rejections["start:target:failed"];
+        continue;
+      }
+      p.start = start->q;
+      p.start_kind = "target:" + start->target;
+    }
+    if (!spec.problems.keep_trivial && straightLineFree(world, p.start, goal->q, settings.check_resolution_rad)) {
+      ++rejections["problem:trivial"];
+      continue;
+    }
+    p.goal = goal->q;
+    p.goal_pose = goal->pose;
+    p.target_region = goal->target;
+    p.family = spec.name;
+    p.problem_index = static_cast<int64_t>(problems.size());
+    p.seed = static_cast<int64_t>(seed & 0x7FFFFFFFFFFFFFFFULL);
+    problems.push_back(std::move(p));
+  }
+  return problems;
+}
+
+namespace {
+
+int64_t ensureSpec(db::Database& db, const Spec& spec, int64_t run_id, const std::string& text) {
+  const std::string hash = contentHash(text);
+  {
+    db::Statement find = db.prepare("SELECT id FROM specs WHERE hash = ?1");
+    find.bind(1, hash);
+    if (find.step()) return find.columnInt64(0);
+  }
+  db::Statement st = db.prepare("INSERT INTO specs (run_id, name, family, split, json, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  st.bind(1, run_id);
+  st.bind(2, spec.name);
+  st.bind(3, spec.name);
+  st.bind(4, spec.split);
+  st.bind(5, spec.json.dump());
+  st.bind(6, hash);
+  st.run();
+  return db.lastInsertId();
+}
+
+}  // namespace
+
+GenerateReport generateShard(const GenerateSettings& settings, const RobotModel& robot, const Progress& progress) {
+  const Spec spec = loadSpec(settings.spec_path);
+  if (settings.split != "train" && settings.split != "val" && settings.split != "heldout") {
+    throw Error("--split " + settings.split + ": expected train, val or heldout");
+  }
+  if (spec.split == "heldout" && settings.split != "heldout") {
+    throw Error(settings.spec_path + ": '" + spec.name + "' is a held-out family; generating " + settings.split +
+                " data from it is refused (held-out specs only make evaluation suites: --split heldout)");
+  }
+  if (spec.split != "heldout" && settings.split == "heldout") {
+    throw Error(settings.spec_path + ": '" + spec.name + "' is a training family; held-out data must come from scenes/heldout/");
+  }
+  if (settings.scenes < 0 || settings.problems_per_scene < 1) {
+    throw Error("--scenes must be >= 0 and --problems-per-scene >= 1");
+  }
+  const std::string spec_text = spec.json.dump();
+  nlohmann::json job{{"spec", settings.spec_path}, {"spec_name", spec.name}, {"spec_hash", contentHash(spec_text)},
+                     {"scenes", settings.scenes}, {"problems_per_scene", settings.problems_per_scene},
+                     {"seed", settings.seed}, {"split", settings.split}, {"points", settings.scene.points},
+                     {"cloud", settings.scene.cloud}, {"placement_tries", settings.scene.placement_tries},
+                     {"tries_per_problem", settings.problems.tries_per_problem},
+                     {"robot", robot.name()}, {"urdf_hash", contentHash(robot.urdfText())}};
+  db::Database db = db::Database::open(settings.out);
+  // A resumed job must use the same settings as the rows already there.
+  {
+    db::Statement prior = db.prepare(
+        "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, '$.spec_hash') = ?1 "
+        "AND json_extract(settings_json, '$.seed') = ?2 ORDER BY id DESC LIMIT 1");
+    prior.bind(1, job["spec_hash"].get<std::string>());
+    prior.bind(2, static_cast<int64_t>(settings.seed));
+    if (prior.step()) {
+      const nlohmann::json old = nlohmann::json::parse(prior.columnText(0));
+      for (const char* key : {"problems_per_scene", "split", "points", "cloud", "urdf_hash", "placement_tries", "tries_per_problem"}) {
+        if (old.value(key, nlohmann::json()) != job[key]) {
+          throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " + std::to_string(settings.seed) +
+                      " made with " + key + " = " + old.value(key, nlohmann::json()).dump() + "; this run asks for " +
+                      job[key].dump() + " (use another --out or the same settings)");
+        }
+      }
+    }
+  }
+  GenerateReport report;
+  report.run_id = db::beginRun(db, {"generate", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), job.dump(), ""});
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    int64_t spec_id = 0, robot_id = 0;
+    {
+      db::Transaction tx(db);
+      spec_id = ensureSpec(db, spec, report.run_id, spec_text);
+      robot_id = ensureRobot(db, robot, report.run_id);
+      tx.commit();
+    }
+    CollisionWorld world(robot);
+    const uint64_t family_key = std::stoull(contentHash(spec.name), nullptr, 16);
+    for (int i = 0; i < settings.scenes; ++i) {
+      const uint64_t scene_seed = deriveSeed(settings.seed, {family_key, static_cast<uint64_t>(i)}) & 0x7FFFFFFFFFFFFFFFULL;
+      {
+        db::Statement exists = db.prepare("SELECT count(*) FROM scenes WHERE spec_id = ?1 AND seed = ?2 AND scene_index = ?3");
+        exists.bind(1, spec_id);
+        exists.bind(2, static_cast<int64_t>(scene_seed));
+        exists.bind(3, static_cast<int64_t>(i));
+        exists.step();
+        if (exists.columnInt64(0) > 0) {
+          ++report.scenes_skipped;
+          if (progress) progress(i + 1, settings.scenes, report.problems_written);
+          continue;
+        }
+      }
+      AssembledScene assembled;
+      std::vector<Problem> problems;
+      Rejections rejections;
+      for (int retry = 0; retry <= settings.scene_retries && problems.empty(); ++retry) {
+        const uint64_t s = retry == 0 ? scene_seed : deriveSeed(scene_seed, {static_cast<uint64_t>(retry)});
+        assembled = assembleScene(spec, s, settings.scene);
+        for (const auto& [k, v] : assembled.rejections) rejections[k] += v;
+        ProblemSettings ps = settings.problems;
+        ps.count = settings.problems_per_scene;
+        problems = sampleProblems(spec, assembled, robot, world, deriveSeed(s, {0x9B0B1E5ULL}), ps, rejections);
+        if (problems.empty()) ++rejections["scene:no_problem_found"];
+      }
+      for (const auto& [k, v] : rejections) report.rejections[k] += v;
+      if (problems.empty()) {
+        std::string counts;
+        for (const auto& [k, v] : rejections) counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(v);
+        throw Error(settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
+                    std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")");
+      }
+      assembled.scene.metadata["rejections"] = rejections;
+      assembled.scene.metadata["problems_found"] = problems.size();
+      db::Transaction tx(db);
+      const int64_t scene_id = insertScene(db, report.run_id, spec_id, static_cast<int64_t>(scene_seed), i, assembled.scene);
+      for (Problem& p : problems) {
+        p.scene_id = scene_id;
+        p.robot_id = robot_id;
+        p.split = settings.split;
+        insertProblem(db, report.run_id, p);
+      }
+      tx.commit();
+      ++report.scenes_written;
+      report.problems_written += static_cast<int>(problems.size());
+      if (progress) progress(i + 1, settings.scenes, report.problems_written);
+    }
+  } catch (...) {
+    try {
+      db::endRun(db, report.run_id, "failed");
+    } catch (...) {
+    }
+    throw;
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  db::endRun(db, report.run_id, "done");
+  return report;
+}
+
+}  // namespace fmp::generator

@@ -1,0 +1,177 @@
+// Scene assembly, problem sampling and shard jobs: determinism, validity, resume, refusals.
+#include "fmp/generator/generate.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/db/database.h"
+
+namespace fmp::generator {
+namespace {
+
+const std::string kSpec = std::string(FMP_TEST_DATA_DIR) + "/specs/mini_table.json";
+
+const RobotModel& ur5e() {
+  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  return robot;
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("fmp_gen_" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+int64_t count(db::Database& db, const std::string& sql) {
+  db::Statement st = db.prepare(sql);
+  st.step();
+  return st.columnInt64(0);
+}
+
+TEST(AssembleScene, DeterministicAndFreeOfInterpenetration) {
+  const Spec spec = loadSpec(kSpec);
+  SceneSettings settings;
+  settings.points = 512;
+  const AssembledScene a = assembleScene(spec, 42, settings);
+  const AssembledScene b = assembleScene(spec, 42, settings);
+  const AssembledScene c = assembleScene(spec, 43, settings);
+  ASSERT_EQ(a.scene.obstacles.size(), b.scene.obstacles.size());
+  EXPECT_EQ(obstaclesToJson(a.scene.obstacles), obstaclesToJson(b.scene.obstacles));
+  EXPECT_EQ(a.scene.points, b.scene.points);
+  EXPECT_NE(obstaclesToJson(a.scene.obstacles), obstaclesToJson(c.scene.obstacles));
+  EXPECT_EQ(a.scene.points.size(), 512u);
+  // 5 table parts + 2..4 blocks.
+  EXPECT_GE(a.scene.obstacles.size(), 7u);
+  EXPECT_LE(a.scene.obstacles.size(), 9u);
+  // Blocks never interpenetrate each other (they rest on the table, 0.5 mm above it).
+  for (size_t i = 5; i < a.scene.obstacles.size(); ++i) {
+    for (size_t j = i + 1; j < a.scene.obstacles.size(); ++j) {
+      EXPECT_GT(obstacleDistance(a.scene.obstacles[i], a.scene.obstacles[j]), 0.0);
+    }
+    EXPECT_GT(obstacleDistance(a.scene.obstacles[i], a.scene.obstacles[0]), 0.0);  // table top
+    EXPECT_LT(obstacleDistance(a.scene.obstacles[i], a.scene.obstacles[0]), 1e-3);
+  }
+  EXPECT_EQ(a.targets.size(), 1u);  // the table top
+}
+
+TEST(AssembleScene, ImpossiblePlacementNamesTheObjectAndCounts) {
+  nlohmann::json j = loadSpec(kSpec).json;
+  j["objects"][1]["params"]["size_x"] = 2.0;  // a block larger than the table
+  const Spec spec = parseSpec(j, "big.json");
+  SceneSettings settings;
+  settings.placement_tries = 20;
+  try {
+    assembleScene(spec, 1, settings);
+    FAIL();
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("big.json: /objects/1: object 'block' could not be placed in 20 tries"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("too_large_for_surface 20"), std::string::npos) << msg;
+  }
+}
+
+TEST(SampleProblems, GoalsReachTheirPosesWithoutCollision) {
+  const Spec spec = loadSpec(kSpec);
+  SceneSettings settings;
+  settings.points = 256;
+  const AssembledScene scene = assembleScene(spec, 5, settings);
+  CollisionWorld world(ur5e());
+  Rejections rejections;
+  ProblemSettings ps;
+  ps.count = 4;
+  const std::vector<Problem> problems = sampleProblems(spec, scene, ur5e(), world, 9, ps, rejections);
+  ASSERT_EQ(problems.size(), 4u);
+  KinematicsData data(ur5e());
+  for (const Problem& p : problems) {
+    forwardKinematics(ur5e(), data, p.goal);
+    EXPECT_LT((endEffectorPose(ur5e(), data).translation() - p.goal_pose.translation()).norm(), 1e-3);
+    EXPECT_NEAR(endEffectorPose(ur5e(), data).linear().col(2).z(), -1.0, 1e-3);  // top-down
+    EXPECT_FALSE(world.inCollision(p.goal));
+    EXPECT_FALSE(world.inCollision(p.start));
+    EXPECT_GE(world.sceneDistance(p.goal, 0.05).distance_m, spec.problems.clearance_m);
+    EXPECT_EQ(p.target_region, "above_table");
+  }
+}
+
+TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
+  TempDir dir;
+  GenerateSettings s;
+  s.spec_path = kSpec;
+  s.scenes = 3;
+  s.problems_per_scene = 2;
+  s.seed = 11;
+  s.scene.points = 256;
+  s.out = dir.file("a.db");
+  const GenerateReport first = generateShard(s, ur5e());
+  EXPECT_EQ(first.scenes_written, 3);
+  EXPECT_EQ(first.problems_written, 6);
+  // Rerun: everything is already there.
+  const GenerateReport again = generateShard(s, ur5e());
+  EXPECT_EQ(again.scenes_written, 0);
+  EXPECT_EQ(again.scenes_skipped, 3);
+  // An interrupted job (only 1 of 3 scenes) resumed gives the same rows as the full job.
+  GenerateSettings partial = s;
+  partial.out = dir.file("b.db");
+  partial.scenes = 1;
+  generateShard(partial, ur5e());
+  partial.scenes = 3;
+  const GenerateReport resumed = generateShard(partial, ur5e());
+  EXPECT_EQ(resumed.scenes_skipped, 1);
+  EXPECT_EQ(resumed.scenes_written, 2);
+  db::Database a = db::Database::open(s.out), b = db::Database::open(partial.out);
+  EXPECT_EQ(count(a, "SELECT count(*) FROM scenes"), 3);
+  EXPECT_EQ(count(b, "SELECT count(*) FROM scenes"), 3);
+  EXPECT_EQ(count(a, "SELECT count(*) FROM problems"), 6);
+  EXPECT_EQ(count(b, "SELECT count(*) FROM problems"), 6);
+  for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_faces) FROM scenes ORDER BY scene_index",
+                          "SELECT hex(start), hex(goal), hex(goal_pose), target_region FROM problems ORDER BY scene_id, problem_index"}) {
+    db::Statement sa = a.prepare(sql), sb = b.prepare(sql);
+    int rows = 0;
+    while (sa.step()) {
+      ASSERT_TRUE(sb.step());
+      for (int c = 0; c < sa.columnCount(); ++c) EXPECT_EQ(sa.columnText(c), sb.columnText(c)) << sql << " column " << c;
+      ++rows;
+    }
+    EXPECT_FALSE(sb.step());
+    EXPECT_GT(rows, 0);
+  }
+  // Other settings on the same shard and seed are refused, naming the difference.
+  GenerateSettings other = s;
+  other.problems_per_scene = 5;
+  try {
+    generateShard(other, ur5e());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("problems_per_scene = 2"), std::string::npos) << e.what();
+  }
+  // A held-out spec cannot make training data.
+  nlohmann::json held = loadSpec(kSpec).json;
+  held["split"] = "heldout";
+  const std::string held_path = dir.file("held.json");
+  std::ofstream(held_path) << held.dump(2);
+  GenerateSettings refused = s;
+  refused.spec_path = held_path;
+  refused.out = dir.file("c.db");
+  try {
+    generateShard(refused, ur5e());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is a held-out family; generating train data from it is refused"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace fmp::generator

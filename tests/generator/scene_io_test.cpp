@@ -1,0 +1,487 @@
+// Tests of scene export (glTF/OBJ/PLY read back with assimp) and MoveIt / mesh import.
+#include "fmp/generator/scene_io.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/core/mesh_io.h"
+#include "fmp/core/tessellate.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/point_cloud.h"
+
+namespace fmp::generator {
+namespace {
+
+const std::string kData = std::string(FMP_TEST_DATA_DIR) + "/moveit/";
+
+std::string ur5eUrdf() { return std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf"; }
+
+/// A fresh directory under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = std::filesystem::temp_directory_path() /
+            ("fmp-scene-io-" + std::string(info->name()) + "-" + std::to_string(::getpid()) + "-" +
+             std::to_string(counter++));
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+template <typename Body>
+std::string errorMessage(Body&& body) {
+  try {
+    body();
+  } catch (const fmp::Error& e) {
+    return e.what();
+  }
+  return "<no fmp::Error>";
+}
+
+::testing::AssertionResult hasSubstr(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
+}
+
+int64_t count(db::Database& db, const std::string& table) {
+  db::Statement st = db.prepare("SELECT count(*) FROM " + table);
+  EXPECT_TRUE(st.step());
+  return st.columnInt64(0);
+}
+
+void expectPose(const Eigen::Isometry3d& actual, const Eigen::Vector3d& t, const Eigen::Matrix3d& r,
+                const std::string& what) {
+  EXPECT_LT((actual.translation() - t).norm(), 1e-9) << what << " translation " << actual.translation().transpose();
+  EXPECT_LT((actual.linear() - r).norm(), 1e-9) << what << " rotation\n" << actual.linear();
+}
+
+Eigen::Matrix3d rot(double angle, const Eigen::Vector3d& axis) { return Eigen::AngleAxisd(angle, axis).toRotationMatrix(); }
+
+struct Bounds {
+  Eigen::Vector3d min{Eigen::Vector3d::Constant(1e300)};
+  Eigen::Vector3d max{Eigen::Vector3d::Constant(-1e300)};
+  void add(const Eigen::Vector3d& p) {
+    min = min.cwiseMin(p);
+    max = max.cwiseMax(p);
+  }
+};
+
+Bounds bounds(const TriangleMesh& mesh) {
+  Bounds b;
+  for (const Eigen::Vector3d& v : mesh.vertices) b.add(v);
+  return b;
+}
+
+Bounds bounds(const aiMesh& mesh, const aiMatrix4x4& transform = aiMatrix4x4()) {
+  Bounds b;
+  for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
+    const aiVector3D p = transform * mesh.mVertices[i];
+    b.add(Eigen::Vector3d(p.x, p.y, p.z));
+  }
+  return b;
+}
+
+/// Triangle corners with distinct (position, face normal) in float, as the glTF exporter keeps them.
+size_t distinctCorners(const TriangleMesh& mesh) {
+  std::set<std::array<float, 6>> corners;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    const Eigen::Vector3d n = (mesh.vertices[static_cast<size_t>(f[1])] - a)
+                                  .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
+                                  .normalized();
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3f p = mesh.vertices[static_cast<size_t>(f[k])].cast<float>();
+      const Eigen::Vector3f nf = n.cast<float>();
+      corners.insert({p.x(), p.y(), p.z(), nf.x(), nf.y(), nf.z()});
+    }
+  }
+  return corners.size();
+}
+
+const aiNode* findNode(const aiNode* node, const std::string& name) {
+  if (name == node->mName.C_Str()) return node;
+  for (unsigned c = 0; c < node->mNumChildren; ++c) {
+    if (const aiNode* found = findNode(node->mChildren[c], name)) return found;
+  }
+  return nullptr;
+}
+
+// ------------------------------------------------------------------------------------------
+// MoveIt planning scene
+
+TEST(ReadMoveItSceneTest, FixtureGivesTheExpectedObstaclesWithComposedPoses) {
+  const ImportedScene dut = readMoveItScene(kData + "tabletop_scene.yaml", "base_link");
+  EXPECT_EQ(dut.name, "tabletop_fixture");
+  EXPECT_EQ(dut.frame, "base_link");
+  ASSERT_EQ(dut.obstacles.size(), 4u);
+
+  const Obstacle& table = dut.obstacles[0];
+  EXPECT_EQ(table.name, "table");
+  ASSERT_TRUE(std::holds_alternative<Box>(table.shape));
+  EXPECT_LT((std::get<Box>(table.shape).size_m - Eigen::Vector3d(0.8, 1.2, 0.1)).norm(), 1e-12);
+  expectPose(table.base_T_shape, {0.6, 0.0, -0.05}, Eigen::Matrix3d::Identity(), "table");
+
+  // dimensions [0.2, 0.04] are [height, radius]; object pose (90 deg about z) * primitive pose.
+  const Obstacle& can = dut.obstacles[1];
+  EXPECT_EQ(can.name, "can");
+  ASSERT_TRUE(std::holds_alternative<Cylinder>(can.shape));
+  EXPECT_DOUBLE_EQ(std::get<Cylinder>(can.shape).length_m, 0.2);
+  EXPECT_DOUBLE_EQ(std::get<Cylinder>(can.shape).radius_m, 0.04);
+  expectPose(can.base_T_shape, {0.5, 0.3, 0.1}, rot(M_PI / 2, Eigen::Vector3d::UnitZ()), "can");
+
+  const Obstacle& ball = dut.obstacles[2];
+  EXPECT_EQ(ball.name, "ball");
+  ASSERT_TRUE(std::holds_alternative<Sphere>(ball.shape));
+  EXPECT_DOUBLE_EQ(std::get<Sphere>(ball.shape).radius_m, 0.05);
+  expectPose(ball.base_T_shape, {0.45, -0.25, 0.05}, Eigen::Matrix3d::Identity(), "ball");
+
+  const Obstacle& wedge = dut.obstacles[3];
+  EXPECT_EQ(wedge.name, "wedge");
+  ASSERT_TRUE(std::holds_alternative<Mesh>(wedge.shape));
+  const TriangleMesh& m = *std::get<Mesh>(wedge.shape).mesh;
+  ASSERT_EQ(m.vertices.size(), 4u);
+  ASSERT_EQ(m.faces.size(), 4u);
+  EXPECT_EQ(m.vertices[3], Eigen::Vector3d(0.0, 0.0, 0.1));
+  EXPECT_EQ(m.faces[3], Eigen::Vector3i(1, 2, 3));
+  expectPose(wedge.base_T_shape, {0.7, -0.1, 0.12}, rot(M_PI, Eigen::Vector3d::UnitX()), "wedge");
+}
+
+TEST(ReadMoveItSceneTest, BrokenFixturesNameFileFieldAndValue) {
+  struct Case {
+    const char* file;
+    std::vector<std::string> parts;
+  };
+  const Case cases[] = {
+      {"broken_type.yaml", {"world/collision_objects/0/primitives/0/type", "'pyramid'", "box, sphere or cylinder"}},
+      {"broken_cone.yaml", {"world/collision_objects/0/primitives/0/type", "cone", "'4'"}},
+      {"broken_dimensions.yaml",
+       {"world/collision_objects/0/primitives/0/dimensions", "expected 3 numbers", "for a box, got 2"}},
+      {"broken_frame.yaml", {"world/collision_objects/0/header/frame_id", "'shelf'", "'camera_link'", "'base_link'"}},
+  };
+  for (const Case& c : cases) {
+    const std::string path = kData + c.file;
+    const std::string message = errorMessage([&] { readMoveItScene(path, "base_link"); });
+    EXPECT_TRUE(hasSubstr(message, path)) << c.file;
+    for (const std::string& part : c.parts) EXPECT_TRUE(hasSubstr(message, part)) << c.file;
+  }
+}
+
+TEST(ReadMoveItSceneTest, MissingFileIsAnError) {
+  EXPECT_TRUE(hasSubstr(errorMessage([] { readMoveItScene(kData + "nope.yaml"); }), "nope.yaml: file not found"));
+}
+
+// ------------------------------------------------------------------------------------------
+// MotionPlanRequest
+
+TEST(ReadMoveItRequestTest, JointsAreMatchedByNameIntoChainOrder) {
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  const ImportedRequest dut = readMoveItRequest(kData + "ur5e_request.yaml", robot);
+  Eigen::VectorXd start(6), goal(6);
+  start << 0.1, -1.2, 1.3, -1.5, -M_PI / 2, 0.25;
+  goal << -0.8, -1.0, 1.6, -2.1, -M_PI / 2, 0.5;
+  EXPECT_EQ(dut.start, start);
+  EXPECT_EQ(dut.goal, goal);
+}
+
+TEST(ReadMoveItRequestTest, UnknownAndMissingJointsAreErrors) {
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  const std::string unknown = kData + "broken_request_joint.yaml";
+  const std::string m1 = errorMessage([&] { readMoveItRequest(unknown, robot); });
+  EXPECT_TRUE(hasSubstr(m1, unknown));
+  EXPECT_TRUE(hasSubstr(m1, "start_state/joint_state/name/6"));
+  EXPECT_TRUE(hasSubstr(m1, "unknown joint 'gripper_finger_joint'"));
+
+  const std::string missing = kData + "broken_request_missing.yaml";
+  const std::string m2 = errorMessage([&] { readMoveItRequest(missing, robot); });
+  EXPECT_TRUE(hasSubstr(m2, missing));
+  EXPECT_TRUE(hasSubstr(m2, "goal_constraints/0/joint_constraints"));
+  EXPECT_TRUE(hasSubstr(m2, "missing chain joint 'wrist_3_joint'"));
+}
+
+TEST(ReadMoveItRequestTest, OutOfLimitValuesAreRejected) {
+  TempDir dir;
+  const std::string path = dir.file("far.yaml");
+  std::ofstream(path) << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, "
+                         "elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
+                         "    position: [0, 0, 4.0, 0, 0, 0]\n"
+                         "goal_constraints:\n  - joint_constraints:\n"
+                         "      - {joint_name: shoulder_pan_joint, position: 0}\n"
+                         "      - {joint_name: shoulder_lift_joint, position: 0}\n"
+                         "      - {joint_name: elbow_joint, position: 0}\n"
+                         "      - {joint_name: wrist_1_joint, position: 0}\n"
+                         "      - {joint_name: wrist_2_joint, position: 0}\n"
+                         "      - {joint_name: wrist_3_joint, position: 0}\n";
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  const std::string message = errorMessage([&] { readMoveItRequest(path, robot); });
+  EXPECT_TRUE(hasSubstr(message, path + ": start_state"));
+  EXPECT_TRUE(hasSubstr(message, "elbow_joint"));
+}
+
+// ------------------------------------------------------------------------------------------
+// Importers
+
+TEST(ImportMoveItTest, WritesOneRunSceneProblemAndRobot) {
+  TempDir dir;
+  db::Database db = db::Database::open(dir.file("import.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  ImportOptions options;
+  options.points = 500;
+  const std::string scene_yaml = kData + "tabletop_scene.yaml";
+  const int64_t scene_id = importMoveIt(db, scene_yaml, kData + "ur5e_request.yaml", robot, options);
+
+  EXPECT_EQ(count(db, "runs"), 1);
+  EXPECT_EQ(count(db, "scenes"), 1);
+  EXPECT_EQ(count(db, "problems"), 1);
+  EXPECT_EQ(count(db, "robots"), 1);
+  db::Statement run = db.prepare("SELECT kind, status, settings_json, ended_at IS NOT NULL FROM runs");
+  ASSERT_TRUE(run.step());
+  EXPECT_EQ(run.columnText(0), "import");
+  EXPECT_EQ(run.columnText(1), "done");
+  EXPECT_TRUE(hasSubstr(run.columnText(2), scene_yaml));
+  EXPECT_TRUE(hasSubstr(run.columnText(2), "ur5e_request.yaml"));
+  EXPECT_EQ(run.columnInt64(3), 1);
+
+  const Scene scene = loadScene(db, scene_id);
+  EXPECT_EQ(scene.family, "imported");
+  ASSERT_EQ(scene.obstacles.size(), 4u);
+  EXPECT_EQ(scene.points.size(), 500u);
+  EXPECT_EQ(scene.mesh.faces.size(), obstaclesMesh(readMoveItScene(scene_yaml, "base_link").obstacles).faces.size());
+  EXPECT_EQ(scene.metadata["source"]["scene_yaml"], scene_yaml);
+
+  db::Statement pid = db.prepare("SELECT id FROM problems");
+  ASSERT_TRUE(pid.step());
+  const Problem problem = loadProblem(db, pid.columnInt64(0));
+  EXPECT_EQ(problem.scene_id, scene_id);
+  EXPECT_EQ(problem.split, "heldout");
+  EXPECT_EQ(problem.start_kind, "imported");
+  EXPECT_EQ(problem.target_region, "imported");
+  const ImportedRequest request = readMoveItRequest(kData + "ur5e_request.yaml", robot);
+  EXPECT_EQ(problem.start, request.start);
+  EXPECT_EQ(problem.goal, request.goal);
+  KinematicsData data(robot);
+  forwardKinematics(robot, data, request.goal);
+  EXPECT_LT((problem.goal_pose.matrix() - endEffectorPose(robot, data).matrix()).norm(), 1e-12);
+}
+
+TEST(ImportMoveItTest, FailingImportWritesNothing) {
+  TempDir dir;
+  db::Database db = db::Database::open(dir.file("import.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  const std::string message = errorMessage([&] {
+    importMoveIt(db, kData + "tabletop_scene.yaml", kData + "broken_request_joint.yaml", robot, {});
+  });
+  EXPECT_TRUE(hasSubstr(message, "gripper_finger_joint"));
+  const std::string bad_split = errorMessage([&] {
+    ImportOptions options;
+    options.split = "test";
+    importMoveIt(db, kData + "tabletop_scene.yaml", "", robot, options);
+  });
+  EXPECT_TRUE(hasSubstr(bad_split, "split: expected train, val or heldout, got 'test'"));
+  for (const char* table : {"runs", "scenes", "problems", "robots"}) EXPECT_EQ(count(db, table), 0) << table;
+}
+
+TEST(ImportMoveItTest, SameSeedGivesSamePoints) {
+  TempDir dir;
+  db::Database db = db::Database::open(dir.file("import.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  ImportOptions options;
+  options.points = 64;
+  const int64_t a = importMoveIt(db, kData + "tabletop_scene.yaml", "", robot, options);
+  const int64_t b = importMoveIt(db, kData + "tabletop_scene.yaml", "", robot, options);
+  EXPECT_EQ(loadScene(db, a).points, loadScene(db, b).points);
+  EXPECT_EQ(count(db, "problems"), 0);
+  EXPECT_EQ(count(db, "runs"), 2);
+}
+
+TEST(ImportMeshTest, StlBecomesOneConcaveMeshObstacleWithPoseAndScale) {
+  TempDir dir;
+  const std::string stl = dir.file("crate.stl");
+  saveMesh(tessellate(Box{Eigen::Vector3d(0.2, 0.4, 0.6)}), stl, "stlb");
+  db::Database db = db::Database::open(dir.file("import.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  Eigen::Isometry3d base_T_mesh = Eigen::Isometry3d::Identity();
+  base_T_mesh.translate(Eigen::Vector3d(1.0, 2.0, 3.0));
+  base_T_mesh.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  ImportOptions options;
+  options.points = 100;
+  options.split = "val";
+  const int64_t id = importMesh(db, stl, base_T_mesh, Eigen::Vector3d(1.0, 2.0, 0.5), &robot, options);
+
+  EXPECT_EQ(count(db, "runs"), 1);
+  EXPECT_EQ(count(db, "scenes"), 1);
+  EXPECT_EQ(count(db, "robots"), 1);
+  EXPECT_EQ(count(db, "problems"), 0);
+  const Scene scene = loadScene(db, id);
+  ASSERT_EQ(scene.obstacles.size(), 1u);
+  EXPECT_EQ(scene.obstacles[0].name, "crate");
+  ASSERT_TRUE(std::holds_alternative<Mesh>(scene.obstacles[0].shape));
+  const TriangleMesh& mesh = *std::get<Mesh>(scene.obstacles[0].shape).mesh;
+  EXPECT_EQ(mesh.faces.size(), 12u);
+  // Scaled to 0.2 x 0.8 x 0.3, then turned 90 degrees about z: 0.8 x 0.2 x 0.3 around (1, 2, 3).
+  TriangleMesh placed;
+  appendTransformed(placed, mesh, scene.obstacles[0].base_T_shape);
+  for (const Bounds& b : {bounds(placed), bounds(scene.mesh)}) {
+    EXPECT_LT((b.min - Eigen::Vector3d(0.6, 1.9, 2.85)).norm(), 1e-6) << b.min.transpose();
+    EXPECT_LT((b.max - Eigen::Vector3d(1.4, 2.1, 3.15)).norm(), 1e-6) << b.max.transpose();
+  }
+  EXPECT_EQ(scene.points.size(), 100u);
+  EXPECT_EQ(scene.metadata["neutral_in_collision"], false);
+}
+
+// ------------------------------------------------------------------------------------------
+// Export
+
+class ExportSceneTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scene_.family = "test";
+    scene_.obstacles = readMoveItScene(kData + "tabletop_scene.yaml", "base_link").obstacles;
+    scene_.mesh = obstaclesMesh(scene_.obstacles);
+    scene_.points = sampleSurface(scene_.mesh, 200, 3);
+    q_ = Eigen::VectorXd(6);
+    q_ << 0.1, -1.2, 1.3, -1.5, -M_PI / 2, 0.25;
+    for (const Link& l : robot_.links()) {
+      for (const PlacedShape& s : l.collision) robot_faces_ += tessellate(s.shape).faces.size();
+    }
+  }
+
+  const aiScene* readBack(Assimp::Importer& importer, const std::string& path) {
+    const aiScene* s = importer.ReadFile(path, 0);
+    EXPECT_NE(s, nullptr) << path << ": " << importer.GetErrorString();
+    return s;
+  }
+
+  const aiMesh& nodeMesh(const aiScene& s, const std::string& name) {
+    const aiNode* node = findNode(s.mRootNode, name);
+    EXPECT_NE(node, nullptr) << name;
+    if (node == nullptr || node->mNumMeshes != 1) {
+      ADD_FAILURE() << "node " << name << " has no single mesh";
+      return *s.mMeshes[0];
+    }
+    return *s.mMeshes[node->mMeshes[0]];
+  }
+
+  TempDir dir_;
+  Scene scene_;
+  RobotModel robot_ = RobotModel::fromUrdfFile(ur5eUrdf());
+  Eigen::VectorXd q_;
+  size_t robot_faces_ = 0;
+};
+
+TEST_F(ExportSceneTest, FormatNames) {
+  EXPECT_EQ(exportFormatFromName("gltf"), ExportFormat::Gltf);
+  EXPECT_EQ(exportFormatFromName("GLB"), ExportFormat::Glb);
+  EXPECT_EQ(exportFormatFromName("obj"), ExportFormat::Obj);
+  EXPECT_EQ(exportFormatFromName("ply"), ExportFormat::Ply);
+  EXPECT_TRUE(hasSubstr(errorMessage([] { exportFormatFromName("stl"); }),
+                        "expected gltf, glb, obj or ply, got 'stl'"));
+}
+
+TEST_F(ExportSceneTest, NodeFormatsCarrySceneMeshPointsAndRobot) {
+  const size_t faces = scene_.mesh.faces.size();
+  const Bounds expected = bounds(scene_.mesh);
+  for (ExportFormat format : {ExportFormat::Gltf, ExportFormat::Glb, ExportFormat::Obj}) {
+    const std::string path = dir_.file(std::string("scene.") + exportFormatName(format));
+    exportScene(scene_, path, format, &robot_, &q_);
+    Assimp::Importer importer;
+    const aiScene* s = readBack(importer, path);
+    ASSERT_NE(s, nullptr);
+    SCOPED_TRACE(path);
+    const aiMesh& mesh = nodeMesh(*s, "scene");
+    EXPECT_EQ(mesh.mNumFaces, faces);
+    // Written per triangle corner with the face normal; the glTF exporter then joins corners
+    // with the same position and normal.
+    EXPECT_EQ(mesh.mNumVertices, format == ExportFormat::Obj ? 3 * faces : distinctCorners(scene_.mesh));
+    const Bounds b = bounds(mesh);
+    EXPECT_LT((b.min - expected.min).norm(), 1e-5);
+    EXPECT_LT((b.max - expected.max).norm(), 1e-5);
+
+    const aiMesh& points = nodeMesh(*s, "points");
+    EXPECT_EQ(points.mNumVertices, scene_.points.size());
+    EXPECT_EQ(points.mPrimitiveTypes, static_cast<unsigned>(aiPrimitiveType_POINT));
+
+    const aiMesh& body = nodeMesh(*s, "robot");
+    EXPECT_EQ(body.mNumFaces, robot_faces_);
+    KinematicsData data(robot_);
+    forwardKinematics(robot_, data, q_);
+    const Eigen::Vector3d tool = endEffectorPose(robot_, data).translation();
+    const Bounds rb = bounds(body);
+    EXPECT_TRUE(((tool.array() > rb.min.array() - 0.05) && (tool.array() < rb.max.array() + 0.05)).all())
+        << tool.transpose() << " outside " << rb.min.transpose() << " .. " << rb.max.transpose();
+  }
+}
+
+TEST_F(ExportSceneTest, GltfRootTurnsBaseZUpToGltfYUp) {
+  const std::string path = dir_.file("scene.gltf");
+  exportScene(scene_, path, ExportFormat::Gltf);
+  Assimp::Importer importer;
+  const aiScene* s = readBack(importer, path);
+  ASSERT_NE(s, nullptr);
+  const aiVector3D up = s->mRootNode->mTransformation * aiVector3D(0, 0, 1);
+  EXPECT_NEAR(up.y, 1.0, 1e-6);
+  EXPECT_EQ(findNode(s->mRootNode, "robot"), nullptr);
+}
+
+TEST_F(ExportSceneTest, PlyIsOneVertexListWithEveryPart) {
+  const size_t faces = scene_.mesh.faces.size();
+  {
+    const std::string path = dir_.file("all.ply");
+    exportScene(scene_, path, ExportFormat::Ply, &robot_, &q_);
+    Assimp::Importer importer;
+    const aiScene* s = readBack(importer, path);
+    ASSERT_NE(s, nullptr);
+    unsigned vertices = 0, faces_read = 0;
+    for (unsigned m = 0; m < s->mNumMeshes; ++m) {
+      vertices += s->mMeshes[m]->mNumVertices;
+      faces_read += s->mMeshes[m]->mNumFaces;
+    }
+    EXPECT_EQ(vertices, 3 * faces + scene_.points.size() + 3 * robot_faces_);
+    EXPECT_EQ(faces_read, faces + scene_.points.size() + robot_faces_);
+  }
+  {
+    const std::string path = dir_.file("mesh_only.ply");
+    exportScene(scene_, path, ExportFormat::Ply, nullptr, nullptr, /*with_points=*/false);
+    Assimp::Importer importer;
+    const aiScene* s = readBack(importer, path);
+    ASSERT_NE(s, nullptr);
+    ASSERT_EQ(s->mNumMeshes, 1u);
+    EXPECT_EQ(s->mMeshes[0]->mNumVertices, 3 * faces);
+    const Bounds b = bounds(*s->mMeshes[0]), expected = bounds(scene_.mesh);
+    EXPECT_LT((b.min - expected.min).norm(), 1e-5);
+    EXPECT_LT((b.max - expected.max).norm(), 1e-5);
+  }
+}
+
+TEST_F(ExportSceneTest, EmptySceneAndMissingDirectoryAreErrors) {
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { exportScene(Scene{}, dir_.file("e.obj"), ExportFormat::Obj); }),
+                        "no obstacles, mesh or points"));
+  const std::string bad = dir_.file("missing/x.ply");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { exportScene(scene_, bad, ExportFormat::Ply); }), bad));
+}
+
+}  // namespace
+}  // namespace fmp::generator
