@@ -201,6 +201,14 @@ ALTER TABLE problems ADD COLUMN start_kind TEXT;
 CREATE INDEX scenes_by_spec_seed ON scenes(spec_id, seed);
 )sql";
 
+// v3: expert batch jobs — one trajectory per (problem, planner, expert settings), so a resumed
+// job can never insert a duplicate.
+constexpr const char* kSchemaV3 = R"sql(
+ALTER TABLE trajectories ADD COLUMN config_hash TEXT;
+ALTER TABLE trajectories ADD COLUMN attempts INTEGER;
+CREATE UNIQUE INDEX trajectories_one_per_config ON trajectories(problem_id, planner, config_hash);
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -208,6 +216,7 @@ const std::vector<Migration>& migrations() {
   static const std::vector<Migration> kMigrations = {
       {1, kSchemaV1},
       {2, kSchemaV2},
+      {3, kSchemaV3},
   };
   return kMigrations;
 }

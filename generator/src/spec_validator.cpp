@@ -458,9 +458,19 @@ class Walker {
     // No alternative of the value's type, or an object none of whose keyed forms it names:
     // list what would have been accepted.
     if (best_fit == 0 || (v.is_object() && any_keyed && !any_keyed_fit && best_fit < 4)) {
-      std::vector<std::string> parts;
-      for (const json& b : branches) parts.push_back(phrase(b));
-      out.push_back({ptr, "expected " + joined(parts, " or ") + ", got " + shown(v)});
+      std::vector<std::string> parts, keys;
+      for (const json& b : branches) {
+        parts.push_back(phrase(b));
+        const json& d = deref(b);
+        if (d.is_object() && d.contains("required")) {
+          for (const json& k : d["required"]) keys.push_back(k.get<std::string>());
+        }
+      }
+      std::string message = "expected " + joined(parts, " or ") + ", got " + shown(v);
+      if (v.is_object() && v.size() == 1) {
+        if (auto guess = closest(v.begin().key(), keys)) message += " (did you mean " + json(*guess).dump() + "?)";
+      }
+      out.push_back({ptr, message});
       return;
     }
     out.insert(out.end(), results[best].begin(), results[best].end());
@@ -699,7 +709,8 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
   const auto idsBefore = [&](size_t end) {
     std::vector<std::string> ids;
     for (size_t j = 0; j < end && j < objects.size(); ++j) {
-      if (!objects[j].id.empty()) ids.push_back(objects[j].id);
+      const std::string& id = objects[j].id;
+      if (!id.empty() && std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(id);
     }
     return ids;
   };
@@ -936,10 +947,11 @@ std::string valueClass(const ordered_json& defs, const ordered_json& property) {
     const std::string name = property["$ref"].get<std::string>().substr(std::string("#/$defs/").size());
     if (name == "id") return "an object id";
     if (name == "surface") return "a surface name";
-    std::string d = defs[name].value("description", name);
-    d = d.substr(0, d.find(':'));
-    if (!d.empty()) d[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(d[0])));
-    return d;
+    // The first alternative is the constant: "a number in (0, 5]" or "an integer in [1, 8]".
+    const ordered_json& forms = defs[name]["oneOf"];
+    const json constant = json::parse(forms.at(0).dump());
+    const bool integer = schemaTypes(constant) == std::vector<std::string>{"integer"};
+    return typePhrase(constant) + (integer ? " (or int/choice)" : " (or a distribution)");
   }
   if (property.contains("enum")) {
     std::vector<std::string> values;
@@ -956,14 +968,14 @@ std::string valueClass(const ordered_json& defs, const ordered_json& property) {
 }
 
 void listProperties(std::ostringstream& out, const ordered_json& defs, const ordered_json& node,
-                    const std::set<std::string>& skip = {}) {
+                    const std::string& indent, const std::set<std::string>& skip = {}) {
   std::set<std::string> required;
   if (node.contains("required")) {
     for (const auto& r : node["required"]) required.insert(r.get<std::string>());
   }
   for (const auto& [key, property] : node["properties"].items()) {
     if (skip.count(key)) continue;
-    out << "  - `" << key << "`";
+    out << indent << "- `" << key << "`";
     if (required.count(key)) {
       out << " (required)";
     } else if (property.contains("default")) {
@@ -1020,7 +1032,7 @@ std::string specVocabulary() {
     const std::string surfaces = surfaceList(k);
     out << "- `" << k << "`: " << afterColon(params.value("description", "")) << " Surfaces: "
         << (surfaces.empty() ? "none" : surfaces) << ".\n";
-    listProperties(out, defs, params);
+    listProperties(out, defs, params, "  ");
   }
   out << "\n**Object keys**: `id` (required, unique), `kind` (required), `count` [1] (copies, named id_0, id_1, ...), "
          "`params` (required), `place` (required).\n";
@@ -1029,15 +1041,15 @@ std::string specVocabulary() {
     const std::string r = relation.get<std::string>();
     const ordered_json& p = defs["place_" + r];
     out << "- `\"relation\": \"" << r << "\"`: " << afterColon(p.value("description", "")) << "\n";
-    listProperties(out, defs, p, {"relation"});
+    listProperties(out, defs, p, "  ", {"relation"});
   }
   out << "\n**Surfaces**: `top`, `level` (a random storage level), `level:K` (level K, 0 = lowest; K below the "
          "object's levels, rows for a cubby), `floor` (inner floor of a bin or of a pulled-out drawer). "
          "Which kinds offer which are listed with the kinds above.\n";
   out << "\n**Targets** (regions where goal poses of the tool point are sampled):\n";
-  listProperties(out, defs, defs["target"]);
+  listProperties(out, defs, defs["target"], "");
   out << "\n**Problems** (optional):\n";
-  listProperties(out, defs, defs["problems"]);
+  listProperties(out, defs, defs["problems"], "");
   return out.str();
 }
 
@@ -1079,8 +1091,8 @@ std::string renderSpecPrompt(const std::string& template_text, const std::string
       {"z_range_m", fixed(r.z_min_m, 2) + " to " + fixed(r.z_max_m, 2)},
       {"target_r_min_m", "0.30"},
       {"target_r_max_m", fixed(down05(0.85 * r.horizontal_m), 2)},
-      {"target_z_min_m", fixed(-down05(0.3 * radius_z - centre_z), 2)},
-      {"target_z_max_m", fixed(down05(centre_z + 0.85 * radius_z), 2)},
+      {"target_z_min_m", fixed(-down05(0.4 * radius_z - centre_z), 2)},
+      {"target_z_max_m", fixed(down05(centre_z + 0.78 * radius_z), 2)},
       {"base_clear_m", "0.20"},
       {"vocabulary", specVocabulary()},
       {"schema", std::string(embedded::specSchemaText())},

@@ -2,3 +2,4 @@
 fmp_add_test(objects_test SOURCES objects_test.cpp LIBS fmp::generator)
 fmp_add_test(generate_test SOURCES generate_test.cpp LIBS fmp::generator)
 fmp_add_test(scene_io_test SOURCES scene_io_test.cpp LIBS fmp::generator)
+fmp_add_test(point_cloud_test SOURCES point_cloud_test.cpp LIBS fmp::generator)
