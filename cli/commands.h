@@ -19,5 +19,7 @@ void addSpecCommands(CLI::App& app, Action& action);
 void addSceneCommands(CLI::App& app, Action& action);
 /// Adds `fmp generate`.
 void addGenerateCommands(CLI::App& app, Action& action);
+/// Adds `fmp expert`.
+void addExpertCommands(CLI::App& app, Action& action);
 
 }  // namespace fmp::cli

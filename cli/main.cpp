@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   fmp::cli::addDbCommands(app, action);
   fmp::cli::addSpecCommands(app, action);
   fmp::cli::addGenerateCommands(app, action);
+  fmp::cli::addExpertCommands(app, action);
   fmp::cli::addSceneCommands(app, action);
   try {
     app.parse(argc, argv);

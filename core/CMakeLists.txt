@@ -7,6 +7,7 @@ fmp_stage_library(core SOURCES
   src/mesh_io.cpp
   src/robot_model.cpp
   src/hash.cpp
+  src/path_metrics.cpp
   src/raycast.cpp
   src/self_collision.cpp
   src/tessellate.cpp

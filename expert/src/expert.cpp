@@ -1,8 +1,169 @@
-// fmp::expert — placeholder translation unit so the target compiles and links.
+// Per-problem expert pipeline and its independent verification.
 #include "fmp/expert/expert.h"
+
+#include <chrono>
+
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
 
 namespace fmp::expert {
 
-const char* stageName() { return "expert"; }
+const char* expertStatusName(ExpertStatus status) {
+  switch (status) {
+    case ExpertStatus::Success: return "success";
+    case ExpertStatus::SeedFailed: return "seed_failed";
+    case ExpertStatus::OptimizerFailed: return "optimizer_failed";
+    case ExpertStatus::VerificationFailed: return "verification_failed";
+    case ExpertStatus::Timeout: return "timeout";
+    case ExpertStatus::Error: return "error";
+  }
+  return "unknown";
+}
+
+nlohmann::json ExpertSettings::toJson() const {
+  return {{"planner", {{"name", planner.planner}, {"time_limit_s", planner.time_limit_s},
+                       {"motion_resolution_rad", planner.motion_resolution_rad}, {"range_rad", planner.range_rad},
+                       {"shortcut_iterations", planner.shortcut_iterations}}},
+          {"optimizer", {{"waypoints", optimizer.waypoints}, {"acceleration_weight", optimizer.acceleration_weight},
+                         {"safety_distance_m", optimizer.safety_distance_m}, {"active_distance_m", optimizer.active_distance_m},
+                         {"max_step_rad", optimizer.max_step_rad}, {"max_iterations", optimizer.max_iterations},
+                         {"tolerance", optimizer.tolerance}, {"max_cpu_s", optimizer.max_cpu_s},
+                         {"active_set_rounds", optimizer.active_set_rounds}}},
+          {"seed_attempts", seed_attempts}, {"problem_timeout_s", problem_timeout_s},
+          {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed}};
+}
+
+ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
+  ExpertSettings s;
+  try {
+    const auto& p = j.at("planner");
+    s.planner.planner = p.value("name", s.planner.planner);
+    s.planner.time_limit_s = p.value("time_limit_s", s.planner.time_limit_s);
+    s.planner.motion_resolution_rad = p.value("motion_resolution_rad", s.planner.motion_resolution_rad);
+    s.planner.range_rad = p.value("range_rad", s.planner.range_rad);
+    s.planner.shortcut_iterations = p.value("shortcut_iterations", s.planner.shortcut_iterations);
+    const auto& o = j.at("optimizer");
+    s.optimizer.waypoints = o.value("waypoints", s.optimizer.waypoints);
+    s.optimizer.acceleration_weight = o.value("acceleration_weight", s.optimizer.acceleration_weight);
+    s.optimizer.safety_distance_m = o.value("safety_distance_m", s.optimizer.safety_distance_m);
+    s.optimizer.active_distance_m = o.value("active_distance_m", s.optimizer.active_distance_m);
+    s.optimizer.max_step_rad = o.value("max_step_rad", s.optimizer.max_step_rad);
+    s.optimizer.max_iterations = o.value("max_iterations", s.optimizer.max_iterations);
+    s.optimizer.tolerance = o.value("tolerance", s.optimizer.tolerance);
+    s.optimizer.max_cpu_s = o.value("max_cpu_s", s.optimizer.max_cpu_s);
+    s.optimizer.active_set_rounds = o.value("active_set_rounds", s.optimizer.active_set_rounds);
+    s.seed_attempts = j.value("seed_attempts", s.seed_attempts);
+    s.problem_timeout_s = j.value("problem_timeout_s", s.problem_timeout_s);
+    s.verify_resolution_rad = j.value("verify_resolution_rad", s.verify_resolution_rad);
+    s.run_seed = j.value("run_seed", s.run_seed);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("expert settings JSON: ") + e.what());
+  }
+  return s;
+}
+
+std::string ExpertSettings::configHash() const { return contentHash(toJson().dump()); }
+
+Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, const Eigen::VectorXd& start,
+                              const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad) {
+  Verification v;
+  const RobotModel& robot = world.robot();
+  if (path.size() < 2) {
+    v.reason = "fewer than 2 waypoints";
+    return v;
+  }
+  if ((path.front() - start).cwiseAbs().maxCoeff() > 1e-9) {
+    v.reason = "first waypoint differs from the start";
+    return v;
+  }
+  if ((path.back() - goal).cwiseAbs().maxCoeff() > 1e-9) {
+    v.reason = "last waypoint differs from the goal";
+    return v;
+  }
+  for (size_t t = 0; t < path.size(); ++t) {
+    for (int j = 0; j < robot.dof(); ++j) {
+      if (!std::isfinite(path[t][j]) || path[t][j] < robot.lowerLimits()[j] - 1e-9 || path[t][j] > robot.upperLimits()[j] + 1e-9) {
+        v.reason = "waypoint " + std::to_string(t) + " outside the limits of joint " + std::to_string(j);
+        return v;
+      }
+    }
+    if (t > 0 && (path[t] - path[t - 1]).cwiseAbs().maxCoeff() > max_step_rad + 1e-6) {
+      v.reason = "step " + std::to_string(t) + " exceeds the per-step bound";
+      return v;
+    }
+  }
+  v.min_clearance_m = 0.1;
+  for (size_t t = 0; t < path.size(); ++t) {
+    if (world.inCollision(path[t])) {
+      v.reason = "waypoint " + std::to_string(t) + " in collision";
+      return v;
+    }
+    v.min_clearance_m = std::min(v.min_clearance_m, world.sceneDistance(path[t], 0.1).distance_m);
+    if (t > 0 && !segmentFree(world, path[t - 1], path[t], resolution_rad)) {
+      v.reason = "segment " + std::to_string(t - 1) + "-" + std::to_string(t) + " in collision";
+      return v;
+    }
+  }
+  v.ok = true;
+  return v;
+}
+
+ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                         const ExpertSettings& settings, uint64_t problem_seed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  ExpertResult result;
+  result.status = ExpertStatus::SeedFailed;
+  for (int attempt = 0; attempt < settings.seed_attempts; ++attempt) {
+    const double left = settings.problem_timeout_s - elapsed();
+    if (left <= 0) {
+      result.status = ExpertStatus::Timeout;
+      result.detail = "problem time budget spent after " + std::to_string(attempt) + " attempts";
+      break;
+    }
+    result.attempts = attempt + 1;
+    PlannerSettings ps = settings.planner;
+    ps.seed = deriveSeed(problem_seed, {static_cast<uint64_t>(attempt)});
+    ps.time_limit_s = std::min(ps.time_limit_s, left);
+    const PlanResult plan = planPath(world, start, goal, ps);
+    result.plan_s += plan.plan_time_s;
+    result.simplify_s += plan.simplify_time_s;
+    if (plan.status != PlanStatus::Solved) {
+      result.status = plan.status == PlanStatus::Timeout && elapsed() >= settings.problem_timeout_s ? ExpertStatus::Timeout
+                                                                                                    : ExpertStatus::SeedFailed;
+      result.detail = std::string("OMPL: ") + planStatusName(plan.status);
+      if (plan.status == PlanStatus::InvalidStart || plan.status == PlanStatus::InvalidGoal) break;
+      continue;
+    }
+    result.seed_raw = plan.raw;
+    result.seed_simplified = plan.simplified;
+    OptimizerSettings os = settings.optimizer;
+    os.max_cpu_s = std::min(os.max_cpu_s, std::max(0.05, settings.problem_timeout_s - elapsed()));
+    const OptimizeResult opt = optimizeTrajectory(world, plan.simplified, os);
+    result.optimize_s += opt.time_s;
+    result.ipopt_iterations += opt.iterations;
+    if (opt.status != OptimizeStatus::Converged && opt.status != OptimizeStatus::Acceptable) {
+      result.status = ExpertStatus::OptimizerFailed;
+      result.detail = "Ipopt: " + opt.ipopt_status;
+      continue;
+    }
+    const auto tv = std::chrono::steady_clock::now();
+    const Verification v = verifyTrajectory(world, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
+    result.verify_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
+    if (!v.ok) {
+      result.status = ExpertStatus::VerificationFailed;
+      result.detail = v.reason + " (Ipopt: " + opt.ipopt_status + ")";
+      continue;
+    }
+    result.status = ExpertStatus::Success;
+    result.detail = "Ipopt: " + opt.ipopt_status;
+    result.path = opt.path;
+    result.min_clearance_m = v.min_clearance_m;
+    break;
+  }
+  result.total_s = elapsed();
+  return result;
+}
 
 }  // namespace fmp::expert

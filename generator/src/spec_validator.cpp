@@ -583,7 +583,10 @@ std::optional<std::pair<double, double>> valueRange(const json& v) {
   return std::nullopt;
 }
 
-std::string numberText(double x) { return json(x).dump(); }
+std::string numberText(double x) {
+  if (std::isfinite(x) && std::floor(x) == x && std::fabs(x) < 1e15) return std::to_string(static_cast<long long>(x));
+  return json(x).dump();
+}
 
 void checkDistributions(const json& v, const std::string& ptr, std::vector<SpecProblem>& out) {
   if (v.is_array()) {
@@ -1005,7 +1008,7 @@ std::string renderExample(const std::string& path, size_t number) {
                 std::to_string(problems.size()) + " problem(s))");
   }
   if (doc.value("split", "") != "train") {
-    throw Error(path + ": /split: " + shown(doc["split"]) + " spec cannot be an example (held-out families stay unseen)");
+    throw Error(path + ": /split: a held-out spec cannot be an example (held-out families stay unseen)");
   }
   std::string text = readText(path, "the example spec");
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
@@ -1108,6 +1111,12 @@ std::string renderSpecPrompt(const std::string& template_text, const std::string
 
   std::string out;
   size_t pos = 0;
+  // The template's leading comment is for its maintainers, not for the model.
+  if (template_text.rfind("<!--", 0) == 0) {
+    const size_t end = template_text.find("-->");
+    if (end != std::string::npos) pos = template_text.find_first_not_of("\r\n", end + 3);
+    if (pos == std::string::npos) pos = template_text.size();
+  }
   while (true) {
     const size_t open = template_text.find("{{", pos);
     if (open == std::string::npos) break;

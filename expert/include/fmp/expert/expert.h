@@ -1,9 +1,62 @@
-// fmp::expert — stage entry point (filled in by the expert issue).
+// The expert: OMPL seed -> Ipopt optimisation -> independent dense verification, per problem.
 #pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/expert/optimizer.h"
+#include "fmp/expert/planner.h"
 
 namespace fmp::expert {
 
-/// The stage's name, so the CLI can list which stages are built in.
-const char* stageName();
+/// Everything that determines an expert trajectory; stored with every row it produces.
+struct ExpertSettings {
+  PlannerSettings planner;
+  OptimizerSettings optimizer;
+  int seed_attempts{3};             ///< OMPL seeds tried when Ipopt fails
+  double problem_timeout_s{20.0};   ///< whole problem budget (planning + optimisation)
+  double verify_resolution_rad{0.01};
+  uint64_t run_seed{1};             ///< per-problem seeds derive from (run_seed, problem id)
+
+  nlohmann::json toJson() const;
+  static ExpertSettings fromJson(const nlohmann::json& json);
+  /// Hash of the settings that change results (not of time budgets' wall clock effects).
+  std::string configHash() const;
+};
+
+enum class ExpertStatus { Success, SeedFailed, OptimizerFailed, VerificationFailed, Timeout, Error };
+
+/// "success", "seed_failed", "optimizer_failed", "verification_failed", "timeout", "error".
+const char* expertStatusName(ExpertStatus status);
+
+/// Why a trajectory fails the independent check ("" when it passes).
+struct Verification {
+  bool ok{false};
+  std::string reason;
+  double min_clearance_m{0.0};  ///< scene clearance over the waypoints (capped at 0.1 m)
+};
+
+/// Dense check independent of the optimiser: endpoints equal start/goal, joint limits, the
+/// per-step bound, and no collision (scene or self) at every waypoint and along every segment
+/// at `resolution_rad`.
+Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, const Eigen::VectorXd& start,
+                              const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad);
+
+struct ExpertResult {
+  ExpertStatus status{ExpertStatus::Error};
+  std::string detail;          ///< reason of a failure, Ipopt status, ...
+  JointPath path;              ///< accepted trajectory (empty unless success)
+  JointPath seed_raw;          ///< the OMPL path of the last attempt, as planned
+  JointPath seed_simplified;   ///< after shortcutting
+  int attempts{0};
+  int ipopt_iterations{0};
+  double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0}, total_s{0.0};
+  double min_clearance_m{0.0};
+};
+
+/// Solves one problem in the world's current scene with seed `problem_seed`.
+ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                         const ExpertSettings& settings, uint64_t problem_seed);
 
 }  // namespace fmp::expert

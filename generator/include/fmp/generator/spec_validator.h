@@ -100,10 +100,11 @@ std::string defaultPromptTemplatePath();
 std::vector<std::string> defaultPromptExamples();
 
 /// Fills `{{name}}` placeholders of the template text: robot_name, reach_m, z_range_m,
-/// target_r_min_m, target_r_max_m, target_z_min_m, target_z_max_m, base_clear_m, vocabulary,
-/// schema, example_1, example_2, hint. Throws fmp::Error naming the template when it has an
-/// unknown placeholder, when an example is missing, invalid, or a held-out spec, or when a
-/// placeholder {{example_N}} has no example.
+/// target_r_min_m, target_r_max_m, target_z_min_m, target_z_max_m (a comfortable goal region
+/// derived from the reach), base_clear_m, vocabulary, schema, hint, examples (all of them) and
+/// example_N (the N-th, from 1). A leading `<!-- ... -->` comment is dropped. Throws fmp::Error
+/// naming the template on an unknown placeholder or an {{example_N}} without an example, and
+/// naming the example when it is missing, invalid or a held-out spec.
 std::string renderSpecPrompt(const std::string& template_text, const std::string& template_name,
                              const PromptInputs& inputs);
 

@@ -1,0 +1,68 @@
+// `fmp expert`: fill a shard's problems with verified expert trajectories (resumable).
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "fmp/core/error.h"
+#include "fmp/expert/batch.h"
+
+namespace fmp::cli {
+
+void addExpertCommands(CLI::App& app, Action& action) {
+  auto s = std::make_shared<expert::BatchSettings>();
+  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto settings_file = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("expert", "Solve a shard's problems: OMPL seed -> Ipopt optimisation -> dense Bullet verification");
+  cmd->add_option("--db", s->db_path, "Shard database (from fmp generate)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--workers", s->workers, "Worker threads, each with its own collision world")->capture_default_str();
+  cmd->add_option("--planner", s->expert.planner.planner, "OMPL seed planner: rrtc, bitstar, rrtstar, prm, kpiece, ...")->capture_default_str();
+  cmd->add_option("--timeout", s->expert.problem_timeout_s, "Time budget per problem (s)")->capture_default_str();
+  cmd->add_option("--plan-time", s->expert.planner.time_limit_s, "OMPL time limit per attempt (s)")->capture_default_str();
+  cmd->add_option("--limit", s->limit, "Solve at most N pending problems (0 = all)")->capture_default_str();
+  cmd->add_option("--seed", s->expert.run_seed, "Run seed; problem seeds derive from (seed, problem id)")->capture_default_str();
+  cmd->add_option("--waypoints", s->expert.optimizer.waypoints, "K waypoints per trajectory")->capture_default_str();
+  cmd->add_option("--max-step", s->expert.optimizer.max_step_rad, "Per-joint bound on one step (rad)")->capture_default_str();
+  cmd->add_option("--safety", s->expert.optimizer.safety_distance_m, "Minimum clearance d_safe (m)")->capture_default_str();
+  cmd->add_option("--settings", *settings_file, "Expert settings JSON (as stored in runs.settings_json); flags override nothing in it");
+  cmd->add_option("--urdf", *urdf, "Robot URDF (must be the shard's robot)");
+  cmd->callback([&action, s, urdf, settings_file] {
+    action = [s, urdf, settings_file] {
+      if (!settings_file->empty()) {
+        std::ifstream in(*settings_file);
+        if (!in) throw Error(*settings_file + ": cannot read expert settings");
+        try {
+          const nlohmann::json j = nlohmann::json::parse(in);
+          s->expert = expert::ExpertSettings::fromJson(j);
+        } catch (const nlohmann::json::parse_error& e) {
+          throw Error(*settings_file + ": not valid JSON: " + e.what());
+        }
+      }
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const auto start = std::chrono::steady_clock::now();
+      auto last = start;
+      const expert::BatchReport r = expert::runExpertBatch(*s, robot, [&](int done, int total, int ok) {
+        const auto now = std::chrono::steady_clock::now();
+        if (done < total && now - last < std::chrono::seconds(2)) return;
+        last = now;
+        const double elapsed = std::chrono::duration<double>(now - start).count();
+        const double rate = elapsed > 0 ? done / elapsed : 0.0;
+        spdlog::info("problem {}/{}  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", done, total, rate,
+                     done > 0 ? 100.0 * ok / done : 0.0, rate > 0 ? (total - done) / rate : 0.0);
+      });
+      std::cout << s->db_path << ": " << r.processed << " of " << r.pending << " pending problems solved in " << r.seconds
+                << " s (run " << r.run_id << ")\n";
+      for (const auto& [status, n] : r.by_status) std::cout << "  " << status << ": " << n << "\n";
+      if (r.processed > 0) {
+        std::cout << "  time per problem: plan " << r.plan_s / r.processed << " s, shortcut " << r.simplify_s / r.processed
+                  << " s, Ipopt " << r.optimize_s / r.processed << " s, verify " << r.verify_s / r.processed << " s\n";
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace fmp::cli

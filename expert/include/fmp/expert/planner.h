@@ -1,0 +1,56 @@
+// OMPL geometric planners over the robot's joint space with Bullet validity checking.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/path_metrics.h"
+
+namespace fmp::expert {
+
+struct PlannerSettings {
+  std::string planner{"rrtc"};        ///< see availablePlanners()
+  double time_limit_s{5.0};
+  double motion_resolution_rad{0.01}; ///< motion validation step (converted to OMPL's fraction)
+  double range_rad{0.0};              ///< planner step size; 0 = OMPL's default
+  int shortcut_iterations{200};       ///< 0 disables shortcutting
+  uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
+};
+
+enum class PlanStatus { Solved, Timeout, InvalidStart, InvalidGoal };
+
+const char* planStatusName(PlanStatus status);
+
+struct PlanResult {
+  PlanStatus status{PlanStatus::Timeout};
+  JointPath raw;         ///< as the planner returned it
+  JointPath simplified;  ///< after shortcutting (== raw when disabled)
+  double plan_time_s{0.0};
+  double simplify_time_s{0.0};
+};
+
+/// "rrtc", "rrt", "rrtstar", "bitstar", "prm", "kpiece", "est", "lbkpiece", "sbl", "informedrrtstar".
+std::vector<std::string> availablePlanners();
+
+/// Plans in the world's current scene. The world is used (not copied) for validity checks, so
+/// give each thread its own clone. OMPL's global RNG seed should be set once per process with
+/// `seedOmpl` before any planner exists; per-problem streams come from `settings.seed`.
+PlanResult planPath(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                    const PlannerSettings& settings);
+
+/// Seeds OMPL's process-wide RNG; call once, before any OMPL object exists.
+void seedOmpl(uint64_t seed);
+
+/// Random shortcutting with a seeded RNG: repeatedly joins two random points of the path when
+/// the straight segment between them is valid at `resolution_rad`.
+JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations,
+                       double resolution_rad, uint64_t seed);
+
+/// True when every configuration along the segment (step <= resolution_rad per joint) is free.
+bool segmentFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                 double resolution_rad);
+
+}  // namespace fmp::expert

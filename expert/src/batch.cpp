@@ -1,0 +1,187 @@
+// The expert batch runner: a pending-problem query, worker threads, a single SQLite writer.
+#include "fmp/expert/batch.h"
+
+#include <dlfcn.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
+#include "fmp/db/blob.h"
+#include "fmp/db/database.h"
+#include "fmp/db/provenance.h"
+#include "fmp/generator/scene_store.h"
+
+namespace fmp::expert {
+namespace {
+
+struct PendingProblem {
+  int64_t id;
+  int64_t scene_id;
+  Eigen::VectorXd start, goal;
+};
+
+struct Finished {
+  const PendingProblem* problem;
+  ExpertResult result;
+  uint64_t seed;
+};
+
+/// Ipopt's MUMPS calls BLAS; with several workers, OpenBLAS's own threads would oversubscribe
+/// the cores, so keep it single-threaded when it is the BLAS in use.
+void singleThreadedBlas() {
+  using SetThreads = void (*)(int);
+  if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(1);
+}
+
+nlohmann::json pathStats(const JointPath& p) {
+  if (p.empty()) return nullptr;
+  return {{"waypoints", p.size()}, {"length_rad", pathLength(p)}, {"smoothness", pathSmoothness(p)}, {"jerk", pathJerk(p)}};
+}
+
+}  // namespace
+
+BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robot, const BatchProgress& progress) {
+  if (settings.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
+  singleThreadedBlas();
+  seedOmpl(settings.expert.run_seed);
+  db::Database db = db::Database::open(settings.db_path);
+  const std::string config_hash = settings.expert.configHash();
+  const std::string urdf_hash = contentHash(robot.urdfText());
+
+  // Pending problems, grouped by scene so each scene's obstacles are loaded once.
+  std::vector<PendingProblem> pending;
+  {
+    db::Statement st = db.prepare(
+        "SELECT p.id, p.scene_id, p.start, p.start_shape, p.goal, p.goal_shape, r.urdf_hash FROM problems p "
+        "JOIN robots r ON r.id = p.robot_id WHERE NOT EXISTS (SELECT 1 FROM trajectories t WHERE "
+        "t.problem_id = p.id AND t.planner = 'expert' AND t.config_hash = ?1) ORDER BY p.scene_id, p.id");
+    st.bind(1, config_hash);
+    while (st.step()) {
+      if (st.columnText(6) != urdf_hash) {
+        throw Error(settings.db_path + ": problem " + std::to_string(st.columnInt64(0)) +
+                    " was made for another robot URDF (hash " + st.columnText(6) + ", loaded " + robot.source() +
+                    " has " + urdf_hash + ")");
+      }
+      pending.push_back({st.columnInt64(0), st.columnInt64(1),
+                         db::decodeF64Vector(st.columnBlob(2), st.columnText(3), "problems.start"),
+                         db::decodeF64Vector(st.columnBlob(4), st.columnText(5), "problems.goal")});
+      if (settings.limit > 0 && static_cast<int>(pending.size()) >= settings.limit) break;
+    }
+  }
+  BatchReport report;
+  report.pending = static_cast<int>(pending.size());
+  nlohmann::json run_settings = settings.expert.toJson();
+  run_settings["workers"] = settings.workers;
+  run_settings["limit"] = settings.limit;
+  run_settings["config_hash"] = config_hash;
+  run_settings["robot"] = robot.name();
+  report.run_id = db::beginRun(db, {"expert", static_cast<int64_t>(settings.expert.run_seed & 0x7FFFFFFFFFFFFFFFULL), run_settings.dump(), ""});
+
+  std::map<int64_t, std::vector<Obstacle>> scenes;
+  for (const PendingProblem& p : pending) {
+    if (!scenes.count(p.scene_id)) scenes[p.scene_id] = generator::loadScene(db, p.scene_id).obstacles;
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<size_t> next{0};
+  std::mutex mutex;
+  std::condition_variable ready;
+  std::deque<Finished> done;
+  int workers_left = settings.workers;
+  std::vector<std::thread> threads;
+  CollisionWorld prototype(robot);
+  for (int w = 0; w < settings.workers; ++w) {
+    threads.emplace_back([&, world = prototype.clone()] {
+      int64_t loaded_scene = -1;
+      for (size_t i = next++; i < pending.size(); i = next++) {
+        const PendingProblem& p = pending[i];
+        const uint64_t seed = deriveSeed(settings.expert.run_seed, {static_cast<uint64_t>(p.id)});
+        Finished f{&p, {}, seed};
+        try {
+          if (p.scene_id != loaded_scene) {
+            world->setObstacles(scenes.at(p.scene_id));
+            loaded_scene = p.scene_id;
+          }
+          f.result = solveExpert(*world, p.start, p.goal, settings.expert, seed);
+        } catch (const std::exception& e) {
+          f.result.status = ExpertStatus::Error;
+          f.result.detail = e.what();
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        done.push_back(std::move(f));
+        ready.notify_one();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      --workers_left;
+      ready.notify_one();
+    });
+  }
+
+  db::Statement insert = db.prepare(
+      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, "
+      "length_rad, smoothness, jerk, solver_stats_json, seed, config_hash, attempts) "
+      "VALUES (?1, ?2, 'expert', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
+  int successes = 0;
+  while (true) {
+    Finished f;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      ready.wait(lock, [&] { return !done.empty() || workers_left == 0; });
+      if (done.empty()) break;
+      f = std::move(done.front());
+      done.pop_front();
+    }
+    const ExpertResult& r = f.result;
+    nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+                         {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
+                         {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
+                         {"seed_raw", pathStats(r.seed_raw)}, {"seed_simplified", pathStats(r.seed_simplified)}};
+    db::Transaction tx(db);
+    insert.reset();
+    insert.bind(1, report.run_id);
+    insert.bind(2, f.problem->id);
+    insert.bind(3, std::string(expertStatusName(r.status)));
+    if (r.status == ExpertStatus::Success) {
+      Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
+      for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
+      db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
+      insert.bind(7, pathLength(r.path));
+      insert.bind(8, pathSmoothness(r.path));
+      insert.bind(9, pathJerk(r.path));
+      ++successes;
+    } else {
+      insert.bindNull(4);
+      insert.bindNull(5);
+      insert.bindNull(7);
+      insert.bindNull(8);
+      insert.bindNull(9);
+    }
+    insert.bind(6, r.total_s);
+    insert.bind(10, stats.dump());
+    insert.bind(11, static_cast<int64_t>(f.seed & 0x7FFFFFFFFFFFFFFFULL));
+    insert.bind(12, config_hash);
+    insert.bind(13, static_cast<int64_t>(r.attempts));
+    insert.run();
+    tx.commit();
+    ++report.processed;
+    ++report.by_status[expertStatusName(r.status)];
+    report.plan_s += r.plan_s;
+    report.simplify_s += r.simplify_s;
+    report.optimize_s += r.optimize_s;
+    report.verify_s += r.verify_s;
+    if (progress) progress(report.processed, report.pending, successes);
+  }
+  for (std::thread& t : threads) t.join();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  db::endRun(db, report.run_id, "done");
+  return report;
+}
+
+}  // namespace fmp::expert

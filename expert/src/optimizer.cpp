@@ -1,0 +1,324 @@
+// The trajectory NLP as an Ipopt TNLP that lives for one solve and copies its result out.
+#include "fmp/expert/optimizer.h"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include <chrono>
+#include <map>
+#include <set>
+
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+
+namespace fmp::expert {
+
+const char* optimizeStatusName(OptimizeStatus status) {
+  switch (status) {
+    case OptimizeStatus::Converged: return "converged";
+    case OptimizeStatus::Acceptable: return "acceptable";
+    case OptimizeStatus::IterationLimit: return "iteration_limit";
+    case OptimizeStatus::TimeLimit: return "time_limit";
+    case OptimizeStatus::Infeasible: return "infeasible";
+    case OptimizeStatus::Failed: return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+
+/// One (waypoint, body) clearance constraint.
+struct ActivePair {
+  int waypoint;  ///< 1 .. K-2
+  int body;      ///< link index of the robot body
+  bool operator<(const ActivePair& o) const { return waypoint != o.waypoint ? waypoint < o.waypoint : body < o.body; }
+};
+
+class TrajectoryNlp : public Ipopt::TNLP {
+ public:
+  TrajectoryNlp(CollisionWorld& world, const JointPath& init, const std::vector<ActivePair>& active,
+                const OptimizerSettings& s)
+      : world_(world), robot_(world.robot()), settings_(s), dof_(robot_.dof()),
+        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init) {
+    // M = D1ᵀD1 + w D2ᵀD2 over all K waypoints (per joint); f = Σ_j q_jᵀ M q_j.
+    m_ = Eigen::MatrixXd::Zero(k_, k_);
+    for (int t = 0; t + 1 < k_; ++t) {
+      m_(t, t) += 1; m_(t + 1, t + 1) += 1; m_(t, t + 1) -= 1; m_(t + 1, t) -= 1;
+    }
+    const double w = s.acceleration_weight;
+    for (int t = 1; t + 1 < k_; ++t) {
+      const int idx[3] = {t - 1, t, t + 1};
+      const double c[3] = {1, -2, 1};
+      for (int a = 0; a < 3; ++a) for (int b = 0; b < 3; ++b) m_(idx[a], idx[b]) += w * c[a] * c[b];
+    }
+    for (size_t i = 0; i < active_.size(); ++i) by_waypoint_[active_[i].waypoint].push_back(static_cast<int>(i));
+  }
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
+    n = (k_ - 2) * dof_;
+    m = (k_ - 1) * dof_ + static_cast<Index>(active_.size());
+    nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_ + static_cast<Index>(active_.size()) * dof_;
+    // Lower triangle of the banded Hessian: per joint, bandwidth 2 over interior waypoints.
+    const int interior = k_ - 2;
+    nnz_h = dof_ * (interior + std::max(0, interior - 1) + std::max(0, interior - 2));
+    style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = robot_.lowerLimits()[i % dof_];
+      x_u[i] = robot_.upperLimits()[i % dof_];
+    }
+    const Index steps = (k_ - 1) * dof_;
+    for (Index c = 0; c < steps; ++c) {
+      g_l[c] = -settings_.max_step_rad;
+      g_u[c] = settings_.max_step_rad;
+    }
+    for (Index c = steps; c < m; ++c) {
+      g_l[c] = settings_.safety_distance_m;
+      g_u[c] = 2e19;
+    }
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+    if (!init_x) return false;
+    for (Index i = 0; i < n; ++i) x[i] = init_[static_cast<size_t>(i / dof_ + 1)][i % dof_];
+    return true;
+  }
+
+  bool eval_f(Index, const Number* x, bool, Number& f) override {
+    const Eigen::MatrixXd q = full(x);  // K x dof
+    f = (q.transpose() * m_ * q).trace();
+    return true;
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* grad) override {
+    const Eigen::MatrixXd q = full(x);
+    const Eigen::MatrixXd g = 2.0 * m_ * q;
+    for (Index i = 0; i < n; ++i) grad[i] = g(i / dof_ + 1, i % dof_);
+    return true;
+  }
+
+  bool eval_g(Index, const Number* x, bool new_x, Index, Number* g) override {
+    const Eigen::MatrixXd q = full(x);
+    Index c = 0;
+    for (int t = 0; t + 1 < k_; ++t) {
+      for (int j = 0; j < dof_; ++j) g[c++] = q(t + 1, j) - q(t, j);
+    }
+    if (new_x || !evaluated_) evaluate(x);
+    for (size_t i = 0; i < active_.size(); ++i) g[c++] = values_[i];
+    return true;
+  }
+
+  bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols, Number* values) override {
+    if (values == nullptr) {
+      Index e = 0, c = 0;
+      for (int t = 0; t + 1 < k_; ++t) {
+        for (int j = 0; j < dof_; ++j, ++c) {
+          if (t >= 1) { rows[e] = c; cols[e] = var(t, j); ++e; }
+          if (t + 1 <= k_ - 2) { rows[e] = c; cols[e] = var(t + 1, j); ++e; }
+        }
+      }
+      for (const ActivePair& p : active_) {
+        for (int j = 0; j < dof_; ++j) { rows[e] = c; cols[e] = var(p.waypoint, j); ++e; }
+        ++c;
+      }
+      return true;
+    }
+    if (new_x || !evaluated_) evaluate(x);
+    Index e = 0;
+    for (int t = 0; t + 1 < k_; ++t) {
+      for (int j = 0; j < dof_; ++j) {
+        if (t >= 1) values[e++] = -1.0;
+        if (t + 1 <= k_ - 2) values[e++] = 1.0;
+      }
+    }
+    for (size_t i = 0; i < active_.size(); ++i) {
+      for (int j = 0; j < dof_; ++j) values[e++] = gradients_[i][j];
+    }
+    return true;
+  }
+
+  bool eval_h(Index, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index, Index* rows,
+              Index* cols, Number* values) override {
+    Index e = 0;
+    for (int j = 0; j < dof_; ++j) {
+      for (int t = 1; t <= k_ - 2; ++t) {
+        for (int u = std::max(1, t - 2); u <= t; ++u) {
+          if (values == nullptr) {
+            rows[e] = var(t, j);
+            cols[e] = var(u, j);
+          } else {
+            values[e] = obj_factor * 2.0 * m_(t, u);
+          }
+          ++e;
+        }
+      }
+    }
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number obj, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    best_ = init_;
+    for (Index i = 0; i < n; ++i) best_[static_cast<size_t>(i / dof_ + 1)][i % dof_] = x[i];
+    objective_ = obj;
+  }
+
+  const JointPath& result() const { return best_; }
+  double objective() const { return objective_; }
+
+ private:
+  Index var(int waypoint, int joint) const { return (waypoint - 1) * dof_ + joint; }
+
+  Eigen::MatrixXd full(const Number* x) const {
+    Eigen::MatrixXd q(k_, dof_);
+    q.row(0) = init_.front().transpose();
+    q.row(k_ - 1) = init_.back().transpose();
+    for (int t = 1; t <= k_ - 2; ++t) {
+      for (int j = 0; j < dof_; ++j) q(t, j) = x[var(t, j)];
+    }
+    return q;
+  }
+
+  /// Signed distances and gradients of the active pairs at x (one proximity query per waypoint).
+  void evaluate(const Number* x) {
+    const double cap = 2.0 * settings_.active_distance_m + settings_.safety_distance_m;
+    values_.assign(active_.size(), cap);
+    gradients_.assign(active_.size(), Eigen::VectorXd::Zero(dof_));
+    for (const auto& [t, indices] : by_waypoint_) {
+      Eigen::VectorXd q(dof_);
+      for (int j = 0; j < dof_; ++j) q[j] = x[var(t, j)];
+      q = q.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
+      const std::vector<Proximity> near = world_.linkProximities(q, cap, true);
+      const KinematicsData& kin = world_.kinematics();
+      for (int i : indices) {
+        const ActivePair& p = active_[static_cast<size_t>(i)];
+        for (const Proximity& pr : near) {
+          if (pr.link != p.body || pr.distance_m >= values_[static_cast<size_t>(i)]) continue;
+          values_[static_cast<size_t>(i)] = pr.distance_m;
+          Eigen::VectorXd grad = pointJacobianBase(robot_, kin, pr.link, pr.point_on_link_base).transpose() * pr.normal_base;
+          if (pr.other_link >= 0) {
+            // The other body moves too: d grows when it moves against the normal.
+            grad -= pointJacobianBase(robot_, kin, pr.other_link, pr.point_on_other_base).transpose() * pr.normal_base;
+          }
+          gradients_[static_cast<size_t>(i)] = grad;
+        }
+      }
+    }
+    evaluated_ = true;
+  }
+
+  CollisionWorld& world_;
+  const RobotModel& robot_;
+  OptimizerSettings settings_;
+  int dof_;
+  int k_;
+  JointPath init_;
+  std::vector<ActivePair> active_;
+  std::map<int, std::vector<int>> by_waypoint_;
+  Eigen::MatrixXd m_;
+  std::vector<double> values_;
+  std::vector<Eigen::VectorXd> gradients_;
+  bool evaluated_{false};
+  JointPath best_;
+  double objective_{0.0};
+};
+
+/// (waypoint, body) pairs nearer than `distance` along the path, added to `active`.
+int addNearPairs(CollisionWorld& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
+  int added = 0;
+  for (int t = 1; t + 1 < static_cast<int>(path.size()); ++t) {
+    for (const Proximity& p : world.linkProximities(path[static_cast<size_t>(t)], distance, true)) {
+      if (active.insert({t, p.link}).second) ++added;
+    }
+  }
+  return added;
+}
+
+OptimizeStatus mapStatus(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return OptimizeStatus::Converged;
+    case Ipopt::Solved_To_Acceptable_Level: return OptimizeStatus::Acceptable;
+    case Ipopt::Maximum_Iterations_Exceeded: return OptimizeStatus::IterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded: return OptimizeStatus::TimeLimit;
+    case Ipopt::Infeasible_Problem_Detected: return OptimizeStatus::Infeasible;
+    default: return OptimizeStatus::Failed;
+  }
+}
+
+std::string statusText(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    default: return "Ipopt_Status_" + std::to_string(static_cast<int>(s));
+  }
+}
+
+}  // namespace
+
+OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initial, const OptimizerSettings& settings) {
+  if (settings.waypoints < 3) throw Error("optimizer: waypoints must be >= 3, got " + std::to_string(settings.waypoints));
+  if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
+  const auto t0 = std::chrono::steady_clock::now();
+  OptimizeResult out;
+  JointPath path = resampleUniform(initial, settings.waypoints);
+  std::set<ActivePair> active;
+  addNearPairs(world, path, settings.active_distance_m, active);
+
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("hessian_approximation", "exact");
+  app->Options()->SetStringValue("mu_strategy", "adaptive");
+  app->Options()->SetNumericValue("tol", settings.tolerance);
+  app->Options()->SetNumericValue("acceptable_tol", 1e-2);
+  app->Options()->SetIntegerValue("acceptable_iter", 5);
+  app->Options()->SetNumericValue("constr_viol_tol", 1e-4);
+  app->Options()->SetIntegerValue("max_iter", settings.max_iterations);
+  app->Options()->SetStringValue("linear_solver", "mumps");
+  app->Options()->SetStringValue("warm_start_init_point", "yes");
+  if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
+
+  for (int round = 0; round < settings.active_set_rounds; ++round) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    app->Options()->SetNumericValue("max_cpu_time", std::max(0.05, settings.max_cpu_s - elapsed));
+    Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings);
+    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+    if (Ipopt::IsValid(stats)) out.iterations += stats->IterationCount();
+    ++out.rounds;
+    out.status = mapStatus(status);
+    out.ipopt_status = statusText(status);
+    out.collision_constraints = static_cast<int>(active.size());
+    path = nlp->result();
+    out.objective = nlp->objective();
+    if (out.status != OptimizeStatus::Converged && out.status != OptimizeStatus::Acceptable) break;
+    // Pairs that became near during the solve get constraints; stop when nothing new is near.
+    if (addNearPairs(world, path, settings.safety_distance_m + 0.25 * settings.active_distance_m, active) == 0) break;
+  }
+  out.path = path;
+  out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace fmp::expert

@@ -1,0 +1,218 @@
+// OMPL planning: joint space, Bullet state validity, seeded sampler, deterministic shortcutting.
+#include "fmp/expert/planner.h"
+
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateSampler.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/est/EST.h>
+#include <ompl/geometric/planners/informedtrees/BITstar.h>
+#include <ompl/geometric/planners/kpiece/KPIECE1.h>
+#include <ompl/geometric/planners/kpiece/LBKPIECE1.h>
+#include <ompl/geometric/planners/prm/PRM.h>
+#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
+#include <ompl/geometric/planners/rrt/RRT.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/geometric/planners/sbl/SBL.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+
+#include <chrono>
+#include <mutex>
+
+#include "fmp/core/error.h"
+#include "fmp/core/rng.h"
+
+namespace fmp::expert {
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+const char* planStatusName(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::Solved: return "solved";
+    case PlanStatus::Timeout: return "timeout";
+    case PlanStatus::InvalidStart: return "invalid_start";
+    case PlanStatus::InvalidGoal: return "invalid_goal";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> availablePlanners() {
+  return {"rrtc", "rrt", "rrtstar", "informedrrtstar", "bitstar", "prm", "kpiece", "lbkpiece", "est", "sbl"};
+}
+
+void seedOmpl(uint64_t seed) {
+  static std::once_flag once;
+  std::call_once(once, [seed] {
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(mixSeed(seed) & 0x7FFFFFFF));
+  });
+}
+
+namespace {
+
+/// Uniform sampler driven by fmp's own seeded generator, so a problem's plan depends on its
+/// seed only (not on how many OMPL objects other threads created before it).
+class SeededSampler : public ob::StateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, uint64_t seed) : ob::StateSampler(space), rng_(seed) {}
+  void sampleUniform(ob::State* state) override {
+    const auto& bounds = space_->as<ob::RealVectorStateSpace>()->getBounds();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    for (size_t i = 0; i < bounds.low.size(); ++i) {
+      s->values[i] = bounds.low[i] + uniform01(rng_) * (bounds.high[i] - bounds.low[i]);
+    }
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    const auto& bounds = space_->as<ob::RealVectorStateSpace>()->getBounds();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    const auto* n = near->as<ob::RealVectorStateSpace::StateType>();
+    for (size_t i = 0; i < bounds.low.size(); ++i) {
+      const double v = n->values[i] + (uniform01(rng_) * 2 - 1) * distance;
+      s->values[i] = std::clamp(v, bounds.low[i], bounds.high[i]);
+    }
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stdDev) override {
+    const auto& bounds = space_->as<ob::RealVectorStateSpace>()->getBounds();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    const auto* m = mean->as<ob::RealVectorStateSpace::StateType>();
+    std::normal_distribution<double> normal(0.0, stdDev);
+    for (size_t i = 0; i < bounds.low.size(); ++i) s->values[i] = std::clamp(m->values[i] + normal(rng_), bounds.low[i], bounds.high[i]);
+  }
+
+ private:
+  Rng rng_;
+};
+
+ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPtr& si, double range) {
+  ob::PlannerPtr p;
+  if (name == "rrtc") {
+    auto r = std::make_shared<og::RRTConnect>(si);
+    if (range > 0) r->setRange(range);
+    p = r;
+  } else if (name == "rrt") {
+    auto r = std::make_shared<og::RRT>(si);
+    if (range > 0) r->setRange(range);
+    p = r;
+  } else if (name == "rrtstar") {
+    p = std::make_shared<og::RRTstar>(si);
+  } else if (name == "informedrrtstar") {
+    p = std::make_shared<og::InformedRRTstar>(si);
+  } else if (name == "bitstar") {
+    p = std::make_shared<og::BITstar>(si);
+  } else if (name == "prm") {
+    p = std::make_shared<og::PRM>(si);
+  } else if (name == "kpiece") {
+    p = std::make_shared<og::KPIECE1>(si);
+  } else if (name == "lbkpiece") {
+    p = std::make_shared<og::LBKPIECE1>(si);
+  } else if (name == "est") {
+    p = std::make_shared<og::EST>(si);
+  } else if (name == "sbl") {
+    p = std::make_shared<og::SBL>(si);
+  } else {
+    std::string names;
+    for (const std::string& n : availablePlanners()) names += (names.empty() ? "" : ", ") + n;
+    throw Error("planner '" + name + "': unknown (choose one of " + names + ")");
+  }
+  return p;
+}
+
+Eigen::VectorXd toEigen(const ob::State* state, int dof) {
+  const auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+  Eigen::VectorXd q(dof);
+  for (int i = 0; i < dof; ++i) q[i] = s->values[i];
+  return q;
+}
+
+}  // namespace
+
+bool segmentFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  for (int i = 1; i <= n; ++i) {
+    if (world.inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
+  }
+  return true;
+}
+
+JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed) {
+  if (path.size() < 3 || iterations <= 0) return path;
+  JointPath p = path;
+  Rng rng(seed);
+  for (int it = 0; it < iterations && p.size() > 2; ++it) {
+    // Pick two points on the path (segment index + fraction) and try to join them directly.
+    const size_t segs = p.size() - 1;
+    size_t i = static_cast<size_t>(rng() % segs), j = static_cast<size_t>(rng() % segs);
+    if (i == j) continue;
+    if (i > j) std::swap(i, j);
+    const double ui = uniform01(rng), uj = uniform01(rng);
+    const Eigen::VectorXd a = p[i] + ui * (p[i + 1] - p[i]);
+    const Eigen::VectorXd b = p[j] + uj * (p[j + 1] - p[j]);
+    double before = (a - p[i + 1]).norm() + (p[j] - b).norm();
+    for (size_t k = i + 1; k < j; ++k) before += (p[k + 1] - p[k]).norm();
+    if ((b - a).norm() >= before - 1e-9) continue;
+    if (!segmentFree(world, a, b, resolution_rad)) continue;
+    JointPath next(p.begin(), p.begin() + static_cast<long>(i) + 1);
+    if ((a - p[i]).norm() > 1e-9) next.push_back(a);
+    if ((b - p[j + 1]).norm() > 1e-9) next.push_back(b);
+    next.insert(next.end(), p.begin() + static_cast<long>(j) + 1, p.end());
+    p = std::move(next);
+  }
+  return p;
+}
+
+PlanResult planPath(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                    const PlannerSettings& settings) {
+  const RobotModel& robot = world.robot();
+  const int dof = robot.dof();
+  robot.checkConfiguration(start, 1e-6);
+  robot.checkConfiguration(goal, 1e-6);
+  PlanResult result;
+  if (world.inCollision(start)) {
+    result.status = PlanStatus::InvalidStart;
+    return result;
+  }
+  if (world.inCollision(goal)) {
+    result.status = PlanStatus::InvalidGoal;
+    return result;
+  }
+  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dof));
+  ob::RealVectorBounds bounds(static_cast<unsigned>(dof));
+  for (int i = 0; i < dof; ++i) {
+    bounds.setLow(static_cast<unsigned>(i), robot.lowerLimits()[i]);
+    bounds.setHigh(static_cast<unsigned>(i), robot.upperLimits()[i]);
+  }
+  space->setBounds(bounds);
+  const uint64_t seed = settings.seed;
+  space->setStateSamplerAllocator([seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  og::SimpleSetup setup(space);
+  setup.setStateValidityChecker([&world, dof](const ob::State* s) { return !world.inCollision(toEigen(s, dof)); });
+  // OMPL's resolution is a fraction of the space's maximum extent, not radians.
+  setup.getSpaceInformation()->setStateValidityCheckingResolution(settings.motion_resolution_rad / space->getMaximumExtent());
+  ob::ScopedState<> s(space), g(space);
+  for (int i = 0; i < dof; ++i) {
+    s[static_cast<unsigned>(i)] = start[i];
+    g[static_cast<unsigned>(i)] = goal[i];
+  }
+  setup.setStartAndGoalStates(s, g);
+  setup.setPlanner(makePlanner(settings.planner, setup.getSpaceInformation(), settings.range_rad));
+  setup.setup();
+  const auto t0 = std::chrono::steady_clock::now();
+  const ob::PlannerStatus status = setup.solve(settings.time_limit_s);
+  result.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    result.status = PlanStatus::Timeout;
+    return result;
+  }
+  const og::PathGeometric& path = setup.getSolutionPath();
+  for (unsigned i = 0; i < static_cast<unsigned>(path.getStateCount()); ++i) result.raw.push_back(toEigen(path.getState(i), dof));
+  const auto t1 = std::chrono::steady_clock::now();
+  result.simplified = shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad, mixSeed(seed ^ 0x5C0DE));
+  result.simplify_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  result.status = PlanStatus::Solved;
+  return result;
+}
+
+}  // namespace fmp::expert
