@@ -1,11 +1,15 @@
-// `fmp db init|info|query|check`: create, inspect and query fmp databases.
+// `fmp db init|info|query|check|merge|stats`: create, inspect, query and merge fmp databases.
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "commands.h"
 #include "fmp/db/database.h"
 #include "fmp/db/inspect.h"
+#include "fmp/db/merge.h"
 #include "fmp/db/schema.h"
+#include "fmp/db/stats.h"
 
 namespace fmp::cli {
 
@@ -63,6 +67,47 @@ void addDbCommands(CLI::App& app, Action& action) {
       for (const std::string& p : r.problems) std::cout << "  " << p << "\n";
       std::cout << *path << ": " << (r.ok ? "ok" : std::to_string(r.problems.size()) + " problem(s)") << "\n";
       return r.ok ? 0 : 1;
+    };
+  });
+
+  auto out = std::make_shared<std::string>();
+  auto shards = std::make_shared<std::vector<std::string>>();
+  auto merge_options = std::make_shared<db::MergeOptions>();
+  CLI::App* merge = db->add_subcommand(
+      "merge", "Copy shards into OUT with new ids (idempotent; one transaction per shard)");
+  merge->add_option("OUT", *out, "Output database (created if missing)")->required();
+  merge->add_option("SHARD", *shards, "Shard databases to merge")->required();
+  merge->add_flag("--include-incomplete", merge_options->include_incomplete,
+                  "Also merge shards with a run still 'running' (killed or unfinished jobs)");
+  merge->callback([&action, out, shards, merge_options] {
+    action = [=] {
+      const db::MergeReport r = db::mergeShards(*out, *shards, *merge_options);
+      for (const auto& [table, rows] : r.rows_copied) std::cout << "  " << table << ": " << rows << " rows\n";
+      for (const std::string& reason : r.skipped_reasons) std::cout << "  skipped " << reason << "\n";
+      const int64_t total = r.totalRows();
+      std::cout << *out << ": merged " << r.shards_merged << " shard(s), skipped " << r.shards_skipped << " ("
+                << r.shards_already_merged << " already merged); " << total << " rows in " << r.seconds << " s ("
+                << static_cast<int64_t>(r.seconds > 0.0 ? static_cast<double>(total) / r.seconds : 0.0)
+                << " rows/s), merge run " << r.run_id << "\n";
+      // A shard skipped for any reason but "already merged" needs the user's attention.
+      return r.shards_skipped > r.shards_already_merged ? 1 : 0;
+    };
+  });
+
+  CLI::App* stats = db->add_subcommand("stats", "Counts by family/split/planner/status and metric distributions");
+  stats->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
+  auto stats_json = std::make_shared<bool>(false);
+  stats->add_flag("--json", *stats_json, "JSON output");
+  stats->callback([&action, path, stats_json] {
+    action = [=] {
+      db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
+      const db::DatasetStats st = db::computeStats(d);
+      if (*stats_json) {
+        std::cout << db::statsToJson(st).dump(2) << "\n";
+      } else {
+        db::printStats(st, std::cout);
+      }
+      return 0;
     };
   });
 }

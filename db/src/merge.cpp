@@ -20,7 +20,7 @@
 namespace fmp::db {
 namespace {
 
-// Name of the attached shard inside the output's connection.
+// Name of the attached shard inside the output's connection (also in ShardAttachment::detach).
 constexpr const char* kShard = "fmp_shard";
 
 // How each table is merged, in an order where every parent precedes its children. A table
@@ -168,6 +168,7 @@ class ShardAttachment {
     // Without URI support SQLite would have attached (and created) a file literally named
     // "file://...", writable; refuse that rather than risk writing to a shard.
     if (sqlite3_db_readonly(out_.nativeHandle(), kShard) != 1) {
+      detach();  // the destructor does not run when the constructor throws
       throw Error(absolute_path +
                   ": could not be attached read-only (is this SQLite built without URI "
                   "filenames?)");
@@ -175,14 +176,15 @@ class ShardAttachment {
   }
   ShardAttachment(const ShardAttachment&) = delete;
   ShardAttachment& operator=(const ShardAttachment&) = delete;
-  ~ShardAttachment() {
-    if (attached_) {
-      sqlite3_exec(out_.nativeHandle(), (std::string("DETACH DATABASE ") + kShard).c_str(),
-                   nullptr, nullptr, nullptr);
-    }
-  }
+  ~ShardAttachment() { detach(); }
 
  private:
+  void detach() noexcept {
+    if (!attached_) return;
+    attached_ = false;
+    sqlite3_exec(out_.nativeHandle(), "DETACH DATABASE fmp_shard", nullptr, nullptr, nullptr);
+  }
+
   Database& out_;
   bool attached_ = false;
 };

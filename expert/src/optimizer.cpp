@@ -32,10 +32,14 @@ using Ipopt::Index;
 using Ipopt::Number;
 
 /// One (waypoint, body) clearance constraint.
+/// One clearance constraint: a body at waypoint `waypoint`, or at the midpoint of segment
+/// (waypoint, waypoint + 1) when `midpoint` (so segments stay clear, not just their ends).
 struct ActivePair {
-  int waypoint;  ///< 1 .. K-2
+  int waypoint;  ///< 1 .. K-2 for waypoints, 0 .. K-2 for midpoints
   int body;      ///< link index of the robot body
-  bool operator<(const ActivePair& o) const { return waypoint != o.waypoint ? waypoint < o.waypoint : body < o.body; }
+  bool midpoint{false};
+  int key() const { return 2 * waypoint + (midpoint ? 1 : 0); }
+  bool operator<(const ActivePair& o) const { return key() != o.key() ? key() < o.key() : body < o.body; }
 };
 
 class TrajectoryNlp : public Ipopt::TNLP {
@@ -55,13 +59,14 @@ class TrajectoryNlp : public Ipopt::TNLP {
       const double c[3] = {1, -2, 1};
       for (int a = 0; a < 3; ++a) for (int b = 0; b < 3; ++b) m_(idx[a], idx[b]) += w * c[a] * c[b];
     }
-    for (size_t i = 0; i < active_.size(); ++i) by_waypoint_[active_[i].waypoint].push_back(static_cast<int>(i));
+    for (size_t i = 0; i < active_.size(); ++i) by_sample_[active_[i].key()].push_back(static_cast<int>(i));
+    for (const ActivePair& p : active_) jac_entries_ += p.midpoint ? dof_ * ((p.waypoint >= 1) + (p.waypoint + 1 <= k_ - 2)) : dof_;
   }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = (k_ - 2) * dof_;
     m = (k_ - 1) * dof_ + static_cast<Index>(active_.size());
-    nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_ + static_cast<Index>(active_.size()) * dof_;
+    nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_ + jac_entries_;
     // Lower triangle of the banded Hessian: per joint, bandwidth 2 over interior waypoints.
     const int interior = k_ - 2;
     nnz_h = dof_ * (interior + std::max(0, interior - 1) + std::max(0, interior - 2));
@@ -126,7 +131,9 @@ class TrajectoryNlp : public Ipopt::TNLP {
         }
       }
       for (const ActivePair& p : active_) {
-        for (int j = 0; j < dof_; ++j) { rows[e] = c; cols[e] = var(p.waypoint, j); ++e; }
+        for (int t : touched(p)) {
+          for (int j = 0; j < dof_; ++j) { rows[e] = c; cols[e] = var(t, j); ++e; }
+        }
         ++c;
       }
       return true;
@@ -140,7 +147,10 @@ class TrajectoryNlp : public Ipopt::TNLP {
       }
     }
     for (size_t i = 0; i < active_.size(); ++i) {
-      for (int j = 0; j < dof_; ++j) values[e++] = gradients_[i][j];
+      const double share = active_[i].midpoint ? 0.5 : 1.0;  // d/dq_t of q at the midpoint
+      for (size_t n = 0; n < touched(active_[i]).size(); ++n) {
+        for (int j = 0; j < dof_; ++j) values[e++] = share * gradients_[i][j];
+      }
     }
     return true;
   }
@@ -177,6 +187,15 @@ class TrajectoryNlp : public Ipopt::TNLP {
  private:
   Index var(int waypoint, int joint) const { return (waypoint - 1) * dof_ + joint; }
 
+  /// Free waypoints a constraint depends on.
+  std::vector<int> touched(const ActivePair& p) const {
+    if (!p.midpoint) return {p.waypoint};
+    std::vector<int> t;
+    if (p.waypoint >= 1) t.push_back(p.waypoint);
+    if (p.waypoint + 1 <= k_ - 2) t.push_back(p.waypoint + 1);
+    return t;
+  }
+
   Eigen::MatrixXd full(const Number* x) const {
     Eigen::MatrixXd q(k_, dof_);
     q.row(0) = init_.front().transpose();
@@ -192,9 +211,11 @@ class TrajectoryNlp : public Ipopt::TNLP {
     const double cap = 2.0 * settings_.active_distance_m + settings_.safety_distance_m;
     values_.assign(active_.size(), cap);
     gradients_.assign(active_.size(), Eigen::VectorXd::Zero(dof_));
-    for (const auto& [t, indices] : by_waypoint_) {
-      Eigen::VectorXd q(dof_);
-      for (int j = 0; j < dof_; ++j) q[j] = x[var(t, j)];
+    const Eigen::MatrixXd qs = full(x);
+    for (const auto& [key, indices] : by_sample_) {
+      const int t = key / 2;
+      Eigen::VectorXd q = qs.row(t).transpose();
+      if (key % 2 == 1) q = 0.5 * (q + qs.row(t + 1).transpose());
       q = q.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
       const std::vector<Proximity> near = world_.linkProximities(q, cap, true);
       const KinematicsData& kin = world_.kinematics();
@@ -222,7 +243,8 @@ class TrajectoryNlp : public Ipopt::TNLP {
   int k_;
   JointPath init_;
   std::vector<ActivePair> active_;
-  std::map<int, std::vector<int>> by_waypoint_;
+  std::map<int, std::vector<int>> by_sample_;  ///< constraint indices by sample key
+  Index jac_entries_{0};
   Eigen::MatrixXd m_;
   std::vector<double> values_;
   std::vector<Eigen::VectorXd> gradients_;
@@ -234,9 +256,16 @@ class TrajectoryNlp : public Ipopt::TNLP {
 /// (waypoint, body) pairs nearer than `distance` along the path, added to `active`.
 int addNearPairs(CollisionWorld& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
   int added = 0;
-  for (int t = 1; t + 1 < static_cast<int>(path.size()); ++t) {
-    for (const Proximity& p : world.linkProximities(path[static_cast<size_t>(t)], distance, true)) {
-      if (active.insert({t, p.link}).second) ++added;
+  const int k = static_cast<int>(path.size());
+  for (int t = 0; t + 1 < k; ++t) {
+    if (t >= 1) {
+      for (const Proximity& p : world.linkProximities(path[static_cast<size_t>(t)], distance, true)) {
+        if (active.insert({t, p.link, false}).second) ++added;
+      }
+    }
+    const Eigen::VectorXd mid = 0.5 * (path[static_cast<size_t>(t)] + path[static_cast<size_t>(t) + 1]);
+    for (const Proximity& p : world.linkProximities(mid, distance, true)) {
+      if (active.insert({t, p.link, true}).second) ++added;
     }
   }
   return added;

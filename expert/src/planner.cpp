@@ -131,8 +131,14 @@ Eigen::VectorXd toEigen(const ob::State* state, int dof) {
 
 bool segmentFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
-  for (int i = 1; i <= n; ++i) {
-    if (world.inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
+  if (world.inCollision(b)) return false;
+  // Coarse to fine (midpoints first): a colliding segment is usually found after few checks.
+  for (int stride = 1 << 20; stride >= 1; stride >>= 1) {
+    if (stride >= n && stride != 1) continue;
+    for (int i = stride; i < n; i += 2 * stride) {
+      if (world.inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
+    }
+    if (stride == 1) break;
   }
   return true;
 }

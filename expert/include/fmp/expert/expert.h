@@ -15,7 +15,7 @@ struct ExpertSettings {
   PlannerSettings planner;
   OptimizerSettings optimizer;
   int seed_attempts{3};             ///< OMPL seeds tried when Ipopt fails
-  double problem_timeout_s{20.0};   ///< whole problem budget (planning + optimisation)
+  double problem_timeout_s{10.0};   ///< whole problem budget (planning + optimisation)
   double verify_resolution_rad{0.01};
   uint64_t run_seed{1};             ///< per-problem seeds derive from (run_seed, problem id)
 

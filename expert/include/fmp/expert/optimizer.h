@@ -14,9 +14,9 @@ struct OptimizerSettings {
   double safety_distance_m{0.01};    ///< d_safe: every link, every waypoint, scene and self
   double active_distance_m{0.06};    ///< (waypoint, link) pairs nearer than this get a constraint
   double max_step_rad{0.12};         ///< per-joint increment bound between waypoints
-  int max_iterations{200};
+  int max_iterations{100};
   double tolerance{1e-4};
-  double max_cpu_s{5.0};
+  double max_cpu_s{2.0};
   int active_set_rounds{4};          ///< re-solves after adding newly near pairs
 };
 

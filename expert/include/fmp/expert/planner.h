@@ -16,7 +16,7 @@ struct PlannerSettings {
   double time_limit_s{5.0};
   double motion_resolution_rad{0.01}; ///< motion validation step (converted to OMPL's fraction)
   double range_rad{0.0};              ///< planner step size; 0 = OMPL's default
-  int shortcut_iterations{200};       ///< 0 disables shortcutting
+  int shortcut_iterations{60};        ///< 0 disables shortcutting
   uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
 };
 
