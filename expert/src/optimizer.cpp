@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <map>
+#include <mutex>
 #include <set>
 
 #include "fmp/core/error.h"
@@ -325,6 +326,9 @@ OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initia
   app->Options()->SetNumericValue("constr_viol_tol", 1e-4);
   app->Options()->SetIntegerValue("max_iter", settings.max_iterations);
   app->Options()->SetStringValue("linear_solver", "mumps");
+  // MUMPS' default workspace (+1000 %) costs more in allocation and page faults than the
+  // factorisation of these small banded systems.
+  app->Options()->SetIntegerValue("mumps_mem_percent", 100);
   app->Options()->SetStringValue("warm_start_init_point", "yes");
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
 
@@ -332,7 +336,14 @@ OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initia
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     app->Options()->SetNumericValue("max_cpu_time", std::max(0.05, settings.max_cpu_s - elapsed));
     Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings);
-    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+    Ipopt::ApplicationReturnStatus status;
+    {
+      // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,
+      // so solves are serialised across worker threads (planning and checks still overlap).
+      static std::mutex mumps_mutex;
+      std::lock_guard<std::mutex> lock(mumps_mutex);
+      status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+    }
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     if (Ipopt::IsValid(stats)) out.iterations += stats->IterationCount();
     ++out.rounds;

@@ -154,12 +154,13 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
           }
           const double margin = pl.margin.sample(rng);
           const double yaw = pl.yaw_deg.sample(rng) * kDeg;
-          // Footprint radius of the object so it stays on the surface whatever its yaw.
+          // The object's footprint at this yaw (relative to the support) must fit the surface.
           const Eigen::Vector3d& lo = obj.geometry.min_corner;
           const Eigen::Vector3d& hi = obj.geometry.max_corner;
-          const double radius = std::hypot(std::max(-lo.x(), hi.x()), std::max(-lo.y(), hi.y()));
-          const double free_x = surface->size_m.x() / 2 - margin - radius;
-          const double free_y = surface->size_m.y() / 2 - margin - radius;
+          const double ex = std::max(-lo.x(), hi.x()), ey = std::max(-lo.y(), hi.y());
+          const double c = std::abs(std::cos(yaw)), sn = std::abs(std::sin(yaw));
+          const double free_x = surface->size_m.x() / 2 - margin - (c * ex + sn * ey);
+          const double free_y = surface->size_m.y() / 2 - margin - (sn * ex + c * ey);
           if (free_x < 0 || free_y < 0) {
             ++rejections["placement:" + o.id + ":too_large_for_surface"];
             continue;

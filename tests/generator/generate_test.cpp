@@ -173,5 +173,28 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   }
 }
 
+TEST(GenerateShard, EveryShippedFamilyYieldsProblems) {
+  TempDir dir;
+  int families = 0;
+  for (const char* folder : {"specs", "heldout"}) {
+    for (const auto& entry : std::filesystem::directory_iterator(std::string(FMP_SOURCE_DIR) + "/scenes/" + folder)) {
+      if (entry.path().extension() != ".json") continue;
+      GenerateSettings s;
+      s.spec_path = entry.path().string();
+      s.scenes = 1;
+      s.problems_per_scene = 2;
+      s.seed = 5;
+      s.scene.points = 128;
+      s.split = std::string(folder) == "heldout" ? "heldout" : "train";
+      s.out = dir.file(entry.path().stem().string() + ".db");
+      const GenerateReport r = generateShard(s, ur5e());
+      EXPECT_EQ(r.scenes_written, 1) << s.spec_path;
+      EXPECT_GE(r.problems_written, 1) << s.spec_path;
+      ++families;
+    }
+  }
+  EXPECT_GE(families, 16);
+}
+
 }  // namespace
 }  // namespace fmp::generator

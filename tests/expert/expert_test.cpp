@@ -1,0 +1,198 @@
+// The expert: OMPL seeds, Ipopt optimisation, independent verification, and resumable batches.
+#include "fmp/expert/batch.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "fmp/core/error.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/generate.h"
+
+namespace fmp::expert {
+namespace {
+
+const RobotModel& ur5e() {
+  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  return robot;
+}
+
+Eigen::VectorXd q6(double a, double b, double c, double d, double e, double f) {
+  Eigen::VectorXd q(6);
+  q << a, b, c, d, e, f;
+  return q;
+}
+
+/// A wall between two arm poses: the straight joint-space line hits it.
+std::vector<Obstacle> wallScene() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  // At shoulder pan 0 this arm pose puts the wrist at x = -0.5 .. -0.6 m, 0.3 - 0.4 m high.
+  pose.translation() = Eigen::Vector3d(-0.6, 0.0, 0.35);
+  return {{"wall", Box{Eigen::Vector3d(0.05, 0.4, 0.5)}, pose}};
+}
+
+class ExpertFixture : public ::testing::Test {
+ protected:
+  void SetUp() override { world_.setObstacles(wallScene()); }
+  CollisionWorld world_{ur5e()};
+  Eigen::VectorXd start_ = q6(-1.2, -1.2, 1.6, -1.9, -1.57, 0);
+  Eigen::VectorXd goal_ = q6(1.2, -1.2, 1.6, -1.9, -1.57, 0);
+};
+
+TEST_F(ExpertFixture, TheProblemIsNotTrivial) {
+  EXPECT_FALSE(world_.inCollision(start_));
+  EXPECT_FALSE(world_.inCollision(goal_));
+  EXPECT_FALSE(segmentFree(world_, start_, goal_, 0.01));
+}
+
+TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
+  seedOmpl(1);
+  PlannerSettings s;
+  s.seed = 3;
+  const PlanResult r = planPath(world_, start_, goal_, s);
+  ASSERT_EQ(r.status, PlanStatus::Solved);
+  EXPECT_LE(pathLength(r.simplified), pathLength(r.raw) + 1e-9);
+  for (size_t t = 1; t < r.simplified.size(); ++t) EXPECT_TRUE(segmentFree(world_, r.simplified[t - 1], r.simplified[t], 0.01));
+  // Same seed, same path.
+  const PlanResult again = planPath(world_, start_, goal_, s);
+  ASSERT_EQ(again.raw.size(), r.raw.size());
+  for (size_t t = 0; t < r.raw.size(); ++t) EXPECT_EQ(again.raw[t], r.raw[t]);
+  // Start in collision is reported, not planned.
+  Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
+  inside.translation() = Eigen::Vector3d(0, 0, 0.4);
+  world_.addObstacle({"pillar", Box{Eigen::Vector3d(0.3, 0.3, 0.3)}, inside});
+  EXPECT_EQ(planPath(world_, q6(0, -1.57, 0, -1.57, 0, 0), goal_, s).status, PlanStatus::InvalidStart);
+}
+
+TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
+  seedOmpl(1);
+  ExpertSettings s;
+  const ExpertResult r = solveExpert(world_, start_, goal_, s, 7);
+  ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
+  ASSERT_EQ(static_cast<int>(r.path.size()), s.optimizer.waypoints);
+  EXPECT_EQ(r.path.front(), start_);
+  EXPECT_EQ(r.path.back(), goal_);
+  EXPECT_LE(maxStep(r.path), s.optimizer.max_step_rad + 1e-6);
+  EXPECT_GE(r.min_clearance_m, s.optimizer.safety_distance_m - 2e-3);
+  EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
+  // Smoother than the shortcut seed resampled to the same number of waypoints.
+  const JointPath seed = resampleUniform(r.seed_simplified, s.optimizer.waypoints);
+  EXPECT_LT(pathSmoothness(r.path), pathSmoothness(seed));
+  EXPECT_LT(pathLength(r.path), pathLength(r.seed_raw) + 1e-9);
+}
+
+TEST_F(ExpertFixture, VerificationRejectsBadTrajectories) {
+  JointPath straight = resampleUniform({start_, goal_}, 64);
+  Verification v = verifyTrajectory(world_, straight, start_, goal_, 0.12, 0.01);
+  EXPECT_FALSE(v.ok);
+  EXPECT_NE(v.reason.find("collision"), std::string::npos) << v.reason;
+  world_.clearObstacles();
+  EXPECT_TRUE(verifyTrajectory(world_, straight, start_, goal_, 0.12, 0.01).ok);
+  EXPECT_EQ(verifyTrajectory(world_, straight, start_, goal_, 0.01, 0.01).reason, "step 1 exceeds the per-step bound");
+  JointPath moved = straight;
+  moved.back()[0] += 1e-6;
+  EXPECT_EQ(verifyTrajectory(world_, moved, start_, goal_, 0.12, 0.01).reason, "last waypoint differs from the goal");
+}
+
+TEST(PathMetrics, KnownValues) {
+  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(3, 0), Eigen::Vector2d(6, 0)};
+  EXPECT_DOUBLE_EQ(pathLength(p), 6.0);
+  EXPECT_DOUBLE_EQ(pathSmoothness(p), 1.0);  // second differences 1, 1
+  EXPECT_DOUBLE_EQ(pathJerk(p), 0.0);
+  EXPECT_EQ(interpolateToMaxStep(p, 0.5).size(), 13u);
+  EXPECT_DOUBLE_EQ(maxStep(interpolateToMaxStep(p, 0.5)), 0.5);
+  const JointPath r = resampleUniform(p, 7);
+  EXPECT_DOUBLE_EQ(r[3][0], 3.0);
+  EXPECT_DOUBLE_EQ(r[6][0], 6.0);
+}
+
+class TempShard {
+ public:
+  TempShard() {
+    std::random_device rd;
+    dir_ = std::filesystem::temp_directory_path() / ("fmp_expert_" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(dir_);
+    generator::GenerateSettings g;
+    g.spec_path = std::string(FMP_TEST_DATA_DIR) + "/specs/mini_table.json";
+    g.scenes = 2;
+    g.problems_per_scene = 4;
+    g.seed = 3;
+    g.scene.points = 64;
+    g.out = path();
+    generator::generateShard(g, ur5e());
+  }
+  ~TempShard() { std::filesystem::remove_all(dir_); }
+  std::string path() const { return (dir_ / "shard.db").string(); }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+int64_t count(const std::string& path, const std::string& sql) {
+  db::Database db = db::Database::open(path, db::OpenMode::ReadOnly);
+  db::Statement st = db.prepare(sql);
+  st.step();
+  return st.columnInt64(0);
+}
+
+TEST(ExpertBatch, FillsEveryProblemOnceAndResumes) {
+  TempShard shard;
+  BatchSettings s;
+  s.db_path = shard.path();
+  s.limit = 3;
+  const BatchReport first = runExpertBatch(s, ur5e());
+  EXPECT_EQ(first.pending, 3);
+  EXPECT_EQ(first.processed, 3);
+  s.limit = 0;
+  s.workers = 2;
+  const BatchReport rest = runExpertBatch(s, ur5e());
+  EXPECT_EQ(rest.pending, 5);
+  EXPECT_EQ(count(s.db_path, "SELECT count(*) FROM trajectories"), 8);
+  EXPECT_EQ(count(s.db_path, "SELECT count(DISTINCT problem_id) FROM trajectories"), 8);
+  EXPECT_EQ(runExpertBatch(s, ur5e()).pending, 0);
+  EXPECT_GE(count(s.db_path, "SELECT count(*) FROM trajectories WHERE status = 'success'"), 6);
+  EXPECT_EQ(count(s.db_path, "SELECT count(*) FROM trajectories WHERE status = 'success' AND waypoints IS NULL"), 0);
+  // Other settings make a separate set of rows.
+  s.expert.optimizer.waypoints = 32;
+  s.limit = 1;
+  EXPECT_EQ(runExpertBatch(s, ur5e()).pending, 1);
+  EXPECT_EQ(count(s.db_path, "SELECT count(DISTINCT config_hash) FROM trajectories"), 2);
+}
+
+TEST(ExpertBatch, KilledJobLosesNoRowsAndDuplicatesNone) {
+  TempShard shard;
+  const int64_t problems = count(shard.path(), "SELECT count(*) FROM problems");
+  BatchSettings s;
+  s.db_path = shard.path();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      runExpertBatch(s, ur5e());
+    } catch (...) {
+    }
+    _exit(0);
+  }
+  // Kill -9 as soon as the first rows are committed.
+  for (int i = 0; i < 2000 && count(shard.path(), "SELECT count(*) FROM trajectories") < 2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  const int64_t before = count(shard.path(), "SELECT count(*) FROM trajectories");
+  EXPECT_GE(before, 2);
+  const BatchReport resumed = runExpertBatch(s, ur5e());
+  EXPECT_EQ(resumed.pending, problems - before);
+  EXPECT_EQ(count(shard.path(), "SELECT count(*) FROM trajectories"), problems);
+  EXPECT_EQ(count(shard.path(), "SELECT count(DISTINCT problem_id) FROM trajectories"), problems);
+  EXPECT_EQ(count(shard.path(), "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'running'"), 1);  // the killed one
+}
+
+}  // namespace
+}  // namespace fmp::expert
