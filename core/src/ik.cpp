@@ -15,6 +15,22 @@ Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& current, const Ei
   return e;
 }
 
+/// Joints with more than a full turn of range reach the same pose at q ± 2π: pick the
+/// representation nearest the seed, so goals do not ask for needless full turns.
+Eigen::VectorXd nearestEquivalent(const RobotModel& model, Eigen::VectorXd q, const Eigen::VectorXd& seed) {
+  for (int j = 0; j < model.dof(); ++j) {
+    const Joint& joint = model.joints()[static_cast<size_t>(model.chainJoints()[static_cast<size_t>(j)])];
+    if (joint.type == JointType::Prismatic) continue;
+    const double lo = model.lowerLimits()[j], hi = model.upperLimits()[j];
+    const double turns = std::round((seed[j] - q[j]) / (2 * M_PI));
+    for (double k : {turns, turns - 1, turns + 1}) {
+      const double candidate = q[j] + 2 * M_PI * k;
+      if (candidate >= lo && candidate <= hi && std::abs(candidate - seed[j]) < std::abs(q[j] - seed[j])) q[j] = candidate;
+    }
+  }
+  return q;
+}
+
 }  // namespace
 
 IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
@@ -42,7 +58,7 @@ IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target
       if (pos < settings.position_tolerance_m && rot < settings.rotation_tolerance_rad) {
         best.status = IkStatus::Solved;
         best.attempts = attempt + 1;
-        best.q = q;
+        best.q = nearestEquivalent(model, q, seed);
         best.position_error_m = pos;
         best.rotation_error_rad = rot;
         return best;

@@ -40,9 +40,13 @@ void singleThreadedBlas() {
   if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(1);
 }
 
-nlohmann::json pathStats(const JointPath& p) {
-  if (p.empty()) return nullptr;
-  return {{"waypoints", p.size()}, {"length_rad", pathLength(p)}, {"smoothness", pathSmoothness(p)}, {"jerk", pathJerk(p)}};
+/// Metrics of a planner path on the dataset's step scale (interpolated to the per-step bound),
+/// so they compare with the expert's (ARCHITECTURE.md: classical paths are interpolated first).
+nlohmann::json pathStats(const JointPath& raw, double max_step) {
+  if (raw.empty()) return nullptr;
+  const JointPath p = interpolateToMaxStep(raw, max_step);
+  return {{"vertices", raw.size()}, {"waypoints", p.size()}, {"length_rad", pathLength(p)},
+          {"smoothness", pathSmoothness(p)}, {"jerk", pathJerk(p)}};
 }
 
 }  // namespace
@@ -142,7 +146,9 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
     nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
                          {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
                          {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
-                         {"seed_raw", pathStats(r.seed_raw)}, {"seed_simplified", pathStats(r.seed_simplified)}};
+                         {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
+                         {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
+                         {"straight_line_rad", (f.problem->goal - f.problem->start).norm()}};
     db::Transaction tx(db);
     insert.reset();
     insert.bind(1, report.run_id);

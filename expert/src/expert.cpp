@@ -88,7 +88,8 @@ Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, cons
         return v;
       }
     }
-    if (t > 0 && (path[t] - path[t - 1]).cwiseAbs().maxCoeff() > max_step_rad + 1e-6) {
+    // Ipopt meets linear bounds to its constraint tolerance (1e-4); more is a real violation.
+    if (t > 0 && (path[t] - path[t - 1]).cwiseAbs().maxCoeff() > max_step_rad + 1e-4) {
       v.reason = "step " + std::to_string(t) + " exceeds the per-step bound";
       return v;
     }

@@ -27,6 +27,20 @@ TEST(Ik, RecoversPosesOfRandomConfigurations) {
   EXPECT_GE(solved, 48);
 }
 
+TEST(Ik, PrefersTheTurnNearestTheSeed) {
+  const RobotModel robot = RobotModel::fromUrdfFile(test::ur5eUrdf());
+  KinematicsData data(robot);
+  Eigen::VectorXd q(6);
+  q << 0.3, -1.2, 1.4, -1.7, -1.5, 2 * M_PI - 0.1;  // wrist 3 almost a full turn
+  forwardKinematics(robot, data, q);
+  Eigen::VectorXd seed = q;
+  seed[5] = 0.0;
+  Rng rng(2);
+  const IkResult r = solveIk(robot, endEffectorPose(robot, data), seed, rng);
+  ASSERT_EQ(r.status, IkStatus::Solved);
+  EXPECT_NEAR(r.q[5], -0.1, 1e-3);  // not 2π − 0.1
+}
+
 TEST(Ik, UnreachablePoseIsNotConverged) {
   const RobotModel robot = RobotModel::fromUrdfFile(test::ur5eUrdf());
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();

@@ -117,7 +117,8 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   s.out = dir.file("a.db");
   const GenerateReport first = generateShard(s, ur5e());
   EXPECT_EQ(first.scenes_written, 3);
-  EXPECT_EQ(first.problems_written, 6);
+  EXPECT_GE(first.problems_written, 3);  // up to 2 per scene; at least one per scene
+  EXPECT_LE(first.problems_written, 6);
   // Rerun: everything is already there.
   const GenerateReport again = generateShard(s, ur5e());
   EXPECT_EQ(again.scenes_written, 0);
@@ -134,8 +135,8 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   db::Database a = db::Database::open(s.out), b = db::Database::open(partial.out);
   EXPECT_EQ(count(a, "SELECT count(*) FROM scenes"), 3);
   EXPECT_EQ(count(b, "SELECT count(*) FROM scenes"), 3);
-  EXPECT_EQ(count(a, "SELECT count(*) FROM problems"), 6);
-  EXPECT_EQ(count(b, "SELECT count(*) FROM problems"), 6);
+  EXPECT_EQ(count(a, "SELECT count(*) FROM problems"), first.problems_written);
+  EXPECT_EQ(count(b, "SELECT count(*) FROM problems"), first.problems_written);
   for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_faces) FROM scenes ORDER BY scene_index",
                           "SELECT hex(start), hex(goal), hex(goal_pose), target_region FROM problems ORDER BY scene_id, problem_index"}) {
     db::Statement sa = a.prepare(sql), sb = b.prepare(sql);

@@ -29,7 +29,8 @@ struct IkResult {
 };
 
 /// Finds q (within joint limits) whose tip pose is `base_T_target`. Starts from `seed`, then from
-/// random configurations drawn from `rng`. Deterministic given seed and rng state.
+/// random configurations drawn from `rng`. Joints with more than a full turn of range are
+/// returned in the 2π-equivalent nearest the seed. Deterministic given seed and rng state.
 IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
                  const Eigen::VectorXd& seed, Rng& rng, const IkSettings& settings = {});
 
