@@ -144,7 +144,9 @@ ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, co
     const OptimizeResult opt = optimizeTrajectory(world, plan.simplified, os);
     result.optimize_s += opt.time_s;
     result.ipopt_iterations += opt.iterations;
-    if (opt.status != OptimizeStatus::Converged && opt.status != OptimizeStatus::Acceptable) {
+    // An iterate cut short by the iteration or time limit is still a candidate: the
+    // independent verification below decides whether it is a valid trajectory.
+    if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed || opt.path.empty()) {
       result.status = ExpertStatus::OptimizerFailed;
       result.detail = "Ipopt: " + opt.ipopt_status;
       continue;
@@ -153,7 +155,8 @@ ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, co
     const Verification v = verifyTrajectory(world, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
     result.verify_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
     if (!v.ok) {
-      result.status = ExpertStatus::VerificationFailed;
+      const bool converged = opt.status == OptimizeStatus::Converged || opt.status == OptimizeStatus::Acceptable;
+      result.status = converged ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
       result.detail = v.reason + " (Ipopt: " + opt.ipopt_status + ")";
       continue;
     }

@@ -353,6 +353,7 @@ OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initia
     path = nlp->result();
     out.objective = nlp->objective();
     if (out.status != OptimizeStatus::Converged && out.status != OptimizeStatus::Acceptable) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > settings.max_cpu_s) break;
     // Pairs that became near during the solve get constraints; stop when nothing new is near.
     if (addNearPairs(world, path, settings.safety_distance_m + 0.25 * settings.active_distance_m, active) == 0) break;
   }

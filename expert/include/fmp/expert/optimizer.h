@@ -17,7 +17,7 @@ struct OptimizerSettings {
   int max_iterations{100};
   double tolerance{1e-4};
   double max_cpu_s{2.0};
-  int active_set_rounds{4};          ///< re-solves after adding newly near pairs
+  int active_set_rounds{3};          ///< re-solves after adding newly near pairs
 };
 
 enum class OptimizeStatus { Converged, Acceptable, IterationLimit, TimeLimit, Infeasible, Failed };
