@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The README's first command: set up everything, then run fmp's main job on a small default.
-# Until the generator, expert and policy stages land, the main job prints `fmp --help` and
-# checks the default robot (FK, self-collision sampling, collision world).
+# The README's first command: set up everything, then run fmp's main job on a small default:
+# check the robot, generate a small shard of scenes and problems, fill it with expert
+# trajectories, and print the dataset statistics. (The policy and evaluator stages will extend
+# this job when they land.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -9,16 +10,18 @@ FMP=build/cli/fmp
 WORK=${FMP_WORK:-work/quickstart}
 mkdir -p "$WORK"
 echo
-"$FMP" --help
-echo
 echo "== robot check (fmp's own UR5e) =="
 "$FMP" robot check --samples 5000
 echo
-echo "== forward kinematics at q = 0 =="
-"$FMP" robot fk --q 0,0,0,0,0,0
+echo "== generate: 4 tabletop scenes x 5 problems =="
+"$FMP" generate --spec scenes/specs/tabletop_clutter.json --scenes 4 --problems-per-scene 5 --seed 1 \
+  --out "$WORK/shard.db"
 echo
-echo "== a database for the pipeline =="
-"$FMP" db init "$WORK/quickstart.db"
-"$FMP" db info "$WORK/quickstart.db"
+echo "== expert: OMPL seed -> Ipopt -> verification =="
+"$FMP" expert --db "$WORK/shard.db" --workers 2
 echo
-echo "quickstart: done; working folder $WORK"
+echo "== dataset =="
+"$FMP" db stats "$WORK/shard.db"
+"$FMP" db check "$WORK/shard.db"
+echo
+echo "quickstart: done; the shard is $WORK/shard.db (query it with: $FMP db query $WORK/shard.db \"SELECT ...\")"

@@ -236,6 +236,10 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
     for (const Obstacle& part : obj.world_parts) scene.obstacles.push_back({part.name, part.shape, base_T_world * part.base_T_shape});
     std::string how;
     const TriangleMesh mesh = objectMesh(obj.geometry, &how);
+    if (static_cast<int>(mesh.faces.size()) > settings.max_triangles_per_object) {
+      throw Error(spec.path + ": object '" + obj.name + "' (" + obj.kind + ") has " + std::to_string(mesh.faces.size()) +
+                  " triangles, more than the " + std::to_string(settings.max_triangles_per_object) + " allowed per object");
+    }
     (how == "concatenated" ? concatenated : unions) += 1;
     appendTransformed(scene.mesh, mesh, base_T_world * obj.world_T_object);
     nlohmann::json meta{{"id", obj.id}, {"name", obj.name}, {"kind", obj.kind}, {"pose", poseToJson(base_T_world * obj.world_T_object)},

@@ -83,6 +83,17 @@ TEST(AssembleScene, ImpossiblePlacementNamesTheObjectAndCounts) {
   }
 }
 
+TEST(AssembleScene, TriangleBoundIsEnforced) {
+  SceneSettings settings;
+  settings.max_triangles_per_object = 10;  // a table has more
+  try {
+    assembleScene(loadSpec(kSpec), 1, settings);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("object 'table' (table) has"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SampleProblems, GoalsReachTheirPosesWithoutCollision) {
   const Spec spec = loadSpec(kSpec);
   SceneSettings settings;

@@ -35,6 +35,7 @@ struct SceneSettings {
   DepthCamera camera;            ///< used for "camera"; pose in the robot base frame
   int placement_tries{200};      ///< per object copy
   double base_clearance_m{0.2};  ///< radius around the base axis kept free of objects
+  int max_triangles_per_object{20000};  ///< bound on each object's mesh
 };
 
 /// A sampled scene and its target regions.
