@@ -17,7 +17,10 @@ while [[ $# -gt 0 ]]; do
 done
 
 if [[ ! -f "$BUILD_DIR/build.ninja" ]]; then
-  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFMP_SANITIZE="$SANITIZE" >/dev/null
+  BENCH=ON
+  [[ $SANITIZE == ON ]] && BENCH=OFF  # benchmarks are not tests; skip them under sanitizers
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFMP_SANITIZE="$SANITIZE" \
+    -DFMP_BUILD_BENCH="$BENCH" >/dev/null
 fi
 cmake --build "$BUILD_DIR" -j "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1

@@ -32,7 +32,9 @@ Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& 
     throw Error(where + ": expected a number or one of {uniform, normal, choice, int}, got " + j.dump());
   }
   Distribution d;
-  const auto& [key, value] = *j.items().begin();
+  const auto first = j.begin();  // items() proxies would dangle here
+  const std::string key = first.key();
+  const nlohmann::json& value = first.value();
   auto pair = [&](const char* name) {
     if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
       throw Error(where + "/" + name + ": expected [lo, hi], got " + value.dump());
