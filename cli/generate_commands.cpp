@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "parse.h"
 #include "fmp/core/error.h"
 #include "fmp/generator/generate.h"
 
@@ -14,11 +15,8 @@ namespace fmp::cli {
 namespace {
 
 Eigen::Vector3d parseVector(const std::string& text, const std::string& flag) {
-  std::stringstream in(text);
-  Eigen::Vector3d v;
-  char comma = 0;
-  if (!(in >> v.x() >> comma >> v.y() >> comma >> v.z())) throw Error(flag + " " + text + ": expected x,y,z");
-  return v;
+  const std::vector<double> v = parseNumbers(flag, text, 3);
+  return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
 }  // namespace

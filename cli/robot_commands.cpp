@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "parse.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
@@ -56,22 +57,7 @@ RobotModel loadRobot(const RobotArgs& args) {
 }
 
 Eigen::VectorXd parseConfiguration(const std::string& text) {
-  std::string s = text;
-  for (char& c : s) {
-    if (c == ',' || c == '[' || c == ']') c = ' ';
-  }
-  std::istringstream in(s);
-  std::vector<double> values;
-  std::string token;
-  while (in >> token) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(token, &used));
-      if (used != token.size()) throw std::invalid_argument(token);
-    } catch (const std::exception&) {
-      throw Error("--q: '" + token + "' is not a number (expected \"q1,q2,...\" in rad or m)");
-    }
-  }
+  std::vector<double> values = parseNumbers("--q", text);
   return Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "parse.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/log.h"
@@ -20,31 +21,6 @@
 
 namespace fmp::cli {
 namespace {
-
-/// "x,y,z" (commas or spaces) as `n` numbers; `option` names the flag in messages.
-std::vector<double> parseNumbers(const std::string& option, const std::string& text, size_t n) {
-  std::string s = text;
-  for (char& c : s) {
-    if (c == ',') c = ' ';
-  }
-  std::istringstream in(s);
-  std::vector<double> values;
-  std::string token;
-  while (in >> token) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(token, &used));
-      if (used != token.size()) throw std::invalid_argument(token);
-    } catch (const std::exception&) {
-      throw Error(option + " " + text + ": '" + token + "' is not a number");
-    }
-  }
-  if (values.size() != n) {
-    throw Error(option + " " + text + ": expected " + std::to_string(n) + " comma-separated numbers, got " +
-                std::to_string(values.size()));
-  }
-  return values;
-}
 
 struct ExportArgs {
   std::string db, out, format, with_robot, urdf{FMP_DEFAULT_URDF};

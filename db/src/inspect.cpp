@@ -10,6 +10,7 @@
 
 #include "fmp/core/error.h"
 #include "fmp/db/database.h"
+#include "sql_text.h"
 
 namespace fmp::db {
 namespace {
@@ -17,14 +18,7 @@ namespace {
 // A broken file can hold millions of violations; a report lists this many and counts the rest.
 constexpr size_t kMaxListedProblems = 1000;
 
-std::string quoteIdentifier(const std::string& name) {
-  std::string out = "\"";
-  for (char c : name) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  return out + "\"";
-}
+using internal::quoteIdentifier;
 
 // Fewest significant digits that read back to the same double; reals keep a decimal point
 // so they cannot be mistaken for integers.

@@ -15,6 +15,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/db/database.h"
+#include "sql_text.h"
 #include "fmp/db/provenance.h"
 
 namespace fmp::db {
@@ -60,14 +61,7 @@ struct TableShape {
   std::vector<std::string> dedup_key;
 };
 
-std::string quoteIdentifier(const std::string& name) {
-  std::string out = "\"";
-  for (char c : name) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  return out + "\"";
-}
+using internal::quoteIdentifier;
 
 std::string mapTable(const std::string& table) { return "fmp_merge_map_" + table; }
 
