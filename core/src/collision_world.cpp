@@ -13,6 +13,7 @@
 #include <BulletCollision/NarrowPhaseCollision/btGjkEpa2.h>
 
 #include <algorithm>
+#include <map>
 #include <limits>
 
 #include "bullet_convert.h"
@@ -427,6 +428,47 @@ std::vector<Proximity> CollisionWorld::linkProximities(const Eigen::VectorXd& q,
     if (scene_best[l].link >= 0) out.push_back(scene_best[l]);
     if (self_best[l].link >= 0) out.push_back(self_best[l]);
   }
+  return out;
+}
+
+std::vector<Proximity> CollisionWorld::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+  impl_->update(q);
+  std::map<std::pair<int, int>, Proximity> best;  // (body, obstacle or -1 - other body)
+  for (size_t i = 0; i < impl_->elements.size(); ++i) {
+    for (size_t o = 0; o < impl_->obstacles.size(); ++o) {
+      const PairResult r = impl_->elementObstacle(i, impl_->obstacles[o], threshold_m, false);
+      if (!(r.distance < threshold_m)) continue;
+      const std::pair<int, int> key{impl_->elements[i].body, static_cast<int>(o)};
+      auto it = best.find(key);
+      if (it != best.end() && it->second.distance_m <= r.distance) continue;
+      Proximity p = impl_->toProximity(i, r);
+      p.obstacle = static_cast<int>(o);
+      best[key] = p;
+    }
+  }
+  if (include_self) {
+    for (const auto& [i, j] : impl_->self_pairs) {
+      const PairResult r = impl_->elementPair(i, j, threshold_m);
+      if (!(r.distance < threshold_m)) continue;
+      int a = i, b = j;
+      PairResult rr = r;
+      if (impl_->elements[static_cast<size_t>(a)].body > impl_->elements[static_cast<size_t>(b)].body) {
+        std::swap(a, b);
+        std::swap(rr.point_a, rr.point_b);
+        rr.normal = -rr.normal;
+      }
+      const int body_a = impl_->elements[static_cast<size_t>(a)].body, body_b = impl_->elements[static_cast<size_t>(b)].body;
+      const std::pair<int, int> key{body_a, -1 - body_b};
+      auto it = best.find(key);
+      if (it != best.end() && it->second.distance_m <= rr.distance) continue;
+      Proximity p = impl_->toProximity(static_cast<size_t>(a), rr);
+      p.other_link = body_b;
+      best[key] = p;
+    }
+  }
+  std::vector<Proximity> out;
+  out.reserve(best.size());
+  for (auto& [key, p] : best) out.push_back(p);
   return out;
 }
 

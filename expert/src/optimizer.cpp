@@ -39,9 +39,15 @@ struct ActivePair {
   int waypoint;  ///< 1 .. K-2 for waypoints, 0 .. K-2 for midpoints
   int body;      ///< link index of the robot body
   bool midpoint{false};
+  int other{0};  ///< obstacle index (>= 0), or -1 - other body for a self pair
   int key() const { return 2 * waypoint + (midpoint ? 1 : 0); }
-  bool operator<(const ActivePair& o) const { return key() != o.key() ? key() < o.key() : body < o.body; }
+  bool operator<(const ActivePair& o) const {
+    if (key() != o.key()) return key() < o.key();
+    return body != o.body ? body < o.body : other < o.other;
+  }
 };
+
+int otherOf(const Proximity& p) { return p.obstacle >= 0 ? p.obstacle : -1 - p.other_link; }
 
 class TrajectoryNlp : public Ipopt::TNLP {
  public:
@@ -218,12 +224,12 @@ class TrajectoryNlp : public Ipopt::TNLP {
       Eigen::VectorXd q = qs.row(t).transpose();
       if (key % 2 == 1) q = 0.5 * (q + qs.row(t + 1).transpose());
       q = q.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
-      const std::vector<Proximity> near = world_.linkProximities(q, cap, true);
+      const std::vector<Proximity> near = world_.nearPairs(q, cap, true);
       const KinematicsData& kin = world_.kinematics();
       for (int i : indices) {
         const ActivePair& p = active_[static_cast<size_t>(i)];
         for (const Proximity& pr : near) {
-          if (pr.link != p.body || pr.distance_m >= values_[static_cast<size_t>(i)]) continue;
+          if (pr.link != p.body || otherOf(pr) != p.other || pr.distance_m >= values_[static_cast<size_t>(i)]) continue;
           values_[static_cast<size_t>(i)] = pr.distance_m;
           Eigen::VectorXd grad = pointJacobianBase(robot_, kin, pr.link, pr.point_on_link_base).transpose() * pr.normal_base;
           if (pr.other_link >= 0) {
@@ -260,13 +266,13 @@ int addNearPairs(CollisionWorld& world, const JointPath& path, double distance, 
   const int k = static_cast<int>(path.size());
   for (int t = 0; t + 1 < k; ++t) {
     if (t >= 1) {
-      for (const Proximity& p : world.linkProximities(path[static_cast<size_t>(t)], distance, true)) {
-        if (active.insert({t, p.link, false}).second) ++added;
+      for (const Proximity& p : world.nearPairs(path[static_cast<size_t>(t)], distance, true)) {
+        if (active.insert({t, p.link, false, otherOf(p)}).second) ++added;
       }
     }
     const Eigen::VectorXd mid = 0.5 * (path[static_cast<size_t>(t)] + path[static_cast<size_t>(t) + 1]);
-    for (const Proximity& p : world.linkProximities(mid, distance, true)) {
-      if (active.insert({t, p.link, true}).second) ++added;
+    for (const Proximity& p : world.nearPairs(mid, distance, true)) {
+      if (active.insert({t, p.link, true, otherOf(p)}).second) ++added;
     }
   }
   return added;

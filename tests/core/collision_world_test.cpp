@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <thread>
 
 #include "fmp/core/error.h"
@@ -107,6 +108,27 @@ TEST_F(SliderSphere, RotatedArmBoxAgainstObstacle) {
   EXPECT_EQ(robot_.links()[p[0].link].name, "arm");
   EXPECT_NEAR(p[0].distance_m, 0.1, 1e-9);
   EXPECT_NEAR(p[0].normal_base.y(), -1.0, 1e-9);
+}
+
+TEST_F(SliderSphere, NearPairsListEveryObstacleWithinTheThreshold) {
+  dut_.addObstacle(box("wall", Eigen::Vector3d(0.4, 0.4, 0.4), at(1.0, 0, 0)));   // 0.7 from the sphere at s = 0
+  dut_.addObstacle(Obstacle{"ball", Sphere{0.1}, at(-0.5, 0, 0)});              // 0.3 from it
+  dut_.addObstacle(Obstacle{"far", Sphere{0.1}, at(0, 5, 0)});                  // beyond
+  const std::vector<Proximity> pairs = dut_.nearPairs(q(0.0), 1.0, false);
+  std::map<int, double> carriage;  // obstacle -> distance of the sphere link
+  for (const Proximity& p : pairs) {
+    if (robot_.links()[p.link].name == "carriage") carriage[p.obstacle] = p.distance_m;
+  }
+  ASSERT_EQ(carriage.size(), 2u);
+  EXPECT_NEAR(carriage.at(0), 0.7, 1e-9);
+  EXPECT_NEAR(carriage.at(1), 0.3, 1e-9);
+  // linkProximities keeps only the nearest per link.
+  const std::vector<Proximity> nearest = dut_.linkProximities(q(0.0), 1.0);
+  for (const Proximity& p : nearest) {
+    if (robot_.links()[p.link].name == "carriage") {
+      EXPECT_EQ(p.obstacle, 1);
+    }
+  }
 }
 
 TEST_F(SliderSphere, DegenerateObstacleIsNamed) {

@@ -91,6 +91,10 @@ class CollisionWorld {
   /// (and, with `include_self`, its nearest self pair), with witness points and normals.
   std::vector<Proximity> linkProximities(const Eigen::VectorXd& q, double threshold_m,
                                          bool include_self = false);
+  /// Every (body, obstacle) pair and every enabled (body, body) self pair nearer than
+  /// `threshold_m`, each with its closest witness pair (self pairs once, `link` < `other_link`).
+  /// The optimiser constrains these pairs one by one, which is smoother than the per-body minimum.
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true);
   /// Self pairs in contact at q, as (body, body) link indices; `include_disabled` also tests the
   /// disabled non-adjacent pairs (what the self-collision sampling pass needs).
   std::vector<std::pair<int, int>> selfCollidingPairs(const Eigen::VectorXd& q,
