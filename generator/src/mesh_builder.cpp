@@ -6,6 +6,9 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 
+#include <algorithm>
+#include <map>
+
 #include "fmp/core/tessellate.h"
 #include "fmp/generator/objects.h"
 
@@ -29,6 +32,35 @@ SurfaceMesh toCgal(const TriangleMesh& mesh) {
   return out;
 }
 
+/// Sorts vertices (lexicographically) and faces, so the output does not depend on the order in
+/// which corefinement happened to create elements (it varies between runs).
+TriangleMesh canonical(const TriangleMesh& in) {
+  std::vector<int> order(in.vertices.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  auto less = [&](int a, int b) {
+    const Eigen::Vector3d& p = in.vertices[static_cast<size_t>(a)];
+    const Eigen::Vector3d& q = in.vertices[static_cast<size_t>(b)];
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+  };
+  std::stable_sort(order.begin(), order.end(), less);
+  TriangleMesh out;
+  std::vector<int> remap(in.vertices.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    remap[static_cast<size_t>(order[i])] = static_cast<int>(i);
+    out.vertices.push_back(in.vertices[static_cast<size_t>(order[i])]);
+  }
+  for (const Eigen::Vector3i& f : in.faces) {
+    Eigen::Vector3i g(remap[static_cast<size_t>(f[0])], remap[static_cast<size_t>(f[1])], remap[static_cast<size_t>(f[2])]);
+    // Rotate (keeping the orientation) so the smallest index comes first.
+    while (g[0] > g[1] || g[0] > g[2]) g = Eigen::Vector3i(g[1], g[2], g[0]);
+    out.faces.push_back(g);
+  }
+  std::sort(out.faces.begin(), out.faces.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return out;
+}
+
 TriangleMesh fromCgal(SurfaceMesh mesh) {
   PMP::triangulate_faces(mesh);
   TriangleMesh out;
@@ -47,7 +79,7 @@ TriangleMesh fromCgal(SurfaceMesh mesh) {
     }
     if (k == 3) out.faces.push_back(tri);
   }
-  return out;
+  return canonical(out);
 }
 
 SurfaceMesh placed(const Shape& shape, const Eigen::Isometry3d& pose) {
