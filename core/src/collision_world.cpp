@@ -13,6 +13,7 @@
 #include <BulletCollision/NarrowPhaseCollision/btGjkEpa2.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <limits>
 
@@ -485,6 +486,19 @@ std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen:
     if (impl_->elementPair(i, j, 0.0, false).distance <= 0) out.push_back(bodies);
   }
   return out;
+}
+
+bool CollisionWorld::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  if (inCollision(b)) return false;
+  for (int stride = 1 << 20; stride >= 1; stride >>= 1) {
+    if (stride >= n && stride != 1) continue;
+    for (int i = stride; i < n; i += 2 * stride) {
+      if (inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
+    }
+    if (stride == 1) break;
+  }
+  return true;
 }
 
 BatchResult CollisionWorld::checkBatch(const std::vector<Eigen::VectorXd>& configurations,

@@ -27,6 +27,15 @@ Eigen::Isometry3d jointMotion(const Joint& joint, double value) {
   return t;
 }
 
+/// The q column that moves joint `j` and the rate it moves with (mimic joints follow their
+/// source); -1 when the joint is held.
+int qColumn(const std::vector<Joint>& joints, const Joint& j, double& scale) {
+  scale = 1.0;
+  if (j.mimic_of < 0) return j.chain_index;
+  scale = j.mimic_multiplier;
+  return joints[static_cast<size_t>(j.mimic_of)].chain_index;
+}
+
 }  // namespace
 
 void forwardKinematicsUnchecked(const RobotModel& model, KinematicsData& data,
@@ -69,12 +78,8 @@ Eigen::Matrix<double, 3, Eigen::Dynamic> pointJacobianBase(const RobotModel& mod
   const std::vector<Joint>& joints = model.joints();
   for (int ji : model.ancestorJoints(link)) {
     const Joint& j = joints[static_cast<size_t>(ji)];
-    int column = j.chain_index;
     double scale = 1.0;
-    if (j.mimic_of >= 0) {
-      column = joints[static_cast<size_t>(j.mimic_of)].chain_index;
-      scale = j.mimic_multiplier;
-    }
+    const int column = qColumn(joints, j, scale);
     if (column < 0) continue;  // held joint: does not move with q
     const Eigen::Isometry3d& frame = data.base_T_link[static_cast<size_t>(j.child_link)];
     const Eigen::Vector3d axis = frame.linear() * j.axis;
@@ -98,12 +103,8 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> pointJacobian(const RobotModel& model,
   for (int ji : model.ancestorJoints(link)) {
     const Joint& j = joints[static_cast<size_t>(ji)];
     if (j.type == JointType::Prismatic) continue;
-    int column = j.chain_index;
     double scale = 1.0;
-    if (j.mimic_of >= 0) {
-      column = joints[static_cast<size_t>(j.mimic_of)].chain_index;
-      scale = j.mimic_multiplier;
-    }
+    const int column = qColumn(joints, j, scale);
     if (column < 0) continue;
     jac.col(column).tail<3>() += scale * (data.base_T_link[static_cast<size_t>(j.child_link)].linear() * j.axis);
   }

@@ -544,16 +544,21 @@ void RobotModel::loadConfig(const std::string& path) {
   setDisabledPairs(pairs);
 }
 
+std::map<std::string, double> RobotModel::heldJointValues() const {
+  std::map<std::string, double> held;
+  for (const Joint& j : joints_) {
+    if (j.movable() && j.chain_index < 0 && j.mimic_of < 0) held[j.name] = j.held_value;
+  }
+  return held;
+}
+
 void RobotModel::saveConfig(const std::string& path, const std::string& provenance_json) const {
   nlohmann::json out;
   out["robot"] = name_;
   out["base_link"] = links_[static_cast<size_t>(base_link_)].name;
   out["tip_link"] = links_[static_cast<size_t>(tip_link_)].name;
-  nlohmann::json held = nlohmann::json::object();
-  for (const Joint& j : joints_) {
-    if (j.movable() && j.chain_index < 0 && j.mimic_of < 0) held[j.name] = j.held_value;
-  }
-  out["held_joints"] = held;
+  out["held_joints"] = nlohmann::json::object();
+  for (const auto& [name, value] : heldJointValues()) out["held_joints"][name] = value;
   nlohmann::json pairs = nlohmann::json::array();
   for (const DisabledPair& p : disabled_pairs_) {
     if (p.reason == "adjacent") continue;  // always re-derived from the tree

@@ -101,7 +101,7 @@ Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, cons
       return v;
     }
     v.min_clearance_m = std::min(v.min_clearance_m, world.sceneDistance(path[t], 0.1).distance_m);
-    if (t > 0 && !segmentFree(world, path[t - 1], path[t], resolution_rad)) {
+    if (t > 0 && !world.segmentFree(path[t - 1], path[t], resolution_rad)) {
       v.reason = "segment " + std::to_string(t - 1) + "-" + std::to_string(t) + " in collision";
       return v;
     }

@@ -129,20 +129,6 @@ Eigen::VectorXd toEigen(const ob::State* state, int dof) {
 
 }  // namespace
 
-bool segmentFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
-  if (world.inCollision(b)) return false;
-  // Coarse to fine (midpoints first): a colliding segment is usually found after few checks.
-  for (int stride = 1 << 20; stride >= 1; stride >>= 1) {
-    if (stride >= n && stride != 1) continue;
-    for (int i = stride; i < n; i += 2 * stride) {
-      if (world.inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
-    }
-    if (stride == 1) break;
-  }
-  return true;
-}
-
 JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed) {
   if (path.size() < 3 || iterations <= 0) return path;
   JointPath p = path;
@@ -159,7 +145,7 @@ JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterati
     double before = (a - p[i + 1]).norm() + (p[j] - b).norm();
     for (size_t k = i + 1; k < j; ++k) before += (p[k + 1] - p[k]).norm();
     if ((b - a).norm() >= before - 1e-9) continue;
-    if (!segmentFree(world, a, b, resolution_rad)) continue;
+    if (!world.segmentFree(a, b, resolution_rad)) continue;
     JointPath next(p.begin(), p.begin() + static_cast<long>(i) + 1);
     if ((a - p[i]).norm() > 1e-9) next.push_back(a);
     if ((b - p[j + 1]).norm() > 1e-9) next.push_back(b);

@@ -45,10 +45,15 @@ std::vector<Obstacle> worldParts(const ObjectGeometry& g, const Eigen::Isometry3
   return out;
 }
 
+/// True when a surface called `surface` answers a spec's `wanted` ("level" means any level:K).
+bool surfaceMatches(const std::string& surface, const std::string& wanted) {
+  return surface == wanted || (wanted == "level" && surface.rfind("level:", 0) == 0);
+}
+
 const Surface* pickSurface(const PlacedObject& object, const std::string& name, Rng& rng) {
   std::vector<const Surface*> matches;
   for (const Surface& s : object.geometry.surfaces) {
-    if (s.name == name || (name == "level" && s.name.rfind("level:", 0) == 0)) matches.push_back(&s);
+    if (surfaceMatches(s.name, name)) matches.push_back(&s);
   }
   if (matches.empty()) return nullptr;
   return matches[static_cast<size_t>(rng() % matches.size())];
@@ -253,7 +258,7 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
     for (const PlacedObject& obj : placed) {
       if (obj.id != t.object) continue;
       for (const Surface& s : obj.geometry.surfaces) {
-        if (!(s.name == t.surface || (t.surface == "level" && s.name.rfind("level:", 0) == 0))) continue;
+        if (!surfaceMatches(s.name, t.surface)) continue;
         TargetRegion region;
         region.id = t.id;
         region.spec = &t;
@@ -296,13 +301,6 @@ std::string collisionReason(CollisionWorld& world, const Eigen::VectorXd& q, dou
 
 bool configurationFree(CollisionWorld& world, const Eigen::VectorXd& q, double clearance) {
   return collisionReason(world, q, clearance).empty();
-}
-
-bool straightLineFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step) {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / step)));
-  std::vector<Eigen::VectorXd> qs;
-  for (int i = 0; i <= n; ++i) qs.push_back(a + (b - a) * (static_cast<double>(i) / n));
-  return world.checkBatch(qs).first_flagged < 0;
 }
 
 struct Goal {
@@ -394,7 +392,7 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start = start->q;
       p.start_kind = "target:" + start->target;
     }
-    if (!spec.problems.keep_trivial && straightLineFree(world, p.start, goal->q, settings.check_resolution_rad)) {
+    if (!spec.problems.keep_trivial && world.segmentFree(p.start, goal->q, settings.check_resolution_rad)) {
       ++rejections["problem:trivial"];
       continue;
     }

@@ -221,11 +221,8 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
     if (find.step()) return find.columnInt64(0);
   }
   nlohmann::json config;
-  nlohmann::json held = nlohmann::json::object();
-  for (const Joint& j : robot.joints()) {
-    if (j.movable() && j.chain_index < 0 && j.mimic_of < 0) held[j.name] = j.held_value;
-  }
-  config["held_joints"] = held;
+  config["held_joints"] = nlohmann::json::object();
+  for (const auto& [name, value] : robot.heldJointValues()) config["held_joints"][name] = value;
   nlohmann::json pairs = nlohmann::json::array();
   for (const DisabledPair& p : robot.disabledPairs()) pairs.push_back({{"a", p.link_a}, {"b", p.link_b}, {"reason", p.reason}});
   config["disabled_collision_pairs"] = pairs;

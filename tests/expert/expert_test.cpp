@@ -47,7 +47,7 @@ class ExpertFixture : public ::testing::Test {
 TEST_F(ExpertFixture, TheProblemIsNotTrivial) {
   EXPECT_FALSE(world_.inCollision(start_));
   EXPECT_FALSE(world_.inCollision(goal_));
-  EXPECT_FALSE(segmentFree(world_, start_, goal_, 0.01));
+  EXPECT_FALSE(world_.segmentFree(start_, goal_, 0.01));
 }
 
 TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
@@ -57,7 +57,7 @@ TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
   const PlanResult r = planPath(world_, start_, goal_, s);
   ASSERT_EQ(r.status, PlanStatus::Solved);
   EXPECT_LE(pathLength(r.simplified), pathLength(r.raw) + 1e-9);
-  for (size_t t = 1; t < r.simplified.size(); ++t) EXPECT_TRUE(segmentFree(world_, r.simplified[t - 1], r.simplified[t], 0.01));
+  for (size_t t = 1; t < r.simplified.size(); ++t) EXPECT_TRUE(world_.segmentFree(r.simplified[t - 1], r.simplified[t], 0.01));
   // Same seed, same path.
   const PlanResult again = planPath(world_, start_, goal_, s);
   ASSERT_EQ(again.raw.size(), r.raw.size());

@@ -100,6 +100,11 @@ class CollisionWorld {
   std::vector<std::pair<int, int>> selfCollidingPairs(const Eigen::VectorXd& q,
                                                       bool include_disabled);
 
+  /// True when every configuration on the straight joint-space segment a -> b (steps of at most
+  /// `resolution_rad` per joint, b included, a assumed checked) is free of scene and self
+  /// collision. Checks coarse to fine, so a colliding segment is usually rejected early.
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad);
+
   /// Checks configurations in order; see BatchOptions.
   BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations,
                          const BatchOptions& options = {});

@@ -108,6 +108,9 @@ class RobotModel {
   /// without geometry).
   bool adjacent(int body_a, int body_b) const;
 
+  /// Values of the movable joints outside the chain that are not mimics (what --hold sets).
+  std::map<std::string, double> heldJointValues() const;
+
   const std::vector<DisabledPair>& disabledPairs() const { return disabled_pairs_; }
   /// True when self-collision between the two bodies is skipped.
   bool collisionDisabled(int body_a, int body_b) const;

@@ -49,8 +49,4 @@ void seedOmpl(uint64_t seed);
 JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations,
                        double resolution_rad, uint64_t seed);
 
-/// True when every configuration along the segment (step <= resolution_rad per joint) is free.
-bool segmentFree(CollisionWorld& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b,
-                 double resolution_rad);
-
 }  // namespace fmp::expert
