@@ -21,5 +21,9 @@ void addSceneCommands(CLI::App& app, Action& action);
 void addGenerateCommands(CLI::App& app, Action& action);
 /// Adds `fmp expert`.
 void addExpertCommands(CLI::App& app, Action& action);
+/// Adds `fmp train` and `fmp plan`.
+void addPolicyCommands(CLI::App& app, Action& action);
+/// Adds `fmp suite make`, `fmp eval` and `fmp report`.
+void addEvalCommands(CLI::App& app, Action& action);
 
 }  // namespace fmp::cli

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   fmp::cli::addGenerateCommands(app, action);
   fmp::cli::addExpertCommands(app, action);
   fmp::cli::addSceneCommands(app, action);
+  fmp::cli::addPolicyCommands(app, action);
+  fmp::cli::addEvalCommands(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

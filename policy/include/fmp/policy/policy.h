@@ -1,9 +1,76 @@
-// fmp::policy — stage entry point (filled in by the policy issue).
+// The Flow Motion Policy as the rest of fmp sees it: load a trained model, sample N candidate
+// paths for a problem. Torch-free on purpose: LibTorch stays inside policy/src.
 #pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "fmp/core/path_metrics.h"
+#include "fmp/core/robot_model.h"
 
 namespace fmp::policy {
 
 /// The stage's name, so the CLI can list which stages are built in.
 const char* stageName();
+
+/// One planning query: everything in the robot base frame.
+struct PolicyQuery {
+  Eigen::VectorXd start;                      ///< q_0 (dof)
+  Eigen::VectorXd goal;                       ///< q_goal (dof)
+  std::vector<Eigen::Vector3f> scene_points;  ///< P_w (any count; resampled to the model's)
+};
+
+struct SampleSettings {
+  int candidates{100};     ///< N paths in one batched tensor
+  int flow_steps{20};      ///< Euler steps from tau = 1 to 0
+  int rollout_steps{0};    ///< T waypoints after the start; 0 = the model's default
+  uint64_t seed{1};        ///< noise seed (independent noise per candidate and per call)
+};
+
+/// Where the time of one sample() call went (seconds).
+struct SampleTimes {
+  double scene_encode_s{0.0};  ///< scene point cloud -> tokens, once per problem
+  double rollout_s{0.0};       ///< all policy calls (robot cloud, encoder, flow head steps)
+  double total_s{0.0};
+};
+
+struct Candidates {
+  std::vector<JointPath> paths;  ///< N paths, each T+1 waypoints starting at the start
+  SampleTimes times;
+};
+
+/// A trained model loaded for inference. Not thread-safe: one per thread.
+class FlowPolicy {
+ public:
+  /// Loads `model_path` (written by `fmp train`) for `robot` (checked against the model's
+  /// joint count); `device` is "cpu" or "cuda". Throws fmp::Error naming the file.
+  static std::unique_ptr<FlowPolicy> load(const std::string& model_path, const RobotModel& robot,
+                                          const std::string& device = "cpu");
+  ~FlowPolicy();
+  FlowPolicy(const FlowPolicy&) = delete;
+  FlowPolicy& operator=(const FlowPolicy&) = delete;
+
+  Candidates sample(const PolicyQuery& query, const SampleSettings& settings) const;
+
+  int chunkSize() const;      ///< H
+  int rolloutSteps() const;   ///< default T
+  double maxStepRad() const;  ///< the training data's per-joint step bound
+  /// The model's metadata as stored in the `models` table: name, config, normalization,
+  /// stats (loss curves), dataset_hash, file_hash.
+  const nlohmann::json& metadata() const;
+
+  struct Impl;
+
+ private:
+  explicit FlowPolicy(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Sets the intra-op thread count of Torch (and OpenBLAS through it); 0 leaves the default.
+void setTorchThreads(int threads);
 
 }  // namespace fmp::policy

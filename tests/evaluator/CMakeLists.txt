@@ -1,0 +1,1 @@
+# evaluator tests (filled in by the evaluator issue).

@@ -1,0 +1,1 @@
+# policy tests (filled in by the policy issue).
