@@ -41,8 +41,11 @@ const std::vector<TablePlan>& tablePlans() {
       {"models", {}},
       {"problems", {}},
       {"trajectories", {}},
+      {"suites", {}},
+      {"suite_problems", {}},
       {"eval_runs", {}},
       {"eval_results", {}},
+      {"diversity_results", {}},
   };
   return kPlans;
 }

@@ -209,6 +209,85 @@ ALTER TABLE trajectories ADD COLUMN attempts INTEGER;
 CREATE UNIQUE INDEX trajectories_one_per_config ON trajectories(problem_id, planner, config_hash);
 )sql";
 
+
+// v4: the evaluator — held-out suites (immutable once made: triggers refuse changes to a suite,
+// its member list and the problems and scenes it names), resumable eval runs (one per suite,
+// planner label and settings hash), the run that wrote each result, and the diversity study.
+constexpr const char* kSchemaV4 = R"sql(
+CREATE TABLE suites (
+  id            INTEGER PRIMARY KEY,
+  run_id        INTEGER NOT NULL REFERENCES runs(id),
+  name          TEXT NOT NULL CHECK (name <> ''),
+  hash          TEXT NOT NULL,
+  problem_count INTEGER NOT NULL CHECK (problem_count > 0),
+  families_json TEXT NOT NULL CHECK (json_valid(families_json)),
+  settings_json TEXT NOT NULL CHECK (json_valid(settings_json)),
+  created_at    TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
+);
+
+CREATE TABLE suite_problems (
+  id         INTEGER PRIMARY KEY,
+  suite_id   INTEGER NOT NULL REFERENCES suites(id),
+  problem_id INTEGER NOT NULL REFERENCES problems(id),
+  position   INTEGER NOT NULL CHECK (position >= 0),
+  UNIQUE (suite_id, position),
+  UNIQUE (suite_id, problem_id)
+);
+
+CREATE INDEX suites_by_hash ON suites(hash);
+CREATE INDEX suite_problems_by_problem ON suite_problems(problem_id);
+
+CREATE TRIGGER suites_immutable_update BEFORE UPDATE ON suites
+BEGIN SELECT RAISE(ABORT, 'suites are immutable once made'); END;
+CREATE TRIGGER suites_immutable_delete BEFORE DELETE ON suites
+BEGIN SELECT RAISE(ABORT, 'suites are immutable once made'); END;
+CREATE TRIGGER suite_problems_immutable_update BEFORE UPDATE ON suite_problems
+BEGIN SELECT RAISE(ABORT, 'suite members are immutable once made'); END;
+CREATE TRIGGER suite_problems_immutable_delete BEFORE DELETE ON suite_problems
+BEGIN SELECT RAISE(ABORT, 'suite members are immutable once made'); END;
+CREATE TRIGGER suite_problems_complete BEFORE INSERT ON suite_problems
+WHEN (SELECT count(*) FROM suite_problems WHERE suite_id = NEW.suite_id)
+     >= (SELECT problem_count FROM suites WHERE id = NEW.suite_id)
+BEGIN SELECT RAISE(ABORT, 'suite is complete: no problem can be added'); END;
+CREATE TRIGGER suite_problem_rows_immutable_update BEFORE UPDATE ON problems
+WHEN EXISTS (SELECT 1 FROM suite_problems WHERE problem_id = OLD.id)
+BEGIN SELECT RAISE(ABORT, 'problem belongs to a suite, which is immutable'); END;
+CREATE TRIGGER suite_problem_rows_immutable_delete BEFORE DELETE ON problems
+WHEN EXISTS (SELECT 1 FROM suite_problems WHERE problem_id = OLD.id)
+BEGIN SELECT RAISE(ABORT, 'problem belongs to a suite, which is immutable'); END;
+CREATE TRIGGER suite_scene_rows_immutable_update BEFORE UPDATE ON scenes
+WHEN EXISTS (SELECT 1 FROM suite_problems sp JOIN problems p ON p.id = sp.problem_id
+             WHERE p.scene_id = OLD.id)
+BEGIN SELECT RAISE(ABORT, 'scene belongs to a suite, which is immutable'); END;
+CREATE TRIGGER suite_scene_rows_immutable_delete BEFORE DELETE ON scenes
+WHEN EXISTS (SELECT 1 FROM suite_problems sp JOIN problems p ON p.id = sp.problem_id
+             WHERE p.scene_id = OLD.id)
+BEGIN SELECT RAISE(ABORT, 'scene belongs to a suite, which is immutable'); END;
+
+ALTER TABLE eval_runs ADD COLUMN suite_id INTEGER REFERENCES suites(id);
+ALTER TABLE eval_runs ADD COLUMN config_hash TEXT;
+ALTER TABLE eval_results ADD COLUMN run_id INTEGER REFERENCES runs(id);
+CREATE UNIQUE INDEX eval_runs_one_per_config ON eval_runs(suite_id, planner, config_hash);
+
+CREATE TABLE diversity_results (
+  id                  INTEGER PRIMARY KEY,
+  eval_run_id         INTEGER NOT NULL REFERENCES eval_runs(id),
+  problem_id          INTEGER NOT NULL REFERENCES problems(id),
+  run_id              INTEGER REFERENCES runs(id),
+  candidates          INTEGER NOT NULL CHECK (candidates > 0),
+  joint_diversity_rad REAL,
+  joint_diversity_std REAL,
+  ee_diversity_m      REAL,
+  ee_diversity_std    REAL,
+  goal_reaching       INTEGER NOT NULL CHECK (goal_reaching >= 0),
+  collision_free      INTEGER NOT NULL CHECK (collision_free >= 0),
+  both_ok             INTEGER NOT NULL CHECK (both_ok >= 0),
+  time_s              REAL,
+  details_json        TEXT CHECK (details_json IS NULL OR json_valid(details_json)),
+  UNIQUE (eval_run_id, problem_id)
+);
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -217,6 +296,7 @@ const std::vector<Migration>& migrations() {
       {1, kSchemaV1},
       {2, kSchemaV2},
       {3, kSchemaV3},
+      {4, kSchemaV4},
   };
   return kMigrations;
 }

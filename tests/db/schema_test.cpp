@@ -32,6 +32,10 @@ std::set<std::string> namesOf(Database& db, const std::string& type) {
 const std::set<std::string> kV1Tables = {"runs",   "robots",    "specs",
                                          "scenes", "problems",  "trajectories",
                                          "models", "eval_runs", "eval_results"};
+// Tables after every migration (v4 adds the evaluator's suites and diversity study).
+const std::set<std::string> kAllTables = {"runs",         "robots",         "specs",          "scenes",
+                                          "problems",     "trajectories",   "models",         "eval_runs",
+                                          "eval_results", "suites",         "suite_problems", "diversity_results"};
 
 TEST(SchemaTest, MigrationsAreNumberedWithoutGapsUpToTheSchemaVersion) {
   ASSERT_FALSE(migrations().empty());
@@ -60,13 +64,13 @@ TEST(SchemaTest, MigrationFromEmptyFileCreatesAllTables) {
     Database dut = Database::open(path);
     EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
     EXPECT_EQ(queryInt(dut, "PRAGMA application_id"), kApplicationId);
-    EXPECT_EQ(namesOf(dut, "table"), kV1Tables);
+    EXPECT_EQ(namesOf(dut, "table"), kAllTables);
     const std::set<std::string> indexes = namesOf(dut, "index");
     for (const char* index : {"problems_by_scene", "trajectories_by_problem",
                               "eval_results_by_eval_run", "scenes_by_spec"}) {
       EXPECT_EQ(indexes.count(index), 1u) << index;
     }
-    for (const std::string& table : kV1Tables) {
+    for (const std::string& table : kAllTables) {
       EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM " + table), 0) << table;
     }
   }
@@ -84,7 +88,7 @@ TEST(SchemaTest, FailedMigrationLeavesTheOldVersion) {
                                      std::to_string(kSchemaVersion)));
   EXPECT_TRUE(hasSubstr(message, "no such table: no_such_table"));
   EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
-  EXPECT_EQ(namesOf(dut, "table"), kV1Tables);  // `extra` was rolled back
+  EXPECT_EQ(namesOf(dut, "table"), kAllTables);  // `extra` was rolled back
   EXPECT_FALSE(dut.inTransaction());
 }
 
@@ -152,6 +156,58 @@ TEST(SchemaTest, VersionOneFileIsMigratedKeepingItsRows) {
   EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('problems') WHERE name IN "
                           "('problem_index', 'start_kind')"),
             2);
+}
+
+TEST(SchemaTest, VersionThreeFileGainsSuitesAndTheyAreImmutable) {
+  TempDir dir;
+  const std::string path = dir.file("v3.db");
+  {
+    // A file as a v3 build left it, with an eval run in it.
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    std::string sql;
+    for (const Migration& m : migrations()) {
+      if (m.version <= 3) sql += m.sql;
+    }
+    sql += "PRAGMA user_version = 3; PRAGMA application_id = " + std::to_string(kApplicationId) +
+           "; INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', 'v3', '{}', 't');"
+           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES (1, 'h', 'rrtc', '{}', 't');";
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(raw);
+  }
+  Database dut = Database::open(path);
+  EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
+  EXPECT_EQ(namesOf(dut, "table"), kAllTables);
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM eval_runs WHERE planner = 'rrtc' AND suite_id IS NULL AND config_hash IS NULL"), 1);
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('eval_results') WHERE name = 'run_id'"), 1);
+
+  const int64_t run = test::insertRun(dut);
+  const int64_t robot = test::insertRobot(dut, run);
+  const int64_t scene = test::insertScene(dut, run);
+  const int64_t member = test::insertProblem(dut, run, scene, robot);
+  const int64_t other_scene = test::insertScene(dut, run);
+  const int64_t outsider = test::insertProblem(dut, run, other_scene, robot);
+  dut.exec("INSERT INTO suites (run_id, name, hash, problem_count, families_json, settings_json) VALUES (" +
+           std::to_string(run) + ", 's', 'fnv1a64:0', 1, '{}', '{}')");
+  const int64_t suite = dut.lastInsertId();
+  dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" + std::to_string(suite) + ", " +
+           std::to_string(member) + ", 0)");
+  const std::string id = std::to_string(member);
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE problems SET seed = 9 WHERE id = " + id); }),
+                        "problem belongs to a suite, which is immutable"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("DELETE FROM problems WHERE id = " + id); }), "immutable"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE scenes SET family = 'x' WHERE id = " + std::to_string(scene)); }),
+                        "scene belongs to a suite"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("DELETE FROM suite_problems"); }), "immutable"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE suites SET hash = 'x'"); }), "immutable"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" +
+                                   std::to_string(suite) + ", " + std::to_string(outsider) + ", 1)");
+                        }),
+                        "suite is complete"));
+  // Rows outside every suite stay editable.
+  EXPECT_NO_THROW(dut.exec("UPDATE problems SET seed = 9 WHERE id = " + std::to_string(outsider)));
+  EXPECT_NO_THROW(dut.exec("UPDATE scenes SET family = 'box' WHERE id = " + std::to_string(other_scene)));
 }
 
 class SchemaV1Test : public ::testing::Test {
