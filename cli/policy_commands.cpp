@@ -1,8 +1,168 @@
 // `fmp train` and `fmp plan`: the Flow Motion Policy from the command line.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
 #include "commands.h"
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/scene_store.h"
+#include "fmp/policy/policy.h"
+#include "fmp/policy/train.h"
 
 namespace fmp::cli {
 
-void addPolicyCommands(CLI::App& /*app*/, Action& /*action*/) {}
+namespace {
+
+void addTrain(CLI::App& app, Action& action) {
+  auto s = std::make_shared<policy::TrainSettings>();
+  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto model_file = std::make_shared<std::string>();
+  auto no_resume = std::make_shared<bool>(false);
+  auto small = std::make_shared<bool>(false);
+  CLI::App* cmd = app.add_subcommand("train", "Train the Flow Motion Policy on a dataset's expert trajectories (flow matching; resumable)");
+  cmd->add_option("--db", s->db_path, "Dataset database (fmp generate + fmp expert [+ fmp db merge])")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", s->out_path, "Model file to write; the checkpoint is <out>.ckpt")->required();
+  cmd->add_option("--steps", s->steps, "Optimisation steps")->capture_default_str();
+  cmd->add_option("--batch", s->batch, "Samples per step")->capture_default_str();
+  cmd->add_option("--scenes-per-batch", s->scenes_per_batch, "Scenes a batch draws from (each encoded once)")->capture_default_str();
+  cmd->add_option("--lr", s->lr, "Peak learning rate (AdamW; linear warm-up, cosine decay)")->capture_default_str();
+  cmd->add_option("--weight-decay", s->weight_decay, "AdamW weight decay")->capture_default_str();
+  cmd->add_option("--warmup", s->warmup_fraction, "Warm-up share of the steps")->capture_default_str();
+  cmd->add_option("--grad-clip", s->grad_clip, "Gradient norm clip (0 = off)")->capture_default_str();
+  cmd->add_option("--ema", s->ema, "EMA decay of the weights, e.g. 0.999 (0 = off; the file gets EMA weights)")->capture_default_str();
+  cmd->add_option("--eval-every", s->eval_every, "Steps between validation passes (0 = once per epoch)")->capture_default_str();
+  cmd->add_option("--checkpoint-every", s->checkpoint_every, "Steps between checkpoints")->capture_default_str();
+  cmd->add_option("--val-fraction", s->val_fraction, "Share of scenes held out when the db has no val split")->capture_default_str();
+  cmd->add_option("--max-trajectories", s->max_trajectories, "Use at most N training trajectories (0 = all)")->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Seed (initialisation, batches, noise)")->capture_default_str();
+  cmd->add_option("--threads", s->threads, "Torch threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--device", s->device, "cpu or cuda")->capture_default_str();
+  cmd->add_option("--name", s->name, "Model name in the models table (default: file stem)");
+  cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")->capture_default_str();
+  cmd->add_option("--model-config", *model_file, "Model config JSON (keys of ModelConfig: d_model, layers, chunk, ...)");
+  cmd->add_flag("--small", *small, "A small model (d=64, 2 layers, ~0.2 M parameters) for quick runs and tests");
+  cmd->add_flag("--no-resume", *no_resume, "Ignore an existing checkpoint and start over");
+  cmd->add_option("--stop-after", s->stop_after, "Stop (checkpointed) after N steps in this run (0 = run to the end)");
+  cmd->add_option("--log-every", s->log_every, "Steps between progress lines")->capture_default_str();
+  cmd->add_option("--urdf", *urdf, "Robot URDF (the dataset's robot)");
+  cmd->callback([&action, s, urdf, model_file, no_resume, small] {
+    action = [s, urdf, model_file, no_resume, small] {
+      if (*small) {
+        s->model.d_model = 64;
+        s->model.layers = 2;
+        s->model.ff = 128;
+        s->model.head_hidden = 256;
+        s->model.robot_tokens = 8;
+        s->model.scene_tokens = 16;
+        s->model.scene_points = 1024;
+        s->model.scene_sa1_centers = 128;
+      }
+      if (!model_file->empty()) {
+        std::ifstream in(*model_file);
+        if (!in) throw Error(*model_file + ": cannot read the model config");
+        nlohmann::json j;
+        try {
+          j = nlohmann::json::parse(in);
+        } catch (const nlohmann::json::parse_error& e) {
+          throw Error(*model_file + ": not valid JSON: " + e.what());
+        }
+        nlohmann::json merged = s->model.toJson();
+        merged.update(j);
+        s->model = policy::ModelConfig::fromJson(merged, *model_file);
+      }
+      s->resume = !*no_resume;
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const policy::TrainResult r = policy::trainPolicy(*s, robot);
+      std::cout << s->out_path << (r.finished ? ": trained " : ": stopped at step ") << r.steps_done << " steps, "
+                << r.parameters << " parameters, " << static_cast<int>(r.samples_per_s) << " samples/s, train loss "
+                << r.last_train_loss << ", validation loss " << r.last_val_loss;
+      if (r.finished) std::cout << " (models.id " << r.model_id << " in " << s->db_path << ")";
+      std::cout << "\n";
+      return 0;
+    };
+  });
+}
+
+void addPlan(CLI::App& app, Action& action) {
+  struct Opts {
+    std::string model, db, out, urdf{FMP_DEFAULT_URDF}, device{"cpu"};
+    int64_t problem{0};
+    policy::SampleSettings sample;
+    int threads{0};
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = app.add_subcommand("plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
+  cmd->add_option("--model", o->model, "Model file from fmp train")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--db", o->db, "Database holding the problem and its scene")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--problem", o->problem, "problems.id")->required();
+  cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")->capture_default_str();
+  cmd->add_option("--steps", o->sample.flow_steps, "Euler flow steps from tau = 1 to 0")->capture_default_str();
+  cmd->add_option("--rollout", o->sample.rollout_steps, "T waypoints after the start (0 = the model's)")->capture_default_str();
+  cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
+  cmd->add_option("--out", o->out, "Write the candidate paths as JSON here");
+  cmd->add_option("--threads", o->threads, "Torch threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
+  cmd->add_option("--urdf", o->urdf, "Robot URDF");
+  cmd->callback([&action, o] {
+    action = [o] {
+      policy::setTorchThreads(o->threads);
+      const RobotModel robot = RobotModel::fromUrdfFile(o->urdf);
+      db::Database db = db::Database::open(o->db, db::OpenMode::ReadOnly);
+      const generator::Problem problem = generator::loadProblem(db, o->problem);
+      const generator::Scene scene = generator::loadScene(db, problem.scene_id);
+      const auto policy = policy::FlowPolicy::load(o->model, robot, o->device);
+      const policy::PolicyQuery query{problem.start, problem.goal, scene.points};
+      const policy::Candidates c = policy->sample(query, o->sample);
+      // Summary: how close each candidate's closest waypoint gets to the goal pose.
+      KinematicsData kd(robot);
+      std::vector<double> best_dist;
+      nlohmann::json paths = nlohmann::json::array();
+      for (const JointPath& p : c.paths) {
+        double best = 1e9;
+        nlohmann::json jp = nlohmann::json::array();
+        for (const Eigen::VectorXd& q : p) {
+          forwardKinematicsUnchecked(robot, kd, q);
+          best = std::min(best, (endEffectorPose(robot, kd).translation() - problem.goal_pose.translation()).norm());
+          jp.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+        }
+        best_dist.push_back(best);
+        paths.push_back(jp);
+      }
+      std::vector<double> sorted = best_dist;
+      std::sort(sorted.begin(), sorted.end());
+      const int within = static_cast<int>(std::count_if(sorted.begin(), sorted.end(), [](double d) { return d <= 0.05; }));
+      std::cout << "problem " << o->problem << " (" << problem.family << "): " << c.paths.size() << " candidates of "
+                << (c.paths.empty() ? 0 : c.paths.front().size()) << " waypoints in " << c.times.total_s * 1e3
+                << " ms (scene " << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3 << " ms)\n"
+                << "  end effector within 5 cm of the goal at some waypoint: " << within << "/" << c.paths.size()
+                << "; closest approach median " << sorted[sorted.size() / 2] << " m, best " << sorted.front() << " m\n";
+      if (!o->out.empty()) {
+        const nlohmann::json j = {{"problem_id", o->problem}, {"model", o->model},
+                                  {"model_hash", policy->metadata().value("file_hash", "")},
+                                  {"candidates", o->sample.candidates}, {"flow_steps", o->sample.flow_steps},
+                                  {"seed", o->sample.seed}, {"rollout", c.paths.front().size() - 1},
+                                  {"times_s", {{"scene_encode", c.times.scene_encode_s}, {"rollout", c.times.rollout_s}, {"total", c.times.total_s}}},
+                                  {"closest_goal_distance_m", best_dist}, {"paths", paths}};
+        std::ofstream out(o->out);
+        if (!out) throw Error(o->out + ": cannot write");
+        out << j.dump() << "\n";
+        std::cout << "  wrote " << o->out << "\n";
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace
+
+void addPolicyCommands(CLI::App& app, Action& action) {
+  addTrain(app, action);
+  addPlan(app, action);
+}
 
 }  // namespace fmp::cli

@@ -1,28 +1,171 @@
-// TEMPORARY: the policy issue replaces this file with the LibTorch implementation.
+// FlowPolicy: batched sampling of N candidate paths (paper Alg. 2).
 #include "fmp/policy/policy.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+#include <spdlog/spdlog.h>
+
+#include <malloc.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "data.h"
 #include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
+#include "model.h"
 
 namespace fmp::policy {
 
 const char* stageName() { return "policy"; }
 
 struct FlowPolicy::Impl {
+  const RobotModel* robot{nullptr};
+  torch::Device device{torch::kCPU};
+  ModelConfig config;
+  Normalization norm;
   nlohmann::json metadata;
+  FlowNet net{nullptr};
+  std::unique_ptr<RobotCloud> cloud;
+  CloudIndex robot_index;
+  torch::Tensor q_mean, q_std, dq_mean, dq_std;
 };
 
 FlowPolicy::FlowPolicy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 FlowPolicy::~FlowPolicy() = default;
 
-std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, const RobotModel&,
-                                             const std::string&) {
-  throw Error(model_path + ": the policy stage is not built yet");
+namespace {
+
+torch::Tensor toTensor(const Eigen::VectorXd& v, const torch::Device& device) {
+  std::vector<float> f(v.data(), v.data() + v.size());
+  return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device);
 }
-Candidates FlowPolicy::sample(const PolicyQuery&, const SampleSettings&) const { return {}; }
-int FlowPolicy::chunkSize() const { return 0; }
-int FlowPolicy::rolloutSteps() const { return 0; }
-double FlowPolicy::maxStepRad() const { return 0.0; }
+
+}  // namespace
+
+std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, const RobotModel& robot,
+                                             const std::string& device) {
+  keepAllocatorMemory();
+  auto impl = std::make_unique<Impl>();
+  try {
+    impl->device = parseDevice(device);
+    impl->metadata = readModelMetadata(model_path);
+    if (impl->metadata.value("format", "") != "fmp-flow-policy-1") throw Error(model_path + ": unknown model format '" + impl->metadata.value("format", "") + "'");
+    impl->config = ModelConfig::fromJson(impl->metadata.at("config"), model_path);
+    impl->norm = Normalization::fromJson(impl->metadata.at("normalization"), model_path);
+    if (impl->config.dof != robot.dof())
+      throw Error(model_path + ": the model was trained for " + std::to_string(impl->config.dof) + " joints, the robot " + robot.source() + " has " + std::to_string(robot.dof()));
+    const auto& r = impl->metadata.at("robot");
+    if (r.value("joints", nlohmann::json::array()) != nlohmann::json(robot.chainJointNames()))
+      spdlog::warn("{}: trained on robot '{}' with joints {}, using '{}'", model_path, r.value("name", ""), r.value("joints", nlohmann::json()).dump(), robot.name());
+    impl->net = FlowNet(impl->config);
+    loadModelParameters(model_path, impl->net);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(model_path + ": bad model metadata: " + e.what());
+  } catch (const c10::Error& e) {
+    throw Error(model_path + ": LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 300));
+  }
+  impl->net->to(impl->device);
+  impl->net->eval();
+  impl->robot = &robot;
+  impl->cloud = std::make_unique<RobotCloud>(robot, impl->config);
+  impl->robot_index = toIndex(impl->cloud->grouping(), impl->config, false, impl->device);
+  impl->q_mean = toTensor(impl->norm.q_mean, impl->device);
+  impl->q_std = toTensor(impl->norm.q_std, impl->device);
+  impl->dq_mean = toTensor(impl->norm.dq_mean, impl->device);
+  impl->dq_std = toTensor(impl->norm.dq_std, impl->device);
+  std::ifstream in(model_path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  impl->metadata["file_hash"] = contentHash(ss.str());
+  impl->metadata["path"] = model_path;
+  return std::unique_ptr<FlowPolicy>(new FlowPolicy(std::move(impl)));
+}
+
+Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s) const {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  Impl& m = *impl_;  // the network object is stateless at inference; not thread-safe (documented)
+  const ModelConfig& c = m.config;
+  const int dof = c.dof, h = c.chunk, n = s.candidates, nr = m.cloud->size();
+  if (n <= 0) throw Error("sample: candidates must be > 0, got " + std::to_string(n));
+  if (s.flow_steps <= 0) throw Error("sample: flow steps must be > 0, got " + std::to_string(s.flow_steps));
+  if (query.start.size() != dof || query.goal.size() != dof)
+    throw Error("sample: start/goal must have " + std::to_string(dof) + " joints");
+  const int rollout = s.rollout_steps > 0 ? s.rollout_steps : c.rollout;
+  const int calls = (rollout + h - 1) / h;
+
+  torch::InferenceMode guard;
+  Candidates out;
+  // Scene: grouping and tokens once per problem.
+  std::vector<float> scene = resamplePoints(query.scene_points, c.scene_points);
+  const Grouping sg = sceneGrouping(scene, c);
+  const CloudIndex si = toIndex(sg, c, true, m.device);
+  const torch::Tensor scene_pts = torch::from_blob(scene.data(), {1, c.scene_points, 3}, torch::kFloat32).clone().to(m.device);
+  const torch::Tensor scene_tokens = m.net->encodeScene(scene_pts, {si.c1.unsqueeze(0), si.g1.unsqueeze(0), si.c2.unsqueeze(0), si.g2.unsqueeze(0)});
+  const auto t1 = Clock::now();
+
+  const torch::Tensor goal = ((toTensor(query.goal, m.device) - m.q_mean) / m.q_std).unsqueeze(0).expand({n, dof});
+  Eigen::MatrixXd q_cur = query.start.transpose().replicate(n, 1);  // N x dof
+  out.paths.assign(static_cast<size_t>(n), JointPath{});
+  for (int i = 0; i < n; ++i) {
+    out.paths[static_cast<size_t>(i)].reserve(static_cast<size_t>(rollout + 1));
+    out.paths[static_cast<size_t>(i)].push_back(query.start);
+  }
+  std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3), qf(static_cast<size_t>(n * dof));
+  const double dt = 1.0 / s.flow_steps;
+  for (int call = 0; call < calls; ++call) {
+    for (int i = 0; i < n; ++i) {
+      const Eigen::VectorXd qi = q_cur.row(i).transpose();
+      m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
+      for (int j = 0; j < dof; ++j) qf[static_cast<size_t>(i * dof + j)] = static_cast<float>(qi[j]);
+    }
+    const torch::Tensor q = (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.q_mean) / m.q_std;
+    const torch::Tensor robot_pts = torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
+    const torch::Tensor cond = m.net->headCondition(m.net->condition(q, goal, robot_pts, m.robot_index, scene_tokens));
+    // Independent noise per candidate and per call.
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
+    torch::Tensor x = torch::randn({n, h * dof}, gen).to(m.device);
+    for (int k = 0; k < s.flow_steps; ++k) {
+      const torch::Tensor tau = torch::full({1}, 1.0 - k * dt, x.options());
+      x = x - dt * m.net->velocity(x, tau, cond);  // Euler from tau = 1 (noise) to 0 (data)
+    }
+    const torch::Tensor dq = (x.view({n, h, dof}) * m.dq_std + m.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+    const double* d = dq.data_ptr<double>();
+    const int apply = std::min(h, rollout - call * h);
+    for (int step = 0; step < apply; ++step) {
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < dof; ++j) q_cur(i, j) += d[(i * h + step) * dof + j];
+        out.paths[static_cast<size_t>(i)].push_back(q_cur.row(i).transpose());
+      }
+    }
+  }
+  const auto t2 = Clock::now();
+  out.times.scene_encode_s = std::chrono::duration<double>(t1 - t0).count();
+  out.times.rollout_s = std::chrono::duration<double>(t2 - t1).count();
+  out.times.total_s = std::chrono::duration<double>(t2 - t0).count();
+  return out;
+}
+
+int FlowPolicy::chunkSize() const { return impl_->config.chunk; }
+int FlowPolicy::rolloutSteps() const { return impl_->config.rollout; }
+double FlowPolicy::maxStepRad() const { return impl_->norm.max_step_rad; }
 const nlohmann::json& FlowPolicy::metadata() const { return impl_->metadata; }
-void setTorchThreads(int) {}
+
+void setTorchThreads(int threads) {
+  if (threads > 0) torch::set_num_threads(threads);
+}
+
+void keepAllocatorMemory() {
+  // glibc returns large freed blocks to the OS, so every big tensor of every policy call
+  // page-faults again (measured: ~40 % of sampling time). Keep them in the heap instead.
+  static const bool done = [] {
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+    return true;
+  }();
+  (void)done;
+}
 
 }  // namespace fmp::policy

@@ -1,0 +1,107 @@
+// Training the Flow Motion Policy from a dataset database (Torch-free interface).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fmp/core/robot_model.h"
+
+namespace fmp::policy {
+
+/// Architecture settings; saved with the model. Defaults give ~1.4 M parameters.
+struct ModelConfig {
+  int dof{6};
+  /// H: joint increments predicted per policy call. With T = 64 a rollout is 4 calls: fewer
+  /// calls mean fewer encoder passes over N candidates (the policy's cost on a CPU).
+  int chunk{16};
+  /// T: waypoints a rollout adds after the start. Default: the training trajectories' step
+  /// count rounded up to a multiple of H, so one rollout covers a whole expert trajectory
+  /// (the expert writes 64 waypoints = 63 steps -> T = 64).
+  int rollout{64};
+  int d_model{128};
+  int heads{4};
+  int layers{5};
+  int ff{256};
+  // Robot cloud P_r: points pre-sampled on the link surfaces, moved by FK.
+  int robot_points{512};
+  int robot_sa1_centers{64};
+  int robot_sa1_k{16};
+  double robot_sa1_radius{0.08};
+  int robot_tokens{16};  ///< K_r, second set-abstraction layer
+  int robot_sa2_k{8};
+  double robot_sa2_radius{0.25};
+  // Scene cloud P_w.
+  int scene_points{2048};
+  int scene_sa1_centers{256};
+  int scene_sa1_k{32};
+  double scene_sa1_radius{0.10};
+  int scene_tokens{32};  ///< K_w
+  int scene_sa2_k{32};
+  double scene_sa2_radius{0.30};
+  // Flow head.
+  int head_hidden{320};
+  int head_layers{3};
+  int time_embed{64};
+
+  nlohmann::json toJson() const;
+  /// Reads a config; unknown keys are errors naming `where` and the key.
+  static ModelConfig fromJson(const nlohmann::json& json, const std::string& where);
+  /// Throws fmp::Error naming the field when a value is out of range.
+  void validate() const;
+};
+
+/// Everything `fmp train` takes.
+struct TrainSettings {
+  std::string db_path;
+  std::string out_path;           ///< model file; the checkpoint is `<out>.ckpt`
+  std::string name;               ///< models.name; default: the file's stem
+  std::string device{"cpu"};      ///< cpu | cuda
+  int steps{2000};
+  int batch{64};
+  int scenes_per_batch{4};        ///< a batch draws its samples from this many scenes
+  double lr{5e-4};
+  double weight_decay{0.01};
+  double warmup_fraction{0.05};   ///< linear warm-up over this share of the steps
+  double min_lr_ratio{0.1};       ///< cosine decays to lr * this
+  double grad_clip{1.0};
+  double ema{0.0};                ///< EMA decay of the weights (0 = off); the file gets EMA weights
+  int eval_every{0};              ///< steps between validation passes; 0 = once per epoch
+  int checkpoint_every{500};
+  int val_samples{512};           ///< fixed validation samples (fixed tau and noise)
+  double val_fraction{0.1};       ///< scenes held out when the database has no `val` split
+  int max_trajectories{0};        ///< use at most this many training trajectories (0 = all)
+  int log_every{50};
+  int threads{0};                 ///< torch intra-op threads; 0 = all cores
+  uint64_t seed{1};
+  bool resume{true};              ///< continue from `<out>.ckpt` when it exists
+  int stop_after{0};              ///< stop (checkpointed) after this many steps in this run; 0 = never
+  bool auto_rollout{true};        ///< set model.rollout from the data (see ModelConfig::rollout)
+  ModelConfig model;
+
+  /// The settings that define the training result (everything but paths, logging, threads,
+  /// resume and stop_after).
+  nlohmann::json toJson() const;
+};
+
+struct TrainResult {
+  int64_t model_id{0};   ///< row in the dataset's `models` table
+  int64_t run_id{0};
+  int64_t parameters{0};
+  int steps_done{0};     ///< total steps of the model (including resumed ones)
+  bool finished{false};  ///< false when stopped early by stop_after
+  double last_train_loss{0.0};
+  double last_val_loss{0.0};
+  double samples_per_s{0.0};
+  nlohmann::json curve;  ///< [{step, train_loss, val_loss, lr, elapsed_s}]
+  std::vector<double> step_losses;  ///< loss of every step run in this call
+};
+
+/// Trains (or resumes) a model; writes the model file, and a `models` row in the dataset.
+TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot);
+
+/// Parameter count of a model with this config (builds it).
+int64_t countParameters(const ModelConfig& config);
+
+}  // namespace fmp::policy

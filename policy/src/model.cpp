@@ -1,0 +1,245 @@
+// The Flow Motion Policy network and its file format (see model.h).
+#include "model.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "fmp/core/error.h"
+
+namespace fmp::policy {
+
+namespace nn = torch::nn;
+
+torch::Tensor gatherRows(const torch::Tensor& x, const torch::Tensor& idx) {
+  const int64_t b = x.size(0), c = x.size(2);
+  if (idx.dim() == 1) return x.index_select(1, idx);
+  std::vector<int64_t> out_shape = idx.sizes().vec();
+  const torch::Tensor flat = idx.reshape({b, -1});
+  const torch::Tensor rows = torch::gather(x, 1, flat.unsqueeze(-1).expand({b, flat.size(1), c}));
+  out_shape.push_back(c);
+  return rows.view(out_shape);
+}
+
+namespace {
+
+torch::Tensor gatherGroups(const torch::Tensor& x, const torch::Tensor& groups) {
+  // Shared [K,k]: index_select the flattened indices, then view [B,K,k,C].
+  if (groups.dim() == 2) {
+    return x.index_select(1, groups.reshape({-1})).view({x.size(0), groups.size(0), groups.size(1), x.size(2)});
+  }
+  return gatherRows(x, groups);
+}
+
+nn::Sequential mlp(int in, const std::vector<int>& widths, bool last_activation) {
+  nn::Sequential s;
+  int prev = in;
+  for (size_t i = 0; i < widths.size(); ++i) {
+    s->push_back(nn::Linear(prev, widths[i]));
+    if (i + 1 < widths.size() || last_activation) s->push_back(nn::ReLU());
+    prev = widths[i];
+  }
+  return s;
+}
+
+}  // namespace
+
+SetAbstractionImpl::SetAbstractionImpl(int in_features, const std::vector<int>& widths, double r)
+    : radius(r) {
+  mlp = register_module("mlp", policy::mlp(3 + in_features, widths, true));
+}
+
+std::pair<torch::Tensor, torch::Tensor> SetAbstractionImpl::forward(const torch::Tensor& points,
+                                                                    const torch::Tensor& features,
+                                                                    const torch::Tensor& centres,
+                                                                    const torch::Tensor& groups) {
+  const torch::Tensor centre_xyz = gatherRows(points, centres);                 // [B,K,3]
+  torch::Tensor rel = (gatherGroups(points, groups) - centre_xyz.unsqueeze(2)) * (1.0 / radius);
+  if (features.defined()) rel = torch::cat({rel, gatherGroups(features, groups)}, -1);
+  return {centre_xyz, std::get<0>(mlp->forward(rel).max(2))};
+}
+
+CloudEncoderImpl::CloudEncoderImpl(const std::vector<int>& w1, const std::vector<int>& w2, double r1,
+                                   double r2, int d_model) {
+  sa1 = register_module("sa1", SetAbstraction(0, w1, r1));
+  sa2 = register_module("sa2", SetAbstraction(w1.back(), w2, r2));
+  proj = register_module("proj", nn::Linear(w2.back(), d_model));
+  pos = register_module("pos", nn::Linear(3, d_model));
+}
+
+torch::Tensor CloudEncoderImpl::forward(const torch::Tensor& points, const torch::Tensor& c1,
+                                        const torch::Tensor& g1, const torch::Tensor& c2,
+                                        const torch::Tensor& g2) {
+  auto [x1, f1] = sa1->forward(points, torch::Tensor(), c1, g1);
+  auto [x2, f2] = sa2->forward(x1, f1, c2, g2);
+  return proj->forward(f2) + pos->forward(x2);
+}
+
+EncoderBlockImpl::EncoderBlockImpl(int d, int h, int ff) : heads(h) {
+  ln1 = register_module("ln1", nn::LayerNorm(nn::LayerNormOptions({d})));
+  ln2 = register_module("ln2", nn::LayerNorm(nn::LayerNormOptions({d})));
+  qkv = register_module("qkv", nn::Linear(d, 3 * d));
+  out = register_module("out", nn::Linear(d, d));
+  ff1 = register_module("ff1", nn::Linear(d, ff));
+  ff2 = register_module("ff2", nn::Linear(ff, d));
+}
+
+torch::Tensor EncoderBlockImpl::forward(const torch::Tensor& x) {
+  const int64_t b = x.size(0), l = x.size(1), d = x.size(2), dh = d / heads;
+  const torch::Tensor parts = qkv->forward(ln1->forward(x)).view({b, l, 3, heads, dh}).permute({2, 0, 3, 1, 4});
+  const torch::Tensor q = parts[0], k = parts[1], v = parts[2];  // [B,heads,L,dh]
+  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(dh))), -1);
+  const torch::Tensor o = torch::matmul(att, v).transpose(1, 2).reshape({b, l, d});
+  const torch::Tensor y = x + out->forward(o);
+  return y + ff2->forward(torch::gelu(ff1->forward(ln2->forward(y))));
+}
+
+FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c) {
+  const int d = c.d_model;
+  q_embed = register_module("q_embed", nn::Sequential(nn::Linear(c.dof, d), nn::SiLU(), nn::Linear(d, d)));
+  robot_encoder = register_module("robot_encoder", CloudEncoder(std::vector<int>{32, 64}, std::vector<int>{128}, c.robot_sa1_radius, c.robot_sa2_radius, d));
+  scene_encoder = register_module("scene_encoder", CloudEncoder(std::vector<int>{64, 64, 128}, std::vector<int>{256, 256}, c.scene_sa1_radius, c.scene_sa2_radius, d));
+  token_type = register_parameter("token_type", torch::randn({4, d}) * 0.02);
+  blocks = register_module("blocks", nn::ModuleList());
+  for (int i = 0; i < c.layers; ++i) blocks->push_back(EncoderBlock(d, c.heads, c.ff));
+  final_ln = register_module("final_ln", nn::LayerNorm(nn::LayerNormOptions({d})));
+  time_mlp = register_module("time_mlp", nn::Sequential(nn::Linear(c.time_embed, d), nn::SiLU(), nn::Linear(d, d)));
+  const int hd = c.chunk * c.dof;
+  head_x = register_module("head_x", nn::Linear(nn::LinearOptions(hd, c.head_hidden).bias(false)));
+  head_t = register_module("head_t", nn::Linear(nn::LinearOptions(d, c.head_hidden).bias(false)));
+  head_c = register_module("head_c", nn::Linear(3 * d, c.head_hidden));
+  head_rest = register_module("head_rest", nn::Sequential());
+  head_rest->push_back(nn::SiLU());
+  for (int i = 1; i < c.head_layers; ++i) {
+    head_rest->push_back(nn::Linear(c.head_hidden, c.head_hidden));
+    head_rest->push_back(nn::SiLU());
+  }
+  head_rest->push_back(nn::Linear(c.head_hidden, hd));
+}
+
+torch::Tensor FlowNetImpl::encodeScene(const torch::Tensor& points, const CloudIndex& i) {
+  return scene_encoder->forward(points, i.c1, i.g1, i.c2, i.g2) + token_type[3];
+}
+
+torch::Tensor FlowNetImpl::condition(const torch::Tensor& q, const torch::Tensor& goal,
+                                     const torch::Tensor& robot_points, const CloudIndex& ri,
+                                     const torch::Tensor& scene_tokens) {
+  const torch::Tensor hq = (q_embed->forward(q) + token_type[0]).unsqueeze(1);
+  const torch::Tensor hg = (q_embed->forward(goal) + token_type[1]).unsqueeze(1);
+  const torch::Tensor hr = robot_encoder->forward(robot_points, ri.c1, ri.g1, ri.c2, ri.g2) + token_type[2];
+  torch::Tensor x = torch::cat({hq, hg, hr, scene_tokens.expand({q.size(0), -1, -1})}, 1);
+  for (const auto& block : *blocks) x = block->as<EncoderBlock>()->forward(x);
+  x = final_ln->forward(x);
+  return torch::cat({x.select(1, 0), x.select(1, 1), x.mean(1)}, -1);
+}
+
+torch::Tensor FlowNetImpl::headCondition(const torch::Tensor& cond) { return head_c->forward(cond); }
+
+torch::Tensor FlowNetImpl::velocity(const torch::Tensor& x, const torch::Tensor& tau, const torch::Tensor& head_cond) {
+  const int64_t half = config.time_embed / 2;
+  const torch::Tensor freqs = torch::exp(torch::arange(half, tau.options()) * (-std::log(10000.0) / static_cast<double>(half)));
+  const torch::Tensor args = tau.unsqueeze(-1) * 1000.0 * freqs.unsqueeze(0);
+  const torch::Tensor temb = time_mlp->forward(torch::cat({torch::sin(args), torch::cos(args)}, -1));
+  return head_rest->forward(head_x->forward(x) + head_t->forward(temb) + head_cond);
+}
+
+int64_t parameterCount(const torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const auto& p : module.parameters()) n += p.numel();
+  return n;
+}
+
+CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene, const torch::Device& device) {
+  const auto opts = torch::TensorOptions().dtype(torch::kInt64);
+  auto make = [&](const std::vector<int64_t>& v, std::vector<int64_t> shape) {
+    return torch::from_blob(const_cast<int64_t*>(v.data()), shape, opts).clone().to(device);
+  };
+  const int64_t k1 = scene ? c.scene_sa1_k : c.robot_sa1_k, k2 = scene ? c.scene_sa2_k : c.robot_sa2_k;
+  CloudIndex i;
+  i.c1 = make(g.sa1_centres, {static_cast<int64_t>(g.sa1_centres.size())});
+  i.g1 = make(g.sa1_groups, {static_cast<int64_t>(g.sa1_centres.size()), k1});
+  i.c2 = make(g.sa2_centres, {static_cast<int64_t>(g.sa2_centres.size())});
+  i.g2 = make(g.sa2_groups, {static_cast<int64_t>(g.sa2_centres.size()), k2});
+  return i;
+}
+
+CloudIndex stackIndex(const std::vector<const CloudIndex*>& parts) {
+  std::vector<torch::Tensor> c1, g1, c2, g2;
+  for (const CloudIndex* p : parts) {
+    c1.push_back(p->c1);
+    g1.push_back(p->g1);
+    c2.push_back(p->c2);
+    g2.push_back(p->g2);
+  }
+  return {torch::stack(c1), torch::stack(g1), torch::stack(c2), torch::stack(g2)};
+}
+
+void copyParameters(const torch::nn::Module& from, torch::nn::Module& to) {
+  torch::NoGradGuard guard;
+  const auto src = from.parameters();
+  auto dst = to.parameters();
+  for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
+}
+
+void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& metadata) {
+  torch::serialize::OutputArchive archive;
+  archive.write("metadata", c10::IValue(metadata.dump()));
+  torch::serialize::OutputArchive params;
+  net->to(torch::kCPU);
+  net->save(params);
+  archive.write("net", params);
+  const std::string tmp = path + ".tmp";
+  try {
+    archive.save_to(tmp);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": cannot write the model file (" + std::string(e.what_without_backtrace()) + ")");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+namespace {
+
+torch::serialize::InputArchive openArchive(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw Error(path + ": no such model file");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": not a model file written by `fmp train` (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+  }
+  return archive;
+}
+
+}  // namespace
+
+nlohmann::json readModelMetadata(const std::string& path) {
+  torch::serialize::InputArchive archive = openArchive(path);
+  c10::IValue value;
+  if (!archive.try_read("metadata", value) || !value.isString()) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
+  try {
+    return nlohmann::json::parse(value.toStringRef());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": model metadata is not valid JSON: " + e.what());
+  }
+}
+
+void loadModelParameters(const std::string& path, FlowNet& net) {
+  torch::serialize::InputArchive archive = openArchive(path);
+  torch::serialize::InputArchive params;
+  if (!archive.try_read("net", params)) throw Error(path + ": model file has no parameters");
+  try {
+    net->load(params);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": parameters do not match the model config (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+  }
+}
+
+torch::Device parseDevice(const std::string& device) {
+  if (device == "cpu") return torch::kCPU;
+  if (device == "cuda") {
+    if (!torch::cuda::is_available()) throw Error("--device cuda: this LibTorch build has no usable CUDA device (Debian's libtorch is CPU-only); use --device cpu");
+    return torch::kCUDA;
+  }
+  throw Error("--device: unknown device '" + device + "' (expected cpu or cuda)");
+}
+
+}  // namespace fmp::policy

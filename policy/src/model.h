@@ -1,0 +1,114 @@
+// The Flow Motion Policy network (paper "Network Architecture") in LibTorch. Internal to
+// policy/: only policy sources include Torch.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fmp/policy/train.h"
+#include "point_sets.h"
+
+namespace fmp::policy {
+
+/// Gathers rows of x [B, N, C] by idx: [M] (shared by the batch) or [B, M...] -> [B, M..., C].
+torch::Tensor gatherRows(const torch::Tensor& x, const torch::Tensor& idx);
+
+/// PointNet++ set abstraction: group neighbours around the centres (indices precomputed by
+/// farthest point sampling and ball query), shared MLP on (relative xyz / radius, features),
+/// max-pool over each group.
+struct SetAbstractionImpl : torch::nn::Module {
+  SetAbstractionImpl(int in_features, const std::vector<int>& widths, double radius);
+  /// points [B,N,3], features [B,N,C] (undefined for none), centres [K] or [B,K], groups
+  /// [K,k] or [B,K,k] -> (centre xyz [B,K,3], features [B,K,widths.back()]).
+  std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& points,
+                                                  const torch::Tensor& features,
+                                                  const torch::Tensor& centres,
+                                                  const torch::Tensor& groups);
+  torch::nn::Sequential mlp{nullptr};
+  double radius;
+};
+TORCH_MODULE(SetAbstraction);
+
+/// Two set-abstraction layers, projected to d_model tokens with a learned xyz embedding.
+struct CloudEncoderImpl : torch::nn::Module {
+  CloudEncoderImpl(const std::vector<int>& sa1, const std::vector<int>& sa2, double r1, double r2,
+                   int d_model);
+  /// -> tokens [B, K2, d_model]
+  torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& c1, const torch::Tensor& g1,
+                        const torch::Tensor& c2, const torch::Tensor& g2);
+  SetAbstraction sa1{nullptr}, sa2{nullptr};
+  torch::nn::Linear proj{nullptr}, pos{nullptr};
+};
+TORCH_MODULE(CloudEncoder);
+
+/// Pre-norm transformer encoder block.
+struct EncoderBlockImpl : torch::nn::Module {
+  EncoderBlockImpl(int d_model, int heads, int ff);
+  torch::Tensor forward(const torch::Tensor& x);
+  int heads;
+  torch::nn::LayerNorm ln1{nullptr}, ln2{nullptr};
+  torch::nn::Linear qkv{nullptr}, out{nullptr}, ff1{nullptr}, ff2{nullptr};
+};
+TORCH_MODULE(EncoderBlock);
+
+/// Index tensors of one or more clouds for CloudEncoder.
+struct CloudIndex {
+  torch::Tensor c1, g1, c2, g2;
+};
+
+struct FlowNetImpl : torch::nn::Module {
+  explicit FlowNetImpl(const ModelConfig& config);
+
+  /// Scene clouds [S, Nw, 3] -> scene tokens [S, Kw, d] (encoded once per problem).
+  torch::Tensor encodeScene(const torch::Tensor& points, const CloudIndex& index);
+  /// Observation -> condition vector [B, 3d]: normalised q_t and q_goal [B, dof], robot cloud
+  /// [B, Nr, 3] (with the shared robot index), scene tokens [B, Kw, d].
+  torch::Tensor condition(const torch::Tensor& q, const torch::Tensor& goal,
+                          const torch::Tensor& robot_points, const CloudIndex& robot_index,
+                          const torch::Tensor& scene_tokens);
+  /// The condition's share of the head's first layer [B, hidden]: computed once per policy
+  /// call, reused by every Euler step.
+  torch::Tensor headCondition(const torch::Tensor& cond);
+  /// Velocity field v(x^tau, tau | O): x [B, H*dof], tau [B] or [1], head condition [B, hidden].
+  torch::Tensor velocity(const torch::Tensor& x, const torch::Tensor& tau, const torch::Tensor& head_cond);
+
+  ModelConfig config;
+  torch::nn::Sequential q_embed{nullptr};
+  CloudEncoder robot_encoder{nullptr}, scene_encoder{nullptr};
+  torch::Tensor token_type;  ///< [4, d]: q_t, goal, robot, scene
+  torch::nn::ModuleList blocks{nullptr};
+  torch::nn::LayerNorm final_ln{nullptr};
+  torch::nn::Sequential time_mlp{nullptr};
+  torch::nn::Linear head_x{nullptr}, head_t{nullptr}, head_c{nullptr};
+  torch::nn::Sequential head_rest{nullptr};
+};
+TORCH_MODULE(FlowNet);
+
+int64_t parameterCount(const torch::nn::Module& module);
+
+/// Index tensors of a Grouping (int64, on `device`): shared shapes [K], [K,k].
+CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene, const torch::Device& device);
+/// Stacks per-cloud indices into batched ones [S,K], [S,K,k].
+CloudIndex stackIndex(const std::vector<const CloudIndex*>& parts);
+
+/// Copies every parameter of `from` into `to` (same architecture).
+void copyParameters(const torch::nn::Module& from, torch::nn::Module& to);
+
+/// Model file: the network's parameters and a metadata JSON string ("metadata").
+void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& metadata);
+/// Reads the metadata of a model file (throws fmp::Error naming the file).
+nlohmann::json readModelMetadata(const std::string& path);
+/// Loads the parameters of a model file into `net`.
+void loadModelParameters(const std::string& path, FlowNet& net);
+
+/// Stops glibc from unmapping freed tensor memory (page faults dominated sampling otherwise).
+void keepAllocatorMemory();
+
+/// Parses and checks a --device value; throws fmp::Error when CUDA is asked for but absent.
+torch::Device parseDevice(const std::string& device);
+
+}  // namespace fmp::policy

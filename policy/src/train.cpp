@@ -1,0 +1,453 @@
+// Flow-matching training of the Flow Motion Policy (paper Alg. 1), resumable and deterministic.
+#include <ATen/CPUGeneratorImpl.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "data.h"
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
+#include "fmp/core/version.h"
+#include "fmp/db/database.h"
+#include "fmp/db/provenance.h"
+#include "fmp/policy/policy.h"
+#include "fmp/policy/train.h"
+#include "model.h"
+
+namespace fmp::policy {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string fileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return contentHash(ss.str());
+}
+
+std::string formatEta(double seconds) {
+  const int s = static_cast<int>(std::max(0.0, seconds));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%d:%02d:%02d", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+/// One batch of training (or validation) samples as tensors on the device.
+struct Batch {
+  torch::Tensor q, goal, robot_points, x0, mask, scene_of;  // scene_of: [B] index into `scenes`
+  std::vector<int> scenes;                                   // dataset scene indices
+};
+
+struct SampleRef {
+  int traj;
+  int t;
+};
+
+class Trainer {
+ public:
+  Trainer(const TrainSettings& s, const RobotModel& robot)
+      : s_(s), robot_(robot), device_(parseDevice(s.device)) {}
+
+  TrainResult run();
+
+ private:
+  Batch makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
+                  const std::vector<int>& scene_of_ref);
+  torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps);
+  torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes);
+  double validationLoss(FlowNet& net);
+  double learningRate(int step) const;
+  void saveCheckpoint(int step, const nlohmann::json& curve, double elapsed);
+
+  TrainSettings s_;
+  const RobotModel& robot_;
+  torch::Device device_;
+  ModelConfig config_;
+  Dataset data_;
+  Normalization norm_;
+  std::unique_ptr<RobotCloud> cloud_;
+  CloudIndex robot_index_;
+  std::vector<CloudIndex> scene_index_;
+  std::vector<torch::Tensor> scene_points_;
+  torch::Tensor q_mean_, q_std_, dq_mean_, dq_std_;  // [dof] on device
+  std::vector<std::vector<SampleRef>> train_by_scene_;
+  std::vector<int> train_scenes_;
+  std::vector<SampleRef> val_refs_;
+  FlowNet net_{nullptr}, ema_{nullptr};
+  std::unique_ptr<torch::optim::AdamW> optim_;
+  int64_t run_id_{0};
+};
+
+double Trainer::learningRate(int step) const {
+  const int warm = std::max(1, static_cast<int>(std::lround(s_.warmup_fraction * s_.steps)));
+  if (step < warm) return s_.lr * (step + 1) / warm;
+  const double progress = static_cast<double>(step - warm) / std::max(1, s_.steps - warm);
+  const double lo = s_.lr * s_.min_lr_ratio;
+  return lo + (s_.lr - lo) * 0.5 * (1.0 + std::cos(M_PI * std::min(1.0, progress)));
+}
+
+Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
+                         const std::vector<int>& scene_of_ref) {
+  const int b = static_cast<int>(refs.size()), dof = config_.dof, h = config_.chunk, nr = cloud_->size();
+  std::vector<float> q(static_cast<size_t>(b * dof)), goal(q.size()), pts(static_cast<size_t>(b) * static_cast<size_t>(nr) * 3);
+  std::vector<float> x0(static_cast<size_t>(b * h * dof)), mask(static_cast<size_t>(b * h));
+  std::vector<int64_t> scene_of(static_cast<size_t>(b));
+  Batch out;
+  for (int i = 0; i < b; ++i) {
+    const Trajectory& tr = *trajs[static_cast<size_t>(refs[static_cast<size_t>(i)].traj)];
+    const int t = refs[static_cast<size_t>(i)].t;
+    const Eigen::VectorXd qt = tr.q.row(t).transpose();
+    for (int j = 0; j < dof; ++j) {
+      q[static_cast<size_t>(i * dof + j)] = static_cast<float>(qt[j]);
+      goal[static_cast<size_t>(i * dof + j)] = static_cast<float>(tr.goal[j]);
+    }
+    cloud_->pointsAt(qt, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
+    targetChunk(tr, t, h, x0.data() + static_cast<size_t>(i * h * dof), mask.data() + static_cast<size_t>(i * h));
+    scene_of[static_cast<size_t>(i)] = scene_of_ref[static_cast<size_t>(i)];
+  }
+  auto f32 = [&](std::vector<float>& v, std::vector<int64_t> shape) {
+    return torch::from_blob(v.data(), shape, torch::kFloat32).clone().to(device_);
+  };
+  out.q = (f32(q, {b, dof}) - q_mean_) / q_std_;
+  out.goal = (f32(goal, {b, dof}) - q_mean_) / q_std_;
+  out.robot_points = f32(pts, {b, nr, 3});
+  out.x0 = ((f32(x0, {b, h, dof}) - dq_mean_) / dq_std_).reshape({b, h * dof});
+  out.mask = f32(mask, {b, h}).unsqueeze(-1).expand({b, h, dof}).reshape({b, h * dof});
+  out.scene_of = torch::from_blob(scene_of.data(), {b}, torch::kInt64).clone().to(device_);
+  return out;
+}
+
+torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes) {
+  std::vector<torch::Tensor> pts;
+  std::vector<const CloudIndex*> idx;
+  for (int sc : scenes) {
+    pts.push_back(scene_points_[static_cast<size_t>(sc)]);
+    idx.push_back(&scene_index_[static_cast<size_t>(sc)]);
+  }
+  return net->encodeScene(torch::stack(pts), stackIndex(idx));
+}
+
+torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps) {
+  // Each scene of the batch is encoded once and shared by its samples.
+  const torch::Tensor tokens = sceneTokens(net, b.scenes).index_select(0, b.scene_of);
+  const torch::Tensor cond = net->condition(b.q, b.goal, b.robot_points, robot_index_, tokens);
+  const torch::Tensor t = tau.unsqueeze(-1);
+  const torch::Tensor xt = (1 - t) * b.x0 + t * eps;
+  const torch::Tensor v = net->velocity(xt, tau, net->headCondition(cond));
+  return ((v - (eps - b.x0)).square() * b.mask).sum() / b.mask.sum();
+}
+
+double Trainer::validationLoss(FlowNet& net) {
+  torch::NoGradGuard guard;
+  net->eval();
+  double sum = 0.0;
+  int64_t count = 0;
+  const int bs = 64;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {0xFA11ULL}));
+  std::vector<const Trajectory*> trajs;
+  for (const Trajectory& t : data_.val) trajs.push_back(&t);
+  for (size_t start = 0; start < val_refs_.size(); start += bs) {
+    const size_t end = std::min(val_refs_.size(), start + bs);
+    std::vector<SampleRef> refs(val_refs_.begin() + static_cast<long>(start), val_refs_.begin() + static_cast<long>(end));
+    std::vector<int> scenes, scene_of;
+    for (const SampleRef& r : refs) {
+      const int sc = data_.val[static_cast<size_t>(r.traj)].scene;
+      auto it = std::find(scenes.begin(), scenes.end(), sc);
+      if (it == scenes.end()) {
+        scenes.push_back(sc);
+        scene_of.push_back(static_cast<int>(scenes.size() - 1));
+      } else {
+        scene_of.push_back(static_cast<int>(it - scenes.begin()));
+      }
+    }
+    Batch b = makeBatch(trajs, refs, scene_of);
+    b.scenes = scenes;
+    const int64_t n = static_cast<int64_t>(refs.size());
+    const torch::Tensor tau = torch::rand({n}, gen).to(device_);
+    const torch::Tensor eps = torch::randn({n, config_.chunk * config_.dof}, gen).to(device_);
+    sum += loss(net, b, tau, eps).item<double>() * static_cast<double>(n);
+    count += n;
+  }
+  net->train();
+  return sum / static_cast<double>(count);
+}
+
+void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elapsed) {
+  torch::serialize::OutputArchive archive, net_ar, ema_ar, opt_ar;
+  const nlohmann::json meta = {{"settings", s_.toJson()}, {"step", step}, {"curve", curve}, {"elapsed_s", elapsed},
+                               {"dataset_hash", data_.hash}};
+  archive.write("checkpoint", c10::IValue(meta.dump()));
+  net_->save(net_ar);
+  archive.write("net", net_ar);
+  if (ema_) {
+    ema_->save(ema_ar);
+    archive.write("ema", ema_ar);
+  }
+  optim_->save(opt_ar);
+  archive.write("optimizer", opt_ar);
+  const std::string path = s_.out_path + ".ckpt";
+  archive.save_to(path + ".tmp");
+  std::filesystem::rename(path + ".tmp", path);
+}
+
+TrainResult Trainer::run() {
+  if (s_.steps <= 0 || s_.batch <= 0 || s_.scenes_per_batch <= 0) throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
+  if (s_.threads > 0) setTorchThreads(s_.threads);
+  keepAllocatorMemory();
+  config_ = s_.model;
+  config_.dof = robot_.dof();
+  // Rollout length from the data: the longest trajectory's steps, rounded up to a multiple of H.
+  {
+    ModelConfig probe = config_;
+    probe.validate();
+  }
+  data_ = loadDataset(s_, config_);
+  if (s_.auto_rollout) config_.rollout = ((data_.max_steps + config_.chunk - 1) / config_.chunk) * config_.chunk;
+  config_.validate();
+  s_.model = config_;
+  norm_ = computeNormalization(data_.train);
+
+  torch::manual_seed(s_.seed);  // parameter initialisation
+  net_ = FlowNet(config_);
+  net_->to(device_);
+  const int64_t n_params = parameterCount(*net_);
+  spdlog::info("Flow Motion Policy: {} parameters (H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params, config_.chunk,
+               config_.rollout, config_.d_model, config_.layers, config_.robot_tokens, config_.scene_tokens);
+  if (s_.ema > 0) {
+    ema_ = FlowNet(config_);
+    ema_->to(device_);
+    copyParameters(*net_, *ema_);
+  }
+  optim_ = std::make_unique<torch::optim::AdamW>(net_->parameters(), torch::optim::AdamWOptions(s_.lr).weight_decay(s_.weight_decay));
+
+  cloud_ = std::make_unique<RobotCloud>(robot_, config_);
+  robot_index_ = toIndex(cloud_->grouping(), config_, false, device_);
+  for (SceneCloud& sc : data_.scenes) {
+    scene_index_.push_back(toIndex(sc.grouping, config_, true, device_));
+    scene_points_.push_back(torch::from_blob(sc.points.data(), {config_.scene_points, 3}, torch::kFloat32).clone().to(device_));
+  }
+  auto vec = [&](const Eigen::VectorXd& v) {
+    std::vector<float> f(v.data(), v.data() + v.size());
+    return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device_);
+  };
+  q_mean_ = vec(norm_.q_mean);
+  q_std_ = vec(norm_.q_std);
+  dq_mean_ = vec(norm_.dq_mean);
+  dq_std_ = vec(norm_.dq_std);
+
+  // Samples: one per trajectory waypoint that has at least one increment ahead.
+  train_by_scene_.assign(data_.scenes.size(), {});
+  int64_t n_train_samples = 0;
+  for (size_t i = 0; i < data_.train.size(); ++i) {
+    for (int t = 0; t + 1 < data_.train[i].q.rows(); ++t) train_by_scene_[static_cast<size_t>(data_.train[i].scene)].push_back({static_cast<int>(i), t});
+    n_train_samples += data_.train[i].q.rows() - 1;
+  }
+  for (size_t sc = 0; sc < train_by_scene_.size(); ++sc)
+    if (!train_by_scene_[sc].empty()) train_scenes_.push_back(static_cast<int>(sc));
+  {
+    std::vector<SampleRef> all;
+    for (size_t i = 0; i < data_.val.size(); ++i)
+      for (int t = 0; t + 1 < data_.val[i].q.rows(); ++t) all.push_back({static_cast<int>(i), t});
+    Rng rng(deriveSeed(s_.seed, {0x7A1ULL}));
+    std::shuffle(all.begin(), all.end(), rng);
+    if (static_cast<int>(all.size()) > s_.val_samples) all.resize(static_cast<size_t>(s_.val_samples));
+    val_refs_ = all;
+  }
+  const int epoch_steps = static_cast<int>(std::max<int64_t>(1, n_train_samples / s_.batch));
+  const int eval_every = s_.eval_every > 0 ? s_.eval_every : epoch_steps;
+  spdlog::info("{} training samples ({} steps per epoch, validation every {} steps on {} samples)", n_train_samples, epoch_steps, eval_every, val_refs_.size());
+
+  // Resume.
+  int step = 0;
+  double elapsed_before = 0.0;
+  nlohmann::json curve = nlohmann::json::array();
+  const std::string ckpt = s_.out_path + ".ckpt";
+  if (s_.resume && std::filesystem::exists(ckpt)) {
+    torch::serialize::InputArchive archive, net_ar, opt_ar;
+    archive.load_from(ckpt);
+    c10::IValue meta_v;
+    archive.read("checkpoint", meta_v);
+    const nlohmann::json meta = nlohmann::json::parse(meta_v.toStringRef());
+    if (meta["settings"] != s_.toJson())
+      throw Error(ckpt + ": checkpoint was made with other settings or data; delete it or pass --no-resume (checkpoint: " + meta["settings"].dump() + ")");
+    if (meta["dataset_hash"] != data_.hash) throw Error(ckpt + ": checkpoint was made on other training rows (dataset hash differs); delete it or pass --no-resume");
+    archive.read("net", net_ar);
+    net_->load(net_ar);
+    if (ema_) {
+      torch::serialize::InputArchive ema_ar;
+      archive.read("ema", ema_ar);
+      ema_->load(ema_ar);
+    }
+    archive.read("optimizer", opt_ar);
+    optim_->load(opt_ar);
+    step = meta["step"].get<int>();
+    curve = meta["curve"];
+    elapsed_before = meta["elapsed_s"].get<double>();
+    spdlog::info("resuming from {} at step {}/{}", ckpt, step, s_.steps);
+  }
+
+  db::Database db = db::Database::open(s_.db_path);
+  db::RunInfo info;
+  info.kind = "train";
+  info.seed = static_cast<int64_t>(s_.seed);
+  info.settings_json = s_.toJson().dump();
+  info.note = "fmp train --out " + s_.out_path + (step > 0 ? " (resumed at step " + std::to_string(step) + ")" : "");
+  run_id_ = db::beginRun(db, info);
+
+  TrainResult result;
+  result.parameters = n_params;
+  net_->train();
+  const auto t0 = Clock::now();
+  double window_loss = 0.0;
+  int window_steps = 0, steps_this_run = 0;
+  const int per_scene_target = std::max(1, s_.batch / std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size())));
+  std::vector<const Trajectory*> trajs;
+  for (const Trajectory& t : data_.train) trajs.push_back(&t);
+  try {
+    while (step < s_.steps) {
+      // The step's batch and noise depend only on (seed, step): a resumed run sees the same.
+      Rng rng(deriveSeed(s_.seed, {static_cast<uint64_t>(step)}));
+      const int n_sc = std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size()));
+      std::vector<int> pool = train_scenes_;
+      std::vector<int> scenes;
+      for (int k = 0; k < n_sc; ++k) {
+        const size_t pick = static_cast<size_t>(rng() % pool.size());
+        scenes.push_back(pool[pick]);
+        pool.erase(pool.begin() + static_cast<long>(pick));
+      }
+      std::vector<SampleRef> refs;
+      std::vector<int> scene_of;
+      for (int k = 0; k < n_sc; ++k) {
+        const auto& samples = train_by_scene_[static_cast<size_t>(scenes[static_cast<size_t>(k)])];
+        const int count = k + 1 == n_sc ? s_.batch - static_cast<int>(refs.size()) : per_scene_target;
+        for (int i = 0; i < count; ++i) {
+          refs.push_back(samples[static_cast<size_t>(rng() % samples.size())]);
+          scene_of.push_back(k);
+        }
+      }
+      Batch b = makeBatch(trajs, refs, scene_of);
+      b.scenes = scenes;
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
+      const torch::Tensor tau = torch::rand({s_.batch}, gen).to(device_);
+      const torch::Tensor eps = torch::randn({s_.batch, config_.chunk * config_.dof}, gen).to(device_);
+
+      const double lr = learningRate(step);
+      for (auto& group : optim_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      optim_->zero_grad();
+      const torch::Tensor l = loss(net_, b, tau, eps);
+      l.backward();
+      if (s_.grad_clip > 0) torch::nn::utils::clip_grad_norm_(net_->parameters(), s_.grad_clip);
+      optim_->step();
+      if (ema_) {
+        torch::NoGradGuard guard;
+        const auto src = net_->parameters();
+        auto dst = ema_->parameters();
+        for (size_t i = 0; i < src.size(); ++i) dst[i].mul_(s_.ema).add_(src[i], 1.0 - s_.ema);
+      }
+      const double lv = l.item<double>();
+      if (!std::isfinite(lv)) throw Error("fmp train: loss became " + std::to_string(lv) + " at step " + std::to_string(step) + " (lower --lr?)");
+      result.step_losses.push_back(lv);
+      window_loss += lv;
+      ++window_steps;
+      ++step;
+      ++steps_this_run;
+      const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (step % s_.log_every == 0 || step == s_.steps) {
+        const double rate = steps_this_run * s_.batch / std::max(elapsed, 1e-9);
+        spdlog::info("step {}/{}  loss {:.4f}  lr {:.2e}  {:.0f} samples/s  ETA {}", step, s_.steps, window_loss / window_steps, lr,
+                     rate, formatEta((s_.steps - step) * s_.batch / std::max(rate, 1e-9)));
+      }
+      if (step % eval_every == 0 || step == s_.steps) {
+        const double val = validationLoss(ema_ ? ema_ : net_);
+        curve.push_back({{"step", step}, {"train_loss", window_loss / window_steps}, {"val_loss", val}, {"lr", lr},
+                         {"elapsed_s", elapsed_before + elapsed}});
+        spdlog::info("step {}/{}  validation loss {:.4f}", step, s_.steps, val);
+        window_loss = 0.0;
+        window_steps = 0;
+      }
+      const bool stopping = s_.stop_after > 0 && steps_this_run >= s_.stop_after && step < s_.steps;
+      if (step % s_.checkpoint_every == 0 || step == s_.steps || stopping) saveCheckpoint(step, curve, elapsed_before + elapsed);
+      if (stopping) break;
+    }
+  } catch (...) {
+    db::endRun(db, run_id_, "failed");
+    throw;
+  }
+  const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  result.samples_per_s = steps_this_run * s_.batch / std::max(elapsed, 1e-9);
+  result.steps_done = step;
+  result.curve = curve;
+  result.run_id = run_id_;
+  if (!curve.empty()) {
+    result.last_train_loss = curve.back()["train_loss"].get<double>();
+    result.last_val_loss = curve.back()["val_loss"].get<double>();
+  }
+  if (step < s_.steps) {
+    db::endRun(db, run_id_, "interrupted");
+    spdlog::info("stopped at step {}/{}; run the same command again to continue from {}", step, s_.steps, ckpt);
+    return result;
+  }
+
+  // The model file: parameters (EMA when enabled) + everything needed to use and trace it.
+  nlohmann::json meta;
+  meta["format"] = "fmp-flow-policy-1";
+  meta["name"] = s_.name.empty() ? std::filesystem::path(s_.out_path).stem().string() : s_.name;
+  meta["config"] = config_.toJson();
+  meta["normalization"] = norm_.toJson();
+  meta["train_settings"] = s_.toJson();
+  meta["dataset_hash"] = data_.hash;
+  meta["dataset"] = data_.provenance;
+  meta["robot"] = {{"name", robot_.name()}, {"urdf", robot_.source()}, {"urdf_hash", contentHash(robot_.urdfText())},
+                   {"dof", robot_.dof()}, {"joints", robot_.chainJointNames()}};
+  meta["stats"] = {{"parameters", n_params}, {"steps", step}, {"curve", curve}, {"wall_s", elapsed_before + elapsed},
+                   {"samples_per_s", result.samples_per_s}, {"weights", ema_ ? "ema" : "last"}};
+  meta["code_version"] = codeVersion();
+  meta["created_at"] = db::utcNow();
+  saveModelFile(s_.out_path, ema_ ? ema_ : net_, meta);
+  const std::string hash = fileHash(s_.out_path);
+  {
+    db::Transaction tx(db);
+    db::Statement ins = db.prepare(
+        "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, stats_json, dataset_hash) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+    ins.bind(1, run_id_);
+    ins.bind(2, meta["name"].get<std::string>());
+    ins.bind(3, s_.out_path);
+    ins.bind(4, hash);
+    ins.bind(5, config_.toJson().dump());
+    ins.bind(6, norm_.toJson().dump());
+    ins.bind(7, meta["stats"].dump());
+    ins.bind(8, data_.hash);
+    ins.run();
+    result.model_id = db.lastInsertId();
+    tx.commit();
+  }
+  db::endRun(db, run_id_, "done");
+  result.finished = true;
+  spdlog::info("wrote {} (model id {} in {}; {:.0f} samples/s)", s_.out_path, result.model_id, s_.db_path, result.samples_per_s);
+  return result;
+}
+
+}  // namespace
+
+TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) {
+  try {
+    return Trainer(settings, robot).run();
+  } catch (const c10::Error& e) {
+    throw Error("fmp train: LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 400));
+  }
+}
+
+int64_t countParameters(const ModelConfig& config) {
+  FlowNet net(config);
+  return parameterCount(*net);
+}
+
+}  // namespace fmp::policy
