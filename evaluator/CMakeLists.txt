@@ -1,3 +1,13 @@
-# fmp::evaluator — placeholder library until its issue lands.
-fmp_stage_library(evaluator SOURCES src/evaluator.cpp)
-target_link_libraries(fmp_evaluator PUBLIC fmp::core)
+# fmp::evaluator — suites, planners under one interface, best-of-N, metrics, eval runs, reports.
+fmp_stage_library(evaluator SOURCES
+  src/evaluator.cpp
+  src/metrics.cpp
+  src/best_of_n.cpp
+  src/diversity.cpp
+  src/planners.cpp
+  src/suite.cpp
+  src/evaluate.cpp
+  src/report.cpp)
+target_link_libraries(fmp_evaluator PUBLIC fmp::core fmp::db fmp::generator fmp::expert fmp::policy
+                                           nlohmann_json::nlohmann_json
+                      PRIVATE spdlog::spdlog)

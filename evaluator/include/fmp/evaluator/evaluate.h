@@ -1,0 +1,78 @@
+// `fmp eval`: planners × suite tasks with worker threads, resumable, one result row per task.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "fmp/core/robot_model.h"
+#include "fmp/evaluator/metrics.h"
+#include "fmp/evaluator/planners.h"
+
+namespace fmp::evaluator {
+
+struct EvalSettings {
+  std::string suite_path;    ///< database holding the suite (from fmp suite make)
+  std::string suite;         ///< suite name or hash; "" = the only suite in the file
+  /// Results database; the suite's rows are copied into it first (db merge), so it is
+  /// self-contained. "" = write into the suite file itself.
+  std::string results_path;
+  std::vector<PlannerSpec> planners;  ///< one eval run each (sweeps already expanded)
+  PlannerConfig planner;
+  MetricSettings metrics;    ///< max_step_rad <= 0: the model's step bound, else 0.12
+  int workers{1};            ///< threads, each with its own collision world and planners
+  uint64_t seed{1};          ///< task seeds derive from (seed, problem id)
+  /// A task whose planning time exceeds this is recorded as `timeout` (a running planner is
+  /// not interrupted; classical planners stop at their own time limit).
+  double task_timeout_s{60.0};
+  int limit{0};              ///< at most this many pending tasks per planner this call (0 = all)
+  int diversity_queries{0};  ///< also run the diversity study on this many tasks (one per family first)
+  bool diversity_only{false};
+  int torch_threads{0};      ///< 0 = hardware threads / workers (at least 1)
+  bool store_paths{true};    ///< store each chosen path as a trajectories row
+  std::string note;          ///< e.g. the command line
+};
+
+struct PlannerRunReport {
+  std::string label;
+  bool diversity{false};
+  int64_t eval_run_id{0};
+  int tasks{0};       ///< tasks in the suite
+  int pending{0};     ///< without a result when this call started
+  int processed{0};
+  std::map<std::string, int> by_status;
+};
+
+struct EvalReport {
+  int64_t run_id{0};
+  std::string results_path;
+  std::string suite_hash;
+  int suite_tasks{0};
+  std::vector<PlannerRunReport> runs;
+  double seconds{0.0};
+};
+
+struct EvalProgressInfo {
+  int done{0};
+  int total{0};
+  int successes{0};
+  std::string label;  ///< planner of the result just written
+};
+using EvalProgress = std::function<void(const EvalProgressInfo&)>;
+
+/// Evaluates every planner on every task of the suite that has no result for that planner's
+/// settings yet (resumable: an eval run is identified by suite, planner label and settings
+/// hash; a task already stored is skipped, so a killed run continues without duplicates).
+/// Each result row is written in its own transaction by one writer; a planner that throws on a
+/// task is recorded as `error` and the run goes on. Throws fmp::Error for a missing or modified
+/// suite, a suite made for another robot, or a model that cannot be loaded.
+EvalReport runEvaluation(const EvalSettings& settings, const RobotModel& robot,
+                         const PlannerFactory& factory = makeBuiltinPlanner, const EvalProgress& progress = nullptr);
+
+/// The machine this process runs on: host, CPU model, hardware threads, OS (for report headers).
+nlohmann::json machineInfo();
+
+}  // namespace fmp::evaluator

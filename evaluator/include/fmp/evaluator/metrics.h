@@ -1,0 +1,79 @@
+// Per-task metrics (ARCHITECTURE.md): goal reaching, validity, C, S, J, clearance; mean ± std.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/path_metrics.h"
+
+namespace fmp::evaluator {
+
+constexpr double kDegree = 0.017453292519943295;
+
+/// A goal region around a goal end-effector pose.
+struct GoalTolerance {
+  double position_m{0.05};          ///< tip position error bound, m
+  double angle_rad{15.0 * kDegree};  ///< tip orientation error bound (rotation angle), rad
+};
+
+/// Error of an end-effector pose against a goal pose (both `base_T_tip`).
+struct GoalError {
+  double position_m{0.0};
+  double angle_rad{0.0};  ///< angle of goal⁻¹·pose, in [0, π]
+  bool within(const GoalTolerance& tolerance) const {
+    return position_m <= tolerance.position_m && angle_rad <= tolerance.angle_rad;
+  }
+};
+
+GoalError goalError(const Eigen::Isometry3d& base_T_tip, const Eigen::Isometry3d& base_T_goal);
+
+/// How paths are measured; stored with every eval run.
+struct MetricSettings {
+  GoalTolerance goal{0.05, 15.0 * kDegree};         ///< SR criterion
+  GoalTolerance strict_goal{0.01, 15.0 * kDegree};  ///< strict SR variant
+  /// The dataset's per-joint step (rad): every path is interpolated to it before C, S, J and
+  /// the clearance are computed, so all planners are compared on one step scale.
+  double max_step_rad{0.12};
+  double resolution_rad{0.01};   ///< per-joint step of the segment collision check between waypoints
+  double clearance_cap_m{0.1};   ///< clearances are exact up to this distance
+  double limit_tolerance{1e-6};  ///< joint limits may be exceeded by this much (rad or m)
+};
+
+/// Everything measured on one returned path.
+struct PathMetrics {
+  bool within_limits{false};
+  bool collision_free{false};  ///< no scene or self contact at any waypoint or on any segment
+  std::string failure;         ///< first violation found ("" when valid), e.g. "scene or self collision at waypoint 12"
+  GoalError goal_error;        ///< of the final waypoint
+  bool reaches_goal{false};    ///< within MetricSettings::goal
+  bool reaches_goal_strict{false};
+  double length_rad{0.0}, smoothness{0.0}, jerk{0.0};  ///< on the interpolated path
+  int waypoints{0};            ///< of the interpolated path
+  double min_clearance_m{0.0};  ///< minimum robot–scene signed distance over interpolated waypoints (capped)
+
+  bool success() const { return within_limits && collision_free && reaches_goal; }
+  bool successStrict() const { return success() && reaches_goal_strict; }
+};
+
+/// Measures `path` in the world's current scene against the goal pose. Throws fmp::Error for an
+/// empty path or wrong-sized waypoints.
+PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
+                        const MetricSettings& settings);
+
+/// Outcome of one task, as stored in eval_results.status.
+enum class TaskStatus { Success, NoPath, Collision, GoalMissed, Timeout, Error };
+
+/// "success", "no_path", "collision", "goal_missed", "timeout", "error".
+const char* taskStatusName(TaskStatus status);
+
+/// Mean and population standard deviation (numpy's default) of a sample.
+struct Summary {
+  int n{0};
+  double mean{0.0};
+  double std{0.0};
+};
+Summary summarize(const std::vector<double>& values);
+
+}  // namespace fmp::evaluator

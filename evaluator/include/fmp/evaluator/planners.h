@@ -1,0 +1,107 @@
+// The planners the evaluator compares, behind one interface: fmp-N, OMPL (rrtc, bitstar, ...), expert.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/path_metrics.h"
+#include "fmp/evaluator/best_of_n.h"
+#include "fmp/expert/expert.h"
+
+namespace fmp::policy {
+class FlowPolicy;
+}
+
+namespace fmp::evaluator {
+
+/// One held-out planning task, in the robot base frame. The world's obstacles are already the
+/// task's scene when a planner sees it.
+struct Task {
+  int64_t problem_id{0};
+  int64_t scene_id{0};
+  std::string family;
+  Eigen::VectorXd start;
+  Eigen::VectorXd goal;
+  Eigen::Isometry3d goal_pose{Eigen::Isometry3d::Identity()};  ///< base_T_tip of the goal
+  const std::vector<Eigen::Vector3f>* scene_points{nullptr};    ///< the scene's point cloud
+  uint64_t seed{0};  ///< derived from (eval seed, problem id); the planner's only randomness
+};
+
+enum class PlanOutcome { Path, NoPath, Timeout };
+
+/// What a planner hands back; the evaluator measures the path itself.
+struct PlannerOutput {
+  PlanOutcome outcome{PlanOutcome::NoPath};
+  JointPath path;               ///< the chosen path (empty unless outcome is Path)
+  int candidates_checked{0};    ///< best-of-N candidates examined (0 for planners without candidates)
+  int64_t configurations_checked{0};  ///< collision-world distance queries spent on selection
+  nlohmann::json details = nlohmann::json::object();  ///< time split, solver detail, costs
+};
+
+/// A planner instance lives in one worker thread and may keep state across tasks (e.g. a loaded
+/// policy). plan() may throw; the evaluator records the task as `error` and goes on.
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  virtual PlannerOutput plan(const Task& task, CollisionWorld& world) = 0;
+  /// N candidate paths for the diversity study (each starting at the task's start), with the
+  /// sampling time in `sample_s`. Planners without candidates throw fmp::Error.
+  virtual std::vector<JointPath> sampleCandidates(const Task& task, double& sample_s);
+};
+
+/// A planner as named on the command line and in eval_runs.planner.
+struct PlannerSpec {
+  std::string kind;    ///< "fmp", "expert" or an OMPL planner name ("rrtc", "bitstar", ...)
+  int candidates{1};   ///< N (fmp only)
+  int flow_steps{20};  ///< Euler steps (fmp only)
+  Selection selection{Selection::FirstValid};  ///< fmp only
+
+  bool isPolicy() const { return kind == "fmp"; }
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "rrtc", ...
+  std::string label() const;
+};
+
+/// Parses "fmp-N", "fmp" (N = 1), "expert" or an OMPL planner name; throws fmp::Error naming
+/// the text and the choices otherwise.
+PlannerSpec parsePlannerSpec(const std::string& text);
+
+/// Settings shared by the planners of one evaluation; stored with every eval run.
+struct PlannerConfig {
+  BestOfNSettings best_of_n;
+  int rollout_steps{0};           ///< fmp: waypoints after the start; 0 = the model's default
+  std::string model_path;         ///< fmp: the trained model
+  std::string device{"cpu"};
+  double time_limit_s{5.0};       ///< OMPL planners' time limit (matched to the learned planners' budget)
+  int shortcut_iterations{0};     ///< OMPL: 0 keeps the planner's raw path, as the paper's baselines
+  double motion_resolution_rad{0.01};
+  double max_step_rad{0.12};      ///< classical paths are interpolated to this step before they are returned
+  expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt)
+};
+
+/// The settings of `spec` that determine its results, as JSON (hashed into eval_runs.config_hash).
+nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config);
+
+/// Per-worker resources the built-in planners share: the policy is loaded once per worker.
+struct WorkerResources {
+  const RobotModel* robot{nullptr};
+  std::unique_ptr<policy::FlowPolicy> policy;  ///< loaded lazily by the first fmp planner
+  WorkerResources();
+  ~WorkerResources();
+  WorkerResources(WorkerResources&&) noexcept;
+  WorkerResources& operator=(WorkerResources&&) noexcept;
+};
+
+/// Makes a planner for one worker thread.
+using PlannerFactory =
+    std::function<std::unique_ptr<Planner>(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker)>;
+
+/// The built-in planners: fmp-N (policy sampling + best-of-N), OMPL planners, expert.
+std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker);
+
+}  // namespace fmp::evaluator

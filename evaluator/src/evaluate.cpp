@@ -1,0 +1,578 @@
+// The evaluation runner: suite copy, eval runs, worker threads, one writer, per-task rows.
+#include "fmp/evaluator/evaluate.h"
+
+#include <spdlog/spdlog.h>
+#include <sys/utsname.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <cmath>
+#include <set>
+#include <thread>
+
+#include "fmp/core/error.h"
+#include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
+#include "fmp/db/blob.h"
+#include "fmp/db/database.h"
+#include "fmp/db/merge.h"
+#include "fmp/db/provenance.h"
+#include "fmp/evaluator/diversity.h"
+#include "fmp/evaluator/suite.h"
+#include "fmp/expert/planner.h"
+#include "fmp/generator/scene_store.h"
+#include "fmp/policy/policy.h"
+
+namespace fmp::evaluator {
+namespace {
+
+struct SceneData {
+  std::vector<Obstacle> obstacles;
+  std::vector<Eigen::Vector3f> points;
+};
+
+struct LoadedTask {
+  Task task;
+  int position{0};
+};
+
+struct EvalRun {
+  PlannerSpec spec;
+  bool diversity{false};
+  std::string label;
+  int64_t id{0};
+  std::vector<size_t> pending;  // indices into tasks
+};
+
+struct Job {
+  size_t run;   // index into runs
+  size_t task;  // index into tasks
+};
+
+struct Finished {
+  Job job;
+  TaskStatus status{TaskStatus::Error};
+  double time_s{0.0};
+  PlannerOutput output;
+  bool measured{false};
+  PathMetrics metrics;
+  DiversityResult diversity;
+  std::string error;
+};
+
+nlohmann::json metricsJson(const MetricSettings& m) {
+  return {{"goal", {{"position_m", m.goal.position_m}, {"angle_rad", m.goal.angle_rad}}},
+          {"strict_goal", {{"position_m", m.strict_goal.position_m}, {"angle_rad", m.strict_goal.angle_rad}}},
+          {"max_step_rad", m.max_step_rad}, {"resolution_rad", m.resolution_rad},
+          {"clearance_cap_m", m.clearance_cap_m}, {"limit_tolerance", m.limit_tolerance}};
+}
+
+std::string readCpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const size_t colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(colon + 2);
+    }
+  }
+  return "unknown";
+}
+
+/// The models row for the policy's metadata, inserted when no row has the same file hash.
+int64_t ensureModelRow(db::Database& db, const nlohmann::json& meta, const std::string& path, int64_t run_id) {
+  const auto text = [&](const char* key) -> std::string {
+    if (!meta.contains(key) || meta[key].is_null()) return "";
+    return meta[key].is_string() ? meta[key].get<std::string>() : meta[key].dump();
+  };
+  const auto json = [&](const char* key, const char* alt) -> std::string {
+    for (const char* k : {key, alt}) {
+      if (meta.contains(k) && !meta[k].is_null()) return meta[k].is_string() ? meta[k].get<std::string>() : meta[k].dump();
+    }
+    return "{}";
+  };
+  const std::string file_hash = text("file_hash");
+  if (!file_hash.empty()) {
+    db::Statement st = db.prepare("SELECT id FROM models WHERE file_hash = ?1 ORDER BY id LIMIT 1");
+    st.bind(1, file_hash);
+    if (st.step()) return st.columnInt64(0);
+  }
+  std::string name = text("name");
+  if (name.empty()) name = std::filesystem::path(path).stem().string();
+  std::string dataset_hash = text("dataset_hash");
+  if (dataset_hash.empty()) dataset_hash = "unknown";
+  db::Statement ins = db.prepare(
+      "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, stats_json, dataset_hash) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+  ins.bind(1, run_id);
+  ins.bind(2, name);
+  ins.bind(3, path);
+  if (file_hash.empty()) {
+    ins.bindNull(4);
+  } else {
+    ins.bind(4, file_hash);
+  }
+  ins.bind(5, json("config", "config_json"));
+  ins.bind(6, json("normalization", "normalization_json"));
+  ins.bind(7, json("stats", "stats_json"));
+  ins.bind(8, dataset_hash);
+  ins.run();
+  return db.lastInsertId();
+}
+
+/// Task status from what the planner returned and what the path measures.
+TaskStatus classify(const PlannerOutput& out, const PathMetrics* m) {
+  if (out.outcome == PlanOutcome::Timeout) return TaskStatus::Timeout;
+  if (out.outcome == PlanOutcome::NoPath || !m) return TaskStatus::NoPath;
+  if (m->success()) return TaskStatus::Success;
+  if (!m->within_limits || !m->collision_free) return TaskStatus::Collision;
+  return TaskStatus::GoalMissed;
+}
+
+}  // namespace
+
+nlohmann::json machineInfo() {
+  struct utsname u {};
+  std::string os = "unknown";
+  if (uname(&u) == 0) os = std::string(u.sysname) + " " + u.release + " " + u.machine;
+  return {{"host", db::hostName()}, {"cpu", readCpuModel()},
+          {"hardware_threads", std::thread::hardware_concurrency()}, {"os", os}};
+}
+
+EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robot, const PlannerFactory& factory,
+                         const EvalProgress& progress) {
+  EvalSettings settings = settings_in;
+  if (settings.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
+  if (settings.planners.empty()) throw Error("fmp eval: no --planner given");
+  const std::string results_path = settings.results_path.empty() ? settings.suite_path : settings.results_path;
+  EvalReport report;
+  report.results_path = results_path;
+
+  // 1. The suite, verified where it was made, then copied into the results file (once).
+  std::string suite_hash;
+  {
+    db::Database suite_db = db::Database::open(settings.suite_path, db::OpenMode::ReadOnly);
+    const SuiteInfo s = findSuite(suite_db, settings.suite);
+    verifySuite(suite_db, s);
+    suite_hash = s.hash;
+  }
+  const bool same_file = std::filesystem::exists(results_path) &&
+                         std::filesystem::equivalent(results_path, settings.suite_path);
+  if (!same_file) {
+    bool present = false;
+    if (std::filesystem::exists(results_path)) {
+      db::Database r = db::Database::open(results_path);
+      db::Statement st = r.prepare("SELECT 1 FROM suites WHERE hash = ?1");
+      st.bind(1, suite_hash);
+      present = st.step();
+    }
+    if (!present) {
+      const db::MergeReport m = db::mergeShards(results_path, {settings.suite_path});
+      if (m.shards_merged != 1) {
+        throw Error(results_path + ": could not copy the suite from " + settings.suite_path + ": " +
+                    (m.skipped_reasons.empty() ? std::string("unknown reason") : m.skipped_reasons.front()));
+      }
+    }
+  }
+  db::Database db = db::Database::open(results_path);
+  const SuiteInfo suite = findSuite(db, suite_hash);
+  verifySuite(db, suite);
+  report.suite_hash = suite.hash;
+
+  // 2. Tasks and scenes.
+  const std::string urdf_hash = contentHash(robot.urdfText());
+  std::vector<LoadedTask> tasks;
+  std::map<int64_t, SceneData> scenes;
+  {
+    db::Statement rh = db.prepare("SELECT r.urdf_hash FROM problems p JOIN robots r ON r.id = p.robot_id WHERE p.id = ?1");
+    for (const SuiteTask& st : suiteTasks(db, suite.id)) {
+      rh.reset();
+      rh.bind(1, st.problem_id);
+      if (rh.step() && rh.columnText(0) != urdf_hash) {
+        throw Error(results_path + ": suite problem " + std::to_string(st.problem_id) + " was made for another robot (URDF hash " +
+                    rh.columnText(0) + "; " + robot.source() + " has " + urdf_hash + ")");
+      }
+      const generator::Problem p = generator::loadProblem(db, st.problem_id);
+      if (!scenes.count(p.scene_id)) {
+        generator::Scene scene = generator::loadScene(db, p.scene_id);
+        scenes[p.scene_id] = {std::move(scene.obstacles), std::move(scene.points)};
+      }
+      LoadedTask t;
+      t.task.problem_id = st.problem_id;
+      t.task.scene_id = p.scene_id;
+      t.task.family = p.family;
+      t.task.start = p.start;
+      t.task.goal = p.goal;
+      t.task.goal_pose = p.goal_pose;
+      t.task.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(st.problem_id)});
+      t.position = st.position;
+      tasks.push_back(std::move(t));
+    }
+  }
+  for (LoadedTask& t : tasks) t.task.scene_points = &scenes.at(t.task.scene_id).points;
+  report.suite_tasks = static_cast<int>(tasks.size());
+
+  // 3. The model (loaded here once to record it; each worker loads its own copy).
+  bool any_policy = false, any_ompl = false;
+  for (const PlannerSpec& p : settings.planners) {
+    any_policy = any_policy || p.isPolicy();
+    any_ompl = any_ompl || !p.isPolicy();
+  }
+  nlohmann::json machine = machineInfo();
+  nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},
+                              {"seed", settings.seed}, {"machine", machine}, {"metrics", metricsJson(settings.metrics)}};
+  nlohmann::json planners_json = nlohmann::json::array();
+  for (const PlannerSpec& p : settings.planners) planners_json.push_back(p.label());
+  run_settings["planners"] = planners_json;
+  const int64_t run_id = db::beginRun(db, {"eval", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), run_settings.dump(), settings.note});
+  report.run_id = run_id;
+
+  std::unique_ptr<policy::FlowPolicy> main_policy;
+  std::optional<int64_t> model_id;
+  nlohmann::json model_json = nullptr;
+  try {
+    if (any_policy && !settings.planner.model_path.empty()) {
+      main_policy = policy::FlowPolicy::load(settings.planner.model_path, robot, settings.planner.device);
+      const nlohmann::json& meta = main_policy->metadata();
+      {
+        db::Transaction tx(db);
+        model_id = ensureModelRow(db, meta, settings.planner.model_path, run_id);
+        tx.commit();
+      }
+      model_json = {{"path", settings.planner.model_path}, {"file_hash", meta.value("file_hash", std::string())},
+                    {"name", meta.value("name", std::string())}, {"max_step_rad", main_policy->maxStepRad()},
+                    {"rollout_steps", main_policy->rolloutSteps()}, {"chunk_size", main_policy->chunkSize()}};
+      if (settings.metrics.max_step_rad <= 0 && main_policy->maxStepRad() > 0) settings.metrics.max_step_rad = main_policy->maxStepRad();
+    } else if (any_policy) {
+      model_json = {{"path", settings.planner.model_path}};
+    }
+  } catch (...) {
+    db::endRun(db, run_id, "failed");
+    throw;
+  }
+  if (settings.metrics.max_step_rad <= 0) settings.metrics.max_step_rad = 0.12;
+  settings.planner.max_step_rad = settings.metrics.max_step_rad;
+  if (any_policy) {
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    policy::setTorchThreads(settings.torch_threads > 0 ? settings.torch_threads
+                                                       : std::max(1, static_cast<int>(hw) / settings.workers));
+  }
+  if (any_ompl) expert::seedOmpl(settings.seed);
+
+  // 4. Eval runs: found by (suite, label, settings hash) or created; pending tasks for each.
+  std::vector<EvalRun> runs;
+  std::vector<size_t> diversity_tasks;
+  if (settings.diversity_queries > 0) {
+    // Round-robin over families (suite order within each), so K = 6 takes one task per family.
+    std::map<std::string, std::vector<size_t>> by_family;
+    std::vector<std::string> order;
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      if (!by_family.count(tasks[i].task.family)) order.push_back(tasks[i].task.family);
+      by_family[tasks[i].task.family].push_back(i);
+    }
+    for (size_t round = 0; diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries); ++round) {
+      bool any = false;
+      for (const std::string& f : order) {
+        if (round < by_family[f].size() && diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries)) {
+          diversity_tasks.push_back(by_family[f][round]);
+          any = true;
+        }
+      }
+      if (!any) break;
+    }
+  }
+  for (const PlannerSpec& spec : settings.planners) {
+    for (int study = 0; study < 2; ++study) {
+      const bool diversity = study == 1;
+      if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy())) continue;
+      if (!diversity && settings.diversity_only) continue;
+      EvalRun run;
+      run.spec = spec;
+      run.diversity = diversity;
+      run.label = spec.label();
+      nlohmann::json js = plannerSettingsJson(spec, settings.planner);
+      js["suite_hash"] = suite.hash;
+      js["seed"] = settings.seed;
+      js["metrics"] = metricsJson(settings.metrics);
+      js["study"] = diversity ? "diversity" : "table";
+      if (!diversity) js["task_timeout_s"] = settings.task_timeout_s;
+      if (spec.isPolicy()) js["model"] = model_json.is_object() ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}} : nlohmann::json(nullptr);
+      const std::string config_hash = "fnv1a64:" + contentHash(js.dump());
+      js["config_hash"] = config_hash;
+      if (spec.isPolicy()) js["model"] = model_json;
+      {
+        db::Statement find = db.prepare("SELECT id FROM eval_runs WHERE suite_id = ?1 AND planner = ?2 AND config_hash = ?3");
+        find.bind(1, suite.id);
+        find.bind(2, run.label);
+        find.bind(3, config_hash);
+        if (find.step()) {
+          run.id = find.columnInt64(0);
+        } else {
+          db::Transaction tx(db);
+          db::Statement ins = db.prepare(
+              "INSERT INTO eval_runs (run_id, suite_hash, planner, model_id, settings_json, started_at, suite_id, config_hash) "
+              "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+          ins.bind(1, run_id);
+          ins.bind(2, suite.hash);
+          ins.bind(3, run.label);
+          if (spec.isPolicy()) {
+            ins.bind(4, model_id);
+          } else {
+            ins.bindNull(4);
+          }
+          ins.bind(5, js.dump());
+          ins.bind(6, db::utcNow());
+          ins.bind(7, suite.id);
+          ins.bind(8, config_hash);
+          ins.run();
+          run.id = db.lastInsertId();
+          tx.commit();
+        }
+      }
+      std::set<int64_t> done;
+      {
+        db::Statement st = db.prepare(diversity ? "SELECT problem_id FROM diversity_results WHERE eval_run_id = ?1"
+                                                : "SELECT problem_id FROM eval_results WHERE eval_run_id = ?1");
+        st.bind(1, run.id);
+        while (st.step()) done.insert(st.columnInt64(0));
+      }
+      const std::vector<size_t> candidates_idx = [&] {
+        if (diversity) return diversity_tasks;
+        std::vector<size_t> all(tasks.size());
+        for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+        return all;
+      }();
+      for (size_t i : candidates_idx) {
+        if (done.count(tasks[i].task.problem_id)) continue;
+        if (settings.limit > 0 && static_cast<int>(run.pending.size()) >= settings.limit) break;
+        run.pending.push_back(i);
+      }
+      PlannerRunReport pr;
+      pr.label = run.label;
+      pr.diversity = diversity;
+      pr.eval_run_id = run.id;
+      pr.tasks = static_cast<int>(candidates_idx.size());
+      pr.pending = static_cast<int>(run.pending.size());
+      report.runs.push_back(pr);
+      runs.push_back(std::move(run));
+    }
+  }
+  std::vector<Job> jobs;
+  for (size_t r = 0; r < runs.size(); ++r) {
+    for (size_t t : runs[r].pending) jobs.push_back({r, t});
+  }
+
+  // 5. Workers plan; this thread writes.
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<size_t> next{0};
+  std::mutex mutex;
+  std::condition_variable ready;
+  std::deque<Finished> finished;
+  int workers_left = settings.workers;
+  std::vector<std::thread> threads;
+  CollisionWorld prototype(robot);
+  for (int w = 0; w < settings.workers; ++w) {
+    WorkerResources resources;
+    resources.robot = &robot;
+    if (w == 0) resources.policy = std::move(main_policy);
+    threads.emplace_back([&, world = prototype.clone(), resources = std::move(resources)]() mutable {
+      int64_t loaded_scene = -1;
+      std::map<size_t, std::unique_ptr<Planner>> planners;  // by eval run
+      for (size_t i = next++; i < jobs.size(); i = next++) {
+        const Job job = jobs[i];
+        const EvalRun& run = runs[job.run];
+        const Task& task = tasks[job.task].task;
+        Finished f;
+        f.job = job;
+        try {
+          if (task.scene_id != loaded_scene) {
+            world->setObstacles(scenes.at(task.scene_id).obstacles);
+            loaded_scene = task.scene_id;
+          }
+          std::unique_ptr<Planner>& planner = planners[job.run];
+          if (!planner) planner = factory(run.spec, settings.planner, resources);
+          const auto start = std::chrono::steady_clock::now();
+          if (run.diversity) {
+            double sample_s = 0;
+            const std::vector<JointPath> candidates = planner->sampleCandidates(task, sample_s);
+            f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            f.diversity = measureDiversity(*world, candidates, task.goal_pose, settings.planner.best_of_n);
+            f.output.details["sample_s"] = sample_s;
+            f.status = TaskStatus::Success;
+          } else {
+            f.output = planner->plan(task, *world);
+            f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
+              f.metrics = measurePath(*world, f.output.path, task.goal_pose, settings.metrics);
+              f.measured = true;
+            }
+            f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
+            if (f.time_s > settings.task_timeout_s) f.status = TaskStatus::Timeout;
+          }
+        } catch (const std::exception& e) {
+          f.status = TaskStatus::Error;
+          f.error = e.what();
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        finished.push_back(std::move(f));
+        ready.notify_one();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      --workers_left;
+      ready.notify_one();
+    });
+  }
+
+  db::Statement insert = db.prepare(
+      "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "
+      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+  db::Statement insert_traj = db.prepare(
+      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, length_rad, "
+      "smoothness, jerk, solver_stats_json, seed, config_hash, attempts) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, 1)");
+  db::Statement insert_div = db.prepare(
+      "INSERT INTO diversity_results (eval_run_id, problem_id, run_id, candidates, joint_diversity_rad, joint_diversity_std, "
+      "ee_diversity_m, ee_diversity_std, goal_reaching, collision_free, both_ok, time_s, details_json) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
+  std::map<size_t, std::string> config_hashes;
+  for (size_t r = 0; r < runs.size(); ++r) {
+    db::Statement st = db.prepare("SELECT config_hash FROM eval_runs WHERE id = ?1");
+    st.bind(1, runs[r].id);
+    if (st.step()) config_hashes[r] = st.columnText(0);
+  }
+  int done = 0, successes = 0;
+  try {
+    while (true) {
+      Finished f;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        ready.wait(lock, [&] { return !finished.empty() || workers_left == 0; });
+        if (finished.empty()) break;
+        f = std::move(finished.front());
+        finished.pop_front();
+      }
+      const EvalRun& run = runs[f.job.run];
+      const LoadedTask& lt = tasks[f.job.task];
+      nlohmann::json details = f.output.details;
+      details["position"] = lt.position;
+      details["family"] = lt.task.family;
+      details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
+      if (!f.error.empty()) details["error"] = f.error;
+      db::Transaction tx(db);
+      if (run.diversity) {
+        insert_div.reset();
+        insert_div.clearBindings();
+        insert_div.bind(1, run.id);
+        insert_div.bind(2, lt.task.problem_id);
+        insert_div.bind(3, run_id);
+        insert_div.bind(4, std::max(1, f.diversity.candidates));
+        if (f.status == TaskStatus::Success) {
+          insert_div.bind(5, f.diversity.joint_rad.mean);
+          insert_div.bind(6, f.diversity.joint_rad.std);
+          insert_div.bind(7, f.diversity.ee_m.mean);
+          insert_div.bind(8, f.diversity.ee_m.std);
+        }
+        insert_div.bind(9, f.diversity.goal_reaching);
+        insert_div.bind(10, f.diversity.collision_free);
+        insert_div.bind(11, f.diversity.both);
+        insert_div.bind(12, f.time_s);
+        insert_div.bind(13, details.dump());
+        insert_div.run();
+      } else {
+        std::optional<int64_t> trajectory_id;
+        if (f.measured) {
+          details["goal_error_m"] = f.metrics.goal_error.position_m;
+          details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
+          details["waypoints"] = f.metrics.waypoints;
+          if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
+          if (settings.store_paths) {
+            const JointPath& path = f.output.path;
+            Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
+            for (size_t t = 0; t < path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
+            insert_traj.reset();
+            insert_traj.clearBindings();
+            insert_traj.bind(1, run_id);
+            insert_traj.bind(2, lt.task.problem_id);
+            insert_traj.bind(3, run.label);
+            insert_traj.bind(4, std::string(taskStatusName(f.status)));
+            db::bindArray(insert_traj, 5, 6, db::encodeF64Matrix(w));
+            insert_traj.bind(7, f.time_s);
+            insert_traj.bind(8, f.metrics.length_rad);
+            insert_traj.bind(9, f.metrics.smoothness);
+            insert_traj.bind(10, f.metrics.jerk);
+            insert_traj.bind(11, nlohmann::json{{"eval_run_id", run.id}}.dump());
+            insert_traj.bind(12, static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL));
+            insert_traj.bind(13, config_hashes[f.job.run]);
+            insert_traj.run();
+            trajectory_id = db.lastInsertId();
+          }
+        }
+        insert.reset();
+        insert.clearBindings();
+        insert.bind(1, run.id);
+        insert.bind(2, lt.task.problem_id);
+        insert.bind(3, trajectory_id);
+        insert.bind(4, std::string(taskStatusName(f.status)));
+        insert.bind(5, f.time_s);
+        const bool ok = f.status == TaskStatus::Success;
+        insert.bind(6, ok ? 1 : 0);
+        insert.bind(7, ok && f.metrics.successStrict() ? 1 : 0);
+        if (f.measured) {
+          insert.bind(8, f.metrics.length_rad);
+          insert.bind(9, f.metrics.smoothness);
+          insert.bind(10, f.metrics.jerk);
+          if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
+        }
+        insert.bind(11, f.output.candidates_checked);
+        insert.bind(13, details.dump());
+        insert.bind(14, run_id);
+        insert.run();
+      }
+      tx.commit();
+      ++done;
+      if (f.status == TaskStatus::Success) ++successes;
+      for (PlannerRunReport& pr : report.runs) {
+        if (pr.eval_run_id == run.id && pr.diversity == run.diversity) {
+          ++pr.processed;
+          ++pr.by_status[taskStatusName(f.status)];
+        }
+      }
+      if (progress) progress({done, static_cast<int>(jobs.size()), successes, run.label});
+    }
+  } catch (...) {
+    next = jobs.size();  // stop the workers after their current task
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      ready.wait(lock, [&] { return workers_left == 0; });
+    }
+    for (std::thread& t : threads) t.join();
+    db::endRun(db, run_id, "failed");
+    throw;
+  }
+  for (std::thread& t : threads) t.join();
+  // An eval run is complete when every task (or diversity query) has a row.
+  for (size_t r = 0; r < runs.size(); ++r) {
+    db::Statement count = db.prepare(runs[r].diversity ? "SELECT count(*) FROM diversity_results WHERE eval_run_id = ?1"
+                                                       : "SELECT count(*) FROM eval_results WHERE eval_run_id = ?1");
+    count.bind(1, runs[r].id);
+    count.step();
+    const int64_t rows = count.columnInt64(0);
+    if (rows >= report.runs[r].tasks) {
+      db::Statement end = db.prepare("UPDATE eval_runs SET ended_at = ?2 WHERE id = ?1 AND ended_at IS NULL");
+      end.bind(1, runs[r].id);
+      end.bind(2, db::utcNow());
+      end.run();
+    }
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  db::endRun(db, run_id, "done");
+  return report;
+}
+
+}  // namespace fmp::evaluator

@@ -1,0 +1,106 @@
+// Path measurement for the evaluator: limits, dense collision checks, goal error, C/S/J, clearance.
+#include "fmp/evaluator/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+
+namespace fmp::evaluator {
+
+GoalError goalError(const Eigen::Isometry3d& base_T_tip, const Eigen::Isometry3d& base_T_goal) {
+  GoalError e;
+  e.position_m = (base_T_tip.translation() - base_T_goal.translation()).norm();
+  const Eigen::Matrix3d r = base_T_goal.linear().transpose() * base_T_tip.linear();
+  const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
+  e.angle_rad = std::acos(c);
+  return e;
+}
+
+const char* taskStatusName(TaskStatus status) {
+  switch (status) {
+    case TaskStatus::Success: return "success";
+    case TaskStatus::NoPath: return "no_path";
+    case TaskStatus::Collision: return "collision";
+    case TaskStatus::GoalMissed: return "goal_missed";
+    case TaskStatus::Timeout: return "timeout";
+    case TaskStatus::Error: return "error";
+  }
+  return "error";
+}
+
+PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
+                        const MetricSettings& settings) {
+  const RobotModel& robot = world.robot();
+  if (path.empty()) throw Error("measurePath: empty path");
+  for (size_t t = 0; t < path.size(); ++t) {
+    if (path[t].size() != robot.dof()) {
+      throw Error("measurePath: waypoint " + std::to_string(t) + " has " + std::to_string(path[t].size()) +
+                  " joints, robot " + robot.name() + " has " + std::to_string(robot.dof()));
+    }
+  }
+  PathMetrics m;
+  const JointPath dense = interpolateToMaxStep(path, settings.max_step_rad);
+  m.waypoints = static_cast<int>(dense.size());
+  m.length_rad = pathLength(dense);
+  m.smoothness = pathSmoothness(dense);
+  m.jerk = pathJerk(dense);
+
+  KinematicsData kin(robot);
+  forwardKinematicsUnchecked(robot, kin, path.back());
+  m.goal_error = goalError(endEffectorPose(robot, kin), goal_pose);
+  m.reaches_goal = m.goal_error.within(settings.goal);
+  m.reaches_goal_strict = m.goal_error.within(settings.strict_goal);
+
+  m.within_limits = true;
+  for (size_t t = 0; t < path.size() && m.within_limits; ++t) {
+    for (int j = 0; j < robot.dof(); ++j) {
+      const double v = path[t][j];
+      if (!std::isfinite(v) || v < robot.lowerLimits()[j] - settings.limit_tolerance ||
+          v > robot.upperLimits()[j] + settings.limit_tolerance) {
+        m.within_limits = false;
+        m.failure = "joint " + std::to_string(j) + " outside its limits at waypoint " + std::to_string(t);
+        break;
+      }
+    }
+  }
+  if (!m.within_limits) {
+    m.min_clearance_m = std::nan("");
+    return m;  // the collision world refuses configurations outside the limits
+  }
+  m.collision_free = true;
+  for (size_t t = 0; t < path.size(); ++t) {
+    if (world.inCollision(path[t])) {
+      m.collision_free = false;
+      m.failure = "scene or self collision at waypoint " + std::to_string(t);
+      break;
+    }
+  }
+  for (size_t t = 1; t < path.size() && m.collision_free; ++t) {
+    if (!world.segmentFree(path[t - 1], path[t], settings.resolution_rad)) {
+      m.collision_free = false;
+      m.failure = "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
+    }
+  }
+  m.min_clearance_m = settings.clearance_cap_m;
+  for (const Eigen::VectorXd& q : dense) {
+    m.min_clearance_m = std::min(m.min_clearance_m, world.sceneDistance(q, settings.clearance_cap_m).distance_m);
+  }
+  return m;
+}
+
+Summary summarize(const std::vector<double>& values) {
+  Summary s;
+  s.n = static_cast<int>(values.size());
+  if (values.empty()) return s;
+  double sum = 0;
+  for (double v : values) sum += v;
+  s.mean = sum / s.n;
+  double sq = 0;
+  for (double v : values) sq += (v - s.mean) * (v - s.mean);
+  s.std = std::sqrt(sq / s.n);
+  return s;
+}
+
+}  // namespace fmp::evaluator

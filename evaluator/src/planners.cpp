@@ -1,0 +1,236 @@
+// Built-in evaluator planners: fmp-N (FlowPolicy + best-of-N), OMPL planners and the expert.
+#include "fmp/evaluator/planners.h"
+
+#include <chrono>
+
+#include "fmp/core/error.h"
+#include "fmp/expert/planner.h"
+#include "fmp/policy/policy.h"
+
+namespace fmp::evaluator {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// The Flow Motion Policy with best-of-N (N = 1 is FMP-1): sample N candidates in one batch,
+/// then select with the collision world (paper Alg. 3).
+class FmpPlanner : public Planner {
+ public:
+  FmpPlanner(const PlannerSpec& spec, const PlannerConfig& config, policy::FlowPolicy& policy)
+      : spec_(spec), config_(config), policy_(policy) {
+    config_.best_of_n.selection = spec.selection;
+  }
+
+  std::vector<JointPath> sampleCandidates(const Task& task, double& sample_s) override {
+    policy::PolicyQuery query;
+    query.start = task.start;
+    query.goal = task.goal;
+    if (task.scene_points) query.scene_points = *task.scene_points;
+    policy::SampleSettings s;
+    s.candidates = spec_.candidates;
+    s.flow_steps = spec_.flow_steps;
+    s.rollout_steps = config_.rollout_steps;
+    s.seed = task.seed;
+    policy::Candidates c = policy_.sample(query, s);
+    sample_s = c.times.total_s;
+    last_times_ = c.times;
+    return std::move(c.paths);
+  }
+
+  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    double sample_s = 0;
+    const std::vector<JointPath> candidates = sampleCandidates(task, sample_s);
+    const double sampled_s = secondsSince(t0);
+    PlannerOutput out;
+    out.details["sample_s"] = sampled_s;
+    out.details["policy_scene_encode_s"] = last_times_.scene_encode_s;
+    out.details["policy_rollout_s"] = last_times_.rollout_s;
+    out.details["candidates"] = candidates.size();
+    if (candidates.empty()) {
+      out.details["detail"] = "the policy returned no candidate";
+      return out;
+    }
+    const BestOfNResult sel = selectBestOfN(world, candidates, task.goal_pose, config_.best_of_n);
+    out.outcome = PlanOutcome::Path;
+    out.path = sel.path;
+    out.candidates_checked = sel.candidates_checked;
+    out.configurations_checked = sel.configurations_checked;
+    out.details["check_s"] = sel.check_s;
+    out.details["chosen"] = sel.chosen;
+    out.details["satisfied"] = sel.satisfied;
+    out.details["configurations_checked"] = sel.configurations_checked;
+    nlohmann::json costs = nlohmann::json::array(), goals = nlohmann::json::array();
+    for (const CandidateCheck& c : sel.checks) {
+      costs.push_back(c.cost);
+      goals.push_back(c.goal_waypoint);
+    }
+    out.details["costs"] = costs;
+    out.details["goal_waypoints"] = goals;
+    return out;
+  }
+
+ private:
+  PlannerSpec spec_;
+  PlannerConfig config_;
+  policy::FlowPolicy& policy_;
+  policy::SampleTimes last_times_;
+};
+
+/// An OMPL planner (rrtc, bitstar, ...) with Bullet validity checking, its path interpolated to
+/// the dataset's step before it is returned.
+class OmplPlanner : public Planner {
+ public:
+  OmplPlanner(const PlannerSpec& spec, const PlannerConfig& config) : spec_(spec), config_(config) {}
+
+  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
+    expert::PlannerSettings s;
+    s.planner = spec_.kind;
+    s.time_limit_s = config_.time_limit_s;
+    s.motion_resolution_rad = config_.motion_resolution_rad;
+    s.shortcut_iterations = config_.shortcut_iterations;
+    s.seed = task.seed;
+    const expert::PlanResult r = expert::planPath(world, task.start, task.goal, s);
+    PlannerOutput out;
+    out.details["plan_s"] = r.plan_time_s;
+    out.details["simplify_s"] = r.simplify_time_s;
+    out.details["planner_status"] = expert::planStatusName(r.status);
+    if (r.status == expert::PlanStatus::Solved) {
+      out.outcome = PlanOutcome::Path;
+      out.details["vertices"] = r.simplified.size();
+      out.path = interpolateToMaxStep(r.simplified, config_.max_step_rad);
+    } else if (r.status == expert::PlanStatus::Timeout) {
+      out.outcome = PlanOutcome::Timeout;
+    }
+    return out;
+  }
+
+ private:
+  PlannerSpec spec_;
+  PlannerConfig config_;
+};
+
+/// The expert (OMPL seed -> Ipopt -> verification), the analogue of the paper's optimisation baseline.
+class ExpertPlanner : public Planner {
+ public:
+  explicit ExpertPlanner(const PlannerConfig& config) : config_(config) {}
+
+  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
+    const expert::ExpertResult r = expert::solveExpert(world, task.start, task.goal, config_.expert, task.seed);
+    PlannerOutput out;
+    out.details = {{"expert_status", expert::expertStatusName(r.status)}, {"detail", r.detail},
+                   {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+                   {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
+                   {"verify_s", r.verify_s}};
+    switch (r.status) {
+      case expert::ExpertStatus::Success:
+        out.outcome = PlanOutcome::Path;
+        out.path = r.path;
+        break;
+      case expert::ExpertStatus::Timeout: out.outcome = PlanOutcome::Timeout; break;
+      case expert::ExpertStatus::Error: throw Error("expert: " + r.detail);
+      default: out.outcome = PlanOutcome::NoPath; break;
+    }
+    return out;
+  }
+
+ private:
+  PlannerConfig config_;
+};
+
+bool isOmplPlanner(const std::string& name) {
+  for (const std::string& p : expert::availablePlanners()) {
+    if (p == name) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<JointPath> Planner::sampleCandidates(const Task&, double&) {
+  throw Error("this planner does not sample candidate sets (the diversity study needs fmp-N)");
+}
+
+std::string PlannerSpec::label() const {
+  if (!isPolicy()) return kind;
+  std::string s = "fmp-" + std::to_string(candidates);
+  if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
+  if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
+  return s;
+}
+
+PlannerSpec parsePlannerSpec(const std::string& text) {
+  PlannerSpec spec;
+  if (text == "fmp") {
+    spec.kind = "fmp";
+    return spec;
+  }
+  if (text.rfind("fmp-", 0) == 0) {
+    spec.kind = "fmp";
+    const std::string n = text.substr(4);
+    size_t used = 0;
+    int value = 0;
+    try {
+      value = std::stoi(n, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != n.size() || value < 1) {
+      throw Error("--planner " + text + ": expected fmp-N with N a positive integer (e.g. fmp-1, fmp-100)");
+    }
+    spec.candidates = value;
+    return spec;
+  }
+  if (text == "expert" || isOmplPlanner(text)) {
+    spec.kind = text;
+    return spec;
+  }
+  std::string names = "fmp-N, expert";
+  for (const std::string& p : expert::availablePlanners()) names += ", " + p;
+  throw Error("--planner " + text + ": unknown planner (choose one of " + names + ")");
+}
+
+nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
+  nlohmann::json j{{"planner", spec.label()}, {"kind", spec.kind}};
+  if (spec.isPolicy()) {
+    j["candidates"] = spec.candidates;
+    j["flow_steps"] = spec.flow_steps;
+    j["selection"] = selectionName(spec.selection);
+    j["rollout_steps"] = config.rollout_steps;
+    j["safety_distance_m"] = config.best_of_n.safety_distance_m;
+    j["include_self"] = config.best_of_n.include_self;
+    j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
+                         {"angle_rad", config.best_of_n.goal.angle_rad}};
+    j["device"] = config.device;
+  } else if (spec.kind == "expert") {
+    j["expert"] = config.expert.toJson();
+  } else {
+    j["time_limit_s"] = config.time_limit_s;
+    j["shortcut_iterations"] = config.shortcut_iterations;
+    j["motion_resolution_rad"] = config.motion_resolution_rad;
+    j["max_step_rad"] = config.max_step_rad;
+  }
+  return j;
+}
+
+WorkerResources::WorkerResources() = default;
+WorkerResources::~WorkerResources() = default;
+WorkerResources::WorkerResources(WorkerResources&&) noexcept = default;
+WorkerResources& WorkerResources::operator=(WorkerResources&&) noexcept = default;
+
+std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker) {
+  if (spec.isPolicy()) {
+    if (!worker.policy) {
+      if (config.model_path.empty()) throw Error("planner " + spec.label() + " needs --model");
+      worker.policy = policy::FlowPolicy::load(config.model_path, *worker.robot, config.device);
+    }
+    return std::make_unique<FmpPlanner>(spec, config, *worker.policy);
+  }
+  if (spec.kind == "expert") return std::make_unique<ExpertPlanner>(config);
+  if (isOmplPlanner(spec.kind)) return std::make_unique<OmplPlanner>(spec, config);
+  throw Error("planner '" + spec.kind + "': no built-in implementation");
+}
+
+}  // namespace fmp::evaluator

@@ -1,0 +1,418 @@
+// The Markdown report: header (machine, suite, model, seeds, metrics), Table I blocks, studies.
+#include "fmp/evaluator/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "fmp/core/error.h"
+#include "fmp/core/version.h"
+#include "fmp/db/database.h"
+#include "fmp/db/provenance.h"
+#include "fmp/evaluator/suite.h"
+
+namespace fmp::evaluator {
+namespace {
+
+using Row = std::vector<std::optional<std::string>>;
+
+std::vector<Row> query(db::Database& db, const std::string& sql) {
+  db::Statement st = db.prepare(sql);
+  std::vector<Row> rows;
+  while (st.step()) {
+    Row r;
+    for (int c = 0; c < st.columnCount(); ++c) {
+      if (st.columnIsNull(c)) {
+        r.push_back(std::nullopt);
+      } else {
+        r.push_back(st.columnText(c));
+      }
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+double num(const std::optional<std::string>& v) { return v ? std::stod(*v) : std::nan(""); }
+
+struct Column {
+  int64_t eval_run_id;
+  std::string label;
+  std::string kind;
+  int candidates{0};
+  int flow_steps{0};
+  std::string selection;
+  nlohmann::json settings;
+};
+
+/// One cell: n, mean, std (population, sqrt of avg(x²) − avg(x)²).
+struct Cell {
+  int n{0};
+  double mean{0}, std{0};
+};
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+/// Family order of Table I, then any other family alphabetically, then "all".
+std::vector<std::string> familyOrder(const std::set<std::string>& present) {
+  std::vector<std::string> out;
+  for (const std::string& f : heldoutFamilies()) {
+    if (present.count(f)) out.push_back(f);
+  }
+  for (const std::string& f : present) {
+    if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+  }
+  return out;
+}
+
+std::string joinIds(const std::vector<Column>& cols) {
+  std::string s;
+  for (const Column& c : cols) s += (s.empty() ? "" : ", ") + std::to_string(c.eval_run_id);
+  return s;
+}
+
+struct Metric {
+  const char* title;   // block heading
+  const char* expr;    // SQL expression over eval_results r
+  const char* where;   // which tasks count
+  bool higher_better;
+  int digits;
+  bool percent;        // mean only, as %
+};
+
+const std::vector<Metric>& metricBlocks() {
+  static const std::vector<Metric> kBlocks = {
+      {"T (s) ↓", "r.time_s", "r.status <> 'error'", false, 3, false},
+      {"SR (%) ↑ — 5 cm / 15°", "r.success_5cm", "1", true, 1, true},
+      {"SR strict (%) ↑ — 1 cm / 15°", "r.success_1cm", "1", true, 1, true},
+      {"C (rad) ↓", "r.length_rad", "r.status = 'success'", false, 2, false},
+      {"S (rad step⁻²) ↓", "r.smoothness", "r.status = 'success'", false, 3, false},
+      {"J (rad step⁻³) ↓", "r.jerk", "r.status = 'success'", false, 3, false},
+  };
+  return kBlocks;
+}
+
+std::string blockSql(const Metric& m, const std::string& ids, bool by_family) {
+  const std::string x = m.expr;
+  return std::string("SELECT ") + (by_family ? "p.family" : "'all'") + ", r.eval_run_id, count(" + x + "), avg(" + x +
+         "), avg(" + x + " * " + x + ") - avg(" + x + ") * avg(" + x +
+         ") FROM eval_results r JOIN problems p ON p.id = r.problem_id WHERE r.eval_run_id IN (" + ids + ") AND " +
+         m.where + (by_family ? " GROUP BY p.family, r.eval_run_id" : " GROUP BY r.eval_run_id");
+}
+
+/// A Markdown table of one metric: families as rows, columns as given, best mean in bold.
+void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std::vector<Column>& cols,
+                const std::vector<std::string>& families) {
+  const std::string ids = joinIds(cols);
+  std::map<std::pair<std::string, int64_t>, Cell> cells;
+  for (bool by_family : {true, false}) {
+    for (const Row& r : query(db, blockSql(m, ids, by_family))) {
+      Cell c;
+      c.n = static_cast<int>(num(r[2]));
+      c.mean = num(r[3]);
+      c.std = std::sqrt(std::max(0.0, num(r[4])));
+      cells[{*r[0], std::stoll(*r[1])}] = c;
+    }
+  }
+  out << "\n### " << m.title << "\n\n| family |";
+  for (const Column& c : cols) out << " " << c.label << " |";
+  out << "\n|---|";
+  for (size_t i = 0; i < cols.size(); ++i) out << "---:|";
+  out << "\n";
+  std::vector<std::string> rows = families;
+  rows.push_back("all");
+  for (const std::string& f : rows) {
+    std::vector<std::string> means(cols.size());
+    std::optional<double> best;
+    for (size_t i = 0; i < cols.size(); ++i) {
+      const auto it = cells.find({f, cols[i].eval_run_id});
+      if (it == cells.end() || it->second.n == 0) continue;
+      const double shown = m.percent ? 100.0 * it->second.mean : it->second.mean;
+      means[i] = fixed(shown, m.digits);
+      const double rounded = std::stod(means[i]);
+      if (!best || (m.higher_better ? rounded > *best : rounded < *best)) best = rounded;
+    }
+    out << "| " << (f == "all" ? "**all**" : f) << " |";
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (means[i].empty()) {
+        out << " – |";
+        continue;
+      }
+      const Cell& c = cells.at({f, cols[i].eval_run_id});
+      const bool bold = best && std::stod(means[i]) == *best;
+      std::string cell = bold ? "**" + means[i] + "**" : means[i];
+      if (m.percent) {
+        cell += "%";
+      } else {
+        cell += " ± " + fixed(c.std, m.digits);
+      }
+      out << " " << cell << " |";
+    }
+    out << "\n";
+  }
+}
+
+std::string text(const std::optional<std::string>& v) { return v ? *v : "NULL"; }
+
+}  // namespace
+
+ReportResult writeReport(const ReportSettings& settings) {
+  db::Database db = db::Database::open(settings.results_path, db::OpenMode::ReadOnly);
+  std::filesystem::create_directories(settings.out_dir);
+  ReportResult result;
+  result.markdown_path = (std::filesystem::path(settings.out_dir) / "report.md").string();
+  std::ostringstream out;
+
+  const std::vector<Row> suites = query(db,
+      "SELECT s.hash, s.name, s.problem_count, s.families_json, s.settings_json, r.seed, r.code_version, r.started_at "
+      "FROM suites s JOIN runs r ON r.id = s.run_id WHERE s.hash IN (SELECT suite_hash FROM eval_runs) "
+      "GROUP BY s.hash ORDER BY min(s.id)");
+  if (suites.empty()) throw Error(settings.results_path + ": no eval results for any suite (run fmp eval first)");
+
+  out << "# fmp evaluation report\n\n";
+  out << "Written " << db::utcNow() << " by fmp " << codeVersion() << " from `" << settings.results_path
+      << "`. Every number below is computed by the SQL shown under its table; run it with "
+      << "`fmp db query " << settings.results_path << " \"SQL\"` to reproduce it (std = sqrt of the last column).\n";
+
+  // Machines: every run that wrote a result or a diversity row.
+  out << "\n## Setup\n\n**Machines** (runs that wrote results):\n\n| run | host | CPU | hardware threads | OS | started | code version | seed |\n|---|---|---|---|---|---|---|---|\n";
+  for (const Row& r : query(db,
+           "SELECT id, host, json_extract(settings_json, '$.machine.cpu'), json_extract(settings_json, '$.machine.hardware_threads'), "
+           "json_extract(settings_json, '$.machine.os'), started_at, code_version, seed FROM runs WHERE kind = 'eval' AND "
+           "(id IN (SELECT run_id FROM eval_results) OR id IN (SELECT run_id FROM diversity_results)) ORDER BY id")) {
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | " << text(r[3]) << " | " << text(r[4])
+        << " | " << text(r[5]) << " | " << text(r[6]) << " | " << text(r[7]) << " |\n";
+  }
+  out << "\n**Models:**\n\n";
+  const std::vector<Row> models = query(db,
+      "SELECT id, name, path, file_hash, dataset_hash, stats_json, config_json FROM models WHERE id IN "
+      "(SELECT model_id FROM eval_runs WHERE model_id IS NOT NULL) ORDER BY id");
+  if (models.empty()) out << "- none (classical planners only)\n";
+  for (const Row& r : models) {
+    out << "- model " << text(r[0]) << " `" << text(r[1]) << "` (" << text(r[2]) << "), file " << text(r[3])
+        << ", dataset " << text(r[4]) << "\n";
+    if (r[5]) {
+      nlohmann::json stats = nlohmann::json::parse(*r[5], nullptr, false);
+      if (stats.is_object()) {
+        nlohmann::json budget = nlohmann::json::object();
+        for (auto it = stats.begin(); it != stats.end(); ++it) {
+          if (!it.value().is_array() && !it.value().is_object()) budget[it.key()] = it.value();
+        }
+        out << "  - training budget and final stats: `" << budget.dump() << "`\n";
+      }
+    }
+  }
+  out << "\n**Metric definitions** (per task; per family mean ± population std):\n\n"
+      << "- **T**: wall-clock planning time from problem in to chosen path out (for fmp-N: policy sampling + best-of-N "
+         "collision checking), same machine and run for every planner; over all tasks except `error` rows.\n"
+      << "- **SR**: share of tasks whose path ends with the end-effector within 5 cm and 15° of the goal pose "
+         "(strict: 1 cm / 15°), stays within joint limits and is free of scene and self collision at every waypoint "
+         "and on every segment (checked at a fixed joint resolution); over all tasks (errors and timeouts count as failures).\n"
+      << "- **C** = Σ‖q_{t+1} − q_t‖₂ (rad), **S** = mean‖q_{t+1} − 2q_t + q_{t−1}‖₂ (rad/step²), "
+         "**J** = mean‖q_{t+2} − 3q_{t+1} + 3q_t − q_{t−1}‖₂ (rad/step³), on paths interpolated to the dataset's "
+         "per-joint step (eval settings `metrics.max_step_rad`); over successful tasks.\n"
+      << "- **Best-of-N** (paper Alg. 3): each candidate is truncated at its first waypoint that reaches the goal "
+         "(5 cm / 15°); its cost is the number of waypoints whose robot–scene signed distance is below δ_safe (or in "
+         "self collision); the first candidate of cost 0 that reaches the goal is returned. Candidates checked counts "
+         "candidates examined up to the choice.\n"
+      << "- Statuses: `success`, `no_path`, `collision` (also joint-limit violations), `goal_missed`, `timeout`, `error`.\n";
+
+  for (const Row& srow : suites) {
+    const std::string hash = *srow[0];
+    out << "\n## Suite `" << text(srow[1]) << "` — " << hash << "\n\n"
+        << text(srow[2]) << " problems, per family `" << text(srow[3]) << "`; made with seed " << text(srow[5]) << " by fmp "
+        << text(srow[6]) << " at " << text(srow[7]) << "; settings `" << text(srow[4]) << "`.\n";
+
+    std::vector<Column> all;
+    for (const Row& r : query(db, "SELECT id, planner, settings_json FROM eval_runs WHERE suite_hash = '" + hash +
+                                      "' AND json_extract(settings_json, '$.study') IS NOT 'diversity' ORDER BY id")) {
+      Column c;
+      c.eval_run_id = std::stoll(*r[0]);
+      c.label = *r[1];
+      c.settings = nlohmann::json::parse(*r[2], nullptr, false);
+      c.kind = c.settings.value("kind", c.label);
+      c.candidates = c.settings.value("candidates", 0);
+      c.flow_steps = c.settings.value("flow_steps", 0);
+      c.selection = c.settings.value("selection", std::string());
+      const auto n = query(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + *r[0]);
+      if (num(n[0][0]) == 0) continue;
+      all.push_back(std::move(c));
+    }
+    // One column per label: the latest eval run of that label.
+    std::map<std::string, Column> latest;
+    for (const Column& c : all) latest[c.label] = c;
+    std::vector<Column> cols;
+    for (const auto& [label, c] : latest) cols.push_back(c);
+    const auto rank = [](const Column& c) {
+      if (c.kind == "rrtc") return std::make_tuple(0, 0, 0, c.label);
+      if (c.kind == "bitstar") return std::make_tuple(1, 0, 0, c.label);
+      if (c.kind == "expert") return std::make_tuple(3, 0, 0, c.label);
+      if (c.kind != "fmp") return std::make_tuple(2, 0, 0, c.label);
+      return std::make_tuple(4, c.candidates, c.flow_steps, c.label);
+    };
+    std::sort(cols.begin(), cols.end(), [&](const Column& a, const Column& b) { return rank(a) < rank(b); });
+    std::vector<Column> table;  // Table I: default flow steps only
+    for (const Column& c : cols) {
+      if (c.kind != "fmp" || c.flow_steps == 20) table.push_back(c);
+    }
+    if (all.size() != cols.size()) {
+      out << "\nSeveral eval runs share a label; each column uses the latest (eval runs "
+          << joinIds(cols) << "; all: " << joinIds(all) << ").\n";
+    }
+    std::set<std::string> fam_set;
+    for (const Row& r : query(db, "SELECT DISTINCT p.family FROM suite_problems sp JOIN suites s ON s.id = sp.suite_id "
+                                  "JOIN problems p ON p.id = sp.problem_id WHERE s.hash = '" + hash + "'")) {
+      fam_set.insert(*r[0]);
+    }
+    const std::vector<std::string> families = familyOrder(fam_set);
+
+    if (!table.empty()) {
+      out << "\n### Table I — planners × task families (best value in bold)\n";
+      out << "\nColumns: ";
+      for (const Column& c : table) out << "`" << c.label << "` = eval run " << c.eval_run_id << " (config " << c.settings.value("config_hash", std::string()) << "); ";
+      out << "\n";
+      for (const Metric& m : metricBlocks()) {
+        writeBlock(out, db, m, table, families);
+        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << blockSql(m, joinIds(table), true) << ";\n```\n</details>\n";
+      }
+      // Extra per-task columns: statuses, candidates checked, clearance.
+      out << "\n### Outcomes per planner\n\n| planner | tasks | success | no_path | collision | goal_missed | timeout | error | candidates checked (mean) | min clearance m (mean, successes) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      const std::string sql_status =
+          "SELECT r.eval_run_id, count(*), sum(r.status = 'success'), sum(r.status = 'no_path'), sum(r.status = 'collision'), "
+          "sum(r.status = 'goal_missed'), sum(r.status = 'timeout'), sum(r.status = 'error'), avg(r.candidates_checked), "
+          "avg(CASE WHEN r.status = 'success' THEN r.min_clearance_m END) FROM eval_results r WHERE r.eval_run_id IN (" +
+          joinIds(table) + ") GROUP BY r.eval_run_id";
+      std::map<int64_t, Row> by_run;
+      for (const Row& r : query(db, sql_status)) by_run[std::stoll(*r[0])] = r;
+      for (const Column& c : table) {
+        const Row& r = by_run[c.eval_run_id];
+        out << "| " << c.label;
+        for (int k = 1; k <= 7; ++k) out << " | " << text(r[static_cast<size_t>(k)]);
+        out << " | " << (r[8] ? fixed(num(r[8]), 1) : "–") << " | " << (r[9] ? fixed(num(r[9]), 4) : "–") << " |\n";
+      }
+      out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_status << ";\n```\n</details>\n";
+
+      // Time split of the fmp planners.
+      std::vector<Column> fmp;
+      for (const Column& c : cols) {
+        if (c.kind == "fmp") fmp.push_back(c);
+      }
+      if (!fmp.empty()) {
+        const std::string sql_split =
+            "SELECT r.eval_run_id, count(*), avg(r.time_s), avg(json_extract(r.details_json, '$.sample_s')), "
+            "avg(json_extract(r.details_json, '$.check_s')), sum(json_extract(r.details_json, '$.configurations_checked')), "
+            "sum(json_extract(r.details_json, '$.check_s')) FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(fmp) +
+            ") AND r.status <> 'error' GROUP BY r.eval_run_id";
+        out << "\n### fmp time split (mean per task)\n\n| planner | tasks | T (s) | policy sampling (s) | best-of-N checking (s) | checked configurations/s |\n|---|---:|---:|---:|---:|---:|\n";
+        std::map<int64_t, Row> split;
+        for (const Row& r : query(db, sql_split)) split[std::stoll(*r[0])] = r;
+        for (const Column& c : fmp) {
+          if (!split.count(c.eval_run_id)) continue;
+          const Row& r = split[c.eval_run_id];
+          const double rate = num(r[6]) > 0 ? num(r[5]) / num(r[6]) : std::nan("");
+          out << "| " << c.label << " | " << text(r[1]) << " | " << fixed(num(r[2]), 4) << " | " << fixed(num(r[3]), 4)
+              << " | " << fixed(num(r[4]), 4) << " | " << (std::isfinite(rate) ? fixed(rate, 0) : "–") << " |\n";
+        }
+        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_split << ";\n```\n</details>\n";
+
+        // Sweeps: N at default flow steps; flow steps per N.
+        std::map<int, std::vector<Column>> by_n;     // flow steps sweep, per N
+        std::vector<Column> n_sweep;
+        for (const Column& c : fmp) {
+          if (c.selection != "first-valid") continue;
+          if (c.flow_steps == 20) n_sweep.push_back(c);
+          by_n[c.candidates].push_back(c);
+        }
+        const auto sweepTable = [&](const std::string& title, const std::vector<Column>& runs, const std::string& x,
+                                    const std::string& png) {
+          const std::string sql =
+              "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END), "
+              "avg(r.candidates_checked) FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(runs) + ") GROUP BY r.eval_run_id";
+          std::map<int64_t, Row> rows;
+          for (const Row& r : query(db, sql)) rows[std::stoll(*r[0])] = r;
+          out << "\n### " << title << "\n\n| planner | " << x << " | tasks | SR (%) | T (s) | candidates checked |\n|---|---:|---:|---:|---:|---:|\n";
+          for (const Column& c : runs) {
+            const Row& r = rows[c.eval_run_id];
+            out << "| " << c.label << " | " << (x == "N" ? c.candidates : c.flow_steps) << " | " << text(r[1]) << " | "
+                << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4) << " | " << fixed(num(r[4]), 1) << " |\n";
+          }
+          out << "\n![" << title << "](" << png << ")\n\n<details><summary>SQL</summary>\n\n```sql\n" << sql
+              << ";\n```\n</details>\n";
+        };
+        if (n_sweep.size() >= 2) {
+          std::sort(n_sweep.begin(), n_sweep.end(), [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
+          sweepTable("Best-of-N sweep: SR and T vs N (flow steps 20)", n_sweep, "N", "sr_vs_n.png");
+        }
+        for (auto& [n, runs] : by_n) {
+          if (runs.size() < 2) continue;
+          std::sort(runs.begin(), runs.end(), [](const Column& a, const Column& b) { return a.flow_steps < b.flow_steps; });
+          sweepTable("Flow-step sweep: SR and T vs Euler steps (N = " + std::to_string(n) + ")", runs, "flow steps",
+                     "sr_vs_flow_steps.png");
+        }
+      }
+    }
+
+    // Diversity study.
+    const std::string sql_div =
+        "SELECT er.planner, d.problem_id, p.family, d.candidates, d.joint_diversity_rad, d.joint_diversity_std, d.ee_diversity_m, "
+        "d.ee_diversity_std, d.goal_reaching, d.collision_free, d.both_ok, d.time_s FROM diversity_results d "
+        "JOIN eval_runs er ON er.id = d.eval_run_id JOIN problems p ON p.id = d.problem_id WHERE er.suite_hash = '" + hash +
+        "' ORDER BY er.id, d.id";
+    const std::vector<Row> div = query(db, sql_div);
+    if (!div.empty()) {
+      out << "\n### Best-of-N sampling: path diversity for fixed queries\n\nMean pairwise per-waypoint distance across the N "
+             "sampled paths (± std over pairs); goal-reaching and collision-free (cost 0 at δ_safe) counts out of N.\n\n"
+             "| planner | problem | family | N | joint diversity (rad) | EE diversity (m) | goal-reaching | collision-free | both |\n"
+             "|---|---:|---|---:|---:|---:|---:|---:|---:|\n";
+      for (const Row& r : div) {
+        out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | " << text(r[3]) << " | "
+            << (r[4] ? fixed(num(r[4]), 3) + " ± " + fixed(num(r[5]), 3) : "–") << " | "
+            << (r[6] ? fixed(num(r[6]), 3) + " ± " + fixed(num(r[7]), 3) : "–") << " | " << text(r[8]) << "/" << text(r[3])
+            << " | " << text(r[9]) << "/" << text(r[3]) << " | " << text(r[10]) << "/" << text(r[3]) << " |\n";
+      }
+      out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_div << ";\n```\n</details>\n";
+    }
+  }
+
+  // Plots from the same database.
+  if (!settings.plot_script.empty()) {
+    if (!std::filesystem::exists(settings.plot_script)) {
+      result.plot_message = settings.plot_script + ": plot script not found";
+    } else {
+      const std::string cmd = settings.python + " '" + settings.plot_script + "' --results '" + settings.results_path +
+                              "' --out '" + settings.out_dir + "' 2>&1";
+      std::string output;
+      if (FILE* pipe = popen(cmd.c_str(), "r")) {
+        char buf[512];
+        while (fgets(buf, sizeof(buf), pipe)) output += buf;
+        const int rc = pclose(pipe);
+        if (rc != 0) result.plot_message = "plot script failed (" + cmd + "): " + output;
+      } else {
+        result.plot_message = "cannot run " + cmd;
+      }
+      for (const char* png : {"sr_vs_n.png", "time_vs_n.png", "sr_vs_flow_steps.png"}) {
+        const auto p = std::filesystem::path(settings.out_dir) / png;
+        if (std::filesystem::exists(p)) result.plots.push_back(p.string());
+      }
+    }
+  }
+  if (!result.plot_message.empty()) out << "\n> Plots: " << result.plot_message << "\n";
+  std::ofstream file(result.markdown_path);
+  if (!file) throw Error(result.markdown_path + ": cannot write the report");
+  file << out.str();
+  if (!file) throw Error(result.markdown_path + ": write failed");
+  return result;
+}
+
+}  // namespace fmp::evaluator
