@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds (incrementally) and runs the test suite; long tests (label "slow") only with --slow.
-# Usage: scripts/test.sh [--sanitize] [--slow]
+# Usage: scripts/test.sh [--sanitize] [--slow] [--slurm]   (--slurm: only the local Slurm cluster test)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,6 +11,7 @@ while [[ $# -gt 0 ]]; do
   case "$1" in
     --sanitize) SANITIZE=ON; BUILD_DIR=build-asan; shift ;;
     --slow) LABELS=(); shift ;;
+    --slurm) LABELS=(-L slurm); shift ;;
     -h|--help) sed -n '2,3p' "$0"; exit 0 ;;
     *) echo "test.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac

@@ -31,10 +31,14 @@ EOF
 # Marks runs left 'running' in a shard as 'interrupted'. Only safe while holding the shard's
 # lock: then no process of this run writes it, so a 'running' row belongs to a killed process.
 fmp_mark_interrupted() {
-  local db=$1
+  local db=$1 why=${2:-its process was gone when the task restarted}
   [[ -s $db ]] || return 0
+  local n
+  n=$("$FMP" -q db query "$db" "SELECT count(*) FROM runs WHERE status = 'running'" --csv | tail -n 1) || n=0
+  ((n > 0)) || return 0
+  fmp_log "marking $n run(s) left 'running' in $db as interrupted ($why)"
   fmp_sql_write "$db" "UPDATE runs SET status = 'interrupted', ended_at = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'),
-    note = coalesce(note || '; ', '') || 'marked interrupted by scripts/slurm (its process was gone)'
+    note = coalesce(note || '; ', '') || 'marked interrupted by scripts/slurm: $why'
     WHERE status = 'running';"
 }
 
@@ -101,7 +105,7 @@ fmp_run_child() {
 # requeue this task so that its rerun resumes the shard.
 fmp_after_signal() {
   local shard=$1
-  fmp_mark_interrupted "$shard"
+  fmp_mark_interrupted "$shard" "fmp stopped on SIG$FMP_SIGNAL"
   if [[ $FMP_SIGNAL == USR1 ]]; then
     local restarts=${SLURM_RESTART_COUNT:-0}
     if ((restarts < MAX_SELF_REQUEUES)); then

@@ -213,7 +213,7 @@ wait_until() {  # wait_until SECONDS DESCRIPTION COMMAND...
   end=$(($(date +%s) + limit))
   until "$@"; do
     (($(date +%s) < end)) || fmp_die "timed out after $limit s waiting for $what"
-    sleep 0.3
+    sleep 0.1
   done
 }
 RUN=$WORK/run
@@ -224,24 +224,39 @@ T_SUBMIT=$(date +%s.%N)
   --generate-time 00:10:00 --expert-time 00:10:00 --merge-time 00:10:00
 source "$RUN/jobs.env"
 
-if ((FAULT)); then
-  # The fault: cancel expert task 1 once it has stored some but not all of its trajectories.
-  victim=1
-  vshard=$(fmp_shard_path "$victim")
-  mid_run() {
-    [[ $(squeue -h -j "${EXPERT_JOB}_$victim" -o %T 2>/dev/null) == RUNNING ]] || return 1
-    local n
-    n=$(q "$vshard" "SELECT (SELECT count(*) FROM trajectories) || ' ' || (SELECT count(*) FROM problems)" 2>/dev/null) || return 1
+mid_run() {  # mid_run TASK...: sets victim/t/p to the first expert task that is RUNNING with some but not all rows
+  local i n
+  for i in "$@"; do
+    [[ $(squeue -h -j "${EXPERT_JOB}_$i" -o %T 2>/dev/null) == RUNNING ]] || continue
+    n=$(q "$(fmp_shard_path "$i")" "SELECT (SELECT count(*) FROM trajectories) || ' ' || (SELECT count(*) FROM problems)" 2>/dev/null) || continue
     read -r t p <<<"$n"
-    ((t >= 1 && t < p))
-  }
-  wait_until 400 "expert task $victim mid-run" mid_run
-  fmp_log "fault: scancel ${EXPERT_JOB}_$victim with $t of $p trajectories stored"
-  scancel "${EXPERT_JOB}_$victim"
-  cancelled() { [[ $(scontrol show job "${EXPERT_JOB}_$victim" 2>/dev/null | grep -o 'JobState=[A-Z]*') == JobState=CANCELLED ]]; }
+    ((t >= 1 && t < p)) && { victim=$i; return 0; }
+  done
+  return 1
+}
+job_state() { scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2; }
+if ((FAULT)); then
+  # Fault 1 (the issue's case): scancel an expert task that has stored some but not all of its
+  # trajectories, then requeue it by hand; its rerun must resume the shard.
+  all_tasks=$(seq 0 $((TASKS - 1)))
+  wait_until 400 "an expert task mid-run" mid_run $all_tasks
+  victim1=$victim
+  fmp_log "fault 1: scancel ${EXPERT_JOB}_$victim1 with $t of $p trajectories stored"
+  scancel "${EXPERT_JOB}_$victim1"
+  cancelled() { [[ $(job_state "${EXPERT_JOB}_$victim1") == CANCELLED ]]; }
   wait_until 60 "the task to be cancelled" cancelled
-  fmp_log "fault: requeue ${EXPERT_JOB}_$victim (rows now: $(q "$vshard" "SELECT count(*) FROM trajectories"))"
-  scontrol requeue "${EXPERT_JOB}_$victim"
+  fmp_log "fault 1: requeue ${EXPERT_JOB}_$victim1 (rows now: $(q "$(fmp_shard_path "$victim1")" "SELECT count(*) FROM trajectories"))"
+  scontrol requeue "${EXPERT_JOB}_$victim1"
+  # Fault 2 (a time limit): the USR1 warning that sbatch --signal=B:USR1@WARN_SECONDS sends
+  # before a task's limit; the task stops fmp, marks its run interrupted and requeues itself.
+  others=$(seq 0 $((TASKS - 1)) | grep -vx "$victim1" || true)
+  victim2=
+  if [[ -n $others ]]; then
+    wait_until 400 "another expert task mid-run" mid_run $others
+    victim2=$victim
+    fmp_log "fault 2: time-limit warning (USR1) to ${EXPERT_JOB}_$victim2 with $t of $p trajectories stored"
+    scancel --batch --signal=USR1 "${EXPERT_JOB}_$victim2"
+  fi
 fi
 
 queue_empty() { [[ -z $(squeue -h 2>/dev/null) ]]; }
@@ -269,10 +284,15 @@ check "no duplicate problems" "(($(q "$DS" "SELECT count(*) FROM (SELECT 1 FROM 
 check "no duplicate trajectories" "(($(q "$DS" "SELECT count(*) FROM (SELECT 1 FROM trajectories GROUP BY problem_id, planner, config_hash HAVING count(*) > 1)") == 0))"
 check "no run left 'running'" "(($(q "$DS" "SELECT count(*) FROM runs WHERE status = 'running'") == 0))"
 if ((FAULT)); then
-  check "the cancelled task's killed expert run is recorded as interrupted" \
-    "(($(q "$vshard" "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'interrupted'") >= 1))"
-  check "the requeued task finished its shard" \
-    "(($(q "$vshard" "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'done'") >= 1))"
+  for v in $victim1 $victim2; do
+    vshard=$(fmp_shard_path "$v")
+    check "fault shard $v: its stopped expert run is recorded as interrupted" \
+      "(($(q "$vshard" "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'interrupted'") >= 1))"
+    check "fault shard $v: a later expert run finished it" \
+      "(($(q "$vshard" "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'done'") >= 1))"
+    check "fault task $v: Slurm restarted it" \
+      "(($(scontrol show job "${EXPERT_JOB}_$v" | grep -o 'Restarts=[0-9]*' | cut -d= -f2) >= 1))"
+  done
 fi
 
 # Idempotent merge: merging the same shards again leaves the dataset byte-identical, and fmp db
