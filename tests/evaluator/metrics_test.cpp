@@ -1,0 +1,105 @@
+// Metrics: goal error, validity, C/S/J on the dataset step, clearance, summaries.
+#include "fmp/evaluator/metrics.h"
+
+#include <gtest/gtest.h>
+
+#include "fixtures.h"
+
+namespace fmp::evaluator {
+namespace {
+
+using test::goal;
+using test::line;
+using test::start;
+using test::tipPose;
+
+TEST(MetricsTest, GoalErrorHasKnownPositionAndAngle) {
+  Eigen::Isometry3d goal_pose = Eigen::Isometry3d::Identity();
+  goal_pose.translation() = Eigen::Vector3d(0.3, 0.2, 0.1);
+  Eigen::Isometry3d pose = goal_pose;
+  pose.translation() += Eigen::Vector3d(0.03, 0.0, 0.04);
+  pose.rotate(Eigen::AngleAxisd(30.0 * kDegree, Eigen::Vector3d::UnitX()));
+  const GoalError e = goalError(pose, goal_pose);
+  EXPECT_NEAR(e.position_m, 0.05, 1e-12);
+  EXPECT_NEAR(e.angle_rad, 30.0 * kDegree, 1e-9);
+  EXPECT_TRUE(e.within({0.05, 31 * kDegree}));
+  EXPECT_FALSE(e.within({0.049, 31 * kDegree}));
+  EXPECT_FALSE(e.within({0.05, 29 * kDegree}));
+}
+
+TEST(MetricsTest, StraightFreePathHasItsLengthNoSmoothnessCostAndReachesTheGoal) {
+  CollisionWorld world(test::ur5e());
+  MetricSettings s;
+  const Eigen::VectorXd a = start(), b = goal();
+  const PathMetrics m = measurePath(world, {a, b}, tipPose(b), s);
+  EXPECT_TRUE(m.success());
+  EXPECT_TRUE(m.successStrict());
+  EXPECT_NEAR(m.length_rad, (b - a).norm(), 1e-9);
+  // 2.4 rad on joint 0 at 0.12 rad per step: 20 equal steps, 21 waypoints, no curvature.
+  EXPECT_TRUE(m.waypoints == 21 || m.waypoints == 22) << m.waypoints;  // 2.4 / 0.12 rounds either way
+  EXPECT_NEAR(m.smoothness, 0.0, 1e-12);
+  EXPECT_NEAR(m.jerk, 0.0, 1e-12);
+  EXPECT_NEAR(m.min_clearance_m, s.clearance_cap_m, 1e-12);  // nothing in the scene
+}
+
+TEST(MetricsTest, CornerPathHasKnownSmoothnessOnTheDatasetStep) {
+  CollisionWorld world(test::ur5e());
+  MetricSettings s;
+  s.max_step_rad = 0.1;
+  const Eigen::VectorXd a = start();
+  Eigen::VectorXd b = a, c = a;
+  b[0] += 0.2;
+  c[0] += 0.2;
+  c[5] += 0.2;  // a right-angle corner, 2 steps each way after interpolation
+  const PathMetrics m = measurePath(world, {a, b, c}, tipPose(c), s);
+  EXPECT_EQ(m.waypoints, 5);
+  EXPECT_NEAR(m.length_rad, 0.4, 1e-12);
+  // Second differences: 0, (−0.1, +0.1) at the corner, 0 → mean of 3 = 0.1·√2 / 3.
+  EXPECT_NEAR(m.smoothness, 0.1 * std::sqrt(2.0) / 3.0, 1e-12);
+  // Third differences over 2 windows, each of norm 0.1·√2.
+  EXPECT_NEAR(m.jerk, 0.1 * std::sqrt(2.0), 1e-12);
+}
+
+TEST(MetricsTest, GoalToleranceSeparatesTheTwoSuccessCriteria) {
+  CollisionWorld world(test::ur5e());
+  MetricSettings s;
+  Eigen::Isometry3d off = tipPose(goal());
+  off.translation() += Eigen::Vector3d(0.0, 0.03, 0.0);
+  PathMetrics m = measurePath(world, {start(), goal()}, off, s);
+  EXPECT_TRUE(m.success());
+  EXPECT_FALSE(m.successStrict());
+  off.translation() += Eigen::Vector3d(0.0, 0.03, 0.0);
+  m = measurePath(world, {start(), goal()}, off, s);
+  EXPECT_FALSE(m.reaches_goal);
+  EXPECT_FALSE(m.success());
+  EXPECT_NEAR(m.goal_error.position_m, 0.06, 1e-9);
+}
+
+TEST(MetricsTest, CollisionAndLimitViolationsAreFound) {
+  CollisionWorld world(test::ur5e());
+  world.setObstacles(test::wallScene());
+  MetricSettings s;
+  // Waypoints alone are free; the segment between them crosses the wall.
+  PathMetrics m = measurePath(world, {start(), goal()}, tipPose(goal()), s);
+  EXPECT_FALSE(m.collision_free);
+  EXPECT_NE(m.failure.find("segment 0-1"), std::string::npos) << m.failure;
+  EXPECT_LT(m.min_clearance_m, 0.0);
+  Eigen::VectorXd out = goal();
+  out[1] = 7.0;  // beyond the ±2π limit
+  m = measurePath(world, {start(), out}, tipPose(goal()), s);
+  EXPECT_FALSE(m.within_limits);
+  EXPECT_NE(m.failure.find("joint 1 outside its limits at waypoint 1"), std::string::npos) << m.failure;
+}
+
+TEST(MetricsTest, SummaryIsMeanAndPopulationStd) {
+  const Summary s = summarize({1, 2, 3, 4});
+  EXPECT_EQ(s.n, 4);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_NEAR(s.std, std::sqrt(1.25), 1e-12);
+  EXPECT_EQ(summarize({}).n, 0);
+  EXPECT_STREQ(taskStatusName(TaskStatus::GoalMissed), "goal_missed");
+  EXPECT_STREQ(taskStatusName(TaskStatus::NoPath), "no_path");
+}
+
+}  // namespace
+}  // namespace fmp::evaluator
