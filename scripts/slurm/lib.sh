@@ -42,7 +42,7 @@ fmp_mark_interrupted() {
     WHERE status = 'running';"
 }
 
-# Prints "running generate_done scenes problems problems_without_trajectory trajectories runs".
+# Prints "running generate_done scenes problems problems_without_trajectory trajectories runs failed".
 fmp_shard_counts() {
   "$FMP" -q db query "$1" "SELECT
       (SELECT count(*) FROM runs WHERE status = 'running'),
@@ -51,7 +51,8 @@ fmp_shard_counts() {
       (SELECT count(*) FROM problems),
       (SELECT count(*) FROM problems p WHERE NOT EXISTS (SELECT 1 FROM trajectories t WHERE t.problem_id = p.id)),
       (SELECT count(*) FROM trajectories),
-      (SELECT count(*) FROM runs)" --csv | tail -n 1 | tr ',' ' '
+      (SELECT count(*) FROM runs),
+      (SELECT count(*) FROM runs WHERE status = 'failed')" --csv | tail -n 1 | tr ',' ' '
 }
 
 # State of a shard: prints "complete" or "incomplete: <reason>" and returns 0 / 1.
@@ -60,10 +61,10 @@ fmp_shard_state() {
   local db=$1 scenes=$2 stage=${3:-expert} counts
   if [[ ! -s $db ]]; then echo "incomplete: missing (its generate task never wrote it)"; return 1; fi
   if ! counts=$(fmp_shard_counts "$db" 2>&1); then echo "incomplete: unreadable: ${counts//$'\n'/ }"; return 1; fi
-  local running gen_done nscenes nproblems pending ntraj
-  read -r running gen_done nscenes nproblems pending ntraj _ <<<"$counts"
+  local running gen_done nscenes nproblems pending ntraj failed
+  read -r running gen_done nscenes nproblems pending ntraj _ failed <<<"$counts"
   if ((running > 0)); then echo "incomplete: $running run(s) still 'running' (a task is writing it, or was killed and not rerun)"; return 1; fi
-  if ((gen_done == 0)); then echo "incomplete: no finished generate run"; return 1; fi
+  if ((gen_done == 0)); then echo "incomplete: no finished generate run ($failed failed run(s); see the task's log)"; return 1; fi
   if ((nscenes < scenes)); then echo "incomplete: $nscenes of $scenes scenes"; return 1; fi
   if ((nproblems == 0)); then echo "incomplete: no problems"; return 1; fi
   if [[ $stage == expert ]] && ((pending > 0)); then

@@ -11,7 +11,6 @@
 # installs with apt-get unless --no-install. Exit 77 (CTest: skipped) when it cannot run here.
 set -euo pipefail
 SLURM_DIR=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-REPO_ROOT=$(cd "$SLURM_DIR/../.." && pwd)
 # shellcheck source=lib.sh
 source "$SLURM_DIR/lib.sh"
 FMP_LOG_TAG=local-cluster
@@ -98,11 +97,13 @@ cleanup() {
   for _ in $(seq 1 20); do
     pids=$(tagged_pids)
     [[ -z $pids ]] && break
-    [[ $_ -eq 10 ]] && fmp_log "terminating leftover processes: $(echo $pids)" && kill -TERM $pids 2>/dev/null
+    # shellcheck disable=SC2086  # a list of pids
+    [[ $_ -eq 10 ]] && fmp_log "terminating leftover processes: ${pids//$'\n'/ }" && kill -TERM $pids 2>/dev/null
     sleep 0.5
   done
   pids=$(tagged_pids)
-  [[ -n $pids ]] && { fmp_log "killing leftover processes: $(echo $pids)"; kill -KILL $pids 2>/dev/null; }
+  # shellcheck disable=SC2086
+  [[ -n $pids ]] && { fmp_log "killing leftover processes: ${pids//$'\n'/ }"; kill -KILL $pids 2>/dev/null; }
   if ((KEEP)); then fmp_log "kept $WORK"; else rm -rf "$WORK"; fi
   fmp_log "cluster stopped; total $(elapsed) s; exit $rc"
   exit "$rc"
@@ -239,6 +240,7 @@ if ((FAULT)); then
   # Fault 1 (the issue's case): scancel an expert task that has stored some but not all of its
   # trajectories, then requeue it by hand; its rerun must resume the shard.
   all_tasks=$(seq 0 $((TASKS - 1)))
+  # shellcheck disable=SC2086  # task lists
   wait_until 400 "an expert task mid-run" mid_run $all_tasks
   victim1=$victim
   fmp_log "fault 1: scancel ${EXPERT_JOB}_$victim1 with $t of $p trajectories stored"
@@ -252,6 +254,7 @@ if ((FAULT)); then
   others=$(seq 0 $((TASKS - 1)) | grep -vx "$victim1" || true)
   victim2=
   if [[ -n $others ]]; then
+    # shellcheck disable=SC2086
     wait_until 400 "another expert task mid-run" mid_run $others
     victim2=$victim
     fmp_log "fault 2: time-limit warning (USR1) to ${EXPERT_JOB}_$victim2 with $t of $p trajectories stored"

@@ -35,6 +35,10 @@ done
 [[ $INCOMPLETE == skip || $INCOMPLETE == fail ]] || fmp_die "--incomplete must be skip or fail, got '$INCOMPLETE'"
 ((${#shards[@]} > 0)) || fmp_die "no shards given"
 OUT_ABS=$(realpath -m "$OUT")
+mkdir -p "$(dirname "$OUT_ABS")"
+# One merge into OUT at a time (a resubmitted merge job, a user's manual merge).
+exec 8>"$OUT_ABS.lock"
+flock 8 || fmp_die "cannot lock $OUT_ABS.lock"
 
 complete=()
 incomplete=0
@@ -64,7 +68,7 @@ if [[ -s $OUT_ABS && ${#complete[@]} -gt 0 ]]; then
       WHERE r.kind = 'merge'" --csv | tail -n +2)
   todo=()
   for s in "${complete[@]}"; do
-    read -r _ _ _ np _ nt nr <<<"$(fmp_shard_counts "$s")"
+    read -r _ _ _ np _ nt nr _ <<<"$(fmp_shard_counts "$s")"
     grep -qxF -- "$s $nr $np $nt" <<<"$merged" || todo+=("$s")
   done
   if ((${#todo[@]} == 0)); then

@@ -21,9 +21,9 @@ done_shards=0 scenes=0 problems=0 trajectories=0
 for ((i = 0; i < TASKS; ++i)); do
   shard=$(fmp_shard_path "$i")
   state=$(fmp_shard_state "$shard" "$SCENES_PER_SHARD") && done_shards=$((done_shards + 1))
-  counts="0 0 0 0 0 0 0"
-  [[ -s $shard ]] && counts=$(fmp_shard_counts "$shard" 2>/dev/null || echo "0 0 0 0 0 0 0")
-  read -r _ _ ns np _ nt _ <<<"$counts"
+  counts="0 0 0 0 0 0 0 0"
+  [[ -s $shard ]] && counts=$(fmp_shard_counts "$shard" 2>/dev/null || echo "0 0 0 0 0 0 0 0")
+  read -r _ _ ns np _ nt _ _ <<<"$counts"
   scenes=$((scenes + ns)); problems=$((problems + np)); trajectories=$((trajectories + nt))
   printf '%-12s %7s %8s %12s  %s\n' "$(basename "$shard" .db)" "$ns" "$np" "$nt" "$state"
   if ((STATS)) && [[ -s $shard ]]; then "$FMP" db stats "$shard" | sed 's/^/    /'; fi
