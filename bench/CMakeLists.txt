@@ -8,3 +8,8 @@ add_executable(generator_bench generator_bench.cpp)
 target_link_libraries(generator_bench PRIVATE fmp::generator benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(generator_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fmp_apply_common(generator_bench)
+
+add_executable(evaluator_bench evaluator_bench.cpp)
+target_link_libraries(evaluator_bench PRIVATE fmp::evaluator benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(evaluator_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(evaluator_bench)

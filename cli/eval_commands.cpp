@@ -1,8 +1,195 @@
 // `fmp suite make`, `fmp eval` and `fmp report`: held-out evaluation.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
 #include "commands.h"
+#include "parse.h"
+#include "fmp/core/error.h"
+#include "fmp/evaluator/evaluate.h"
+#include "fmp/evaluator/report.h"
+#include "fmp/evaluator/suite.h"
 
 namespace fmp::cli {
+namespace {
 
-void addEvalCommands(CLI::App& /*app*/, Action& /*action*/) {}
+/// The source tree, found from the default URDF (<source>/robots/ur5e/ur5e.urdf).
+std::filesystem::path sourceDir() {
+  return std::filesystem::path(FMP_DEFAULT_URDF).parent_path().parent_path().parent_path();
+}
+
+std::vector<int> parseInts(const std::string& option, const std::string& text) {
+  std::vector<int> out;
+  for (double v : parseNumbers(option, text)) {
+    if (v < 1 || v != static_cast<double>(static_cast<int>(v))) {
+      throw Error(option + " " + text + ": expected positive integers");
+    }
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+
+void addSuiteCommand(CLI::App& app, Action& action) {
+  auto s = std::make_shared<evaluator::SuiteSettings>();
+  s->specs_dir = (sourceDir() / "scenes" / "heldout").string();
+  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto families = std::make_shared<std::vector<std::string>>();
+  CLI::App* suite = app.add_subcommand("suite", "Held-out suites: fixed, hashed, immutable problem sets");
+  suite->require_subcommand(1);
+  CLI::App* cmd = suite->add_subcommand("make", "Generate a held-out suite from scenes/heldout/ (or from problems already in --out)");
+  cmd->add_option("--name", s->name, "Suite name, e.g. heldout-v1")->required();
+  cmd->add_option("--out", s->out, "Suite database (created if missing; generation resumes)")->required();
+  cmd->add_option("--per-family", s->per_family, "Problems per family (with --existing: at most, 0 = all)")->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Generation seed (fixed seeds make the same suite, same hash)")->capture_default_str();
+  cmd->add_option("--family", *families, "Families (default: tabletop box bins shelf1 shelf2 shelf3; with --existing: all)");
+  cmd->add_option("--specs", s->specs_dir, "Folder of held-out specs <family>.json")->capture_default_str();
+  cmd->add_option("--problems-per-scene", s->problems_per_scene, "Problems per generated scene")->capture_default_str();
+  cmd->add_option("--points", s->scene.points, "Scene point-cloud size")->capture_default_str();
+  cmd->add_flag("--existing", s->from_existing, "Make the suite from problems already in --out (e.g. fmp import moveit)");
+  cmd->add_option("--split", s->split, "With --existing: the problems' split")->capture_default_str();
+  cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e)");
+  cmd->callback([&action, s, urdf, families] {
+    action = [s, urdf, families] {
+      if (!families->empty()) {
+        s->families = *families;
+      } else if (s->from_existing) {
+        s->families.clear();
+      }
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const evaluator::SuiteInfo info = evaluator::makeSuite(*s, robot, [](const std::string& family, int have, int want) {
+        spdlog::info("{}: {} of {} problems", family, std::min(have, want), want);
+      });
+      std::cout << s->out << ": suite '" << info.name << "' " << (info.created ? "made" : "already present, unchanged")
+                << ": " << info.problem_count << " problems, hash " << info.hash << "\n";
+      for (const auto& [family, n] : info.families) std::cout << "  " << family << ": " << n << "\n";
+      return 0;
+    };
+  });
+}
+
+void addEvalCommand(CLI::App& app, Action& action) {
+  auto s = std::make_shared<evaluator::EvalSettings>();
+  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto planners = std::make_shared<std::vector<std::string>>();
+  auto ns = std::make_shared<std::string>();
+  auto flow_steps = std::make_shared<std::string>();
+  auto selection = std::make_shared<std::string>("first-valid");
+  auto goal_deg = std::make_shared<double>(15.0);
+  s->metrics.max_step_rad = 0;  // auto: the model's step bound, else 0.12
+  CLI::App* cmd = app.add_subcommand("eval", "Evaluate planners on a held-out suite; results into an SQLite file (resumable)");
+  cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--suite-name", s->suite, "Suite name or hash within it (default: the only one)");
+  cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
+  cmd->add_option("--model", s->planner.model_path, "Trained policy (fmp train) for the fmp planners");
+  cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
+  cmd->add_option("--workers", s->workers, "Worker threads, each with its own collision world and planners")->capture_default_str();
+  cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp planner");
+  cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
+  cmd->add_option("--selection", *selection, "Best-of-N rule: first-valid (Alg. 3) or min-cost")->capture_default_str();
+  cmd->add_option("--safety", s->planner.best_of_n.safety_distance_m, "δ_safe of the best-of-N cost (m)")->capture_default_str();
+  cmd->add_option("--rollout-steps", s->planner.rollout_steps, "Policy roll-out length T (0 = the model's)")->capture_default_str();
+  cmd->add_option("--device", s->planner.device, "Policy device: cpu or cuda")->capture_default_str();
+  cmd->add_option("--time-limit", s->planner.time_limit_s, "OMPL planners' time limit (s)")->capture_default_str();
+  cmd->add_option("--shortcut", s->planner.shortcut_iterations, "OMPL shortcut iterations (0 = raw planner paths)")->capture_default_str();
+  cmd->add_option("--expert-timeout", s->planner.expert.problem_timeout_s, "expert planner: time budget per task (s)")->capture_default_str();
+  cmd->add_option("--max-step", s->metrics.max_step_rad, "Dataset step (rad) paths are interpolated to before C, S, J (0 = the model's, else 0.12)")->capture_default_str();
+  cmd->add_option("--goal-position", s->metrics.goal.position_m, "SR position tolerance (m)")->capture_default_str();
+  cmd->add_option("--goal-angle", *goal_deg, "SR (and strict SR) orientation tolerance (deg)")->capture_default_str();
+  cmd->add_option("--resolution", s->metrics.resolution_rad, "Segment collision-check step (rad)")->capture_default_str();
+  cmd->add_option("--task-timeout", s->task_timeout_s, "A task slower than this (s) is recorded as timeout")->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Eval seed; task seeds derive from (seed, problem id)")->capture_default_str();
+  cmd->add_option("--limit", s->limit, "At most N pending tasks per planner this call (0 = all)")->capture_default_str();
+  cmd->add_option("--diversity", s->diversity_queries, "Also run the diversity study on K queries (one per family first)")->capture_default_str();
+  cmd->add_flag("--diversity-only", s->diversity_only, "Only the diversity study");
+  cmd->add_option("--torch-threads", s->torch_threads, "Torch intra-op threads (0 = cores / workers)")->capture_default_str();
+  cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg] {
+    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg] {
+      s->metrics.goal.angle_rad = *goal_deg * evaluator::kDegree;
+      s->metrics.strict_goal.angle_rad = *goal_deg * evaluator::kDegree;
+      s->planner.best_of_n.goal = s->metrics.goal;
+      const evaluator::Selection sel = evaluator::parseSelection(*selection);
+      const std::vector<int> n_values = ns->empty() ? std::vector<int>{} : parseInts("--n", *ns);
+      const std::vector<int> fs_values = flow_steps->empty() ? std::vector<int>{20} : parseInts("--flow-steps", *flow_steps);
+      for (const std::string& text : *planners) {
+        evaluator::PlannerSpec base = evaluator::parsePlannerSpec(text);
+        if (!base.isPolicy()) {
+          s->planners.push_back(base);
+          continue;
+        }
+        base.selection = sel;
+        std::vector<int> n_list = n_values.empty() ? std::vector<int>{base.candidates} : n_values;
+        for (int n : n_list) {
+          for (int fs : fs_values) {
+            evaluator::PlannerSpec p = base;
+            p.candidates = n;
+            p.flow_steps = fs;
+            bool dup = false;
+            for (const auto& q : s->planners) dup = dup || q.label() == p.label();
+            if (!dup) s->planners.push_back(p);
+          }
+        }
+      }
+      s->note = "fmp eval";
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const auto start = std::chrono::steady_clock::now();
+      auto last = start;
+      const evaluator::EvalReport r = evaluator::runEvaluation(
+          *s, robot, evaluator::makeBuiltinPlanner, [&](const evaluator::EvalProgressInfo& p) {
+            const auto now = std::chrono::steady_clock::now();
+            if (p.done < p.total && now - last < std::chrono::seconds(2)) return;
+            last = now;
+            const double elapsed = std::chrono::duration<double>(now - start).count();
+            const double rate = elapsed > 0 ? p.done / elapsed : 0.0;
+            spdlog::info("task {}/{} ({})  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", p.done, p.total, p.label, rate,
+                         p.done > 0 ? 100.0 * p.successes / p.done : 0.0, rate > 0 ? (p.total - p.done) / rate : 0.0);
+          });
+      std::cout << r.results_path << ": suite " << r.suite_hash << " (" << r.suite_tasks << " tasks), run " << r.run_id << ", "
+                << r.seconds << " s\n";
+      for (const evaluator::PlannerRunReport& pr : r.runs) {
+        std::cout << "  " << pr.label << (pr.diversity ? " [diversity]" : "") << " (eval run " << pr.eval_run_id << "): "
+                  << pr.processed << " of " << pr.pending << " pending done";
+        if (pr.pending == 0) std::cout << " (already complete)";
+        for (const auto& [status, n] : pr.by_status) std::cout << ", " << status << " " << n;
+        std::cout << "\n";
+      }
+      return 0;
+    };
+  });
+}
+
+void addReportCommand(CLI::App& app, Action& action) {
+  auto s = std::make_shared<evaluator::ReportSettings>();
+  s->plot_script = (sourceDir() / "scripts" / "plot_results.py").string();
+  s->python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  auto no_plots = std::make_shared<bool>(false);
+  CLI::App* cmd = app.add_subcommand("report", "Write a Markdown report (Table I blocks, diversity, sweeps, plots) from a results db");
+  cmd->add_option("--results", s->results_path, "Results database (fmp eval)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", s->out_dir, "Report folder")->capture_default_str();
+  cmd->add_option("--plot-script", s->plot_script, "Plot script")->capture_default_str();
+  cmd->add_option("--python", s->python, "Python with matplotlib (Debian's python3-matplotlib)")->capture_default_str();
+  cmd->add_flag("--no-plots", *no_plots, "Skip the PNG plots");
+  cmd->callback([&action, s, no_plots] {
+    action = [s, no_plots] {
+      if (*no_plots) s->plot_script.clear();
+      const evaluator::ReportResult r = evaluator::writeReport(*s);
+      if (!r.plot_message.empty()) spdlog::warn("{}", r.plot_message);
+      std::cout << "report: " << std::filesystem::absolute(r.markdown_path).string() << "\n";
+      for (const std::string& p : r.plots) std::cout << "  plot: " << p << "\n";
+      return 0;
+    };
+  });
+}
+
+}  // namespace
+
+void addEvalCommands(CLI::App& app, Action& action) {
+  addSuiteCommand(app, action);
+  addEvalCommand(app, action);
+  addReportCommand(app, action);
+}
 
 }  // namespace fmp::cli

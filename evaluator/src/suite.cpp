@@ -9,6 +9,7 @@
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
+#include "fmp/core/rng.h"
 #include "fmp/db/provenance.h"
 
 namespace fmp::evaluator {
@@ -159,8 +160,20 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       g.scene = settings.scene;
       g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
       std::vector<int64_t> ids;
+      int seed_attempt = 0;
+      nlohmann::json seeds_used = nlohmann::json::array({g.seed});
       for (int round = 0; round < 8; ++round) {
-        generator::generateShard(g, robot);  // resumes: scenes already there are skipped
+        try {
+          generator::generateShard(g, robot);  // resumes: scenes already there are skipped
+        } catch (const Error& e) {
+          // A scene that yields no problem stops the shard; go on with a derived seed (still
+          // deterministic: the same settings always take the same detours).
+          if (++seed_attempt > 4) throw;
+          spdlog::warn("{}: {}; continuing with derived seed attempt {}", family, e.what(), seed_attempt);
+          g.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(seed_attempt)});
+          g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
+          seeds_used.push_back(g.seed);
+        }
         db::Database db = db::Database::open(settings.out);
         ids = generatedProblems(db, family);
         if (progress) progress(family, static_cast<int>(ids.size()), settings.per_family);
@@ -174,6 +187,7 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
                     " scenes, wanted " + std::to_string(settings.per_family));
       }
       members.insert(members.end(), ids.begin(), ids.begin() + settings.per_family);
+      js["generation_seeds"][family] = seeds_used;
     }
   }
   db::Database db = db::Database::open(settings.out);
