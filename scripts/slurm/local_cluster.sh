@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # A real single-node Slurm cluster on this machine (own munged, slurmctld, slurmd on localhost, in
 # a temp dir) that runs a tiny dataset job through scripts/slurm/submit.sh and checks the result,
-# including a fault case (one expert task cancelled mid-run, then requeued). It stops everything
-# it started, also on failure or timeout.
+# with two faults: one expert task cancelled mid-run and requeued, another sent the time-limit
+# warning (it requeues itself). It stops everything it started, also on failure or timeout.
 # Usage: scripts/slurm/local_cluster.sh --fmp PATH [--tasks 4] [--scenes 2] [--problems 3]
 #          [--no-fault] [--timeout SECONDS] [--keep] [--no-install]
 #        scripts/slurm/local_cluster.sh --fmp PATH -- COMMAND...   (start the cluster, run
@@ -35,7 +35,7 @@ while [[ $# -gt 0 ]]; do
     --keep) KEEP=1; shift ;;
     --no-install) INSTALL=0; shift ;;
     --) shift; COMMAND=("$@"); break ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) fmp_die "unknown argument '$1' (see --help)" ;;
   esac
 done
@@ -233,6 +233,8 @@ mid_run() {  # mid_run TASK...: sets victim/t/p to the first expert task that is
     read -r t p <<<"$n"
     ((t >= 1 && t < p)) && { victim=$i; return 0; }
   done
+  [[ -n $(squeue -h -j "$GENERATE_JOB,$EXPERT_JOB" 2>/dev/null) ]] ||
+    fmp_die "every expert task finished before one could be caught mid-run (use more --problems)"
   return 1
 }
 job_state() { scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2; }

@@ -25,7 +25,7 @@ while [[ $# -gt 0 ]]; do
     --out) OUT=$2; shift 2 ;;
     --scenes) SCENES=$2; shift 2 ;;
     --incomplete) INCOMPLETE=$2; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     -*) fmp_die "merge_shards.sh: unknown option '$1'" ;;
     *) shards+=("$1"); shift ;;
   esac

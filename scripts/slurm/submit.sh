@@ -58,7 +58,7 @@ while [[ $# -gt 0 ]]; do
     --out) DATASET=$2; shift 2 ;;
     --sbatch-arg) extra_sbatch+=("$2"); shift 2 ;;
     --dry-run) DRY_RUN=1; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) fmp_die "unknown argument '$1' (see --help)" ;;
   esac
 done

@@ -27,7 +27,7 @@ while [[ $# -gt 0 ]]; do
     --problems) PROBLEMS=$2; shift 2 ;;
     --workers) WORKERS=$2; shift 2 ;;
     --concurrency) CONCURRENCY=$2; shift 2 ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) fmp_die "unknown argument '$1'" ;;
   esac
 done
