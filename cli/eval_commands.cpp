@@ -133,6 +133,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
           }
         }
       }
+      for (const auto& p : s->planners) {
+        if (p.isPolicy() && s->planner.model_path.empty()) throw Error("--planner " + p.label() + " needs --model (a file from fmp train)");
+      }
       s->note = "fmp eval";
       const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
       const auto start = std::chrono::steady_clock::now();

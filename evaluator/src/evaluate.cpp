@@ -290,7 +290,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   for (const PlannerSpec& spec : settings.planners) {
     for (int study = 0; study < 2; ++study) {
       const bool diversity = study == 1;
-      if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy())) continue;
+      if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy() || spec.candidates < 2)) continue;  // pairs need N >= 2
       if (!diversity && settings.diversity_only) continue;
       EvalRun run;
       run.spec = spec;

@@ -320,7 +320,7 @@ ReportResult writeReport(const ReportSettings& settings) {
         for (const Column& c : fmp) {
           if (!split.count(c.eval_run_id)) continue;
           const Row& r = split[c.eval_run_id];
-          const double rate = num(r[6]) > 0 ? num(r[5]) / num(r[6]) : std::nan("");
+          const double rate = num(r[6]) > 0 && num(r[5]) > 0 ? num(r[5]) / num(r[6]) : std::nan("");
           out << "| " << c.label << " | " << text(r[1]) << " | " << fixed(num(r[2]), 4) << " | " << fixed(num(r[3]), 4)
               << " | " << fixed(num(r[4]), 4) << " | " << (std::isfinite(rate) ? fixed(rate, 0) : "–") << " |\n";
         }
