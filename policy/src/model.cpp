@@ -1,6 +1,9 @@
 // The Flow Motion Policy network and its file format (see model.h).
 #include "model.h"
 
+#include <ATen/Parallel.h>
+#include <Eigen/Core>
+
 #include <cmath>
 #include <filesystem>
 
@@ -74,6 +77,92 @@ torch::Tensor CloudEncoderImpl::forward(const torch::Tensor& points, const torch
   return proj->forward(f2) + pos->forward(x2);
 }
 
+namespace {
+
+using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MatMap = Eigen::Map<RowMat>;
+using ConstMatMap = Eigen::Map<const RowMat>;
+
+/// softmax(Q K^T * scale) V for n independent [l, dh] blocks; P (n x l x l) is kept for backward.
+void attentionForward(const float* q, const float* k, const float* v, float* o, float* p, int64_t n,
+                      int64_t l, int64_t dh, float scale) {
+  at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      ConstMatMap Q(q + b * l * dh, l, dh), K(k + b * l * dh, l, dh), V(v + b * l * dh, l, dh);
+      MatMap P(p + b * l * l, l, l), O(o + b * l * dh, l, dh);
+      P.noalias() = Q * K.transpose();
+      P *= scale;
+      for (int64_t i = 0; i < l; ++i) {
+        auto row = P.row(i);
+        row = (row.array() - row.maxCoeff()).exp();
+        row /= row.sum();
+      }
+      O.noalias() = P * V;
+    }
+  });
+}
+
+/// Scaled dot-product attention with a hand-written backward: LibTorch 1.13's CPU bmm loops
+/// over the batch with one BLAS call per matrix (~60 us each here), which made attention over
+/// 100 candidates x 4 heads the policy's main cost. Eigen on the small blocks is ~20x faster.
+struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& q_in,
+                               const torch::Tensor& k_in, const torch::Tensor& v_in) {
+    const torch::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
+    const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
+    torch::Tensor o = torch::empty_like(q), p = torch::empty({n, l, l}, q.options());
+    attentionForward(q.data_ptr<float>(), k.data_ptr<float>(), v.data_ptr<float>(), o.data_ptr<float>(),
+                     p.data_ptr<float>(), n, l, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+    ctx->save_for_backward({q, k, v, p});
+    return o;
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &q = saved[0], &k = saved[1], &v = saved[2], &p = saved[3];
+    const torch::Tensor go = grads[0].contiguous();
+    const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
+    const float scale = static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh)));
+    torch::Tensor gq = torch::empty_like(q), gk = torch::empty_like(k), gv = torch::empty_like(v);
+    const float *qp = q.data_ptr<float>(), *kp = k.data_ptr<float>(), *vp = v.data_ptr<float>(), *pp = p.data_ptr<float>(), *gop = go.data_ptr<float>();
+    float *gqp = gq.data_ptr<float>(), *gkp = gk.data_ptr<float>(), *gvp = gv.data_ptr<float>();
+    at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
+      RowMat dp(l, l);
+      for (int64_t b = b0; b < b1; ++b) {
+        ConstMatMap Q(qp + b * l * dh, l, dh), K(kp + b * l * dh, l, dh), V(vp + b * l * dh, l, dh);
+        ConstMatMap P(pp + b * l * l, l, l), dO(gop + b * l * dh, l, dh);
+        MatMap dQ(gqp + b * l * dh, l, dh), dK(gkp + b * l * dh, l, dh), dV(gvp + b * l * dh, l, dh);
+        dV.noalias() = P.transpose() * dO;
+        dp.noalias() = dO * V.transpose();
+        // dS = P o (dP - rowsum(dP o P)), then through the scale.
+        const Eigen::VectorXf dot = (dp.array() * P.array()).rowwise().sum();
+        dp = (P.array() * (dp.array().colwise() - dot.array())) * scale;
+        dQ.noalias() = dp * K;
+        dK.noalias() = dp.transpose() * Q;
+      }
+    });
+    return {gq, gk, gv};
+  }
+};
+
+}  // namespace
+
+torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v) {
+  if (!q.device().is_cpu() || q.scalar_type() != torch::kFloat32) {
+    const double scale = 1.0 / std::sqrt(static_cast<double>(q.size(-1)));
+    return torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)) * scale, -1), v);
+  }
+  if (torch::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad()))
+    return AttentionFunction::apply(q, k, v);
+  const torch::Tensor qc = q.contiguous(), kc = k.contiguous(), vc = v.contiguous();
+  const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
+  torch::Tensor o = torch::empty_like(qc), p = torch::empty({n, l, l}, qc.options());
+  attentionForward(qc.data_ptr<float>(), kc.data_ptr<float>(), vc.data_ptr<float>(), o.data_ptr<float>(),
+                   p.data_ptr<float>(), n, l, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+  return o;
+}
+
 EncoderBlockImpl::EncoderBlockImpl(int d, int h, int ff) : heads(h) {
   ln1 = register_module("ln1", nn::LayerNorm(nn::LayerNormOptions({d})));
   ln2 = register_module("ln2", nn::LayerNorm(nn::LayerNormOptions({d})));
@@ -87,17 +176,17 @@ torch::Tensor EncoderBlockImpl::forward(const torch::Tensor& x) {
   const int64_t b = x.size(0), l = x.size(1), d = x.size(2), dh = d / heads;
   const torch::Tensor parts = qkv->forward(ln1->forward(x)).view({b, l, 3, heads, dh}).permute({2, 0, 3, 1, 4});
   const torch::Tensor q = parts[0], k = parts[1], v = parts[2];  // [B,heads,L,dh]
-  const torch::Tensor att = torch::softmax(torch::matmul(q, k.transpose(-2, -1)) * (1.0 / std::sqrt(static_cast<double>(dh))), -1);
-  const torch::Tensor o = torch::matmul(att, v).transpose(1, 2).reshape({b, l, d});
+  const torch::Tensor o = attention(q.reshape({b * heads, l, dh}), k.reshape({b * heads, l, dh}), v.reshape({b * heads, l, dh}))
+                              .view({b, heads, l, dh}).transpose(1, 2).reshape({b, l, d});
   const torch::Tensor y = x + out->forward(o);
-  return y + ff2->forward(torch::gelu(ff1->forward(ln2->forward(y))));
+  return y + ff2->forward(torch::gelu(ff1->forward(ln2->forward(y)), "tanh"));
 }
 
 FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c) {
   const int d = c.d_model;
   q_embed = register_module("q_embed", nn::Sequential(nn::Linear(c.dof, d), nn::SiLU(), nn::Linear(d, d)));
   robot_encoder = register_module("robot_encoder", CloudEncoder(std::vector<int>{32, 64}, std::vector<int>{128}, c.robot_sa1_radius, c.robot_sa2_radius, d));
-  scene_encoder = register_module("scene_encoder", CloudEncoder(std::vector<int>{64, 64, 128}, std::vector<int>{256, 256}, c.scene_sa1_radius, c.scene_sa2_radius, d));
+  scene_encoder = register_module("scene_encoder", CloudEncoder(std::vector<int>{64, 64, 128}, std::vector<int>{256, 512}, c.scene_sa1_radius, c.scene_sa2_radius, d));
   token_type = register_parameter("token_type", torch::randn({4, d}) * 0.02);
   blocks = register_module("blocks", nn::ModuleList());
   for (int i = 0; i < c.layers; ++i) blocks->push_back(EncoderBlock(d, c.heads, c.ff));
@@ -140,6 +229,28 @@ torch::Tensor FlowNetImpl::velocity(const torch::Tensor& x, const torch::Tensor&
   const torch::Tensor args = tau.unsqueeze(-1) * 1000.0 * freqs.unsqueeze(0);
   const torch::Tensor temb = time_mlp->forward(torch::cat({torch::sin(args), torch::cos(args)}, -1));
   return head_rest->forward(head_x->forward(x) + head_t->forward(temb) + head_cond);
+}
+
+torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps, const torch::Tensor& tau) {
+  std::vector<int64_t> shape(static_cast<size_t>(x0.dim()), 1);
+  shape[0] = tau.size(0);
+  const torch::Tensor t = tau.view(shape);
+  return (1 - t) * x0 + t * eps;
+}
+
+torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
+                               const torch::Tensor& mask) {
+  return ((v - (eps - x0)).square() * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
+torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
+                          torch::Tensor x, int steps) {
+  const double dt = 1.0 / steps;
+  for (int k = 0; k < steps; ++k) {
+    const torch::Tensor tau = torch::full({1}, 1.0 - k * dt, x.options());
+    x = x - dt * v(x, tau);
+  }
+  return x;
 }
 
 int64_t parameterCount(const torch::nn::Module& module) {

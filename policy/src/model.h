@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -44,6 +45,10 @@ struct CloudEncoderImpl : torch::nn::Module {
   torch::nn::Linear proj{nullptr}, pos{nullptr};
 };
 TORCH_MODULE(CloudEncoder);
+
+/// softmax(q k^T / sqrt(dh)) v over [n, l, dh] blocks (CPU float32: Eigen kernels with an
+/// exact hand-written backward; elsewhere plain matmuls).
+torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
 /// Pre-norm transformer encoder block.
 struct EncoderBlockImpl : torch::nn::Module {
@@ -104,6 +109,17 @@ void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& 
 nlohmann::json readModelMetadata(const std::string& path);
 /// Loads the parameters of a model file into `net`.
 void loadModelParameters(const std::string& path, FlowNet& net);
+
+/// Flow matching (paper Eq. 3-5): the point x^tau = (1 - tau) x0 + tau eps on the straight path
+/// from data (tau = 0) to noise (tau = 1); tau is [B] and broadcasts over x's other dims.
+torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps, const torch::Tensor& tau);
+/// || v - (eps - x0) ||^2 averaged over the entries where mask is 1 (padding is not learned).
+torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
+                               const torch::Tensor& mask);
+/// Euler integration of dx/dtau = v(x, tau) from tau = 1 (x = noise) to tau = 0 in `steps`
+/// equal steps (Eq. 6); v gets tau as a [1] tensor.
+torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
+                          torch::Tensor x, int steps);
 
 /// Stops glibc from unmapping freed tensor memory (page faults dominated sampling otherwise).
 void keepAllocatorMemory();

@@ -138,10 +138,8 @@ torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& t
   // Each scene of the batch is encoded once and shared by its samples.
   const torch::Tensor tokens = sceneTokens(net, b.scenes).index_select(0, b.scene_of);
   const torch::Tensor cond = net->condition(b.q, b.goal, b.robot_points, robot_index_, tokens);
-  const torch::Tensor t = tau.unsqueeze(-1);
-  const torch::Tensor xt = (1 - t) * b.x0 + t * eps;
-  const torch::Tensor v = net->velocity(xt, tau, net->headCondition(cond));
-  return ((v - (eps - b.x0)).square() * b.mask).sum() / b.mask.sum();
+  const torch::Tensor v = net->velocity(flowInterpolate(b.x0, eps, tau), tau, net->headCondition(cond));
+  return flowMatchingLoss(v, b.x0, eps, b.mask);
 }
 
 double Trainer::validationLoss(FlowNet& net) {

@@ -10,7 +10,9 @@
 
 namespace fmp::policy {
 
-/// Architecture settings; saved with the model. Defaults give ~1.4 M parameters.
+/// Architecture settings; saved with the model. Defaults: 1.25 M parameters, sized so that
+/// N = 100 candidates x T = 64 steps x 20 Euler steps fit the CPU budget: the encoder sees
+/// 2 + K_r + K_w = 26 tokens per candidate per call, the head runs 20 times per call.
 struct ModelConfig {
   int dof{6};
   /// H: joint increments predicted per policy call. With T = 64 a rollout is 4 calls: fewer
@@ -22,14 +24,15 @@ struct ModelConfig {
   int rollout{64};
   int d_model{128};
   int heads{4};
-  int layers{5};
+  int layers{4};
   int ff{256};
   // Robot cloud P_r: points pre-sampled on the link surfaces, moved by FK.
-  int robot_points{512};
-  int robot_sa1_centers{64};
-  int robot_sa1_k{16};
-  double robot_sa1_radius{0.08};
-  int robot_tokens{16};  ///< K_r, second set-abstraction layer
+  // It runs for every candidate at every policy call, so it is kept light.
+  int robot_points{256};
+  int robot_sa1_centers{32};
+  int robot_sa1_k{8};
+  double robot_sa1_radius{0.10};
+  int robot_tokens{8};  ///< K_r, second set-abstraction layer
   int robot_sa2_k{8};
   double robot_sa2_radius{0.25};
   // Scene cloud P_w.
@@ -37,12 +40,12 @@ struct ModelConfig {
   int scene_sa1_centers{256};
   int scene_sa1_k{32};
   double scene_sa1_radius{0.10};
-  int scene_tokens{32};  ///< K_w
+  int scene_tokens{16};  ///< K_w
   int scene_sa2_k{32};
-  double scene_sa2_radius{0.30};
+  double scene_sa2_radius{0.40};
   // Flow head.
-  int head_hidden{320};
-  int head_layers{3};
+  int head_hidden{384};
+  int head_layers{2};
   int time_embed{64};
 
   nlohmann::json toJson() const;
