@@ -13,3 +13,8 @@ add_executable(evaluator_bench evaluator_bench.cpp)
 target_link_libraries(evaluator_bench PRIVATE fmp::evaluator benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(evaluator_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fmp_apply_common(evaluator_bench)
+
+add_executable(policy_bench policy_bench.cpp)
+target_link_libraries(policy_bench PRIVATE fmp::policy benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(policy_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(policy_bench)

@@ -45,7 +45,7 @@ void addTrain(CLI::App& app, Action& action) {
   cmd->add_option("--name", s->name, "Model name in the models table (default: file stem)");
   cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")->capture_default_str();
   cmd->add_option("--model-config", *model_file, "Model config JSON (keys of ModelConfig: d_model, layers, chunk, ...)");
-  cmd->add_flag("--small", *small, "A small model (d=64, 2 layers, ~0.2 M parameters) for quick runs and tests");
+  cmd->add_flag("--small", *small, "A small model (d=64, 2 layers, ~0.5 M parameters) for quick runs and tests");
   cmd->add_flag("--no-resume", *no_resume, "Ignore an existing checkpoint and start over");
   cmd->add_option("--stop-after", s->stop_after, "Stop (checkpointed) after N steps in this run (0 = run to the end)");
   cmd->add_option("--log-every", s->log_every, "Steps between progress lines")->capture_default_str();

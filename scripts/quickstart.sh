@@ -1,27 +1,53 @@
 #!/usr/bin/env bash
-# The README's first command: set up everything, then run fmp's main job on a small default:
-# check the robot, generate a small shard of scenes and problems, fill it with expert
-# trajectories, and print the dataset statistics. (The policy and evaluator stages will extend
-# this job when they land.)
+# The README's first command: set up everything, then run fmp's whole pipeline on a small
+# default, into one working folder (FMP_WORK, default work/quickstart):
+#   robot check -> generate scenes (3 training families) -> expert trajectories -> merge ->
+#   train a small Flow Motion Policy briefly -> make a small held-out suite ->
+#   evaluate fmp-1, fmp-100 and rrtc -> Markdown report with plots.
+# About 10 minutes after the build on a 2-core machine. A rerun resumes/skips finished steps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+[[ -n "${FMP_SKIP_SETUP:-}" ]] || bash scripts/setup.sh  # FMP_SKIP_SETUP=1: already set up
 FMP=build/cli/fmp
 WORK=${FMP_WORK:-work/quickstart}
 mkdir -p "$WORK"
-echo
-echo "== robot check (fmp's own UR5e) =="
+step() { echo; echo "== $* =="; }
+
+step "robot check (fmp's own UR5e)"
 "$FMP" robot check --samples 5000
+
+step "generate: 3 training families x 4 scenes x 6 problems"
+seed=1
+for family in tabletop_clutter bins_pair shelf_wide; do
+  "$FMP" -q generate --spec "scenes/specs/$family.json" --scenes 4 --problems-per-scene 6 --seed $seed \
+    --out "$WORK/shard_$family.db"
+  seed=$((seed + 1))
+done
+"$FMP" -q generate --spec scenes/specs/tabletop_clutter.json --scenes 2 --problems-per-scene 6 --seed 50 \
+  --split val --out "$WORK/shard_val.db"
+
+step "expert: OMPL seed -> Ipopt -> verification (resumable)"
+for shard in "$WORK"/shard_*.db; do
+  "$FMP" -q expert --db "$shard" --workers 2 --timeout 5
+done
+
+step "merge the shards into one dataset"
+rm -f "$WORK/dataset.db" "$WORK/dataset.db-wal" "$WORK/dataset.db-shm"
+"$FMP" db merge "$WORK/dataset.db" "$WORK"/shard_*.db
+"$FMP" db stats "$WORK/dataset.db" | head -20
+
+step "train: a small Flow Motion Policy, 300 steps (the paper-size model: drop --small, raise --steps)"
+"$FMP" train --db "$WORK/dataset.db" --out "$WORK/model.pt" --small --steps 300 --batch 32 --log-every 50
+
+step "held-out suite: 2 problems per family (scenes/heldout)"
+"$FMP" -q suite make --name quick --out "$WORK/suite.db" --per-family 2 --problems-per-scene 2 --seed 1
+
+step "evaluate fmp-1, fmp-100 and rrtc on the suite"
+"$FMP" eval --suite "$WORK/suite.db" --planner fmp-1 --planner fmp-100 --planner rrtc --model "$WORK/model.pt" \
+  --time-limit 2 --workers 2 --results "$WORK/results.db"
+
+step "report"
+"$FMP" report --results "$WORK/results.db" --out "$WORK/report"
 echo
-echo "== generate: 4 tabletop scenes x 5 problems =="
-"$FMP" generate --spec scenes/specs/tabletop_clutter.json --scenes 4 --problems-per-scene 5 --seed 1 \
-  --out "$WORK/shard.db"
-echo
-echo "== expert: OMPL seed -> Ipopt -> verification =="
-"$FMP" expert --db "$WORK/shard.db" --workers 2
-echo
-echo "== dataset =="
-"$FMP" db stats "$WORK/shard.db"
-"$FMP" db check "$WORK/shard.db"
-echo
-echo "quickstart: done; the shard is $WORK/shard.db (query it with: $FMP db query $WORK/shard.db \"SELECT ...\")"
+echo "quickstart: done. Report: $(cd "$WORK/report" && pwd)/report.md"
+echo "Everything is in SQLite: $FMP db query $WORK/results.db \"SELECT planner, status, time_s FROM eval_results JOIN eval_runs ON eval_runs.id = eval_run_id\""

@@ -443,6 +443,31 @@ TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) 
   }
 }
 
+void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot, const std::string& path,
+                         uint64_t seed, double step_std) {
+  ModelConfig config = config_in;
+  config.dof = robot.dof();
+  config.validate();
+  torch::manual_seed(seed);
+  FlowNet net(config);
+  Normalization n;
+  n.q_mean = Eigen::VectorXd::Zero(config.dof);
+  n.q_std = Eigen::VectorXd::Ones(config.dof);
+  n.dq_mean = Eigen::VectorXd::Zero(config.dof);
+  n.dq_std = Eigen::VectorXd::Constant(config.dof, step_std);
+  n.max_step_rad = 0.12;
+  nlohmann::json meta;
+  meta["format"] = "fmp-flow-policy-1";
+  meta["name"] = "untrained";
+  meta["config"] = config.toJson();
+  meta["normalization"] = n.toJson();
+  meta["dataset_hash"] = "none";
+  meta["robot"] = {{"name", robot.name()}, {"urdf", robot.source()}, {"dof", robot.dof()}, {"joints", robot.chainJointNames()}};
+  meta["stats"] = {{"parameters", parameterCount(*net)}, {"steps", 0}};
+  meta["code_version"] = codeVersion();
+  saveModelFile(path, net, meta);
+}
+
 int64_t countParameters(const ModelConfig& config) {
   FlowNet net(config);
   return parameterCount(*net);

@@ -104,6 +104,11 @@ struct TrainResult {
 /// Trains (or resumes) a model; writes the model file, and a `models` row in the dataset.
 TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot);
 
+/// Writes an untrained model file (seeded random weights, normalisation of increments with
+/// std `step_std`) for `robot`: for timing architectures (bench/policy_bench) without data.
+void writeUntrainedModel(const ModelConfig& config, const RobotModel& robot, const std::string& path,
+                         uint64_t seed = 1, double step_std = 0.03);
+
 /// Parameter count of a model with this config (builds it).
 int64_t countParameters(const ModelConfig& config);
 
