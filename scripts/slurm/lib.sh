@@ -1,4 +1,5 @@
 # Shared functions of the fmp Slurm scripts (sourced, not run): shard paths, locks, shard state.
+# shellcheck shell=bash
 # Expects FMP (the fmp binary) and, for the task functions, the variables of RUN_DIR/run.env.
 
 fmp_log() { printf '%s [%s] %s\n' "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "${FMP_LOG_TAG:-fmp-slurm}" "$*" >&2; }
