@@ -6,8 +6,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "fmp/core/error.h"
+#include "fmp/core/hash.h"
 
 namespace fmp::policy {
 
@@ -331,6 +334,14 @@ nlohmann::json readModelMetadata(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": model metadata is not valid JSON: " + e.what());
   }
+}
+
+std::string modelFileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read the model file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return contentHash(ss.str());
 }
 
 void loadModelParameters(const std::string& path, FlowNet& net) {

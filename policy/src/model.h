@@ -107,6 +107,8 @@ void copyParameters(const torch::nn::Module& from, torch::nn::Module& to);
 void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& metadata);
 /// Reads the metadata of a model file (throws fmp::Error naming the file).
 nlohmann::json readModelMetadata(const std::string& path);
+/// Content hash of a model file (the models.file_hash column).
+std::string modelFileHash(const std::string& path);
 /// Loads the parameters of a model file into `net`.
 void loadModelParameters(const std::string& path, FlowNet& net);
 

@@ -8,8 +8,6 @@
 #include <stdlib.h>
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 
 #include "data.h"
 #include "fmp/core/error.h"
@@ -77,10 +75,7 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
   impl->q_std = toTensor(impl->norm.q_std, impl->device);
   impl->dq_mean = toTensor(impl->norm.dq_mean, impl->device);
   impl->dq_std = toTensor(impl->norm.dq_std, impl->device);
-  std::ifstream in(model_path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  impl->metadata["file_hash"] = contentHash(ss.str());
+  impl->metadata["file_hash"] = modelFileHash(model_path);
   impl->metadata["path"] = model_path;
   return std::unique_ptr<FlowPolicy>(new FlowPolicy(std::move(impl)));
 }

@@ -5,8 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "data.h"
 #include "fmp/core/error.h"
@@ -24,13 +22,6 @@ namespace fmp::policy {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string fileHash(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return contentHash(ss.str());
-}
 
 std::string formatEta(double seconds) {
   const int s = static_cast<int>(std::max(0.0, seconds));
@@ -409,7 +400,7 @@ TrainResult Trainer::run() {
   meta["code_version"] = codeVersion();
   meta["created_at"] = db::utcNow();
   saveModelFile(s_.out_path, ema_ ? ema_ : net_, meta);
-  const std::string hash = fileHash(s_.out_path);
+  const std::string hash = modelFileHash(s_.out_path);
   {
     db::Transaction tx(db);
     db::Statement ins = db.prepare(
