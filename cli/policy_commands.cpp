@@ -40,7 +40,7 @@ void addTrain(CLI::App& app, Action& action) {
   cmd->add_option("--val-fraction", s->val_fraction, "Share of scenes held out when the db has no val split")->capture_default_str();
   cmd->add_option("--max-trajectories", s->max_trajectories, "Use at most N training trajectories (0 = all)")->capture_default_str();
   cmd->add_option("--seed", s->seed, "Seed (initialisation, batches, noise)")->capture_default_str();
-  cmd->add_option("--threads", s->threads, "Torch threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--threads", s->threads, "Matrix-product threads (0 = all cores)")->capture_default_str();
   cmd->add_option("--device", s->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--name", s->name, "Model name in the models table (default: file stem)");
   cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")->capture_default_str();
@@ -93,7 +93,7 @@ void addPlan(CLI::App& app, Action& action) {
     std::string model, db, out, urdf{FMP_DEFAULT_URDF}, device{"cpu"};
     int64_t problem{0};
     policy::SampleSettings sample;
-    int threads{0};
+    int threads{1};
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand("plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
@@ -105,7 +105,7 @@ void addPlan(CLI::App& app, Action& action) {
   cmd->add_option("--rollout", o->sample.rollout_steps, "T waypoints after the start (0 = the model's)")->capture_default_str();
   cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
   cmd->add_option("--out", o->out, "Write the candidate paths as JSON here");
-  cmd->add_option("--threads", o->threads, "Torch threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")->capture_default_str();
   cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--urdf", o->urdf, "Robot URDF");
   cmd->callback([&action, o] {

@@ -41,7 +41,7 @@ nn::Sequential mlp(int in, const std::vector<int>& widths, bool last_activation)
   int prev = in;
   for (size_t i = 0; i < widths.size(); ++i) {
     s->push_back(nn::Linear(prev, widths[i]));
-    if (i + 1 < widths.size() || last_activation) s->push_back(nn::ReLU());
+    if (i + 1 < widths.size() || last_activation) s->push_back(nn::ReLU(nn::ReLUOptions().inplace(true)));
     prev = widths[i];
   }
   return s;

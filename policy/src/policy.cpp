@@ -4,10 +4,13 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/spdlog.h>
 
+#include <dlfcn.h>
 #include <malloc.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "data.h"
 #include "fmp/core/error.h"
@@ -151,7 +154,15 @@ double FlowPolicy::maxStepRad() const { return impl_->norm.max_step_rad; }
 const nlohmann::json& FlowPolicy::metadata() const { return impl_->metadata; }
 
 void setTorchThreads(int threads) {
-  if (threads > 0) torch::set_num_threads(threads);
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Measured on the 2-core machine (batch 64 training / N = 100 sampling): Torch's OpenMP pool
+  // and OpenBLAS's threads together oversubscribe the cores (2 + 2 threads: 160 samples/s,
+  // 818 ms), Torch-only threads help little (421 samples/s), BLAS-only threads most
+  // (500 samples/s; 1 thread: 402 samples/s, 306 ms). So Torch's own pool stays at one thread
+  // and the matrix products get the threads.
+  torch::set_num_threads(1);
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
 }
 
 void keepAllocatorMemory() {

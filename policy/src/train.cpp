@@ -188,7 +188,7 @@ void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elaps
 
 TrainResult Trainer::run() {
   if (s_.steps <= 0 || s_.batch <= 0 || s_.scenes_per_batch <= 0) throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
-  if (s_.threads > 0) setTorchThreads(s_.threads);
+  setTorchThreads(s_.threads);
   keepAllocatorMemory();
   config_ = s_.model;
   config_.dof = robot_.dof();

@@ -70,7 +70,8 @@ class FlowPolicy {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Sets the intra-op thread count of Torch (and OpenBLAS through it); 0 leaves the default.
+/// Threads for the policy's matrix products (OpenBLAS); Torch's own intra-op pool is kept at
+/// one thread, since both pools together oversubscribe small machines. 0 = all cores.
 void setTorchThreads(int threads);
 
 }  // namespace fmp::policy

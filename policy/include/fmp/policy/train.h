@@ -76,7 +76,7 @@ struct TrainSettings {
   double val_fraction{0.1};       ///< scenes held out when the database has no `val` split
   int max_trajectories{0};        ///< use at most this many training trajectories (0 = all)
   int log_every{50};
-  int threads{0};                 ///< torch intra-op threads; 0 = all cores
+  int threads{0};                 ///< matrix-product threads (setTorchThreads); 0 = all cores
   uint64_t seed{1};
   bool resume{true};              ///< continue from `<out>.ckpt` when it exists
   int stop_after{0};              ///< stop (checkpointed) after this many steps in this run; 0 = never
