@@ -4,7 +4,7 @@
 #   robot check -> generate scenes (3 training families) -> expert trajectories -> merge ->
 #   train a small Flow Motion Policy briefly -> make a small held-out suite ->
 #   evaluate fmp-1, fmp-100 and rrtc -> Markdown report with plots.
-# About 10 minutes after the build on a 2-core machine. A rerun resumes/skips finished steps.
+# About 4 minutes after the build on a 2-core machine. A rerun resumes/skips finished steps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [[ -n "${FMP_SKIP_SETUP:-}" ]] || bash scripts/setup.sh  # FMP_SKIP_SETUP=1: already set up
