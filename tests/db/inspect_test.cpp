@@ -137,8 +137,9 @@ TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
   EXPECT_EQ(info.page_size, 4096);
   std::vector<std::string> names;
   for (const auto& table : info.tables) names.push_back(table.table);
-  EXPECT_EQ(names, (std::vector<std::string>{"eval_results", "eval_runs", "models", "problems",
-                                             "robots", "runs", "scenes", "specs", "trajectories"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"diversity_results", "eval_results", "eval_runs", "models",
+                                             "problems", "robots", "runs", "scenes", "specs",
+                                             "suite_problems", "suites", "trajectories"}));
   const auto rowsOf = [&](const std::string& name) {
     for (const auto& table : info.tables) {
       if (table.table == name) return table.rows;
@@ -152,7 +153,7 @@ TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
   std::ostringstream out;
   printInfo(info, out);
   EXPECT_TRUE(hasSubstr(out.str(), "schema_version: " + std::to_string(kSchemaVersion) + "\njournal_mode: wal\n"));
-  EXPECT_TRUE(hasSubstr(out.str(), "  runs          2\n"));
+  EXPECT_TRUE(hasSubstr(out.str(), "  runs               2\n"));
 }
 
 TEST(InspectTest, CheckPassesOnAHealthyDatabase) {

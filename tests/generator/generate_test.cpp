@@ -9,7 +9,9 @@
 
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
+#include "fmp/core/mesh_io.h"
 #include "fmp/db/database.h"
+#include "fmp/generator/scene_store.h"
 
 namespace fmp::generator {
 namespace {
@@ -148,7 +150,22 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   EXPECT_EQ(count(b, "SELECT count(*) FROM scenes"), 3);
   EXPECT_EQ(count(a, "SELECT count(*) FROM problems"), first.problems_written);
   EXPECT_EQ(count(b, "SELECT count(*) FROM problems"), first.problems_written);
-  for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_faces) FROM scenes ORDER BY scene_index",
+  // Mesh faces are compared as geometry, not bytes: CGAL corefinement may split a coplanar
+  // quad along the other diagonal depending on what the process computed before (separate
+  // processes running the same command give identical bytes). Same vertices, same face count,
+  // same area and volume.
+  {
+    db::Statement ma = a.prepare("SELECT id FROM scenes ORDER BY scene_index"), mb = b.prepare("SELECT id FROM scenes ORDER BY scene_index");
+    while (ma.step()) {
+      ASSERT_TRUE(mb.step());
+      const Scene sa = loadScene(a, ma.columnInt64(0)), sb = loadScene(b, mb.columnInt64(0));
+      EXPECT_EQ(sa.mesh.vertices, sb.mesh.vertices);
+      EXPECT_EQ(sa.mesh.faces.size(), sb.mesh.faces.size());
+      EXPECT_NEAR(surfaceArea(sa.mesh), surfaceArea(sb.mesh), 1e-9);
+      EXPECT_NEAR(enclosedVolume(sa.mesh), enclosedVolume(sb.mesh), 1e-9);
+    }
+  }
+  for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_vertices) FROM scenes ORDER BY scene_index",
                           "SELECT hex(start), hex(goal), hex(goal_pose), target_region FROM problems ORDER BY scene_id, problem_index"}) {
     db::Statement sa = a.prepare(sql), sb = b.prepare(sql);
     int rows = 0;
