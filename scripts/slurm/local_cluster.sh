@@ -222,7 +222,11 @@ RUN_DIR=$RUN  # for fmp_shard_path
 T_SUBMIT=$(date +%s.%N)
 "$SLURM_DIR/submit.sh" --fmp "$FMP" --run-dir "$RUN" --tasks "$TASKS" --scenes "$SCENES" --problems "$PROBLEMS" \
   --workers 1 --seed 7000 --specs "scenes/specs/tabletop_clutter.json scenes/specs/boxes_on_floor.json" \
-  --generate-time 00:10:00 --expert-time 00:10:00 --merge-time 00:10:00
+  --generate-time 00:10:00 --expert-time 00:10:00 --merge-time 00:10:00 \
+  --expert-args "--planner bitstar --plan-time 0.5"
+# BIT* (anytime, OMPL's default objective) plans for its whole --plan-time, so each problem takes
+# at least 0.5 s however fast the machine: on an idle machine plain RRT-Connect tasks finished
+# before one could be caught mid-run.
 source "$RUN/jobs.env"
 
 mid_run() {  # mid_run TASK...: sets victim/t/p to the first expert task that is RUNNING with some but not all rows
