@@ -312,48 +312,59 @@ void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& 
 
 namespace {
 
-torch::serialize::InputArchive openArchive(const std::string& path) {
+std::string readBytes(const std::string& path) {
   if (!std::filesystem::exists(path)) throw Error(path + ": no such model file");
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    throw Error(path + ": not a model file written by `fmp train` (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
-  }
-  return archive;
-}
-
-}  // namespace
-
-nlohmann::json readModelMetadata(const std::string& path) {
-  torch::serialize::InputArchive archive = openArchive(path);
-  c10::IValue value;
-  if (!archive.try_read("metadata", value) || !value.isString()) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
-  try {
-    return nlohmann::json::parse(value.toStringRef());
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path + ": model metadata is not valid JSON: " + e.what());
-  }
-}
-
-std::string modelFileHash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot read the model file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return contentHash(ss.str());
+  return ss.str();
 }
 
-void loadModelParameters(const std::string& path, FlowNet& net) {
-  torch::serialize::InputArchive archive = openArchive(path);
+}  // namespace
+
+std::string modelFileHash(const std::string& path) { return contentHash(readBytes(path)); }
+
+ModelFile openModelFile(const std::string& path) {
+  ModelFile file;
+  file.path = path;
+  const std::string bytes = readBytes(path);
+  file.hash = contentHash(bytes);
+  try {
+    file.archive.load_from(bytes.data(), bytes.size());
+  } catch (const c10::Error& e) {
+    throw Error(path + ": not a model file written by `fmp train` (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+  }
+  c10::IValue value;
+  if (!file.archive.try_read("metadata", value) || !value.isString()) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
+  try {
+    file.metadata = nlohmann::json::parse(value.toStringRef());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": model metadata is not valid JSON: " + e.what());
+  }
+  return file;
+}
+
+void loadModelParameters(ModelFile& file, FlowNet& net) {
   torch::serialize::InputArchive params;
-  if (!archive.try_read("net", params)) throw Error(path + ": model file has no parameters");
+  if (!file.archive.try_read("net", params)) throw Error(file.path + ": model file has no parameters");
   try {
     net->load(params);
   } catch (const c10::Error& e) {
-    throw Error(path + ": parameters do not match the model config (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+    throw Error(file.path + ": parameters do not match the model config (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
   }
 }
+
+torch::Tensor vectorTensor(const Eigen::VectorXd& v, const torch::Device& device) {
+  std::vector<float> f(v.data(), v.data() + v.size());
+  return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device);
+}
+
+NormalizationTensors::NormalizationTensors(const Normalization& n, const torch::Device& device)
+    : q_mean(vectorTensor(n.q_mean, device)),
+      q_std(vectorTensor(n.q_std, device)),
+      dq_mean(vectorTensor(n.dq_mean, device)),
+      dq_std(vectorTensor(n.dq_std, device)) {}
 
 torch::Device parseDevice(const std::string& device) {
   if (device == "cpu") return torch::kCPU;

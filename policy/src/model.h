@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "data.h"
 #include "fmp/policy/train.h"
 #include "point_sets.h"
 
@@ -105,12 +106,30 @@ void copyParameters(const torch::nn::Module& from, torch::nn::Module& to);
 
 /// Model file: the network's parameters and a metadata JSON string ("metadata").
 void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& metadata);
-/// Reads the metadata of a model file (throws fmp::Error naming the file).
-nlohmann::json readModelMetadata(const std::string& path);
+/// A model file read once: its metadata, its content hash (models.file_hash) and the archive
+/// its parameters come from.
+struct ModelFile {
+  std::string path;
+  nlohmann::json metadata;
+  std::string hash;
+  torch::serialize::InputArchive archive;
+};
+/// Reads a model file (throws fmp::Error naming the file when it is missing or not one).
+ModelFile openModelFile(const std::string& path);
 /// Content hash of a model file (the models.file_hash column).
 std::string modelFileHash(const std::string& path);
-/// Loads the parameters of a model file into `net`.
-void loadModelParameters(const std::string& path, FlowNet& net);
+/// Loads the parameters of an opened model file into `net`.
+void loadModelParameters(ModelFile& file, FlowNet& net);
+
+/// An Eigen vector as a float32 tensor [n] on `device`.
+torch::Tensor vectorTensor(const Eigen::VectorXd& v, const torch::Device& device);
+
+/// The normalisation as [dof] tensors on a device (trainer and sampler).
+struct NormalizationTensors {
+  NormalizationTensors() = default;
+  NormalizationTensors(const Normalization& n, const torch::Device& device);
+  torch::Tensor q_mean, q_std, dq_mean, dq_std;
+};
 
 /// Flow matching (paper Eq. 3-5): the point x^tau = (1 - tau) x0 + tau eps on the straight path
 /// from data (tau = 0) to noise (tau = 1); tau is [B] and broadcasts over x's other dims.

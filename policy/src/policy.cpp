@@ -32,20 +32,11 @@ struct FlowPolicy::Impl {
   FlowNet net{nullptr};
   std::unique_ptr<RobotCloud> cloud;
   CloudIndex robot_index;
-  torch::Tensor q_mean, q_std, dq_mean, dq_std;
+  NormalizationTensors norm_t;  // norm on the device
 };
 
 FlowPolicy::FlowPolicy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 FlowPolicy::~FlowPolicy() = default;
-
-namespace {
-
-torch::Tensor toTensor(const Eigen::VectorXd& v, const torch::Device& device) {
-  std::vector<float> f(v.data(), v.data() + v.size());
-  return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device);
-}
-
-}  // namespace
 
 std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, const RobotModel& robot,
                                              const std::string& device) {
@@ -53,7 +44,9 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
   auto impl = std::make_unique<Impl>();
   try {
     impl->device = parseDevice(device);
-    impl->metadata = readModelMetadata(model_path);
+    ModelFile file = openModelFile(model_path);
+    impl->metadata = std::move(file.metadata);
+    impl->metadata["file_hash"] = file.hash;
     if (impl->metadata.value("format", "") != "fmp-flow-policy-1") throw Error(model_path + ": unknown model format '" + impl->metadata.value("format", "") + "'");
     impl->config = ModelConfig::fromJson(impl->metadata.at("config"), model_path);
     impl->norm = Normalization::fromJson(impl->metadata.at("normalization"), model_path);
@@ -63,7 +56,7 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
     if (r.value("joints", nlohmann::json::array()) != nlohmann::json(robot.chainJointNames()))
       spdlog::warn("{}: trained on robot '{}' with joints {}, using '{}'", model_path, r.value("name", ""), r.value("joints", nlohmann::json()).dump(), robot.name());
     impl->net = FlowNet(impl->config);
-    loadModelParameters(model_path, impl->net);
+    loadModelParameters(file, impl->net);
   } catch (const nlohmann::json::exception& e) {
     throw Error(model_path + ": bad model metadata: " + e.what());
   } catch (const c10::Error& e) {
@@ -74,11 +67,7 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
   impl->robot = &robot;
   impl->cloud = std::make_unique<RobotCloud>(robot, impl->config);
   impl->robot_index = toIndex(impl->cloud->grouping(), impl->config, false, impl->device);
-  impl->q_mean = toTensor(impl->norm.q_mean, impl->device);
-  impl->q_std = toTensor(impl->norm.q_std, impl->device);
-  impl->dq_mean = toTensor(impl->norm.dq_mean, impl->device);
-  impl->dq_std = toTensor(impl->norm.dq_std, impl->device);
-  impl->metadata["file_hash"] = modelFileHash(model_path);
+  impl->norm_t = NormalizationTensors(impl->norm, impl->device);
   impl->metadata["path"] = model_path;
   return std::unique_ptr<FlowPolicy>(new FlowPolicy(std::move(impl)));
 }
@@ -109,7 +98,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   const torch::Tensor scene_tokens = m.net->encodeScene(scene_pts, {si.c1.unsqueeze(0), si.g1.unsqueeze(0), si.c2.unsqueeze(0), si.g2.unsqueeze(0)});
   const auto t1 = Clock::now();
 
-  const torch::Tensor goal = ((toTensor(query.goal, m.device) - m.q_mean) / m.q_std).unsqueeze(0).expand({n, dof});
+  const torch::Tensor goal = ((vectorTensor(query.goal, m.device) - m.norm_t.q_mean) / m.norm_t.q_std).unsqueeze(0).expand({n, dof});
   Eigen::MatrixXd q_cur = query.start.transpose().replicate(n, 1);  // N x dof
   out.paths.assign(static_cast<size_t>(n), JointPath{});
   for (int i = 0; i < n; ++i) {
@@ -123,7 +112,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
       m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
       for (int j = 0; j < dof; ++j) qf[static_cast<size_t>(i * dof + j)] = static_cast<float>(qi[j]);
     }
-    const torch::Tensor q = (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.q_mean) / m.q_std;
+    const torch::Tensor q = (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) / m.norm_t.q_std;
     const torch::Tensor robot_pts = torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
     const torch::Tensor cond = m.net->headCondition(m.net->condition(q, goal, robot_pts, m.robot_index, scene_tokens));
     // Independent noise per candidate and per call.
@@ -131,7 +120,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     const torch::Tensor noise = torch::randn({n, h * dof}, gen).to(m.device);
     const torch::Tensor x = eulerSample([&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->velocity(xt, tau, cond); },
                                         noise, s.flow_steps);
-    const torch::Tensor dq = (x.view({n, h, dof}) * m.dq_std + m.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+    const torch::Tensor dq = (x.view({n, h, dof}) * m.norm_t.dq_std + m.norm_t.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
     const double* d = dq.data_ptr<double>();
     const int apply = std::min(h, rollout - call * h);
     for (int step = 0; step < apply; ++step) {

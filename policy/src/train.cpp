@@ -67,7 +67,7 @@ class Trainer {
   CloudIndex robot_index_;
   std::vector<CloudIndex> scene_index_;
   std::vector<torch::Tensor> scene_points_;
-  torch::Tensor q_mean_, q_std_, dq_mean_, dq_std_;  // [dof] on device
+  NormalizationTensors norm_t_;  // norm_ on the device
   std::vector<std::vector<SampleRef>> train_by_scene_;
   std::vector<int> train_scenes_;
   std::vector<SampleRef> val_refs_;
@@ -106,10 +106,10 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
   auto f32 = [&](std::vector<float>& v, std::vector<int64_t> shape) {
     return torch::from_blob(v.data(), shape, torch::kFloat32).clone().to(device_);
   };
-  out.q = (f32(q, {b, dof}) - q_mean_) / q_std_;
-  out.goal = (f32(goal, {b, dof}) - q_mean_) / q_std_;
+  out.q = (f32(q, {b, dof}) - norm_t_.q_mean) / norm_t_.q_std;
+  out.goal = (f32(goal, {b, dof}) - norm_t_.q_mean) / norm_t_.q_std;
   out.robot_points = f32(pts, {b, nr, 3});
-  out.x0 = ((f32(x0, {b, h, dof}) - dq_mean_) / dq_std_).reshape({b, h * dof});
+  out.x0 = ((f32(x0, {b, h, dof}) - norm_t_.dq_mean) / norm_t_.dq_std).reshape({b, h * dof});
   out.mask = f32(mask, {b, h}).unsqueeze(-1).expand({b, h, dof}).reshape({b, h * dof});
   out.scene_of = torch::from_blob(scene_of.data(), {b}, torch::kInt64).clone().to(device_);
   return out;
@@ -222,14 +222,7 @@ TrainResult Trainer::run() {
     scene_index_.push_back(toIndex(sc.grouping, config_, true, device_));
     scene_points_.push_back(torch::from_blob(sc.points.data(), {config_.scene_points, 3}, torch::kFloat32).clone().to(device_));
   }
-  auto vec = [&](const Eigen::VectorXd& v) {
-    std::vector<float> f(v.data(), v.data() + v.size());
-    return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device_);
-  };
-  q_mean_ = vec(norm_.q_mean);
-  q_std_ = vec(norm_.q_std);
-  dq_mean_ = vec(norm_.dq_mean);
-  dq_std_ = vec(norm_.dq_std);
+  norm_t_ = NormalizationTensors(norm_, device_);
 
   // Samples: one per trajectory waypoint that has at least one increment ahead.
   train_by_scene_.assign(data_.scenes.size(), {});
