@@ -32,6 +32,21 @@ std::vector<int> parseInts(const std::string& option, const std::string& text) {
   return out;
 }
 
+/// "a,b,c" -> {"a", "b", "c"} (empty items dropped).
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char c : text + ",") {
+    if (c == ',') {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else if (c != ' ') {
+      item += c;
+    }
+  }
+  return out;
+}
+
 void addSuiteCommand(CLI::App& app, Action& action) {
   auto s = std::make_shared<evaluator::SuiteSettings>();
   s->specs_dir = (sourceDir() / "scenes" / "heldout").string();
@@ -78,6 +93,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto flow_steps = std::make_shared<std::string>();
   auto selection = std::make_shared<std::string>("first-valid");
   auto goal_deg = std::make_shared<double>(15.0);
+  auto checkers = std::make_shared<std::string>("spheres");
   s->metrics.max_step_rad = 0;  // auto: the model's step bound, else 0.12
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate planners on a held-out suite; results into an SQLite file (resumable)");
   cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
@@ -105,9 +121,16 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--diversity", s->diversity_queries, "Also run the diversity study on K queries (one per family first)")->capture_default_str();
   cmd->add_flag("--diversity-only", s->diversity_only, "Only the diversity study");
   cmd->add_option("--torch-threads", s->torch_threads, "Torch intra-op threads (0 = cores / workers)")->capture_default_str();
+  cmd->add_option("--checker", *checkers,
+                  "Hot-loop checker(s) for OMPL, the expert and the best-of-N screen: spheres, bullet, or both "
+                  "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
+      ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg] {
-    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg] {
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers] {
+    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers] {
+      std::vector<CheckerKind> checker_kinds;
+      for (const std::string& name : splitList(*checkers)) checker_kinds.push_back(parseCheckerKind(name));
+      if (checker_kinds.empty()) throw Error("--checker: expected spheres, bullet or spheres,bullet");
       s->metrics.goal.angle_rad = *goal_deg * evaluator::kDegree;
       s->metrics.strict_goal.angle_rad = *goal_deg * evaluator::kDegree;
       s->planner.best_of_n.goal = s->metrics.goal;
@@ -115,7 +138,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
       const std::vector<int> n_values = ns->empty() ? std::vector<int>{} : parseInts("--n", *ns);
       const std::vector<int> fs_values = flow_steps->empty() ? std::vector<int>{20} : parseInts("--flow-steps", *flow_steps);
       for (const std::string& text : *planners) {
+       for (CheckerKind kind : checker_kinds) {
         evaluator::PlannerSpec base = evaluator::parsePlannerSpec(text);
+        base.checker = kind;
         if (!base.isPolicy()) {
           s->planners.push_back(base);
           continue;
@@ -132,6 +157,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
             if (!dup) s->planners.push_back(p);
           }
         }
+       }
       }
       for (const auto& p : s->planners) {
         if (p.isPolicy() && s->planner.model_path.empty()) throw Error("--planner " + p.label() + " needs --model (a file from fmp train)");
@@ -157,6 +183,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   << pr.processed << " of " << pr.pending << " pending done";
         if (pr.pending == 0) std::cout << " (already complete)";
         for (const auto& [status, n] : pr.by_status) std::cout << ", " << status << " " << n;
+        if (pr.processed > 0 && !pr.diversity) std::cout << ", screen_rejected " << pr.screen_rejected;
         std::cout << "\n";
       }
       return 0;

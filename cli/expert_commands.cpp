@@ -16,6 +16,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
   auto s = std::make_shared<expert::BatchSettings>();
   auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
   auto settings_file = std::make_shared<std::string>();
+  auto checker = std::make_shared<std::string>("spheres");
   CLI::App* cmd = app.add_subcommand("expert", "Solve a shard's problems: OMPL seed -> Ipopt optimisation -> dense Bullet verification");
   cmd->add_option("--db", s->db_path, "Shard database (from fmp generate)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--workers", s->workers, "Worker threads, each with its own collision world")->capture_default_str();
@@ -27,16 +28,24 @@ void addExpertCommands(CLI::App& app, Action& action) {
   cmd->add_option("--waypoints", s->expert.optimizer.waypoints, "K waypoints per trajectory")->capture_default_str();
   cmd->add_option("--max-step", s->expert.optimizer.max_step_rad, "Per-joint bound on one step (rad)")->capture_default_str();
   cmd->add_option("--safety", s->expert.optimizer.safety_distance_m, "Minimum clearance d_safe (m)")->capture_default_str();
+  cmd->add_option("--checker", *checker,
+                  "Hot-loop collision checker: spheres (fast, conservative sphere model) or bullet; the stored "
+                  "trajectory is verified by Bullet either way")
+      ->check(CLI::IsMember({"spheres", "bullet"}))
+      ->capture_default_str();
   cmd->add_option("--settings", *settings_file, "Expert settings JSON (as stored in runs.settings_json); flags override nothing in it");
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the shard's robot)");
-  cmd->callback([&action, s, urdf, settings_file] {
-    action = [s, urdf, settings_file] {
+  cmd->callback([&action, s, urdf, settings_file, checker, cmd] {
+    const bool checker_given = cmd->count("--checker") > 0;
+    action = [s, urdf, settings_file, checker, checker_given] {
+      s->expert.checker = parseCheckerKind(*checker);
       if (!settings_file->empty()) {
         std::ifstream in(*settings_file);
         if (!in) throw Error(*settings_file + ": cannot read expert settings");
         try {
           const nlohmann::json j = nlohmann::json::parse(in);
           s->expert = expert::ExpertSettings::fromJson(j);
+          if (checker_given) s->expert.checker = parseCheckerKind(*checker);
         } catch (const nlohmann::json::parse_error& e) {
           throw Error(*settings_file + ": not valid JSON: " + e.what());
         }
@@ -59,6 +68,8 @@ void addExpertCommands(CLI::App& app, Action& action) {
       if (r.processed > 0) {
         std::cout << "  time per problem: plan " << r.plan_s / r.processed << " s, shortcut " << r.simplify_s / r.processed
                   << " s, Ipopt " << r.optimize_s / r.processed << " s, verify " << r.verify_s / r.processed << " s\n";
+        std::cout << "  checker " << checkerKindName(s->expert.checker) << ", screen_rejected " << r.screen_rejected
+                  << " (candidates the screen passed and Bullet rejected)\n";
       }
       return 0;
     };

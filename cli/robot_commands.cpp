@@ -1,6 +1,7 @@
 // `fmp robot info|fk|check`: inspect a URDF as fmp sees it.
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -15,6 +16,9 @@
 #include "fmp/core/kinematics.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/core/self_collision.h"
+#include "fmp/core/sphere_checker.h"
+#include "fmp/core/sphere_model.h"
+#include "fmp/core/rng.h"
 #include "fmp/core/version.h"
 
 namespace fmp::cli {
@@ -221,6 +225,74 @@ int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::str
   return problems == 0 ? 0 : 1;
 }
 
+struct SphereArgs {
+  SphereFitSettings fit;
+  std::string write_to;
+  bool write_default{false};
+  int agreement{10000};
+  uint64_t seed{1};
+};
+
+int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
+  RobotModel robot = loadRobot(args);
+  const SphereFitReport report = fitSphereModel(robot, sa.fit);
+  std::cout << robot.name() << ": sphere model, at most " << sa.fit.max_per_body << " per body, radial excess "
+            << sa.fit.radial_excess << ", mesh sample spacing " << sa.fit.mesh_sample_spacing_m << " m\n";
+  std::cout << std::left << std::setw(22) << "  body" << std::right << std::setw(8) << "spheres" << std::setw(8) << "shapes"
+            << std::setw(16) << "cover err (m)" << std::setw(15) << "tolerance (m)" << std::setw(14) << "excess vol"
+            << std::setw(14) << "max r (m)" << "\n";
+  int total = 0;
+  for (const BodySphereFit& b : report.bodies) {
+    total += b.spheres;
+    std::cout << "  " << std::left << std::setw(20) << b.name << std::right << std::setw(8) << b.spheres << std::setw(8)
+              << b.shapes << std::setw(16) << std::setprecision(3) << b.covering_error_m << std::setw(15)
+              << b.covering_tolerance_m << std::setw(13) << std::fixed << std::setprecision(1) << 100 * b.excess_volume << "%"
+              << std::setw(14) << std::setprecision(4) << b.max_radius_m << std::defaultfloat << "\n";
+  }
+  std::cout << "  " << total << " spheres; covering error is the largest distance by which one of 20000 surface samples "
+            << "per body lies outside every sphere (0 = conservative)\n";
+  if (sa.agreement > 0) {
+    // Self collision against Bullet on random configurations: the model must never call a
+    // Bullet collision free.
+    SphereChecker spheres(robot, report.spheres);
+    CollisionWorld bullet(robot);
+    Rng rng(sa.seed);
+    int bullet_hits = 0, sphere_hits = 0, false_free = 0;
+    for (int i = 0; i < sa.agreement; ++i) {
+      const Eigen::VectorXd q = robot.randomConfiguration(rng);
+      const bool b = bullet.inSelfCollision(q), s = spheres.inSelfCollision(q);
+      bullet_hits += b;
+      sphere_hits += s;
+      false_free += b && !s;
+    }
+    std::cout << "self collision on " << sa.agreement << " random configurations: Bullet " << bullet_hits << ", spheres "
+              << sphere_hits << ", false free " << false_free << "\n";
+    if (false_free > 0) {
+      std::cout << "  problem: the sphere model missed a self collision\n";
+      return 1;
+    }
+  }
+  std::string out = sa.write_to;
+  if (out.empty() && sa.write_default) {
+    out = robot.configPath();
+    if (out.empty()) out = std::filesystem::path(robot.source()).replace_extension(".fmp.json").string();
+  }
+  if (!out.empty()) {
+    nlohmann::json fit = report.toJson();
+    fit["code_version"] = codeVersion();
+    robot.setCollisionSpheres(report.spheres, fit.dump());
+    nlohmann::json prov{{"code_version", codeVersion()}};
+    if (!robot.configPath().empty()) {
+      std::ifstream in(robot.configPath());
+      const nlohmann::json old = nlohmann::json::parse(in, nullptr, false);
+      if (old.is_object() && old.contains("provenance")) prov = old["provenance"];
+    }
+    robot.saveConfig(out, prov.dump());
+    std::cout << "wrote " << out << " (collision_spheres beside the disabled pairs; every later load reads it)\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 void addRobotCommands(CLI::App& app, Action& action) {
@@ -253,6 +325,22 @@ void addRobotCommands(CLI::App& app, Action& action) {
   check->callback([&action, args, samples, seed, write, write_default] {
     action = [=] { return robotCheck(*args, *samples, *seed, *write, *write_default); };
   });
+
+  auto sa = std::make_shared<SphereArgs>();
+  CLI::App* spheres = robot->add_subcommand(
+      "spheres", "Fit the conservative sphere model of the robot (the fast collision tier), report its fit, store it");
+  addRobotOptions(spheres, *args);
+  spheres->add_option("--max-per-body", sa->fit.max_per_body, "Most spheres per body")->capture_default_str()->check(CLI::PositiveNumber);
+  spheres->add_option("--radial-excess", sa->fit.radial_excess, "Cylinders/capsules: largest sphere radius over shape radius, minus 1")
+      ->capture_default_str();
+  spheres->add_option("--mesh-spacing", sa->fit.mesh_sample_spacing_m, "Mesh links: surface sample spacing (m); tolerance = spacing/sqrt(3)")
+      ->capture_default_str();
+  spheres->add_option("--agreement", sa->agreement, "Random configurations to compare self collision with Bullet (0 = skip)")
+      ->capture_default_str();
+  spheres->add_option("--seed", sa->seed, "Seed of the agreement check")->capture_default_str();
+  auto* wt = spheres->add_option("--write-to", sa->write_to, "Write the robot config with the spheres to this file");
+  spheres->add_flag("--write", sa->write_default, "Store the spheres in the robot config (<urdf>.fmp.json, or --config)")->excludes(wt);
+  spheres->callback([&action, args, sa] { action = [=] { return robotSpheres(*args, *sa); }; });
 }
 
 }  // namespace fmp::cli

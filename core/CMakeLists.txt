@@ -10,6 +10,8 @@ fmp_stage_library(core SOURCES
   src/path_metrics.cpp
   src/raycast.cpp
   src/self_collision.cpp
+  src/sphere_checker.cpp
+  src/sphere_model.cpp
   src/tessellate.cpp
   ${FMP_VERSION_CPP})
 add_dependencies(fmp_core fmp_version_file)
@@ -18,3 +20,6 @@ target_link_libraries(fmp_core
   PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::ASSIMP
           PkgConfig::TINYXML)
+# The sphere kernel is vectorised by the compiler; no clone may fuse multiply-adds, so the
+# AVX-512, AVX2 and baseline clones and the one-lane path give the same answers bit for bit.
+set_source_files_properties(src/sphere_checker.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")

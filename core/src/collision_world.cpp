@@ -490,13 +490,8 @@ std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen:
 
 bool CollisionWorld::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
-  if (inCollision(b)) return false;
-  for (int stride = 1 << 20; stride >= 1; stride >>= 1) {
-    if (stride >= n && stride != 1) continue;
-    for (int i = stride; i < n; i += 2 * stride) {
-      if (inCollision(a + (b - a) * (static_cast<double>(i) / n))) return false;
-    }
-    if (stride == 1) break;
+  for (int i : coarseToFineOrder(n)) {
+    if (inCollision(i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n)))) return false;
   }
   return true;
 }

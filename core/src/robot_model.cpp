@@ -521,8 +521,74 @@ void RobotModel::setDisabledPairs(const std::vector<DisabledPair>& pairs) {
   }
 }
 
+namespace {
+
+/// Reads /collision_spheres: {"bodies": {link: [[x, y, z, r], ...]}, "fit": {...}}.
+std::vector<CollisionSphere> parseSpheres(const nlohmann::json& node, const std::string& path,
+                                          const RobotModel& model) {
+  const std::string where = path + ": /collision_spheres";
+  if (!node.is_object() || !node.contains("bodies") || !node["bodies"].is_object()) {
+    throw Error(where + ": expected {\"bodies\": {link: [[x, y, z, radius], ...]}, \"fit\": {...}}");
+  }
+  std::vector<CollisionSphere> out;
+  for (const auto& [name, list] : node["bodies"].items()) {
+    const std::string body_ptr = where + "/bodies/" + name;
+    const int link = model.findLink(name);
+    if (link < 0) throw Error(body_ptr + ": unknown body '" + name + "' (no such link in " + model.source() + ")");
+    if (!list.is_array()) throw Error(body_ptr + ": expected an array of [x, y, z, radius]");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const nlohmann::json& e = list[i];
+      const std::string ptr = body_ptr + "/" + std::to_string(i);
+      if (!e.is_array() || e.size() != 4) throw Error(ptr + ": expected [x, y, z, radius], got " + e.dump());
+      for (const auto& v : e) {
+        if (!v.is_number()) throw Error(ptr + ": expected numbers, got " + e.dump());
+      }
+      CollisionSphere s;
+      s.body = link;
+      s.center_body = Eigen::Vector3d(e[0].get<double>(), e[1].get<double>(), e[2].get<double>());
+      s.radius_m = e[3].get<double>();
+      if (!(s.radius_m > 0) || !std::isfinite(s.radius_m)) {
+        throw Error(ptr + "/3: radius must be finite and > 0, got " + e[3].dump());
+      }
+      if (!s.center_body.allFinite()) throw Error(ptr + ": centre is not finite: " + e.dump());
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void RobotModel::setCollisionSpheres(const std::vector<CollisionSphere>& spheres, const std::string& fit_json) {
+  for (size_t i = 0; i < spheres.size(); ++i) {
+    const CollisionSphere& s = spheres[i];
+    if (s.body < 0 || static_cast<size_t>(s.body) >= links_.size() ||
+        links_[static_cast<size_t>(s.body)].body != s.body) {
+      throw Error(source_ + ": sphere " + std::to_string(i) + ": link index " + std::to_string(s.body) +
+                  " is not a robot body");
+    }
+    if (!(s.radius_m > 0) || !std::isfinite(s.radius_m) || !s.center_body.allFinite()) {
+      throw Error(source_ + ": sphere " + std::to_string(i) + " on body '" + links_[static_cast<size_t>(s.body)].name +
+                  "': radius must be finite and > 0, got " + std::to_string(s.radius_m));
+    }
+  }
+  spheres_ = spheres;
+  sphere_fit_json_ = fit_json;
+}
+
 void RobotModel::loadConfig(const std::string& path) {
   nlohmann::json config = nlohmann::json::parse(readFile(path, "robot config"));
+  if (config.contains("collision_spheres")) {
+    std::vector<CollisionSphere> spheres = parseSpheres(config["collision_spheres"], path, *this);
+    for (const CollisionSphere& s : spheres) {
+      if (links_[static_cast<size_t>(s.body)].body != s.body) {
+        throw Error(path + ": /collision_spheres/bodies/" + links_[static_cast<size_t>(s.body)].name +
+                    ": link is fixed to body '" + links_[static_cast<size_t>(links_[static_cast<size_t>(s.body)].body)].name +
+                    "'; spheres are stored per body");
+      }
+    }
+    setCollisionSpheres(spheres, config["collision_spheres"].value("fit", nlohmann::json::object()).dump());
+  }
   if (!config.contains("disabled_collision_pairs")) return;
   const nlohmann::json& arr = config["disabled_collision_pairs"];
   if (!arr.is_array()) throw Error(path + ": /disabled_collision_pairs: expected an array");
@@ -565,6 +631,14 @@ void RobotModel::saveConfig(const std::string& path, const std::string& provenan
     pairs.push_back({{"a", p.link_a}, {"b", p.link_b}, {"reason", p.reason}});
   }
   out["disabled_collision_pairs"] = pairs;
+  if (!spheres_.empty()) {
+    nlohmann::json bodies = nlohmann::json::object();
+    for (const CollisionSphere& sp : spheres_) {
+      bodies[links_[static_cast<size_t>(sp.body)].name].push_back(
+          {sp.center_body.x(), sp.center_body.y(), sp.center_body.z(), sp.radius_m});
+    }
+    out["collision_spheres"] = {{"bodies", bodies}, {"fit", nlohmann::json::parse(sphere_fit_json_)}};
+  }
   out["provenance"] = nlohmann::json::parse(provenance_json);
   std::ofstream file(path);
   if (!file) throw Error(path + ": cannot write robot config");

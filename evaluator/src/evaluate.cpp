@@ -377,11 +377,17 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   int workers_left = settings.workers;
   std::vector<std::thread> threads;
   CollisionWorld prototype(robot);
+  // The sphere model is fitted (or read) once when a run uses it; workers clone it.
+  bool any_spheres = false;
+  for (const EvalRun& run : runs) any_spheres = any_spheres || run.spec.checker == CheckerKind::Spheres;
+  std::unique_ptr<CollisionChecker> sphere_prototype;
+  if (any_spheres) sphere_prototype = makeChecker(CheckerKind::Spheres, robot);
   for (int w = 0; w < settings.workers; ++w) {
     WorkerResources resources;
     resources.robot = &robot;
     if (w == 0) resources.policy = std::move(main_policy);
-    threads.emplace_back([&, world = prototype.clone(), resources = std::move(resources)]() mutable {
+    std::unique_ptr<CollisionChecker> spheres = sphere_prototype ? sphere_prototype->cloneChecker() : nullptr;
+    threads.emplace_back([&, world = prototype.clone(), spheres = std::move(spheres), resources = std::move(resources)]() mutable {
       int64_t loaded_scene = -1;
       std::map<size_t, std::unique_ptr<Planner>> planners;  // by eval run
       for (size_t i = next++; i < jobs.size(); i = next++) {
@@ -393,6 +399,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         try {
           if (task.scene_id != loaded_scene) {
             world->setObstacles(scenes.at(task.scene_id).obstacles);
+            if (spheres) spheres->setObstacles(scenes.at(task.scene_id).obstacles);
             loaded_scene = task.scene_id;
           }
           std::unique_ptr<Planner>& planner = planners[job.run];
@@ -406,11 +413,18 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
             f.output.details["sample_s"] = sample_s;
             f.status = TaskStatus::Success;
           } else {
-            f.output = planner->plan(task, *world);
+            CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres ? *spheres : static_cast<CollisionChecker&>(*world);
+            TaskWorld task_world{*world, screen};
+            f.output = planner->plan(task, task_world);
             f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
               f.metrics = measurePath(*world, f.output.path, task.goal_pose, settings.metrics);
               f.measured = true;
+              // A classical planner's path is collision-free by its checker's verdict: Bullet
+              // rejecting it means the screen let a collision through.
+              if (!run.spec.isPolicy() && run.spec.checker == CheckerKind::Spheres && !f.metrics.collision_free) {
+                f.output.details["screen_rejected"] = 1;
+              }
             }
             f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
             if (f.time_s > settings.task_timeout_s) f.status = TaskStatus::Timeout;
@@ -541,6 +555,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         if (pr.eval_run_id == run.id && pr.diversity == run.diversity) {
           ++pr.processed;
           ++pr.by_status[taskStatusName(f.status)];
+          pr.screen_rejected += f.output.details.value("screen_rejected", 0);
         }
       }
       if (progress) progress({done, static_cast<int>(jobs.size()), successes, run.label});

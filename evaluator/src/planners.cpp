@@ -39,7 +39,7 @@ class FmpPlanner : public Planner {
     return std::move(c.paths);
   }
 
-  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
+  PlannerOutput plan(const Task& task, TaskWorld& world) override {
     const auto t0 = std::chrono::steady_clock::now();
     double sample_s = 0;
     const std::vector<JointPath> candidates = sampleCandidates(task, sample_s);
@@ -53,7 +53,7 @@ class FmpPlanner : public Planner {
       out.details["detail"] = "the policy returned no candidate";
       return out;
     }
-    const BestOfNResult sel = selectBestOfN(world, candidates, task.goal_pose, config_.best_of_n);
+    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n, &world.judge);
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
     out.candidates_checked = sel.candidates_checked;
@@ -79,20 +79,20 @@ class FmpPlanner : public Planner {
   policy::SampleTimes last_times_;
 };
 
-/// An OMPL planner (rrtc, bitstar, ...) with Bullet validity checking, its path interpolated to
-/// the dataset's step before it is returned.
+/// An OMPL planner (rrtc, bitstar, ...) with the screen checker for states and motions, its path
+/// interpolated to the dataset's step before it is returned.
 class OmplPlanner : public Planner {
  public:
   OmplPlanner(const PlannerSpec& spec, const PlannerConfig& config) : spec_(spec), config_(config) {}
 
-  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
+  PlannerOutput plan(const Task& task, TaskWorld& world) override {
     expert::PlannerSettings s;
     s.planner = spec_.kind;
     s.time_limit_s = config_.time_limit_s;
     s.motion_resolution_rad = config_.motion_resolution_rad;
     s.shortcut_iterations = config_.shortcut_iterations;
     s.seed = task.seed;
-    const expert::PlanResult r = expert::planPath(world, task.start, task.goal, s);
+    const expert::PlanResult r = expert::planPath(world.screen, task.start, task.goal, s);
     PlannerOutput out;
     out.details["plan_s"] = r.plan_time_s;
     out.details["simplify_s"] = r.simplify_time_s;
@@ -117,13 +117,14 @@ class ExpertPlanner : public Planner {
  public:
   explicit ExpertPlanner(const PlannerConfig& config) : config_(config) {}
 
-  PlannerOutput plan(const Task& task, CollisionWorld& world) override {
-    const expert::ExpertResult r = expert::solveExpert(world, task.start, task.goal, config_.expert, task.seed);
+  PlannerOutput plan(const Task& task, TaskWorld& world) override {
+    const expert::ExpertResult r =
+        expert::solveExpert(world.judge, world.screen, task.start, task.goal, config_.expert, task.seed);
     PlannerOutput out;
     out.details = {{"expert_status", expert::expertStatusName(r.status)}, {"detail", r.detail},
                    {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
                    {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                   {"verify_s", r.verify_s}};
+                   {"verify_s", r.verify_s}, {"screen_rejected", r.screen_rejected}};
     switch (r.status) {
       case expert::ExpertStatus::Success:
         out.outcome = PlanOutcome::Path;
@@ -154,10 +155,11 @@ std::vector<JointPath> Planner::sampleCandidates(const Task&, double&) {
 }
 
 std::string PlannerSpec::label() const {
-  if (!isPolicy()) return kind;
+  if (!isPolicy()) return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
   std::string s = "fmp-" + std::to_string(candidates);
   if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
   if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
+  if (checker != CheckerKind::Spheres) s += std::string("@") + checkerKindName(checker);
   return s;
 }
 
@@ -193,7 +195,7 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
 }
 
 nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
-  nlohmann::json j{{"planner", spec.label()}, {"kind", spec.kind}};
+  nlohmann::json j{{"planner", spec.label()}, {"kind", spec.kind}, {"checker", checkerKindName(spec.checker)}};
   if (spec.isPolicy()) {
     j["candidates"] = spec.candidates;
     j["flow_steps"] = spec.flow_steps;
@@ -205,7 +207,9 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
                          {"angle_rad", config.best_of_n.goal.angle_rad}};
     j["device"] = config.device;
   } else if (spec.kind == "expert") {
-    j["expert"] = config.expert.toJson();
+    expert::ExpertSettings e = config.expert;
+    e.checker = spec.checker;
+    j["expert"] = e.toJson();
   } else {
     j["time_limit_s"] = config.time_limit_s;
     j["shortcut_iterations"] = config.shortcut_iterations;
@@ -228,7 +232,11 @@ std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const Plann
     }
     return std::make_unique<FmpPlanner>(spec, config, *worker.policy);
   }
-  if (spec.kind == "expert") return std::make_unique<ExpertPlanner>(config);
+  if (spec.kind == "expert") {
+    PlannerConfig c = config;
+    c.expert.checker = spec.checker;
+    return std::make_unique<ExpertPlanner>(c);
+  }
   if (isOmplPlanner(spec.kind)) return std::make_unique<OmplPlanner>(spec, config);
   throw Error("planner '" + spec.kind + "': no built-in implementation");
 }

@@ -101,8 +101,12 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   int workers_left = settings.workers;
   std::vector<std::thread> threads;
   CollisionWorld prototype(robot);
+  // The sphere model is fitted (or read) once; workers clone it.
+  std::unique_ptr<CollisionChecker> screen_prototype;
+  if (settings.expert.checker != CheckerKind::Bullet) screen_prototype = makeChecker(settings.expert.checker, robot);
   for (int w = 0; w < settings.workers; ++w) {
-    threads.emplace_back([&, world = prototype.clone()] {
+    std::unique_ptr<CollisionChecker> screen = screen_prototype ? screen_prototype->cloneChecker() : nullptr;
+    threads.emplace_back([&, world = prototype.clone(), screen = std::move(screen)] {
       int64_t loaded_scene = -1;
       for (size_t i = next++; i < pending.size(); i = next++) {
         const PendingProblem& p = pending[i];
@@ -111,9 +115,11 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
         try {
           if (p.scene_id != loaded_scene) {
             world->setObstacles(scenes.at(p.scene_id));
+            if (screen) screen->setObstacles(scenes.at(p.scene_id));
             loaded_scene = p.scene_id;
           }
-          f.result = solveExpert(*world, p.start, p.goal, settings.expert, seed);
+          f.result = screen ? solveExpert(*world, *screen, p.start, p.goal, settings.expert, seed)
+                            : solveExpert(*world, p.start, p.goal, settings.expert, seed);
         } catch (const std::exception& e) {
           f.result.status = ExpertStatus::Error;
           f.result.detail = e.what();
@@ -148,7 +154,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
                          {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
                          {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
                          {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
-                         {"straight_line_rad", (f.problem->goal - f.problem->start).norm()}};
+                         {"straight_line_rad", (f.problem->goal - f.problem->start).norm()},
+                         {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected}};
     db::Transaction tx(db);
     insert.reset();
     insert.bind(1, report.run_id);
@@ -182,6 +189,7 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
     report.simplify_s += r.simplify_s;
     report.optimize_s += r.optimize_s;
     report.verify_s += r.verify_s;
+    report.screen_rejected += r.screen_rejected;
     if (progress) progress(report.processed, report.pending, successes);
   }
   for (std::thread& t : threads) t.join();

@@ -31,7 +31,8 @@ nlohmann::json ExpertSettings::toJson() const {
                          {"tolerance", optimizer.tolerance}, {"max_cpu_s", optimizer.max_cpu_s},
                          {"active_set_rounds", optimizer.active_set_rounds}}},
           {"seed_attempts", seed_attempts}, {"problem_timeout_s", problem_timeout_s},
-          {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed}};
+          {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed},
+          {"checker", checkerKindName(checker)}};
 }
 
 ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
@@ -57,6 +58,7 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
     s.problem_timeout_s = j.value("problem_timeout_s", s.problem_timeout_s);
     s.verify_resolution_rad = j.value("verify_resolution_rad", s.verify_resolution_rad);
     s.run_seed = j.value("run_seed", s.run_seed);
+    s.checker = parseCheckerKind(j.value("checker", std::string("spheres")), "expert settings JSON: /checker");
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("expert settings JSON: ") + e.what());
   }
@@ -65,7 +67,7 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
 
 std::string ExpertSettings::configHash() const { return contentHash(toJson().dump()); }
 
-Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, const Eigen::VectorXd& start,
+Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, const Eigen::VectorXd& start,
                               const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad) {
   Verification v;
   const RobotModel& robot = world.robot();
@@ -112,6 +114,12 @@ Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, cons
 
 ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                          const ExpertSettings& settings, uint64_t problem_seed) {
+  return solveExpert(world, world, start, goal, settings, problem_seed);
+}
+
+ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const Eigen::VectorXd& start,
+                         const Eigen::VectorXd& goal, const ExpertSettings& settings, uint64_t problem_seed) {
+  const bool screened = static_cast<CollisionChecker*>(&judge) != &world;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   ExpertResult result;
@@ -152,7 +160,15 @@ ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, co
       continue;
     }
     const auto tv = std::chrono::steady_clock::now();
-    const Verification v = verifyTrajectory(world, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
+    // The screen rejects most bad candidates cheaply; only what it passes goes to Bullet.
+    Verification v = verifyTrajectory(world, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
+    if (v.ok && screened) {
+      v = verifyTrajectory(judge, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
+      if (!v.ok) {
+        ++result.screen_rejected;
+        v.reason = "Bullet rejected what the screen passed: " + v.reason;
+      }
+    }
     result.verify_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
     if (!v.ok) {
       const bool converged = opt.status == OptimizeStatus::Converged || opt.status == OptimizeStatus::Acceptable;

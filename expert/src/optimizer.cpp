@@ -51,7 +51,7 @@ int otherOf(const Proximity& p) { return p.obstacle >= 0 ? p.obstacle : -1 - p.o
 
 class TrajectoryNlp : public Ipopt::TNLP {
  public:
-  TrajectoryNlp(CollisionWorld& world, const JointPath& init, const std::vector<ActivePair>& active,
+  TrajectoryNlp(CollisionChecker& world, const JointPath& init, const std::vector<ActivePair>& active,
                 const OptimizerSettings& s)
       : world_(world), robot_(world.robot()), settings_(s), dof_(robot_.dof()),
         k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init) {
@@ -243,7 +243,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
     evaluated_ = true;
   }
 
-  CollisionWorld& world_;
+  CollisionChecker& world_;
   const RobotModel& robot_;
   OptimizerSettings settings_;
   int dof_;
@@ -261,7 +261,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
 };
 
 /// (waypoint, body) pairs nearer than `distance` along the path, added to `active`.
-int addNearPairs(CollisionWorld& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
+int addNearPairs(CollisionChecker& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
   int added = 0;
   const int k = static_cast<int>(path.size());
   for (int t = 0; t + 1 < k; ++t) {
@@ -312,7 +312,7 @@ std::string statusText(Ipopt::ApplicationReturnStatus s) {
 
 }  // namespace
 
-OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initial, const OptimizerSettings& settings) {
+OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial, const OptimizerSettings& settings) {
   if (settings.waypoints < 3) throw Error("optimizer: waypoints must be >= 3, got " + std::to_string(settings.waypoints));
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();

@@ -1,6 +1,7 @@
-// OMPL planning: joint space, Bullet state validity, seeded sampler, deterministic shortcutting.
+// OMPL planning: joint space, checker state validity and motion validation, seeded sampler, shortcutting.
 #include "fmp/expert/planner.h"
 
+#include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateSampler.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -127,9 +128,50 @@ Eigen::VectorXd toEigen(const ob::State* state, int dof) {
   return q;
 }
 
+/// OMPL motions checked by the checker's own segment test (one batched, coarse-to-fine call per
+/// motion) at the per-joint resolution the verification uses, instead of OMPL's state-by-state
+/// discrete validator.
+class CheckerMotionValidator : public ob::MotionValidator {
+ public:
+  CheckerMotionValidator(const ob::SpaceInformationPtr& si, CollisionChecker& checker, double resolution_rad)
+      : ob::MotionValidator(si), checker_(checker), resolution_rad_(resolution_rad), dof_(checker.robot().dof()) {}
+
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    if (checker_.segmentFree(toEigen(s1, dof_), toEigen(s2, dof_), resolution_rad_)) {
+      ++valid_;
+      return true;
+    }
+    ++invalid_;
+    return false;
+  }
+
+  /// The planners that ask for the last valid state (KPIECE, SBL, ...) get it from a forward
+  /// scan at the same resolution.
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    const Eigen::VectorXd a = toEigen(s1, dof_), b = toEigen(s2, dof_);
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad_)));
+    for (int i = 1; i <= n; ++i) {
+      const Eigen::VectorXd q = i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n));
+      if (checker_.inCollision(q)) {
+        last_valid.second = static_cast<double>(i - 1) / n;
+        if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, last_valid.second, last_valid.first);
+        ++invalid_;
+        return false;
+      }
+    }
+    ++valid_;
+    return true;
+  }
+
+ private:
+  CollisionChecker& checker_;
+  double resolution_rad_;
+  int dof_;
+};
+
 }  // namespace
 
-JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed) {
+JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed) {
   if (path.size() < 3 || iterations <= 0) return path;
   JointPath p = path;
   Rng rng(seed);
@@ -155,7 +197,7 @@ JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterati
   return p;
 }
 
-PlanResult planPath(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                     const PlannerSettings& settings) {
   const RobotModel& robot = world.robot();
   const int dof = robot.dof();
@@ -181,8 +223,11 @@ PlanResult planPath(CollisionWorld& world, const Eigen::VectorXd& start, const E
   space->setStateSamplerAllocator([seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
   og::SimpleSetup setup(space);
   setup.setStateValidityChecker([&world, dof](const ob::State* s) { return !world.inCollision(toEigen(s, dof)); });
-  // OMPL's resolution is a fraction of the space's maximum extent, not radians.
+  // OMPL's resolution is a fraction of the space's maximum extent, not radians (kept for the
+  // planners that interpolate states themselves; motions go to the checker's segment test).
   setup.getSpaceInformation()->setStateValidityCheckingResolution(settings.motion_resolution_rad / space->getMaximumExtent());
+  setup.getSpaceInformation()->setMotionValidator(
+      std::make_shared<CheckerMotionValidator>(setup.getSpaceInformation(), world, settings.motion_resolution_rad));
   ob::ScopedState<> s(space), g(space);
   for (int i = 0; i < dof; ++i) {
     s[static_cast<unsigned>(i)] = start[i];

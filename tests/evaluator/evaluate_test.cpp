@@ -24,7 +24,7 @@ int64_t count(db::Database& db, const std::string& sql) {
 class LinePlanner : public Planner {
  public:
   LinePlanner(std::set<int64_t> throw_on, int sleep_ms) : throw_on_(std::move(throw_on)), sleep_ms_(sleep_ms) {}
-  PlannerOutput plan(const Task& task, CollisionWorld&) override {
+  PlannerOutput plan(const Task& task, TaskWorld&) override {
     if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
     if (throw_on_.count(task.problem_id)) throw Error("planner crashed on purpose");
     PlannerOutput out;
@@ -46,7 +46,7 @@ class LinePlanner : public Planner {
 
 class NoPathPlanner : public Planner {
  public:
-  PlannerOutput plan(const Task&, CollisionWorld&) override { return {}; }
+  PlannerOutput plan(const Task&, TaskWorld&) override { return {}; }
 };
 
 PlannerSpec spec(const std::string& kind) {

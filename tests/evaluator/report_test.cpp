@@ -17,7 +17,7 @@ namespace {
 class FixedPlanner : public Planner {
  public:
   explicit FixedPlanner(bool detour) : detour_(detour) {}
-  PlannerOutput plan(const Task& task, CollisionWorld&) override {
+  PlannerOutput plan(const Task& task, TaskWorld&) override {
     PlannerOutput out;
     out.outcome = PlanOutcome::Path;
     out.path = test::line(task.start, task.goal, 30);

@@ -54,6 +54,13 @@ struct DisabledPair {
   std::string reason;
 };
 
+/// One sphere of the robot's conservative sphere model, rigidly attached to a body.
+struct CollisionSphere {
+  int body{-1};                                       ///< link index of the body (a `bodies()` entry)
+  Eigen::Vector3d center_body{Eigen::Vector3d::Zero()};  ///< metres, in the body's frame
+  double radius_m{0.0};
+};
+
 /// How to turn a URDF into a planning model.
 struct RobotLoadOptions {
   /// Directories searched for `package://NAME/rest`: DIR/NAME/rest, and DIR/rest when DIR's own
@@ -116,7 +123,14 @@ class RobotModel {
   bool collisionDisabled(int body_a, int body_b) const;
   /// Replaces the disabled pairs (link names must exist; adjacent pairs are always added).
   void setDisabledPairs(const std::vector<DisabledPair>& pairs);
-  /// Writes the robot config JSON (base, tip, held joints, disabled pairs) to `path`.
+  /// The fitted sphere model (`fmp robot spheres --write`), empty when the config has none.
+  const std::vector<CollisionSphere>& collisionSpheres() const { return spheres_; }
+  /// How the spheres were fitted (settings, per-body report), stored beside them.
+  const std::string& sphereFitJson() const { return sphere_fit_json_; }
+  /// Replaces the sphere model. Throws fmp::Error naming the body and value for a sphere on a
+  /// link that is not a body, or a radius that is not finite and > 0.
+  void setCollisionSpheres(const std::vector<CollisionSphere>& spheres, const std::string& fit_json = "{}");
+  /// Writes the robot config JSON (base, tip, held joints, disabled pairs, spheres) to `path`.
   void saveConfig(const std::string& path, const std::string& provenance_json = "{}") const;
 
   /// Throws fmp::Error naming the URDF and joint when q has the wrong size, is not finite, or
@@ -147,6 +161,8 @@ class RobotModel {
   std::vector<std::vector<int>> ancestors_;
   std::vector<DisabledPair> disabled_pairs_;
   std::vector<std::vector<char>> disabled_matrix_;  ///< by link index, symmetric
+  std::vector<CollisionSphere> spheres_;
+  std::string sphere_fit_json_{"{}"};
 };
 
 template <class Rng>

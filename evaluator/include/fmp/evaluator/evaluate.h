@@ -44,6 +44,8 @@ struct PlannerRunReport {
   int pending{0};     ///< without a result when this call started
   int processed{0};
   std::map<std::string, int> by_status;
+  /// Tasks whose path the sphere screen passed and Bullet rejected (0 for a conservative model).
+  int screen_rejected{0};
 };
 
 struct EvalReport {

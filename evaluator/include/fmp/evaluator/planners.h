@@ -44,12 +44,18 @@ struct PlannerOutput {
   nlohmann::json details = nlohmann::json::object();  ///< time split, solver detail, costs
 };
 
+/// The two collision tiers a planner sees, both holding the task's scene.
+struct TaskWorld {
+  CollisionWorld& judge;     ///< Bullet, exact: what the evaluator's SR decision uses
+  CollisionChecker& screen;  ///< the hot loops' checker (`--checker`; may be `judge` itself)
+};
+
 /// A planner instance lives in one worker thread and may keep state across tasks (e.g. a loaded
 /// policy). plan() may throw; the evaluator records the task as `error` and goes on.
 class Planner {
  public:
   virtual ~Planner() = default;
-  virtual PlannerOutput plan(const Task& task, CollisionWorld& world) = 0;
+  virtual PlannerOutput plan(const Task& task, TaskWorld& world) = 0;
   /// N candidate paths for the diversity study (each starting at the task's start), with the
   /// sampling time in `sample_s`. Planners without candidates throw fmp::Error.
   virtual std::vector<JointPath> sampleCandidates(const Task& task, double& sample_s);
@@ -61,9 +67,11 @@ struct PlannerSpec {
   int candidates{1};   ///< N (fmp only)
   int flow_steps{20};  ///< Euler steps (fmp only)
   Selection selection{Selection::FirstValid};  ///< fmp only
+  CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "rrtc", ...
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "rrtc",
+  /// "rrtc@bullet" (the Bullet hot-loop checker instead of the default spheres), ...
   std::string label() const;
 };
 

@@ -23,6 +23,7 @@ struct BatchReport {
   std::map<std::string, int> by_status;
   double seconds{0.0};
   double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0};  ///< summed over problems
+  int screen_rejected{0};  ///< candidates the sphere screen passed and Bullet rejected
   int64_t run_id{0};
 };
 

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "fmp/core/collision_checker.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/expert/optimizer.h"
 #include "fmp/expert/planner.h"
@@ -18,6 +19,9 @@ struct ExpertSettings {
   double problem_timeout_s{10.0};   ///< whole problem budget (planning + optimisation)
   double verify_resolution_rad{0.01};
   uint64_t run_seed{1};             ///< per-problem seeds derive from (run_seed, problem id)
+  /// Checker of the hot loops (planning, shortcutting, optimiser constraints, the pre-check of
+  /// every candidate); the stored trajectory is always verified by Bullet.
+  CheckerKind checker{CheckerKind::Spheres};
 
   nlohmann::json toJson() const;
   static ExpertSettings fromJson(const nlohmann::json& json);
@@ -40,7 +44,7 @@ struct Verification {
 /// Dense check independent of the optimiser: endpoints equal start/goal, joint limits, the
 /// per-step bound, and no collision (scene or self) at every waypoint and along every segment
 /// at `resolution_rad`.
-Verification verifyTrajectory(CollisionWorld& world, const JointPath& path, const Eigen::VectorXd& start,
+Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, const Eigen::VectorXd& start,
                               const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad);
 
 struct ExpertResult {
@@ -53,9 +57,17 @@ struct ExpertResult {
   int ipopt_iterations{0};
   double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0}, total_s{0.0};
   double min_clearance_m{0.0};
+  /// Candidates the screen checker verified as free that Bullet then rejected (0 for a
+  /// conservative sphere model); such a candidate is never stored.
+  int screen_rejected{0};
 };
 
-/// Solves one problem in the world's current scene with seed `problem_seed`.
+/// Solves one problem in the current scene with seed `problem_seed`: `screen` serves the hot
+/// loops and pre-verifies each candidate; `judge` (Bullet) verifies it densely before it is
+/// accepted. Both must hold the same scene; `screen` may be `judge` itself.
+ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& screen, const Eigen::VectorXd& start,
+                         const Eigen::VectorXd& goal, const ExpertSettings& settings, uint64_t problem_seed);
+/// Bullet for everything (the `--checker bullet` configuration).
 ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                          const ExpertSettings& settings, uint64_t problem_seed);
 

@@ -1,9 +1,9 @@
-// Ipopt trajectory optimisation over K waypoints with Bullet signed-distance constraints.
+// Ipopt trajectory optimisation over K waypoints with signed-distance constraints from a hot-loop checker.
 #pragma once
 
 #include <string>
 
-#include "fmp/core/collision_world.h"
+#include "fmp/core/collision_checker.h"
 #include "fmp/core/path_metrics.h"
 
 namespace fmp::expert {
@@ -40,7 +40,7 @@ struct OptimizeResult {
 /// |q_{k+1,j} − q_{k,j}| ≤ max_step and d(q_k, link) ≥ d_safe for the active (waypoint, link)
 /// pairs, whose gradients are the witness normals times the link point Jacobians. The
 /// objective's exact banded Hessian is given to Ipopt (constraint curvature is neglected).
-OptimizeResult optimizeTrajectory(CollisionWorld& world, const JointPath& initial,
+OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial,
                                   const OptimizerSettings& settings);
 
 }  // namespace fmp::expert

@@ -1,4 +1,4 @@
-// OMPL geometric planners over the robot's joint space with Bullet validity checking.
+// OMPL geometric planners over the robot's joint space; validity and motions from a hot-loop checker.
 #pragma once
 
 #include <cstdint>
@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "fmp/core/collision_world.h"
+#include "fmp/core/collision_checker.h"
 #include "fmp/core/path_metrics.h"
 
 namespace fmp::expert {
@@ -35,10 +35,12 @@ struct PlanResult {
 /// "rrtc", "rrt", "rrtstar", "bitstar", "prm", "kpiece", "est", "lbkpiece", "sbl", "informedrrtstar".
 std::vector<std::string> availablePlanners();
 
-/// Plans in the world's current scene. The world is used (not copied) for validity checks, so
+/// Plans in the checker's current scene. States are checked with `inCollision` and motions with
+/// `segmentFree` at `motion_resolution_rad` (the same per-joint rule as the verification), so
+/// the checker's batched motion check serves OMPL directly. The checker is used (not copied):
 /// give each thread its own clone. OMPL's global RNG seed should be set once per process with
 /// `seedOmpl` before any planner exists; per-problem streams come from `settings.seed`.
-PlanResult planPath(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                     const PlannerSettings& settings);
 
 /// Seeds OMPL's process-wide RNG; call once, before any OMPL object exists.
@@ -46,7 +48,7 @@ void seedOmpl(uint64_t seed);
 
 /// Random shortcutting with a seeded RNG: repeatedly joins two random points of the path when
 /// the straight segment between them is valid at `resolution_rad`.
-JointPath shortcutPath(CollisionWorld& world, const JointPath& path, int iterations,
+JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations,
                        double resolution_rad, uint64_t seed);
 
 }  // namespace fmp::expert

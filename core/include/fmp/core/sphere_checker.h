@@ -1,0 +1,88 @@
+// The fast collision tier: the robot's sphere model against analytic obstacles, many configurations per call.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "fmp/core/collision_checker.h"
+
+namespace fmp {
+
+/// Counters of one checker (cumulative since construction or `resetStats`).
+struct SphereCheckerStats {
+  int64_t configurations{0};  ///< configurations evaluated by the batched kernel
+  int64_t batches{0};         ///< kernel calls
+};
+
+/// Conservative collision checking with the robot's sphere model (`robotSpheres`):
+/// - scene: every sphere against every obstacle, analytically for boxes, cylinders, capsules and
+///   spheres, and exactly (triangle distance through a per-obstacle AABB tree) for meshes;
+/// - self: sphere pairs of the enabled body pairs (the robot config's disabled pairs are skipped);
+/// - hierarchy: a bounding sphere per body is tested against an obstacle (or the other body)
+///   before its spheres; obstacles out of the robot's reach are dropped when the scene is set.
+///
+/// Boolean queries run a float kernel over blocks of 16 configurations (structure of arrays,
+/// compiled for AVX-512, AVX2 and baseline x86-64 and picked at run time) with an early exit; the
+/// one-configuration path runs the same kernel with one lane, so both give the same answers bit
+/// for bit. Every radius is padded by `kFloatPad_m` to absorb float rounding, which keeps the
+/// model conservative: a configuration it calls free is free for the exact geometry.
+/// Distances (`sceneDistance`, `nearPairs`) are computed in double without the pad; their
+/// gradients (the witness normals) are analytic and C¹ away from box edges and medial axes.
+///
+/// Not thread-safe: one checker per worker (`cloneChecker()` shares the immutable model).
+class SphereChecker : public CollisionChecker {
+ public:
+  /// Radius padding (m) of the float kernel.
+  static constexpr double kFloatPad_m = 1e-5;
+  /// Lanes of the batched kernel.
+  static constexpr int kLanes = 16;
+
+  /// Uses `robotSpheres(robot)`. The model must outlive the checker.
+  explicit SphereChecker(const RobotModel& robot);
+  /// Uses the given spheres (tests, `fmp robot spheres`).
+  SphereChecker(const RobotModel& robot, const std::vector<CollisionSphere>& spheres);
+  ~SphereChecker() override;
+  SphereChecker(SphereChecker&&) noexcept;
+  SphereChecker& operator=(SphereChecker&&) noexcept;
+  SphereChecker(const SphereChecker&) = delete;
+  SphereChecker& operator=(const SphereChecker&) = delete;
+
+  CheckerKind kind() const override { return CheckerKind::Spheres; }
+  std::unique_ptr<CollisionChecker> cloneChecker() const override;
+  const RobotModel& robot() const override;
+  /// Throws fmp::Error naming the obstacle for a degenerate shape (as CollisionWorld does).
+  void setObstacles(const std::vector<Obstacle>& obstacles) override;
+  int obstacleCount() const;
+  /// Obstacles kept after the reach test (the rest cannot touch the robot at any configuration).
+  int activeObstacleCount() const;
+  const std::vector<CollisionSphere>& spheres() const;
+
+  bool inCollision(const Eigen::VectorXd& q) override;
+  bool inSelfCollision(const Eigen::VectorXd& q) override;
+  SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) override;
+  const KinematicsData& kinematics() const override;
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) override;
+  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) override;
+
+  /// The kernel on its own: flags[i] = 1 when configuration i (column i of `qs`, dof x n) is in
+  /// collision (or within `clearance_m` of the scene, when > 0). `lanes` is kLanes (batched) or
+  /// 1 (scalar path); with `stop_at_first` it returns after the first block holding a flag, and
+  /// the unvisited flags stay 0. Returns how many configurations were evaluated.
+  int flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags, double clearance_m, bool include_self,
+                         bool stop_at_first, int lanes = kLanes);
+
+  const SphereCheckerStats& stats() const;
+  void resetStats();
+
+  struct Model;  ///< immutable robot data shared by clones (defined in the .cpp)
+
+ private:
+  struct Impl;
+  explicit SphereChecker(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fmp

@@ -1,0 +1,70 @@
+// Fitting a conservative sphere model of a robot's collision geometry, and measuring its fit.
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "fmp/core/robot_model.h"
+
+namespace fmp {
+
+/// How `fitSphereModel` covers each body.
+struct SphereFitSettings {
+  /// Most spheres per body (all its shapes together); >= 1.
+  int max_per_body{16};
+  /// Cylinders and capsules get spheres until the sphere radius is at most (1 + this) times the
+  /// shape radius (or the body's budget is spent).
+  double radial_excess{0.05};
+  /// Mesh links (their convex hulls, as Bullet uses them) are covered through surface samples
+  /// no farther apart than this (m); the covering tolerance added to every mesh sphere is
+  /// spacing/√3, the farthest a hull point can be from its nearest sample.
+  double mesh_sample_spacing_m{0.004};
+
+  nlohmann::json toJson() const;
+};
+
+/// How well one body's spheres cover it (measured on samples independent of the fit).
+struct BodySphereFit {
+  int body{-1};
+  std::string name;
+  int spheres{0};
+  int shapes{0};
+  /// Largest distance (m) by which a check sample of the body's surface lies outside every
+  /// sphere: 0 for a conservative model.
+  double covering_error_m{0.0};
+  /// Tolerance the fit itself guarantees: 0 for primitives (exact), spacing/√3 for meshes.
+  double covering_tolerance_m{0.0};
+  /// (volume of the union of spheres − volume of the body) / volume of the body, on a grid.
+  double excess_volume{0.0};
+  double max_radius_m{0.0};
+};
+
+struct SphereFitReport {
+  std::vector<CollisionSphere> spheres;  ///< every body's spheres, bodies in model order
+  std::vector<BodySphereFit> bodies;     ///< bodies with collision geometry
+  SphereFitSettings settings;
+  nlohmann::json toJson() const;         ///< settings + per-body figures (stored as "fit")
+};
+
+/// Fits spheres to every body with collision geometry. Cylinders, capsules, spheres and boxes
+/// are covered analytically (every surface point inside a sphere, exactly); meshes through
+/// their convex hull's surface samples with the stated tolerance. Deterministic: the same
+/// model and settings give the same spheres. Throws fmp::Error for invalid settings.
+SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings& settings = {});
+
+/// Measures given spheres against the robot's geometry (what `fitSphereModel` reports, for
+/// spheres read from a config): `samples_per_body` surface samples per body, seeded.
+std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot, const std::vector<CollisionSphere>& spheres,
+                                            int samples_per_body = 20000, uint64_t seed = 7);
+
+/// `samples_per_body` points on the body's collision surface (meshes: on their convex hull), in
+/// the body frame, area-weighted and seeded (for coverage tests and the fit report).
+std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body, int samples_per_body,
+                                               uint64_t seed);
+
+/// The robot's spheres: those stored in its config when present, otherwise a fresh fit with
+/// default settings (deterministic), so every URDF works without a `--write` step.
+std::vector<CollisionSphere> robotSpheres(const RobotModel& robot);
+
+}  // namespace fmp

@@ -1,0 +1,508 @@
+// Sphere model fitting: analytic covers of primitives, sampled covers of convex hulls, fit figures.
+#include "fmp/core/sphere_model.h"
+
+#include <LinearMath/btConvexHullComputer.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
+#include "fmp/core/log.h"
+#include "fmp/core/rng.h"
+
+namespace fmp {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// A convex hull as triangles plus its face planes (outward normal n, offset d: n·x <= d inside).
+struct Hull {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  std::vector<std::pair<Eigen::Vector3d, double>> planes;
+};
+
+Hull convexHull(const std::vector<Eigen::Vector3d>& points, const std::string& name) {
+  std::vector<double> coords;
+  coords.reserve(points.size() * 3);
+  for (const Eigen::Vector3d& p : points) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
+  btConvexHullComputer computer;
+  computer.compute(coords.data(), static_cast<int>(3 * sizeof(double)), static_cast<int>(points.size()), 0, 0);
+  Hull hull;
+  for (int i = 0; i < computer.vertices.size(); ++i) {
+    const btVector3& v = computer.vertices[i];
+    hull.vertices.emplace_back(v.x(), v.y(), v.z());
+  }
+  for (int f = 0; f < computer.faces.size(); ++f) {
+    const btConvexHullComputer::Edge* first = &computer.edges[computer.faces[f]];
+    const int a = first->getSourceVertex();
+    const btConvexHullComputer::Edge* e = first->getNextEdgeOfFace();
+    int b = e->getSourceVertex();
+    for (e = e->getNextEdgeOfFace(); e != first; e = e->getNextEdgeOfFace()) {
+      const int c = e->getSourceVertex();
+      hull.triangles.emplace_back(a, b, c);
+      b = c;
+    }
+  }
+  if (hull.triangles.empty()) throw Error(name + ": the link mesh is degenerate (its convex hull has no faces)");
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : hull.vertices) centroid += v;
+  centroid /= static_cast<double>(hull.vertices.size());
+  for (const Eigen::Vector3i& t : hull.triangles) {
+    const Eigen::Vector3d& p0 = hull.vertices[static_cast<size_t>(t[0])];
+    Eigen::Vector3d n = (hull.vertices[static_cast<size_t>(t[1])] - p0).cross(hull.vertices[static_cast<size_t>(t[2])] - p0);
+    if (n.norm() < 1e-15) continue;
+    n.normalize();
+    if (n.dot(p0 - centroid) < 0) n = -n;
+    hull.planes.emplace_back(n, n.dot(p0));
+  }
+  return hull;
+}
+
+/// One collision shape of a body, in the body frame.
+struct BodyShape {
+  Shape shape;
+  Eigen::Isometry3d body_T_shape;
+  Hull hull;  ///< meshes only, in the body frame
+};
+
+std::vector<BodyShape> bodyShapes(const RobotModel& robot, int body) {
+  KinematicsData kin(robot);
+  forwardKinematicsUnchecked(robot, kin, robot.neutralConfiguration());
+  const Eigen::Isometry3d body_T_base = kin.base_T_link[static_cast<size_t>(body)].inverse();
+  std::vector<BodyShape> out;
+  for (size_t l = 0; l < robot.links().size(); ++l) {
+    const Link& link = robot.links()[l];
+    if (link.body != body) continue;
+    const Eigen::Isometry3d body_T_link = body_T_base * kin.base_T_link[l];
+    for (const PlacedShape& ps : link.collision) {
+      BodyShape bs{ps.shape, body_T_link * ps.parent_T_shape, {}};
+      if (const auto* mesh = std::get_if<Mesh>(&ps.shape)) {
+        if (!mesh->mesh || mesh->mesh->vertices.empty()) throw Error(link.name + ": collision mesh is empty");
+        std::vector<Eigen::Vector3d> pts;
+        for (const Eigen::Vector3d& v : mesh->mesh->vertices) pts.push_back(bs.body_T_shape * v);
+        bs.hull = convexHull(pts, link.name + " (" + mesh->source + ")");
+        bs.body_T_shape.setIdentity();  // the hull is already in the body frame
+      }
+      out.push_back(std::move(bs));
+    }
+  }
+  return out;
+}
+
+// ---- analytic covers (shape frame) ----
+
+struct LocalSphere {
+  Eigen::Vector3d c;
+  double r;
+};
+
+int naturalAxialCount(double radius, double length, double radial_excess) {
+  const double h_max = radius * std::sqrt((1 + radial_excess) * (1 + radial_excess) - 1);
+  return std::max(1, static_cast<int>(std::ceil(length / (2 * h_max) - 1e-9)));
+}
+
+/// n spheres on the axis, each covering a slab of height L/n of a cylinder of radius r.
+void coverCylinder(double r, double length, int n, std::vector<LocalSphere>& out) {
+  const double h = length / (2.0 * n);
+  const double radius = std::sqrt(r * r + h * h);
+  for (int i = 0; i < n; ++i) out.push_back({Eigen::Vector3d(0, 0, -length / 2 + h * (2 * i + 1)), radius});
+}
+
+/// Cell counts for a box of `size` with at most `budget` cells, cells as cube-like as possible.
+Eigen::Vector3i cellCounts(const Eigen::Vector3d& size, int budget) {
+  double edge = std::max(size.minCoeff(), 1e-6);
+  for (int guard = 0; guard < 200; ++guard) {
+    Eigen::Vector3i n;
+    for (int k = 0; k < 3; ++k) n[k] = std::max(1, static_cast<int>(std::ceil(size[k] / edge - 1e-9)));
+    if (n.prod() <= std::max(1, budget)) return n;
+    edge *= 1.1;
+  }
+  return Eigen::Vector3i::Ones();
+}
+
+/// Circumscribed spheres of the surface cells of a box (interior cells hold no surface).
+void coverBox(const Eigen::Vector3d& size, int budget, std::vector<LocalSphere>& out) {
+  // Surface cells of an n-grid: n³ − (n−2)³ per axis product; grow the grid within the budget.
+  Eigen::Vector3i n = cellCounts(size, budget);
+  const Eigen::Vector3d cell = size.cwiseQuotient(n.cast<double>());
+  const double radius = 0.5 * cell.norm();
+  for (int i = 0; i < n[0]; ++i) {
+    for (int j = 0; j < n[1]; ++j) {
+      for (int k = 0; k < n[2]; ++k) {
+        const bool surface = i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
+        if (!surface) continue;
+        const Eigen::Vector3d c = -size / 2 + cell.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
+        out.push_back({c, radius});
+      }
+    }
+  }
+}
+
+int naturalCount(const BodyShape& s, const SphereFitSettings& settings) {
+  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess);
+  if (const auto* c = std::get_if<Capsule>(&s.shape)) {
+    return c->length_m > 0 ? naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess) + 2 : 1;
+  }
+  if (std::get_if<Sphere>(&s.shape)) return 1;
+  return settings.max_per_body;  // boxes and meshes take what they are given
+}
+
+// ---- sampled cover of a convex hull (body frame) ----
+
+void bisectTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, double spacing,
+                    std::vector<Eigen::Vector3d>& out, int depth = 0) {
+  const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+  if (std::max({ab, bc, ca}) <= spacing || depth > 40) {
+    out.push_back(a);
+    out.push_back(b);
+    out.push_back(c);
+    return;
+  }
+  if (ab >= bc && ab >= ca) {
+    const Eigen::Vector3d m = 0.5 * (a + b);
+    bisectTriangle(a, m, c, spacing, out, depth + 1);
+    bisectTriangle(m, b, c, spacing, out, depth + 1);
+  } else if (bc >= ca) {
+    const Eigen::Vector3d m = 0.5 * (b + c);
+    bisectTriangle(a, b, m, spacing, out, depth + 1);
+    bisectTriangle(a, m, c, spacing, out, depth + 1);
+  } else {
+    const Eigen::Vector3d m = 0.5 * (c + a);
+    bisectTriangle(a, b, m, spacing, out, depth + 1);
+    bisectTriangle(m, b, c, spacing, out, depth + 1);
+  }
+}
+
+std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
+  std::vector<Eigen::Vector3d> pts;
+  for (const Eigen::Vector3i& t : hull.triangles) {
+    bisectTriangle(hull.vertices[static_cast<size_t>(t[0])], hull.vertices[static_cast<size_t>(t[1])],
+                   hull.vertices[static_cast<size_t>(t[2])], spacing, pts);
+  }
+  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  return pts;
+}
+
+/// Cells of the samples' principal-axes box; one sphere per non-empty cell, centred on the cell's
+/// samples and enlarged by the covering tolerance.
+void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double tolerance, std::vector<LocalSphere>& out) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : pts) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Matrix3d axes = eig.eigenvectors();
+  for (int k = 0; k < 3; ++k) {  // a fixed sign per axis, for determinism across Eigen versions
+    const Eigen::Index big = [&] { Eigen::Index i; axes.col(k).cwiseAbs().maxCoeff(&i); return i; }();
+    if (axes(big, k) < 0) axes.col(k) = -axes.col(k);
+  }
+  std::vector<Eigen::Vector3d> local(pts.size());
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    local[i] = axes.transpose() * (pts[i] - mean);
+    lo = lo.cwiseMin(local[i]);
+    hi = hi.cwiseMax(local[i]);
+  }
+  const Eigen::Vector3d size = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-6));
+  // Every grid of the principal-axes box whose non-empty cells fit the budget is a candidate;
+  // the one with the least total sphere volume (Σ r³) wins, first found on ties.
+  std::vector<LocalSphere> best;
+  double best_volume = std::numeric_limits<double>::infinity();
+  const int max_cells = 4 * std::max(1, budget);
+  for (int n0 = 1; n0 <= max_cells; ++n0) {
+    for (int n1 = 1; n0 * n1 <= max_cells; ++n1) {
+      for (int n2 = 1; n0 * n1 * n2 <= max_cells; ++n2) {
+        const Eigen::Vector3i n(n0, n1, n2);
+        std::map<int, std::vector<size_t>> members;
+        for (size_t i = 0; i < local.size(); ++i) {
+          Eigen::Vector3i idx;
+          for (int k = 0; k < 3; ++k) {
+            idx[k] = std::clamp(static_cast<int>((local[i][k] - lo[k]) / size[k] * n[k]), 0, n[k] - 1);
+          }
+          members[(idx[0] * n[1] + idx[1]) * n[2] + idx[2]].push_back(i);
+          if (static_cast<int>(members.size()) > budget) break;
+        }
+        if (static_cast<int>(members.size()) > budget) continue;
+        std::vector<LocalSphere> spheres;
+        double volume = 0;
+        for (const auto& [key, ids] : members) {
+          Eigen::Vector3d mlo = Eigen::Vector3d::Constant(1e300), mhi = -mlo;
+          for (size_t i : ids) {
+            mlo = mlo.cwiseMin(local[i]);
+            mhi = mhi.cwiseMax(local[i]);
+          }
+          const Eigen::Vector3d c = mean + axes * (0.5 * (mlo + mhi));
+          double r = 0;
+          for (size_t i : ids) r = std::max(r, (pts[i] - c).norm());
+          spheres.push_back({c, r + tolerance});
+          volume += std::pow(r + tolerance, 3);
+        }
+        if (volume < best_volume) {
+          best_volume = volume;
+          best = std::move(spheres);
+        }
+      }
+    }
+  }
+  out.insert(out.end(), best.begin(), best.end());
+}
+
+// ---- surface samples and inside tests (for the report) ----
+
+double shapeArea(const BodyShape& s) {
+  if (const auto* b = std::get_if<Box>(&s.shape)) {
+    const Eigen::Vector3d& z = b->size_m;
+    return 2 * (z.x() * z.y() + z.y() * z.z() + z.z() * z.x());
+  }
+  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return 2 * kPi * c->radius_m * (c->radius_m + c->length_m);
+  if (const auto* c = std::get_if<Sphere>(&s.shape)) return 4 * kPi * c->radius_m * c->radius_m;
+  if (const auto* c = std::get_if<Capsule>(&s.shape)) return 2 * kPi * c->radius_m * (2 * c->radius_m + c->length_m);
+  double a = 0;
+  for (const Eigen::Vector3i& t : s.hull.triangles) {
+    a += 0.5 * (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
+                   .cross(s.hull.vertices[static_cast<size_t>(t[2])] - s.hull.vertices[static_cast<size_t>(t[0])])
+                   .norm();
+  }
+  return a;
+}
+
+Eigen::Vector3d unitVector(Rng& rng) {
+  const double z = 2 * uniform01(rng) - 1, phi = 2 * kPi * uniform01(rng);
+  const double s = std::sqrt(std::max(0.0, 1 - z * z));
+  return {s * std::cos(phi), s * std::sin(phi), z};
+}
+
+Eigen::Vector3d discPoint(double r, Rng& rng) {
+  const double rho = r * std::sqrt(uniform01(rng)), phi = 2 * kPi * uniform01(rng);
+  return {rho * std::cos(phi), rho * std::sin(phi), 0};
+}
+
+/// One area-uniform point on the shape's surface, in the body frame.
+Eigen::Vector3d samplePoint(const BodyShape& s, Rng& rng) {
+  Eigen::Vector3d p;
+  if (const auto* b = std::get_if<Box>(&s.shape)) {
+    const Eigen::Vector3d h = b->size_m / 2;
+    const double areas[3] = {h.y() * h.z(), h.x() * h.z(), h.x() * h.y()};
+    double pick = uniform01(rng) * (areas[0] + areas[1] + areas[2]);
+    int axis = 0;
+    while (axis < 2 && pick >= areas[axis]) pick -= areas[axis++];
+    for (int k = 0; k < 3; ++k) p[k] = (2 * uniform01(rng) - 1) * h[k];
+    p[axis] = uniform01(rng) < 0.5 ? -h[axis] : h[axis];
+  } else if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
+    const double side = 2 * kPi * c->radius_m * c->length_m, cap = kPi * c->radius_m * c->radius_m;
+    const double pick = uniform01(rng) * (side + 2 * cap);
+    if (pick < side) {
+      const double phi = 2 * kPi * uniform01(rng);
+      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi), (uniform01(rng) - 0.5) * c->length_m};
+    } else {
+      p = discPoint(c->radius_m, rng);
+      p.z() = pick < side + cap ? -c->length_m / 2 : c->length_m / 2;
+    }
+  } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
+    p = c->radius_m * unitVector(rng);
+  } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
+    const double side = 2 * kPi * c->radius_m * c->length_m, caps = 4 * kPi * c->radius_m * c->radius_m;
+    if (uniform01(rng) * (side + caps) < side) {
+      const double phi = 2 * kPi * uniform01(rng);
+      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi), (uniform01(rng) - 0.5) * c->length_m};
+    } else {
+      p = c->radius_m * unitVector(rng);
+      p.z() += p.z() < 0 ? -c->length_m / 2 : c->length_m / 2;
+    }
+  } else {
+    // Pick a triangle by area (linear scan: the report is not a hot loop), then a point in it.
+    double total = 0;
+    std::vector<double> cum;
+    for (const Eigen::Vector3i& t : s.hull.triangles) {
+      total += (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
+                   .cross(s.hull.vertices[static_cast<size_t>(t[2])] - s.hull.vertices[static_cast<size_t>(t[0])])
+                   .norm();
+      cum.push_back(total);
+    }
+    const size_t i = static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    const Eigen::Vector3i& t = s.hull.triangles[std::min(i, cum.size() - 1)];
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Eigen::Vector3d& a = s.hull.vertices[static_cast<size_t>(t[0])];
+    return a + u * (s.hull.vertices[static_cast<size_t>(t[1])] - a) + v * (s.hull.vertices[static_cast<size_t>(t[2])] - a);
+  }
+  return s.body_T_shape * p;
+}
+
+bool insideShape(const BodyShape& s, const Eigen::Vector3d& p_body) {
+  if (std::get_if<Mesh>(&s.shape)) {
+    for (const auto& [n, d] : s.hull.planes) {
+      if (n.dot(p_body) > d) return false;
+    }
+    return true;
+  }
+  const Eigen::Vector3d p = s.body_T_shape.inverse() * p_body;
+  if (const auto* b = std::get_if<Box>(&s.shape)) return (p.cwiseAbs() - b->size_m / 2).maxCoeff() <= 0;
+  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return p.head<2>().norm() <= c->radius_m && std::abs(p.z()) <= c->length_m / 2;
+  if (const auto* c = std::get_if<Sphere>(&s.shape)) return p.norm() <= c->radius_m;
+  const auto& cap = std::get<Capsule>(s.shape);
+  const double z = std::clamp(p.z(), -cap.length_m / 2, cap.length_m / 2);
+  return (p - Eigen::Vector3d(0, 0, z)).norm() <= cap.radius_m;
+}
+
+BodySphereFit measureBody(const RobotModel& robot, int body, const std::vector<BodyShape>& shapes,
+                          const std::vector<CollisionSphere>& spheres, int samples, uint64_t seed) {
+  BodySphereFit fit;
+  fit.body = body;
+  fit.name = robot.links()[static_cast<size_t>(body)].name;
+  fit.shapes = static_cast<int>(shapes.size());
+  std::vector<const CollisionSphere*> mine;
+  for (const CollisionSphere& s : spheres) {
+    if (s.body == body) {
+      mine.push_back(&s);
+      fit.max_radius_m = std::max(fit.max_radius_m, s.radius_m);
+    }
+  }
+  fit.spheres = static_cast<int>(mine.size());
+  auto outside = [&](const Eigen::Vector3d& p) {
+    double best = 1e300;
+    for (const CollisionSphere* s : mine) best = std::min(best, (p - s->center_body).norm() - s->radius_m);
+    return best;
+  };
+  for (const Eigen::Vector3d& p : sampleBodySurface(robot, body, samples, seed)) {
+    fit.covering_error_m = std::max(fit.covering_error_m, outside(p));
+  }
+  if (mine.empty()) return fit;
+  // Excess volume on a 40³ grid over the spheres' bounding box.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const CollisionSphere* s : mine) {
+    lo = lo.cwiseMin(Eigen::Vector3d(s->center_body.array() - s->radius_m));
+    hi = hi.cwiseMax(Eigen::Vector3d(s->center_body.array() + s->radius_m));
+  }
+  constexpr int kGrid = 40;
+  long in_body = 0, sphere_only = 0;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      for (int k = 0; k < kGrid; ++k) {
+        const Eigen::Vector3d p = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) / kGrid);
+        bool body_hit = false;
+        for (const BodyShape& s : shapes) body_hit = body_hit || insideShape(s, p);
+        if (body_hit) {
+          ++in_body;
+        } else if (outside(p) <= 0) {
+          ++sphere_only;
+        }
+      }
+    }
+  }
+  fit.excess_volume = in_body > 0 ? static_cast<double>(sphere_only) / static_cast<double>(in_body) : 0.0;
+  return fit;
+}
+
+}  // namespace
+
+nlohmann::json SphereFitSettings::toJson() const {
+  return {{"max_per_body", max_per_body}, {"radial_excess", radial_excess}, {"mesh_sample_spacing_m", mesh_sample_spacing_m}};
+}
+
+nlohmann::json SphereFitReport::toJson() const {
+  nlohmann::json bodies_json = nlohmann::json::array();
+  for (const BodySphereFit& b : bodies) {
+    bodies_json.push_back({{"body", b.name}, {"spheres", b.spheres}, {"shapes", b.shapes},
+                           {"covering_error_m", b.covering_error_m}, {"covering_tolerance_m", b.covering_tolerance_m},
+                           {"excess_volume", b.excess_volume}, {"max_radius_m", b.max_radius_m}});
+  }
+  return {{"settings", settings.toJson()}, {"bodies", bodies_json}};
+}
+
+std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body, int samples_per_body, uint64_t seed) {
+  const std::vector<BodyShape> shapes = bodyShapes(robot, body);
+  std::vector<Eigen::Vector3d> out;
+  if (shapes.empty()) return out;
+  std::vector<double> cum;
+  double total = 0;
+  for (const BodyShape& s : shapes) cum.push_back(total += shapeArea(s));
+  Rng rng(deriveSeed(seed, {static_cast<uint64_t>(body)}));
+  for (int i = 0; i < samples_per_body; ++i) {
+    const size_t k = static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    out.push_back(samplePoint(shapes[std::min(k, shapes.size() - 1)], rng));
+  }
+  return out;
+}
+
+SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings& settings) {
+  if (settings.max_per_body < 1) throw Error("sphere fit: max_per_body must be >= 1, got " + std::to_string(settings.max_per_body));
+  if (!(settings.radial_excess > 0)) throw Error("sphere fit: radial_excess must be > 0, got " + std::to_string(settings.radial_excess));
+  if (!(settings.mesh_sample_spacing_m > 0)) {
+    throw Error("sphere fit: mesh_sample_spacing_m must be > 0, got " + std::to_string(settings.mesh_sample_spacing_m));
+  }
+  SphereFitReport report;
+  report.settings = settings;
+  for (int body : robot.bodies()) {
+    const std::vector<BodyShape> shapes = bodyShapes(robot, body);
+    if (shapes.empty()) continue;
+    // Share the budget by each shape's natural count (at least one sphere per shape).
+    std::vector<int> counts;
+    int natural_total = 0;
+    for (const BodyShape& s : shapes) natural_total += naturalCount(s, settings);
+    for (const BodyShape& s : shapes) {
+      const int natural = naturalCount(s, settings);
+      counts.push_back(natural_total <= settings.max_per_body
+                           ? natural
+                           : std::max(1, natural * settings.max_per_body / natural_total));
+    }
+    double tolerance = 0;
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      const BodyShape& s = shapes[i];
+      std::vector<LocalSphere> local;
+      if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
+        coverCylinder(c->radius_m, c->length_m, counts[i], local);
+      } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
+        if (c->length_m > 0 && counts[i] >= 3) coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local);
+        if (c->length_m > 0 && counts[i] < 3) coverCylinder(c->radius_m, c->length_m, 1, local);
+        local.push_back({Eigen::Vector3d(0, 0, -c->length_m / 2), c->radius_m});
+        if (c->length_m > 0) local.push_back({Eigen::Vector3d(0, 0, c->length_m / 2), c->radius_m});
+      } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
+        local.push_back({Eigen::Vector3d::Zero(), c->radius_m});
+      } else if (const auto* b = std::get_if<Box>(&s.shape)) {
+        coverBox(b->size_m, counts[i], local);
+      } else {
+        const double tol = settings.mesh_sample_spacing_m / std::sqrt(3.0);
+        tolerance = std::max(tolerance, tol);
+        coverSamples(hullSamples(s.hull, settings.mesh_sample_spacing_m), counts[i], tol, local);
+      }
+      for (const LocalSphere& ls : local) report.spheres.push_back({body, s.body_T_shape * ls.c, ls.r});
+    }
+    BodySphereFit fit = measureBody(robot, body, shapes, report.spheres, 20000, 7);
+    fit.covering_tolerance_m = tolerance;
+    report.bodies.push_back(fit);
+  }
+  return report;
+}
+
+std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot, const std::vector<CollisionSphere>& spheres,
+                                            int samples_per_body, uint64_t seed) {
+  std::vector<BodySphereFit> out;
+  for (int body : robot.bodies()) {
+    const std::vector<BodyShape> shapes = bodyShapes(robot, body);
+    if (!shapes.empty()) out.push_back(measureBody(robot, body, shapes, spheres, samples_per_body, seed));
+  }
+  return out;
+}
+
+std::vector<CollisionSphere> robotSpheres(const RobotModel& robot) {
+  if (!robot.collisionSpheres().empty()) return robot.collisionSpheres();
+  spdlog::debug("{}: no collision_spheres in the robot config; fitting them (fmp robot spheres --write stores them)",
+             robot.source());
+  return fitSphereModel(robot).spheres;
+}
+
+}  // namespace fmp
