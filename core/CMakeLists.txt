@@ -22,4 +22,5 @@ target_link_libraries(fmp_core
           PkgConfig::TINYXML)
 # The sphere kernel is vectorised by the compiler; no clone may fuse multiply-adds, so the
 # AVX-512, AVX2 and baseline clones and the one-lane path give the same answers bit for bit.
-set_source_files_properties(src/sphere_checker.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
+# -fno-math-errno lets sqrt vectorise (it changes no result, only errno for negative input).
+set_source_files_properties(src/sphere_checker.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off;-fno-math-errno")

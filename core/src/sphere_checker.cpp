@@ -262,9 +262,18 @@ struct BodyStep {
   int column{-1};           ///< q column that drives it, -1 for a constant value
   float scale{1}, offset{0};  ///< value = scale · q[column] + offset
   int sphere_begin{0}, sphere_end{0};
+  int group_begin{0}, group_end{0};  ///< sphere groups (the middle level of the hierarchy)
   float bound_c[3]{};       ///< bounding sphere of the body's spheres, body frame
   float bound_r{0};
 };
+
+/// Up to kGroupSize consecutive spheres of one body under their own bounding sphere.
+struct SphereGroup {
+  int sphere_begin{0}, sphere_end{0};
+  float bound_c[3]{};  ///< body frame
+  float bound_r{0};
+};
+constexpr int kGroupSize = 4;
 
 struct SelfPair {
   int a, b;  ///< indices in Model::steps, a < b
@@ -280,6 +289,7 @@ struct SphereChecker::Model {
   std::vector<float> sphere_r;           ///< padded radius
   std::vector<int> sphere_step;          ///< step index of each sphere
   std::vector<BodyStep> steps;           ///< bodies, parents first
+  std::vector<SphereGroup> groups;       ///< by body, in step order
   std::vector<int> body_step;            ///< link index -> step index (-1 when not a body)
   std::vector<SelfPair> self_pairs;
   double reach_m{0};                     ///< every sphere stays within this of the root origin
@@ -292,6 +302,7 @@ struct Scratch {
   std::vector<float> pose;     ///< steps x 12 x lanes
   std::vector<float> centres;  ///< spheres x 3 x lanes
   std::vector<float> bounds;   ///< steps x 3 x lanes
+  std::vector<float> group_centres;  ///< groups x 3 x lanes
   std::vector<float> q;        ///< dof x lanes
 };
 
@@ -317,14 +328,15 @@ FMP_INLINE void forwardKinematicsBlock(const SphereChecker::Model& m, Scratch& w
   const float* q = w.q.data();
   for (size_t si = 0; si < m.steps.size(); ++si) {
     const BodyStep& st = m.steps[si];
-    float* out = pose + si * 12 * L;
+    float* __restrict out = pose + si * 12 * L;
     if (st.parent < 0) {
       for (int k = 0; k < 12; ++k) {
         for (int l = 0; l < L; ++l) out[k * L + l] = st.fixed[k];
       }
     } else {
-      const float* p = pose + static_cast<size_t>(st.parent) * 12 * L;
-      const float* f = st.fixed;
+      const float* __restrict p = pose + static_cast<size_t>(st.parent) * 12 * L;
+      const float f[12] = {st.fixed[0], st.fixed[1], st.fixed[2], st.fixed[3], st.fixed[4], st.fixed[5],
+                           st.fixed[6], st.fixed[7], st.fixed[8], st.fixed[9], st.fixed[10], st.fixed[11]};
       // out = parent · fixed
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
@@ -384,8 +396,8 @@ FMP_INLINE void forwardKinematicsBlock(const SphereChecker::Model& m, Scratch& w
 template <int L>
 FMP_INLINE void placeBody(const SphereChecker::Model& m, Scratch& w, size_t si) {
   const BodyStep& st = m.steps[si];
-  const float* p = w.pose.data() + si * 12 * L;
-  auto place = [&](const float* local, float* out) {
+  const float* __restrict p = w.pose.data() + si * 12 * L;
+  auto place = [&](const float* local, float* __restrict out) {
     for (int r = 0; r < 3; ++r) {
       for (int l = 0; l < L; ++l) {
         out[r * L + l] = p[(3 * r) * L + l] * local[0] + p[(3 * r + 1) * L + l] * local[1] + p[(3 * r + 2) * L + l] * local[2] +
@@ -394,54 +406,88 @@ FMP_INLINE void placeBody(const SphereChecker::Model& m, Scratch& w, size_t si) 
     }
   };
   place(st.bound_c, w.bounds.data() + si * 3 * L);
+  for (int g = st.group_begin; g < st.group_end; ++g) {
+    place(m.groups[static_cast<size_t>(g)].bound_c, w.group_centres.data() + static_cast<size_t>(g) * 3 * L);
+  }
   for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
     place(m.sphere_c.data() + 3 * s, w.centres.data() + static_cast<size_t>(s) * 3 * L);
   }
 }
 
-/// hit[l] |= (sphere at centre c, radius r, touches obstacle o) for lanes with live[l].
+/// hit[l] |= (sphere at centre c, radius r, touches obstacle o) for lanes with live[l]. The
+/// obstacle's numbers are copied to locals and the arrays are restrict-qualified so the lane
+/// loops vectorise.
 template <int L>
-FMP_INLINE void obstacleHit(const ObstacleData& o, const float* c, float r, const int32_t* live, int32_t* hit) {
-  const float* x = c;
-  const float* y = c + L;
-  const float* z = c + 2 * L;
+FMP_INLINE void obstacleHit(const ObstacleData& o, const float* __restrict c, float r, const int32_t* __restrict live,
+                            int32_t* __restrict hit) {
+  const float* __restrict x = c;
+  const float* __restrict y = c + L;
+  const float* __restrict z = c + 2 * L;
   if (o.type == kMesh) {
     for (int l = 0; l < L; ++l) {
       if (live[l] && !hit[l] && o.mesh->within(Eigen::Vector3d(x[l], y[l], z[l]), static_cast<double>(r))) hit[l] = 1;
     }
     return;
   }
-  const float rr = r * r;
+  const float r0 = o.rt[0], r1 = o.rt[1], r2 = o.rt[2], r3 = o.rt[3], r4 = o.rt[4], r5 = o.rt[5], r6 = o.rt[6], r7 = o.rt[7],
+              r8 = o.rt[8];
+  const float t0 = o.t[0], t1 = o.t[1], t2 = o.t[2];
+  const float h0 = o.h[0], h1 = o.h[1], h2 = o.h[2];
+  alignas(64) float px[L], py[L], pz[L];
   for (int l = 0; l < L; ++l) {
-    const float dx = x[l] - o.t[0], dy = y[l] - o.t[1], dz = z[l] - o.t[2];
-    const float px = o.rt[0] * dx + o.rt[1] * dy + o.rt[2] * dz;
-    const float py = o.rt[3] * dx + o.rt[4] * dy + o.rt[5] * dz;
-    const float pz = o.rt[6] * dx + o.rt[7] * dy + o.rt[8] * dz;
-    float d2;
-    if (o.type == kBox) {
-      const float ox = std::max(std::abs(px) - o.h[0], 0.0f), oy = std::max(std::abs(py) - o.h[1], 0.0f),
-                  oz = std::max(std::abs(pz) - o.h[2], 0.0f);
-      d2 = ox * ox + oy * oy + oz * oz;
-      hit[l] |= live[l] & (d2 < rr ? 1 : 0);
-    } else if (o.type == kCylinder) {
-      const float dr = std::max(std::sqrt(px * px + py * py) - o.h[0], 0.0f), dh = std::max(std::abs(pz) - o.h[1], 0.0f);
-      d2 = dr * dr + dh * dh;
-      hit[l] |= live[l] & (d2 < rr ? 1 : 0);
-    } else {
-      const float zc = o.type == kCapsule ? std::min(std::max(pz, -o.h[1]), o.h[1]) : 0.0f;
-      const float ez = pz - zc;
-      d2 = px * px + py * py + ez * ez;
-      const float rs = r + o.h[0];
-      hit[l] |= live[l] & (d2 < rs * rs ? 1 : 0);
+    const float dx = x[l] - t0, dy = y[l] - t1, dz = z[l] - t2;
+    px[l] = r0 * dx + r1 * dy + r2 * dz;
+    py[l] = r3 * dx + r4 * dy + r5 * dz;
+    pz[l] = r6 * dx + r7 * dy + r8 * dz;
+  }
+  switch (o.type) {
+    case kBox: {
+      const float rr = r * r;
+      for (int l = 0; l < L; ++l) {
+        const float ox = std::max(std::abs(px[l]) - h0, 0.0f), oy = std::max(std::abs(py[l]) - h1, 0.0f),
+                    oz = std::max(std::abs(pz[l]) - h2, 0.0f);
+        const float d2 = ox * ox + oy * oy + oz * oz;
+        hit[l] |= live[l] & (d2 < rr ? 1 : 0);
+      }
+      break;
+    }
+    case kCylinder: {
+      const float rr = r * r;
+      for (int l = 0; l < L; ++l) {
+        const float dr = std::max(std::sqrt(px[l] * px[l] + py[l] * py[l]) - h0, 0.0f);
+        const float dh = std::max(std::abs(pz[l]) - h1, 0.0f);
+        const float d2 = dr * dr + dh * dh;
+        hit[l] |= live[l] & (d2 < rr ? 1 : 0);
+      }
+      break;
+    }
+    default: {  // sphere (h1 = 0) and capsule
+      const float rs = r + h0, rr = rs * rs;
+      for (int l = 0; l < L; ++l) {
+        const float zc = std::min(std::max(pz[l], -h1), h1);
+        const float ez = pz[l] - zc;
+        const float d2 = px[l] * px[l] + py[l] * py[l] + ez * ez;
+        hit[l] |= live[l] & (d2 < rr ? 1 : 0);
+      }
+      break;
     }
   }
 }
 
 template <int L>
 FMP_INLINE bool anyLane(const int32_t* v) {
-  int32_t a = 0;
-  for (int l = 0; l < L; ++l) a |= v[l];
-  return a != 0;
+  if constexpr (L % 2 == 0) {
+    // Whole words at a time: the flags are 0/1, so any set bit is a set lane.
+    uint64_t words[L / 2];
+    std::memcpy(words, v, sizeof(words));
+    uint64_t a = 0;
+    for (int i = 0; i < L / 2; ++i) a |= words[i];
+    return a != 0;
+  } else {
+    int32_t a = 0;
+    for (int l = 0; l < L; ++l) a |= v[l];
+    return a != 0;
+  }
 }
 
 /// Flags lanes in collision. `done[l]` lanes are skipped (already flagged, or padding); with
@@ -450,7 +496,7 @@ template <int L>
 FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles, Scratch& w,
                        float clearance, bool scene, bool self, bool any, int32_t* flag, const int32_t* padding) {
   forwardKinematicsBlock<L>(m, w);
-  alignas(64) int32_t live[L], near[L];
+  alignas(64) int32_t live[L], near[L], group_near[L];
   for (int l = 0; l < L; ++l) {
     flag[l] = 0;
   }
@@ -473,8 +519,20 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
       for (int l = 0; l < L; ++l) near[l] = 0;
       obstacleHit<L>(o, bc, st.bound_r + clearance, live, near);
       if (!anyLane<L>(near)) continue;
-      for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
-        obstacleHit<L>(o, w.centres.data() + static_cast<size_t>(s) * 3 * L, m.sphere_r[static_cast<size_t>(s)] + clearance, near, flag);
+      const bool one_group = st.group_end - st.group_begin == 1;
+      for (int g = st.group_begin; g < st.group_end; ++g) {
+        const SphereGroup& group = m.groups[static_cast<size_t>(g)];
+        const int32_t* lanes = near;
+        if (!one_group) {
+          for (int l = 0; l < L; ++l) group_near[l] = 0;
+          obstacleHit<L>(o, w.group_centres.data() + static_cast<size_t>(g) * 3 * L, group.bound_r + clearance, near, group_near);
+          if (!anyLane<L>(group_near)) continue;
+          lanes = group_near;
+        }
+        for (int s = group.sphere_begin; s < group.sphere_end; ++s) {
+          obstacleHit<L>(o, w.centres.data() + static_cast<size_t>(s) * 3 * L, m.sphere_r[static_cast<size_t>(s)] + clearance, lanes,
+                         flag);
+        }
       }
       if (anyLane<L>(flag)) {
         if (any || !refreshLive()) return;
@@ -604,6 +662,27 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
     for (int k = 0; k < 3; ++k) st.bound_c[k] = static_cast<float>(centre[k]);
     // The bound is padded twice: its own float rounding, and it must contain the padded spheres.
     st.bound_r = static_cast<float>(radius + 2 * SphereChecker::kFloatPad_m);
+    st.group_begin = static_cast<int>(m->groups.size());
+    for (int g = st.sphere_begin; g < st.sphere_end; g += kGroupSize) {
+      SphereGroup group;
+      group.sphere_begin = g;
+      group.sphere_end = std::min(g + kGroupSize, st.sphere_end);
+      Eigen::Vector3d glo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), ghi = -glo;
+      for (int k = group.sphere_begin; k < group.sphere_end; ++k) {
+        glo = glo.cwiseMin(m->spheres[static_cast<size_t>(k)].center_body);
+        ghi = ghi.cwiseMax(m->spheres[static_cast<size_t>(k)].center_body);
+      }
+      const Eigen::Vector3d gc = 0.5 * (glo + ghi);
+      double gr = 0;
+      for (int k = group.sphere_begin; k < group.sphere_end; ++k) {
+        const CollisionSphere& sp = m->spheres[static_cast<size_t>(k)];
+        gr = std::max(gr, (sp.center_body - gc).norm() + sp.radius_m);
+      }
+      for (int k = 0; k < 3; ++k) group.bound_c[k] = static_cast<float>(gc[k]);
+      group.bound_r = static_cast<float>(gr + 2 * SphereChecker::kFloatPad_m);
+      m->groups.push_back(group);
+    }
+    st.group_end = static_cast<int>(m->groups.size());
   }
   for (const CollisionSphere& s : spheres) {
     if (s.body < 0 || static_cast<size_t>(s.body) >= links.size() || m->body_step[static_cast<size_t>(s.body)] < 0) {
@@ -690,6 +769,7 @@ struct SphereChecker::Impl {
     const size_t steps = model->steps.size(), spheres = model->spheres.size();
     scratch.pose.assign(steps * 12 * kW, 0.0f);
     scratch.bounds.assign(steps * 3 * kW, 0.0f);
+    scratch.group_centres.assign(model->groups.size() * 3 * kW, 0.0f);
     scratch.centres.assign(spheres * 3 * kW, 0.0f);
     scratch.q.assign(static_cast<size_t>(model->robot->dof()) * kW, 0.0f);
   }

@@ -13,6 +13,7 @@
 #include "fmp/core/rng.h"
 #include "fmp/core/sphere_model.h"
 #include "fmp/core/tessellate.h"
+#include "mesh_robot.h"
 #include "test_paths.h"
 
 namespace fmp {
@@ -77,6 +78,8 @@ TEST(SphereModel, MeshRobotSurfaceSamplesLieInsideTheSpheres) {
   const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
   const SphereFitReport report = fitSphereModel(robot);
   expectCovered(robot, report.spheres);
+  const RobotModel ur5e_mesh = RobotModel::fromUrdfFile(test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh", 500));
+  expectCovered(ur5e_mesh, fitSphereModel(ur5e_mesh).spheres);
   bool mesh_tolerance = false;
   for (const BodySphereFit& b : report.bodies) mesh_tolerance = mesh_tolerance || b.covering_tolerance_m > 0;
   EXPECT_TRUE(mesh_tolerance);
@@ -244,7 +247,7 @@ TEST(SphereChecker, CoarseToFineOrderVisitsEveryIndexOnceEndFirst) {
 
 TEST(SphereChecker, BatchedLanesEqualTheScalarPathAndBulletNeverSeesAFalseFree) {
   test::ScratchDir dir;
-  for (const std::string& urdf : {test::ur5eUrdf(), writeMeshRobot(dir.path())}) {
+  for (const std::string& urdf : {test::ur5eUrdf(), writeMeshRobot(dir.path()), test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh")}) {
     const RobotModel robot = RobotModel::fromUrdfFile(urdf);
     SphereChecker dut(robot);
     CollisionWorld bullet(robot);
