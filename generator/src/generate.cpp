@@ -12,6 +12,7 @@
 #include "fmp/core/ik.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/sphere_checker.h"
 #include "fmp/db/provenance.h"
 #include "fmp/core/tessellate.h"
 #include "fmp/generator/objects.h"
@@ -292,15 +293,20 @@ namespace {
 
 /// "" when q is free with clearance (scene) and has no self collision; otherwise why not
 /// ("self" or "scene:<link>").
-std::string collisionReason(CollisionWorld& world, const Eigen::VectorXd& q, double clearance) {
+std::string collisionReason(CollisionWorld& world, CollisionChecker* screen, const Eigen::VectorXd& q, double clearance) {
+  if (screen != nullptr) {
+    BatchOptions free_with_clearance;
+    free_with_clearance.clearance_m = std::max(clearance, 1e-6);
+    if (screen->checkBatch({q}, free_with_clearance).flagged_count == 0) return "";  // conservative: Bullet agrees
+  }
   if (world.inSelfCollision(q)) return "self";
   const SignedDistance d = world.sceneDistance(q, std::max(clearance, 1e-6));
   if (d.distance_m >= clearance) return "";
   return "scene:" + world.robot().links()[static_cast<size_t>(d.nearest.link)].name;
 }
 
-bool configurationFree(CollisionWorld& world, const Eigen::VectorXd& q, double clearance) {
-  return collisionReason(world, q, clearance).empty();
+bool configurationFree(CollisionWorld& world, CollisionChecker* screen, const Eigen::VectorXd& q, double clearance) {
+  return collisionReason(world, screen, q, clearance).empty();
 }
 
 struct Goal {
@@ -311,7 +317,8 @@ struct Goal {
 
 /// One goal in a weighted-random target region, or none (reason counted).
 std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
-                               CollisionWorld& world, Rng& rng, Rejections& rejections, const std::string& exclude) {
+                               CollisionWorld& world, CollisionChecker* screen, Rng& rng, Rejections& rejections,
+                               const std::string& exclude) {
   std::vector<const TargetRegion*> regions;
   double total = 0;
   for (const TargetRegion& r : scene.targets) {
@@ -348,7 +355,7 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, co
     ++rejections["goal:" + region->id + ":ik_failed"];
     return std::nullopt;
   }
-  if (const std::string why = collisionReason(world, result.q, spec.problems.clearance_m); !why.empty()) {
+  if (const std::string why = collisionReason(world, screen, result.q, spec.problems.clearance_m); !why.empty()) {
     ++rejections["goal:" + region->id + ":in_collision:" + why];
     return std::nullopt;
   }
@@ -359,19 +366,20 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, co
 
 std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
                                     CollisionWorld& world, uint64_t seed, const ProblemSettings& settings,
-                                    Rejections& rejections) {
+                                    Rejections& rejections, CollisionChecker* screen) {
   Rng rng(seed);
   world.setObstacles(scene.scene.obstacles);
+  if (screen != nullptr) screen->setObstacles(scene.scene.obstacles);
   Eigen::VectorXd neutral = robot.neutralConfiguration();
   if (static_cast<int>(spec.problems.neutral_q.size()) == robot.dof()) {
     neutral = Eigen::Map<const Eigen::VectorXd>(spec.problems.neutral_q.data(), robot.dof());
     neutral = neutral.cwiseMax(robot.lowerLimits()).cwiseMin(robot.upperLimits());
   }
-  const bool neutral_free = configurationFree(world, neutral, spec.problems.clearance_m);
+  const bool neutral_free = configurationFree(world, screen, neutral, spec.problems.clearance_m);
   std::vector<Problem> problems;
   const int budget = settings.count * settings.tries_per_problem;
   for (int attempt = 0; attempt < budget && static_cast<int>(problems.size()) < settings.count; ++attempt) {
-    const std::optional<Goal> goal = sampleGoal(spec, scene, robot, world, rng, rejections, "");
+    const std::optional<Goal> goal = sampleGoal(spec, scene, robot, world, screen, rng, rejections, "");
     if (!goal) continue;
     const double total = spec.problems.start_neutral + spec.problems.start_target;
     const bool from_neutral = uniform01(rng) * total < spec.problems.start_neutral;
@@ -384,7 +392,7 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start = neutral;
       p.start_kind = "neutral";
     } else {
-      const std::optional<Goal> start = sampleGoal(spec, scene, robot, world, rng, rejections, goal->target);
+      const std::optional<Goal> start = sampleGoal(spec, scene, robot, world, screen, rng, rejections, goal->target);
       if (!start) {
         ++rejections["start:target:failed"];
         continue;
@@ -392,7 +400,10 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start = start->q;
       p.start_kind = "target:" + start->target;
     }
-    if (!spec.problems.keep_trivial && world.segmentFree(p.start, goal->q, settings.check_resolution_rad)) {
+    const bool trivial = !spec.problems.keep_trivial &&
+                         ((screen != nullptr && screen->segmentFree(p.start, goal->q, settings.check_resolution_rad)) ||
+                          world.segmentFree(p.start, goal->q, settings.check_resolution_rad));
+    if (trivial) {
       ++rejections["problem:trivial"];
       continue;
     }
@@ -482,6 +493,7 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       tx.commit();
     }
     CollisionWorld world(robot);
+    SphereChecker screen(robot);
     const uint64_t family_key = std::stoull(contentHash(spec.name), nullptr, 16);
     for (int i = 0; i < settings.scenes; ++i) {
       const uint64_t scene_seed = deriveSeed(settings.seed, {family_key, static_cast<uint64_t>(i)}) & 0x7FFFFFFFFFFFFFFFULL;
@@ -506,7 +518,7 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
         for (const auto& [k, v] : assembled.rejections) rejections[k] += v;
         ProblemSettings ps = settings.problems;
         ps.count = settings.problems_per_scene;
-        problems = sampleProblems(spec, assembled, robot, world, deriveSeed(s, {0x9B0B1E5ULL}), ps, rejections);
+        problems = sampleProblems(spec, assembled, robot, world, deriveSeed(s, {0x9B0B1E5ULL}), ps, rejections, &screen);
         if (problems.empty()) ++rejections["scene:no_problem_found"];
       }
       for (const auto& [k, v] : rejections) report.rejections[k] += v;

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "fmp/core/sphere_checker.h"
+
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -116,6 +118,31 @@ TEST(SampleProblems, GoalsReachTheirPosesWithoutCollision) {
     EXPECT_FALSE(world.inCollision(p.start));
     EXPECT_GE(world.sceneDistance(p.goal, 0.05).distance_m, spec.problems.clearance_m);
     EXPECT_EQ(p.target_region, "above_table");
+  }
+}
+
+TEST(SampleProblems, TheSphereScreenChangesNothingButSpeed) {
+  // The screen is conservative: what it calls free Bullet calls free, and all else goes to
+  // Bullet, so the problems must be the same, value for value. A shelf family has near misses.
+  for (const std::string& path : {kSpec, std::string(FMP_SOURCE_DIR) + "/scenes/specs/shelf_wide.json"}) {
+    const Spec spec = loadSpec(path);
+    SceneSettings settings;
+    settings.points = 64;
+    const AssembledScene scene = assembleScene(spec, 3, settings);
+    CollisionWorld world(ur5e());
+    SphereChecker screen(ur5e());
+    ProblemSettings ps;
+    ps.count = 6;
+    Rejections plain_rejections, screened_rejections;
+    const std::vector<Problem> plain = sampleProblems(spec, scene, ur5e(), world, 21, ps, plain_rejections);
+    const std::vector<Problem> screened = sampleProblems(spec, scene, ur5e(), world, 21, ps, screened_rejections, &screen);
+    ASSERT_EQ(plain.size(), screened.size()) << path;
+    ASSERT_GT(plain.size(), 0u) << path;
+    for (size_t i = 0; i < plain.size(); ++i) {
+      EXPECT_EQ(plain[i].start, screened[i].start) << path;
+      EXPECT_EQ(plain[i].goal, screened[i].goal) << path;
+    }
+    EXPECT_EQ(plain_rejections, screened_rejections) << path;
   }
 }
 

@@ -58,9 +58,13 @@ struct ProblemSettings {
 /// Samples start/goal problems in an assembled scene (robot, scene ids and split left for the
 /// caller). Goals: poses in target regions, IK with restarts, free of collision with the spec's
 /// clearance. Starts: the neutral pose or another target's goal. Rejections are counted.
+/// With `screen` (a conservative checker such as the sphere model), a configuration or segment
+/// the screen calls free is accepted without Bullet and everything else goes to Bullet, so the
+/// problems are exactly those of Bullet alone, found faster. The screen's scene is set here.
 std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene,
                                     const RobotModel& robot, CollisionWorld& world, uint64_t seed,
-                                    const ProblemSettings& settings, Rejections& rejections);
+                                    const ProblemSettings& settings, Rejections& rejections,
+                                    CollisionChecker* screen = nullptr);
 
 /// The tool pose a target orientation rule gives at `point_base`.
 Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base, Rng& rng);
