@@ -820,12 +820,12 @@ SphereChecker::~SphereChecker() = default;
 SphereChecker::SphereChecker(SphereChecker&&) noexcept = default;
 SphereChecker& SphereChecker::operator=(SphereChecker&&) noexcept = default;
 
-std::unique_ptr<CollisionChecker> SphereChecker::cloneChecker() const {
+std::unique_ptr<SphereChecker> SphereChecker::clone() const {
   auto impl = std::make_unique<Impl>(impl_->model);
   impl->scene = impl_->scene;
   impl->all = impl_->all;
   impl->active = impl_->active;
-  return std::unique_ptr<CollisionChecker>(new SphereChecker(std::move(impl)));
+  return std::unique_ptr<SphereChecker>(new SphereChecker(std::move(impl)));
 }
 
 const RobotModel& SphereChecker::robot() const { return *impl_->model->robot; }
@@ -1013,9 +1013,112 @@ SignedDistance SphereChecker::sceneDistance(const Eigen::VectorXd& q, double thr
   return out;
 }
 
+// ---- ScreenedChecker ----
+
+ScreenedChecker::ScreenedChecker(const RobotModel& robot)
+    : spheres_(std::make_unique<SphereChecker>(robot)), bullet_(std::make_unique<CollisionWorld>(robot)) {}
+
+ScreenedChecker::ScreenedChecker(std::unique_ptr<SphereChecker> spheres, std::unique_ptr<CollisionWorld> bullet)
+    : spheres_(std::move(spheres)), bullet_(std::move(bullet)) {}
+
+ScreenedChecker::~ScreenedChecker() = default;
+
+std::unique_ptr<CollisionChecker> ScreenedChecker::cloneChecker() const {
+  return std::make_unique<ScreenedChecker>(spheres_->clone(), bullet_->clone());
+}
+
+const RobotModel& ScreenedChecker::robot() const { return spheres_->robot(); }
+const KinematicsData& ScreenedChecker::kinematics() const { return spheres_->kinematics(); }
+
+void ScreenedChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
+  spheres_->setObstacles(obstacles);
+  bullet_->setObstacles(obstacles);
+}
+
+bool ScreenedChecker::confirm(const Eigen::VectorXd& q, const BatchOptions& options) {
+  ++stats_.flagged;
+  BatchOptions one = options;
+  one.stop_at_first = true;
+  const bool hit = bullet_->checkBatch({q}, one).flagged_count > 0;
+  if (!hit) ++stats_.cleared;
+  return hit;
+}
+
+bool ScreenedChecker::inCollision(const Eigen::VectorXd& q) {
+  ++stats_.configurations;
+  return spheres_->inCollision(q) && confirm(q, BatchOptions{});
+}
+
+bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
+  ++stats_.configurations;
+  if (!spheres_->inSelfCollision(q)) return false;
+  ++stats_.flagged;
+  const bool hit = bullet_->inSelfCollision(q);
+  if (!hit) ++stats_.cleared;
+  return hit;
+}
+
+SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
+  return spheres_->sceneDistance(q, threshold_m);
+}
+
+std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+  return spheres_->nearPairs(q, threshold_m, include_self);
+}
+
+bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  const std::vector<int> order = coarseToFineOrder(n);
+  const Eigen::VectorXd delta = b - a;
+  Eigen::MatrixXd block(a.size(), SphereChecker::kLanes);
+  std::vector<char> flags;
+  for (size_t start = 0; start < order.size(); start += SphereChecker::kLanes) {
+    const int count = static_cast<int>(std::min<size_t>(SphereChecker::kLanes, order.size() - start));
+    for (int i = 0; i < count; ++i) {
+      const int k = order[start + static_cast<size_t>(i)];
+      block.col(i) = k == n ? b : Eigen::VectorXd(a + delta * (static_cast<double>(k) / n));
+    }
+    const Eigen::MatrixXd configurations = block.leftCols(count);
+    spheres_->flagConfigurations(configurations, flags, 0.0, true, false, count == 1 ? 1 : SphereChecker::kLanes);
+    stats_.configurations += count;
+    for (int i = 0; i < count; ++i) {
+      if (flags[static_cast<size_t>(i)] && confirm(configurations.col(i), BatchOptions{})) return false;
+    }
+  }
+  return true;
+}
+
+BatchResult ScreenedChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options) {
+  BatchResult result;
+  const int n = static_cast<int>(configurations.size());
+  Eigen::MatrixXd block(robot().dof(), SphereChecker::kLanes);
+  std::vector<char> flags;
+  for (int start = 0; start < n; start += SphereChecker::kLanes) {
+    const int count = std::min(SphereChecker::kLanes, n - start);
+    for (int i = 0; i < count; ++i) {
+      const Eigen::VectorXd& q = configurations[static_cast<size_t>(start + i)];
+      if (q.size() != robot().dof()) robot().checkConfiguration(q);
+      block.col(i) = q;
+    }
+    spheres_->flagConfigurations(block.leftCols(count), flags, options.clearance_m, options.include_self, false,
+                                 count == 1 ? 1 : SphereChecker::kLanes);
+    for (int i = 0; i < count; ++i) {
+      ++stats_.configurations;
+      ++result.checked;
+      const bool hit = flags[static_cast<size_t>(i)] && confirm(configurations[static_cast<size_t>(start + i)], options);
+      result.flagged.push_back(hit ? 1 : 0);
+      if (!hit) continue;
+      ++result.flagged_count;
+      if (result.first_flagged < 0) result.first_flagged = start + i;
+      if (options.stop_at_first) return result;
+    }
+  }
+  return result;
+}
+
 std::unique_ptr<CollisionChecker> makeChecker(CheckerKind kind, const RobotModel& robot) {
   if (kind == CheckerKind::Bullet) return std::make_unique<CollisionWorld>(robot);
-  return std::make_unique<SphereChecker>(robot);
+  return std::make_unique<ScreenedChecker>(robot);
 }
 
 }  // namespace fmp

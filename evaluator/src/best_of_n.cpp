@@ -17,34 +17,6 @@ bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
   return true;
 }
 
-/// Waypoints flagged by `screen` (and, with `judge`, confirmed by it); `checked` counts the
-/// screen's configurations.
-int countFlagged(CollisionChecker& screen, CollisionWorld* judge, const std::vector<Eigen::VectorXd>& waypoints,
-                 const BatchOptions& batch, bool early, int& checked) {
-  if (judge == nullptr || judge == &screen) {
-    const BatchResult b = screen.checkBatch(waypoints, batch);
-    checked = b.checked;
-    return b.flagged_count;
-  }
-  BatchOptions first = batch;
-  first.stop_at_first = true;
-  int flagged = 0;
-  checked = 0;
-  for (size_t from = 0; from < waypoints.size();) {
-    const std::vector<Eigen::VectorXd> rest(waypoints.begin() + static_cast<long>(from), waypoints.end());
-    const BatchResult b = screen.checkBatch(rest, first);
-    checked += b.checked;
-    if (b.first_flagged < 0) break;
-    const size_t k = from + static_cast<size_t>(b.first_flagged);
-    if (judge->checkBatch({waypoints[k]}, first).flagged_count > 0) {
-      ++flagged;
-      if (early) break;
-    }
-    from = k + 1;
-  }
-  return flagged;
-}
-
 }  // namespace
 
 const char* selectionName(Selection selection) {
@@ -72,8 +44,7 @@ int firstGoalWaypoint(const RobotModel& robot, KinematicsData& kin, const JointP
 }
 
 BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath>& candidates,
-                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings,
-                            CollisionWorld* confirm) {
+                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings) {
   const auto t0 = std::chrono::steady_clock::now();
   const RobotModel& robot = world.robot();
   KinematicsData kin(robot);
@@ -107,9 +78,9 @@ BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath
         }
       }
       if (!(early && cost > 0)) {
-        int checked = 0;
-        cost += countFlagged(world, confirm, waypoints, batch, early, checked);
-        check.configurations_checked = checked;
+        const BatchResult b = world.checkBatch(waypoints, batch);
+        cost += b.flagged_count;
+        check.configurations_checked = b.checked;
       }
       check.cost = cost;
       check.cost_exact = !early || cost == 0;

@@ -53,7 +53,7 @@ class FmpPlanner : public Planner {
       out.details["detail"] = "the policy returned no candidate";
       return out;
     }
-    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n, &world.judge);
+    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n);
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
     out.candidates_checked = sel.candidates_checked;
@@ -100,6 +100,18 @@ class OmplPlanner : public Planner {
     if (r.status == expert::PlanStatus::Solved) {
       out.outcome = PlanOutcome::Path;
       out.details["vertices"] = r.simplified.size();
+      if (&world.screen != static_cast<CollisionChecker*>(&world.judge)) {
+        // Bullet re-checks the planner's own motions at the planner's points: a rejection
+        // here is the screen letting a collision through (never, for a conservative model).
+        // Not planning work: the evaluator leaves this time out of T.
+        const auto tc = std::chrono::steady_clock::now();
+        bool accepted = true;
+        for (size_t i = 1; i < r.simplified.size() && accepted; ++i) {
+          accepted = world.judge.segmentFree(r.simplified[i - 1], r.simplified[i], s.motion_resolution_rad);
+        }
+        out.details["screen_rejected"] = accepted ? 0 : 1;
+        out.details["screen_check_s"] = secondsSince(tc);
+      }
       out.path = interpolateToMaxStep(r.simplified, config_.max_step_rad);
     } else if (r.status == expert::PlanStatus::Timeout) {
       out.outcome = PlanOutcome::Timeout;

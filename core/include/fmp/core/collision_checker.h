@@ -86,7 +86,9 @@ class CollisionChecker {
   virtual BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) = 0;
 };
 
-/// A checker of the given kind for the robot (the model must outlive it).
+/// A checker of the given kind for the robot (the model must outlive it): Bullet's
+/// `CollisionWorld`, or for spheres the `ScreenedChecker` (sphere model first, Bullet confirms
+/// what it flags; booleans equal Bullet's).
 std::unique_ptr<CollisionChecker> makeChecker(CheckerKind kind, const RobotModel& robot);
 
 /// The order in which `segmentFree` visits the n interior-and-end indices 1..n: n first, then

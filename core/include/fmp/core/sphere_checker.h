@@ -50,7 +50,9 @@ class SphereChecker : public CollisionChecker {
   SphereChecker& operator=(const SphereChecker&) = delete;
 
   CheckerKind kind() const override { return CheckerKind::Spheres; }
-  std::unique_ptr<CollisionChecker> cloneChecker() const override;
+  std::unique_ptr<CollisionChecker> cloneChecker() const override { return clone(); }
+  /// A checker with the same model and scene and its own query state.
+  std::unique_ptr<SphereChecker> clone() const;
   const RobotModel& robot() const override;
   /// Throws fmp::Error naming the obstacle for a degenerate shape (as CollisionWorld does).
   void setObstacles(const std::vector<Obstacle>& obstacles) override;
@@ -83,6 +85,54 @@ class SphereChecker : public CollisionChecker {
   struct Impl;
   explicit SphereChecker(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
+};
+
+class CollisionWorld;
+
+/// Counters of a `ScreenedChecker`.
+struct ScreenStats {
+  int64_t configurations{0};  ///< configurations answered
+  int64_t flagged{0};         ///< the sphere model flagged them, so Bullet was asked
+  int64_t cleared{0};         ///< of those, Bullet found free (the model's false collisions)
+};
+
+/// The checker behind `--checker spheres`: the sphere model answers every boolean query it
+/// can answer "free"; every configuration it flags is asked of Bullet. The model is
+/// conservative, so the answers are exactly Bullet's, at the sphere model's cost wherever the
+/// robot is clear of obstacles (most of a planner's checks). Distances (`sceneDistance`,
+/// `nearPairs`, for the optimiser) are the sphere model's: lower bounds of Bullet's.
+class ScreenedChecker : public CollisionChecker {
+ public:
+  /// The model must outlive the checker.
+  explicit ScreenedChecker(const RobotModel& robot);
+  ScreenedChecker(std::unique_ptr<SphereChecker> spheres, std::unique_ptr<CollisionWorld> bullet);
+  ~ScreenedChecker() override;
+  ScreenedChecker(const ScreenedChecker&) = delete;
+  ScreenedChecker& operator=(const ScreenedChecker&) = delete;
+
+  CheckerKind kind() const override { return CheckerKind::Spheres; }
+  std::unique_ptr<CollisionChecker> cloneChecker() const override;
+  const RobotModel& robot() const override;
+  void setObstacles(const std::vector<Obstacle>& obstacles) override;
+
+  bool inCollision(const Eigen::VectorXd& q) override;
+  bool inSelfCollision(const Eigen::VectorXd& q) override;
+  SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) override;
+  const KinematicsData& kinematics() const override;
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) override;
+  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) override;
+
+  SphereChecker& spheres() { return *spheres_; }
+  const ScreenStats& screenStats() const { return stats_; }
+
+ private:
+  /// Bullet's verdict on configurations the spheres flagged (counted).
+  bool confirm(const Eigen::VectorXd& q, const BatchOptions& options);
+
+  std::unique_ptr<SphereChecker> spheres_;
+  std::unique_ptr<CollisionWorld> bullet_;
+  ScreenStats stats_;
 };
 
 }  // namespace fmp

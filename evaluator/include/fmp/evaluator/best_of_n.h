@@ -57,13 +57,10 @@ struct BestOfNResult {
 /// current scene. Waypoints outside the joint limits count as costly without a distance query.
 /// When no candidate satisfies the rule, the first goal-reaching candidate with the least known
 /// cost is returned (else candidate 0), so the evaluator can say why the task failed.
-///
-/// With `confirm` (Bullet), `world` is a screen: every waypoint it flags is re-checked by
-/// `confirm`, so the costs are Bullet's while the free waypoints cost only the screen's check
-/// (exact for a conservative screen such as the sphere model).
+/// `world` is the hot-loop checker: Bullet, or the sphere screen whose flags Bullet confirms
+/// (the same costs, at the sphere model's speed for free waypoints).
 BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath>& candidates,
-                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings,
-                            CollisionWorld* confirm = nullptr);
+                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings);
 
 /// The first waypoint index t >= 1 whose end-effector pose is within `tolerance` of the goal,
 /// or -1.
