@@ -24,3 +24,10 @@ target_link_libraries(collision_bench PRIVATE fmp::generator benchmark::benchmar
 target_include_directories(collision_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 target_compile_definitions(collision_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fmp_apply_common(collision_bench)
+
+# Not a benchmark itself: writes the MoveIt-format problem set that scripts/bench_checkers.sh evaluates.
+add_executable(moveit_set moveit_set.cpp)
+target_link_libraries(moveit_set PRIVATE fmp::core)
+target_include_directories(moveit_set PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
+target_compile_definitions(moveit_set PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(moveit_set)

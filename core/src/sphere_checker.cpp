@@ -1016,10 +1016,10 @@ SignedDistance SphereChecker::sceneDistance(const Eigen::VectorXd& q, double thr
 // ---- ScreenedChecker ----
 
 ScreenedChecker::ScreenedChecker(const RobotModel& robot)
-    : spheres_(std::make_unique<SphereChecker>(robot)), bullet_(std::make_unique<CollisionWorld>(robot)) {}
+    : spheres_(std::make_unique<SphereChecker>(robot)), bullet_(std::make_unique<CollisionWorld>(robot)), kin_(robot) {}
 
 ScreenedChecker::ScreenedChecker(std::unique_ptr<SphereChecker> spheres, std::unique_ptr<CollisionWorld> bullet)
-    : spheres_(std::move(spheres)), bullet_(std::move(bullet)) {}
+    : spheres_(std::move(spheres)), bullet_(std::move(bullet)), kin_(spheres_->robot()) {}
 
 ScreenedChecker::~ScreenedChecker() = default;
 
@@ -1028,7 +1028,7 @@ std::unique_ptr<CollisionChecker> ScreenedChecker::cloneChecker() const {
 }
 
 const RobotModel& ScreenedChecker::robot() const { return spheres_->robot(); }
-const KinematicsData& ScreenedChecker::kinematics() const { return spheres_->kinematics(); }
+const KinematicsData& ScreenedChecker::kinematics() const { return kin_from_bullet_ ? bullet_->kinematics() : kin_; }
 
 void ScreenedChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
   spheres_->setObstacles(obstacles);
@@ -1059,11 +1059,26 @@ bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
 }
 
 SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
-  return spheres_->sceneDistance(q, threshold_m);
+  // The spheres contain the exact geometry, so nothing beyond the threshold for them is within it
+  // for Bullet; only then is Bullet asked. The slack covers GJK's own tolerance.
+  if (spheres_->sceneDistance(q, threshold_m + kDistanceSlack_m).beyond_threshold) {
+    SignedDistance none;
+    none.distance_m = threshold_m;
+    return none;
+  }
+  ++stats_.distance_queries_to_bullet;
+  return bullet_->sceneDistance(q, threshold_m);
 }
 
 std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
-  return spheres_->nearPairs(q, threshold_m, include_self);
+  if (spheres_->nearPairs(q, threshold_m + kDistanceSlack_m, include_self).empty()) {
+    forwardKinematicsUnchecked(robot(), kin_, q);  // witnesses refer to q even when there are none
+    kin_from_bullet_ = false;
+    return {};
+  }
+  ++stats_.distance_queries_to_bullet;
+  kin_from_bullet_ = true;
+  return bullet_->nearPairs(q, threshold_m, include_self);
 }
 
 bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {

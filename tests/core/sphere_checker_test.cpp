@@ -287,5 +287,52 @@ TEST(SphereChecker, BatchedLanesEqualTheScalarPathAndBulletNeverSeesAFalseFree) 
   }
 }
 
+TEST(ScreenedChecker, AnswersExactlyAsBulletDoes) {
+  const RobotModel robot = RobotModel::fromUrdfFile(test::ur5eUrdf());
+  ScreenedChecker dut(robot);
+  CollisionWorld bullet(robot);
+  Rng rng(17);
+  std::vector<Obstacle> scene;
+  for (int i = 0; i < 10; ++i) {
+    const Eigen::Isometry3d pose = at(uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 0.8);
+    if (pose.translation().head<2>().norm() < 0.2) continue;
+    scene.push_back({"o" + std::to_string(i), i % 2 ? Shape{Box{Eigen::Vector3d(0.3, 0.05, 0.3)}} : Shape{Cylinder{0.04, 0.5}}, pose});
+  }
+  dut.setObstacles(scene);
+  bullet.setObstacles(scene);
+  std::unique_ptr<CollisionChecker> clone = dut.cloneChecker();
+  int segments_free = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Eigen::VectorXd a = robot.randomConfiguration(rng), b = robot.randomConfiguration(rng);
+    ASSERT_EQ(dut.inCollision(a), bullet.inCollision(a)) << i;
+    ASSERT_EQ(clone->inCollision(b), bullet.inCollision(b)) << i;
+    const Eigen::VectorXd near_b = a + (b - a) * 0.2;
+    const bool free = bullet.segmentFree(a, near_b, 0.01);
+    segments_free += free;
+    ASSERT_EQ(dut.segmentFree(a, near_b, 0.01), free) << i;
+  }
+  EXPECT_GT(segments_free, 20);
+  EXPECT_LT(segments_free, 380);
+  std::vector<Eigen::VectorXd> qs;
+  for (int i = 0; i < 300; ++i) qs.push_back(robot.randomConfiguration(rng));
+  BatchOptions clear;
+  clear.clearance_m = 0.03;
+  clear.stop_at_first = false;
+  const BatchResult got = dut.checkBatch(qs, clear), want = bullet.checkBatch(qs, clear);
+  EXPECT_EQ(got.flagged, want.flagged);
+  EXPECT_EQ(got.flagged_count, want.flagged_count);
+  clear.stop_at_first = true;
+  EXPECT_EQ(dut.checkBatch(qs, clear).first_flagged, bullet.checkBatch(qs, clear).first_flagged);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::VectorXd& q = qs[static_cast<size_t>(i)];
+    EXPECT_EQ(dut.sceneDistance(q, 0.05).distance_m, bullet.sceneDistance(q, 0.05).distance_m) << i;
+    EXPECT_EQ(dut.nearPairs(q, 0.05, true).size(), bullet.nearPairs(q, 0.05, true).size()) << i;
+  }
+  EXPECT_GT(dut.screenStats().distance_queries_to_bullet, 0);
+  EXPECT_LT(dut.screenStats().distance_queries_to_bullet, 400) << "the spheres should settle the clear configurations";
+  EXPECT_GT(dut.screenStats().cleared, 0) << "the screen should raise (and Bullet clear) some false collisions";
+  EXPECT_LT(dut.screenStats().flagged, dut.screenStats().configurations);
+}
+
 }  // namespace
 }  // namespace fmp

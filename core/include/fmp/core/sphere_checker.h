@@ -94,13 +94,14 @@ struct ScreenStats {
   int64_t configurations{0};  ///< configurations answered
   int64_t flagged{0};         ///< the sphere model flagged them, so Bullet was asked
   int64_t cleared{0};         ///< of those, Bullet found free (the model's false collisions)
+  int64_t distance_queries_to_bullet{0};  ///< distance queries with something near (Bullet answered)
 };
 
-/// The checker behind `--checker spheres`: the sphere model answers every boolean query it
-/// can answer "free"; every configuration it flags is asked of Bullet. The model is
-/// conservative, so the answers are exactly Bullet's, at the sphere model's cost wherever the
-/// robot is clear of obstacles (most of a planner's checks). Distances (`sceneDistance`,
-/// `nearPairs`, for the optimiser) are the sphere model's: lower bounds of Bullet's.
+/// The checker behind `--checker spheres`: the sphere model answers every query it can answer
+/// "free" (booleans) or "nothing within the threshold" (distances); everything else is asked of
+/// Bullet. The model is conservative, so every answer is exactly Bullet's, at the sphere
+/// model's cost wherever the robot is clear of obstacles (most of a planner's checks). The
+/// sphere model's own distances (lower bounds of Bullet's) stay available through `spheres()`.
 class ScreenedChecker : public CollisionChecker {
  public:
   /// The model must outlive the checker.
@@ -130,8 +131,13 @@ class ScreenedChecker : public CollisionChecker {
   /// Bullet's verdict on configurations the spheres flagged (counted).
   bool confirm(const Eigen::VectorXd& q, const BatchOptions& options);
 
+  /// Added to a distance threshold before the spheres decide that nothing is near.
+  static constexpr double kDistanceSlack_m = 1e-5;
+
   std::unique_ptr<SphereChecker> spheres_;
   std::unique_ptr<CollisionWorld> bullet_;
+  KinematicsData kin_;          ///< poses of the last distance query the spheres settled
+  bool kin_from_bullet_{false};
   ScreenStats stats_;
 };
 
