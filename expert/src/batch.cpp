@@ -139,58 +139,71 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
       "length_rad, smoothness, jerk, solver_stats_json, seed, config_hash, attempts) "
       "VALUES (?1, ?2, 'expert', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   int successes = 0;
-  while (true) {
-    Finished f;
+  try {
+    while (true) {
+      Finished f;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        ready.wait(lock, [&] { return !done.empty() || workers_left == 0; });
+        if (done.empty()) break;
+        f = std::move(done.front());
+        done.pop_front();
+      }
+      const ExpertResult& r = f.result;
+      nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+                           {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
+                           {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
+                           {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
+                           {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
+                           {"straight_line_rad", (f.problem->goal - f.problem->start).norm()},
+                           {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected}};
+      db::Transaction tx(db);
+      insert.reset();
+      insert.bind(1, report.run_id);
+      insert.bind(2, f.problem->id);
+      insert.bind(3, std::string(expertStatusName(r.status)));
+      if (r.status == ExpertStatus::Success) {
+        Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
+        for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
+        db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
+        insert.bind(7, pathLength(r.path));
+        insert.bind(8, pathSmoothness(r.path));
+        insert.bind(9, pathJerk(r.path));
+        ++successes;
+      } else {
+        insert.bindNull(4);
+        insert.bindNull(5);
+        insert.bindNull(7);
+        insert.bindNull(8);
+        insert.bindNull(9);
+      }
+      insert.bind(6, r.total_s);
+      insert.bind(10, stats.dump());
+      insert.bind(11, static_cast<int64_t>(f.seed & 0x7FFFFFFFFFFFFFFFULL));
+      insert.bind(12, config_hash);
+      insert.bind(13, static_cast<int64_t>(r.attempts));
+      insert.run();
+      tx.commit();
+      ++report.processed;
+      ++report.by_status[expertStatusName(r.status)];
+      report.plan_s += r.plan_s;
+      report.simplify_s += r.simplify_s;
+      report.optimize_s += r.optimize_s;
+      report.verify_s += r.verify_s;
+      report.screen_rejected += r.screen_rejected;
+      if (progress) progress(report.processed, report.pending, successes);
+    }
+  } catch (...) {
+    // A failing write (disk full, a locked or corrupt shard) must not leave workers unjoined:
+    // stop them after their current problem, join, mark the run failed and report the error.
+    next = pending.size();
     {
       std::unique_lock<std::mutex> lock(mutex);
-      ready.wait(lock, [&] { return !done.empty() || workers_left == 0; });
-      if (done.empty()) break;
-      f = std::move(done.front());
-      done.pop_front();
+      ready.wait(lock, [&] { return workers_left == 0; });
     }
-    const ExpertResult& r = f.result;
-    nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
-                         {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                         {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
-                         {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
-                         {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
-                         {"straight_line_rad", (f.problem->goal - f.problem->start).norm()},
-                         {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected}};
-    db::Transaction tx(db);
-    insert.reset();
-    insert.bind(1, report.run_id);
-    insert.bind(2, f.problem->id);
-    insert.bind(3, std::string(expertStatusName(r.status)));
-    if (r.status == ExpertStatus::Success) {
-      Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
-      for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
-      db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
-      insert.bind(7, pathLength(r.path));
-      insert.bind(8, pathSmoothness(r.path));
-      insert.bind(9, pathJerk(r.path));
-      ++successes;
-    } else {
-      insert.bindNull(4);
-      insert.bindNull(5);
-      insert.bindNull(7);
-      insert.bindNull(8);
-      insert.bindNull(9);
-    }
-    insert.bind(6, r.total_s);
-    insert.bind(10, stats.dump());
-    insert.bind(11, static_cast<int64_t>(f.seed & 0x7FFFFFFFFFFFFFFFULL));
-    insert.bind(12, config_hash);
-    insert.bind(13, static_cast<int64_t>(r.attempts));
-    insert.run();
-    tx.commit();
-    ++report.processed;
-    ++report.by_status[expertStatusName(r.status)];
-    report.plan_s += r.plan_s;
-    report.simplify_s += r.simplify_s;
-    report.optimize_s += r.optimize_s;
-    report.verify_s += r.verify_s;
-    report.screen_rejected += r.screen_rejected;
-    if (progress) progress(report.processed, report.pending, successes);
+    for (std::thread& t : threads) t.join();
+    db::endRun(db, report.run_id, "failed");
+    throw;
   }
   for (std::thread& t : threads) t.join();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -6,6 +6,8 @@
 #include <IpTNLP.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <type_traits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -52,9 +54,9 @@ int otherOf(const Proximity& p) { return p.obstacle >= 0 ? p.obstacle : -1 - p.o
 class TrajectoryNlp : public Ipopt::TNLP {
  public:
   TrajectoryNlp(CollisionChecker& world, const JointPath& init, const std::vector<ActivePair>& active,
-                const OptimizerSettings& s)
+                const OptimizerSettings& s, std::chrono::steady_clock::time_point deadline)
       : world_(world), robot_(world.robot()), settings_(s), dof_(robot_.dof()),
-        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init) {
+        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init), deadline_(deadline) {
     // M = D1ᵀD1 + w D2ᵀD2 over all K waypoints (per joint); f = Σ_j q_jᵀ M q_j.
     m_ = Eigen::MatrixXd::Zero(k_, k_);
     for (int t = 0; t + 1 < k_; ++t) {
@@ -125,7 +127,14 @@ class TrajectoryNlp : public Ipopt::TNLP {
     }
     if (new_x || !evaluated_) evaluate(x);
     for (size_t i = 0; i < active_.size(); ++i) g[c++] = values_[i];
+    rememberIfFeasible(x, g, c);
     return true;
+  }
+
+  /// The wall-clock deadline (Ipopt's max_cpu_time counts every thread of the process).
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number, Number, Number, Number,
+                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    return std::chrono::steady_clock::now() < deadline_;
   }
 
   bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols, Number* values) override {
@@ -181,15 +190,24 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*, const Number*, Index,
                          const Number*, const Number*, Number obj, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    const bool converged = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
     best_ = init_;
+    if (!converged && !best_feasible_x_.empty()) {
+      // Cut short: the best feasible point Ipopt evaluated beats its last iterate.
+      for (Index i = 0; i < n; ++i) best_[static_cast<size_t>(i / dof_ + 1)][i % dof_] = best_feasible_x_[static_cast<size_t>(i)];
+      objective_ = best_feasible_f_;
+      returned_best_feasible_ = true;
+      return;
+    }
     for (Index i = 0; i < n; ++i) best_[static_cast<size_t>(i / dof_ + 1)][i % dof_] = x[i];
     objective_ = obj;
   }
 
   const JointPath& result() const { return best_; }
   double objective() const { return objective_; }
+  bool returnedBestFeasible() const { return returned_best_feasible_; }
 
  private:
   Index var(int waypoint, int joint) const { return (waypoint - 1) * dof_ + joint; }
@@ -201,6 +219,22 @@ class TrajectoryNlp : public Ipopt::TNLP {
     if (p.waypoint >= 1) t.push_back(p.waypoint);
     if (p.waypoint + 1 <= k_ - 2) t.push_back(p.waypoint + 1);
     return t;
+  }
+
+  /// Keeps x when every constraint holds (to 1e-6) and its objective is the best so far.
+  void rememberIfFeasible(const Number* x, const Number* g, Index m) {
+    const Index steps = (k_ - 1) * dof_;
+    for (Index c = 0; c < steps; ++c) {
+      if (std::abs(g[c]) > settings_.max_step_rad + 1e-6) return;
+    }
+    for (Index c = steps; c < m; ++c) {
+      if (g[c] < settings_.safety_distance_m - 1e-6) return;
+    }
+    const Eigen::MatrixXd q = full(x);
+    const double f = (q.transpose() * m_ * q).trace();
+    if (!best_feasible_x_.empty() && f >= best_feasible_f_) return;
+    best_feasible_f_ = f;
+    best_feasible_x_.assign(x, x + (k_ - 2) * dof_);
   }
 
   Eigen::MatrixXd full(const Number* x) const {
@@ -258,7 +292,26 @@ class TrajectoryNlp : public Ipopt::TNLP {
   bool evaluated_{false};
   JointPath best_;
   double objective_{0.0};
+  std::chrono::steady_clock::time_point deadline_;
+  std::vector<double> best_feasible_x_;
+  double best_feasible_f_{0.0};
+  bool returned_best_feasible_{false};
 };
+
+/// Sets an Ipopt option and refuses one Ipopt does not take (a typo or a value out of range
+/// would otherwise be ignored with a line on stdout).
+template <class T>
+void setOption(Ipopt::IpoptApplication& app, const std::string& name, const T& value) {
+  bool ok;
+  if constexpr (std::is_same_v<T, std::string> || std::is_same_v<T, const char*>) {
+    ok = app.Options()->SetStringValue(name, value);
+  } else if constexpr (std::is_integral_v<T>) {
+    ok = app.Options()->SetIntegerValue(name, static_cast<Ipopt::Index>(value));
+  } else {
+    ok = app.Options()->SetNumericValue(name, value);
+  }
+  if (!ok) throw Error("optimizer: Ipopt refused option '" + name + "'");
+}
 
 /// (waypoint, body) pairs nearer than `distance` along the path, added to `active`.
 int addNearPairs(CollisionChecker& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
@@ -278,12 +331,48 @@ int addNearPairs(CollisionChecker& world, const JointPath& path, double distance
   return added;
 }
 
+}  // namespace
+
+JointPath resampleKeepingVertices(const JointPath& path, int count) {
+  if (count < 2) throw Error("optimizer: need at least 2 waypoints, got " + std::to_string(count));
+  const size_t segments = path.size() < 2 ? 0 : path.size() - 1;
+  if (segments == 0 || static_cast<int>(segments) > count - 1) return resampleUniform(path, count);
+  // Steps per segment: one each, the rest by length (largest remainder; ties to the earlier
+  // segment), so the vertices — corners the shortcutter validated — stay waypoints.
+  std::vector<double> length(segments);
+  double total = 0;
+  for (size_t i = 0; i < segments; ++i) total += length[i] = (path[i + 1] - path[i]).norm();
+  const int spare = count - 1 - static_cast<int>(segments);
+  std::vector<int> steps(segments, 1);
+  std::vector<std::pair<double, size_t>> remainder;
+  int given = 0;
+  for (size_t i = 0; i < segments; ++i) {
+    const double share = total > 0 ? spare * length[i] / total : static_cast<double>(spare) / static_cast<double>(segments);
+    const int whole = static_cast<int>(std::floor(share));
+    steps[i] += whole;
+    given += whole;
+    remainder.emplace_back(-(share - whole), i);
+  }
+  std::sort(remainder.begin(), remainder.end());
+  for (int k = 0; k < spare - given; ++k) ++steps[remainder[static_cast<size_t>(k)].second];
+  JointPath out{path.front()};
+  for (size_t i = 0; i < segments; ++i) {
+    for (int k = 1; k <= steps[i]; ++k) {
+      out.push_back(k == steps[i] ? path[i + 1] : Eigen::VectorXd(path[i] + (path[i + 1] - path[i]) * (static_cast<double>(k) / steps[i])));
+    }
+  }
+  return out;
+}
+
+namespace {
+
 OptimizeStatus mapStatus(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
     case Ipopt::Solve_Succeeded: return OptimizeStatus::Converged;
     case Ipopt::Solved_To_Acceptable_Level: return OptimizeStatus::Acceptable;
     case Ipopt::Maximum_Iterations_Exceeded: return OptimizeStatus::IterationLimit;
     case Ipopt::Maximum_CpuTime_Exceeded: return OptimizeStatus::TimeLimit;
+    case Ipopt::User_Requested_Stop: return OptimizeStatus::TimeLimit;  // the wall-clock deadline
     case Ipopt::Infeasible_Problem_Detected: return OptimizeStatus::Infeasible;
     default: return OptimizeStatus::Failed;
   }
@@ -317,31 +406,37 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();
   OptimizeResult out;
-  JointPath path = resampleUniform(initial, settings.waypoints);
+  JointPath path = resampleKeepingVertices(initial, settings.waypoints);
   std::set<ActivePair> active;
   addNearPairs(world, path, settings.active_distance_m, active);
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetIntegerValue("print_level", 0);
-  app->Options()->SetStringValue("hessian_approximation", "exact");
-  app->Options()->SetStringValue("mu_strategy", "adaptive");
-  app->Options()->SetNumericValue("tol", settings.tolerance);
-  app->Options()->SetNumericValue("acceptable_tol", 1e-2);
-  app->Options()->SetIntegerValue("acceptable_iter", 5);
-  app->Options()->SetNumericValue("constr_viol_tol", 1e-4);
-  app->Options()->SetIntegerValue("max_iter", settings.max_iterations);
-  app->Options()->SetStringValue("linear_solver", "mumps");
+  Ipopt::IpoptApplication& a = *app;
+  setOption(a, "sb", std::string("yes"));
+  setOption(a, "print_level", 0);
+  setOption(a, "hessian_approximation", std::string("exact"));
+  setOption(a, "mu_strategy", std::string("adaptive"));
+  setOption(a, "tol", settings.tolerance);
+  setOption(a, "acceptable_tol", 1e-2);
+  setOption(a, "acceptable_iter", 5);
+  // Both violations are held to what the verification accepts (1e-4 on the step bound).
+  setOption(a, "constr_viol_tol", 1e-4);
+  setOption(a, "acceptable_constr_viol_tol", 1e-4);
+  setOption(a, "max_iter", settings.max_iterations);
+  setOption(a, "linear_solver", std::string("mumps"));
   // MUMPS' default workspace (+1000 %) costs more in allocation and page faults than the
   // factorisation of these small banded systems.
-  app->Options()->SetIntegerValue("mumps_mem_percent", 100);
-  app->Options()->SetStringValue("warm_start_init_point", "yes");
+  setOption(a, "mumps_mem_percent", 100);
+  // No warm start: get_starting_point gives x only, so Ipopt would read multipliers nobody set.
+  setOption(a, "warm_start_init_point", std::string("no"));
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
+  // max_cpu_s is a wall-clock budget, enforced through the NLP's intermediate callback.
+  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(settings.max_cpu_s));
 
   for (int round = 0; round < settings.active_set_rounds; ++round) {
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    app->Options()->SetNumericValue("max_cpu_time", std::max(0.05, settings.max_cpu_s - elapsed));
-    Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings);
+    Ipopt::SmartPtr<TrajectoryNlp> nlp =
+        new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings, deadline);
     Ipopt::ApplicationReturnStatus status;
     {
       // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,
@@ -358,6 +453,7 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
     out.collision_constraints = static_cast<int>(active.size());
     path = nlp->result();
     out.objective = nlp->objective();
+    out.best_feasible = nlp->returnedBestFeasible();
     if (out.status != OptimizeStatus::Converged && out.status != OptimizeStatus::Acceptable) break;
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > settings.max_cpu_s) break;
     // Pairs that became near during the solve get constraints; stop when nothing new is near.

@@ -119,6 +119,21 @@ TEST(PathMetrics, KnownValues) {
   EXPECT_DOUBLE_EQ(r[6][0], 6.0);
 }
 
+TEST(ResampleKeepingVertices, KeepsEveryVertexAndSharesStepsByLength) {
+  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 3), Eigen::Vector2d(1, 3.5)};
+  // 9 steps over lengths 1, 3, 0.5: one each, the other 6 as 1.33, 4, 0.67 -> 2, 5, 2.
+  const JointPath r = expert::resampleKeepingVertices(p, 10);
+  ASSERT_EQ(r.size(), 10u);
+  EXPECT_EQ(r[0], p[0]);
+  EXPECT_EQ(r[2], p[1]);
+  EXPECT_EQ(r[7], p[2]);
+  EXPECT_EQ(r[9], p[3]);
+  EXPECT_DOUBLE_EQ(r[1][0], 0.5);
+  EXPECT_DOUBLE_EQ(r[8][1], 3.25);
+  // More vertices than waypoints: arc-length resampling.
+  EXPECT_EQ(expert::resampleKeepingVertices(p, 3).size(), 3u);
+}
+
 class TempShard {
  public:
   TempShard() {

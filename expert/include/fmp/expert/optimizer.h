@@ -16,7 +16,7 @@ struct OptimizerSettings {
   double max_step_rad{0.12};         ///< per-joint increment bound between waypoints
   int max_iterations{100};
   double tolerance{1e-4};
-  double max_cpu_s{2.0};
+  double max_cpu_s{2.0};             ///< wall-clock budget of one optimisation (s), all rounds
   int active_set_rounds{3};          ///< re-solves after adding newly near pairs
 };
 
@@ -33,9 +33,15 @@ struct OptimizeResult {
   int collision_constraints{0}; ///< in the last round
   double objective{0.0};
   double time_s{0.0};
+  bool best_feasible{false};    ///< cut short, and `path` is the best feasible point evaluated
 };
 
-/// Optimises `initial` (any number of waypoints; resampled to K) in the world's scene:
+/// `count` waypoints along `path` that keep every vertex of it (steps shared out by segment
+/// length, at least one per segment); with more vertices than that, a uniform resampling by arc
+/// length. The optimiser's initial guess, so it does not cut the corners the shortcutter checked.
+JointPath resampleKeepingVertices(const JointPath& path, int count);
+
+/// Optimises `initial` (any number of waypoints; resampled to K keeping its vertices) in the world's scene:
 /// minimise Σ‖q_{k+1} − q_k‖² + w Σ‖q_{k+1} − 2q_k + q_{k−1}‖² subject to joint limits,
 /// |q_{k+1,j} − q_{k,j}| ≤ max_step and d(q_k, link) ≥ d_safe for the active (waypoint, link)
 /// pairs, whose gradients are the witness normals times the link point Jacobians. The
