@@ -22,3 +22,10 @@ add_subdirectory(expert)
 add_subdirectory(policy)
 add_subdirectory(evaluator)
 add_subdirectory(slurm)
+
+# The sphere-model command as a user runs it: fits, reports, compares self collision with Bullet
+# (a false free would exit 1) and writes a config a later load reads.
+add_test(NAME cli_robot_spheres
+         COMMAND fmp robot spheres --agreement 3000 --write-to ${CMAKE_CURRENT_BINARY_DIR}/ur5e_spheres.fmp.json)
+set_tests_properties(cli_robot_spheres PROPERTIES LABELS unit
+                     PASS_REGULAR_EXPRESSION "false free 0.*wrote .*ur5e_spheres.fmp.json")
