@@ -229,13 +229,14 @@ T_SUBMIT=$(date +%s.%N)
 # before one could be caught mid-run.
 source "$RUN/jobs.env"
 
+MID_RUN_LEFT=1  # mid_run needs at least this many problems still without a row
 mid_run() {  # mid_run TASK...: sets victim/t/p to the first expert task that is RUNNING with some but not all rows
   local i n
   for i in "$@"; do
     [[ $(squeue -h -j "${EXPERT_JOB}_$i" -o %T 2>/dev/null) == RUNNING ]] || continue
     n=$(q "$(fmp_shard_path "$i")" "SELECT (SELECT count(*) FROM trajectories) || ' ' || (SELECT count(*) FROM problems)" 2>/dev/null) || continue
     read -r t p <<<"$n"
-    ((t >= 1 && t < p)) && { victim=$i; return 0; }
+    ((t >= 1 && t <= p - MID_RUN_LEFT)) && { victim=$i; return 0; }
   done
   [[ -n $(squeue -h -j "$GENERATE_JOB,$EXPERT_JOB" 2>/dev/null) ]] ||
     fmp_die "every expert task finished before one could be caught mid-run (use more --problems)"
@@ -260,6 +261,9 @@ if ((FAULT)); then
   others=$(seq 0 $((TASKS - 1)) | grep -vx "$victim1" || true)
   victim2=
   if [[ -n $others ]]; then
+    # The warning takes about a second to reach fmp: a task on its last problem can finish first
+    # and leave nothing to interrupt, so the victim must have two or more problems to go.
+    MID_RUN_LEFT=2
     # shellcheck disable=SC2086
     wait_until 400 "another expert task mid-run" mid_run $others
     victim2=$victim
