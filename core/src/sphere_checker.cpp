@@ -780,7 +780,7 @@ struct SphereChecker::Impl {
     const int dof = model->robot->dof();
     alignas(64) int32_t padding[kW];
     for (int l = 0; l < lanes; ++l) {
-      const Eigen::VectorXd& q = column(std::min(l, count - 1));
+      const auto q = column(std::min(l, count - 1));
       if (q.size() != dof) model->robot->checkConfiguration(q);  // throws with the sizes
       for (int j = 0; j < dof; ++j) scratch.q[static_cast<size_t>(j * lanes + l)] = static_cast<float>(q[j]);
       padding[l] = l < count ? 0 : 1;
@@ -865,15 +865,13 @@ int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<cha
   if (lanes != 1 && lanes != kLanes) throw Error("SphereChecker: lanes must be 1 or " + std::to_string(kLanes));
   const int n = static_cast<int>(qs.cols());
   flags.assign(static_cast<size_t>(n), 0);
-  std::vector<Eigen::VectorXd> cols;
   int evaluated = 0;
   alignas(64) int32_t flag[kW];
   for (int start = 0; start < n; start += lanes) {
     const int count = std::min(lanes, n - start);
-    cols.clear();
-    for (int i = 0; i < count; ++i) cols.push_back(qs.col(start + i));
-    impl_->run(lanes, count, [&](int i) -> const Eigen::VectorXd& { return cols[static_cast<size_t>(i)]; },
-               static_cast<float>(clearance_m), true, include_self, false, flag);
+    // Columns are read in place (no copies: this loop runs millions of times a second).
+    impl_->run(lanes, count, [&](int i) { return qs.col(start + i); }, static_cast<float>(clearance_m), true, include_self,
+               false, flag);
     bool any = false;
     for (int i = 0; i < count; ++i) {
       flags[static_cast<size_t>(start + i)] = flag[i] ? 1 : 0;
