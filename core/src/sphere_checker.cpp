@@ -887,18 +887,21 @@ bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd&
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
   const std::vector<int> order = coarseToFineOrder(n);
   const Eigen::VectorXd delta = b - a;
-  std::array<Eigen::VectorXd, kW> block;
+  Eigen::MatrixXd block(a.size(), kW);
   alignas(64) int32_t flag[kW];
   for (size_t start = 0; start < order.size(); start += kW) {
     const int count = static_cast<int>(std::min<size_t>(kW, order.size() - start));
     for (int i = 0; i < count; ++i) {
       const int k = order[start + static_cast<size_t>(i)];
-      block[static_cast<size_t>(i)] = k == n ? b : Eigen::VectorXd(a + delta * (static_cast<double>(k) / n));
+      if (k == n) {
+        block.col(i) = b;
+      } else {
+        block.col(i) = a + delta * (static_cast<double>(k) / n);
+      }
     }
     // A lone first configuration (n == 1) runs on the one-lane path.
     const int lanes = count == 1 ? 1 : kW;
-    impl_->run(lanes, count, [&](int i) -> const Eigen::VectorXd& { return block[static_cast<size_t>(i)]; }, 0.0f, true, true,
-               true, flag);
+    impl_->run(lanes, count, [&](int i) { return block.col(i); }, 0.0f, true, true, true, flag);
     for (int i = 0; i < count; ++i) {
       if (flag[i]) return false;
     }
