@@ -65,6 +65,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
       std::cout << s->db_path << ": " << r.processed << " of " << r.pending << " pending problems solved in " << r.seconds
                 << " s (run " << r.run_id << ")\n";
       for (const auto& [status, n] : r.by_status) std::cout << "  " << status << ": " << n << "\n";
+      for (const auto& [source, n] : r.by_source) std::cout << "    from " << source << ": " << n << "\n";
       if (r.processed > 0) {
         std::cout << "  time per problem: plan " << r.plan_s / r.processed << " s, shortcut " << r.simplify_s / r.processed
                   << " s, Ipopt " << r.optimize_s / r.processed << " s, verify " << r.verify_s / r.processed << " s\n";

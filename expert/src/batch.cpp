@@ -156,7 +156,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
                            {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
                            {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
                            {"straight_line_rad", (f.problem->goal - f.problem->start).norm()},
-                           {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected}};
+                           {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
+                           {"source", r.source}};
       db::Transaction tx(db);
       insert.reset();
       insert.bind(1, report.run_id);
@@ -186,6 +187,7 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
       tx.commit();
       ++report.processed;
       ++report.by_status[expertStatusName(r.status)];
+      if (!r.source.empty()) ++report.by_source[r.source];
       report.plan_s += r.plan_s;
       report.simplify_s += r.simplify_s;
       report.optimize_s += r.optimize_s;

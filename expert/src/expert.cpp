@@ -32,7 +32,8 @@ nlohmann::json ExpertSettings::toJson() const {
                          {"active_set_rounds", optimizer.active_set_rounds}}},
           {"seed_attempts", seed_attempts}, {"problem_timeout_s", problem_timeout_s},
           {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed},
-          {"checker", checkerKindName(checker)}};
+          {"checker", checkerKindName(checker)}, {"seed_fallback", seed_fallback},
+          {"fallback_max_smoothness", fallback_max_smoothness}, {"fallback_max_jerk", fallback_max_jerk}};
 }
 
 ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
@@ -59,6 +60,9 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
     s.verify_resolution_rad = j.value("verify_resolution_rad", s.verify_resolution_rad);
     s.run_seed = j.value("run_seed", s.run_seed);
     s.checker = parseCheckerKind(j.value("checker", std::string("spheres")), "expert settings JSON: /checker");
+    s.seed_fallback = j.value("seed_fallback", s.seed_fallback);
+    s.fallback_max_smoothness = j.value("fallback_max_smoothness", s.fallback_max_smoothness);
+    s.fallback_max_jerk = j.value("fallback_max_jerk", s.fallback_max_jerk);
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("expert settings JSON: ") + e.what());
   }
@@ -123,6 +127,42 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   ExpertResult result;
+  // The screen rejects most bad candidates cheaply; only what it passes goes to Bullet.
+  auto verify = [&](const JointPath& path) {
+    const auto tv = std::chrono::steady_clock::now();
+    Verification v = verifyTrajectory(world, path, start, goal, settings.optimizer.max_step_rad, settings.verify_resolution_rad);
+    if (v.ok && screened) {
+      v = verifyTrajectory(judge, path, start, goal, settings.optimizer.max_step_rad, settings.verify_resolution_rad);
+      if (!v.ok) {
+        ++result.screen_rejected;
+        v.reason = "Bullet rejected what the screen passed: " + v.reason;
+      }
+    }
+    result.verify_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
+    return v;
+  };
+  auto converged = [](const OptimizeResult& o) {
+    return o.status == OptimizeStatus::Converged || o.status == OptimizeStatus::Acceptable;
+  };
+  // Fallback when the optimiser gives nothing valid: the shortcut seed itself, resampled to K
+  // waypoints keeping its vertices, if it meets the step bound and the smoothness bounds and
+  // passes the same verification.
+  auto trySeed = [&](const JointPath& seed, const OptimizerSettings& os, const std::string& why) {
+    if (!settings.seed_fallback) return false;
+    const JointPath path = resampleKeepingVertices(seed, os.waypoints);
+    if (maxStep(path) > os.max_step_rad || pathSmoothness(path) > settings.fallback_max_smoothness ||
+        pathJerk(path) > settings.fallback_max_jerk) {
+      return false;
+    }
+    const Verification v = verify(path);
+    if (!v.ok) return false;
+    result.status = ExpertStatus::Success;
+    result.detail = "seed fallback (" + why + ")";
+    result.source = "seed";
+    result.path = path;
+    result.min_clearance_m = v.min_clearance_m;
+    return true;
+  };
   result.status = ExpertStatus::SeedFailed;
   for (int attempt = 0; attempt < settings.seed_attempts; ++attempt) {
     const double left = settings.problem_timeout_s - elapsed();
@@ -157,27 +197,26 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
     if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed || opt.path.empty()) {
       result.status = ExpertStatus::OptimizerFailed;
       result.detail = "Ipopt: " + opt.ipopt_status;
+      if (trySeed(plan.simplified, os, result.detail)) break;
       continue;
     }
-    const auto tv = std::chrono::steady_clock::now();
-    // The screen rejects most bad candidates cheaply; only what it passes goes to Bullet.
-    Verification v = verifyTrajectory(world, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
-    if (v.ok && screened) {
-      v = verifyTrajectory(judge, opt.path, start, goal, os.max_step_rad, settings.verify_resolution_rad);
-      if (!v.ok) {
-        ++result.screen_rejected;
-        v.reason = "Bullet rejected what the screen passed: " + v.reason;
-      }
+    // Every accepted path meets the same smoothness bounds as the fallback, whatever its source.
+    Verification v;
+    if (pathSmoothness(opt.path) > settings.fallback_max_smoothness || pathJerk(opt.path) > settings.fallback_max_jerk) {
+      v.reason = "smoothness or jerk above the bound";
+    } else {
+      v = verify(opt.path);
     }
-    result.verify_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tv).count();
     if (!v.ok) {
       const bool converged = opt.status == OptimizeStatus::Converged || opt.status == OptimizeStatus::Acceptable;
       result.status = converged ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
       result.detail = v.reason + " (Ipopt: " + opt.ipopt_status + ")";
+      if (trySeed(plan.simplified, os, "Ipopt: " + opt.ipopt_status + "; " + v.reason)) break;
       continue;
     }
     result.status = ExpertStatus::Success;
     result.detail = "Ipopt: " + opt.ipopt_status;
+    result.source = converged(opt) ? "optimizer" : opt.best_feasible ? "optimizer_best_feasible" : "optimizer_last_iterate";
     result.path = opt.path;
     result.min_clearance_m = v.min_clearance_m;
     break;

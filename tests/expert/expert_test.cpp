@@ -2,6 +2,8 @@
 #include "fmp/expert/batch.h"
 
 #include <gtest/gtest.h>
+
+#include "fmp/core/sphere_checker.h"
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -92,6 +94,29 @@ TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
   const JointPath seed = resampleUniform(r.seed_simplified, s.optimizer.waypoints);
   EXPECT_LT(pathSmoothness(r.path), pathSmoothness(seed));
   EXPECT_LT(pathLength(r.path), pathLength(r.seed_raw) + 1e-9);
+}
+
+TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsConstraints) {
+  seedOmpl(1);
+  ExpertSettings s;
+  s.seed_attempts = 1;
+  s.optimizer.safety_distance_m = 0.6;  // no path keeps 60 cm from the wall: Ipopt gives up
+  s.optimizer.max_cpu_s = 2;
+  s.problem_timeout_s = 60;
+  ScreenedChecker screen(ur5e());
+  screen.setObstacles(wallScene());
+  const ExpertResult r = solveExpert(world_, screen, start_, goal_, s, 7);
+  ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
+  EXPECT_EQ(r.source, "seed") << r.detail;
+  EXPECT_NE(r.detail.find("seed fallback"), std::string::npos) << r.detail;
+  ASSERT_EQ(static_cast<int>(r.path.size()), s.optimizer.waypoints);
+  EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
+  EXPECT_LE(pathSmoothness(r.path), s.fallback_max_smoothness);
+  EXPECT_LE(pathJerk(r.path), s.fallback_max_jerk);
+  EXPECT_EQ(r.screen_rejected, 0);
+  // Without the fallback the same problem fails.
+  s.seed_fallback = false;
+  EXPECT_NE(solveExpert(world_, screen, start_, goal_, s, 7).status, ExpertStatus::Success);
 }
 
 TEST_F(ExpertFixture, VerificationRejectsBadTrajectories) {

@@ -21,6 +21,7 @@ struct BatchReport {
   int pending{0};      ///< problems without a row for these settings when the run started
   int processed{0};
   std::map<std::string, int> by_status;
+  std::map<std::string, int> by_source;  ///< successes by ExpertResult::source
   double seconds{0.0};
   double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0};  ///< summed over problems
   int screen_rejected{0};  ///< candidates the sphere screen passed and Bullet rejected

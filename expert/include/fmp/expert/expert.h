@@ -22,6 +22,14 @@ struct ExpertSettings {
   /// Checker of the hot loops (planning, shortcutting, optimiser constraints, the pre-check of
   /// every candidate); the stored trajectory is always verified by Bullet.
   CheckerKind checker{CheckerKind::Spheres};
+  /// When the optimiser yields nothing valid, accept the shortcut seed resampled to K
+  /// waypoints (vertices kept) if it meets the step bound, the smoothness bounds below and the
+  /// same verification; stored with source "seed".
+  /// Bounds on S (rad/step²) and J (rad/step³) at the dataset step that every accepted path
+  /// meets, whatever its source.
+  bool seed_fallback{true};
+  double fallback_max_smoothness{0.01};
+  double fallback_max_jerk{0.01};
 
   nlohmann::json toJson() const;
   static ExpertSettings fromJson(const nlohmann::json& json);
@@ -60,6 +68,9 @@ struct ExpertResult {
   /// Candidates the screen checker verified as free that Bullet then rejected (0 for a
   /// conservative sphere model); such a candidate is never stored.
   int screen_rejected{0};
+  /// Where an accepted path came from: "optimizer" (converged), "optimizer_best_feasible" or
+  /// "optimizer_last_iterate" (cut short, verified), "seed" (the fallback); "" otherwise.
+  std::string source;
 };
 
 /// Solves one problem in the current scene with seed `problem_seed`: `screen` serves the hot
