@@ -24,7 +24,8 @@ const char* expertStatusName(ExpertStatus status) {
 nlohmann::json ExpertSettings::toJson() const {
   return {{"planner", {{"name", planner.planner}, {"time_limit_s", planner.time_limit_s},
                        {"motion_resolution_rad", planner.motion_resolution_rad}, {"range_rad", planner.range_rad},
-                       {"shortcut_iterations", planner.shortcut_iterations}}},
+                       {"shortcut_iterations", planner.shortcut_iterations},
+                       {"shortcut_clearance_m", planner.shortcut_clearance_m}}},
           {"optimizer", {{"waypoints", optimizer.waypoints}, {"acceleration_weight", optimizer.acceleration_weight},
                          {"safety_distance_m", optimizer.safety_distance_m}, {"active_distance_m", optimizer.active_distance_m},
                          {"max_step_rad", optimizer.max_step_rad}, {"max_iterations", optimizer.max_iterations},
@@ -45,6 +46,7 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
     s.planner.motion_resolution_rad = p.value("motion_resolution_rad", s.planner.motion_resolution_rad);
     s.planner.range_rad = p.value("range_rad", s.planner.range_rad);
     s.planner.shortcut_iterations = p.value("shortcut_iterations", s.planner.shortcut_iterations);
+    s.planner.shortcut_clearance_m = p.value("shortcut_clearance_m", s.planner.shortcut_clearance_m);
     const auto& o = j.at("optimizer");
     s.optimizer.waypoints = o.value("waypoints", s.optimizer.waypoints);
     s.optimizer.acceleration_weight = o.value("acceleration_weight", s.optimizer.acceleration_weight);

@@ -21,6 +21,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
+#include <cmath>
 #include <mutex>
 
 #include "fmp/core/error.h"
@@ -171,7 +172,25 @@ class CheckerMotionValidator : public ob::MotionValidator {
 
 }  // namespace
 
-JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed) {
+namespace {
+
+/// True when every configuration of a -> b at `resolution_rad` (a excluded) keeps `clearance_m`
+/// from the scene and is free of self collision.
+bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad,
+                  double clearance_m) {
+  if (clearance_m <= 0) return world.segmentFree(a, b, resolution_rad);
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  std::vector<Eigen::VectorXd> qs;
+  for (int i : coarseToFineOrder(n)) qs.push_back(i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n)));
+  BatchOptions options;
+  options.clearance_m = clearance_m;
+  return world.checkBatch(qs, options).flagged_count == 0;
+}
+
+}  // namespace
+
+JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed,
+                       double clearance_m) {
   if (path.size() < 3 || iterations <= 0) return path;
   JointPath p = path;
   Rng rng(seed);
@@ -187,7 +206,7 @@ JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int itera
     double before = (a - p[i + 1]).norm() + (p[j] - b).norm();
     for (size_t k = i + 1; k < j; ++k) before += (p[k + 1] - p[k]).norm();
     if ((b - a).norm() >= before - 1e-9) continue;
-    if (!world.segmentFree(a, b, resolution_rad)) continue;
+    if (!segmentClear(world, a, b, resolution_rad, clearance_m)) continue;
     JointPath next(p.begin(), p.begin() + static_cast<long>(i) + 1);
     if ((a - p[i]).norm() > 1e-9) next.push_back(a);
     if ((b - p[j + 1]).norm() > 1e-9) next.push_back(b);
@@ -246,7 +265,8 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   const og::PathGeometric& path = setup.getSolutionPath();
   for (unsigned i = 0; i < static_cast<unsigned>(path.getStateCount()); ++i) result.raw.push_back(toEigen(path.getState(i), dof));
   const auto t1 = std::chrono::steady_clock::now();
-  result.simplified = shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad, mixSeed(seed ^ 0x5C0DE));
+  result.simplified = shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad,
+                                   mixSeed(seed ^ 0x5C0DE), settings.shortcut_clearance_m);
   result.simplify_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   result.status = PlanStatus::Solved;
   return result;

@@ -100,9 +100,13 @@ TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsCons
   seedOmpl(1);
   ExpertSettings s;
   s.seed_attempts = 1;
-  s.optimizer.safety_distance_m = 0.6;  // no path keeps 60 cm from the wall: Ipopt gives up
-  s.optimizer.max_cpu_s = 2;
-  s.problem_timeout_s = 60;
+  // No path keeps 60 cm from the wall, and a seed that grazes it (no shortcut margin) leaves
+  // Ipopt's iterate in collision after its 100 iterations. Budgets that never bind keep the
+  // outcome independent of the build's speed.
+  s.optimizer.safety_distance_m = 0.6;
+  s.planner.shortcut_clearance_m = 0;
+  s.optimizer.max_cpu_s = 120;
+  s.problem_timeout_s = 240;
   ScreenedChecker screen(ur5e());
   screen.setObstacles(wallScene());
   const ExpertResult r = solveExpert(world_, screen, start_, goal_, s, 7);

@@ -13,7 +13,12 @@ namespace fmp::expert {
 
 /// Everything that determines an expert trajectory; stored with every row it produces.
 struct ExpertSettings {
-  PlannerSettings planner;
+  /// The seed planner; shortcuts keep 1.5 cm, half a centimetre above d_safe.
+  PlannerSettings planner = [] {
+    PlannerSettings p;
+    p.shortcut_clearance_m = 0.015;
+    return p;
+  }();
   OptimizerSettings optimizer;
   int seed_attempts{3};             ///< OMPL seeds tried when Ipopt fails
   double problem_timeout_s{10.0};   ///< whole problem budget (planning + optimisation)

@@ -17,6 +17,10 @@ struct PlannerSettings {
   double motion_resolution_rad{0.01}; ///< motion validation step (converted to OMPL's fraction)
   double range_rad{0.0};              ///< planner step size; 0 = OMPL's default
   int shortcut_iterations{60};        ///< 0 disables shortcutting
+  /// A shortcut is taken only when every configuration on it keeps this scene clearance (m);
+  /// 0: collision-free is enough. The expert keeps a margin above its d_safe, so the seed it
+  /// hands the optimiser does not start by violating the clearance constraints.
+  double shortcut_clearance_m{0.0};
   uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
 };
 
@@ -49,6 +53,6 @@ void seedOmpl(uint64_t seed);
 /// Random shortcutting with a seeded RNG: repeatedly joins two random points of the path when
 /// the straight segment between them is valid at `resolution_rad`.
 JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations,
-                       double resolution_rad, uint64_t seed);
+                       double resolution_rad, uint64_t seed, double clearance_m = 0.0);
 
 }  // namespace fmp::expert
