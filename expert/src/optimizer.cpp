@@ -54,9 +54,9 @@ int otherOf(const Proximity& p) { return p.obstacle >= 0 ? p.obstacle : -1 - p.o
 class TrajectoryNlp : public Ipopt::TNLP {
  public:
   TrajectoryNlp(CollisionChecker& world, const JointPath& init, const std::vector<ActivePair>& active,
-                const OptimizerSettings& s, std::chrono::steady_clock::time_point deadline)
+                const OptimizerSettings& s)
       : world_(world), robot_(world.robot()), settings_(s), dof_(robot_.dof()),
-        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init), deadline_(deadline) {
+        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init) {
     // M = D1ᵀD1 + w D2ᵀD2 over all K waypoints (per joint); f = Σ_j q_jᵀ M q_j.
     m_ = Eigen::MatrixXd::Zero(k_, k_);
     for (int t = 0; t + 1 < k_; ++t) {
@@ -131,7 +131,10 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  /// The wall-clock deadline (Ipopt's max_cpu_time counts every thread of the process).
+  /// Ipopt stops at the first iteration past this (its own max_cpu_time counts every thread of
+  /// the process).
+  void setDeadline(std::chrono::steady_clock::time_point deadline) { deadline_ = deadline; }
+
   bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number, Number, Number, Number,
                              Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     return std::chrono::steady_clock::now() < deadline_;
@@ -292,7 +295,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
   bool evaluated_{false};
   JointPath best_;
   double objective_{0.0};
-  std::chrono::steady_clock::time_point deadline_;
+  std::chrono::steady_clock::time_point deadline_{std::chrono::steady_clock::time_point::max()};
   std::vector<double> best_feasible_x_;
   double best_feasible_f_{0.0};
   bool returned_best_feasible_{false};
@@ -430,20 +433,24 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   // No warm start: get_starting_point gives x only, so Ipopt would read multipliers nobody set.
   setOption(a, "warm_start_init_point", std::string("no"));
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
-  // max_cpu_s is a wall-clock budget, enforced through the NLP's intermediate callback.
-  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                 std::chrono::duration<double>(settings.max_cpu_s));
+  // max_cpu_s is the wall-clock time inside Ipopt, all rounds together, enforced through the
+  // NLP's intermediate callback; waiting for another worker's solve does not count.
+  double solve_s = 0;
 
   for (int round = 0; round < settings.active_set_rounds; ++round) {
     Ipopt::SmartPtr<TrajectoryNlp> nlp =
-        new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings, deadline);
+        new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings);
     Ipopt::ApplicationReturnStatus status;
     {
       // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,
       // so solves are serialised across worker threads (planning and checks still overlap).
       static std::mutex mumps_mutex;
       std::lock_guard<std::mutex> lock(mumps_mutex);
+      const auto begin = std::chrono::steady_clock::now();
+      nlp->setDeadline(begin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(std::max(0.0, settings.max_cpu_s - solve_s))));
       status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+      solve_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     }
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     if (Ipopt::IsValid(stats)) out.iterations += stats->IterationCount();
@@ -455,7 +462,7 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
     out.objective = nlp->objective();
     out.best_feasible = nlp->returnedBestFeasible();
     if (out.status != OptimizeStatus::Converged && out.status != OptimizeStatus::Acceptable) break;
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > settings.max_cpu_s) break;
+    if (solve_s > settings.max_cpu_s) break;
     // Pairs that became near during the solve get constraints; stop when nothing new is near.
     if (addNearPairs(world, path, settings.safety_distance_m + 0.25 * settings.active_distance_m, active) == 0) break;
   }

@@ -16,7 +16,7 @@ struct OptimizerSettings {
   double max_step_rad{0.12};         ///< per-joint increment bound between waypoints
   int max_iterations{100};
   double tolerance{1e-4};
-  double max_cpu_s{2.0};             ///< wall-clock budget of one optimisation (s), all rounds
+  double max_cpu_s{2.0};             ///< wall-clock time inside Ipopt (s), all rounds (waits for the MUMPS lock excluded)
   int active_set_rounds{3};          ///< re-solves after adding newly near pairs
 };
 
