@@ -62,21 +62,10 @@ void label(benchmark::State& state) {
                  (state.range(2) ? "/free" : "/random"));
 }
 
-void BM_Bullet(benchmark::State& state) {
+/// One configuration per call: how OMPL's validity checker asks.
+template <class Checker>
+void singleBench(benchmark::State& state, Checker& checker) {
   const int r = static_cast<int>(state.range(0)), s = static_cast<int>(state.range(1));
-  fmp::CollisionWorld world(robot(r));
-  world.setObstacles(scene(s));
-  const auto& qs = configurations(r, s, static_cast<int>(state.range(2)));
-  size_t i = 0, hits = 0;
-  for (auto _ : state) hits += world.inCollision(qs[i++ & 4095]);
-  state.SetItemsProcessed(state.iterations());
-  state.counters["collide"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
-  label(state);
-}
-
-void BM_SpheresOneLane(benchmark::State& state) {
-  const int r = static_cast<int>(state.range(0)), s = static_cast<int>(state.range(1));
-  fmp::SphereChecker checker(robot(r));
   checker.setObstacles(scene(s));
   const auto& qs = configurations(r, s, static_cast<int>(state.range(2)));
   size_t i = 0, hits = 0;
@@ -84,6 +73,16 @@ void BM_SpheresOneLane(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
   state.counters["collide"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
   label(state);
+}
+
+void BM_Bullet(benchmark::State& state) {
+  fmp::CollisionWorld world(robot(static_cast<int>(state.range(0))));
+  singleBench(state, world);
+}
+
+void BM_SpheresOneLane(benchmark::State& state) {
+  fmp::SphereChecker checker(robot(static_cast<int>(state.range(0))));
+  singleBench(state, checker);
 }
 
 /// 4096 configurations per call in blocks of 16, every flag computed (no early exit across blocks).

@@ -489,9 +489,9 @@ std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen:
 }
 
 bool CollisionWorld::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  const int n = segmentSteps(a, b, resolution_rad);
   for (int i : coarseToFineOrder(n)) {
-    if (inCollision(i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n)))) return false;
+    if (inCollision(segmentPoint(a, b, i, n))) return false;
   }
   return true;
 }

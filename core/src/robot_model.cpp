@@ -535,6 +535,11 @@ std::vector<CollisionSphere> parseSpheres(const nlohmann::json& node, const std:
     const std::string body_ptr = where + "/bodies/" + name;
     const int link = model.findLink(name);
     if (link < 0) throw Error(body_ptr + ": unknown body '" + name + "' (no such link in " + model.source() + ")");
+    const int body = model.links()[static_cast<size_t>(link)].body;
+    if (body != link) {
+      throw Error(body_ptr + ": link is fixed to body '" + model.links()[static_cast<size_t>(body)].name +
+                  "'; spheres are stored per body");
+    }
     if (!list.is_array()) throw Error(body_ptr + ": expected an array of [x, y, z, radius]");
     for (size_t i = 0; i < list.size(); ++i) {
       const nlohmann::json& e = list[i];
@@ -580,13 +585,6 @@ void RobotModel::loadConfig(const std::string& path) {
   nlohmann::json config = nlohmann::json::parse(readFile(path, "robot config"));
   if (config.contains("collision_spheres")) {
     std::vector<CollisionSphere> spheres = parseSpheres(config["collision_spheres"], path, *this);
-    for (const CollisionSphere& s : spheres) {
-      if (links_[static_cast<size_t>(s.body)].body != s.body) {
-        throw Error(path + ": /collision_spheres/bodies/" + links_[static_cast<size_t>(s.body)].name +
-                    ": link is fixed to body '" + links_[static_cast<size_t>(links_[static_cast<size_t>(s.body)].body)].name +
-                    "'; spheres are stored per body");
-      }
-    }
     setCollisionSpheres(spheres, config["collision_spheres"].value("fit", nlohmann::json::object()).dump());
   }
   if (!config.contains("disabled_collision_pairs")) return;

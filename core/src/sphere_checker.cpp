@@ -31,6 +31,14 @@ CheckerKind parseCheckerKind(const std::string& name, const std::string& what) {
   throw Error(what + ": unknown checker '" + name + "' (choose bullet or spheres)");
 }
 
+int segmentSteps(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+  return std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+}
+
+Eigen::VectorXd segmentPoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int i, int n) {
+  return i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n));
+}
+
 std::vector<int> coarseToFineOrder(int n) {
   std::vector<int> order;
   order.reserve(static_cast<size_t>(std::max(n, 1)));
@@ -287,7 +295,6 @@ struct SphereChecker::Model {
   std::vector<CollisionSphere> spheres;  ///< grouped by body, in `steps` order
   std::vector<float> sphere_c;           ///< 3 per sphere, body frame
   std::vector<float> sphere_r;           ///< padded radius
-  std::vector<int> sphere_step;          ///< step index of each sphere
   std::vector<BodyStep> steps;           ///< bodies, parents first
   std::vector<SphereGroup> groups;       ///< by body, in step order
   std::vector<int> body_step;            ///< link index -> step index (-1 when not a body)
@@ -578,6 +585,22 @@ void kernelSingle(const SphereChecker::Model& m, const std::vector<ObstacleData>
   kernel<1>(m, obstacles, w, clearance, scene, self, any, flag, padding);
 }
 
+/// Columns 0.. of `block` (dof x kLanes) get the segment configurations order[start..], at most
+/// kLanes of them, computed in place (motion checks are a hot loop); returns how many.
+int fillSegmentBlock(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int n, const std::vector<int>& order, size_t start,
+                     Eigen::MatrixXd& block) {
+  const int count = static_cast<int>(std::min<size_t>(static_cast<size_t>(block.cols()), order.size() - start));
+  for (int i = 0; i < count; ++i) {
+    const int k = order[start + static_cast<size_t>(i)];
+    if (k == n) {
+      block.col(i) = b;
+    } else {
+      block.col(i) = a + (b - a) * (static_cast<double>(k) / n);
+    }
+  }
+  return count;
+}
+
 void toFloat12(const Eigen::Isometry3d& t, float* out) {
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) out[3 * r + c] = static_cast<float>(t.linear()(r, c));
@@ -654,7 +677,6 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
     for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
       const CollisionSphere& sp = m->spheres[static_cast<size_t>(s)];
       radius = std::max(radius, (sp.center_body - centre).norm() + sp.radius_m);
-      m->sphere_step.push_back(static_cast<int>(si));
       for (int k = 0; k < 3; ++k) m->sphere_c.push_back(static_cast<float>(sp.center_body[k]));
       m->sphere_r.push_back(static_cast<float>(sp.radius_m + SphereChecker::kFloatPad_m));
       m->reach_m = std::max(m->reach_m, chain_reach[si] + sp.center_body.norm() + sp.radius_m);
@@ -758,7 +780,6 @@ ObstacleData makeObstacle(const Obstacle& ob, int index) {
 
 struct SphereChecker::Impl {
   std::shared_ptr<const Model> model;
-  std::vector<Obstacle> scene;
   std::vector<ObstacleData> all;     ///< one per scene obstacle
   std::vector<ObstacleData> active;  ///< those within reach
   Scratch scratch;
@@ -822,7 +843,6 @@ SphereChecker& SphereChecker::operator=(SphereChecker&&) noexcept = default;
 
 std::unique_ptr<SphereChecker> SphereChecker::clone() const {
   auto impl = std::make_unique<Impl>(impl_->model);
-  impl->scene = impl_->scene;
   impl->all = impl_->all;
   impl->active = impl_->active;
   return std::unique_ptr<SphereChecker>(new SphereChecker(std::move(impl)));
@@ -852,7 +872,6 @@ void SphereChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
     }
     if (d <= m.reach_m + 1e-3) active.push_back(o);
   }
-  impl_->scene = obstacles;
   impl_->all = std::move(all);
   impl_->active = std::move(active);
 }
@@ -884,21 +903,12 @@ int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<cha
 }
 
 bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  const int n = segmentSteps(a, b, resolution_rad);
   const std::vector<int> order = coarseToFineOrder(n);
-  const Eigen::VectorXd delta = b - a;
   Eigen::MatrixXd block(a.size(), kW);
   alignas(64) int32_t flag[kW];
   for (size_t start = 0; start < order.size(); start += kW) {
-    const int count = static_cast<int>(std::min<size_t>(kW, order.size() - start));
-    for (int i = 0; i < count; ++i) {
-      const int k = order[start + static_cast<size_t>(i)];
-      if (k == n) {
-        block.col(i) = b;
-      } else {
-        block.col(i) = a + delta * (static_cast<double>(k) / n);
-      }
-    }
+    const int count = fillSegmentBlock(a, b, n, order, start, block);
     // A lone first configuration (n == 1) runs on the one-lane path.
     const int lanes = count == 1 ? 1 : kW;
     impl_->run(lanes, count, [&](int i) { return block.col(i); }, 0.0f, true, true, true, flag);
@@ -1083,17 +1093,12 @@ std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, doub
 }
 
 bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  const int n = segmentSteps(a, b, resolution_rad);
   const std::vector<int> order = coarseToFineOrder(n);
-  const Eigen::VectorXd delta = b - a;
   Eigen::MatrixXd block(a.size(), SphereChecker::kLanes);
   std::vector<char> flags;
   for (size_t start = 0; start < order.size(); start += SphereChecker::kLanes) {
-    const int count = static_cast<int>(std::min<size_t>(SphereChecker::kLanes, order.size() - start));
-    for (int i = 0; i < count; ++i) {
-      const int k = order[start + static_cast<size_t>(i)];
-      block.col(i) = k == n ? b : Eigen::VectorXd(a + delta * (static_cast<double>(k) / n));
-    }
+    const int count = fillSegmentBlock(a, b, n, order, start, block);
     const Eigen::MatrixXd configurations = block.leftCols(count);
     spheres_->flagConfigurations(configurations, flags, 0.0, true, false, count == 1 ? 1 : SphereChecker::kLanes);
     stats_.configurations += count;

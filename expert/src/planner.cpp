@@ -21,7 +21,6 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
-#include <cmath>
 #include <mutex>
 
 #include "fmp/core/error.h"
@@ -150,10 +149,9 @@ class CheckerMotionValidator : public ob::MotionValidator {
   /// scan at the same resolution.
   bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
     const Eigen::VectorXd a = toEigen(s1, dof_), b = toEigen(s2, dof_);
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad_)));
+    const int n = segmentSteps(a, b, resolution_rad_);
     for (int i = 1; i <= n; ++i) {
-      const Eigen::VectorXd q = i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n));
-      if (checker_.inCollision(q)) {
+      if (checker_.inCollision(segmentPoint(a, b, i, n))) {
         last_valid.second = static_cast<double>(i - 1) / n;
         if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, last_valid.second, last_valid.first);
         ++invalid_;
@@ -179,9 +177,9 @@ namespace {
 bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad,
                   double clearance_m) {
   if (clearance_m <= 0) return world.segmentFree(a, b, resolution_rad);
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_rad)));
+  const int n = segmentSteps(a, b, resolution_rad);
   std::vector<Eigen::VectorXd> qs;
-  for (int i : coarseToFineOrder(n)) qs.push_back(i == n ? b : Eigen::VectorXd(a + (b - a) * (static_cast<double>(i) / n)));
+  for (int i : coarseToFineOrder(n)) qs.push_back(segmentPoint(a, b, i, n));
   BatchOptions options;
   options.clearance_m = clearance_m;
   return world.checkBatch(qs, options).flagged_count == 0;

@@ -91,6 +91,12 @@ class CollisionChecker {
 /// what it flags; booleans equal Bullet's).
 std::unique_ptr<CollisionChecker> makeChecker(CheckerKind kind, const RobotModel& robot);
 
+/// Steps of the segment a -> b at `resolution_rad`: n = ceil(max_j |b_j − a_j| / resolution_rad),
+/// at least 1. Configuration i (1..n) is `segmentPoint(a, b, i, n)`.
+int segmentSteps(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad);
+/// a + (b − a)·i/n, exactly b for i = n.
+Eigen::VectorXd segmentPoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int i, int n);
+
 /// The order in which `segmentFree` visits the n interior-and-end indices 1..n: n first, then
 /// coarse to fine (midpoints of ever smaller strides), so a colliding segment fails early.
 std::vector<int> coarseToFineOrder(int n);
