@@ -19,7 +19,16 @@ void addExpertCommands(CLI::App& app, Action& action) {
   auto checker = std::make_shared<std::string>("spheres");
   CLI::App* cmd = app.add_subcommand("expert", "Solve a shard's problems: OMPL seed -> Ipopt optimisation -> dense Bullet verification");
   cmd->add_option("--db", s->db_path, "Shard database (from fmp generate)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--workers", s->workers, "Worker threads, each with its own collision world")->capture_default_str();
+  auto isolation = std::make_shared<std::string>("processes");
+  cmd->add_option("--workers", s->workers, "Workers, each with its own collision worlds and Ipopt")->capture_default_str();
+  cmd->add_option("--isolation", *isolation,
+                  "processes: one process per worker (own MUMPS, solves in parallel, a crash or hang costs one "
+                  "problem an error row); threads: one process, Ipopt solves take turns")
+      ->check(CLI::IsMember({"processes", "threads"}))
+      ->capture_default_str();
+  cmd->add_option("--hard-deadline", s->hard_deadline_s,
+                  "Kill a worker process with no answer this many seconds after it took a problem (0 = 2 x --timeout + 10)")
+      ->capture_default_str();
   cmd->add_option("--planner", s->expert.planner.planner, "OMPL seed planner: rrtc, bitstar, rrtstar, prm, kpiece, ...")->capture_default_str();
   cmd->add_option("--timeout", s->expert.problem_timeout_s, "Time budget per problem (s)")->capture_default_str();
   cmd->add_option("--plan-time", s->expert.planner.time_limit_s, "OMPL time limit per attempt (s)")->capture_default_str();
@@ -35,9 +44,10 @@ void addExpertCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--settings", *settings_file, "Expert settings JSON (as stored in runs.settings_json); flags override nothing in it");
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the shard's robot)");
-  cmd->callback([&action, s, urdf, settings_file, checker, cmd] {
+  cmd->callback([&action, s, urdf, settings_file, checker, isolation, cmd] {
     const bool checker_given = cmd->count("--checker") > 0;
-    action = [s, urdf, settings_file, checker, checker_given] {
+    action = [s, urdf, settings_file, checker, isolation, checker_given] {
+      s->isolation = parseWorkerIsolation(*isolation);
       s->expert.checker = parseCheckerKind(*checker);
       if (!settings_file->empty()) {
         std::ifstream in(*settings_file);

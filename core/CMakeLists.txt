@@ -7,6 +7,7 @@ fmp_stage_library(core SOURCES
   src/mesh_io.cpp
   src/robot_model.cpp
   src/hash.cpp
+  src/job_runner.cpp
   src/path_metrics.cpp
   src/raycast.cpp
   src/self_collision.cpp
@@ -17,8 +18,8 @@ fmp_stage_library(core SOURCES
 add_dependencies(fmp_core fmp_version_file)
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
 target_link_libraries(fmp_core
-  PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt
-  PRIVATE nlohmann_json::nlohmann_json PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::ASSIMP
+  PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::ASSIMP
           PkgConfig::TINYXML)
 # The sphere kernel is vectorised by the compiler; no clone may fuse multiply-adds, so the
 # AVX-512, AVX2 and baseline clones and the one-lane path give the same answers bit for bit.

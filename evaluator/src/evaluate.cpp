@@ -4,20 +4,19 @@
 #include <spdlog/spdlog.h>
 #include <sys/utsname.h>
 
-#include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <deque>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
+#include <limits>
+#include <memory>
 #include <optional>
-#include <cmath>
 #include <set>
 #include <thread>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
+#include "fmp/core/job_runner.h"
 #include "fmp/core/rng.h"
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
@@ -65,6 +64,73 @@ struct Finished {
   DiversityResult diversity;
   std::string error;
 };
+
+nlohmann::json pathToJson(const JointPath& path) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  return a;
+}
+
+JointPath pathFromJson(const nlohmann::json& a) {
+  JointPath path;
+  for (const nlohmann::json& q : a) {
+    const std::vector<double> v = q.get<std::vector<double>>();
+    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  }
+  return path;
+}
+
+/// Non-finite numbers (an uncapped clearance) cross as null.
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
+
+/// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
+nlohmann::json toJson(const Finished& f) {
+  const PathMetrics& m = f.metrics;
+  const DiversityResult& d = f.diversity;
+  return {{"status", static_cast<int>(f.status)}, {"time_s", f.time_s},
+          {"outcome", static_cast<int>(f.output.outcome)}, {"path", pathToJson(f.output.path)},
+          {"candidates_checked", f.output.candidates_checked}, {"configurations_checked", f.output.configurations_checked},
+          {"details", f.output.details}, {"measured", f.measured},
+          {"metrics", {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m, m.goal_error.angle_rad,
+                       m.reaches_goal, m.reaches_goal_strict, m.length_rad, m.smoothness, m.jerk, m.waypoints,
+                       number(m.min_clearance_m)}},
+          {"diversity", {d.candidates, d.joint_rad.n, d.joint_rad.mean, d.joint_rad.std, d.ee_m.n, d.ee_m.mean, d.ee_m.std,
+                         d.goal_reaching, d.collision_free, d.both}}};
+}
+
+Finished finishedFromJson(const nlohmann::json& j) {
+  Finished f;
+  f.status = static_cast<TaskStatus>(j.at("status").get<int>());
+  f.time_s = j.at("time_s").get<double>();
+  f.output.outcome = static_cast<PlanOutcome>(j.at("outcome").get<int>());
+  f.output.path = pathFromJson(j.at("path"));
+  f.output.candidates_checked = j.at("candidates_checked").get<int>();
+  f.output.configurations_checked = j.at("configurations_checked").get<int64_t>();
+  f.output.details = j.at("details");
+  f.measured = j.at("measured").get<bool>();
+  const nlohmann::json& m = j.at("metrics");
+  f.metrics.within_limits = m.at(0).get<bool>();
+  f.metrics.collision_free = m.at(1).get<bool>();
+  f.metrics.failure = m.at(2).get<std::string>();
+  f.metrics.goal_error.position_m = m.at(3).get<double>();
+  f.metrics.goal_error.angle_rad = m.at(4).get<double>();
+  f.metrics.reaches_goal = m.at(5).get<bool>();
+  f.metrics.reaches_goal_strict = m.at(6).get<bool>();
+  f.metrics.length_rad = m.at(7).get<double>();
+  f.metrics.smoothness = m.at(8).get<double>();
+  f.metrics.jerk = m.at(9).get<double>();
+  f.metrics.waypoints = m.at(10).get<int>();
+  f.metrics.min_clearance_m = number(m.at(11));
+  const nlohmann::json& d = j.at("diversity");
+  f.diversity.candidates = d.at(0).get<int>();
+  f.diversity.joint_rad = {d.at(1).get<int>(), d.at(2).get<double>(), d.at(3).get<double>()};
+  f.diversity.ee_m = {d.at(4).get<int>(), d.at(5).get<double>(), d.at(6).get<double>()};
+  f.diversity.goal_reaching = d.at(7).get<int>();
+  f.diversity.collision_free = d.at(8).get<int>();
+  f.diversity.both = d.at(9).get<int>();
+  return f;
+}
 
 nlohmann::json metricsJson(const MetricSettings& m) {
   return {{"goal", {{"position_m", m.goal.position_m}, {"angle_rad", m.goal.angle_rad}}},
@@ -226,6 +292,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   }
   nlohmann::json machine = machineInfo();
   nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},
+                              {"isolation", workerIsolationName(settings.isolation)},
                               {"seed", settings.seed}, {"machine", machine}, {"metrics", metricsJson(settings.metrics)}};
   nlohmann::json planners_json = nlohmann::json::array();
   for (const PlannerSpec& p : settings.planners) planners_json.push_back(p.label());
@@ -368,76 +435,72 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     for (size_t t : runs[r].pending) jobs.push_back({r, t});
   }
 
-  // 5. Workers plan; this thread writes.
+  // 5. Workers plan (in their own processes by default); this process writes.
   const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<size_t> next{0};
-  std::mutex mutex;
-  std::condition_variable ready;
-  std::deque<Finished> finished;
-  int workers_left = settings.workers;
-  std::vector<std::thread> threads;
   CollisionWorld prototype(robot);
   // The sphere model is fitted (or read) once when a run uses it; workers clone it.
   bool any_spheres = false;
   for (const EvalRun& run : runs) any_spheres = any_spheres || run.spec.checker == CheckerKind::Spheres;
   std::unique_ptr<CollisionChecker> sphere_prototype;
   if (any_spheres) sphere_prototype = makeChecker(CheckerKind::Spheres, robot);
-  for (int w = 0; w < settings.workers; ++w) {
-    WorkerResources resources;
-    resources.robot = &robot;
-    if (w == 0) resources.policy = std::move(main_policy);
-    std::unique_ptr<CollisionChecker> spheres = sphere_prototype ? sphere_prototype->cloneChecker() : nullptr;
-    threads.emplace_back([&, world = prototype.clone(), spheres = std::move(spheres), resources = std::move(resources)]() mutable {
-      int64_t loaded_scene = -1;
-      std::map<size_t, std::unique_ptr<Planner>> planners;  // by eval run
-      for (size_t i = next++; i < jobs.size(); i = next++) {
-        const Job job = jobs[i];
-        const EvalRun& run = runs[job.run];
-        const Task& task = tasks[job.task].task;
-        Finished f;
-        f.job = job;
-        try {
-          if (task.scene_id != loaded_scene) {
-            world->setObstacles(scenes.at(task.scene_id).obstacles);
-            if (spheres) spheres->setObstacles(scenes.at(task.scene_id).obstacles);
-            loaded_scene = task.scene_id;
-          }
-          std::unique_ptr<Planner>& planner = planners[job.run];
-          if (!planner) planner = factory(run.spec, settings.planner, resources);
-          const auto start = std::chrono::steady_clock::now();
-          if (run.diversity) {
-            double sample_s = 0;
-            const std::vector<JointPath> candidates = planner->sampleCandidates(task, sample_s);
-            f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-            f.diversity = measureDiversity(*world, candidates, task.goal_pose, settings.planner.best_of_n);
-            f.output.details["sample_s"] = sample_s;
-            f.status = TaskStatus::Success;
-          } else {
-            CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres ? *spheres : static_cast<CollisionChecker&>(*world);
-            TaskWorld task_world{*world, screen};
-            f.output = planner->plan(task, task_world);
-            f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
-                       f.output.details.value("screen_check_s", 0.0);
-            if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
-              f.metrics = measurePath(*world, f.output.path, task.goal_pose, settings.metrics);
-              f.measured = true;
-            }
-            f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
-            if (f.time_s > settings.task_timeout_s) f.status = TaskStatus::Timeout;
-          }
-        } catch (const std::exception& e) {
-          f.status = TaskStatus::Error;
-          f.error = e.what();
-        }
-        std::lock_guard<std::mutex> lock(mutex);
-        finished.push_back(std::move(f));
-        ready.notify_one();
+  const bool processes = settings.isolation == WorkerIsolation::Processes;
+  const WorkerFactory make_worker = [&](int worker) -> JobFunction {
+    // One worker's state, kept across its tasks: worlds, the loaded scene, planners by eval run.
+    struct State {
+      std::unique_ptr<CollisionWorld> world;
+      std::unique_ptr<CollisionChecker> spheres;
+      WorkerResources resources;
+      int64_t loaded_scene{-1};
+      std::map<size_t, std::unique_ptr<Planner>> planners;
+    };
+    auto state = std::make_shared<State>();
+    state->world = prototype.clone();
+    if (sphere_prototype) state->spheres = sphere_prototype->cloneChecker();
+    state->resources.robot = &robot;
+    // A worker process has its own copy of the loaded model; threads share it with worker 0 only.
+    if (processes || worker == 0) state->resources.policy = std::move(main_policy);
+    return [&, state](size_t i) {
+      const Job job = jobs[i];
+      const EvalRun& run = runs[job.run];
+      const Task& task = tasks[job.task].task;
+      CollisionWorld& world = *state->world;
+      Finished f;
+      f.job = job;
+      if (task.scene_id != state->loaded_scene) {
+        world.setObstacles(scenes.at(task.scene_id).obstacles);
+        if (state->spheres) state->spheres->setObstacles(scenes.at(task.scene_id).obstacles);
+        state->loaded_scene = task.scene_id;
       }
-      std::lock_guard<std::mutex> lock(mutex);
-      --workers_left;
-      ready.notify_one();
-    });
-  }
+      std::unique_ptr<Planner>& planner = state->planners[job.run];
+      if (!planner) planner = factory(run.spec, settings.planner, state->resources);
+      const auto start = std::chrono::steady_clock::now();
+      if (run.diversity) {
+        double sample_s = 0;
+        const std::vector<JointPath> candidates = planner->sampleCandidates(task, sample_s);
+        f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        f.diversity = measureDiversity(world, candidates, task.goal_pose, settings.planner.best_of_n);
+        f.output.details["sample_s"] = sample_s;
+        f.status = TaskStatus::Success;
+      } else {
+        CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres ? *state->spheres : static_cast<CollisionChecker&>(world);
+        TaskWorld task_world{world, screen};
+        f.output = planner->plan(task, task_world);
+        f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
+                   f.output.details.value("screen_check_s", 0.0);
+        if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
+          f.metrics = measurePath(world, f.output.path, task.goal_pose, settings.metrics);
+          f.measured = true;
+        }
+        f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
+        if (f.time_s > settings.task_timeout_s) f.status = TaskStatus::Timeout;
+      }
+      return toJson(f);
+    };
+  };
+  JobRunnerOptions options;
+  options.workers = settings.workers;
+  options.isolation = settings.isolation;
+  options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s : 2.0 * settings.task_timeout_s + 10.0;
 
   db::Statement insert = db.prepare(
       "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "
@@ -457,116 +520,112 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     if (st.step()) config_hashes[r] = st.columnText(0);
   }
   int done = 0, successes = 0;
+  const JobWriter write = [&](size_t i, JobOutcome&& outcome) {
+    Finished f;
+    if (outcome.ok) {
+      f = finishedFromJson(outcome.result);
+    } else {
+      // The planner threw, or its worker process crashed or was killed: an error row, and on.
+      f.status = TaskStatus::Error;
+      f.error = outcome.failure;
+    }
+    f.job = jobs[i];
+    const EvalRun& run = runs[f.job.run];
+    const LoadedTask& lt = tasks[f.job.task];
+    nlohmann::json details = f.output.details;
+    details["position"] = lt.position;
+    details["family"] = lt.task.family;
+    details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
+    if (!f.error.empty()) details["error"] = f.error;
+    db::Transaction tx(db);
+    if (run.diversity) {
+      insert_div.reset();
+      insert_div.clearBindings();
+      insert_div.bind(1, run.id);
+      insert_div.bind(2, lt.task.problem_id);
+      insert_div.bind(3, run_id);
+      insert_div.bind(4, std::max(1, f.diversity.candidates));
+      if (f.status == TaskStatus::Success) {
+        insert_div.bind(5, f.diversity.joint_rad.mean);
+        insert_div.bind(6, f.diversity.joint_rad.std);
+        insert_div.bind(7, f.diversity.ee_m.mean);
+        insert_div.bind(8, f.diversity.ee_m.std);
+      }
+      insert_div.bind(9, f.diversity.goal_reaching);
+      insert_div.bind(10, f.diversity.collision_free);
+      insert_div.bind(11, f.diversity.both);
+      insert_div.bind(12, f.time_s);
+      insert_div.bind(13, details.dump());
+      insert_div.run();
+    } else {
+      std::optional<int64_t> trajectory_id;
+      if (f.measured) {
+        details["goal_error_m"] = f.metrics.goal_error.position_m;
+        details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
+        details["waypoints"] = f.metrics.waypoints;
+        if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
+        if (settings.store_paths) {
+          const JointPath& path = f.output.path;
+          Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
+          for (size_t t = 0; t < path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
+          insert_traj.reset();
+          insert_traj.clearBindings();
+          insert_traj.bind(1, run_id);
+          insert_traj.bind(2, lt.task.problem_id);
+          insert_traj.bind(3, run.label);
+          insert_traj.bind(4, std::string(taskStatusName(f.status)));
+          db::bindArray(insert_traj, 5, 6, db::encodeF64Matrix(w));
+          insert_traj.bind(7, f.time_s);
+          insert_traj.bind(8, f.metrics.length_rad);
+          insert_traj.bind(9, f.metrics.smoothness);
+          insert_traj.bind(10, f.metrics.jerk);
+          insert_traj.bind(11, nlohmann::json{{"eval_run_id", run.id}}.dump());
+          insert_traj.bind(12, static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL));
+          insert_traj.bind(13, config_hashes[f.job.run]);
+          insert_traj.run();
+          trajectory_id = db.lastInsertId();
+        }
+      }
+      insert.reset();
+      insert.clearBindings();
+      insert.bind(1, run.id);
+      insert.bind(2, lt.task.problem_id);
+      insert.bind(3, trajectory_id);
+      insert.bind(4, std::string(taskStatusName(f.status)));
+      insert.bind(5, f.time_s);
+      const bool ok = f.status == TaskStatus::Success;
+      insert.bind(6, ok ? 1 : 0);
+      insert.bind(7, ok && f.metrics.successStrict() ? 1 : 0);
+      if (f.measured) {
+        insert.bind(8, f.metrics.length_rad);
+        insert.bind(9, f.metrics.smoothness);
+        insert.bind(10, f.metrics.jerk);
+        if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
+      }
+      insert.bind(11, f.output.candidates_checked);
+      insert.bind(13, details.dump());
+      insert.bind(14, run_id);
+      insert.run();
+    }
+    tx.commit();
+    ++done;
+    if (f.status == TaskStatus::Success) ++successes;
+    for (PlannerRunReport& pr : report.runs) {
+      if (pr.eval_run_id == run.id && pr.diversity == run.diversity) {
+        ++pr.processed;
+        ++pr.by_status[taskStatusName(f.status)];
+        pr.screen_rejected += f.output.details.value("screen_rejected", 0);
+      }
+    }
+    if (progress) progress({done, static_cast<int>(jobs.size()), successes, run.label});
+  };
   try {
-    while (true) {
-      Finished f;
-      {
-        std::unique_lock<std::mutex> lock(mutex);
-        ready.wait(lock, [&] { return !finished.empty() || workers_left == 0; });
-        if (finished.empty()) break;
-        f = std::move(finished.front());
-        finished.pop_front();
-      }
-      const EvalRun& run = runs[f.job.run];
-      const LoadedTask& lt = tasks[f.job.task];
-      nlohmann::json details = f.output.details;
-      details["position"] = lt.position;
-      details["family"] = lt.task.family;
-      details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
-      if (!f.error.empty()) details["error"] = f.error;
-      db::Transaction tx(db);
-      if (run.diversity) {
-        insert_div.reset();
-        insert_div.clearBindings();
-        insert_div.bind(1, run.id);
-        insert_div.bind(2, lt.task.problem_id);
-        insert_div.bind(3, run_id);
-        insert_div.bind(4, std::max(1, f.diversity.candidates));
-        if (f.status == TaskStatus::Success) {
-          insert_div.bind(5, f.diversity.joint_rad.mean);
-          insert_div.bind(6, f.diversity.joint_rad.std);
-          insert_div.bind(7, f.diversity.ee_m.mean);
-          insert_div.bind(8, f.diversity.ee_m.std);
-        }
-        insert_div.bind(9, f.diversity.goal_reaching);
-        insert_div.bind(10, f.diversity.collision_free);
-        insert_div.bind(11, f.diversity.both);
-        insert_div.bind(12, f.time_s);
-        insert_div.bind(13, details.dump());
-        insert_div.run();
-      } else {
-        std::optional<int64_t> trajectory_id;
-        if (f.measured) {
-          details["goal_error_m"] = f.metrics.goal_error.position_m;
-          details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
-          details["waypoints"] = f.metrics.waypoints;
-          if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
-          if (settings.store_paths) {
-            const JointPath& path = f.output.path;
-            Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
-            for (size_t t = 0; t < path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
-            insert_traj.reset();
-            insert_traj.clearBindings();
-            insert_traj.bind(1, run_id);
-            insert_traj.bind(2, lt.task.problem_id);
-            insert_traj.bind(3, run.label);
-            insert_traj.bind(4, std::string(taskStatusName(f.status)));
-            db::bindArray(insert_traj, 5, 6, db::encodeF64Matrix(w));
-            insert_traj.bind(7, f.time_s);
-            insert_traj.bind(8, f.metrics.length_rad);
-            insert_traj.bind(9, f.metrics.smoothness);
-            insert_traj.bind(10, f.metrics.jerk);
-            insert_traj.bind(11, nlohmann::json{{"eval_run_id", run.id}}.dump());
-            insert_traj.bind(12, static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL));
-            insert_traj.bind(13, config_hashes[f.job.run]);
-            insert_traj.run();
-            trajectory_id = db.lastInsertId();
-          }
-        }
-        insert.reset();
-        insert.clearBindings();
-        insert.bind(1, run.id);
-        insert.bind(2, lt.task.problem_id);
-        insert.bind(3, trajectory_id);
-        insert.bind(4, std::string(taskStatusName(f.status)));
-        insert.bind(5, f.time_s);
-        const bool ok = f.status == TaskStatus::Success;
-        insert.bind(6, ok ? 1 : 0);
-        insert.bind(7, ok && f.metrics.successStrict() ? 1 : 0);
-        if (f.measured) {
-          insert.bind(8, f.metrics.length_rad);
-          insert.bind(9, f.metrics.smoothness);
-          insert.bind(10, f.metrics.jerk);
-          if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
-        }
-        insert.bind(11, f.output.candidates_checked);
-        insert.bind(13, details.dump());
-        insert.bind(14, run_id);
-        insert.run();
-      }
-      tx.commit();
-      ++done;
-      if (f.status == TaskStatus::Success) ++successes;
-      for (PlannerRunReport& pr : report.runs) {
-        if (pr.eval_run_id == run.id && pr.diversity == run.diversity) {
-          ++pr.processed;
-          ++pr.by_status[taskStatusName(f.status)];
-          pr.screen_rejected += f.output.details.value("screen_rejected", 0);
-        }
-      }
-      if (progress) progress({done, static_cast<int>(jobs.size()), successes, run.label});
-    }
+    runJobs(jobs.size(), options, make_worker, write);
   } catch (...) {
-    next = jobs.size();  // stop the workers after their current task
-    {
-      std::unique_lock<std::mutex> lock(mutex);
-      ready.wait(lock, [&] { return workers_left == 0; });
-    }
-    for (std::thread& t : threads) t.join();
+    // The runner has stopped and joined the workers.
     db::endRun(db, run_id, "failed");
     throw;
   }
-  for (std::thread& t : threads) t.join();
   // An eval run is complete when every task (or diversity query) has a row.
   for (size_t r = 0; r < runs.size(); ++r) {
     db::Statement count = db.prepare(runs[r].diversity ? "SELECT count(*) FROM diversity_results WHERE eval_run_id = ?1"

@@ -3,15 +3,12 @@
 
 #include <dlfcn.h>
 
-#include <atomic>
 #include <chrono>
-#include <condition_variable>
-#include <deque>
-#include <mutex>
-#include <thread>
+#include <memory>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
+#include "fmp/core/job_runner.h"
 #include "fmp/core/rng.h"
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
@@ -27,11 +24,54 @@ struct PendingProblem {
   Eigen::VectorXd start, goal;
 };
 
-struct Finished {
-  const PendingProblem* problem;
-  ExpertResult result;
-  uint64_t seed;
-};
+uint64_t problemSeed(uint64_t run_seed, int64_t problem_id) {
+  return deriveSeed(run_seed, {static_cast<uint64_t>(problem_id)});
+}
+
+nlohmann::json pathToJson(const JointPath& path) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  return a;
+}
+
+JointPath pathFromJson(const nlohmann::json& a) {
+  JointPath path;
+  for (const nlohmann::json& q : a) {
+    const std::vector<double> v = q.get<std::vector<double>>();
+    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  }
+  return path;
+}
+
+/// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
+nlohmann::json resultToJson(const ExpertResult& r) {
+  return {{"status", static_cast<int>(r.status)}, {"detail", r.detail}, {"path", pathToJson(r.path)},
+          {"seed_raw", pathToJson(r.seed_raw)}, {"seed_simplified", pathToJson(r.seed_simplified)},
+          {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations}, {"plan_s", r.plan_s},
+          {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s}, {"verify_s", r.verify_s},
+          {"total_s", r.total_s}, {"min_clearance_m", r.min_clearance_m}, {"screen_rejected", r.screen_rejected},
+          {"source", r.source}};
+}
+
+ExpertResult resultFromJson(const nlohmann::json& j) {
+  ExpertResult r;
+  r.status = static_cast<ExpertStatus>(j.at("status").get<int>());
+  r.detail = j.at("detail").get<std::string>();
+  r.path = pathFromJson(j.at("path"));
+  r.seed_raw = pathFromJson(j.at("seed_raw"));
+  r.seed_simplified = pathFromJson(j.at("seed_simplified"));
+  r.attempts = j.at("attempts").get<int>();
+  r.ipopt_iterations = j.at("ipopt_iterations").get<int>();
+  r.plan_s = j.at("plan_s").get<double>();
+  r.simplify_s = j.at("simplify_s").get<double>();
+  r.optimize_s = j.at("optimize_s").get<double>();
+  r.verify_s = j.at("verify_s").get<double>();
+  r.total_s = j.at("total_s").get<double>();
+  r.min_clearance_m = j.at("min_clearance_m").get<double>();
+  r.screen_rejected = j.at("screen_rejected").get<int>();
+  r.source = j.at("source").get<std::string>();
+  return r;
+}
 
 /// Ipopt's MUMPS calls BLAS; with several workers, OpenBLAS's own threads would oversubscribe
 /// the cores, so keep it single-threaded when it is the BLAS in use.
@@ -50,6 +90,10 @@ nlohmann::json pathStats(const JointPath& raw, double max_step) {
 }
 
 }  // namespace
+
+double BatchSettings::hardDeadline() const {
+  return hard_deadline_s > 0 ? hard_deadline_s : 2.0 * expert.problem_timeout_s + 10.0;
+}
 
 BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robot, const BatchProgress& progress) {
   if (settings.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
@@ -84,6 +128,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   nlohmann::json run_settings = settings.expert.toJson();
   run_settings["workers"] = settings.workers;
   run_settings["limit"] = settings.limit;
+  run_settings["isolation"] = workerIsolationName(settings.isolation);
+  run_settings["hard_deadline_s"] = settings.hardDeadline();
   run_settings["config_hash"] = config_hash;
   run_settings["robot"] = robot.name();
   report.run_id = db::beginRun(db, {"expert", static_cast<int64_t>(settings.expert.run_seed & 0x7FFFFFFFFFFFFFFFULL), run_settings.dump(), ""});
@@ -93,121 +139,103 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
     if (!scenes.count(p.scene_id)) scenes[p.scene_id] = generator::loadScene(db, p.scene_id).obstacles;
   }
 
+  // Workers solve; this process writes. Each worker builds its own worlds (in its own process
+  // by default, so Ipopt's MUMPS runs in parallel and a crash costs one problem).
   const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<size_t> next{0};
-  std::mutex mutex;
-  std::condition_variable ready;
-  std::deque<Finished> done;
-  int workers_left = settings.workers;
-  std::vector<std::thread> threads;
   CollisionWorld prototype(robot);
   // The sphere model is fitted (or read) once; workers clone it.
   std::unique_ptr<CollisionChecker> screen_prototype;
   if (settings.expert.checker != CheckerKind::Bullet) screen_prototype = makeChecker(settings.expert.checker, robot);
-  for (int w = 0; w < settings.workers; ++w) {
-    std::unique_ptr<CollisionChecker> screen = screen_prototype ? screen_prototype->cloneChecker() : nullptr;
-    threads.emplace_back([&, world = prototype.clone(), screen = std::move(screen)] {
-      int64_t loaded_scene = -1;
-      for (size_t i = next++; i < pending.size(); i = next++) {
-        const PendingProblem& p = pending[i];
-        const uint64_t seed = deriveSeed(settings.expert.run_seed, {static_cast<uint64_t>(p.id)});
-        Finished f{&p, {}, seed};
-        try {
-          if (p.scene_id != loaded_scene) {
-            world->setObstacles(scenes.at(p.scene_id));
-            if (screen) screen->setObstacles(scenes.at(p.scene_id));
-            loaded_scene = p.scene_id;
-          }
-          f.result = screen ? solveExpert(*world, *screen, p.start, p.goal, settings.expert, seed)
-                            : solveExpert(*world, p.start, p.goal, settings.expert, seed);
-        } catch (const std::exception& e) {
-          f.result.status = ExpertStatus::Error;
-          f.result.detail = e.what();
-        }
-        std::lock_guard<std::mutex> lock(mutex);
-        done.push_back(std::move(f));
-        ready.notify_one();
+  const WorkerFactory make_worker = [&](int) -> JobFunction {
+    std::shared_ptr<CollisionWorld> world = prototype.clone();
+    std::shared_ptr<CollisionChecker> screen = screen_prototype ? screen_prototype->cloneChecker() : nullptr;
+    auto loaded_scene = std::make_shared<int64_t>(-1);
+    return [&, world, screen, loaded_scene](size_t i) {
+      const PendingProblem& p = pending[i];
+      if (p.scene_id != *loaded_scene) {
+        world->setObstacles(scenes.at(p.scene_id));
+        if (screen) screen->setObstacles(scenes.at(p.scene_id));
+        *loaded_scene = p.scene_id;
       }
-      std::lock_guard<std::mutex> lock(mutex);
-      --workers_left;
-      ready.notify_one();
-    });
-  }
+      const uint64_t seed = problemSeed(settings.expert.run_seed, p.id);
+      return resultToJson(screen ? solveExpert(*world, *screen, p.start, p.goal, settings.expert, seed)
+                                 : solveExpert(*world, p.start, p.goal, settings.expert, seed));
+    };
+  };
+  JobRunnerOptions options;
+  options.workers = settings.workers;
+  options.isolation = settings.isolation;
+  options.hard_deadline_s = settings.hardDeadline();
 
   db::Statement insert = db.prepare(
       "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, "
       "length_rad, smoothness, jerk, solver_stats_json, seed, config_hash, attempts) "
       "VALUES (?1, ?2, 'expert', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   int successes = 0;
+  const JobWriter write = [&](size_t i, JobOutcome&& outcome) {
+    const PendingProblem& p = pending[i];
+    const uint64_t seed = problemSeed(settings.expert.run_seed, p.id);
+    ExpertResult r;
+    if (outcome.ok) {
+      r = resultFromJson(outcome.result);
+    } else {
+      // The solver threw, or its worker process crashed or was killed: an error row, and on.
+      r.status = ExpertStatus::Error;
+      r.detail = outcome.failure;
+    }
+    nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+                   {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
+                   {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
+                   {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
+                   {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
+                   {"straight_line_rad", (p.goal - p.start).norm()},
+                   {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
+                   {"source", r.source}};
+    db::Transaction tx(db);
+    insert.reset();
+    insert.bind(1, report.run_id);
+    insert.bind(2, p.id);
+    insert.bind(3, std::string(expertStatusName(r.status)));
+    if (r.status == ExpertStatus::Success) {
+      Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
+      for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
+      db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
+      insert.bind(7, pathLength(r.path));
+      insert.bind(8, pathSmoothness(r.path));
+      insert.bind(9, pathJerk(r.path));
+      ++successes;
+    } else {
+      insert.bindNull(4);
+      insert.bindNull(5);
+      insert.bindNull(7);
+      insert.bindNull(8);
+      insert.bindNull(9);
+    }
+    insert.bind(6, r.total_s);
+    insert.bind(10, stats.dump());
+    insert.bind(11, static_cast<int64_t>(seed & 0x7FFFFFFFFFFFFFFFULL));
+    insert.bind(12, config_hash);
+    insert.bind(13, static_cast<int64_t>(r.attempts));
+    insert.run();
+    tx.commit();
+    ++report.processed;
+    ++report.by_status[expertStatusName(r.status)];
+    if (!r.source.empty()) ++report.by_source[r.source];
+    report.plan_s += r.plan_s;
+    report.simplify_s += r.simplify_s;
+    report.optimize_s += r.optimize_s;
+    report.verify_s += r.verify_s;
+    report.screen_rejected += r.screen_rejected;
+    if (progress) progress(report.processed, report.pending, successes);
+  };
   try {
-    while (true) {
-      Finished f;
-      {
-        std::unique_lock<std::mutex> lock(mutex);
-        ready.wait(lock, [&] { return !done.empty() || workers_left == 0; });
-        if (done.empty()) break;
-        f = std::move(done.front());
-        done.pop_front();
-      }
-      const ExpertResult& r = f.result;
-      nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
-                           {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                           {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
-                           {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
-                           {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
-                           {"straight_line_rad", (f.problem->goal - f.problem->start).norm()},
-                           {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
-                           {"source", r.source}};
-      db::Transaction tx(db);
-      insert.reset();
-      insert.bind(1, report.run_id);
-      insert.bind(2, f.problem->id);
-      insert.bind(3, std::string(expertStatusName(r.status)));
-      if (r.status == ExpertStatus::Success) {
-        Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
-        for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
-        db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
-        insert.bind(7, pathLength(r.path));
-        insert.bind(8, pathSmoothness(r.path));
-        insert.bind(9, pathJerk(r.path));
-        ++successes;
-      } else {
-        insert.bindNull(4);
-        insert.bindNull(5);
-        insert.bindNull(7);
-        insert.bindNull(8);
-        insert.bindNull(9);
-      }
-      insert.bind(6, r.total_s);
-      insert.bind(10, stats.dump());
-      insert.bind(11, static_cast<int64_t>(f.seed & 0x7FFFFFFFFFFFFFFFULL));
-      insert.bind(12, config_hash);
-      insert.bind(13, static_cast<int64_t>(r.attempts));
-      insert.run();
-      tx.commit();
-      ++report.processed;
-      ++report.by_status[expertStatusName(r.status)];
-      if (!r.source.empty()) ++report.by_source[r.source];
-      report.plan_s += r.plan_s;
-      report.simplify_s += r.simplify_s;
-      report.optimize_s += r.optimize_s;
-      report.verify_s += r.verify_s;
-      report.screen_rejected += r.screen_rejected;
-      if (progress) progress(report.processed, report.pending, successes);
-    }
+    runJobs(pending.size(), options, make_worker, write);
   } catch (...) {
-    // A failing write (disk full, a locked or corrupt shard) must not leave workers unjoined:
-    // stop them after their current problem, join, mark the run failed and report the error.
-    next = pending.size();
-    {
-      std::unique_lock<std::mutex> lock(mutex);
-      ready.wait(lock, [&] { return workers_left == 0; });
-    }
-    for (std::thread& t : threads) t.join();
+    // A failing write (disk full, a locked or corrupt shard): the runner has stopped and joined
+    // the workers; mark the run failed and report the error.
     db::endRun(db, report.run_id, "failed");
     throw;
   }
-  for (std::thread& t : threads) t.join();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   db::endRun(db, report.run_id, "done");
   return report;

@@ -26,11 +26,13 @@ nlohmann::json ExpertSettings::toJson() const {
                        {"motion_resolution_rad", planner.motion_resolution_rad}, {"range_rad", planner.range_rad},
                        {"shortcut_iterations", planner.shortcut_iterations},
                        {"shortcut_clearance_m", planner.shortcut_clearance_m}}},
-          {"optimizer", {{"waypoints", optimizer.waypoints}, {"acceleration_weight", optimizer.acceleration_weight},
+          {"optimizer", {{"waypoints", optimizer.waypoints}, {"waypoint_spacing_rad", optimizer.waypoint_spacing_rad},
+                         {"min_waypoints", optimizer.min_waypoints}, {"check_resolution_rad", optimizer.check_resolution_rad},
+                         {"softmin_m", optimizer.softmin_m}, {"corridor_rad", optimizer.corridor_rad}, {"keep_initial_clearance", optimizer.keep_initial_clearance},
+                         {"acceleration_weight", optimizer.acceleration_weight},
                          {"safety_distance_m", optimizer.safety_distance_m}, {"active_distance_m", optimizer.active_distance_m},
                          {"max_step_rad", optimizer.max_step_rad}, {"max_iterations", optimizer.max_iterations},
-                         {"tolerance", optimizer.tolerance}, {"max_cpu_s", optimizer.max_cpu_s},
-                         {"active_set_rounds", optimizer.active_set_rounds}}},
+                         {"tolerance", optimizer.tolerance}, {"max_cpu_s", optimizer.max_cpu_s}}},
           {"seed_attempts", seed_attempts}, {"problem_timeout_s", problem_timeout_s},
           {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed},
           {"checker", checkerKindName(checker)}, {"seed_fallback", seed_fallback},
@@ -56,7 +58,12 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
     s.optimizer.max_iterations = o.value("max_iterations", s.optimizer.max_iterations);
     s.optimizer.tolerance = o.value("tolerance", s.optimizer.tolerance);
     s.optimizer.max_cpu_s = o.value("max_cpu_s", s.optimizer.max_cpu_s);
-    s.optimizer.active_set_rounds = o.value("active_set_rounds", s.optimizer.active_set_rounds);
+    s.optimizer.waypoint_spacing_rad = o.value("waypoint_spacing_rad", s.optimizer.waypoint_spacing_rad);
+    s.optimizer.min_waypoints = o.value("min_waypoints", s.optimizer.min_waypoints);
+    s.optimizer.check_resolution_rad = o.value("check_resolution_rad", s.optimizer.check_resolution_rad);
+    s.optimizer.softmin_m = o.value("softmin_m", s.optimizer.softmin_m);
+    s.optimizer.corridor_rad = o.value("corridor_rad", s.optimizer.corridor_rad);
+    s.optimizer.keep_initial_clearance = o.value("keep_initial_clearance", s.optimizer.keep_initial_clearance);
     s.seed_attempts = j.value("seed_attempts", s.seed_attempts);
     s.problem_timeout_s = j.value("problem_timeout_s", s.problem_timeout_s);
     s.verify_resolution_rad = j.value("verify_resolution_rad", s.verify_resolution_rad);
@@ -146,24 +153,42 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
   auto converged = [](const OptimizeResult& o) {
     return o.status == OptimizeStatus::Converged || o.status == OptimizeStatus::Acceptable;
   };
-  // Fallback when the optimiser gives nothing valid: the shortcut seed itself, resampled to K
-  // waypoints keeping its vertices, if it meets the step bound and the smoothness bounds and
-  // passes the same verification.
-  auto trySeed = [&](const JointPath& seed, const OptimizerSettings& os, const std::string& why) {
-    if (!settings.seed_fallback) return false;
-    const JointPath path = resampleKeepingVertices(seed, os.waypoints);
-    if (maxStep(path) > os.max_step_rad || pathSmoothness(path) > settings.fallback_max_smoothness ||
-        pathJerk(path) > settings.fallback_max_jerk) {
-      return false;
-    }
+  // Every accepted path, whatever its source, meets the step bound, the S and J bounds and the
+  // dense verification. Returns why a path is refused, "" when it is accepted (and stored).
+  auto accept = [&](const JointPath& path, const std::string& source, const std::string& detail) -> std::string {
+    if (maxStep(path) > settings.optimizer.max_step_rad + 1e-9) return "a step exceeds the per-step bound";
+    if (pathSmoothness(path) > settings.fallback_max_smoothness) return "smoothness above the bound";
+    if (pathJerk(path) > settings.fallback_max_jerk) return "jerk above the bound";
     const Verification v = verify(path);
-    if (!v.ok) return false;
+    if (!v.ok) return v.reason;
     result.status = ExpertStatus::Success;
-    result.detail = "seed fallback (" + why + ")";
-    result.source = "seed";
+    result.detail = detail;
+    result.source = source;
     result.path = path;
     result.min_clearance_m = v.min_clearance_m;
-    return true;
+    return "";
+  };
+  // When the optimiser gives nothing valid: blends of the optimised path and the seed resampled
+  // to the same K (nearest the optimised one first), then the shortcut seed itself; resampling
+  // keeps the seed's vertices.
+  auto fallBack = [&](const JointPath& seed, const OptimizeResult* opt, const std::string& why) {
+    if (!settings.seed_fallback) return false;
+    if (opt && !opt->path.empty()) {
+      const JointPath base = resampleKeepingVertices(seed, static_cast<int>(opt->path.size()));
+      for (double alpha : {0.75, 0.5, 0.25}) {
+        JointPath blend(base.size());
+        for (size_t t = 0; t < base.size(); ++t) blend[t] = alpha * opt->path[t] + (1.0 - alpha) * base[t];
+        blend.front() = base.front();
+        blend.back() = base.back();
+        if (accept(blend, "blend_" + std::to_string(static_cast<int>(alpha * 100)),
+                   "blend of optimised path and seed (" + why + ")").empty()) {
+          return true;
+        }
+      }
+    }
+    // The seed alone at the largest K: a polyline's corners weigh less in S and J at small steps.
+    const JointPath seed_path = resampleKeepingVertices(seed, settings.optimizer.waypoints);
+    return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
   result.status = ExpertStatus::SeedFailed;
   for (int attempt = 0; attempt < settings.seed_attempts; ++attempt) {
@@ -199,29 +224,16 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
     if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed || opt.path.empty()) {
       result.status = ExpertStatus::OptimizerFailed;
       result.detail = "Ipopt: " + opt.ipopt_status;
-      if (trySeed(plan.simplified, os, result.detail)) break;
+      if (fallBack(plan.simplified, nullptr, result.detail)) break;
       continue;
     }
-    // Every accepted path meets the same smoothness bounds as the fallback, whatever its source.
-    Verification v;
-    if (pathSmoothness(opt.path) > settings.fallback_max_smoothness || pathJerk(opt.path) > settings.fallback_max_jerk) {
-      v.reason = "smoothness or jerk above the bound";
-    } else {
-      v = verify(opt.path);
-    }
-    if (!v.ok) {
-      const bool converged = opt.status == OptimizeStatus::Converged || opt.status == OptimizeStatus::Acceptable;
-      result.status = converged ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
-      result.detail = v.reason + " (Ipopt: " + opt.ipopt_status + ")";
-      if (trySeed(plan.simplified, os, "Ipopt: " + opt.ipopt_status + "; " + v.reason)) break;
-      continue;
-    }
-    result.status = ExpertStatus::Success;
-    result.detail = "Ipopt: " + opt.ipopt_status;
-    result.source = converged(opt) ? "optimizer" : opt.best_feasible ? "optimizer_best_feasible" : "optimizer_last_iterate";
-    result.path = opt.path;
-    result.min_clearance_m = v.min_clearance_m;
-    break;
+    const std::string source =
+        converged(opt) ? "optimizer" : opt.best_feasible ? "optimizer_best_feasible" : "optimizer_last_iterate";
+    const std::string refused = accept(opt.path, source, "Ipopt: " + opt.ipopt_status);
+    if (refused.empty()) break;
+    result.status = converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
+    result.detail = refused + " (Ipopt: " + opt.ipopt_status + ")";
+    if (fallBack(plan.simplified, &opt, "Ipopt: " + opt.ipopt_status + "; " + refused)) break;
   }
   result.total_s = elapsed();
   return result;

@@ -5,15 +5,15 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <type_traits>
-#include <map>
 #include <mutex>
-#include <set>
 
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
+#include "fmp/core/sphere_checker.h"
 
 namespace fmp::expert {
 
@@ -34,29 +34,133 @@ namespace {
 using Ipopt::Index;
 using Ipopt::Number;
 
-/// One (waypoint, body) clearance constraint.
-/// One clearance constraint: a body at waypoint `waypoint`, or at the midpoint of segment
-/// (waypoint, waypoint + 1) when `midpoint` (so segments stay clear, not just their ends).
-struct ActivePair {
-  int waypoint;  ///< 1 .. K-2 for waypoints, 0 .. K-2 for midpoints
-  int body;      ///< link index of the robot body
-  bool midpoint{false};
-  int other{0};  ///< obstacle index (>= 0), or -1 - other body for a self pair
-  int key() const { return 2 * waypoint + (midpoint ? 1 : 0); }
-  bool operator<(const ActivePair& o) const {
-    if (key() != o.key()) return key() < o.key();
-    return body != o.body ? body < o.body : other < o.other;
+/// The swept clearance rows: one per (segment, moving body), the body's distance to the scene
+/// and to other bodies over the segment's sub-samples at the check resolution (its ends
+/// included), re-evaluated at every iterate, so nothing is frozen and no pair becomes near
+/// unseen. A row aggregates its (sub-sample, pair) distances d_k with a soft minimum,
+/// −τ log Σ exp(−d_k/τ), which is never above the least d_k and at most τ·ln(terms) below it:
+/// a plain minimum's gradient jumps whenever another sub-sample or pair becomes the nearest,
+/// and Ipopt then oscillates instead of converging. Each d_k's gradient is the witness normal
+/// times the point Jacobians, shared between the segment's two waypoints by the sub-sample's
+/// interpolation weight. Beyond `cap` a row is inactive: value cap, gradient 0.
+class ClearanceRows {
+ public:
+  /// `screen` flags the sub-samples within the cap (conservatively); `distances` gives their witnesses.
+  ClearanceRows(CollisionChecker& screen, CollisionChecker& distances, int waypoints, int substeps, double cap, double softmin_m)
+      : screen_(screen), checker_(distances), robot_(distances.robot()), k_(waypoints), n_(substeps), cap_(cap), tau_(softmin_m) {
+    slot_.assign(robot_.links().size(), -1);
+    for (int body : robot_.bodies()) {
+      if (robot_.ancestorJoints(body).empty()) continue;  // fixed to the base: no row can move it
+      slot_[static_cast<size_t>(body)] = static_cast<int>(bodies_.size());
+      bodies_.push_back(body);
+    }
   }
-};
 
-int otherOf(const Proximity& p) { return p.obstacle >= 0 ? p.obstacle : -1 - p.other_link; }
+  int rows() const { return (k_ - 1) * static_cast<int>(bodies_.size()); }
+  int row(int segment, int slot) const { return segment * static_cast<int>(bodies_.size()) + slot; }
+  int segmentOf(int row) const { return row / static_cast<int>(bodies_.size()); }
+  const std::vector<double>& values() const { return value_; }
+  /// d row / d q_s and d row / d q_{s+1} for the row's segment s (dof each).
+  const Eigen::VectorXd& gradientStart(int row) const { return grad_a_[static_cast<size_t>(row)]; }
+  const Eigen::VectorXd& gradientEnd(int row) const { return grad_b_[static_cast<size_t>(row)]; }
+  int64_t configurations() const { return configurations_; }
+
+  /// Evaluates every row at the waypoints `q` (K x dof).
+  void evaluate(const Eigen::MatrixXd& q) {
+    const int dof = robot_.dof();
+    const int samples = (k_ - 1) * n_ + 1;
+    std::vector<Eigen::VectorXd> columns(static_cast<size_t>(samples));
+    for (int s = 0; s + 1 < k_; ++s) {
+      const Eigen::VectorXd a = q.row(s).transpose(), b = q.row(s + 1).transpose();
+      for (int i = 0; i < n_; ++i) columns[static_cast<size_t>(s * n_ + i)] = i == 0 ? a : segmentPoint(a, b, i, n_);
+    }
+    columns.back() = q.row(k_ - 1).transpose();
+    for (Eigen::VectorXd& c : columns) c = c.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
+    // Screen: only sub-samples within the cap of the scene (or in self collision) need witnesses;
+    // waypoints and segment midpoints always get them (self proximity is not screened).
+    BatchOptions screen;
+    screen.clearance_m = cap_;
+    screen.stop_at_first = false;
+    const BatchResult near = screen_.checkBatch(columns, screen);
+    terms_.assign(static_cast<size_t>(rows()), {});
+    for (int c = 0; c < samples; ++c) {
+      const int s = std::min(c / n_, k_ - 2), i = c - s * n_;  // segment s, sub-sample i of n_
+      const bool always = i == 0 || i == n_ || 2 * i == n_;
+      if (!always && !near.flagged[static_cast<size_t>(c)]) continue;
+      ++configurations_;
+      const std::vector<Proximity> pairs = checker_.nearPairs(columns[static_cast<size_t>(c)], cap_, true);
+      if (pairs.empty()) continue;
+      const KinematicsData& kin = checker_.kinematics();
+      for (const Proximity& p : pairs) {
+        const int slot = p.link >= 0 ? slot_[static_cast<size_t>(p.link)] : -1;
+        const int other_slot = p.other_link >= 0 ? slot_[static_cast<size_t>(p.other_link)] : -1;
+        if (slot < 0 && other_slot < 0) continue;
+        Eigen::VectorXd g = pointJacobianBase(robot_, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
+        if (p.other_link >= 0) {
+          // The other body moves too: d grows when it moves against the normal.
+          g -= pointJacobianBase(robot_, kin, p.other_link, p.point_on_other_base).transpose() * p.normal_base;
+        }
+        const double u = static_cast<double>(i) / n_;
+        // The sub-sample belongs to segment s and, at a shared end, to segment s − 1 too.
+        for (int sl : {slot, other_slot}) {
+          if (sl < 0) continue;
+          terms_[static_cast<size_t>(row(s, sl))].push_back({p.distance_m, u, g});
+          if (i == 0 && s > 0) terms_[static_cast<size_t>(row(s - 1, sl))].push_back({p.distance_m, 1.0, g});
+        }
+      }
+    }
+    value_.assign(static_cast<size_t>(rows()), cap_);
+    grad_a_.assign(static_cast<size_t>(rows()), Eigen::VectorXd::Zero(dof));
+    grad_b_.assign(static_cast<size_t>(rows()), Eigen::VectorXd::Zero(dof));
+    for (size_t r = 0; r < terms_.size(); ++r) {
+      const std::vector<Term>& t = terms_[r];
+      if (t.empty()) continue;
+      double least = t.front().d;
+      for (const Term& x : t) least = std::min(least, x.d);
+      double sum = 0;
+      for (const Term& x : t) sum += std::exp(-(x.d - least) / tau_);
+      value_[r] = std::min(cap_, least - tau_ * std::log(sum));
+      for (const Term& x : t) {
+        const double w = std::exp(-(x.d - least) / tau_) / sum;
+        grad_a_[r] += (w * (1.0 - x.u)) * x.g;
+        grad_b_[r] += (w * x.u) * x.g;
+      }
+    }
+  }
+
+ private:
+  struct Term {
+    double d;           ///< distance of one pair at one sub-sample
+    double u;           ///< the sub-sample's position on the segment (0 = start, 1 = end)
+    Eigen::VectorXd g;  ///< d d / d q at the sub-sample
+  };
+  CollisionChecker& screen_;
+  CollisionChecker& checker_;
+  const RobotModel& robot_;
+  int k_, n_;
+  double cap_, tau_;
+  std::vector<int> slot_;    ///< row slot per link, -1 for links without a row
+  std::vector<int> bodies_;  ///< link per slot
+  std::vector<std::vector<Term>> terms_;
+  std::vector<double> value_;
+  std::vector<Eigen::VectorXd> grad_a_, grad_b_;
+  int64_t configurations_{0};
+};
 
 class TrajectoryNlp : public Ipopt::TNLP {
  public:
-  TrajectoryNlp(CollisionChecker& world, const JointPath& init, const std::vector<ActivePair>& active,
+  /// Clearance rows are given to Ipopt times this, so its 1e-4 violation tolerance (the step
+  /// bound's, matched to the verifier) is 1 mm of clearance: the verifier needs no contact, and
+  /// a row held to the micrometre makes Ipopt chase the soft minimum's last wiggles.
+  static constexpr double kRowScale = 0.1;
+
+  /// `lower` holds each clearance row's bound: d_safe, or the initial guess's value where that is
+  /// already below (the checker's model may be more pessimistic than the judge that passed the
+  /// seed; such a row may not get worse).
+  TrajectoryNlp(ClearanceRows& rows, const RobotModel& robot, const JointPath& init, std::vector<double> lower,
                 const OptimizerSettings& s)
-      : world_(world), robot_(world.robot()), settings_(s), dof_(robot_.dof()),
-        k_(static_cast<int>(init.size())), init_(init), active_(active), best_(init) {
+      : rows_(rows), robot_(robot), settings_(s), dof_(robot_.dof()), k_(static_cast<int>(init.size())), init_(init),
+        lower_(std::move(lower)), best_(init) {
     // M = D1ᵀD1 + w D2ᵀD2 over all K waypoints (per joint); f = Σ_j q_jᵀ M q_j.
     m_ = Eigen::MatrixXd::Zero(k_, k_);
     for (int t = 0; t + 1 < k_; ++t) {
@@ -68,14 +172,14 @@ class TrajectoryNlp : public Ipopt::TNLP {
       const double c[3] = {1, -2, 1};
       for (int a = 0; a < 3; ++a) for (int b = 0; b < 3; ++b) m_(idx[a], idx[b]) += w * c[a] * c[b];
     }
-    for (size_t i = 0; i < active_.size(); ++i) by_sample_[active_[i].key()].push_back(static_cast<int>(i));
-    for (const ActivePair& p : active_) jac_entries_ += p.midpoint ? dof_ * ((p.waypoint >= 1) + (p.waypoint + 1 <= k_ - 2)) : dof_;
   }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = (k_ - 2) * dof_;
-    m = (k_ - 1) * dof_ + static_cast<Index>(active_.size());
-    nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_ + jac_entries_;
+    m = (k_ - 1) * dof_ + rows_.rows();
+    // Step rows touch 1–2 free waypoints; a clearance row touches its segment's free ends.
+    nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_;
+    for (int r = 0; r < rows_.rows(); ++r) nnz_jac += dof_ * static_cast<Index>(freeEnds(rows_.segmentOf(r)).size());
     // Lower triangle of the banded Hessian: per joint, bandwidth 2 over interior waypoints.
     const int interior = k_ - 2;
     nnz_h = dof_ * (interior + std::max(0, interior - 1) + std::max(0, interior - 2));
@@ -84,9 +188,14 @@ class TrajectoryNlp : public Ipopt::TNLP {
   }
 
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    // Joint limits, within a corridor around the initial guess: a linearised clearance row
+    // cannot see an obstacle it would cross in one long step, so the iterate stays in the seed's
+    // neighbourhood (the seed is collision-free; the optimiser smooths and shortens it there).
+    const double corridor = settings_.corridor_rad > 0 ? settings_.corridor_rad : 1e19;
     for (Index i = 0; i < n; ++i) {
-      x_l[i] = robot_.lowerLimits()[i % dof_];
-      x_u[i] = robot_.upperLimits()[i % dof_];
+      const double q0 = init_[static_cast<size_t>(i / dof_ + 1)][i % dof_];
+      x_l[i] = std::max(robot_.lowerLimits()[i % dof_], q0 - corridor);
+      x_u[i] = std::min(robot_.upperLimits()[i % dof_], q0 + corridor);
     }
     const Index steps = (k_ - 1) * dof_;
     for (Index c = 0; c < steps; ++c) {
@@ -94,7 +203,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
       g_u[c] = settings_.max_step_rad;
     }
     for (Index c = steps; c < m; ++c) {
-      g_l[c] = settings_.safety_distance_m;
+      g_l[c] = kRowScale * lower_[static_cast<size_t>(c - steps)];
       g_u[c] = 2e19;
     }
     return true;
@@ -119,15 +228,15 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_g(Index, const Number* x, bool new_x, Index, Number* g) override {
+  bool eval_g(Index, const Number* x, bool new_x, Index m, Number* g) override {
     const Eigen::MatrixXd q = full(x);
     Index c = 0;
     for (int t = 0; t + 1 < k_; ++t) {
       for (int j = 0; j < dof_; ++j) g[c++] = q(t + 1, j) - q(t, j);
     }
-    if (new_x || !evaluated_) evaluate(x);
-    for (size_t i = 0; i < active_.size(); ++i) g[c++] = values_[i];
-    rememberIfFeasible(x, g, c);
+    if (new_x || !evaluated_) evaluate(q);
+    for (double v : rows_.values()) g[c++] = kRowScale * v;
+    rememberIfFeasible(x, g, m);
     return true;
   }
 
@@ -149,15 +258,14 @@ class TrajectoryNlp : public Ipopt::TNLP {
           if (t + 1 <= k_ - 2) { rows[e] = c; cols[e] = var(t + 1, j); ++e; }
         }
       }
-      for (const ActivePair& p : active_) {
-        for (int t : touched(p)) {
+      for (int r = 0; r < rows_.rows(); ++r, ++c) {
+        for (int t : freeEnds(rows_.segmentOf(r))) {
           for (int j = 0; j < dof_; ++j) { rows[e] = c; cols[e] = var(t, j); ++e; }
         }
-        ++c;
       }
       return true;
     }
-    if (new_x || !evaluated_) evaluate(x);
+    if (new_x || !evaluated_) evaluate(full(x));
     Index e = 0;
     for (int t = 0; t + 1 < k_; ++t) {
       for (int j = 0; j < dof_; ++j) {
@@ -165,10 +273,11 @@ class TrajectoryNlp : public Ipopt::TNLP {
         if (t + 1 <= k_ - 2) values[e++] = 1.0;
       }
     }
-    for (size_t i = 0; i < active_.size(); ++i) {
-      const double share = active_[i].midpoint ? 0.5 : 1.0;  // d/dq_t of q at the midpoint
-      for (size_t n = 0; n < touched(active_[i]).size(); ++n) {
-        for (int j = 0; j < dof_; ++j) values[e++] = share * gradients_[i][j];
+    for (int r = 0; r < rows_.rows(); ++r) {
+      const int s = rows_.segmentOf(r);
+      for (int t : freeEnds(s)) {
+        const Eigen::VectorXd& g = t == s ? rows_.gradientStart(r) : rows_.gradientEnd(r);
+        for (int j = 0; j < dof_; ++j) values[e++] = kRowScale * g[j];
       }
     }
     return true;
@@ -211,16 +320,16 @@ class TrajectoryNlp : public Ipopt::TNLP {
   const JointPath& result() const { return best_; }
   double objective() const { return objective_; }
   bool returnedBestFeasible() const { return returned_best_feasible_; }
+  int evaluations() const { return evaluations_; }
 
  private:
   Index var(int waypoint, int joint) const { return (waypoint - 1) * dof_ + joint; }
 
-  /// Free waypoints a constraint depends on.
-  std::vector<int> touched(const ActivePair& p) const {
-    if (!p.midpoint) return {p.waypoint};
+  /// The free waypoints (1 .. K-2) of segment s: s and s + 1 where not fixed.
+  std::vector<int> freeEnds(int s) const {
     std::vector<int> t;
-    if (p.waypoint >= 1) t.push_back(p.waypoint);
-    if (p.waypoint + 1 <= k_ - 2) t.push_back(p.waypoint + 1);
+    if (s >= 1) t.push_back(s);
+    if (s + 1 <= k_ - 2) t.push_back(s + 1);
     return t;
   }
 
@@ -231,7 +340,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
       if (std::abs(g[c]) > settings_.max_step_rad + 1e-6) return;
     }
     for (Index c = steps; c < m; ++c) {
-      if (g[c] < settings_.safety_distance_m - 1e-6) return;
+      if (g[c] < kRowScale * lower_[static_cast<size_t>(c - steps)] - 1e-7) return;
     }
     const Eigen::MatrixXd q = full(x);
     const double f = (q.transpose() * m_ * q).trace();
@@ -250,49 +359,22 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return q;
   }
 
-  /// Signed distances and gradients of the active pairs at x (one proximity query per waypoint).
-  void evaluate(const Number* x) {
-    const double cap = 2.0 * settings_.active_distance_m + settings_.safety_distance_m;
-    values_.assign(active_.size(), cap);
-    gradients_.assign(active_.size(), Eigen::VectorXd::Zero(dof_));
-    const Eigen::MatrixXd qs = full(x);
-    for (const auto& [key, indices] : by_sample_) {
-      const int t = key / 2;
-      Eigen::VectorXd q = qs.row(t).transpose();
-      if (key % 2 == 1) q = 0.5 * (q + qs.row(t + 1).transpose());
-      q = q.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
-      const std::vector<Proximity> near = world_.nearPairs(q, cap, true);
-      const KinematicsData& kin = world_.kinematics();
-      for (int i : indices) {
-        const ActivePair& p = active_[static_cast<size_t>(i)];
-        for (const Proximity& pr : near) {
-          if (pr.link != p.body || otherOf(pr) != p.other || pr.distance_m >= values_[static_cast<size_t>(i)]) continue;
-          values_[static_cast<size_t>(i)] = pr.distance_m;
-          Eigen::VectorXd grad = pointJacobianBase(robot_, kin, pr.link, pr.point_on_link_base).transpose() * pr.normal_base;
-          if (pr.other_link >= 0) {
-            // The other body moves too: d grows when it moves against the normal.
-            grad -= pointJacobianBase(robot_, kin, pr.other_link, pr.point_on_other_base).transpose() * pr.normal_base;
-          }
-          gradients_[static_cast<size_t>(i)] = grad;
-        }
-      }
-    }
+  void evaluate(const Eigen::MatrixXd& q) {
+    rows_.evaluate(q);
+    ++evaluations_;
     evaluated_ = true;
   }
 
-  CollisionChecker& world_;
+  ClearanceRows& rows_;
   const RobotModel& robot_;
   OptimizerSettings settings_;
   int dof_;
   int k_;
   JointPath init_;
-  std::vector<ActivePair> active_;
-  std::map<int, std::vector<int>> by_sample_;  ///< constraint indices by sample key
-  Index jac_entries_{0};
+  std::vector<double> lower_;
   Eigen::MatrixXd m_;
-  std::vector<double> values_;
-  std::vector<Eigen::VectorXd> gradients_;
   bool evaluated_{false};
+  int evaluations_{0};
   JointPath best_;
   double objective_{0.0};
   std::chrono::steady_clock::time_point deadline_{std::chrono::steady_clock::time_point::max()};
@@ -316,24 +398,6 @@ void setOption(Ipopt::IpoptApplication& app, const std::string& name, const T& v
   if (!ok) throw Error("optimizer: Ipopt refused option '" + name + "'");
 }
 
-/// (waypoint, body) pairs nearer than `distance` along the path, added to `active`.
-int addNearPairs(CollisionChecker& world, const JointPath& path, double distance, std::set<ActivePair>& active) {
-  int added = 0;
-  const int k = static_cast<int>(path.size());
-  for (int t = 0; t + 1 < k; ++t) {
-    if (t >= 1) {
-      for (const Proximity& p : world.nearPairs(path[static_cast<size_t>(t)], distance, true)) {
-        if (active.insert({t, p.link, false, otherOf(p)}).second) ++added;
-      }
-    }
-    const Eigen::VectorXd mid = 0.5 * (path[static_cast<size_t>(t)] + path[static_cast<size_t>(t) + 1]);
-    for (const Proximity& p : world.nearPairs(mid, distance, true)) {
-      if (active.insert({t, p.link, true, otherOf(p)}).second) ++added;
-    }
-  }
-  return added;
-}
-
 }  // namespace
 
 JointPath resampleKeepingVertices(const JointPath& path, int count) {
@@ -344,7 +408,8 @@ JointPath resampleKeepingVertices(const JointPath& path, int count) {
   // segment), so the vertices — corners the shortcutter validated — stay waypoints.
   std::vector<double> length(segments);
   double total = 0;
-  for (size_t i = 0; i < segments; ++i) total += length[i] = (path[i + 1] - path[i]).norm();
+  // Length is the largest joint's travel, the measure of the per-step bound.
+  for (size_t i = 0; i < segments; ++i) total += length[i] = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
   const int spare = count - 1 - static_cast<int>(segments);
   std::vector<int> steps(segments, 1);
   std::vector<std::pair<double, size_t>> remainder;
@@ -404,14 +469,53 @@ std::string statusText(Ipopt::ApplicationReturnStatus s) {
 
 }  // namespace
 
+int waypointCount(const JointPath& path, const OptimizerSettings& settings) {
+  if (settings.waypoint_spacing_rad <= 0) return settings.waypoints;
+  // The largest joint's travel, vertex to vertex, at the given spacing (K − 1 steps).
+  double travel = 0;
+  for (size_t i = 0; i + 1 < path.size(); ++i) travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
+  const int k = static_cast<int>(std::ceil(travel / settings.waypoint_spacing_rad - 1e-9)) + 1;
+  return std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
+}
+
 OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial, const OptimizerSettings& settings) {
   if (settings.waypoints < 3) throw Error("optimizer: waypoints must be >= 3, got " + std::to_string(settings.waypoints));
+  if (settings.min_waypoints < 3) throw Error("optimizer: min_waypoints must be >= 3, got " + std::to_string(settings.min_waypoints));
+  if (settings.check_resolution_rad <= 0) {
+    throw Error("optimizer: check_resolution_rad must be > 0, got " + std::to_string(settings.check_resolution_rad));
+  }
+  if (settings.softmin_m <= 0) throw Error("optimizer: softmin_m must be > 0, got " + std::to_string(settings.softmin_m));
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();
   OptimizeResult out;
-  JointPath path = resampleKeepingVertices(initial, settings.waypoints);
-  std::set<ActivePair> active;
-  addNearPairs(world, path, settings.active_distance_m, active);
+  const JointPath path = resampleKeepingVertices(initial, waypointCount(initial, settings));
+  out.waypoints = static_cast<int>(path.size());
+  // With the screened checker, rows come from the sphere model: the batched kernel screens the
+  // sub-samples and the analytic distances (lower bounds of Bullet's, so a row that holds keeps
+  // the exact geometry clear too) have smooth witnesses. Bullet's GJK witnesses jump between
+  // features and Ipopt then oscillates (measured: 100 iterations without convergence on the
+  // wall test, against 14 with the sphere rows).
+  CollisionChecker* rows_checker = &world;
+  if (auto* screened = dynamic_cast<ScreenedChecker*>(&world)) rows_checker = &screened->spheres();
+  const int substeps = std::max(1, static_cast<int>(std::ceil(settings.max_step_rad / settings.check_resolution_rad - 1e-9)));
+  const double cap = settings.safety_distance_m + settings.active_distance_m;
+  ClearanceRows rows(*rows_checker, *rows_checker, out.waypoints, substeps, cap, settings.softmin_m);
+  out.clearance_rows = rows.rows();
+
+  // The initial guess, checked before optimising: its rows set the bounds where the model is
+  // below d_safe already (see TrajectoryNlp).
+  {
+    Eigen::MatrixXd q(out.waypoints, world.robot().dof());
+    for (int t = 0; t < out.waypoints; ++t) q.row(t) = path[static_cast<size_t>(t)].transpose();
+    rows.evaluate(q);
+  }
+  std::vector<double> lower(rows.values().size());
+  out.initial_min_clearance_m = cap;
+  for (size_t r = 0; r < lower.size(); ++r) {
+    lower[r] = settings.keep_initial_clearance ? std::min(settings.safety_distance_m, rows.values()[r]) : settings.safety_distance_m;
+    out.initial_min_clearance_m = std::min(out.initial_min_clearance_m, rows.values()[r]);
+    if (rows.values()[r] < settings.safety_distance_m) ++out.initial_violations;
+  }
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   Ipopt::IpoptApplication& a = *app;
@@ -433,40 +537,31 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   // No warm start: get_starting_point gives x only, so Ipopt would read multipliers nobody set.
   setOption(a, "warm_start_init_point", std::string("no"));
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
-  // max_cpu_s is the wall-clock time inside Ipopt, all rounds together, enforced through the
-  // NLP's intermediate callback; waiting for another worker's solve does not count.
-  double solve_s = 0;
 
-  for (int round = 0; round < settings.active_set_rounds; ++round) {
-    Ipopt::SmartPtr<TrajectoryNlp> nlp =
-        new TrajectoryNlp(world, path, std::vector<ActivePair>(active.begin(), active.end()), settings);
-    Ipopt::ApplicationReturnStatus status;
-    {
-      // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,
-      // so solves are serialised across worker threads (planning and checks still overlap).
-      static std::mutex mumps_mutex;
-      std::lock_guard<std::mutex> lock(mumps_mutex);
-      const auto begin = std::chrono::steady_clock::now();
-      nlp->setDeadline(begin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                   std::chrono::duration<double>(std::max(0.0, settings.max_cpu_s - solve_s))));
-      status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
-      solve_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    }
-    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
-    if (Ipopt::IsValid(stats)) out.iterations += stats->IterationCount();
-    ++out.rounds;
-    out.status = mapStatus(status);
-    out.ipopt_status = statusText(status);
-    out.collision_constraints = static_cast<int>(active.size());
-    path = nlp->result();
-    out.objective = nlp->objective();
-    out.best_feasible = nlp->returnedBestFeasible();
-    if (out.status != OptimizeStatus::Converged && out.status != OptimizeStatus::Acceptable) break;
-    if (solve_s > settings.max_cpu_s) break;
-    // Pairs that became near during the solve get constraints; stop when nothing new is near.
-    if (addNearPairs(world, path, settings.safety_distance_m + 0.25 * settings.active_distance_m, active) == 0) break;
+  Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(rows, world.robot(), path, std::move(lower), settings);
+  Ipopt::ApplicationReturnStatus status;
+  {
+    // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,
+    // so solves are serialised across the threads of one process (worker processes, the
+    // default, each have their own MUMPS and never wait here).
+    static std::mutex mumps_mutex;
+    std::lock_guard<std::mutex> lock(mumps_mutex);
+    // max_cpu_s is the wall-clock time inside Ipopt, enforced through the NLP's intermediate
+    // callback; waiting for another thread's solve does not count.
+    const auto begin = std::chrono::steady_clock::now();
+    nlp->setDeadline(begin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(std::max(0.0, settings.max_cpu_s))));
+    status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
   }
-  out.path = path;
+  Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+  if (Ipopt::IsValid(stats)) out.iterations = stats->IterationCount();
+  out.status = mapStatus(status);
+  out.ipopt_status = statusText(status);
+  out.path = nlp->result();
+  out.objective = nlp->objective();
+  out.best_feasible = nlp->returnedBestFeasible();
+  out.evaluations = nlp->evaluations();
+  out.configurations = rows.configurations();
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

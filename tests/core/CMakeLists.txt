@@ -5,3 +5,4 @@ fmp_add_test(collision_world_test SOURCES collision_world_test.cpp LIBS fmp::cor
 fmp_add_test(self_collision_test SOURCES self_collision_test.cpp LIBS fmp::core)
 fmp_add_test(ik_test SOURCES ik_test.cpp LIBS fmp::core)
 fmp_add_test(sphere_checker_test SOURCES sphere_checker_test.cpp LIBS fmp::core)
+fmp_add_test(job_runner_test SOURCES job_runner_test.cpp LIBS fmp::core Threads::Threads)

@@ -49,6 +49,19 @@ class NoPathPlanner : public Planner {
   PlannerOutput plan(const Task&, TaskWorld&) override { return {}; }
 };
 
+/// Crashes its worker process (SIGSEGV) on one problem; a straight line elsewhere.
+class SegfaultPlanner : public LinePlanner {
+ public:
+  explicit SegfaultPlanner(int64_t crash_on) : LinePlanner({}, 0), crash_on_(crash_on) {}
+  PlannerOutput plan(const Task& task, TaskWorld& world) override {
+    if (task.problem_id == crash_on_) ::raise(SIGSEGV);
+    return LinePlanner::plan(task, world);
+  }
+
+ private:
+  int64_t crash_on_;
+};
+
 PlannerSpec spec(const std::string& kind) {
   PlannerSpec s;
   s.kind = kind;
@@ -62,6 +75,7 @@ PlannerFactory testFactory(int64_t crash_problem) {
     if (s.kind == "crashy") return std::make_unique<LinePlanner>(std::set<int64_t>{crash_problem}, 0);
     if (s.kind == "slow") return std::make_unique<LinePlanner>(std::set<int64_t>{}, 50);
     if (s.kind == "none") return std::make_unique<NoPathPlanner>();
+    if (s.kind == "segv") return std::make_unique<SegfaultPlanner>(crash_problem);
     throw Error("unknown test planner " + s.kind);
   };
 }
@@ -113,6 +127,37 @@ TEST_F(EvaluateTest, StatusesAreRecordedAndACrashingTaskDoesNotStopTheRun) {
             3);  // 2 line + 1 crashy (its other tabletop task)
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_runs WHERE ended_at IS NOT NULL"), 3);
+}
+
+TEST_F(EvaluateTest, AWorkerProcessThatCrashesCostsOneErrorRow) {
+  settings_.planners = {spec("segv")};
+  const EvalReport r = runEvaluation(settings_, test::ur5e(), testFactory(first_problem_));
+  EXPECT_EQ(r.runs[0].processed, 4);
+  db::Database db = db::Database::open(results_path_);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " + std::to_string(first_problem_) +
+                          " AND json_extract(details_json, '$.error') = 'worker process died (signal 11 (Segmentation fault))'"),
+            1);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status != 'error'"), 3);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
+}
+
+TEST_F(EvaluateTest, ThreadsAndProcessesWriteTheSameRows) {
+  settings_.planners = {spec("line"), spec("none")};
+  runEvaluation(settings_, test::ur5e(), testFactory(0));
+  const std::string threads_path = dir_.file("threads.db");
+  EvalSettings threads = settings_;
+  threads.results_path = threads_path;
+  threads.isolation = WorkerIsolation::Threads;
+  runEvaluation(threads, test::ur5e(), testFactory(0));
+  const std::string rows =
+      "SELECT group_concat(planner || ':' || r.problem_id || ':' || status || ':' || ifnull(printf('%.17g', length_rad), '-') || ':' || "
+      "ifnull(printf('%.17g', min_clearance_m), '-'), ';') FROM (SELECT * FROM eval_results ORDER BY eval_run_id, problem_id) r "
+      "JOIN eval_runs e ON e.id = r.eval_run_id";
+  db::Database a = db::Database::open(results_path_), b = db::Database::open(threads_path);
+  db::Statement sa = a.prepare(rows), sb = b.prepare(rows);
+  ASSERT_TRUE(sa.step() && sb.step());
+  EXPECT_FALSE(sa.columnText(0).empty());
+  EXPECT_EQ(sa.columnText(0), sb.columnText(0));
 }
 
 TEST_F(EvaluateTest, ResumedEvaluationAddsExactlyTheMissingRows) {

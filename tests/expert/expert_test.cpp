@@ -79,7 +79,10 @@ TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
   s.problem_timeout_s = 120;
   const ExpertResult r = solveExpert(world_, start_, goal_, s, 7);
   ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
-  ASSERT_EQ(static_cast<int>(r.path.size()), s.optimizer.waypoints);
+  // K from the seed's largest joint travel at the waypoint spacing.
+  ASSERT_EQ(static_cast<int>(r.path.size()), waypointCount(r.seed_simplified, s.optimizer));
+  EXPECT_GT(r.path.size(), 20u);  // 2.4 rad of shoulder pan at 0.08 rad
+  EXPECT_LE(static_cast<int>(r.path.size()), s.optimizer.waypoints);
   EXPECT_EQ(r.path.front(), start_);
   EXPECT_EQ(r.path.back(), goal_);
   EXPECT_LE(maxStep(r.path), s.optimizer.max_step_rad + 1e-6);
@@ -91,19 +94,86 @@ TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
   EXPECT_GT(r.min_clearance_m, 0.0) << r.detail;
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
   // Smoother than the shortcut seed resampled to the same number of waypoints.
-  const JointPath seed = resampleUniform(r.seed_simplified, s.optimizer.waypoints);
+  const JointPath seed = resampleUniform(r.seed_simplified, static_cast<int>(r.path.size()));
   EXPECT_LT(pathSmoothness(r.path), pathSmoothness(seed));
   EXPECT_LT(pathLength(r.path), pathLength(r.seed_raw) + 1e-9);
+}
+
+/// Least Bullet and sphere-model scene distance over every point the verifier visits (0.01 rad).
+std::pair<double, double> leastAlongPath(CollisionWorld& bullet, SphereChecker& spheres, const JointPath& path) {
+  double b = 1.0, s = 1.0;
+  for (size_t t = 1; t < path.size(); ++t) {
+    const int n = segmentSteps(path[t - 1], path[t], 0.01);
+    for (int i = 0; i <= n; ++i) {
+      const Eigen::VectorXd q = segmentPoint(path[t - 1], path[t], i, n);
+      b = std::min(b, bullet.sceneDistance(q, 0.1).distance_m);
+      s = std::min(s, spheres.sceneDistance(q, 0.1).distance_m);
+    }
+  }
+  return {b, s};
+}
+
+TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierResolution) {
+  seedOmpl(1);
+  ScreenedChecker screen(ur5e());
+  screen.setObstacles(wallScene());
+  int moving = 0;
+  for (int body : ur5e().bodies()) moving += ur5e().ancestorJoints(body).empty() ? 0 : 1;
+  EXPECT_EQ(moving, 6);  // shoulder .. wrist 3; the base has no row
+  OptimizerSettings os;
+  os.max_cpu_s = 60;
+  // A seed with 8 cm of Bullet clearance is clear of d_safe on the sphere model too (its end
+  // caps bulge up to ~4 cm), so every row starts feasible and is held at d_safe.
+  for (double margin : {0.08, 0.015}) {
+    SCOPED_TRACE(margin);
+    PlannerSettings ps;
+    ps.seed = 3;
+    ps.shortcut_clearance_m = margin;
+    const PlanResult plan = planPath(screen, start_, goal_, ps);
+    ASSERT_EQ(plan.status, PlanStatus::Solved);
+    const OptimizeResult r = optimizeTrajectory(screen, plan.simplified, os);
+    ASSERT_TRUE(r.status == OptimizeStatus::Converged || r.status == OptimizeStatus::Acceptable) << r.ipopt_status;
+    EXPECT_LT(r.iterations, 60);
+    EXPECT_EQ(r.clearance_rows, (r.waypoints - 1) * moving);
+    const auto [bullet, spheres] = leastAlongPath(world_, screen.spheres(), r.path);
+    EXPECT_LE(spheres, bullet + 1e-9);  // the sphere model is conservative
+    if (margin > 0.05) {
+      EXPECT_EQ(r.initial_violations, 0);
+      EXPECT_GE(r.initial_min_clearance_m, os.safety_distance_m);
+      // The swept rows held every verifier point at d_safe (2 mm for the sampling offset and
+      // Ipopt's tolerance), and the wall made them bind somewhere (the soft minimum keeps up to
+      // τ·ln(terms) more).
+      EXPECT_GE(spheres, os.safety_distance_m - 2e-3);
+      EXPECT_LT(spheres, 0.025);
+    } else {
+      // 1.5 cm of Bullet clearance is below d_safe for the spheres in places: those rows may not
+      // get worse than the seed's, and the path stays free for Bullet.
+      EXPECT_GT(r.initial_violations, 0);
+      EXPECT_GE(spheres, r.initial_min_clearance_m - 1e-3);
+      EXPECT_GT(bullet, 0.0);
+    }
+  }
+}
+
+TEST(WaypointCount, FollowsTheLargestJointTravelWithinItsBounds) {
+  OptimizerSettings s;  // 0.08 rad spacing, K in [8, 64]
+  const JointPath pan = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0.1), Eigen::Vector2d(2.4, 0.1)};
+  EXPECT_EQ(waypointCount(pan, s), 31);  // 2.4 rad / 0.08 + 1
+  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)}, s), 8);
+  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 9.0)}, s), 64);
+  s.waypoint_spacing_rad = 0;
+  EXPECT_EQ(waypointCount(pan, s), 64);
 }
 
 TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsConstraints) {
   seedOmpl(1);
   ExpertSettings s;
   s.seed_attempts = 1;
-  // No path keeps 60 cm from the wall, and a seed that grazes it (no shortcut margin) leaves
-  // Ipopt's iterate in collision after its 100 iterations. Budgets that never bind keep the
-  // outcome independent of the build's speed.
+  // No path keeps 60 cm from the wall (held for every row, not relaxed to the seed's clearance),
+  // and a seed that grazes it (no shortcut margin) leaves Ipopt without a valid iterate.
+  // Budgets that never bind keep the outcome independent of the build's speed.
   s.optimizer.safety_distance_m = 0.6;
+  s.optimizer.keep_initial_clearance = false;
   s.planner.shortcut_clearance_m = 0;
   s.optimizer.max_cpu_s = 120;
   s.problem_timeout_s = 240;
@@ -111,9 +181,12 @@ TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsCons
   screen.setObstacles(wallScene());
   const ExpertResult r = solveExpert(world_, screen, start_, goal_, s, 7);
   ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
-  EXPECT_EQ(r.source, "seed") << r.detail;
-  EXPECT_NE(r.detail.find("seed fallback"), std::string::npos) << r.detail;
-  ASSERT_EQ(static_cast<int>(r.path.size()), s.optimizer.waypoints);
+  // The seed itself, or a blend of it with the optimiser's invalid iterate.
+  EXPECT_TRUE(r.source == "seed" || r.source.rfind("blend_", 0) == 0) << r.source << ": " << r.detail;
+  EXPECT_TRUE(r.detail.find("seed fallback") != std::string::npos || r.detail.find("blend of") != std::string::npos) << r.detail;
+  // A blend has the optimiser's K; the seed alone is stored at the largest K.
+  ASSERT_EQ(static_cast<int>(r.path.size()),
+            r.source == "seed" ? s.optimizer.waypoints : waypointCount(r.seed_simplified, s.optimizer));
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
   EXPECT_LE(pathSmoothness(r.path), s.fallback_max_smoothness);
   EXPECT_LE(pathJerk(r.path), s.fallback_max_jerk);

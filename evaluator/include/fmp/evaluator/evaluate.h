@@ -1,4 +1,4 @@
-// `fmp eval`: planners × suite tasks with worker threads, resumable, one result row per task.
+// `fmp eval`: planners × suite tasks on worker processes, resumable, one result row per task.
 #pragma once
 
 #include <cstdint>
@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "fmp/core/job_runner.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/evaluator/metrics.h"
 #include "fmp/evaluator/planners.h"
@@ -23,7 +24,13 @@ struct EvalSettings {
   std::vector<PlannerSpec> planners;  ///< one eval run each (sweeps already expanded)
   PlannerConfig planner;
   MetricSettings metrics;    ///< max_step_rad <= 0: the model's step bound, else 0.12
-  int workers{1};            ///< threads, each with its own collision world and planners
+  int workers{1};            ///< workers, each with its own collision worlds and planners
+  /// Processes (default): a worker that crashes or hangs costs its task an `error` row, and
+  /// Ipopt (the expert planner) solves in parallel. Threads: one process.
+  WorkerIsolation isolation{WorkerIsolation::Processes};
+  /// A worker process with no answer this long after taking a task is killed (0 = twice the
+  /// task timeout + 10 s).
+  double hard_deadline_s{0.0};
   uint64_t seed{1};          ///< task seeds derive from (seed, problem id)
   /// A task whose planning time exceeds this is recorded as `timeout` (a running planner is
   /// not interrupted; classical planners stop at their own time limit).

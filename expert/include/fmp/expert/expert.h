@@ -27,9 +27,10 @@ struct ExpertSettings {
   /// Checker of the hot loops (planning, shortcutting, optimiser constraints, the pre-check of
   /// every candidate); the stored trajectory is always verified by Bullet.
   CheckerKind checker{CheckerKind::Spheres};
-  /// When the optimiser yields nothing valid, accept the shortcut seed resampled to K
-  /// waypoints (vertices kept) if it meets the step bound, the smoothness bounds below and the
-  /// same verification; stored with source "seed".
+  /// When the optimiser yields nothing valid, try blends of its path and the seed (75, 50, 25 %
+  /// optimised; sources "blend_75", ...), then the shortcut seed resampled to K waypoints
+  /// (vertices kept; source "seed"); each must meet the step bound, the smoothness bounds below
+  /// and the same verification.
   /// Bounds on S (rad/step²) and J (rad/step³) at the dataset step that every accepted path
   /// meets, whatever its source.
   bool seed_fallback{true};
@@ -74,7 +75,8 @@ struct ExpertResult {
   /// conservative sphere model); such a candidate is never stored.
   int screen_rejected{0};
   /// Where an accepted path came from: "optimizer" (converged), "optimizer_best_feasible" or
-  /// "optimizer_last_iterate" (cut short, verified), "seed" (the fallback); "" otherwise.
+  /// "optimizer_last_iterate" (cut short, verified), "blend_75" / "blend_50" / "blend_25" (optimised
+  /// path and seed mixed), "seed" (the fallback); "" otherwise.
   std::string source;
 };
 
