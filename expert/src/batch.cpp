@@ -47,7 +47,9 @@ JointPath pathFromJson(const nlohmann::json& a) {
 nlohmann::json resultToJson(const ExpertResult& r) {
   return {{"status", static_cast<int>(r.status)}, {"detail", r.detail}, {"path", pathToJson(r.path)},
           {"seed_raw", pathToJson(r.seed_raw)}, {"seed_simplified", pathToJson(r.seed_simplified)},
-          {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations}, {"plan_s", r.plan_s},
+          {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+          {"optimizer_evaluations", r.optimizer_evaluations}, {"optimizer_configurations", r.optimizer_configurations},
+          {"waypoints", r.waypoints}, {"plan_s", r.plan_s},
           {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s}, {"verify_s", r.verify_s},
           {"total_s", r.total_s}, {"min_clearance_m", r.min_clearance_m}, {"screen_rejected", r.screen_rejected},
           {"source", r.source}};
@@ -62,6 +64,9 @@ ExpertResult resultFromJson(const nlohmann::json& j) {
   r.seed_simplified = pathFromJson(j.at("seed_simplified"));
   r.attempts = j.at("attempts").get<int>();
   r.ipopt_iterations = j.at("ipopt_iterations").get<int>();
+  r.optimizer_evaluations = j.at("optimizer_evaluations").get<int>();
+  r.optimizer_configurations = j.at("optimizer_configurations").get<int64_t>();
+  r.waypoints = j.at("waypoints").get<int>();
   r.plan_s = j.at("plan_s").get<double>();
   r.simplify_s = j.at("simplify_s").get<double>();
   r.optimize_s = j.at("optimize_s").get<double>();
@@ -184,6 +189,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
       r.detail = outcome.failure;
     }
     nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
+                         {"optimizer_evaluations", r.optimizer_evaluations},
+                         {"optimizer_configurations", r.optimizer_configurations}, {"waypoints", r.waypoints},
                    {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
                    {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
                    {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},

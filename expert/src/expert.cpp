@@ -219,6 +219,9 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
     const OptimizeResult opt = optimizeTrajectory(world, plan.simplified, os);
     result.optimize_s += opt.time_s;
     result.ipopt_iterations += opt.iterations;
+    result.optimizer_evaluations += opt.evaluations;
+    result.optimizer_configurations += opt.configurations;
+    result.waypoints = opt.waypoints;
     // An iterate cut short by the iteration or time limit is still a candidate: the
     // independent verification below decides whether it is a valid trajectory.
     if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed || opt.path.empty()) {

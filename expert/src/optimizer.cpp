@@ -69,26 +69,28 @@ class ClearanceRows {
   void evaluate(const Eigen::MatrixXd& q) {
     const int dof = robot_.dof();
     const int samples = (k_ - 1) * n_ + 1;
-    std::vector<Eigen::VectorXd> columns(static_cast<size_t>(samples));
+    columns_.resize(static_cast<size_t>(samples));
     for (int s = 0; s + 1 < k_; ++s) {
       const Eigen::VectorXd a = q.row(s).transpose(), b = q.row(s + 1).transpose();
-      for (int i = 0; i < n_; ++i) columns[static_cast<size_t>(s * n_ + i)] = i == 0 ? a : segmentPoint(a, b, i, n_);
+      for (int i = 0; i < n_; ++i) columns_[static_cast<size_t>(s * n_ + i)] = i == 0 ? a : segmentPoint(a, b, i, n_);
     }
-    columns.back() = q.row(k_ - 1).transpose();
-    for (Eigen::VectorXd& c : columns) c = c.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
+    columns_.back() = q.row(k_ - 1).transpose();
+    for (Eigen::VectorXd& c : columns_) c = c.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
     // Screen: only sub-samples within the cap of the scene (or in self collision) need witnesses;
     // waypoints and segment midpoints always get them (self proximity is not screened).
     BatchOptions screen;
     screen.clearance_m = cap_;
     screen.stop_at_first = false;
-    const BatchResult near = screen_.checkBatch(columns, screen);
-    terms_.assign(static_cast<size_t>(rows()), {});
+    const BatchResult near = screen_.checkBatch(columns_, screen);
+    terms_.resize(static_cast<size_t>(rows()));
+    for (std::vector<Term>& t : terms_) t.clear();
+    gradients_.clear();
     for (int c = 0; c < samples; ++c) {
       const int s = std::min(c / n_, k_ - 2), i = c - s * n_;  // segment s, sub-sample i of n_
       const bool always = i == 0 || i == n_ || 2 * i == n_;
       if (!always && !near.flagged[static_cast<size_t>(c)]) continue;
       ++configurations_;
-      const std::vector<Proximity> pairs = checker_.nearPairs(columns[static_cast<size_t>(c)], cap_, true);
+      const std::vector<Proximity> pairs = checker_.nearPairs(columns_[static_cast<size_t>(c)], cap_, true);
       if (pairs.empty()) continue;
       const KinematicsData& kin = checker_.kinematics();
       for (const Proximity& p : pairs) {
@@ -100,19 +102,23 @@ class ClearanceRows {
           // The other body moves too: d grows when it moves against the normal.
           g -= pointJacobianBase(robot_, kin, p.other_link, p.point_on_other_base).transpose() * p.normal_base;
         }
+        const size_t offset = gradients_.size();
+        gradients_.insert(gradients_.end(), g.data(), g.data() + dof);
         const double u = static_cast<double>(i) / n_;
         // The sub-sample belongs to segment s and, at a shared end, to segment s − 1 too.
         for (int sl : {slot, other_slot}) {
           if (sl < 0) continue;
-          terms_[static_cast<size_t>(row(s, sl))].push_back({p.distance_m, u, g});
-          if (i == 0 && s > 0) terms_[static_cast<size_t>(row(s - 1, sl))].push_back({p.distance_m, 1.0, g});
+          terms_[static_cast<size_t>(row(s, sl))].push_back({p.distance_m, u, offset});
+          if (i == 0 && s > 0) terms_[static_cast<size_t>(row(s - 1, sl))].push_back({p.distance_m, 1.0, offset});
         }
       }
     }
     value_.assign(static_cast<size_t>(rows()), cap_);
-    grad_a_.assign(static_cast<size_t>(rows()), Eigen::VectorXd::Zero(dof));
-    grad_b_.assign(static_cast<size_t>(rows()), Eigen::VectorXd::Zero(dof));
+    grad_a_.resize(static_cast<size_t>(rows()));
+    grad_b_.resize(static_cast<size_t>(rows()));
     for (size_t r = 0; r < terms_.size(); ++r) {
+      grad_a_[r].setZero(dof);
+      grad_b_[r].setZero(dof);
       const std::vector<Term>& t = terms_[r];
       if (t.empty()) continue;
       double least = t.front().d;
@@ -122,17 +128,18 @@ class ClearanceRows {
       value_[r] = std::min(cap_, least - tau_ * std::log(sum));
       for (const Term& x : t) {
         const double w = std::exp(-(x.d - least) / tau_) / sum;
-        grad_a_[r] += (w * (1.0 - x.u)) * x.g;
-        grad_b_[r] += (w * x.u) * x.g;
+        const Eigen::Map<const Eigen::VectorXd> g(gradients_.data() + x.g, dof);
+        grad_a_[r] += (w * (1.0 - x.u)) * g;
+        grad_b_[r] += (w * x.u) * g;
       }
     }
   }
 
  private:
   struct Term {
-    double d;           ///< distance of one pair at one sub-sample
-    double u;           ///< the sub-sample's position on the segment (0 = start, 1 = end)
-    Eigen::VectorXd g;  ///< d d / d q at the sub-sample
+    double d;  ///< distance of one pair at one sub-sample
+    double u;  ///< the sub-sample's position on the segment (0 = start, 1 = end)
+    size_t g;  ///< offset of d d / d q (dof values) in gradients_
   };
   CollisionChecker& screen_;
   CollisionChecker& checker_;
@@ -141,7 +148,10 @@ class ClearanceRows {
   double cap_, tau_;
   std::vector<int> slot_;    ///< row slot per link, -1 for links without a row
   std::vector<int> bodies_;  ///< link per slot
+  // Buffers kept across evaluations.
+  std::vector<Eigen::VectorXd> columns_;
   std::vector<std::vector<Term>> terms_;
+  std::vector<double> gradients_;
   std::vector<double> value_;
   std::vector<Eigen::VectorXd> grad_a_, grad_b_;
   int64_t configurations_{0};
@@ -534,6 +544,9 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   // MUMPS' default workspace (+1000 %) costs more in allocation and page faults than the
   // factorisation of these small banded systems.
   setOption(a, "mumps_mem_percent", 100);
+  // AMD ordering: on these banded KKT systems MUMPS' automatic choice cost 27 % more Ipopt time
+  // (shelf_wide, 20 problems: 0.53 s against 0.39 s per problem).
+  setOption(a, "mumps_pivot_order", 0);
   // No warm start: get_starting_point gives x only, so Ipopt would read multipliers nobody set.
   setOption(a, "warm_start_init_point", std::string("no"));
   if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");

@@ -69,6 +69,9 @@ struct ExpertResult {
   JointPath seed_simplified;   ///< after shortcutting
   int attempts{0};
   int ipopt_iterations{0};
+  int optimizer_evaluations{0};       ///< clearance-row evaluations, summed over attempts
+  int64_t optimizer_configurations{0};  ///< sub-samples that needed witnesses, summed
+  int waypoints{0};                   ///< K of the last optimisation
   double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0}, total_s{0.0};
   double min_clearance_m{0.0};
   /// Candidates the screen checker verified as free that Bullet then rejected (0 for a
