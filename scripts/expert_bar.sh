@@ -3,7 +3,7 @@
 # RRT-Connect on the same problems, in one run on one machine.
 # Usage: scripts/expert_bar.sh [--out DIR] [--scenes S] [--problems P] [--heldout-per-family N]
 #          [--workers W] [--rrtc-time T] [--families "shelf_wide tabletop_clutter ..."] [--seed X]
-#          [-- extra fmp expert flags, e.g. --isolation threads]
+#          [--fmp PATH] [-- extra fmp expert flags, e.g. --isolation threads]
 # Prints per family: problems, expert verified success %, success among the problems RRT-Connect
 # solves within T s (10), trajectories per second per core (successes / Σ per-problem wall time,
 # each worker a core), mean Ipopt time, mean S and J of the stored trajectories, and where they
@@ -19,6 +19,7 @@ WORKERS=1
 RRTC_TIME=10
 SEED=7
 FAMILIES=""
+FMP=build/cli/fmp
 EXTRA=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -30,12 +31,12 @@ while [[ $# -gt 0 ]]; do
     --rrtc-time) RRTC_TIME="$2"; shift 2 ;;
     --families) FAMILIES="$2"; shift 2 ;;
     --seed) SEED="$2"; shift 2 ;;
+    --fmp) FMP="$2"; shift 2 ;;
     --) shift; EXTRA=("$@"); break ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "expert_bar.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-FMP=build/cli/fmp
 [[ -x "$FMP" ]] || { echo "expert_bar.sh: $FMP is missing; run scripts/setup.sh first" >&2; exit 1; }
 command -v sqlite3 >/dev/null || { echo "expert_bar.sh: sqlite3 is missing (apt-get install sqlite3)" >&2; exit 1; }
 mkdir -p "$OUT"

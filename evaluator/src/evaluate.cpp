@@ -303,6 +303,14 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   std::unique_ptr<policy::FlowPolicy> main_policy;
   std::optional<int64_t> model_id;
   nlohmann::json model_json = nullptr;
+  const bool processes = settings.isolation == WorkerIsolation::Processes;
+  const int torch_threads = [&] {
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    return settings.torch_threads > 0 ? settings.torch_threads : std::max(1, static_cast<int>(hw) / settings.workers);
+  }();
+  // Worker processes are forked from this one, and thread pools do not survive fork: this
+  // process loads the model with one thread (no pool started) and each worker sets its own count.
+  if (any_policy) policy::setTorchThreads(processes ? 1 : torch_threads);
   try {
     if (any_policy && !settings.planner.model_path.empty()) {
       main_policy = policy::FlowPolicy::load(settings.planner.model_path, robot, settings.planner.device);
@@ -325,11 +333,6 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   }
   if (settings.metrics.max_step_rad <= 0) settings.metrics.max_step_rad = 0.12;
   settings.planner.max_step_rad = settings.metrics.max_step_rad;
-  if (any_policy) {
-    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-    policy::setTorchThreads(settings.torch_threads > 0 ? settings.torch_threads
-                                                       : std::max(1, static_cast<int>(hw) / settings.workers));
-  }
   if (any_ompl) expert::seedOmpl(settings.seed);
 
   // 4. Eval runs: found by (suite, label, settings hash) or created; pending tasks for each.
@@ -443,8 +446,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   for (const EvalRun& run : runs) any_spheres = any_spheres || run.spec.checker == CheckerKind::Spheres;
   std::unique_ptr<CollisionChecker> sphere_prototype;
   if (any_spheres) sphere_prototype = makeChecker(CheckerKind::Spheres, robot);
-  const bool processes = settings.isolation == WorkerIsolation::Processes;
   const WorkerFactory make_worker = [&](int worker) -> JobFunction {
+    if (processes && any_policy) policy::setTorchThreads(torch_threads);
     // One worker's state, kept across its tasks: worlds, the loaded scene, planners by eval run.
     struct State {
       std::unique_ptr<CollisionWorld> world;

@@ -289,6 +289,36 @@ TEST(ExpertBatch, FillsEveryProblemOnceAndResumes) {
   EXPECT_EQ(count(s.db_path, "SELECT count(DISTINCT config_hash) FROM trajectories"), 2);
 }
 
+TEST(ExpertBatch, WorkerProcessesAndThreadsStoreTheSameTrajectories) {
+  // Budgets that never bind: the rows depend on (settings, problem seed) only, not on which
+  // worker, process or thread solved a problem.
+  TempShard processes, threads;
+  BatchSettings s;
+  s.workers = 2;
+  s.expert.optimizer.max_cpu_s = 60;
+  s.expert.problem_timeout_s = 120;
+  s.expert.planner.time_limit_s = 60;
+  s.db_path = processes.path();
+  const BatchReport a = runExpertBatch(s, ur5e());
+  s.db_path = threads.path();
+  s.isolation = WorkerIsolation::Threads;
+  const BatchReport b = runExpertBatch(s, ur5e());
+  EXPECT_EQ(a.processed, 8);
+  EXPECT_EQ(b.processed, 8);
+  const std::string rows =
+      "SELECT group_concat(problem_id || ':' || status || ':' || ifnull(hex(waypoints), '-') || ':' || "
+      "json_extract(solver_stats_json, '$.source'), ';') FROM (SELECT * FROM trajectories ORDER BY problem_id)";
+  db::Database da = db::Database::open(processes.path(), db::OpenMode::ReadOnly);
+  db::Database dt = db::Database::open(threads.path(), db::OpenMode::ReadOnly);
+  db::Statement sa = da.prepare(rows), st = dt.prepare(rows);
+  ASSERT_TRUE(sa.step() && st.step());
+  EXPECT_EQ(sa.columnText(0), st.columnText(0));
+  EXPECT_GE(count(processes.path(), "SELECT count(*) FROM trajectories WHERE status = 'success'"), 6);
+  EXPECT_EQ(count(processes.path(), "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'done' AND "
+                                    "json_extract(settings_json, '$.isolation') = 'processes'"),
+            1);
+}
+
 TEST(ExpertBatch, KilledJobLosesNoRowsAndDuplicatesNone) {
   TempShard shard;
   const int64_t problems = count(shard.path(), "SELECT count(*) FROM problems");
