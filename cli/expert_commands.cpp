@@ -34,7 +34,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
   cmd->add_option("--plan-time", s->expert.planner.time_limit_s, "OMPL time limit per attempt (s)")->capture_default_str();
   cmd->add_option("--limit", s->limit, "Solve at most N pending problems (0 = all)")->capture_default_str();
   cmd->add_option("--seed", s->expert.run_seed, "Run seed; problem seeds derive from (seed, problem id)")->capture_default_str();
-  cmd->add_option("--waypoints", s->expert.optimizer.waypoints, "K waypoints per trajectory")->capture_default_str();
+  cmd->add_option("--waypoints", s->expert.optimizer.waypoints, "At most K waypoints per trajectory (K follows the seed's length)")->capture_default_str();
   cmd->add_option("--max-step", s->expert.optimizer.max_step_rad, "Per-joint bound on one step (rad)")->capture_default_str();
   cmd->add_option("--safety", s->expert.optimizer.safety_distance_m, "Minimum clearance d_safe (m)")->capture_default_str();
   cmd->add_option("--checker", *checker,

@@ -1,6 +1,7 @@
 // Per-problem expert pipeline and its independent verification.
 #include "fmp/expert/expert.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "fmp/core/error.h"
@@ -186,8 +187,9 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
         }
       }
     }
-    // The seed alone at the largest K: a polyline's corners weigh less in S and J at small steps.
-    const JointPath seed_path = resampleKeepingVertices(seed, settings.optimizer.waypoints);
+    // The seed alone at half the spacing (a polyline's corners weigh a quarter in S at half steps).
+    const int k = waypointCount(seed, settings.optimizer);
+    const JointPath seed_path = resampleKeepingVertices(seed, std::min(settings.optimizer.waypoints, 2 * k - 1));
     return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
   result.status = ExpertStatus::SeedFailed;

@@ -156,13 +156,14 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
 }
 
 TEST(WaypointCount, FollowsTheLargestJointTravelWithinItsBounds) {
-  OptimizerSettings s;  // 0.08 rad spacing, K in [8, 64]
+  OptimizerSettings s;  // 0.08 rad spacing, K in [8, 128]
   const JointPath pan = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0.1), Eigen::Vector2d(2.4, 0.1)};
   EXPECT_EQ(waypointCount(pan, s), 31);  // 2.4 rad / 0.08 + 1
   EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)}, s), 8);
-  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 9.0)}, s), 64);
+  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 9.0)}, s), 114);  // 112.5 -> 113 steps
+  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 12.0)}, s), 128);
   s.waypoint_spacing_rad = 0;
-  EXPECT_EQ(waypointCount(pan, s), 64);
+  EXPECT_EQ(waypointCount(pan, s), 128);
 }
 
 TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsConstraints) {
@@ -184,9 +185,9 @@ TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsCons
   // The seed itself, or a blend of it with the optimiser's invalid iterate.
   EXPECT_TRUE(r.source == "seed" || r.source.rfind("blend_", 0) == 0) << r.source << ": " << r.detail;
   EXPECT_TRUE(r.detail.find("seed fallback") != std::string::npos || r.detail.find("blend of") != std::string::npos) << r.detail;
-  // A blend has the optimiser's K; the seed alone is stored at the largest K.
-  ASSERT_EQ(static_cast<int>(r.path.size()),
-            r.source == "seed" ? s.optimizer.waypoints : waypointCount(r.seed_simplified, s.optimizer));
+  // A blend has the optimiser's K; the seed alone is stored at half its spacing.
+  const int k = waypointCount(r.seed_simplified, s.optimizer);
+  ASSERT_EQ(static_cast<int>(r.path.size()), r.source == "seed" ? std::min(s.optimizer.waypoints, 2 * k - 1) : k);
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
   EXPECT_LE(pathSmoothness(r.path), s.fallback_max_smoothness);
   EXPECT_LE(pathJerk(r.path), s.fallback_max_jerk);

@@ -9,7 +9,7 @@
 namespace fmp::expert {
 
 struct OptimizerSettings {
-  int waypoints{64};                 ///< K at most, start and goal included (both fixed)
+  int waypoints{128};                ///< K at most, start and goal included (both fixed)
   /// K from the seed: its largest joint's travel over this spacing, plus one, within
   /// [min_waypoints, waypoints] (0 = always `waypoints`). Below the step bound, so the
   /// optimiser has room to bend the path.
