@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <type_traits>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
@@ -22,59 +23,68 @@ const char* expertStatusName(ExpertStatus status) {
   return "unknown";
 }
 
+namespace {
+
+/// The one list of ExpertSettings fields, as JSON pointers: toJson, fromJson and the settings
+/// hash all come from it, so a new field is added here once (the checker, an enum, is written
+/// by name beside it).
+template <class Settings, class Field>
+void forEachField(Settings& s, Field&& field) {
+  field("/planner/name", s.planner.planner);
+  field("/planner/time_limit_s", s.planner.time_limit_s);
+  field("/planner/motion_resolution_rad", s.planner.motion_resolution_rad);
+  field("/planner/range_rad", s.planner.range_rad);
+  field("/planner/shortcut_iterations", s.planner.shortcut_iterations);
+  field("/planner/shortcut_clearance_m", s.planner.shortcut_clearance_m);
+  field("/optimizer/waypoints", s.optimizer.waypoints);
+  field("/optimizer/waypoint_spacing_rad", s.optimizer.waypoint_spacing_rad);
+  field("/optimizer/min_waypoints", s.optimizer.min_waypoints);
+  field("/optimizer/acceleration_weight", s.optimizer.acceleration_weight);
+  field("/optimizer/safety_distance_m", s.optimizer.safety_distance_m);
+  field("/optimizer/active_distance_m", s.optimizer.active_distance_m);
+  field("/optimizer/max_step_rad", s.optimizer.max_step_rad);
+  field("/optimizer/corridor_rad", s.optimizer.corridor_rad);
+  field("/optimizer/check_resolution_rad", s.optimizer.check_resolution_rad);
+  field("/optimizer/softmin_m", s.optimizer.softmin_m);
+  field("/optimizer/keep_initial_clearance", s.optimizer.keep_initial_clearance);
+  field("/optimizer/max_iterations", s.optimizer.max_iterations);
+  field("/optimizer/tolerance", s.optimizer.tolerance);
+  field("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
+  field("/seed_attempts", s.seed_attempts);
+  field("/problem_timeout_s", s.problem_timeout_s);
+  field("/verify_resolution_rad", s.verify_resolution_rad);
+  field("/run_seed", s.run_seed);
+  field("/seed_fallback", s.seed_fallback);
+  field("/fallback_max_smoothness", s.fallback_max_smoothness);
+  field("/fallback_max_jerk", s.fallback_max_jerk);
+}
+
+}  // namespace
+
 nlohmann::json ExpertSettings::toJson() const {
-  return {{"planner", {{"name", planner.planner}, {"time_limit_s", planner.time_limit_s},
-                       {"motion_resolution_rad", planner.motion_resolution_rad}, {"range_rad", planner.range_rad},
-                       {"shortcut_iterations", planner.shortcut_iterations},
-                       {"shortcut_clearance_m", planner.shortcut_clearance_m}}},
-          {"optimizer", {{"waypoints", optimizer.waypoints}, {"waypoint_spacing_rad", optimizer.waypoint_spacing_rad},
-                         {"min_waypoints", optimizer.min_waypoints}, {"check_resolution_rad", optimizer.check_resolution_rad},
-                         {"softmin_m", optimizer.softmin_m}, {"corridor_rad", optimizer.corridor_rad}, {"keep_initial_clearance", optimizer.keep_initial_clearance},
-                         {"acceleration_weight", optimizer.acceleration_weight},
-                         {"safety_distance_m", optimizer.safety_distance_m}, {"active_distance_m", optimizer.active_distance_m},
-                         {"max_step_rad", optimizer.max_step_rad}, {"max_iterations", optimizer.max_iterations},
-                         {"tolerance", optimizer.tolerance}, {"max_cpu_s", optimizer.max_cpu_s}}},
-          {"seed_attempts", seed_attempts}, {"problem_timeout_s", problem_timeout_s},
-          {"verify_resolution_rad", verify_resolution_rad}, {"run_seed", run_seed},
-          {"checker", checkerKindName(checker)}, {"seed_fallback", seed_fallback},
-          {"fallback_max_smoothness", fallback_max_smoothness}, {"fallback_max_jerk", fallback_max_jerk}};
+  nlohmann::json j = nlohmann::json::object();
+  forEachField(*this, [&](const char* path, const auto& value) { j[nlohmann::json::json_pointer(path)] = value; });
+  j["checker"] = checkerKindName(checker);
+  return j;
 }
 
 ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
+  if (!j.is_object()) throw Error("expert settings JSON: expected an object, got " + std::string(j.type_name()));
   ExpertSettings s;
-  try {
-    const auto& p = j.at("planner");
-    s.planner.planner = p.value("name", s.planner.planner);
-    s.planner.time_limit_s = p.value("time_limit_s", s.planner.time_limit_s);
-    s.planner.motion_resolution_rad = p.value("motion_resolution_rad", s.planner.motion_resolution_rad);
-    s.planner.range_rad = p.value("range_rad", s.planner.range_rad);
-    s.planner.shortcut_iterations = p.value("shortcut_iterations", s.planner.shortcut_iterations);
-    s.planner.shortcut_clearance_m = p.value("shortcut_clearance_m", s.planner.shortcut_clearance_m);
-    const auto& o = j.at("optimizer");
-    s.optimizer.waypoints = o.value("waypoints", s.optimizer.waypoints);
-    s.optimizer.acceleration_weight = o.value("acceleration_weight", s.optimizer.acceleration_weight);
-    s.optimizer.safety_distance_m = o.value("safety_distance_m", s.optimizer.safety_distance_m);
-    s.optimizer.active_distance_m = o.value("active_distance_m", s.optimizer.active_distance_m);
-    s.optimizer.max_step_rad = o.value("max_step_rad", s.optimizer.max_step_rad);
-    s.optimizer.max_iterations = o.value("max_iterations", s.optimizer.max_iterations);
-    s.optimizer.tolerance = o.value("tolerance", s.optimizer.tolerance);
-    s.optimizer.max_cpu_s = o.value("max_cpu_s", s.optimizer.max_cpu_s);
-    s.optimizer.waypoint_spacing_rad = o.value("waypoint_spacing_rad", s.optimizer.waypoint_spacing_rad);
-    s.optimizer.min_waypoints = o.value("min_waypoints", s.optimizer.min_waypoints);
-    s.optimizer.check_resolution_rad = o.value("check_resolution_rad", s.optimizer.check_resolution_rad);
-    s.optimizer.softmin_m = o.value("softmin_m", s.optimizer.softmin_m);
-    s.optimizer.corridor_rad = o.value("corridor_rad", s.optimizer.corridor_rad);
-    s.optimizer.keep_initial_clearance = o.value("keep_initial_clearance", s.optimizer.keep_initial_clearance);
-    s.seed_attempts = j.value("seed_attempts", s.seed_attempts);
-    s.problem_timeout_s = j.value("problem_timeout_s", s.problem_timeout_s);
-    s.verify_resolution_rad = j.value("verify_resolution_rad", s.verify_resolution_rad);
-    s.run_seed = j.value("run_seed", s.run_seed);
-    s.checker = parseCheckerKind(j.value("checker", std::string("spheres")), "expert settings JSON: /checker");
-    s.seed_fallback = j.value("seed_fallback", s.seed_fallback);
-    s.fallback_max_smoothness = j.value("fallback_max_smoothness", s.fallback_max_smoothness);
-    s.fallback_max_jerk = j.value("fallback_max_jerk", s.fallback_max_jerk);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(std::string("expert settings JSON: ") + e.what());
+  // A field the JSON lacks keeps its default (files written before the field existed load).
+  forEachField(s, [&](const char* path, auto& value) {
+    const nlohmann::json::json_pointer pointer(path);
+    if (!j.contains(pointer)) return;
+    try {
+      value = j.at(pointer).get<std::decay_t<decltype(value)>>();
+    } catch (const nlohmann::json::exception&) {
+      throw Error("expert settings JSON: " + std::string(path) + ": expected " + nlohmann::json(value).type_name() +
+                  ", got " + j.at(pointer).dump());
+    }
+  });
+  if (j.contains("checker")) {
+    if (!j["checker"].is_string()) throw Error("expert settings JSON: /checker: expected a string, got " + j["checker"].dump());
+    s.checker = parseCheckerKind(j["checker"].get<std::string>(), "expert settings JSON: /checker");
   }
   return s;
 }

@@ -155,6 +155,43 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
   }
 }
 
+TEST(ExpertSettingsJson, EveryFieldRoundTripsAndAMissingOneKeepsItsDefault) {
+  ExpertSettings dut;
+  dut.planner.planner = "bitstar";
+  dut.planner.shortcut_clearance_m = 0.02;
+  dut.optimizer.waypoints = 96;
+  dut.optimizer.softmin_m = 0.004;
+  dut.optimizer.keep_initial_clearance = false;
+  dut.optimizer.corridor_rad = 0.25;
+  dut.seed_attempts = 5;
+  dut.run_seed = 12345678901ULL;
+  dut.checker = CheckerKind::Bullet;
+  dut.fallback_max_jerk = 0.02;
+  const nlohmann::json j = dut.toJson();
+  EXPECT_EQ(ExpertSettings::fromJson(j).toJson(), j);
+  EXPECT_EQ(ExpertSettings::fromJson(j).configHash(), dut.configHash());
+  EXPECT_EQ(j.at("/optimizer/waypoints"_json_pointer), 96);
+  EXPECT_EQ(j.at("checker"), "bullet");
+  // Every field changes the hash (one changed here), and a file without a field loads its default.
+  ExpertSettings other = dut;
+  other.optimizer.check_resolution_rad = 0.02;
+  EXPECT_NE(other.configHash(), dut.configHash());
+  nlohmann::json old = j;
+  old["optimizer"].erase("softmin_m");
+  EXPECT_EQ(ExpertSettings::fromJson(old).optimizer.softmin_m, ExpertSettings().optimizer.softmin_m);
+  EXPECT_EQ(ExpertSettings::fromJson(old).optimizer.waypoints, 96);
+  // A value of the wrong type is refused with its path.
+  nlohmann::json bad = j;
+  bad["optimizer"]["waypoints"] = "many";
+  try {
+    ExpertSettings::fromJson(bad);
+    FAIL() << "a string was taken for /optimizer/waypoints";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "expert settings JSON: /optimizer/waypoints: expected number, got \"many\"");
+  }
+  EXPECT_THROW(ExpertSettings::fromJson(nlohmann::json::array()), Error);
+}
+
 TEST(WaypointCount, FollowsTheLargestJointTravelWithinItsBounds) {
   OptimizerSettings s;  // 0.08 rad spacing, K in [8, 128]
   const JointPath pan = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0.1), Eigen::Vector2d(2.4, 0.1)};
