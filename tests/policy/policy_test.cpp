@@ -218,7 +218,13 @@ TEST_F(PolicyData, DatasetSplitsBySceneAndPadsChunksWithAMask) {
   for (const Trajectory& t : d.train) train_scenes.insert(t.scene);
   for (const Trajectory& t : d.val) val_scenes.insert(t.scene);
   for (int sc : val_scenes) EXPECT_EQ(train_scenes.count(sc), 0u) << "scene " << sc << " in both splits";
-  EXPECT_EQ(d.max_steps, 63);  // the expert's 64 waypoints
+  // The longest trajectory's steps (the expert's K follows each seed's length, at most 128).
+  Eigen::Index longest = 0;
+  for (const auto* split : {&d.train, &d.val}) {
+    for (const Trajectory& t : *split) longest = std::max(longest, t.q.rows() - 1);
+  }
+  EXPECT_EQ(d.max_steps, static_cast<int>(longest));
+  EXPECT_LE(d.max_steps, 127);
   EXPECT_EQ(d.scenes.front().points.size(), static_cast<size_t>(3 * tinyConfig().scene_points));
   // The chunk at the second-to-last waypoint has one real increment, the rest is padding.
   const Trajectory& t = d.train.front();
