@@ -200,8 +200,10 @@ class ProcessPool {
     if (pid == 0) {
       ::prctl(PR_SET_PDEATHSIG, SIGKILL);
       if (::getppid() != parent) ::_exit(1);
-      ::signal(SIGINT, SIG_DFL);
-      ::signal(SIGTERM, SIG_DFL);
+      // Shutdown belongs to the parent: a signal sent to the whole process group or job (Ctrl-C,
+      // scancel, a time-limit warning) must not kill a worker first, or the parent would store
+      // its problem as a crash; the workers die with the parent instead (PR_SET_PDEATHSIG).
+      for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGUSR1, SIGUSR2}) ::signal(sig, SIG_IGN);
       ::close(fds[0]);
       // Other workers' sockets must close here, or their EOF would never come.
       for (const Worker& w : workers_) {

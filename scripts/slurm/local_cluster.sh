@@ -223,10 +223,11 @@ T_SUBMIT=$(date +%s.%N)
 "$SLURM_DIR/submit.sh" --fmp "$FMP" --run-dir "$RUN" --tasks "$TASKS" --scenes "$SCENES" --problems "$PROBLEMS" \
   --workers 1 --seed 7000 --specs "scenes/specs/tabletop_clutter.json scenes/specs/boxes_on_floor.json" \
   --generate-time 00:10:00 --expert-time 00:10:00 --merge-time 00:10:00 \
-  --expert-args "--planner bitstar --plan-time 0.5"
+  --expert-args "--planner bitstar --plan-time 1.5"
 # BIT* (anytime, OMPL's default objective) plans for its whole --plan-time, so each problem takes
-# at least 0.5 s however fast the machine: on an idle machine plain RRT-Connect tasks finished
-# before one could be caught mid-run.
+# at least 1.5 s however fast the machine: on an idle machine plain RRT-Connect tasks finished
+# before one could be caught mid-run, and with 0.5 s (and the faster expert v2 optimiser) the
+# other tasks finished while fault 1 waited for its cancellation.
 source "$RUN/jobs.env"
 
 MID_RUN_LEFT=1  # mid_run needs at least this many problems still without a row

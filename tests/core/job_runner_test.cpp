@@ -16,9 +16,10 @@
 namespace fmp {
 namespace {
 
-/// Jobs answer {job, job / 3, pid}; job `segv` raises SIGSEGV, `hang` sleeps 60 s, `bad` throws.
+/// Jobs answer {job, job / 3, pid}; job `segv` raises SIGSEGV, `killed` SIGKILL, `hang` sleeps
+/// 60 s, `bad` throws.
 struct Behaviour {
-  long segv{-1}, hang{-1}, bad{-1};
+  long segv{-1}, killed{-1}, hang{-1}, bad{-1};
 };
 
 WorkerFactory factory(Behaviour b) {
@@ -26,6 +27,7 @@ WorkerFactory factory(Behaviour b) {
     return [b](size_t job) {
       const long j = static_cast<long>(job);
       if (j == b.segv) ::raise(SIGSEGV);
+      if (j == b.killed) ::raise(SIGKILL);
       if (j == b.hang) std::this_thread::sleep_for(std::chrono::seconds(60));
       if (j == b.bad) throw Error("job " + std::to_string(j) + " is bad on purpose");
       return nlohmann::json{{"job", job}, {"third", static_cast<double>(job) / 3.0}, {"pid", ::getpid()}};
@@ -116,19 +118,41 @@ INSTANTIATE_TEST_SUITE_P(Isolation, JobRunnerTest, ::testing::Values(WorkerIsola
 TEST(JobRunnerProcesses, ACrashedWorkerCostsOneJobAndIsReplaced) {
   Behaviour b;
   b.segv = 2;
+  b.killed = 5;
   JobRunnerOptions o;
   o.workers = 2;
   std::map<size_t, JobOutcome> seen;
   runJobs(10, o, factory(b), [&](size_t job, JobOutcome&& out) { seen[job] = std::move(out); });
   ASSERT_EQ(seen.size(), 10u);
+  EXPECT_FALSE(seen[5].ok);
+  EXPECT_EQ(seen[5].failure, "worker process died (signal 9 (Killed))");
+  // A segfault is signal 11, or exit code 1 where AddressSanitizer catches it and reports.
   EXPECT_FALSE(seen[2].ok);
-  EXPECT_EQ(seen[2].failure, "worker process died (signal 11 (Segmentation fault))");
+  EXPECT_TRUE(seen[2].failure == "worker process died (signal 11 (Segmentation fault))" ||
+              seen[2].failure == "worker process died (exit code 1)")
+      << seen[2].failure;
   for (size_t j = 0; j < 10; ++j) {
-    if (j != 2) {
+    if (j != 2 && j != 5) {
       EXPECT_TRUE(seen[j].ok) << j << ": " << seen[j].failure;
     }
   }
   EXPECT_TRUE(noChildren());
+}
+
+TEST(JobRunnerProcesses, WorkersLeaveShutdownSignalsToTheParent) {
+  // scancel and Ctrl-C signal every process of the job: a worker must not die of it first (its
+  // job would be stored as a crash); it dies with the parent instead.
+  const WorkerFactory signalled = [](int) -> JobFunction {
+    return [](size_t job) {
+      for (int sig : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) ::kill(::getpid(), sig);
+      return nlohmann::json(job);
+    };
+  };
+  JobRunnerOptions o;
+  o.workers = 2;
+  int ok = 0;
+  runJobs(4, o, signalled, [&](size_t, JobOutcome&& out) { ok += out.ok; });
+  EXPECT_EQ(ok, 4);
 }
 
 TEST(JobRunnerProcesses, AHungWorkerIsKilledAtTheHardDeadline) {

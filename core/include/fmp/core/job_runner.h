@@ -51,7 +51,9 @@ using JobWriter = std::function<void(size_t job, JobOutcome&& outcome)>;
 /// Runs jobs 0 .. jobs-1 on the workers, handing out the next job to whichever worker is free
 /// (so jobs sorted by scene keep each worker's scene loaded). `write` is called exactly once per
 /// job. When `write` throws, the workers are stopped (threads after their current job, processes
-/// killed) and joined, and the exception propagates. Throws fmp::Error for workers < 1 or a
+/// killed) and joined, and the exception propagates. Worker processes ignore SIGINT, SIGTERM,
+/// SIGHUP, SIGUSR1 and SIGUSR2 (signals to the whole group are the parent's to handle) and die
+/// with the parent. Throws fmp::Error for workers < 1 or a
 /// failing fork/pipe. Processes are forked from this process: call it with no other threads of
 /// your own running, and have the factory build everything a worker mutates.
 void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write);
