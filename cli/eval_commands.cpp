@@ -102,15 +102,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--model", s->planner.model_path, "Trained policy (fmp train) for the fmp planners");
   cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
-  cmd->add_option("--workers", s->workers, "Workers, each with its own collision worlds and planners")->capture_default_str();
-  cmd->add_option("--isolation", *isolation,
-                  "processes: one process per worker (a crash or hang costs one task an error row; expert solves "
-                  "run in parallel); threads: one process")
-      ->check(CLI::IsMember({"processes", "threads"}))
-      ->capture_default_str();
-  cmd->add_option("--hard-deadline", s->hard_deadline_s,
-                  "Kill a worker process with no answer this many seconds after it took a task (0 = 2 x --task-timeout + 10)")
-      ->capture_default_str();
+  addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "task", "--task-timeout");
   cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp planner");
   cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
   cmd->add_option("--selection", *selection, "Best-of-N rule: first-valid (Alg. 3) or min-cost")->capture_default_str();

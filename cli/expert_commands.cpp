@@ -12,6 +12,20 @@
 
 namespace fmp::cli {
 
+void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, double& hard_deadline_s, const std::string& item,
+                      const std::string& budget_flag) {
+  cmd.add_option("--workers", workers, "Workers, each with its own collision worlds, planners and Ipopt")->capture_default_str();
+  cmd.add_option("--isolation", isolation,
+                 "processes: one process per worker (own MUMPS, so Ipopt solves run in parallel; a crash or hang "
+                 "costs one " + item + " an error row); threads: one process, Ipopt solves take turns")
+      ->check(CLI::IsMember({"processes", "threads"}))
+      ->capture_default_str();
+  cmd.add_option("--hard-deadline", hard_deadline_s,
+                 "Kill a worker process with no answer this many seconds after it took a " + item + " (0 = 2 x " +
+                     budget_flag + " + 10)")
+      ->capture_default_str();
+}
+
 void addExpertCommands(CLI::App& app, Action& action) {
   auto s = std::make_shared<expert::BatchSettings>();
   auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
@@ -20,15 +34,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("expert", "Solve a shard's problems: OMPL seed -> Ipopt optimisation -> dense Bullet verification");
   cmd->add_option("--db", s->db_path, "Shard database (from fmp generate)")->required()->check(CLI::ExistingFile);
   auto isolation = std::make_shared<std::string>("processes");
-  cmd->add_option("--workers", s->workers, "Workers, each with its own collision worlds and Ipopt")->capture_default_str();
-  cmd->add_option("--isolation", *isolation,
-                  "processes: one process per worker (own MUMPS, solves in parallel, a crash or hang costs one "
-                  "problem an error row); threads: one process, Ipopt solves take turns")
-      ->check(CLI::IsMember({"processes", "threads"}))
-      ->capture_default_str();
-  cmd->add_option("--hard-deadline", s->hard_deadline_s,
-                  "Kill a worker process with no answer this many seconds after it took a problem (0 = 2 x --timeout + 10)")
-      ->capture_default_str();
+  addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "problem", "--timeout");
   cmd->add_option("--planner", s->expert.planner.planner, "OMPL seed planner: rrtc, bitstar, rrtstar, prm, kpiece, ...")->capture_default_str();
   cmd->add_option("--timeout", s->expert.problem_timeout_s, "Time budget per problem (s)")->capture_default_str();
   cmd->add_option("--plan-time", s->expert.planner.time_limit_s, "OMPL time limit per attempt (s)")->capture_default_str();

@@ -345,6 +345,21 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
 
 }  // namespace
 
+nlohmann::json jointPathToJson(const std::vector<Eigen::VectorXd>& path) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  return a;
+}
+
+std::vector<Eigen::VectorXd> jointPathFromJson(const nlohmann::json& json) {
+  std::vector<Eigen::VectorXd> path;
+  for (const nlohmann::json& q : json) {
+    const std::vector<double> v = q.get<std::vector<double>>();
+    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  }
+  return path;
+}
+
 void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write) {
   if (options.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(options.workers));
   if (jobs == 0) return;

@@ -65,21 +65,6 @@ struct Finished {
   std::string error;
 };
 
-nlohmann::json pathToJson(const JointPath& path) {
-  nlohmann::json a = nlohmann::json::array();
-  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-  return a;
-}
-
-JointPath pathFromJson(const nlohmann::json& a) {
-  JointPath path;
-  for (const nlohmann::json& q : a) {
-    const std::vector<double> v = q.get<std::vector<double>>();
-    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
-  }
-  return path;
-}
-
 /// Non-finite numbers (an uncapped clearance) cross as null.
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
@@ -89,7 +74,7 @@ nlohmann::json toJson(const Finished& f) {
   const PathMetrics& m = f.metrics;
   const DiversityResult& d = f.diversity;
   return {{"status", static_cast<int>(f.status)}, {"time_s", f.time_s},
-          {"outcome", static_cast<int>(f.output.outcome)}, {"path", pathToJson(f.output.path)},
+          {"outcome", static_cast<int>(f.output.outcome)}, {"path", jointPathToJson(f.output.path)},
           {"candidates_checked", f.output.candidates_checked}, {"configurations_checked", f.output.configurations_checked},
           {"details", f.output.details}, {"measured", f.measured},
           {"metrics", {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m, m.goal_error.angle_rad,
@@ -104,7 +89,7 @@ Finished finishedFromJson(const nlohmann::json& j) {
   f.status = static_cast<TaskStatus>(j.at("status").get<int>());
   f.time_s = j.at("time_s").get<double>();
   f.output.outcome = static_cast<PlanOutcome>(j.at("outcome").get<int>());
-  f.output.path = pathFromJson(j.at("path"));
+  f.output.path = jointPathFromJson(j.at("path"));
   f.output.candidates_checked = j.at("candidates_checked").get<int>();
   f.output.configurations_checked = j.at("configurations_checked").get<int64_t>();
   f.output.details = j.at("details");

@@ -28,25 +28,10 @@ uint64_t problemSeed(uint64_t run_seed, int64_t problem_id) {
   return deriveSeed(run_seed, {static_cast<uint64_t>(problem_id)});
 }
 
-nlohmann::json pathToJson(const JointPath& path) {
-  nlohmann::json a = nlohmann::json::array();
-  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-  return a;
-}
-
-JointPath pathFromJson(const nlohmann::json& a) {
-  JointPath path;
-  for (const nlohmann::json& q : a) {
-    const std::vector<double> v = q.get<std::vector<double>>();
-    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
-  }
-  return path;
-}
-
 /// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
 nlohmann::json resultToJson(const ExpertResult& r) {
-  return {{"status", static_cast<int>(r.status)}, {"detail", r.detail}, {"path", pathToJson(r.path)},
-          {"seed_raw", pathToJson(r.seed_raw)}, {"seed_simplified", pathToJson(r.seed_simplified)},
+  return {{"status", static_cast<int>(r.status)}, {"detail", r.detail}, {"path", jointPathToJson(r.path)},
+          {"seed_raw", jointPathToJson(r.seed_raw)}, {"seed_simplified", jointPathToJson(r.seed_simplified)},
           {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
           {"optimizer_evaluations", r.optimizer_evaluations}, {"optimizer_configurations", r.optimizer_configurations},
           {"waypoints", r.waypoints}, {"plan_s", r.plan_s},
@@ -59,9 +44,9 @@ ExpertResult resultFromJson(const nlohmann::json& j) {
   ExpertResult r;
   r.status = static_cast<ExpertStatus>(j.at("status").get<int>());
   r.detail = j.at("detail").get<std::string>();
-  r.path = pathFromJson(j.at("path"));
-  r.seed_raw = pathFromJson(j.at("seed_raw"));
-  r.seed_simplified = pathFromJson(j.at("seed_simplified"));
+  r.path = jointPathFromJson(j.at("path"));
+  r.seed_raw = jointPathFromJson(j.at("seed_raw"));
+  r.seed_simplified = jointPathFromJson(j.at("seed_simplified"));
   r.attempts = j.at("attempts").get<int>();
   r.ipopt_iterations = j.at("ipopt_iterations").get<int>();
   r.optimizer_evaluations = j.at("optimizer_evaluations").get<int>();

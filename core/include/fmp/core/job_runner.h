@@ -1,10 +1,12 @@
 // One job runner for every batch stage (expert, eval): W workers, one writer, crash-isolated processes.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace fmp {
 
@@ -57,5 +59,10 @@ using JobWriter = std::function<void(size_t job, JobOutcome&& outcome)>;
 /// failing fork/pipe. Processes are forked from this process: call it with no other threads of
 /// your own running, and have the factory build everything a worker mutates.
 void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write);
+
+/// A joint path as a job result: an array of waypoints, each an array of doubles.
+nlohmann::json jointPathToJson(const std::vector<Eigen::VectorXd>& path);
+/// The inverse of jointPathToJson; throws nlohmann::json's exceptions for another shape.
+std::vector<Eigen::VectorXd> jointPathFromJson(const nlohmann::json& json);
 
 }  // namespace fmp
