@@ -275,6 +275,11 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     any_policy = any_policy || p.isPolicy();
     any_ompl = any_ompl || !p.isPolicy();
   }
+  if (any_policy && settings.isolation == WorkerIsolation::Processes && settings.planner.device != "cpu") {
+    // A CUDA context does not survive fork: the policy's device is shared by threads instead.
+    spdlog::info("--device {}: workers run as threads of one process (CUDA does not survive fork)", settings.planner.device);
+    settings.isolation = WorkerIsolation::Threads;
+  }
   nlohmann::json machine = machineInfo();
   nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},
                               {"isolation", workerIsolationName(settings.isolation)},
