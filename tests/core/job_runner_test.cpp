@@ -126,9 +126,11 @@ TEST(JobRunnerProcesses, ACrashedWorkerCostsOneJobAndIsReplaced) {
   ASSERT_EQ(seen.size(), 10u);
   EXPECT_FALSE(seen[5].ok);
   EXPECT_EQ(seen[5].failure, "worker process died (signal 9 (Killed))");
-  // A segfault is signal 11, or exit code 1 where AddressSanitizer catches it and reports.
+  // A segfault is signal 11; where AddressSanitizer catches it, it reports and aborts (signal 6)
+  // or exits (code 1), depending on ASAN_OPTIONS.
   EXPECT_FALSE(seen[2].ok);
   EXPECT_TRUE(seen[2].failure == "worker process died (signal 11 (Segmentation fault))" ||
+              seen[2].failure == "worker process died (signal 6 (Aborted))" ||
               seen[2].failure == "worker process died (exit code 1)")
       << seen[2].failure;
   for (size_t j = 0; j < 10; ++j) {

@@ -135,9 +135,9 @@ TEST_F(EvaluateTest, AWorkerProcessThatCrashesCostsOneErrorRow) {
   EXPECT_EQ(r.runs[0].processed, 4);
   db::Database db = db::Database::open(results_path_);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " + std::to_string(first_problem_) +
-                          // signal 11, or exit code 1 where AddressSanitizer catches the fault
+                          // signal 11; signal 6 or exit code 1 where AddressSanitizer catches the fault
                           " AND json_extract(details_json, '$.error') IN ('worker process died (signal 11 (Segmentation fault))', "
-                          "'worker process died (exit code 1)')"),
+                          "'worker process died (signal 6 (Aborted))', 'worker process died (exit code 1)')"),
             1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status != 'error'"), 3);
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
