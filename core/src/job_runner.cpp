@@ -36,6 +36,8 @@ WorkerIsolation parseWorkerIsolation(const std::string& text, const std::string&
   throw Error(where + ": expected 'processes' or 'threads', got '" + text + "'");
 }
 
+double hardDeadlineOrDefault(double given_s, double budget_s) { return given_s > 0 ? given_s : 2.0 * budget_s + 10.0; }
+
 namespace {
 
 using Clock = std::chrono::steady_clock;

@@ -457,8 +457,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       const EvalRun& run = runs[job.run];
       const Task& task = tasks[job.task].task;
       CollisionWorld& world = *state->world;
-      Finished f;
-      f.job = job;
+      Finished f;  // its job is the writer's to set: it does not cross to the writer
       if (task.scene_id != state->loaded_scene) {
         world.setObstacles(scenes.at(task.scene_id).obstacles);
         if (state->spheres) state->spheres->setObstacles(scenes.at(task.scene_id).obstacles);
@@ -493,7 +492,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   JobRunnerOptions options;
   options.workers = settings.workers;
   options.isolation = settings.isolation;
-  options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s : 2.0 * settings.task_timeout_s + 10.0;
+  options.hard_deadline_s = hardDeadlineOrDefault(settings.hard_deadline_s, settings.task_timeout_s);
 
   db::Statement insert = db.prepare(
       "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "

@@ -82,7 +82,7 @@ nlohmann::json pathStats(const JointPath& raw, double max_step) {
 }  // namespace
 
 double BatchSettings::hardDeadline() const {
-  return hard_deadline_s > 0 ? hard_deadline_s : 2.0 * expert.problem_timeout_s + 10.0;
+  return hardDeadlineOrDefault(hard_deadline_s, expert.problem_timeout_s);
 }
 
 BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robot, const BatchProgress& progress) {
@@ -176,13 +176,13 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
     nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
                          {"optimizer_evaluations", r.optimizer_evaluations},
                          {"optimizer_configurations", r.optimizer_configurations}, {"waypoints", r.waypoints},
-                   {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                   {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
-                   {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
-                   {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
-                   {"straight_line_rad", (p.goal - p.start).norm()},
-                   {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
-                   {"source", r.source}};
+                         {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
+                         {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
+                         {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
+                         {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
+                         {"straight_line_rad", (p.goal - p.start).norm()},
+                         {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
+                         {"source", r.source}};
     db::Transaction tx(db);
     insert.reset();
     insert.bind(1, report.run_id);

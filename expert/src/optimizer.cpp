@@ -45,9 +45,9 @@ using Ipopt::Number;
 /// interpolation weight. Beyond `cap` a row is inactive: value cap, gradient 0.
 class ClearanceRows {
  public:
-  /// `screen` flags the sub-samples within the cap (conservatively); `distances` gives their witnesses.
-  ClearanceRows(CollisionChecker& screen, CollisionChecker& distances, int waypoints, int substeps, double cap, double softmin_m)
-      : screen_(screen), checker_(distances), robot_(distances.robot()), k_(waypoints), n_(substeps), cap_(cap), tau_(softmin_m) {
+  /// `checker` flags the sub-samples within the cap (batched) and gives their witnesses.
+  ClearanceRows(CollisionChecker& checker, int waypoints, int substeps, double cap, double softmin_m)
+      : checker_(checker), robot_(checker.robot()), k_(waypoints), n_(substeps), cap_(cap), tau_(softmin_m) {
     slot_.assign(robot_.links().size(), -1);
     for (int body : robot_.bodies()) {
       if (robot_.ancestorJoints(body).empty()) continue;  // fixed to the base: no row can move it
@@ -81,7 +81,7 @@ class ClearanceRows {
     BatchOptions screen;
     screen.clearance_m = cap_;
     screen.stop_at_first = false;
-    const BatchResult near = screen_.checkBatch(columns_, screen);
+    const BatchResult near = checker_.checkBatch(columns_, screen);
     terms_.resize(static_cast<size_t>(rows()));
     for (std::vector<Term>& t : terms_) t.clear();
     gradients_.clear();
@@ -141,7 +141,6 @@ class ClearanceRows {
     double u;  ///< the sub-sample's position on the segment (0 = start, 1 = end)
     size_t g;  ///< offset of d d / d q (dof values) in gradients_
   };
-  CollisionChecker& screen_;
   CollisionChecker& checker_;
   const RobotModel& robot_;
   int k_, n_;
@@ -509,7 +508,7 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   if (auto* screened = dynamic_cast<ScreenedChecker*>(&world)) rows_checker = &screened->spheres();
   const int substeps = std::max(1, static_cast<int>(std::ceil(settings.max_step_rad / settings.check_resolution_rad - 1e-9)));
   const double cap = settings.safety_distance_m + settings.active_distance_m;
-  ClearanceRows rows(*rows_checker, *rows_checker, out.waypoints, substeps, cap, settings.softmin_m);
+  ClearanceRows rows(*rows_checker, out.waypoints, substeps, cap, settings.softmin_m);
   out.clearance_rows = rows.rows();
 
   // The initial guess, checked before optimising: its rows set the bounds where the model is

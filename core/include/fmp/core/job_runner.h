@@ -32,6 +32,9 @@ struct JobRunnerOptions {
   double hard_deadline_s{0.0};
 };
 
+/// The hard deadline to use: `given_s` when > 0, else twice the per-job budget + 10 s.
+double hardDeadlineOrDefault(double given_s, double budget_s);
+
 /// What one job produced: the worker's answer, or why there is none.
 struct JobOutcome {
   bool ok{false};
