@@ -16,11 +16,6 @@
 namespace fmp::cli {
 namespace {
 
-/// The source tree, found from the default URDF (<source>/robots/ur5e/ur5e.urdf).
-std::filesystem::path sourceDir() {
-  return std::filesystem::path(FMP_DEFAULT_URDF).parent_path().parent_path().parent_path();
-}
-
 std::vector<int> parseInts(const std::string& option, const std::string& text) {
   std::vector<int> out;
   for (double v : parseNumbers(option, text)) {
@@ -28,21 +23,6 @@ std::vector<int> parseInts(const std::string& option, const std::string& text) {
       throw Error(option + " " + text + ": expected positive integers");
     }
     out.push_back(static_cast<int>(v));
-  }
-  return out;
-}
-
-/// "a,b,c" -> {"a", "b", "c"} (empty items dropped).
-std::vector<std::string> splitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::string item;
-  for (char c : text + ",") {
-    if (c == ',') {
-      if (!item.empty()) out.push_back(item);
-      item.clear();
-    } else if (c != ' ') {
-      item += c;
-    }
   }
   return out;
 }
@@ -99,7 +79,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--suite-name", s->suite, "Suite name or hash within it (default: the only one)");
   cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
-  cmd->add_option("--model", s->planner.model_path, "Trained policy (fmp train) for the fmp planners");
+  cmd->add_option("--model", s->planner.model_path, "Trained policy for the fmp planners: a file from fmp train, or a shipped model's name (models/: ur5e-fmp)");
   cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
   addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "task", "--task-timeout");
@@ -161,6 +141,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
         }
        }
       }
+      s->planner.model_path = resolveModel(s->planner.model_path);
       for (const auto& p : s->planners) {
         if (p.isPolicy() && s->planner.model_path.empty()) throw Error("--planner " + p.label() + " needs --model (a file from fmp train)");
       }

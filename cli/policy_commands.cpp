@@ -7,9 +7,11 @@
 #include <memory>
 
 #include "commands.h"
+#include "parse.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/db/database.h"
+#include "fmp/evaluator/evaluate.h"
 #include "fmp/generator/scene_store.h"
 #include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
@@ -24,6 +26,8 @@ void addTrain(CLI::App& app, Action& action) {
   auto model_file = std::make_shared<std::string>();
   auto no_resume = std::make_shared<bool>(false);
   auto small = std::make_shared<bool>(false);
+  auto probe_suite = std::make_shared<std::string>();
+  auto probe_planners = std::make_shared<std::string>("fmp-1,fmp-100");
   CLI::App* cmd = app.add_subcommand("train", "Train the Flow Motion Policy on a dataset's expert trajectories (flow matching; resumable)");
   cmd->add_option("--db", s->db_path, "Dataset database (fmp generate + fmp expert [+ fmp db merge])")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", s->out_path, "Model file to write; the checkpoint is <out>.ckpt")->required();
@@ -34,6 +38,11 @@ void addTrain(CLI::App& app, Action& action) {
   cmd->add_option("--weight-decay", s->weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--warmup", s->warmup_fraction, "Warm-up share of the steps")->capture_default_str();
   cmd->add_option("--grad-clip", s->grad_clip, "Gradient norm clip (0 = off)")->capture_default_str();
+  cmd->add_option("--augment", s->augment,
+                  "none | yaw: turn each batch scene about the base z axis and the base joint with it (exact; "
+                  "refused for robots whose first joint is not a yaw about the base z axis spanning 2 pi)")
+      ->check(CLI::IsMember({"none", "yaw"}))
+      ->capture_default_str();
   cmd->add_option("--ema", s->ema, "EMA decay of the weights, e.g. 0.999 (0 = off; the file gets EMA weights)")->capture_default_str();
   cmd->add_option("--eval-every", s->eval_every, "Steps between validation passes (0 = once per epoch)")->capture_default_str();
   cmd->add_option("--checkpoint-every", s->checkpoint_every, "Steps between checkpoints")->capture_default_str();
@@ -49,9 +58,14 @@ void addTrain(CLI::App& app, Action& action) {
   cmd->add_flag("--no-resume", *no_resume, "Ignore an existing checkpoint and start over");
   cmd->add_option("--stop-after", s->stop_after, "Stop (checkpointed) after N steps in this run (0 = run to the end)");
   cmd->add_option("--log-every", s->log_every, "Steps between progress lines")->capture_default_str();
+  cmd->add_option("--probe-suite", *probe_suite,
+                  "Held-out suite (fmp suite make) to measure success on during training; the rates go into the curve")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--probe-every", s->probe_every, "Steps between probes (0 with --probe-suite: at the end only)")->capture_default_str();
+  cmd->add_option("--probe-planners", *probe_planners, "fmp planners of the probe, comma-separated")->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (the dataset's robot)");
-  cmd->callback([&action, s, urdf, model_file, no_resume, small] {
-    action = [s, urdf, model_file, no_resume, small] {
+  cmd->callback([&action, s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
+    action = [s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
       if (*small) {
         s->model.d_model = 64;
         s->model.layers = 2;
@@ -77,9 +91,43 @@ void addTrain(CLI::App& app, Action& action) {
       }
       s->resume = !*no_resume;
       const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      if (!probe_suite->empty()) {
+        if (s->probe_every <= 0) s->probe_every = s->steps;
+        std::vector<evaluator::PlannerSpec> specs;
+        for (const std::string& name : splitList(*probe_planners)) {
+          specs.push_back(evaluator::parsePlannerSpec(name));
+          if (!specs.back().isPolicy()) throw Error("--probe-planners: '" + name + "' is not an fmp planner (fmp-1, fmp-100, ...)");
+        }
+        if (specs.empty()) throw Error("--probe-planners: no planner given");
+        s->probe = [s, probe_suite, specs, &robot](const std::string& file, int) {
+          // A fresh results file per probe, in this process (threads: no fork under a training process).
+          evaluator::EvalSettings e;
+          e.suite_path = *probe_suite;
+          e.results_path = s->out_path + ".probe.db";
+          auto clear = [&] {
+            for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(e.results_path + ext);
+          };
+          clear();
+          e.planners = specs;
+          e.planner.model_path = file;
+          e.workers = 1;
+          e.isolation = WorkerIsolation::Threads;
+          e.torch_threads = s->threads;
+          e.store_paths = false;
+          e.note = "fmp train --probe-suite";
+          const evaluator::EvalReport r = evaluator::runEvaluation(e, robot);
+          clear();
+          nlohmann::json out = {{"suite", *probe_suite}, {"tasks", r.suite_tasks}};
+          for (const evaluator::PlannerRunReport& pr : r.runs) {
+            const auto it = pr.by_status.find("success");
+            out[pr.label] = r.suite_tasks > 0 ? (it == pr.by_status.end() ? 0 : it->second) / static_cast<double>(r.suite_tasks) : 0.0;
+          }
+          return out;
+        };
+      }
       const policy::TrainResult r = policy::trainPolicy(*s, robot);
       std::cout << s->out_path << (r.finished ? ": trained " : ": stopped at step ") << r.steps_done << " steps, "
-                << r.parameters << " parameters, " << static_cast<int>(r.samples_per_s) << " samples/s, train loss "
+                << r.parameters << " parameters, " << static_cast<int>(r.samples_per_s) << " samples/s (" << static_cast<int>(100 * r.data_share) << " % in batch assembly), train loss "
                 << r.last_train_loss << ", validation loss " << r.last_val_loss;
       if (r.finished) std::cout << " (models.id " << r.model_id << " in " << s->db_path << ")";
       std::cout << "\n";
@@ -97,7 +145,7 @@ void addPlan(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand("plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
-  cmd->add_option("--model", o->model, "Model file from fmp train")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--model", o->model, "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp)")->required();
   cmd->add_option("--db", o->db, "Database holding the problem and its scene")->required()->check(CLI::ExistingFile);
   cmd->add_option("--problem", o->problem, "problems.id")->required();
   cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")->capture_default_str();
@@ -115,7 +163,7 @@ void addPlan(CLI::App& app, Action& action) {
       db::Database db = db::Database::open(o->db, db::OpenMode::ReadOnly);
       const generator::Problem problem = generator::loadProblem(db, o->problem);
       const generator::Scene scene = generator::loadScene(db, problem.scene_id);
-      const auto policy = policy::FlowPolicy::load(o->model, robot, o->device);
+      const auto policy = policy::FlowPolicy::load(resolveModel(o->model), robot, o->device);
       const policy::PolicyQuery query{problem.start, problem.goal, scene.points};
       const policy::Candidates c = policy->sample(query, o->sample);
       // Summary: how close each candidate's closest waypoint gets to the goal pose.
@@ -160,9 +208,49 @@ void addPlan(CLI::App& app, Action& action) {
 
 }  // namespace
 
+void addModelInfo(CLI::App& app, Action& action) {
+  auto model = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* group = app.add_subcommand("model", "Inspect trained policies");
+  group->require_subcommand(1);
+  CLI::App* cmd = group->add_subcommand("info", "What a model file says about itself: data, training, curve, probes");
+  cmd->add_option("model", *model, "Model file, or a shipped model's name (models/: ur5e-fmp)")->required();
+  cmd->add_flag("--json", *json, "The whole metadata as JSON");
+  cmd->callback([&action, model, json] {
+    action = [model, json] {
+      const std::string path = resolveModel(*model);
+      const nlohmann::json m = policy::readModelMetadata(path);
+      if (*json) {
+        std::cout << m.dump(2) << "\n";
+        return 0;
+      }
+      const nlohmann::json& st = m.value("stats", nlohmann::json::object());
+      const nlohmann::json& d = m.value("dataset", nlohmann::json::object());
+      const nlohmann::json& ts = m.value("train_settings", nlohmann::json::object());
+      std::cout << path << ": '" << m.value("name", "?") << "', " << st.value("parameters", 0) << " parameters, "
+                << st.value("steps", 0) << " steps (" << st.value("weights", "?") << " weights), file " << m.value("file_hash", "?") << "\n"
+                << "  robot " << m.value("robot", nlohmann::json::object()).value("name", "?") << ", code " << m.value("code_version", "?")
+                << ", made " << m.value("created_at", "?") << "\n"
+                << "  data: " << d.value("train_trajectories", 0) << " train / " << d.value("val_trajectories", 0) << " val trajectories, "
+                << d.value("scenes", 0) << " scenes, dataset " << m.value("dataset_hash", "?") << " (" << d.value("db", "?") << ")\n"
+                << "  training: batch " << ts.value("batch", 0) << ", lr " << ts.value("lr", 0.0) << ", ema " << ts.value("ema", 0.0)
+                << ", augment " << ts.value("augment", "none") << ", " << static_cast<int>(st.value("samples_per_s", 0.0))
+                << " samples/s, wall " << static_cast<int>(st.value("wall_s", 0.0)) << " s\n";
+      for (const nlohmann::json& c : st.value("curve", nlohmann::json::array())) {
+        std::cout << "  step " << c.value("step", 0) << ": train " << c.value("train_loss", 0.0) << ", val " << c.value("val_loss", 0.0);
+        if (c.contains("probe")) std::cout << ", probe " << c["probe"].dump();
+        if (c.contains("probe_raw")) std::cout << ", raw " << c["probe_raw"].dump();
+        std::cout << "\n";
+      }
+      return 0;
+    };
+  });
+}
+
 void addPolicyCommands(CLI::App& app, Action& action) {
   addTrain(app, action);
   addPlan(app, action);
+  addModelInfo(app, action);
 }
 
 }  // namespace fmp::cli

@@ -3,7 +3,8 @@
 # default, into one working folder (FMP_WORK, default work/quickstart):
 #   robot check -> generate scenes (3 training families) -> expert trajectories -> merge ->
 #   train a small Flow Motion Policy briefly -> make a small held-out suite ->
-#   evaluate fmp-1, fmp-100 and rrtc -> Markdown report with plots.
+#   evaluate fmp-1, fmp-100 and rrtc -> Markdown report with plots -> the shipped pretrained
+#   model (models/ur5e-fmp.pt) on the same suite, for comparison.
 # About 4 minutes after the build on a 2-core machine. A rerun resumes/skips finished steps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -48,6 +49,14 @@ step "evaluate fmp-1, fmp-100 and rrtc on the suite"
 
 step "report"
 "$FMP" report --results "$WORK/results.db" --out "$WORK/report"
+
+if [[ -f models/ur5e-fmp.pt ]]; then
+  step "the shipped pretrained policy (models/ur5e-fmp.pt, see models/README.md) on the same suite"
+  "$FMP" eval --suite "$WORK/suite.db" --planner fmp-1 --planner fmp-100 --model ur5e-fmp \
+    --time-limit 2 --workers 2 --results "$WORK/results-ur5e-fmp.db"
+  "$FMP" report --results "$WORK/results-ur5e-fmp.db" --out "$WORK/report-ur5e-fmp"
+fi
 echo
 echo "quickstart: done. Report: $(cd "$WORK/report" && pwd)/report.md"
+[[ -d $WORK/report-ur5e-fmp ]] && echo "The pretrained ur5e-fmp on the same tasks: $(cd "$WORK/report-ur5e-fmp" && pwd)/report.md"
 echo "Everything is in SQLite: $FMP db query $WORK/results.db \"SELECT planner, status, time_s FROM eval_results JOIN eval_runs ON eval_runs.id = eval_run_id\""

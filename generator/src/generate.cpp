@@ -226,8 +226,8 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
         for (const auto& [reason, n] : rejections) {
           if (reason.rfind("placement:" + o.id + ":", 0) == 0) counts += (counts.empty() ? "" : ", ") + reason.substr(11 + o.id.size()) + " " + std::to_string(n);
         }
-        throw Error(where + ": object '" + o.id + "' could not be placed in " + std::to_string(settings.placement_tries) +
-                    " tries (rejections: " + (counts.empty() ? "none" : counts) + ")");
+        throw PlacementError(where + ": object '" + o.id + "' could not be placed in " + std::to_string(settings.placement_tries) +
+                             " tries (rejections: " + (counts.empty() ? "none" : counts) + ")");
       }
     }
   }
@@ -512,9 +512,17 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       AssembledScene assembled;
       std::vector<Problem> problems;
       Rejections rejections;
+      std::string placement_failure;
       for (int retry = 0; retry <= settings.scene_retries && problems.empty(); ++retry) {
         const uint64_t s = retry == 0 ? scene_seed : deriveSeed(scene_seed, {static_cast<uint64_t>(retry)});
-        assembled = assembleScene(spec, s, settings.scene);
+        try {
+          assembled = assembleScene(spec, s, settings.scene);
+        } catch (const PlacementError& e) {
+          // A crowded sample of the family: the next sub-seed, like a scene without problems.
+          ++rejections["scene:placement_failed"];
+          placement_failure = e.what();
+          continue;
+        }
         for (const auto& [k, v] : assembled.rejections) rejections[k] += v;
         ProblemSettings ps = settings.problems;
         ps.count = settings.problems_per_scene;
@@ -526,7 +534,8 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
         std::string counts;
         for (const auto& [k, v] : rejections) counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(v);
         throw Error(settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
-                    std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")");
+                    std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")" +
+                    (placement_failure.empty() ? "" : "; last placement failure: " + placement_failure));
       }
       assembled.scene.metadata["rejections"] = rejections;
       assembled.scene.metadata["problems_found"] = problems.size();

@@ -60,7 +60,7 @@ nlohmann::json TrainSettings::toJson() const {
           {"weight_decay", weight_decay}, {"warmup_fraction", warmup_fraction}, {"min_lr_ratio", min_lr_ratio},
           {"grad_clip", grad_clip}, {"ema", ema}, {"eval_every", eval_every}, {"val_samples", val_samples},
           {"val_fraction", val_fraction}, {"max_trajectories", max_trajectories}, {"seed", seed},
-          {"optimizer", "AdamW"}, {"schedule", "linear warm-up + cosine"}, {"auto_rollout", auto_rollout},
+          {"augment", augment}, {"optimizer", "AdamW"}, {"schedule", "linear warm-up + cosine"}, {"auto_rollout", auto_rollout},
           {"model", model.toJson()}};
 }
 

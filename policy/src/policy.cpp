@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <thread>
 
 #include "data.h"
@@ -135,6 +136,17 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   out.times.rollout_s = std::chrono::duration<double>(t2 - t1).count();
   out.times.total_s = std::chrono::duration<double>(t2 - t0).count();
   return out;
+}
+
+nlohmann::json readModelMetadata(const std::string& model_path) {
+  if (!std::filesystem::exists(model_path)) throw Error(model_path + ": no such model file");
+  try {
+    ModelFile file = openModelFile(model_path);
+    file.metadata["file_hash"] = file.hash;
+    return file.metadata;
+  } catch (const c10::Error& e) {
+    throw Error(model_path + ": LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 300));
+  }
 }
 
 int FlowPolicy::chunkSize() const { return impl_->config.chunk; }

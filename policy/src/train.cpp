@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
+#include "augment.h"
 #include "data.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
@@ -34,6 +36,7 @@ std::string formatEta(double seconds) {
 struct Batch {
   torch::Tensor q, goal, robot_points, x0, mask, scene_of;  // scene_of: [B] index into `scenes`
   std::vector<int> scenes;                                   // dataset scene indices
+  std::vector<double> scene_yaw;                             // rotation of each scene about z (empty: none)
 };
 
 struct SampleRef {
@@ -50,12 +53,18 @@ class Trainer {
 
  private:
   Batch makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
-                  const std::vector<int>& scene_of_ref);
+                  const std::vector<int>& scene_of_ref, const std::vector<double>& shift = {});
+  /// Draws each batch scene's rotation and every sample's base-joint shift (see augment.h).
+  void drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, Batch& b,
+               std::vector<double>& shift) const;
+  void augmentNormalization();
   torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps);
-  torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes);
+  torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes, const std::vector<double>& yaw = {});
   double validationLoss(FlowNet& net);
   double learningRate(int step) const;
   void saveCheckpoint(int step, const nlohmann::json& curve, double elapsed);
+  /// What the model file says about itself (config, normalisation, data, training so far).
+  nlohmann::json modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s) const;
 
   TrainSettings s_;
   const RobotModel& robot_;
@@ -71,9 +80,13 @@ class Trainer {
   std::vector<std::vector<SampleRef>> train_by_scene_;
   std::vector<int> train_scenes_;
   std::vector<SampleRef> val_refs_;
+  std::optional<YawSymmetry> yaw_;
+  std::vector<std::pair<double, double>> yaw_span_;  // per training trajectory: [min, max] of the yaw joint
   FlowNet net_{nullptr}, ema_{nullptr};
   std::unique_ptr<torch::optim::AdamW> optim_;
   int64_t run_id_{0};
+  int64_t n_params_{0};
+  double data_share_{0.0};
 };
 
 double Trainer::learningRate(int step) const {
@@ -85,7 +98,7 @@ double Trainer::learningRate(int step) const {
 }
 
 Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
-                         const std::vector<int>& scene_of_ref) {
+                         const std::vector<int>& scene_of_ref, const std::vector<double>& shift) {
   const int b = static_cast<int>(refs.size()), dof = config_.dof, h = config_.chunk, nr = cloud_->size();
   std::vector<float> q(static_cast<size_t>(b * dof)), goal(q.size()), pts(static_cast<size_t>(b) * static_cast<size_t>(nr) * 3);
   std::vector<float> x0(static_cast<size_t>(b * h * dof)), mask(static_cast<size_t>(b * h));
@@ -94,10 +107,15 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
   for (int i = 0; i < b; ++i) {
     const Trajectory& tr = *trajs[static_cast<size_t>(refs[static_cast<size_t>(i)].traj)];
     const int t = refs[static_cast<size_t>(i)].t;
-    const Eigen::VectorXd qt = tr.q.row(t).transpose();
+    Eigen::VectorXd qt = tr.q.row(t).transpose();
+    Eigen::VectorXd gt = tr.goal;
+    if (!shift.empty()) {
+      qt[yaw_->q_index] += shift[static_cast<size_t>(i)];
+      gt[yaw_->q_index] += shift[static_cast<size_t>(i)];
+    }
     for (int j = 0; j < dof; ++j) {
       q[static_cast<size_t>(i * dof + j)] = static_cast<float>(qt[j]);
-      goal[static_cast<size_t>(i * dof + j)] = static_cast<float>(tr.goal[j]);
+      goal[static_cast<size_t>(i * dof + j)] = static_cast<float>(gt[j]);
     }
     cloud_->pointsAt(qt, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
     targetChunk(tr, t, h, x0.data() + static_cast<size_t>(i * h * dof), mask.data() + static_cast<size_t>(i * h));
@@ -115,11 +133,66 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
   return out;
 }
 
-torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes) {
+void Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, Batch& b,
+                      std::vector<double>& shift) const {
+  b.scene_yaw.assign(b.scenes.size(), 0.0);
+  shift.assign(refs.size(), 0.0);
+  for (size_t k = 0; k < b.scenes.size(); ++k) {
+    // A rotation every sample of the scene can take (a shift within limits); a few tries, then none.
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      const double theta = M_PI * (2.0 * uniform01(rng) - 1.0);
+      bool fits = true;
+      std::vector<std::pair<size_t, double>> shifts;
+      for (size_t i = 0; i < refs.size() && fits; ++i) {
+        if (scene_of[i] != static_cast<int>(k)) continue;
+        const auto& span = yaw_span_[static_cast<size_t>(refs[i].traj)];
+        const std::optional<double> d = yawShift(*yaw_, theta, span.first, span.second);
+        if (d) shifts.push_back({i, *d}); else fits = false;
+      }
+      if (!fits) continue;
+      for (const auto& [i, d] : shifts) shift[i] = d;
+      b.scene_yaw[k] = yaw_->sign * theta;  // joint +θ about ∓z turns the arm by ±θ
+      break;
+    }
+  }
+}
+
+void Trainer::augmentNormalization() {
+  // The yaw joint's statistics over rotated copies (8 evenly spaced angles per trajectory), so
+  // the network's inputs keep unit scale; the increments do not change under the shift.
+  const int qi = yaw_->q_index;
+  double n = 0, sum = 0, sum2 = 0;
+  for (size_t i = 0; i < data_.train.size(); ++i) {
+    const Trajectory& t = data_.train[i];
+    for (int k = 0; k < 8; ++k) {
+      const double theta = -M_PI + 2 * M_PI * (k + 0.5) / 8;
+      const std::optional<double> d = yawShift(*yaw_, theta, yaw_span_[i].first, yaw_span_[i].second);
+      const double shift = d ? *d : 0.0;
+      for (Eigen::Index r = 0; r < t.q.rows(); ++r) {
+        const double v = t.q(r, qi) + shift;
+        sum += v;
+        sum2 += v * v;
+        n += 1;
+      }
+    }
+  }
+  norm_.q_mean[qi] = sum / n;
+  norm_.q_std[qi] = std::max(1e-2, std::sqrt(std::max(0.0, sum2 / n - norm_.q_mean[qi] * norm_.q_mean[qi])));
+}
+
+torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes, const std::vector<double>& yaw) {
   std::vector<torch::Tensor> pts;
   std::vector<const CloudIndex*> idx;
-  for (int sc : scenes) {
-    pts.push_back(scene_points_[static_cast<size_t>(sc)]);
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const int sc = scenes[k];
+    torch::Tensor p = scene_points_[static_cast<size_t>(sc)];
+    if (!yaw.empty() && yaw[k] != 0.0) {
+      // Distances are unchanged, so the scene's precomputed grouping stays valid.
+      std::vector<float> turned = data_.scenes[static_cast<size_t>(sc)].points;
+      rotateAboutZ(turned.data(), config_.scene_points, yaw[k]);
+      p = torch::from_blob(turned.data(), {config_.scene_points, 3}, torch::kFloat32).clone().to(device_);
+    }
+    pts.push_back(p);
     idx.push_back(&scene_index_[static_cast<size_t>(sc)]);
   }
   return net->encodeScene(torch::stack(pts), stackIndex(idx));
@@ -127,7 +200,7 @@ torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes)
 
 torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps) {
   // Each scene of the batch is encoded once and shared by its samples.
-  const torch::Tensor tokens = sceneTokens(net, b.scenes).index_select(0, b.scene_of);
+  const torch::Tensor tokens = sceneTokens(net, b.scenes, b.scene_yaw).index_select(0, b.scene_of);
   const torch::Tensor cond = net->condition(b.q, b.goal, b.robot_points, robot_index_, tokens);
   const torch::Tensor v = net->velocity(flowInterpolate(b.x0, eps, tau), tau, net->headCondition(cond));
   return flowMatchingLoss(v, b.x0, eps, b.mask);
@@ -186,6 +259,25 @@ void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elaps
   std::filesystem::rename(path + ".tmp", path);
 }
 
+nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s) const {
+  // Parameters (EMA when enabled) + everything needed to use and trace the model.
+  nlohmann::json meta;
+  meta["format"] = "fmp-flow-policy-1";
+  meta["name"] = s_.name.empty() ? std::filesystem::path(s_.out_path).stem().string() : s_.name;
+  meta["config"] = config_.toJson();
+  meta["normalization"] = norm_.toJson();
+  meta["train_settings"] = s_.toJson();
+  meta["dataset_hash"] = data_.hash;
+  meta["dataset"] = data_.provenance;
+  meta["robot"] = {{"name", robot_.name()}, {"urdf", robot_.source()}, {"urdf_hash", contentHash(robot_.urdfText())},
+                   {"dof", robot_.dof()}, {"joints", robot_.chainJointNames()}};
+  meta["stats"] = {{"parameters", n_params_}, {"steps", step}, {"curve", curve}, {"wall_s", wall_s},
+                   {"samples_per_s", samples_per_s}, {"data_share", data_share_}, {"weights", ema_ ? "ema" : "last"}};
+  meta["code_version"] = codeVersion();
+  meta["created_at"] = db::utcNow();
+  return meta;
+}
+
 TrainResult Trainer::run() {
   if (s_.steps <= 0 || s_.batch <= 0 || s_.scenes_per_batch <= 0) throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
   setTorchThreads(s_.threads);
@@ -202,11 +294,22 @@ TrainResult Trainer::run() {
   config_.validate();
   s_.model = config_;
   norm_ = computeNormalization(data_.train);
+  if (s_.augment == "yaw") {
+    yaw_ = yawSymmetry(robot_);
+    for (const Trajectory& t : data_.train) {
+      const auto col = t.q.col(yaw_->q_index);
+      yaw_span_.push_back({std::min(col.minCoeff(), t.goal[yaw_->q_index]), std::max(col.maxCoeff(), t.goal[yaw_->q_index])});
+    }
+    augmentNormalization();
+    spdlog::info("augmentation: yaw about the base z axis (joint {} shifted, q_std {:.3f})", yaw_->q_index, norm_.q_std[yaw_->q_index]);
+  } else if (s_.augment != "none") {
+    throw Error("fmp train: --augment must be none or yaw, got '" + s_.augment + "'");
+  }
 
   torch::manual_seed(s_.seed);  // parameter initialisation
   net_ = FlowNet(config_);
   net_->to(device_);
-  const int64_t n_params = parameterCount(*net_);
+  const int64_t n_params = n_params_ = parameterCount(*net_);
   spdlog::info("Flow Motion Policy: {} parameters (H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params, config_.chunk,
                config_.rollout, config_.d_model, config_.layers, config_.robot_tokens, config_.scene_tokens);
   if (s_.ema > 0) {
@@ -289,6 +392,7 @@ TrainResult Trainer::run() {
   const auto t0 = Clock::now();
   double window_loss = 0.0;
   int window_steps = 0, steps_this_run = 0;
+  double data_s = 0.0, probe_s = 0.0;  // batch assembly (sampling, FK of the robot cloud, tensors); probes
   const int per_scene_target = std::max(1, s_.batch / std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size())));
   std::vector<const Trajectory*> trajs;
   for (const Trajectory& t : data_.train) trajs.push_back(&t);
@@ -314,8 +418,19 @@ TrainResult Trainer::run() {
           scene_of.push_back(k);
         }
       }
-      Batch b = makeBatch(trajs, refs, scene_of);
+      const auto data_t0 = Clock::now();
+      std::vector<double> shift;
+      Batch turn;
+      if (yaw_) {
+        // Its own stream, so the batches without augmentation stay what they were.
+        Rng yaw_rng(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 0xA06ULL}));
+        turn.scenes = scenes;
+        drawYaw(yaw_rng, refs, scene_of, turn, shift);
+      }
+      Batch b = makeBatch(trajs, refs, scene_of, shift);
       b.scenes = scenes;
+      b.scene_yaw = turn.scene_yaw;
+      data_s += std::chrono::duration<double>(Clock::now() - data_t0).count();
       auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
       const torch::Tensor tau = torch::rand({s_.batch}, gen).to(device_);
       const torch::Tensor eps = torch::randn({s_.batch, config_.chunk * config_.dof}, gen).to(device_);
@@ -342,15 +457,32 @@ TrainResult Trainer::run() {
       ++steps_this_run;
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       if (step % s_.log_every == 0 || step == s_.steps) {
-        const double rate = steps_this_run * s_.batch / std::max(elapsed, 1e-9);
-        spdlog::info("step {}/{}  loss {:.4f}  lr {:.2e}  {:.0f} samples/s  ETA {}", step, s_.steps, window_loss / window_steps, lr,
-                     rate, formatEta((s_.steps - step) * s_.batch / std::max(rate, 1e-9)));
+        const double rate = steps_this_run * s_.batch / std::max(elapsed - probe_s, 1e-9);
+        spdlog::info("step {}/{}  loss {:.4f}  lr {:.2e}  {:.0f} samples/s (data {:.0f} %)  ETA {}", step, s_.steps,
+                     window_loss / window_steps, lr, rate, 100.0 * data_s / std::max(elapsed - probe_s, 1e-9),
+                     formatEta((s_.steps - step) * s_.batch / std::max(rate, 1e-9)));
       }
-      if (step % eval_every == 0 || step == s_.steps) {
+      const bool probe_now = s_.probe && s_.probe_every > 0 && (step % s_.probe_every == 0 || step == s_.steps);
+      if (step % eval_every == 0 || step == s_.steps || probe_now) {
         const double val = validationLoss(ema_ ? ema_ : net_);
         curve.push_back({{"step", step}, {"train_loss", window_loss / window_steps}, {"val_loss", val}, {"lr", lr},
                          {"elapsed_s", elapsed_before + elapsed}});
         spdlog::info("step {}/{}  validation loss {:.4f}", step, s_.steps, val);
+        if (probe_now) {
+          const std::string file = s_.out_path + ".probe.pt";
+          const auto p0 = Clock::now();
+          saveModelFile(file, ema_ ? ema_ : net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0));
+          curve.back()["probe"] = s_.probe(file, step);
+          if (ema_) {
+            // The raw weights too, so one run shows what the EMA buys.
+            saveModelFile(file, net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0));
+            curve.back()["probe_raw"] = s_.probe(file, step);
+          }
+          std::filesystem::remove(file);
+          probe_s += std::chrono::duration<double>(Clock::now() - p0).count();
+          spdlog::info("step {}/{}  probe {} ({:.0f} s)", step, s_.steps, curve.back()["probe"].dump(),
+                       std::chrono::duration<double>(Clock::now() - p0).count());
+        }
         window_loss = 0.0;
         window_steps = 0;
       }
@@ -363,7 +495,8 @@ TrainResult Trainer::run() {
     throw;
   }
   const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-  result.samples_per_s = steps_this_run * s_.batch / std::max(elapsed, 1e-9);
+  result.samples_per_s = steps_this_run * s_.batch / std::max(elapsed - probe_s, 1e-9);
+  result.data_share = data_s / std::max(elapsed - probe_s, 1e-9);
   result.steps_done = step;
   result.curve = curve;
   result.run_id = run_id_;
@@ -377,21 +510,8 @@ TrainResult Trainer::run() {
     return result;
   }
 
-  // The model file: parameters (EMA when enabled) + everything needed to use and trace it.
-  nlohmann::json meta;
-  meta["format"] = "fmp-flow-policy-1";
-  meta["name"] = s_.name.empty() ? std::filesystem::path(s_.out_path).stem().string() : s_.name;
-  meta["config"] = config_.toJson();
-  meta["normalization"] = norm_.toJson();
-  meta["train_settings"] = s_.toJson();
-  meta["dataset_hash"] = data_.hash;
-  meta["dataset"] = data_.provenance;
-  meta["robot"] = {{"name", robot_.name()}, {"urdf", robot_.source()}, {"urdf_hash", contentHash(robot_.urdfText())},
-                   {"dof", robot_.dof()}, {"joints", robot_.chainJointNames()}};
-  meta["stats"] = {{"parameters", n_params}, {"steps", step}, {"curve", curve}, {"wall_s", elapsed_before + elapsed},
-                   {"samples_per_s", result.samples_per_s}, {"weights", ema_ ? "ema" : "last"}};
-  meta["code_version"] = codeVersion();
-  meta["created_at"] = db::utcNow();
+  data_share_ = result.data_share;
+  const nlohmann::json meta = modelMeta(step, curve, elapsed_before + elapsed, result.samples_per_s);
   saveModelFile(s_.out_path, ema_ ? ema_ : net_, meta);
   const std::string hash = modelFileHash(s_.out_path);
   {

@@ -87,6 +87,31 @@ TEST(AssembleScene, ImpossiblePlacementNamesTheObjectAndCounts) {
   }
 }
 
+TEST(GenerateShard, APlacementFailureTriesTheNextSubSeedAndNamesItWhenAllFail) {
+  TempDir dir;
+  nlohmann::json j = loadSpec(kSpec).json;
+  j["objects"][1]["params"]["size_x"] = 2.0;  // never fits: every sub-seed fails to place it
+  const std::string path = dir.file("big.json");
+  std::ofstream(path) << j.dump(2);
+  GenerateSettings s;
+  s.spec_path = path;
+  s.scenes = 1;
+  s.problems_per_scene = 1;
+  s.scene_retries = 2;
+  s.scene.placement_tries = 10;
+  s.scene.points = 256;
+  s.out = dir.file("big.db");
+  try {
+    generateShard(s, ur5e());
+    FAIL();
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("scene 0: no valid problem in 3 scene samples (rejections: "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("scene:placement_failed 3"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("last placement failure: " + path + ": /objects/1: object 'block' could not be placed in 10 tries"), std::string::npos) << msg;
+  }
+}
+
 TEST(AssembleScene, TriangleBoundIsEnforced) {
   SceneSettings settings;
   settings.max_triangles_per_object = 10;  // a table has more

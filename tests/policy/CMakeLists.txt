@@ -4,3 +4,6 @@ find_package(Torch REQUIRED CONFIG)
 fmp_add_test(policy_test SOURCES policy_test.cpp LIBS fmp::policy fmp::generator fmp::expert fmp::db ${TORCH_LIBRARIES})
 target_include_directories(policy_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_include_directories(policy_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)
+# Torch-free: the yaw symmetry's conditions and exactness.
+fmp_add_test(augment_test SOURCES augment_test.cpp LIBS fmp::policy fmp::db)
+target_include_directories(augment_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)

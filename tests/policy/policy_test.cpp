@@ -322,6 +322,42 @@ TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) 
   EXPECT_EQ(FlowPolicy::load(s.out_path, ur5e())->metadata().at("stats").at("steps"), 12);
 }
 
+TEST_F(PolicyData, YawAugmentationIsDeterministicChangesTheBatchesAndProbesLandInTheCurve) {
+  TrainSettings s = settings("yaw.pt");
+  s.steps = 6;
+  s.eval_every = 3;
+  s.checkpoint_every = 100;
+  const TrainResult plain = trainPolicy(s, ur5e());
+  TrainSettings y = s;
+  y.augment = "yaw";
+  y.out_path = dir_->file("yaw-a.pt");
+  std::vector<int> probed;
+  y.probe_every = 3;
+  y.probe = [&](const std::string& file, int step) {
+    EXPECT_TRUE(std::filesystem::exists(file));
+    EXPECT_EQ(FlowPolicy::load(file, ur5e())->metadata().at("stats").at("steps"), step);
+    probed.push_back(step);
+    return nlohmann::json{{"fmp-1", 0.25 * step}};
+  };
+  const TrainResult a = trainPolicy(y, ur5e());
+  y.out_path = dir_->file("yaw-b.pt");
+  y.probe = nullptr;
+  const TrainResult b = trainPolicy(y, ur5e());
+  EXPECT_EQ(a.step_losses, b.step_losses);          // same seed, same rotations
+  EXPECT_NE(a.step_losses[0], plain.step_losses[0]);  // the first batch is turned
+  EXPECT_EQ(probed, (std::vector<int>{3, 6}));
+  ASSERT_EQ(a.curve.size(), 2u);
+  EXPECT_EQ(a.curve[1]["probe"]["fmp-1"], 1.5);
+  EXPECT_EQ(FlowPolicy::load(dir_->file("yaw-a.pt"), ur5e())->metadata().at("train_settings").at("augment"), "yaw");
+  // The base joint's normalisation covers the turned copies: wider than the data's own.
+  const auto norm = [&](const std::string& f) { return FlowPolicy::load(f, ur5e())->metadata().at("normalization").at("q_std")[0].get<double>(); };
+  EXPECT_GT(norm(dir_->file("yaw-a.pt")), norm(s.out_path));
+  TrainSettings bad = s;
+  bad.augment = "roll";
+  bad.out_path = dir_->file("roll.pt");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(bad, ur5e()); }), "--augment must be none or yaw, got 'roll'"));
+}
+
 TEST_F(PolicyData, ClearErrors) {
   TrainSettings s = settings("err.pt");
   s.steps = 4;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "fmp/core/collision_world.h"
+#include "fmp/core/error.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/generator/point_cloud.h"
 #include "fmp/generator/scene_store.h"
@@ -45,8 +46,14 @@ struct AssembledScene {
   Rejections rejections;
 };
 
-/// Samples one scene of the spec. Deterministic given `seed`. Throws fmp::Error naming the spec,
-/// object and rejection counts when an object cannot be placed.
+/// An object of a sampled scene found no free place (a crowded sample, not a broken spec):
+/// `generate` then tries the scene's next sub-seed.
+struct PlacementError : Error {
+  using Error::Error;
+};
+
+/// Samples one scene of the spec. Deterministic given `seed`. Throws PlacementError naming the
+/// spec, object and rejection counts when an object cannot be placed.
 AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSettings& settings);
 
 struct ProblemSettings {

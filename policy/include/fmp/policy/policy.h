@@ -70,6 +70,10 @@ class FlowPolicy {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The metadata of a model file without loading its network (no robot needed), plus its
+/// "file_hash". Throws fmp::Error naming the file when it is missing or not a model file.
+nlohmann::json readModelMetadata(const std::string& model_path);
+
 /// Threads for the policy's matrix products (OpenBLAS); Torch's own intra-op pool is kept at
 /// one thread, since both pools together oversubscribe small machines. 0 = all cores.
 void setTorchThreads(int threads);

@@ -81,7 +81,17 @@ struct TrainSettings {
   bool resume{true};              ///< continue from `<out>.ckpt` when it exists
   int stop_after{0};              ///< stop (checkpointed) after this many steps in this run; 0 = never
   bool auto_rollout{true};        ///< set model.rollout from the data (see ModelConfig::rollout)
+  /// "none", or "yaw": each batch scene turns about the base z axis by a random angle and the
+  /// base joint by the same (exact for robots that pass policy::yawSymmetry; refused otherwise).
+  std::string augment{"none"};
   ModelConfig model;
+  /// Held-out check during training: every `probe_every` steps (and at the end) the current
+  /// weights (EMA when on) are written to `<out>.probe.pt` and `probe(file, step)` is called; its
+  /// JSON (e.g. success rates on a small fixed suite) goes into the curve entry of that step
+  /// ("probe"; with EMA on, the raw weights' go into "probe_raw") and so into the model file.
+  /// Not part of the training result (not in toJson).
+  std::function<nlohmann::json(const std::string& model_file, int step)> probe;
+  int probe_every{0};
 
   /// The settings that define the training result (everything but paths, logging, threads,
   /// resume and stop_after).
@@ -96,7 +106,8 @@ struct TrainResult {
   bool finished{false};  ///< false when stopped early by stop_after
   double last_train_loss{0.0};
   double last_val_loss{0.0};
-  double samples_per_s{0.0};
+  double samples_per_s{0.0};  ///< training samples per second of this call (probes excluded)
+  double data_share{0.0};     ///< share of that time spent assembling batches
   nlohmann::json curve;  ///< [{step, train_loss, val_loss, lr, elapsed_s}]
   std::vector<double> step_losses;  ///< loss of every step run in this call
 };
