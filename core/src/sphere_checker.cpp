@@ -985,6 +985,13 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
   for (const SelfPair& pair : m.self_pairs) {
     const BodyStep& a = m.steps[static_cast<size_t>(pair.a)];
     const BodyStep& b = m.steps[static_cast<size_t>(pair.b)];
+    // Body-level cull: the bounding spheres contain every sphere of their body, so bodies whose
+    // bounds are the threshold apart have no sphere pair within it (most pairs, most of the time).
+    {
+      const Eigen::Vector3d ca = impl_->kin.base_T_link[static_cast<size_t>(a.link)] * Eigen::Vector3d(a.bound_c[0], a.bound_c[1], a.bound_c[2]);
+      const Eigen::Vector3d cb = impl_->kin.base_T_link[static_cast<size_t>(b.link)] * Eigen::Vector3d(b.bound_c[0], b.bound_c[1], b.bound_c[2]);
+      if ((ca - cb).norm() - static_cast<double>(a.bound_r) - static_cast<double>(b.bound_r) >= threshold_m) continue;
+    }
     Proximity best;
     best.distance_m = threshold_m;
     for (int i = a.sphere_begin; i < a.sphere_end; ++i) {

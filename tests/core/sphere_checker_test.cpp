@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
 #include "fmp/core/mesh_io.h"
 #include "fmp/core/rng.h"
 #include "fmp/core/sphere_model.h"
@@ -233,6 +235,46 @@ TEST(SphereChecker, GradientsMatchCentralDifferences) {
   ASSERT_GT(pairs, 100);
   // A pair's nearest sphere can switch inside the ±h stencil (a kink of the min); nothing else.
   EXPECT_GE(agree, pairs * 98 / 100) << agree << " of " << pairs;
+}
+
+TEST(SphereChecker, SelfNearPairsAreTheBruteForceSpherePairsWithinTheThreshold) {
+  // Every enabled body pair's least sphere-sphere distance, from the model's spheres and FK: the
+  // checker's body-level cull may skip work, never a pair.
+  const RobotModel robot = RobotModel::fromUrdfFile(test::ur5eUrdf());
+  SphereChecker dut(robot);
+  const std::vector<CollisionSphere>& spheres = robot.collisionSpheres();
+  ASSERT_FALSE(spheres.empty());
+  KinematicsData kin(robot);
+  Rng rng(12);
+  int found = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::VectorXd q = robot.randomConfiguration(rng);
+    const double threshold = 0.02 + 0.1 * uniform01(rng);
+    forwardKinematicsUnchecked(robot, kin, q);
+    std::map<std::pair<int, int>, double> expect;
+    for (size_t i = 0; i < spheres.size(); ++i) {
+      for (size_t j = 0; j < spheres.size(); ++j) {
+        const int a = spheres[i].body, b = spheres[j].body;
+        if (a >= b || robot.collisionDisabled(a, b)) continue;
+        const double d = (kin.base_T_link[static_cast<size_t>(a)] * spheres[i].center_body -
+                          kin.base_T_link[static_cast<size_t>(b)] * spheres[j].center_body).norm() - spheres[i].radius_m - spheres[j].radius_m;
+        if (d >= threshold) continue;
+        auto it = expect.find({a, b});
+        if (it == expect.end() || d < it->second) expect[{a, b}] = d;
+      }
+    }
+    std::map<std::pair<int, int>, double> got;
+    for (const Proximity& p : dut.nearPairs(q, threshold, true)) {
+      if (p.other_link >= 0) got[{p.link, p.other_link}] = p.distance_m;
+    }
+    ASSERT_EQ(got.size(), expect.size()) << "trial " << trial;
+    for (const auto& [pair, d] : expect) {
+      ASSERT_TRUE(got.count(pair)) << "trial " << trial;
+      EXPECT_NEAR(got[pair], d, 1e-12);
+    }
+    found += static_cast<int>(expect.size());
+  }
+  EXPECT_GT(found, 20);  // the random configurations do bring bodies near each other
 }
 
 TEST(SphereChecker, CoarseToFineOrderVisitsEveryIndexOnceEndFirst) {
