@@ -21,7 +21,8 @@
 #   -- ...            passed to every fmp expert call
 # Resume: run the same command again. fmp generate skips the scenes a shard already holds and
 # fmp expert the problems that already have a row, so a kill loses at most the items in flight;
-# the merged dataset.db is rebuilt from the shards. Other settings into the same --out are
+# shards already complete are not touched, and dataset.db is rebuilt from the shards only when one
+# changed. dataset.json (settings, code version, counts) and stats.txt (fmp db stats) describe it. Other settings into the same --out are
 # refused (dataset.json records them). Held-out families (scenes/heldout/) are never used.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -146,6 +147,16 @@ run_stage() {  # $1 = generate|expert
     db=$1 spec=$2 scenes=$3 seed=$4 split=$5
     read -r -a extra <<<"$EXPERT_EXTRA"
     log=$OUT/logs/$(basename "$db" .db).$STAGE.log
+    # A shard already complete for this stage is not touched (a rerun of a finished dataset
+    # changes nothing, so the merge can be skipped too).
+    if [[ $STAGE == generate ]]; then
+      have=$(sqlite3 -cmd ".timeout 5000" "$db" "SELECT count(*) FROM scenes" 2>/dev/null || echo 0)
+      ((have >= scenes)) && exit 0
+    else
+      pending=$(sqlite3 -cmd ".timeout 5000" "$db" "SELECT count(*) FROM problems p WHERE NOT EXISTS
+        (SELECT 1 FROM trajectories t WHERE t.problem_id = p.id AND t.planner = '"'"'expert'"'"')" 2>/dev/null || echo 1)
+      ((pending == 0)) && exit 0
+    fi
     if [[ $STAGE == generate ]]; then
       "$FMP" -q generate --spec "$spec" --scenes "$scenes" --problems-per-scene "$PROBLEMS" --seed "$seed" --split "$split" --out "$db" >>"$log" 2>&1
     else
@@ -161,26 +172,35 @@ stage_start=$SECONDS
 echo "== generate: $total_scenes scenes (resumes: stored scenes are skipped) =="
 run_stage generate || die "generation stopped (rerun the same command to resume)"
 read -r s p _ _ <<<"$(counts)"
-echo "generate: $s scenes, $p problems in $(hms $((SECONDS - stage_start)))"
+generate_s=$((SECONDS - stage_start))
+echo "generate: $s scenes, $p problems in $(hms $generate_s)"
 
 if ((EXPERT)); then
   stage_start=$SECONDS
   echo "== expert: one process per shard, $WORKERS at once (resumes: solved problems are skipped) =="
   run_stage expert || die "the expert stopped (rerun the same command to resume)"
   read -r s p d t <<<"$(counts)"
-  echo "expert: $d / $p problems, $t verified trajectories in $(hms $((SECONDS - stage_start)))"
+  expert_s=$((SECONDS - stage_start))
+  echo "expert: $d / $p problems, $t verified trajectories in $(hms $expert_s)"
 
   echo "== merge into $OUT/dataset.db =="
-  # Rebuilt from the shards every time (seconds), so a resumed run never merges a shard twice.
+  # Rebuilt from the shards (seconds) whenever one changed, so a resumed run never merges a
+  # shard twice; left as it is (with the models rows training wrote into it) when none did.
   mapfile -t shard_paths < <(awk '{print $1}' "$jobs_file")
-  rm -f "$OUT/dataset.db.tmp" "$OUT/dataset.db.tmp-wal" "$OUT/dataset.db.tmp-shm"
-  "$FMP" -q db merge "$OUT/dataset.db.tmp" "${shard_paths[@]}"
-  rm -f "$OUT/dataset.db-wal" "$OUT/dataset.db-shm"
-  mv "$OUT/dataset.db.tmp" "$OUT/dataset.db"
-  "$FMP" db stats "$OUT/dataset.db" | head -n 30
+  if [[ -f $OUT/dataset.db && -z $(find "$OUT/shards" -name '*.db*' -newer "$OUT/dataset.db" | head -n 1) ]]; then
+    echo "dataset.db is up to date with every shard: not merged again"
+  else
+    rm -f "$OUT/dataset.db.tmp" "$OUT/dataset.db.tmp-wal" "$OUT/dataset.db.tmp-shm"
+    "$FMP" -q db merge "$OUT/dataset.db.tmp" "${shard_paths[@]}"
+    rm -f "$OUT/dataset.db-wal" "$OUT/dataset.db-shm"
+    mv "$OUT/dataset.db.tmp" "$OUT/dataset.db"
+  fi
+  "$FMP" db stats "$OUT/dataset.db" >"$OUT/stats.txt"
+  head -n 30 "$OUT/stats.txt"
   cat >"$OUT/dataset.json" <<EOF
 {"settings": $settings, "code_version": "$(git -C "$ROOT" describe --always --dirty 2>/dev/null || echo unknown)",
- "scenes": $s, "problems": $p, "trajectories": $t, "finished_at": "$(date -u +%Y-%m-%dT%H:%M:%SZ)"}
+ "scenes": $s, "problems": $p, "trajectories": $t, "workers": $WORKERS,
+ "this_call": {"generate_s": $generate_s, "expert_s": $expert_s}, "finished_at": "$(date -u +%Y-%m-%dT%H:%M:%SZ)"}
 EOF
   echo "dataset.sh: done: $OUT/dataset.db ($t trajectories from $s scenes); train with:"
   echo "  $FMP train --db $OUT/dataset.db --out models/my-model.pt"
