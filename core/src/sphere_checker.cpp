@@ -258,6 +258,24 @@ double obstacleSdf(const ObstacleData& o, const Eigen::Vector3d& p_base, Eigen::
   return dist;
 }
 
+/// The signed distance of obstacleSdf alone (no closest point, no normal): what the sphere loops
+/// compare; the winner's witness comes from obstacleSdf. Not for meshes.
+double obstacleDistance(const ObstacleData& o, const Eigen::Vector3d& p_base) {
+  const Eigen::Vector3d p = o.shape_T_base * p_base;
+  if (o.type == kBox) {
+    const Eigen::Vector3d q = p.cwiseAbs() - o.hd;
+    const double m = q.maxCoeff();
+    return m > 0 ? q.cwiseMax(0.0).norm() : m;
+  }
+  if (o.type == kCylinder) {
+    const double dr = p.head<2>().norm() - o.hd[0], dz = std::abs(p.z()) - o.hd[1];
+    if (dr > 0 || dz > 0) return std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+    return std::max(dr, dz);
+  }
+  const double z = o.type == kCapsule ? std::clamp(p.z(), -o.hd[1], o.hd[1]) : 0.0;
+  return (p - Eigen::Vector3d(0, 0, z)).norm() - o.hd[0];
+}
+
 // ---- the float kernel ----
 
 /// One body's forward-kinematics step: pose = parent pose · parent_T_joint · motion(value).
@@ -952,31 +970,45 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
     const Eigen::Vector3d bound_c = base_T_body * Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]);
     for (const ObstacleData& o : impl_->active) {
       Eigen::Vector3d closest, normal;
-      if (o.type != kMesh && obstacleSdf(o, bound_c, closest, normal) - st.bound_r >= threshold_m) continue;
+      if (o.type != kMesh && obstacleDistance(o, bound_c) - st.bound_r >= threshold_m) continue;
       Proximity best;
       best.distance_m = threshold_m;
-      for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
-        const double r = m.spheres[static_cast<size_t>(s)].radius_m;
-        const Eigen::Vector3d& c = centres[static_cast<size_t>(s)];
-        if (o.type == kMesh) {
+      if (o.type == kMesh) {
+        for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
+          const double r = m.spheres[static_cast<size_t>(s)].radius_m;
+          const Eigen::Vector3d& c = centres[static_cast<size_t>(s)];
           Eigen::Vector3d p;
           if (!o.mesh->nearest(c, best.distance_m + r, p)) continue;
-          closest = p;
           const double len = (c - p).norm();
-          normal = len > 1e-12 ? Eigen::Vector3d((c - p) / len) : Eigen::Vector3d::UnitZ();
           const double d = len - r;
           if (d >= best.distance_m) continue;
+          normal = len > 1e-12 ? Eigen::Vector3d((c - p) / len) : Eigen::Vector3d::UnitZ();
           best.distance_m = d;
-        } else {
-          const double d = obstacleSdf(o, c, closest, normal) - r;
+          best.link = st.link;
+          best.obstacle = o.source;
+          best.point_on_link_base = c - normal * r;
+          best.point_on_other_base = p;
+          best.normal_base = normal;
+        }
+      } else {
+        // Distances only in the loop; the witness of the nearest sphere once.
+        int nearest = -1;
+        for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
+          const double d = obstacleDistance(o, centres[static_cast<size_t>(s)]) - m.spheres[static_cast<size_t>(s)].radius_m;
           if (d >= best.distance_m) continue;
           best.distance_m = d;
+          nearest = s;
         }
-        best.link = st.link;
-        best.obstacle = o.source;
-        best.point_on_link_base = c - normal * r;
-        best.point_on_other_base = closest;
-        best.normal_base = normal;
+        if (nearest >= 0) {
+          const double r = m.spheres[static_cast<size_t>(nearest)].radius_m;
+          const Eigen::Vector3d& c = centres[static_cast<size_t>(nearest)];
+          best.distance_m = obstacleSdf(o, c, closest, normal) - r;
+          best.link = st.link;
+          best.obstacle = o.source;
+          best.point_on_link_base = c - normal * r;
+          best.point_on_other_base = closest;
+          best.normal_base = normal;
+        }
       }
       if (best.link >= 0) out.push_back(best);
     }
