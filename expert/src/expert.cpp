@@ -48,6 +48,7 @@ void forEachField(Settings& s, Field&& field) {
   field("/optimizer/softmin_m", s.optimizer.softmin_m);
   field("/optimizer/keep_initial_clearance", s.optimizer.keep_initial_clearance);
   field("/optimizer/max_iterations", s.optimizer.max_iterations);
+  field("/optimizer/acceptable_iterations", s.optimizer.acceptable_iterations);
   field("/optimizer/tolerance", s.optimizer.tolerance);
   field("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
   field("/seed_attempts", s.seed_attempts);

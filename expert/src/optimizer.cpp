@@ -493,6 +493,9 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   if (settings.check_resolution_rad <= 0) {
     throw Error("optimizer: check_resolution_rad must be > 0, got " + std::to_string(settings.check_resolution_rad));
   }
+  if (settings.acceptable_iterations < 1) {
+    throw Error("optimizer: acceptable_iterations must be >= 1, got " + std::to_string(settings.acceptable_iterations));
+  }
   if (settings.softmin_m <= 0) throw Error("optimizer: softmin_m must be > 0, got " + std::to_string(settings.softmin_m));
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();
@@ -534,7 +537,7 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   setOption(a, "mu_strategy", std::string("adaptive"));
   setOption(a, "tol", settings.tolerance);
   setOption(a, "acceptable_tol", 1e-2);
-  setOption(a, "acceptable_iter", 5);
+  setOption(a, "acceptable_iter", settings.acceptable_iterations);
   // Both violations are held to what the verification accepts (1e-4 on the step bound).
   setOption(a, "constr_viol_tol", 1e-4);
   setOption(a, "acceptable_constr_viol_tol", 1e-4);
@@ -548,7 +551,9 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   setOption(a, "mumps_pivot_order", 0);
   // No warm start: get_starting_point gives x only, so Ipopt would read multipliers nobody set.
   setOption(a, "warm_start_init_point", std::string("no"));
-  if (app->Initialize() != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
+  // No options file: Ipopt would otherwise read ./ipopt.opt, and a stray file in the working
+  // directory would change every solve without a trace in the recorded settings.
+  if (app->Initialize("") != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
 
   Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(rows, world.robot(), path, std::move(lower), settings);
   Ipopt::ApplicationReturnStatus status;

@@ -122,6 +122,9 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
   EXPECT_EQ(moving, 6);  // shoulder .. wrist 3; the base has no row
   OptimizerSettings os;
   os.max_cpu_s = 60;
+  // Run to Ipopt's usual convergence (the default stops at the first acceptable iterate, which
+  // may leave the path short of touching the wall's d_safe).
+  os.acceptable_iterations = 5;
   // A seed with 8 cm of Bullet clearance is clear of d_safe on the sphere model too (its end
   // caps bulge up to ~4 cm), so every row starts feasible and is held at d_safe.
   for (double margin : {0.08, 0.015}) {

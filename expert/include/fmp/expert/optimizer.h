@@ -32,6 +32,12 @@ struct OptimizerSettings {
   /// it may not get worse. false: d_safe for every row (the NLP may then be infeasible).
   bool keep_initial_clearance{true};
   int max_iterations{100};
+  /// Ipopt stops at the first of this many consecutive iterates within its acceptable
+  /// tolerances (optimality 1e-2, constraint violation 1e-4: what the verifier holds). Measured
+  /// on 30 shelf_wide + 30 tabletop_clutter problems: 5 (Ipopt's usual) took 28.8 / 20.6
+  /// iterations, 1 takes 14.1 / 12.5 and halves the time inside Ipopt; every path still verifies,
+  /// length and jerk are unchanged, smoothness S is up to 30 % higher (0.0023, bound 0.01).
+  int acceptable_iterations{1};
   double tolerance{1e-4};
   double max_cpu_s{2.0};             ///< wall-clock time inside Ipopt (s) (waits for the MUMPS lock excluded)
 };
