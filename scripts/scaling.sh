@@ -39,6 +39,9 @@ done
 IFS=, read -r -a sizes <<<"$SIZES"
 for n in "${sizes[@]}"; do [[ $n =~ ^[0-9]+$ ]] || die "--sizes: '$n' is not a non-negative integer"; done
 mkdir -p "$OUT"
+# Debian's python3 (python3-matplotlib, from scripts/setup.sh), not another one first on PATH.
+PY=python3
+[[ -x /usr/bin/python3 ]] && PY=/usr/bin/python3
 export FMP DB SUITE OUT STEPS TRAIN_EXTRA="${EXTRA[*]:-}"
 
 # One point: train (resumes), then evaluate (resumes). Prints nothing on success; logs in OUT.
@@ -57,10 +60,10 @@ printf '%s\n' "${sizes[@]}" | xargs -P "$PARALLEL" -I{} bash -c '
 
 # The table: one row per point, from the model files and the results databases.
 csv=$OUT/scaling.csv
-echo "max_trajectories,train_trajectories,train_scenes,steps,val_loss,fmp1_sr,fmp100_sr,fmp100_time_s,samples_per_s" >"$csv"
+echo "max_trajectories,train_trajectories,scenes,steps,val_loss,fmp1_sr,fmp100_sr,fmp100_time_s,samples_per_s" >"$csv"
 for n in "${sizes[@]}"; do
   "$FMP" -q model info "$OUT/fmp-$n.pt" --json >"$OUT/fmp-$n.json"
-  python3 - "$OUT/fmp-$n.json" "$OUT/results-$n.db" "$n" >>"$csv" <<'PY'
+  "$PY" - "$OUT/fmp-$n.json" "$OUT/results-$n.db" "$n" >>"$csv" <<'PY'
 import json, sqlite3, sys
 meta, results, n = json.load(open(sys.argv[1])), sys.argv[2], sys.argv[3]
 con = sqlite3.connect(results)
@@ -75,7 +78,7 @@ print(",".join(str(x) for x in [n, d["train_trajectories"], d["scenes"], st["ste
 PY
 done
 column -s, -t <"$csv"
-python3 - "$csv" "$OUT/scaling.png" <<'PY' || echo "scaling.sh: no plot (python3-matplotlib missing?)"
+"$PY" - "$csv" "$OUT/scaling.png" <<'PY' || echo "scaling.sh: no plot (python3-matplotlib missing?)"
 import csv, sys
 import matplotlib
 matplotlib.use("Agg")
