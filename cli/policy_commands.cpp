@@ -99,11 +99,14 @@ void addTrain(CLI::App& app, Action& action) {
           if (!specs.back().isPolicy()) throw Error("--probe-planners: '" + name + "' is not an fmp planner (fmp-1, fmp-100, ...)");
         }
         if (specs.empty()) throw Error("--probe-planners: no planner given");
-        s->probe = [s, probe_suite, specs, &robot](const std::string& file, int) {
+        // Captures values, not `s`: the function is stored in *s (a shared_ptr cycle would leak).
+        const std::string results_path = s->out_path + ".probe.db";
+        const int threads = s->threads;
+        s->probe = [results_path, threads, probe_suite, specs, &robot](const std::string& file, int) {
           // A fresh results file per probe, in this process (threads: no fork under a training process).
           evaluator::EvalSettings e;
           e.suite_path = *probe_suite;
-          e.results_path = s->out_path + ".probe.db";
+          e.results_path = results_path;
           auto clear = [&] {
             for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(e.results_path + ext);
           };
@@ -112,7 +115,7 @@ void addTrain(CLI::App& app, Action& action) {
           e.planner.model_path = file;
           e.workers = 1;
           e.isolation = WorkerIsolation::Threads;
-          e.torch_threads = s->threads;
+          e.torch_threads = threads;
           e.store_paths = false;
           e.note = "fmp train --probe-suite";
           const evaluator::EvalReport r = evaluator::runEvaluation(e, robot);
