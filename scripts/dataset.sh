@@ -161,7 +161,7 @@ run_stage() {  # $1 = generate|expert
       "$FMP" -q generate --spec "$spec" --scenes "$scenes" --problems-per-scene "$PROBLEMS" --seed "$seed" --split "$split" --out "$db" >>"$log" 2>&1
     else
       "$FMP" -q expert --db "$db" --workers 1 --timeout "$TIMEOUT" "${extra[@]}" >>"$log" 2>&1
-    fi || { echo "dataset.sh: $STAGE failed on $db (see $log)" >&2; exit 255; }
+    fi || { echo "dataset.sh: $STAGE failed on $db (see $log)" >&2; exit 1; }  # xargs goes on with the next shard
   ' shard <"$jobs_file" || rc=$?
   return $rc
 }
@@ -170,7 +170,7 @@ export OUT FMP PROBLEMS TIMEOUT EXPERT_EXTRA
 
 stage_start=$SECONDS
 echo "== generate: $total_scenes scenes (resumes: stored scenes are skipped) =="
-run_stage generate || die "generation stopped (rerun the same command to resume)"
+run_stage generate || die "generation failed on the shard(s) listed above; the others are done. Fix the cause (see their logs) and rerun the same command to resume"
 read -r s p _ _ <<<"$(counts)"
 generate_s=$((SECONDS - stage_start))
 echo "generate: $s scenes, $p problems in $(hms $generate_s)"
@@ -178,7 +178,7 @@ echo "generate: $s scenes, $p problems in $(hms $generate_s)"
 if ((EXPERT)); then
   stage_start=$SECONDS
   echo "== expert: one process per shard, $WORKERS at once (resumes: solved problems are skipped) =="
-  run_stage expert || die "the expert stopped (rerun the same command to resume)"
+  run_stage expert || die "the expert failed on the shard(s) listed above (nothing merged); the others are done. Fix the cause (see their logs) and rerun the same command to resume"
   read -r s p d t <<<"$(counts)"
   expert_s=$((SECONDS - stage_start))
   echo "expert: $d / $p problems, $t verified trajectories in $(hms $expert_s)"
