@@ -147,16 +147,10 @@ run_stage() {  # $1 = generate|expert
     db=$1 spec=$2 scenes=$3 seed=$4 split=$5
     read -r -a extra <<<"$EXPERT_EXTRA"
     log=$OUT/logs/$(basename "$db" .db).$STAGE.log
-    # A shard already complete for this stage is not touched (a rerun of a finished dataset
-    # changes nothing, so the merge can be skipped too).
-    if [[ $STAGE == generate ]]; then
-      have=$(sqlite3 -cmd ".timeout 5000" "$db" "SELECT count(*) FROM scenes" 2>/dev/null || echo 0)
-      ((have >= scenes)) && exit 0
-    else
-      pending=$(sqlite3 -cmd ".timeout 5000" "$db" "SELECT count(*) FROM problems p WHERE NOT EXISTS
-        (SELECT 1 FROM trajectories t WHERE t.problem_id = p.id AND t.planner = '"'"'expert'"'"')" 2>/dev/null || echo 1)
-      ((pending == 0)) && exit 0
-    fi
+    # A shard already complete for this stage (scripts/slurm/lib.sh: fmp_shard_state) is not
+    # touched: a rerun of a finished dataset changes nothing, so the merge can be skipped too.
+    source scripts/slurm/lib.sh
+    fmp_shard_state "$db" "$scenes" "$STAGE" >/dev/null && exit 0
     if [[ $STAGE == generate ]]; then
       "$FMP" -q generate --spec "$spec" --scenes "$scenes" --problems-per-scene "$PROBLEMS" --seed "$seed" --split "$split" --out "$db" >>"$log" 2>&1
     else
