@@ -962,12 +962,17 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
   const Model& m = *impl_->model;
   std::vector<Eigen::Vector3d> centres;
   impl_->spheresAt(q, centres);
+  // Each body's bounding-sphere centre, once: the scene loop and the self pairs both cull with it.
+  std::vector<Eigen::Vector3d> bounds(m.steps.size());
+  for (size_t si = 0; si < m.steps.size(); ++si) {
+    const BodyStep& st = m.steps[si];
+    bounds[si] = impl_->kin.base_T_link[static_cast<size_t>(st.link)] * Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]);
+  }
   std::vector<Proximity> out;
   for (size_t si = 0; si < m.steps.size(); ++si) {
     const BodyStep& st = m.steps[si];
     if (st.sphere_begin == st.sphere_end) continue;
-    const Eigen::Isometry3d& base_T_body = impl_->kin.base_T_link[static_cast<size_t>(st.link)];
-    const Eigen::Vector3d bound_c = base_T_body * Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]);
+    const Eigen::Vector3d& bound_c = bounds[si];
     for (const ObstacleData& o : impl_->active) {
       Eigen::Vector3d closest, normal;
       if (o.type != kMesh && obstacleDistance(o, bound_c) - st.bound_r >= threshold_m) continue;
@@ -1019,11 +1024,8 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
     const BodyStep& b = m.steps[static_cast<size_t>(pair.b)];
     // Body-level cull: the bounding spheres contain every sphere of their body, so bodies whose
     // bounds are the threshold apart have no sphere pair within it (most pairs, most of the time).
-    {
-      const Eigen::Vector3d ca = impl_->kin.base_T_link[static_cast<size_t>(a.link)] * Eigen::Vector3d(a.bound_c[0], a.bound_c[1], a.bound_c[2]);
-      const Eigen::Vector3d cb = impl_->kin.base_T_link[static_cast<size_t>(b.link)] * Eigen::Vector3d(b.bound_c[0], b.bound_c[1], b.bound_c[2]);
-      if ((ca - cb).norm() - static_cast<double>(a.bound_r) - static_cast<double>(b.bound_r) >= threshold_m) continue;
-    }
+    const double apart = (bounds[static_cast<size_t>(pair.a)] - bounds[static_cast<size_t>(pair.b)]).norm();
+    if (apart - static_cast<double>(a.bound_r) - static_cast<double>(b.bound_r) >= threshold_m) continue;
     Proximity best;
     best.distance_m = threshold_m;
     for (int i = a.sphere_begin; i < a.sphere_end; ++i) {
