@@ -54,9 +54,10 @@ class Trainer {
  private:
   Batch makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
                   const std::vector<int>& scene_of_ref, const std::vector<double>& shift = {});
-  /// Draws each batch scene's rotation and every sample's base-joint shift (see augment.h).
-  void drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, Batch& b,
-               std::vector<double>& shift) const;
+  /// Draws each of the batch's `scenes` scenes' rotation (returned) and every sample's base-joint
+  /// shift (see augment.h).
+  std::vector<double> drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, size_t scenes,
+                              std::vector<double>& shift) const;
   void augmentNormalization();
   torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps);
   torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes, const std::vector<double>& yaw = {});
@@ -64,7 +65,7 @@ class Trainer {
   double learningRate(int step) const;
   void saveCheckpoint(int step, const nlohmann::json& curve, double elapsed);
   /// What the model file says about itself (config, normalisation, data, training so far).
-  nlohmann::json modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s) const;
+  nlohmann::json modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s, double data_share) const;
 
   TrainSettings s_;
   const RobotModel& robot_;
@@ -86,7 +87,6 @@ class Trainer {
   std::unique_ptr<torch::optim::AdamW> optim_;
   int64_t run_id_{0};
   int64_t n_params_{0};
-  double data_share_{0.0};
 };
 
 double Trainer::learningRate(int step) const {
@@ -133,11 +133,11 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
   return out;
 }
 
-void Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, Batch& b,
-                      std::vector<double>& shift) const {
-  b.scene_yaw.assign(b.scenes.size(), 0.0);
+std::vector<double> Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of,
+                                     size_t scenes, std::vector<double>& shift) const {
+  std::vector<double> yaw(scenes, 0.0);
   shift.assign(refs.size(), 0.0);
-  for (size_t k = 0; k < b.scenes.size(); ++k) {
+  for (size_t k = 0; k < scenes; ++k) {
     // A rotation every sample of the scene can take (a shift within limits); a few tries, then none.
     for (int attempt = 0; attempt < 8; ++attempt) {
       const double theta = M_PI * (2.0 * uniform01(rng) - 1.0);
@@ -151,10 +151,11 @@ void Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::v
       }
       if (!fits) continue;
       for (const auto& [i, d] : shifts) shift[i] = d;
-      b.scene_yaw[k] = yaw_->sign * theta;  // joint +θ about ∓z turns the arm by ±θ
+      yaw[k] = yaw_->sign * theta;  // joint +θ about ∓z turns the arm by ±θ
       break;
     }
   }
+  return yaw;
 }
 
 void Trainer::augmentNormalization() {
@@ -259,7 +260,8 @@ void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elaps
   std::filesystem::rename(path + ".tmp", path);
 }
 
-nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s) const {
+nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s,
+                                  double data_share) const {
   // Parameters (EMA when enabled) + everything needed to use and trace the model.
   nlohmann::json meta;
   meta["format"] = "fmp-flow-policy-1";
@@ -272,7 +274,7 @@ nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double 
   meta["robot"] = {{"name", robot_.name()}, {"urdf", robot_.source()}, {"urdf_hash", contentHash(robot_.urdfText())},
                    {"dof", robot_.dof()}, {"joints", robot_.chainJointNames()}};
   meta["stats"] = {{"parameters", n_params_}, {"steps", step}, {"curve", curve}, {"wall_s", wall_s},
-                   {"samples_per_s", samples_per_s}, {"data_share", data_share_}, {"weights", ema_ ? "ema" : "last"}};
+                   {"samples_per_s", samples_per_s}, {"data_share", data_share}, {"weights", ema_ ? "ema" : "last"}};
   meta["code_version"] = codeVersion();
   meta["created_at"] = db::utcNow();
   return meta;
@@ -309,8 +311,8 @@ TrainResult Trainer::run() {
   torch::manual_seed(s_.seed);  // parameter initialisation
   net_ = FlowNet(config_);
   net_->to(device_);
-  const int64_t n_params = n_params_ = parameterCount(*net_);
-  spdlog::info("Flow Motion Policy: {} parameters (H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params, config_.chunk,
+  n_params_ = parameterCount(*net_);
+  spdlog::info("Flow Motion Policy: {} parameters (H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params_, config_.chunk,
                config_.rollout, config_.d_model, config_.layers, config_.robot_tokens, config_.scene_tokens);
   if (s_.ema > 0) {
     ema_ = FlowNet(config_);
@@ -387,7 +389,7 @@ TrainResult Trainer::run() {
   run_id_ = db::beginRun(db, info);
 
   TrainResult result;
-  result.parameters = n_params;
+  result.parameters = n_params_;
   net_->train();
   const auto t0 = Clock::now();
   double window_loss = 0.0;
@@ -419,17 +421,15 @@ TrainResult Trainer::run() {
         }
       }
       const auto data_t0 = Clock::now();
-      std::vector<double> shift;
-      Batch turn;
+      std::vector<double> shift, scene_yaw;
       if (yaw_) {
         // Its own stream, so the batches without augmentation stay what they were.
         Rng yaw_rng(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 0xA06ULL}));
-        turn.scenes = scenes;
-        drawYaw(yaw_rng, refs, scene_of, turn, shift);
+        scene_yaw = drawYaw(yaw_rng, refs, scene_of, scenes.size(), shift);
       }
       Batch b = makeBatch(trajs, refs, scene_of, shift);
       b.scenes = scenes;
-      b.scene_yaw = turn.scene_yaw;
+      b.scene_yaw = std::move(scene_yaw);
       data_s += std::chrono::duration<double>(Clock::now() - data_t0).count();
       auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
       const torch::Tensor tau = torch::rand({s_.batch}, gen).to(device_);
@@ -471,11 +471,11 @@ TrainResult Trainer::run() {
         if (probe_now) {
           const std::string file = s_.out_path + ".probe.pt";
           const auto p0 = Clock::now();
-          saveModelFile(file, ema_ ? ema_ : net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0));
+          saveModelFile(file, ema_ ? ema_ : net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0, 0.0));
           curve.back()["probe"] = s_.probe(file, step);
           if (ema_) {
             // The raw weights too, so one run shows what the EMA buys.
-            saveModelFile(file, net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0));
+            saveModelFile(file, net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0, 0.0));
             curve.back()["probe_raw"] = s_.probe(file, step);
           }
           std::filesystem::remove(file);
@@ -510,8 +510,7 @@ TrainResult Trainer::run() {
     return result;
   }
 
-  data_share_ = result.data_share;
-  const nlohmann::json meta = modelMeta(step, curve, elapsed_before + elapsed, result.samples_per_s);
+  const nlohmann::json meta = modelMeta(step, curve, elapsed_before + elapsed, result.samples_per_s, result.data_share);
   saveModelFile(s_.out_path, ema_ ? ema_ : net_, meta);
   const std::string hash = modelFileHash(s_.out_path);
   {
