@@ -50,6 +50,8 @@ void forEachField(Settings& s, Field&& field) {
   field("/optimizer/max_iterations", s.optimizer.max_iterations);
   field("/optimizer/acceptable_iterations", s.optimizer.acceptable_iterations);
   field("/optimizer/tolerance", s.optimizer.tolerance);
+  field("/optimizer/stall_window", s.optimizer.stall_window);
+  field("/optimizer/stall_gap", s.optimizer.stall_gap);
   field("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
   field("/seed_attempts", s.seed_attempts);
   field("/problem_timeout_s", s.problem_timeout_s);
@@ -243,8 +245,10 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
       if (fallBack(plan.simplified, nullptr, result.detail)) break;
       continue;
     }
-    const std::string source =
-        converged(opt) ? "optimizer" : opt.best_feasible ? "optimizer_best_feasible" : "optimizer_last_iterate";
+    const std::string source = converged(opt)                           ? "optimizer"
+                               : opt.status == OptimizeStatus::Stalled ? "optimizer_stalled"
+                               : opt.best_feasible                     ? "optimizer_best_feasible"
+                                                                       : "optimizer_last_iterate";
     const std::string refused = accept(opt.path, source, "Ipopt: " + opt.ipopt_status);
     if (refused.empty()) break;
     result.status = converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <type_traits>
 #include <mutex>
 
@@ -23,6 +24,7 @@ const char* optimizeStatusName(OptimizeStatus status) {
     case OptimizeStatus::Acceptable: return "acceptable";
     case OptimizeStatus::IterationLimit: return "iteration_limit";
     case OptimizeStatus::TimeLimit: return "time_limit";
+    case OptimizeStatus::Stalled: return "stalled";
     case OptimizeStatus::Infeasible: return "infeasible";
     case OptimizeStatus::Failed: return "failed";
   }
@@ -253,10 +255,21 @@ class TrajectoryNlp : public Ipopt::TNLP {
   /// the process).
   void setDeadline(std::chrono::steady_clock::time_point deadline) { deadline_ = deadline; }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number, Number, Number, Number,
-                             Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
-    return std::chrono::steady_clock::now() < deadline_;
+  /// Stops Ipopt past the deadline, or when it stalls (OptimizerSettings::stall_window): a
+  /// feasible point better than the initial guess is held, and its objective is within
+  /// stall_gap of the least objective of the last stall_window iterates, feasible or not.
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index, Number objective, Number, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    if (std::chrono::steady_clock::now() >= deadline_) return false;
+    if (mode != Ipopt::RegularMode || settings_.stall_window <= 0) return true;
+    recent_.push_back(objective);
+    if (static_cast<int>(recent_.size()) > settings_.stall_window) recent_.pop_front();
+    if (!improved_ || static_cast<int>(recent_.size()) < settings_.stall_window) return true;
+    const double least = *std::min_element(recent_.begin(), recent_.end());
+    stalled_ = best_feasible_f_ <= least + settings_.stall_gap * std::abs(least);
+    return !stalled_;
   }
+  bool stalled() const { return stalled_; }
 
   bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols, Number* values) override {
     if (values == nullptr) {
@@ -354,6 +367,7 @@ class TrajectoryNlp : public Ipopt::TNLP {
     const Eigen::MatrixXd q = full(x);
     const double f = (q.transpose() * m_ * q).trace();
     if (!best_feasible_x_.empty() && f >= best_feasible_f_) return;
+    if (!best_feasible_x_.empty()) improved_ = true;
     best_feasible_f_ = f;
     best_feasible_x_.assign(x, x + (k_ - 2) * dof_);
   }
@@ -390,6 +404,9 @@ class TrajectoryNlp : public Ipopt::TNLP {
   std::vector<double> best_feasible_x_;
   double best_feasible_f_{0.0};
   bool returned_best_feasible_{false};
+  std::deque<double> recent_;  ///< objectives of the last stall_window iterates
+  bool improved_{false};       ///< a feasible point better than the initial guess was evaluated
+  bool stalled_{false};
 };
 
 /// Sets an Ipopt option and refuses one Ipopt does not take (a typo or a value out of range
@@ -443,7 +460,8 @@ JointPath resampleKeepingVertices(const JointPath& path, int count) {
 
 namespace {
 
-OptimizeStatus mapStatus(Ipopt::ApplicationReturnStatus s) {
+OptimizeStatus mapStatus(Ipopt::ApplicationReturnStatus s, bool stalled) {
+  if (stalled) return OptimizeStatus::Stalled;
   switch (s) {
     case Ipopt::Solve_Succeeded: return OptimizeStatus::Converged;
     case Ipopt::Solved_To_Acceptable_Level: return OptimizeStatus::Acceptable;
@@ -496,6 +514,8 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   if (settings.acceptable_iterations < 1) {
     throw Error("optimizer: acceptable_iterations must be >= 1, got " + std::to_string(settings.acceptable_iterations));
   }
+  if (settings.stall_window < 0) throw Error("optimizer: stall_window must be >= 0, got " + std::to_string(settings.stall_window));
+  if (!(settings.stall_gap >= 0)) throw Error("optimizer: stall_gap must be >= 0, got " + std::to_string(settings.stall_gap));
   if (settings.softmin_m <= 0) throw Error("optimizer: softmin_m must be > 0, got " + std::to_string(settings.softmin_m));
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();
@@ -572,8 +592,8 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   }
   Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
   if (Ipopt::IsValid(stats)) out.iterations = stats->IterationCount();
-  out.status = mapStatus(status);
-  out.ipopt_status = statusText(status);
+  out.status = mapStatus(status, nlp->stalled());
+  out.ipopt_status = nlp->stalled() ? "Stalled_At_Best_Feasible" : statusText(status);
   out.path = nlp->result();
   out.objective = nlp->objective();
   out.best_feasible = nlp->returnedBestFeasible();

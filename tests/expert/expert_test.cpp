@@ -125,6 +125,7 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
   // Run to Ipopt's usual convergence (the default stops at the first acceptable iterate, which
   // may leave the path short of touching the wall's d_safe).
   os.acceptable_iterations = 5;
+  os.stall_window = 0;
   // A seed with 8 cm of Bullet clearance is clear of d_safe on the sphere model too (its end
   // caps bulge up to ~4 cm), so every row starts feasible and is held at d_safe.
   for (double margin : {0.08, 0.015}) {
@@ -155,6 +156,48 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
       EXPECT_GE(spheres, r.initial_min_clearance_m - 1e-3);
       EXPECT_GT(bullet, 0.0);
     }
+  }
+}
+
+TEST_F(ExpertFixture, TheStallRuleStopsIpoptAtItsBestFeasiblePoint) {
+  seedOmpl(1);
+  ScreenedChecker screen(ur5e());
+  screen.setObstacles(wallScene());
+  PlannerSettings ps;
+  ps.seed = 3;
+  ps.shortcut_clearance_m = 0.08;
+  const PlanResult plan = planPath(screen, start_, goal_, ps);
+  ASSERT_EQ(plan.status, PlanStatus::Solved);
+  OptimizerSettings os;
+  os.max_cpu_s = 60;
+  os.acceptable_iterations = 5;
+  os.stall_window = 0;
+  const OptimizeResult full = optimizeTrajectory(screen, plan.simplified, os);
+  ASSERT_TRUE(full.status == OptimizeStatus::Converged || full.status == OptimizeStatus::Acceptable) << full.ipopt_status;
+  ASSERT_GT(full.iterations, 4);
+  // Any gap: the rule fires at the first iterate past the window once a feasible point better
+  // than the initial guess is held, and that point is the result.
+  os.stall_window = 3;
+  os.stall_gap = 1e6;
+  const OptimizeResult cut = optimizeTrajectory(screen, plan.simplified, os);
+  EXPECT_EQ(cut.status, OptimizeStatus::Stalled) << cut.ipopt_status;
+  EXPECT_STREQ(optimizeStatusName(cut.status), "stalled");
+  EXPECT_EQ(cut.ipopt_status, "Stalled_At_Best_Feasible");
+  EXPECT_TRUE(cut.best_feasible);
+  EXPECT_LT(cut.iterations, full.iterations);
+  EXPECT_GE(cut.iterations, os.stall_window - 1);  // Ipopt counts from iterate 0
+  EXPECT_GE(cut.objective, full.objective - 1e-9);
+  EXPECT_TRUE(verifyTrajectory(world_, cut.path, start_, goal_, os.max_step_rad, 0.01).ok);
+  // No gap at all: a stall needs the held point to be no worse than every recent iterate.
+  os.stall_gap = 0;
+  const OptimizeResult strict = optimizeTrajectory(screen, plan.simplified, os);
+  EXPECT_GE(strict.iterations, cut.iterations);
+  os.stall_window = -1;
+  try {
+    optimizeTrajectory(screen, plan.simplified, os);
+    FAIL() << "a negative stall_window was taken";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "optimizer: stall_window must be >= 0, got -1");
   }
 }
 

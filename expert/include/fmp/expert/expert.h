@@ -77,7 +77,8 @@ struct ExpertResult {
   /// Candidates the screen checker verified as free that Bullet then rejected (0 for a
   /// conservative sphere model); such a candidate is never stored.
   int screen_rejected{0};
-  /// Where an accepted path came from: "optimizer" (converged), "optimizer_best_feasible" or
+  /// Where an accepted path came from: "optimizer" (converged), "optimizer_stalled" (the best
+  /// feasible point when the stall rule stopped Ipopt), "optimizer_best_feasible" or
   /// "optimizer_last_iterate" (cut short, verified), "blend_75" / "blend_50" / "blend_25" (optimised
   /// path and seed mixed), "seed" (the fallback); "" otherwise.
   std::string source;

@@ -39,10 +39,18 @@ struct OptimizerSettings {
   /// length and jerk are unchanged, smoothness S is up to 30 % higher (0.0023, bound 0.01).
   int acceptable_iterations{1};
   double tolerance{1e-4};
+  /// Ipopt also stops when it stalls: once it has evaluated a feasible point better than the
+  /// initial guess whose objective is within `stall_gap` (relative) of the least objective of
+  /// its last `stall_window` iterates, feasible or not, that point is the result. On the shelf
+  /// and cubby problems the swept rows' kinks keep the primal violation at 1e-3 for 100
+  /// iterations while the objective no longer moves (0 = never; see
+  /// docs/results/expert-v2/README.md, fourth slice).
+  int stall_window{10};
+  double stall_gap{0.02};
   double max_cpu_s{2.0};             ///< wall-clock time inside Ipopt (s) (waits for the MUMPS lock excluded)
 };
 
-enum class OptimizeStatus { Converged, Acceptable, IterationLimit, TimeLimit, Infeasible, Failed };
+enum class OptimizeStatus { Converged, Acceptable, IterationLimit, TimeLimit, Stalled, Infeasible, Failed };
 
 const char* optimizeStatusName(OptimizeStatus status);
 
