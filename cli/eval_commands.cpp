@@ -74,11 +74,12 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto selection = std::make_shared<std::string>("first-valid");
   auto goal_deg = std::make_shared<double>(15.0);
   auto checkers = std::make_shared<std::string>("spheres");
+  auto guide_space = std::make_shared<std::string>("waypoints");
   s->metrics.max_step_rad = 0;  // auto: the model's step bound, else 0.12
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate planners on a held-out suite; results into an SQLite file (resumable)");
   cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--suite-name", s->suite, "Suite name or hash within it (default: the only one)");
-  cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
+  cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1; fmp-N+guide, fmp-N+opt, fmp-N+guide+opt: clearance guidance, optimiser repair), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
   cmd->add_option("--model", s->planner.model_path, "Trained policy for the fmp planners: a file from fmp train, or a shipped model's name (models/: ur5e-fmp)");
   cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
@@ -87,6 +88,12 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
   cmd->add_option("--selection", *selection, "Best-of-N rule: first-valid (Alg. 3) or min-cost")->capture_default_str();
   cmd->add_option("--safety", s->planner.best_of_n.safety_distance_m, "δ_safe of the best-of-N cost (m)")->capture_default_str();
+  cmd->add_option("--guide-steps", s->planner.guidance.steps, "fmp-N+guide: last Euler steps of each policy call that follow the clearance gradient (k)")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--guide-weight", s->planner.guidance.weight, "fmp-N+guide: step λ along −∇ Σ hinge(δ − d) (rad² per m)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--guide-space", *guide_space, "fmp-N+guide: descend in the waypoints or in the increments")->capture_default_str()->check(CLI::IsMember({"waypoints", "increments"}));
+  cmd->add_option("--guide-safety", s->planner.guidance.safety_distance_m, "fmp-N+guide: δ of the guidance cost (m)")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--repair-candidates", s->planner.repair.candidates, "fmp-N+opt: goal-reaching candidates of least cost handed to the optimiser")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--repair-budget", s->planner.repair.budget_s, "fmp-N+opt: time for all repairs of one task (s), counted in T")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--rollout-steps", s->planner.rollout_steps, "Policy roll-out length T (0 = the model's)")->capture_default_str();
   cmd->add_option("--device", s->planner.device, "Policy device: cpu or cuda")->capture_default_str();
   cmd->add_option("--time-limit", s->planner.time_limit_s, "OMPL planners' time limit (s)")->capture_default_str();
@@ -107,8 +114,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
       ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation] {
-    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation] {
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space] {
+    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space] {
+      s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
       std::vector<CheckerKind> checker_kinds;
       for (const std::string& name : splitList(*checkers)) checker_kinds.push_back(parseCheckerKind(name));

@@ -24,30 +24,21 @@ class FmpPlanner : public Planner {
   }
 
   std::vector<JointPath> sampleCandidates(const Task& task, double& sample_s) override {
-    policy::PolicyQuery query;
-    query.start = task.start;
-    query.goal = task.goal;
-    if (task.scene_points) query.scene_points = *task.scene_points;
-    policy::SampleSettings s;
-    s.candidates = spec_.candidates;
-    s.flow_steps = spec_.flow_steps;
-    s.rollout_steps = config_.rollout_steps;
-    s.seed = task.seed;
-    policy::Candidates c = policy_.sample(query, s);
+    policy::Candidates c = draw(task, nullptr);
     sample_s = c.times.total_s;
-    last_times_ = c.times;
     return std::move(c.paths);
   }
 
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
     const auto t0 = std::chrono::steady_clock::now();
-    double sample_s = 0;
-    const std::vector<JointPath> candidates = sampleCandidates(task, sample_s);
+    policy::Candidates drawn = draw(task, spec_.guide ? &world.screen : nullptr);
+    const std::vector<JointPath> candidates = std::move(drawn.paths);
     const double sampled_s = secondsSince(t0);
     PlannerOutput out;
     out.details["sample_s"] = sampled_s;
-    out.details["policy_scene_encode_s"] = last_times_.scene_encode_s;
-    out.details["policy_rollout_s"] = last_times_.rollout_s;
+    out.details["policy_scene_encode_s"] = drawn.times.scene_encode_s;
+    out.details["policy_rollout_s"] = drawn.times.rollout_s;
+    if (spec_.guide) out.details["guidance_s"] = drawn.times.guidance_s;
     out.details["candidates"] = candidates.size();
     if (candidates.empty()) {
       out.details["detail"] = "the policy returned no candidate";
@@ -69,14 +60,44 @@ class FmpPlanner : public Planner {
     }
     out.details["costs"] = costs;
     out.details["goal_waypoints"] = goals;
+    if (spec_.repair && !sel.satisfied) {
+      const RepairOutcome r = repairCandidates(world.judge, world.screen, candidates, task.goal_pose, task.goal,
+                                               config_.best_of_n, config_.repair, config_.expert.optimizer, policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad);
+      out.details["repair_s"] = r.time_s;
+      out.details["repair"] = {{"repaired", r.repaired}, {"candidate", r.candidate}, {"tried", r.tried},
+                               {"eligible", r.eligible}, {"detail", r.detail}};
+      if (r.repaired) out.path = r.path;
+    }
     return out;
   }
 
  private:
+  /// N candidates; with `guide`, the sampler's last Euler steps follow the clearance cost on it.
+  policy::Candidates draw(const Task& task, CollisionChecker* guide) {
+    policy::PolicyQuery query;
+    query.start = task.start;
+    query.goal = task.goal;
+    if (task.scene_points) query.scene_points = *task.scene_points;
+    policy::SampleSettings s;
+    s.candidates = spec_.candidates;
+    s.flow_steps = spec_.flow_steps;
+    s.rollout_steps = config_.rollout_steps;
+    s.seed = task.seed;
+    if (guide) {
+      const GuidanceSettings& g = config_.guidance;
+      s.guidance.steps = g.steps;
+      s.guidance.weight = g.weight;
+      s.guidance.waypoint_space = g.waypoint_space;
+      s.guidance.cost = [guide, g](const Eigen::MatrixXd& q, Eigen::MatrixXd& grad) {
+        return clearanceCost(*guide, q, g.safety_distance_m, g.include_self, &grad);
+      };
+    }
+    return policy_.sample(query, s);
+  }
+
   PlannerSpec spec_;
   PlannerConfig config_;
   policy::FlowPolicy& policy_;
-  policy::SampleTimes last_times_;
 };
 
 /// An OMPL planner (rrtc, bitstar, ...) with the screen checker for states and motions, its path
@@ -171,6 +192,8 @@ std::string PlannerSpec::label() const {
   std::string s = "fmp-" + std::to_string(candidates);
   if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
   if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
+  if (guide) s += "+guide";
+  if (repair) s += "+opt";
   if (checker != CheckerKind::Spheres) s += std::string("@") + checkerKindName(checker);
   return s;
 }
@@ -183,7 +206,22 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
   }
   if (text.rfind("fmp-", 0) == 0) {
     spec.kind = "fmp";
-    const std::string n = text.substr(4);
+    std::string n = text.substr(4);
+    // Suffixes, each at most once, in the order of the label: +guide, then +opt.
+    const size_t plus = n.find('+');
+    if (plus != std::string::npos) {
+      const std::string suffix = n.substr(plus);
+      n = n.substr(0, plus);
+      if (suffix == "+guide") {
+        spec.guide = true;
+      } else if (suffix == "+opt") {
+        spec.repair = true;
+      } else if (suffix == "+guide+opt") {
+        spec.guide = spec.repair = true;
+      } else {
+        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (fmp-N takes +guide, +opt or +guide+opt)");
+      }
+    }
     size_t used = 0;
     int value = 0;
     try {
@@ -218,6 +256,15 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
     j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
                          {"angle_rad", config.best_of_n.goal.angle_rad}};
     j["device"] = config.device;
+    if (spec.guide) {
+      j["guidance"] = {{"steps", config.guidance.steps}, {"weight", config.guidance.weight},
+                       {"safety_distance_m", config.guidance.safety_distance_m}, {"include_self", config.guidance.include_self},
+                       {"space", config.guidance.waypoint_space ? "waypoints" : "increments"}};
+    }
+    if (spec.repair) {
+      j["repair"] = {{"candidates", config.repair.candidates}, {"budget_s", config.repair.budget_s},
+                     {"optimizer", config.expert.toJson()["optimizer"]}};
+    }
   } else if (spec.kind == "expert") {
     expert::ExpertSettings e = config.expert;
     e.checker = spec.checker;

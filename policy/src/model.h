@@ -138,9 +138,11 @@ torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps,
 torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
                                const torch::Tensor& mask);
 /// Euler integration of dx/dtau = v(x, tau) from tau = 1 (x = noise) to tau = 0 in `steps`
-/// equal steps (Eq. 6); v gets tau as a [1] tensor.
+/// equal steps (Eq. 6); v gets tau as a [1] tensor. `after`, when set, maps x after step k
+/// (0-based) to the x the next step starts from (cost guidance).
 torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
-                          torch::Tensor x, int steps);
+                          torch::Tensor x, int steps,
+                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after = nullptr);
 
 /// Stops glibc from unmapping freed tensor memory (page faults dominated sampling otherwise).
 void keepAllocatorMemory();

@@ -73,6 +73,52 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
   return std::unique_ptr<FlowPolicy>(new FlowPolicy(std::move(impl)));
 }
 
+namespace {
+
+/// One guidance step on a chunk x (N x H·dof, normalised increments): the first `apply`
+/// increments of each candidate move along −λ ∂C/∂Δq (a reversed cumulative sum of ∂C/∂q over
+/// the waypoints they reach from `q_from`) or, in waypoint space, so that each waypoint moves
+/// along −λ ∂C/∂q_t; held to ±max_step, and back normalised.
+torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, int apply, const SampleGuidance& g,
+                         const NormalizationTensors& norm, double max_step) {
+  const int64_t n = x.size(0);
+  const int dof = static_cast<int>(q_from.cols());
+  const int64_t h = x.size(1) / dof;
+  const torch::Tensor dq_t = (x.view({n, h, dof}) * norm.dq_std + norm.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+  std::vector<double> dq(dq_t.data_ptr<double>(), dq_t.data_ptr<double>() + dq_t.numel());
+  Eigen::MatrixXd q(n * apply, dof), grad = Eigen::MatrixXd::Zero(n * apply, dof);
+  for (int64_t i = 0; i < n; ++i) {
+    Eigen::VectorXd qi = q_from.row(i).transpose();
+    for (int t = 0; t < apply; ++t) {
+      for (int j = 0; j < dof; ++j) qi[j] += dq[static_cast<size_t>((i * h + t) * dof + j)];
+      q.row(i * apply + t) = qi.transpose();
+    }
+  }
+  g.cost(q, grad);
+  for (int64_t i = 0; i < n; ++i) {
+    Eigen::VectorXd tail = Eigen::VectorXd::Zero(dof);  // Σ_{t ≥ s} ∂C/∂q_t
+    for (int t = apply - 1; t >= 0; --t) {
+      // Waypoint space: Δq_t − Δq_{t−1} with Δq_t = −λ ∂C/∂q_t (q_from itself stays).
+      Eigen::VectorXd change = grad.row(i * apply + t).transpose();
+      if (g.waypoint_space) {
+        if (t > 0) change -= grad.row(i * apply + t - 1).transpose();
+      } else {
+        tail += change;
+        change = tail;
+      }
+      for (int j = 0; j < dof; ++j) {
+        double& v = dq[static_cast<size_t>((i * h + t) * dof + j)];
+        v -= g.weight * change[j];
+        if (max_step > 0) v = std::clamp(v, -max_step, max_step);
+      }
+    }
+  }
+  const torch::Tensor back = torch::from_blob(dq.data(), {n, h, dof}, torch::kFloat64).to(torch::kFloat32).to(x.device());
+  return ((back - norm.dq_mean) / norm.dq_std).view({n, h * dof});
+}
+
+}  // namespace
+
 Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s) const {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -119,11 +165,21 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     // Independent noise per candidate and per call.
     auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
     const torch::Tensor noise = torch::randn({n, h * dof}, gen).to(m.device);
+    const int apply = std::min(h, rollout - call * h);
+    std::function<torch::Tensor(const torch::Tensor&, int)> guide;
+    if (s.guidance.active()) {
+      guide = [&](const torch::Tensor& xk, int k) {
+        if (k < s.flow_steps - s.guidance.steps) return xk;
+        const auto tg = Clock::now();
+        const torch::Tensor next = guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
+        out.times.guidance_s += std::chrono::duration<double>(Clock::now() - tg).count();
+        return next;
+      };
+    }
     const torch::Tensor x = eulerSample([&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->velocity(xt, tau, cond); },
-                                        noise, s.flow_steps);
+                                        noise, s.flow_steps, guide);
     const torch::Tensor dq = (x.view({n, h, dof}) * m.norm_t.dq_std + m.norm_t.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
     const double* d = dq.data_ptr<double>();
-    const int apply = std::min(h, rollout - call * h);
     for (int step = 0; step < apply; ++step) {
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < dof; ++j) q_cur(i, j) += d[(i * h + step) * dof + j];

@@ -1,7 +1,7 @@
 # policy tests: flow matching on a toy distribution, attention gradients, point sets, dataset,
 # overfitting a handful of expert trajectories, save/load and exact resume.
 find_package(Torch REQUIRED CONFIG)
-fmp_add_test(policy_test SOURCES policy_test.cpp LIBS fmp::policy fmp::generator fmp::expert fmp::db ${TORCH_LIBRARIES})
+fmp_add_test(policy_test SOURCES policy_test.cpp LIBS fmp::policy fmp::evaluator fmp::generator fmp::expert fmp::db ${TORCH_LIBRARIES})
 target_include_directories(policy_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_include_directories(policy_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)
 # Torch-free: the yaw symmetry's conditions and exactness.

@@ -12,6 +12,8 @@
 #include "data.h"
 #include "db/fixtures.h"
 #include "fmp/core/kinematics.h"
+#include "fmp/core/sphere_checker.h"
+#include "fmp/evaluator/guidance.h"
 #include "fmp/db/database.h"
 #include "fmp/expert/batch.h"
 #include "fmp/generator/generate.h"
@@ -320,6 +322,64 @@ TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) 
   ASSERT_TRUE(m.step());
   EXPECT_EQ(m.columnInt64(0), 1);
   EXPECT_EQ(FlowPolicy::load(s.out_path, ur5e())->metadata().at("stats").at("steps"), 12);
+}
+
+TEST_F(PolicyData, ClearanceGuidanceMovesCandidatesOutOfAnObstacleAndZeroWeightIsPlainSampling) {
+  TrainSettings s = settings("guide.pt");
+  s.steps = 12;
+  s.eval_every = 12;
+  ASSERT_TRUE(trainPolicy(s, ur5e()).finished);
+  const auto policy = FlowPolicy::load(s.out_path, ur5e());
+  db::Database db = db::Database::open(db_, db::OpenMode::ReadOnly);
+  const generator::Problem p = generator::loadProblem(db, 1);
+  const generator::Scene scene = generator::loadScene(db, p.scene_id);
+  const PolicyQuery query{p.start, p.goal, scene.points};
+  SampleSettings ss;
+  ss.candidates = 8;
+  const Candidates plain = policy->sample(query, ss);
+  // A box around the tool at the middle of candidate 0: that candidate runs through it.
+  KinematicsData kin(ur5e());
+  forwardKinematics(ur5e(), kin, plain.paths[0][plain.paths[0].size() / 2]);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = endEffectorPose(ur5e(), kin).translation();
+  ScreenedChecker screen(ur5e());
+  screen.setObstacles({{"block", Box{Eigen::Vector3d(0.12, 0.12, 0.12)}, pose}});
+  auto total = [&](const Candidates& c) {
+    std::vector<Eigen::VectorXd> rows;
+    for (const JointPath& path : c.paths) rows.insert(rows.end(), path.begin() + 1, path.end());
+    Eigen::MatrixXd q(static_cast<Eigen::Index>(rows.size()), 6);
+    for (size_t i = 0; i < rows.size(); ++i) q.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+    return evaluator::clearanceCost(screen, q, 0.05, false, nullptr);
+  };
+  const double before = total(plain);
+  ASSERT_GT(before, 0.0);
+  int calls = 0;
+  ss.guidance.steps = 3;
+  ss.guidance.cost = [&](const Eigen::MatrixXd& q, Eigen::MatrixXd& grad) {
+    ++calls;
+    EXPECT_EQ(q.rows() % ss.candidates, 0);
+    return evaluator::clearanceCost(screen, q, 0.05, false, &grad);
+  };
+  // λ = 0: the very same candidates, and the cost is never asked.
+  ss.guidance.weight = 0;
+  const Candidates zero = policy->sample(query, ss);
+  for (size_t i = 0; i < plain.paths.size(); ++i) EXPECT_EQ(zero.paths[i], plain.paths[i]);
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(zero.times.guidance_s, 0.0);
+  for (bool waypoints : {true, false}) {
+    SCOPED_TRACE(waypoints ? "waypoint space" : "increment space");
+    ss.guidance.waypoint_space = waypoints;
+    ss.guidance.weight = waypoints ? 0.05 : 0.002;
+    calls = 0;
+    const Candidates guided = policy->sample(query, ss);
+    const int policy_calls = (policy->rolloutSteps() + policy->chunkSize() - 1) / policy->chunkSize();
+    EXPECT_EQ(calls, 3 * policy_calls);
+    EXPECT_GT(guided.times.guidance_s, 0.0);
+    // Measured: 0.69 (waypoints, λ 0.05) and 0.29 (increments, λ 0.002) of the plain cost; a
+    // step in an early increment moves every later waypoint, so that space moves them more.
+    EXPECT_LT(total(guided), (waypoints ? 0.8 : 0.5) * before);
+    for (const JointPath& path : guided.paths) EXPECT_EQ(path.front(), p.start);
+  }
 }
 
 TEST_F(PolicyData, YawAugmentationIsDeterministicChangesTheBatchesAndProbesLandInTheCurve) {

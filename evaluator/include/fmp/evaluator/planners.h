@@ -12,6 +12,7 @@
 #include "fmp/core/collision_world.h"
 #include "fmp/core/path_metrics.h"
 #include "fmp/evaluator/best_of_n.h"
+#include "fmp/evaluator/guidance.h"
 #include "fmp/expert/expert.h"
 
 namespace fmp::policy {
@@ -67,16 +68,19 @@ struct PlannerSpec {
   int candidates{1};   ///< N (fmp only)
   int flow_steps{20};  ///< Euler steps (fmp only)
   Selection selection{Selection::FirstValid};  ///< fmp only
+  bool guide{false};   ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
+  bool repair{false};  ///< fmp only: optimiser repair when no candidate is valid (PlannerConfig::repair)
   CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "rrtc",
-  /// "rrtc@bullet" (the Bullet hot-loop checker instead of the default spheres), ...
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "fmp-100+guide",
+  /// "fmp-100+opt", "fmp-100+guide+opt", "rrtc", "rrtc@bullet" (the Bullet hot-loop checker
+  /// instead of the default spheres), ...
   std::string label() const;
 };
 
-/// Parses "fmp-N", "fmp" (N = 1), "expert" or an OMPL planner name; throws fmp::Error naming
-/// the text and the choices otherwise.
+/// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "expert" or an OMPL
+/// planner name; throws fmp::Error naming the text and the choices otherwise.
 PlannerSpec parsePlannerSpec(const std::string& text);
 
 /// Settings shared by the planners of one evaluation; stored with every eval run.
@@ -89,7 +93,9 @@ struct PlannerConfig {
   int shortcut_iterations{0};     ///< OMPL: 0 keeps the planner's raw path, as the paper's baselines
   double motion_resolution_rad{0.01};
   double max_step_rad{0.12};      ///< classical paths are interpolated to this step before they are returned
-  expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt)
+  expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt); its optimizer settings also repair (+opt)
+  GuidanceSettings guidance;      ///< fmp-N+guide
+  RepairSettings repair;          ///< fmp-N+opt
 };
 
 /// The settings of `spec` that determine its results, as JSON (hashed into eval_runs.config_hash).

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -24,17 +25,37 @@ struct PolicyQuery {
   std::vector<Eigen::Vector3f> scene_points;  ///< P_w (any count; resampled to the model's)
 };
 
+/// Cost guidance of the flow sampler (fmp-N+guide): after each of the last `steps` Euler steps
+/// of every policy call, the chunk's increments move along −weight · ∇C, where C is a cost of
+/// the configurations they reach (q_t = q_0 + Σ_{s≤t} Δq_s, so ∂C/∂Δq_s = Σ_{t≥s} ∂C/∂q_t, a
+/// reversed cumulative sum). The increments are then held to the training data's step bound.
+struct SampleGuidance {
+  int steps{0};         ///< k, the last Euler steps guided; 0 = plain FMP
+  double weight{0.0};   ///< λ (rad² per unit of cost gradient); 0 = plain FMP, bit for bit
+  /// false: steepest descent in the increments (Δq_s −= λ Σ_{t≥s} ∂C/∂q_t; a change of an early
+  /// increment moves every later waypoint, so the waypoints move up to H times λ∇). true:
+  /// steepest descent in the waypoints (q_t −= λ ∂C/∂q_t, the increments follow as
+  /// differences; each waypoint moves by λ times its own gradient).
+  bool waypoint_space{true};
+  /// C at the configurations `q` (one per row: the N candidates' chunk waypoints, candidate
+  /// major) and ∂C/∂q into `grad` (same shape); returns C. Called on the calling thread.
+  std::function<double(const Eigen::MatrixXd& q, Eigen::MatrixXd& grad)> cost;
+  bool active() const { return steps > 0 && weight != 0.0 && static_cast<bool>(cost); }
+};
+
 struct SampleSettings {
   int candidates{100};     ///< N paths in one batched tensor
   int flow_steps{20};      ///< Euler steps from tau = 1 to 0
   int rollout_steps{0};    ///< T waypoints after the start; 0 = the model's default
   uint64_t seed{1};        ///< noise seed (independent noise per candidate and per call)
+  SampleGuidance guidance;
 };
 
 /// Where the time of one sample() call went (seconds).
 struct SampleTimes {
   double scene_encode_s{0.0};  ///< scene point cloud -> tokens, once per problem
-  double rollout_s{0.0};       ///< all policy calls (robot cloud, encoder, flow head steps)
+  double rollout_s{0.0};       ///< all policy calls (robot cloud, encoder, flow head steps), guidance included
+  double guidance_s{0.0};      ///< of which the guidance steps (cost gradients and updates)
   double total_s{0.0};
 };
 
