@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Plots for `fmp report`: SR vs N, T vs N and SR vs flow steps, read from an fmp results database.
+"""Plots for `fmp report`: SR vs T (every planner), SR vs N, T vs N and SR vs flow steps, read from an
+fmp results database.
 
 Usage: plot_results.py --results res.db --out report/   (needs Debian's python3-matplotlib)
 The numbers are the same SQL aggregates the Markdown report prints.
@@ -20,8 +21,22 @@ def runs(con):
         s = json.loads(settings)
         if s.get("kind") != "fmp" or s.get("study") == "diversity":
             continue
+        if "guidance" in s or "repair" in s:  # the sweeps are plain fmp-N; these are points in SR vs T
+            continue
         out.append((rid, suite, s.get("candidates"), s.get("flow_steps"), s.get("selection", "first-valid")))
     return out
+
+
+def all_runs(con):
+    """Every table-study eval run with results, the latest per (suite, planner label): (id, suite, label)."""
+    best = {}
+    for rid, suite, label, settings in con.execute(
+            "SELECT id, suite_hash, planner, settings_json FROM eval_runs WHERE id IN (SELECT eval_run_id FROM eval_results) "
+            "ORDER BY id"):
+        if json.loads(settings).get("study") == "diversity":
+            continue
+        best[(suite, label)] = (rid, suite, label)
+    return list(best.values())
 
 
 def stats(con, rid):
@@ -53,6 +68,27 @@ def main():
         return 1
     con = sqlite3.connect("file:%s?mode=ro" % a.results, uri=True)
     os.makedirs(a.out, exist_ok=True)
+    # SR vs T: one point per planner (and per N), the Pareto view.
+    points = all_runs(con)
+    if points:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        markers = "osD^v<>"
+        point_suites = sorted({p[1] for p in points})
+        for k, suite in enumerate(point_suites):
+            for rid, _, label in (p for p in points if p[1] == suite):
+                sr, t = stats(con, rid)
+                if sr is None or t is None or t <= 0:
+                    continue
+                ax.scatter([t], [sr], marker=markers[k % len(markers)], color="C%d" % k)
+                ax.annotate(label, (t, sr), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_xlabel("T (s, mean per task)")
+        ax.set_ylabel("SR (%) — 5 cm / 15°")
+        ax.grid(True, alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.out, "sr_vs_t.png"), dpi=120)
+        plt.close(fig)
+        print(os.path.join(a.out, "sr_vs_t.png"))
     rows = [r for r in runs(con) if r[4] == "first-valid"]
     suites = sorted({r[1] for r in rows})
     # N sweep at the default 20 flow steps.

@@ -49,6 +49,7 @@ struct Column {
   int candidates{0};
   int flow_steps{0};
   std::string selection;
+  bool plain{true};  ///< fmp without guidance or repair (the N and flow-step sweeps)
   nlohmann::json settings;
 };
 
@@ -215,7 +216,7 @@ ReportResult writeReport(const ReportSettings& settings) {
   }
   out << "\n**Metric definitions** (per task; per family mean ± population std):\n\n"
       << "- **T**: wall-clock planning time from problem in to chosen path out (for fmp-N: policy sampling + best-of-N "
-         "collision checking), same machine and run for every planner; over all tasks except `error` rows.\n"
+         "collision checking, plus the guidance steps of +guide and the optimiser repair of +opt), same machine and run for every planner; over all tasks except `error` rows.\n"
       << "- **SR**: share of tasks whose path ends with the end-effector within 5 cm and 15° of the goal pose "
          "(strict: 1 cm / 15°), stays within joint limits and is free of scene and self collision at every waypoint "
          "and on every segment (checked at a fixed joint resolution); over all tasks (errors and timeouts count as failures).\n"
@@ -245,6 +246,7 @@ ReportResult writeReport(const ReportSettings& settings) {
       c.candidates = c.settings.value("candidates", 0);
       c.flow_steps = c.settings.value("flow_steps", 0);
       c.selection = c.settings.value("selection", std::string());
+      c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair");
       const auto n = query(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + *r[0]);
       if (num(n[0][0]) == 0) continue;
       all.push_back(std::move(c));
@@ -303,6 +305,27 @@ ReportResult writeReport(const ReportSettings& settings) {
       }
       out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_status << ";\n```\n</details>\n";
 
+      // The Pareto view: one point per planner (and per N), all tasks of the suite.
+      const std::string sql_pareto =
+          "SELECT r.eval_run_id, 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END) "
+          "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(cols) + ") GROUP BY r.eval_run_id";
+      std::map<int64_t, Row> pareto;
+      for (const Row& r : query(db, sql_pareto)) pareto[std::stoll(*r[0])] = r;
+      out << "\n### SR versus T (one point per planner and per N)\n\nA planner is on the front when no other has both a "
+             "higher SR and a lower T.\n\n| planner | SR (%) | T (s) | on the front |\n|---|---:|---:|---|\n";
+      for (const Column& c : cols) {
+        const Row& r = pareto[c.eval_run_id];
+        bool front = true;
+        for (const auto& [id, o] : pareto) {
+          if (id != c.eval_run_id && num(o[1]) >= num(r[1]) && num(o[2]) <= num(r[2]) &&
+              (num(o[1]) > num(r[1]) || num(o[2]) < num(r[2]))) {
+            front = false;
+          }
+        }
+        out << "| " << c.label << " | " << fixed(num(r[1]), 1) << " | " << fixed(num(r[2]), 4) << " | " << (front ? "yes" : "") << " |\n";
+      }
+      out << "\n![SR versus T](sr_vs_t.png)\n\n<details><summary>SQL</summary>\n\n```sql\n" << sql_pareto << ";\n```\n</details>\n";
+
       // Time split of the fmp planners.
       std::vector<Column> fmp;
       for (const Column& c : cols) {
@@ -310,11 +333,18 @@ ReportResult writeReport(const ReportSettings& settings) {
       }
       if (!fmp.empty()) {
         const std::string sql_split =
-            "SELECT r.eval_run_id, count(*), avg(r.time_s), avg(json_extract(r.details_json, '$.sample_s')), "
+            "SELECT r.eval_run_id, count(*), avg(r.time_s), "
+            "avg(json_extract(r.details_json, '$.sample_s') - coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
             "avg(json_extract(r.details_json, '$.check_s')), sum(json_extract(r.details_json, '$.configurations_checked')), "
-            "sum(json_extract(r.details_json, '$.check_s')) FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(fmp) +
-            ") AND r.status <> 'error' GROUP BY r.eval_run_id";
-        out << "\n### fmp time split (mean per task)\n\n| planner | tasks | T (s) | policy sampling (s) | best-of-N checking (s) | checked configurations/s |\n|---|---:|---:|---:|---:|---:|\n";
+            "sum(json_extract(r.details_json, '$.check_s')), avg(coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
+            "avg(coalesce(json_extract(r.details_json, '$.repair_s'), 0)), count(json_extract(r.details_json, '$.repair_s')), "
+            "sum(coalesce(json_extract(r.details_json, '$.repair.repaired'), 0)) "
+            "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(fmp) + ") AND r.status <> 'error' GROUP BY r.eval_run_id";
+        out << "\n### fmp time split (mean per task)\n\nSampling is the policy without its guidance steps; checking is "
+               "best-of-N; optimisation is the repair of fmp-N+opt (tasks where no candidate was valid), whose verified "
+               "paths the evaluator then judges like any other.\n\n| planner | tasks | T (s) | policy sampling (s) | "
+               "guidance (s) | best-of-N checking (s) | optimisation (s) | repairs tried / verified | checked configurations/s |\n"
+               "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
         std::map<int64_t, Row> split;
         for (const Row& r : query(db, sql_split)) split[std::stoll(*r[0])] = r;
         for (const Column& c : fmp) {
@@ -322,7 +352,9 @@ ReportResult writeReport(const ReportSettings& settings) {
           const Row& r = split[c.eval_run_id];
           const double rate = num(r[6]) > 0 && num(r[5]) > 0 ? num(r[5]) / num(r[6]) : std::nan("");
           out << "| " << c.label << " | " << text(r[1]) << " | " << fixed(num(r[2]), 4) << " | " << fixed(num(r[3]), 4)
-              << " | " << fixed(num(r[4]), 4) << " | " << (std::isfinite(rate) ? fixed(rate, 0) : "–") << " |\n";
+              << " | " << fixed(num(r[7]), 4) << " | " << fixed(num(r[4]), 4) << " | " << fixed(num(r[8]), 4) << " | "
+              << (num(r[9]) > 0 ? text(r[9]) + " / " + text(r[10]) : "–") << " | "
+              << (std::isfinite(rate) ? fixed(rate, 0) : "–") << " |\n";
         }
         out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_split << ";\n```\n</details>\n";
 
@@ -330,7 +362,7 @@ ReportResult writeReport(const ReportSettings& settings) {
         std::map<int, std::vector<Column>> by_n;     // flow steps sweep, per N
         std::vector<Column> n_sweep;
         for (const Column& c : fmp) {
-          if (c.selection != "first-valid") continue;
+          if (c.selection != "first-valid" || !c.plain) continue;
           if (c.flow_steps == 20) n_sweep.push_back(c);
           by_n[c.candidates].push_back(c);
         }
@@ -401,7 +433,7 @@ ReportResult writeReport(const ReportSettings& settings) {
       } else {
         result.plot_message = "cannot run " + cmd;
       }
-      for (const char* png : {"sr_vs_n.png", "time_vs_n.png", "sr_vs_flow_steps.png"}) {
+      for (const char* png : {"sr_vs_t.png", "sr_vs_n.png", "time_vs_n.png", "sr_vs_flow_steps.png"}) {
         const auto p = std::filesystem::path(settings.out_dir) / png;
         if (std::filesystem::exists(p)) result.plots.push_back(p.string());
       }
