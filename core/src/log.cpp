@@ -14,7 +14,8 @@ void setVerbosity(int level) {
   }();
   (void)installed;
   spdlog::level::level_enum l = spdlog::level::info;
-  if (level < 0) l = spdlog::level::warn;
+  if (level == -1) l = spdlog::level::warn;
+  if (level <= -2) l = spdlog::level::err;
   if (level == 1) l = spdlog::level::debug;
   if (level >= 2) l = spdlog::level::trace;
   spdlog::set_level(l);

@@ -5,7 +5,7 @@
 
 namespace fmp {
 
-/// -1 quiet (warnings and errors only), 0 normal (info), 1 verbose (debug), 2 trace.
+/// -2 quiet (errors only: -q), -1 warnings and errors, 0 normal (info), 1 verbose (debug), 2 trace.
 void setVerbosity(int level);
 
 }  // namespace fmp
