@@ -106,6 +106,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--task-timeout", s->task_timeout_s, "A task slower than this (s) is recorded as timeout")->capture_default_str();
   cmd->add_option("--seed", s->seed, "Eval seed; task seeds derive from (seed, problem id)")->capture_default_str();
   cmd->add_option("--limit", s->limit, "At most N pending tasks per planner this call (0 = all)")->capture_default_str();
+  cmd->add_option("--error-attempts", s->error_attempts, "A task whose row is `error` runs again on a later call until it has failed this often")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_flag("--retry-errors", s->retry_errors, "Rerun every task whose row is `error`, however often it failed");
   cmd->add_option("--diversity", s->diversity_queries, "Also run the diversity study on K queries (one per family first)")->capture_default_str();
   cmd->add_flag("--diversity-only", s->diversity_only, "Only the diversity study");
   cmd->add_option("--torch-threads", s->torch_threads, "Torch intra-op threads (0 = cores / workers)")->capture_default_str();
@@ -173,6 +175,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
         std::cout << "  " << pr.label << (pr.diversity ? " [diversity]" : "") << " (eval run " << pr.eval_run_id << "): "
                   << pr.processed << " of " << pr.pending << " pending done";
         if (pr.pending == 0) std::cout << " (already complete)";
+        if (pr.retried > 0) std::cout << " (" << pr.retried << " retried after an error)";
         for (const auto& [status, n] : pr.by_status) std::cout << ", " << status << " " << n;
         if (pr.processed > 0 && !pr.diversity) std::cout << ", screen_rejected " << pr.screen_rejected;
         std::cout << "\n";

@@ -47,6 +47,7 @@ struct EvalRun {
   std::string label;
   int64_t id{0};
   std::vector<size_t> pending;  // indices into tasks
+  std::map<int64_t, int> retried;  // problem id -> error attempts so far, for pending tasks whose row is `error`
 };
 
 struct Job {
@@ -397,10 +398,22 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       }
       std::set<int64_t> done;
       {
-        db::Statement st = db.prepare(diversity ? "SELECT problem_id FROM diversity_results WHERE eval_run_id = ?1"
-                                                : "SELECT problem_id FROM eval_results WHERE eval_run_id = ?1");
+        // An error row is final after error_attempts failures (or never, with retry_errors);
+        // before that its task is pending again and the new row replaces it.
+        db::Statement st = db.prepare(
+            diversity ? "SELECT problem_id, 'done', 0 FROM diversity_results WHERE eval_run_id = ?1"
+                      : "SELECT problem_id, status, coalesce(json_extract(details_json, '$.error_attempts'), 1) "
+                        "FROM eval_results WHERE eval_run_id = ?1");
         st.bind(1, run.id);
-        while (st.step()) done.insert(st.columnInt64(0));
+        while (st.step()) {
+          const int64_t problem = st.columnInt64(0);
+          const int attempts = static_cast<int>(st.columnInt64(2));
+          if (st.columnText(1) == "error" && (settings.retry_errors || attempts < settings.error_attempts)) {
+            run.retried[problem] = attempts;
+          } else {
+            done.insert(problem);
+          }
+        }
       }
       const std::vector<size_t> candidates_idx = [&] {
         if (diversity) return diversity_tasks;
@@ -419,6 +432,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       pr.eval_run_id = run.id;
       pr.tasks = static_cast<int>(candidates_idx.size());
       pr.pending = static_cast<int>(run.pending.size());
+      for (size_t i : run.pending) pr.retried += run.retried.count(tasks[i].task.problem_id) ? 1 : 0;
       report.runs.push_back(pr);
       runs.push_back(std::move(run));
     }
@@ -529,7 +543,16 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     details["family"] = lt.task.family;
     details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
     if (!f.error.empty()) details["error"] = f.error;
+    const auto earlier = run.retried.find(lt.task.problem_id);
+    if (f.status == TaskStatus::Error) details["error_attempts"] = (earlier != run.retried.end() ? earlier->second : 0) + 1;
     db::Transaction tx(db);
+    if (earlier != run.retried.end()) {
+      // The earlier error row is replaced by this attempt's, in the same transaction.
+      db::Statement del = db.prepare("DELETE FROM eval_results WHERE eval_run_id = ?1 AND problem_id = ?2 AND status = 'error'");
+      del.bind(1, run.id);
+      del.bind(2, lt.task.problem_id);
+      del.run();
+    }
     if (run.diversity) {
       insert_div.reset();
       insert_div.clearBindings();

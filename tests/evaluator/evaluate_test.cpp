@@ -143,6 +143,38 @@ TEST_F(EvaluateTest, AWorkerProcessThatCrashesCostsOneErrorRow) {
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
 }
 
+TEST_F(EvaluateTest, ACrashedTaskRunsAgainOnceThenOnlyWithRetryErrors) {
+  settings_.planners = {spec("segv")};
+  const std::string crashed = "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " +
+                              std::to_string(first_problem_) + " AND json_extract(details_json, '$.error_attempts') = ";
+  EXPECT_EQ(runEvaluation(settings_, test::ur5e(), testFactory(first_problem_)).runs[0].pending, 4);
+  {
+    db::Database db = db::Database::open(results_path_);
+    EXPECT_EQ(count(db, crashed + "1"), 1);
+  }
+  // Resumed: the crashed task (only) runs again; its new error row replaces the old one.
+  EvalReport again = runEvaluation(settings_, test::ur5e(), testFactory(first_problem_));
+  EXPECT_EQ(again.runs[0].pending, 1);
+  EXPECT_EQ(again.runs[0].retried, 1);
+  {
+    db::Database db = db::Database::open(results_path_);
+    EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results"), 4);
+    EXPECT_EQ(count(db, crashed + "2"), 1);
+  }
+  // Twice crashed: final, unless --retry-errors.
+  EXPECT_EQ(runEvaluation(settings_, test::ur5e(), testFactory(first_problem_)).runs[0].pending, 0);
+  settings_.retry_errors = true;
+  again = runEvaluation(settings_, test::ur5e(), testFactory(first_problem_));
+  EXPECT_EQ(again.runs[0].pending, 1);
+  // The planner is fixed (it no longer crashes on that problem): the error row becomes a result.
+  again = runEvaluation(settings_, test::ur5e(), testFactory(-1));
+  EXPECT_EQ(again.runs[0].processed, 1);
+  db::Database db = db::Database::open(results_path_);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results"), 4);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'error'"), 0);
+  EXPECT_TRUE(db::check(db).ok);
+}
+
 TEST_F(EvaluateTest, ThreadsAndProcessesWriteTheSameRows) {
   settings_.planners = {spec("line"), spec("none")};
   runEvaluation(settings_, test::ur5e(), testFactory(0));

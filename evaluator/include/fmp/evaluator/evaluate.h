@@ -36,6 +36,10 @@ struct EvalSettings {
   /// not interrupted; classical planners stop at their own time limit).
   double task_timeout_s{60.0};
   int limit{0};              ///< at most this many pending tasks per planner this call (0 = all)
+  /// A task with an `error` row (the planner threw, its worker crashed or hung) runs again on a
+  /// later call until it has failed this often; its row is then final unless `retry_errors`.
+  int error_attempts{2};
+  bool retry_errors{false};  ///< rerun every task whose row is `error`, however often it failed
   int diversity_queries{0};  ///< also run the diversity study on this many tasks (one per family first)
   bool diversity_only{false};
   int torch_threads{0};      ///< 0 = hardware threads / workers (at least 1)
@@ -48,7 +52,8 @@ struct PlannerRunReport {
   bool diversity{false};
   int64_t eval_run_id{0};
   int tasks{0};       ///< tasks in the suite
-  int pending{0};     ///< without a result when this call started
+  int pending{0};     ///< without a result when this call started (retried error rows included)
+  int retried{0};     ///< of which tasks whose earlier row was `error`
   int processed{0};
   std::map<std::string, int> by_status;
   /// Tasks whose path the sphere screen passed and Bullet rejected (0 for a conservative model).
