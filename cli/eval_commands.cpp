@@ -83,7 +83,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--model", s->planner.model_path, "Trained policy for the fmp planners: a file from fmp train, or a shipped model's name (models/: ur5e-fmp)");
   cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
-  addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "task", "--task-timeout");
+  addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "task", "--task-timeout",
+                   "--task-timeout + 10 % (at least 1 s); the task is then recorded as timeout");
   cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp planner");
   cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
   cmd->add_option("--selection", *selection, "Best-of-N rule: first-valid (Alg. 3) or min-cost")->capture_default_str();

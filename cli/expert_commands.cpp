@@ -13,7 +13,7 @@
 namespace fmp::cli {
 
 void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, double& hard_deadline_s, const std::string& item,
-                      const std::string& budget_flag) {
+                      const std::string& budget_flag, const std::string& zero_means) {
   cmd.add_option("--workers", workers, "Workers, each with its own collision worlds, planners and Ipopt")->capture_default_str();
   cmd.add_option("--isolation", isolation,
                  "processes: one process per worker (own MUMPS, so Ipopt solves run in parallel; a crash or hang "
@@ -21,8 +21,8 @@ void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, doubl
       ->check(CLI::IsMember({"processes", "threads"}))
       ->capture_default_str();
   cmd.add_option("--hard-deadline", hard_deadline_s,
-                 "Kill a worker process with no answer this many seconds after it took a " + item + " (0 = 2 x " +
-                     budget_flag + " + 10)")
+                 "Kill a worker process with no answer this many seconds after it took a " + item + " (0 = " +
+                     (zero_means.empty() ? "2 x " + budget_flag + " + 10" : zero_means) + ")")
       ->capture_default_str();
 }
 

@@ -279,13 +279,14 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
     w.taken = Clock::now();
   };
   // A worker that is gone: its job (if any) fails with the reason, and a fresh one replaces it.
-  auto replace = [&](Worker& w, const std::string& reason) {
+  auto replace = [&](Worker& w, const std::string& reason, bool deadline_kill) {
     const int index = w.index;
     const std::optional<size_t> job = w.job;
     w.job.reset();
     if (job) {
       JobOutcome out;
       out.failure = reason;
+      out.deadline = deadline_kill;
       ++written;
       write(*job, std::move(out));
     }
@@ -328,7 +329,7 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
         continue;
       }
       const std::string how = pool.stop(w, false);  // EOF: the worker died
-      replace(w, "worker process died (" + how + ")");
+      replace(w, "worker process died (" + how + ")", false);
     }
     if (options.hard_deadline_s > 0) {
       const Clock::time_point t = Clock::now();
@@ -337,7 +338,8 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
         if (w.pid < 0 || !w.job || t - w.taken < deadline) continue;
         pool.stop(w, true);
         replace(w, fmt::format("worker process killed: no answer {:g} s after it took the job (hard deadline)",
-                               options.hard_deadline_s));
+                               options.hard_deadline_s),
+                true);
       }
     }
   }

@@ -197,6 +197,8 @@ nlohmann::json machineInfo() {
           {"hardware_threads", std::thread::hardware_concurrency()}, {"os", os}};
 }
 
+double taskDeadline(double task_timeout_s) { return task_timeout_s + std::max(1.0, 0.1 * task_timeout_s); }
+
 EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robot, const PlannerFactory& factory,
                          const EvalProgress& progress) {
   EvalSettings settings = settings_in;
@@ -506,7 +508,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   JobRunnerOptions options;
   options.workers = settings.workers;
   options.isolation = settings.isolation;
-  options.hard_deadline_s = hardDeadlineOrDefault(settings.hard_deadline_s, settings.task_timeout_s);
+  options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s : taskDeadline(settings.task_timeout_s);
 
   db::Statement insert = db.prepare(
       "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "
@@ -531,9 +533,11 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     if (outcome.ok) {
       f = finishedFromJson(outcome.result);
     } else {
-      // The planner threw, or its worker process crashed or was killed: an error row, and on.
-      f.status = TaskStatus::Error;
+      // The planner threw, or its worker process crashed: an error row, and on. Stopped at the
+      // deadline: a timeout, at the time it was stopped.
+      f.status = outcome.deadline ? TaskStatus::Timeout : TaskStatus::Error;
       f.error = outcome.failure;
+      if (outcome.deadline) f.time_s = options.hard_deadline_s;
     }
     f.job = jobs[i];
     const EvalRun& run = runs[f.job.run];

@@ -170,6 +170,8 @@ TEST(JobRunnerProcesses, AHungWorkerIsKilledAtTheHardDeadline) {
   ASSERT_EQ(seen.size(), 6u);
   EXPECT_FALSE(seen[1].ok);
   EXPECT_EQ(seen[1].failure, "worker process killed: no answer 0.5 s after it took the job (hard deadline)");
+  EXPECT_TRUE(seen[1].deadline);
+  EXPECT_FALSE(seen[0].deadline);
   int ok = 0;
   for (const auto& [job, out] : seen) ok += out.ok;
   EXPECT_EQ(ok, 5);

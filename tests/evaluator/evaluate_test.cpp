@@ -68,7 +68,22 @@ PlannerSpec spec(const std::string& kind) {
   return s;
 }
 
-/// "line", "crashy" (throws on the first task), "none" (never finds a path), "slow" (50 ms).
+/// Sleeps `seconds` on one problem (a planner that ignores every budget); a straight line elsewhere.
+class SleepyPlanner : public LinePlanner {
+ public:
+  SleepyPlanner(int64_t sleep_on, double seconds) : LinePlanner({}, 0), sleep_on_(sleep_on), seconds_(seconds) {}
+  PlannerOutput plan(const Task& task, TaskWorld& world) override {
+    if (task.problem_id == sleep_on_) std::this_thread::sleep_for(std::chrono::duration<double>(seconds_));
+    return LinePlanner::plan(task, world);
+  }
+
+ private:
+  int64_t sleep_on_;
+  double seconds_;
+};
+
+/// "line", "crashy" (throws on the first task), "none" (never finds a path), "slow" (50 ms),
+/// "segv" (crashes its process on the first task), "sleepy" (sleeps 20 s on the first task).
 PlannerFactory testFactory(int64_t crash_problem) {
   return [crash_problem](const PlannerSpec& s, const PlannerConfig&, WorkerResources&) -> std::unique_ptr<Planner> {
     if (s.kind == "line") return std::make_unique<LinePlanner>(std::set<int64_t>{}, 0);
@@ -76,6 +91,7 @@ PlannerFactory testFactory(int64_t crash_problem) {
     if (s.kind == "slow") return std::make_unique<LinePlanner>(std::set<int64_t>{}, 50);
     if (s.kind == "none") return std::make_unique<NoPathPlanner>();
     if (s.kind == "segv") return std::make_unique<SegfaultPlanner>(crash_problem);
+    if (s.kind == "sleepy") return std::make_unique<SleepyPlanner>(crash_problem, 20.0);
     throw Error("unknown test planner " + s.kind);
   };
 }
@@ -141,6 +157,25 @@ TEST_F(EvaluateTest, AWorkerProcessThatCrashesCostsOneErrorRow) {
             1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status != 'error'"), 3);
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
+}
+
+TEST_F(EvaluateTest, ATaskPastItsTimeoutIsStoppedAtTheDeadlineAndRecordedTimeout) {
+  settings_.planners = {spec("sleepy")};
+  settings_.task_timeout_s = 0.5;  // stopped at 0.5 + 1 s (10 % is less than the 1 s minimum)
+  EXPECT_DOUBLE_EQ(taskDeadline(0.5), 1.5);
+  EXPECT_DOUBLE_EQ(taskDeadline(60), 66);
+  const auto t0 = std::chrono::steady_clock::now();
+  const EvalReport r = runEvaluation(settings_, test::ur5e(), testFactory(first_problem_));
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(wall, 15.0);  // the planner sleeps 20 s: it was stopped, not waited for
+  EXPECT_EQ(r.runs[0].processed, 4);
+  db::Database db = db::Database::open(results_path_);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'timeout' AND time_s = 1.5 AND problem_id = " +
+                          std::to_string(first_problem_) + " AND json_extract(details_json, '$.error') LIKE '%hard deadline%'"),
+            1);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status IN ('success', 'collision')"), 3);
+  // A timeout is final: a resumed run has nothing left.
+  EXPECT_EQ(runEvaluation(settings_, test::ur5e(), testFactory(first_problem_)).runs[0].pending, 0);
 }
 
 TEST_F(EvaluateTest, ACrashedTaskRunsAgainOnceThenOnlyWithRetryErrors) {

@@ -42,6 +42,7 @@ struct JobOutcome {
   /// Why not ok: the exception's message, "worker process died: signal 11 (Segmentation fault)",
   /// "worker process killed: no answer 25 s after it took the job (hard deadline)", ...
   std::string failure;
+  bool deadline{false};  ///< not ok because the worker was killed at the hard deadline
 };
 
 /// One worker's job function: job index -> result (doubles round-trip exactly between processes).

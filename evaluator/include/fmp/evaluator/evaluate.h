@@ -28,12 +28,13 @@ struct EvalSettings {
   /// Processes (default): a worker that crashes or hangs costs its task an `error` row, and
   /// Ipopt (the expert planner) solves in parallel. Threads: one process.
   WorkerIsolation isolation{WorkerIsolation::Processes};
-  /// A worker process with no answer this long after taking a task is killed (0 = twice the
-  /// task timeout + 10 s).
+  /// A worker process with no answer this long after taking a task is killed and the task
+  /// recorded as `timeout` (0 = taskDeadline(task_timeout_s): 10 % over it, at least 1 s).
+  /// Thread isolation cannot stop a planner; the task is then only labelled after the fact.
   double hard_deadline_s{0.0};
   uint64_t seed{1};          ///< task seeds derive from (seed, problem id)
-  /// A task whose planning time exceeds this is recorded as `timeout` (a running planner is
-  /// not interrupted; classical planners stop at their own time limit).
+  /// A task whose planning time exceeds this is recorded as `timeout`; with worker processes it
+  /// is stopped at hard_deadline_s.
   double task_timeout_s{60.0};
   int limit{0};              ///< at most this many pending tasks per planner this call (0 = all)
   /// A task with an `error` row (the planner threw, its worker crashed or hung) runs again on a
@@ -46,6 +47,9 @@ struct EvalSettings {
   bool store_paths{true};    ///< store each chosen path as a trajectories row
   std::string note;          ///< e.g. the command line
 };
+
+/// The evaluator's default hard deadline for a task timeout: 10 % over it, at least 1 s over.
+double taskDeadline(double task_timeout_s);
 
 struct PlannerRunReport {
   std::string label;
