@@ -75,6 +75,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto goal_deg = std::make_shared<double>(15.0);
   auto checkers = std::make_shared<std::string>("spheres");
   auto guide_space = std::make_shared<std::string>("waypoints");
+  auto goal_completion = std::make_shared<std::string>("on");
   s->metrics.max_step_rad = 0;  // auto: the model's step bound, else 0.12
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate planners on a held-out suite; results into an SQLite file (resumable)");
   cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
@@ -91,6 +92,10 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--safety", s->planner.best_of_n.safety_distance_m, "δ_safe of the best-of-N cost (m)")->capture_default_str();
   cmd->add_option("--guide-steps", s->planner.guidance.steps, "fmp-N+guide: last Euler steps of each policy call that follow the clearance gradient (k)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--guide-weight", s->planner.guidance.weight, "fmp-N+guide: step λ along −∇ Σ hinge(δ − d) (rad² per m)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--goal-completion", *goal_completion,
+                  "fmp-N: join the chosen path's end to the goal configuration when that segment is free (on), keep "
+                  "it truncated where it reaches the goal region (off: the paper's protocol, labels @truncated), or both")
+      ->capture_default_str()->check(CLI::IsMember({"on", "off", "both"}));
   cmd->add_option("--guide-space", *guide_space, "fmp-N+guide: descend in the waypoints or in the increments")->capture_default_str()->check(CLI::IsMember({"waypoints", "increments"}));
   cmd->add_option("--guide-safety", s->planner.guidance.safety_distance_m, "fmp-N+guide: δ of the guidance cost (m)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--repair-candidates", s->planner.repair.candidates, "fmp-N+opt: goal-reaching candidates of least cost handed to the optimiser")->capture_default_str()->check(CLI::PositiveNumber);
@@ -117,8 +122,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
       ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space] {
-    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space] {
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
+    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
       s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
       std::vector<CheckerKind> checker_kinds;
@@ -140,14 +145,20 @@ void addEvalCommand(CLI::App& app, Action& action) {
         }
         base.selection = sel;
         std::vector<int> n_list = n_values.empty() ? std::vector<int>{base.candidates} : n_values;
+        std::vector<bool> completions;
+        if (*goal_completion != "off") completions.push_back(true);
+        if (*goal_completion != "on") completions.push_back(false);
         for (int n : n_list) {
           for (int fs : fs_values) {
-            evaluator::PlannerSpec p = base;
-            p.candidates = n;
-            p.flow_steps = fs;
-            bool dup = false;
-            for (const auto& q : s->planners) dup = dup || q.label() == p.label();
-            if (!dup) s->planners.push_back(p);
+            for (bool gc : completions) {
+              evaluator::PlannerSpec p = base;
+              p.candidates = n;
+              p.flow_steps = fs;
+              p.goal_completion = gc;
+              bool dup = false;
+              for (const auto& q : s->planners) dup = dup || q.label() == p.label();
+              if (!dup) s->planners.push_back(p);
+            }
           }
         }
        }

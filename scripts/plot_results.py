@@ -21,8 +21,8 @@ def runs(con):
         s = json.loads(settings)
         if s.get("kind") != "fmp" or s.get("study") == "diversity":
             continue
-        if "guidance" in s or "repair" in s:  # the sweeps are plain fmp-N; these are points in SR vs T
-            continue
+        if "guidance" in s or "repair" in s or s.get("goal_completion") is False:
+            continue  # the sweeps are plain fmp-N; these are points in SR vs T
         out.append((rid, suite, s.get("candidates"), s.get("flow_steps"), s.get("selection", "first-valid")))
     return out
 

@@ -288,6 +288,14 @@ CREATE TABLE diversity_results (
 );
 )sql";
 
+// v5: path sanity and clearance where collisions are checked (evaluator fidelity).
+constexpr const char* kSchemaV5 = R"sql(
+ALTER TABLE eval_results ADD COLUMN min_self_clearance_m REAL;
+ALTER TABLE eval_results ADD COLUMN max_step_rad REAL;
+ALTER TABLE eval_results ADD COLUMN waypoints INTEGER CHECK (waypoints IS NULL OR waypoints >= 1);
+ALTER TABLE eval_results ADD COLUMN goal_distance_rad REAL;
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -297,6 +305,7 @@ const std::vector<Migration>& migrations() {
       {2, kSchemaV2},
       {3, kSchemaV3},
       {4, kSchemaV4},
+      {5, kSchemaV5},
   };
   return kMigrations;
 }

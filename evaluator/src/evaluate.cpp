@@ -80,7 +80,8 @@ nlohmann::json toJson(const Finished& f) {
           {"details", f.output.details}, {"measured", f.measured},
           {"metrics", {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m, m.goal_error.angle_rad,
                        m.reaches_goal, m.reaches_goal_strict, m.length_rad, m.smoothness, m.jerk, m.waypoints,
-                       number(m.min_clearance_m)}},
+                       number(m.min_clearance_m), number(m.min_self_clearance_m), m.max_step_rad, m.path_waypoints,
+                       number(m.goal_joint_distance_rad)}},
           {"diversity", {d.candidates, d.joint_rad.n, d.joint_rad.mean, d.joint_rad.std, d.ee_m.n, d.ee_m.mean, d.ee_m.std,
                          d.goal_reaching, d.collision_free, d.both}}};
 }
@@ -108,6 +109,10 @@ Finished finishedFromJson(const nlohmann::json& j) {
   f.metrics.jerk = m.at(9).get<double>();
   f.metrics.waypoints = m.at(10).get<int>();
   f.metrics.min_clearance_m = number(m.at(11));
+  f.metrics.min_self_clearance_m = number(m.at(12));
+  f.metrics.max_step_rad = m.at(13).get<double>();
+  f.metrics.path_waypoints = m.at(14).get<int>();
+  f.metrics.goal_joint_distance_rad = number(m.at(15));
   const nlohmann::json& d = j.at("diversity");
   f.diversity.candidates = d.at(0).get<int>();
   f.diversity.joint_rad = {d.at(1).get<int>(), d.at(2).get<double>(), d.at(3).get<double>()};
@@ -496,7 +501,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
                    f.output.details.value("screen_check_s", 0.0);
         if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
-          f.metrics = measurePath(world, f.output.path, task.goal_pose, settings.metrics);
+          f.metrics = measurePath(world, f.output.path, task.goal_pose, settings.metrics, &task.goal);
           f.measured = true;
         }
         f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
@@ -512,8 +517,9 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
 
   db::Statement insert = db.prepare(
       "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "
-      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id, min_self_clearance_m, "
+      "max_step_rad, waypoints, goal_distance_rad) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
   db::Statement insert_traj = db.prepare(
       "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, length_rad, "
       "smoothness, jerk, solver_stats_json, seed, config_hash, attempts) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, 1)");
@@ -620,6 +626,10 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         insert.bind(9, f.metrics.smoothness);
         insert.bind(10, f.metrics.jerk);
         if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
+        if (std::isfinite(f.metrics.min_self_clearance_m)) insert.bind(15, f.metrics.min_self_clearance_m);
+        insert.bind(16, f.metrics.max_step_rad);
+        insert.bind(17, f.metrics.path_waypoints);
+        if (std::isfinite(f.metrics.goal_joint_distance_rad)) insert.bind(18, f.metrics.goal_joint_distance_rad);
       }
       insert.bind(11, f.output.candidates_checked);
       insert.bind(13, details.dump());

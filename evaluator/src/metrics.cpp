@@ -31,7 +31,7 @@ const char* taskStatusName(TaskStatus status) {
 }
 
 PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
-                        const MetricSettings& settings) {
+                        const MetricSettings& settings, const Eigen::VectorXd* goal_q) {
   const RobotModel& robot = world.robot();
   if (path.empty()) throw Error("measurePath: empty path");
   for (size_t t = 0; t < path.size(); ++t) {
@@ -41,6 +41,9 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eige
     }
   }
   PathMetrics m;
+  m.path_waypoints = static_cast<int>(path.size());
+  m.max_step_rad = maxStep(path);
+  m.goal_joint_distance_rad = goal_q && goal_q->size() == robot.dof() ? (path.back() - *goal_q).norm() : std::nan("");
   const JointPath dense = interpolateToMaxStep(path, settings.max_step_rad);
   m.waypoints = static_cast<int>(dense.size());
   m.length_rad = pathLength(dense);
@@ -66,7 +69,7 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eige
     }
   }
   if (!m.within_limits) {
-    m.min_clearance_m = std::nan("");
+    m.min_clearance_m = m.min_self_clearance_m = std::nan("");
     return m;  // the collision world refuses configurations outside the limits
   }
   m.collision_free = true;
@@ -83,9 +86,16 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eige
       m.failure = "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
     }
   }
-  m.min_clearance_m = settings.clearance_cap_m;
-  for (const Eigen::VectorXd& q : dense) {
+  // Clearance at the configurations the collision check visits (not the coarser metric steps).
+  m.min_clearance_m = m.min_self_clearance_m = settings.clearance_cap_m;
+  auto visit = [&](const Eigen::VectorXd& q) {
     m.min_clearance_m = std::min(m.min_clearance_m, world.sceneDistance(q, settings.clearance_cap_m).distance_m);
+    m.min_self_clearance_m = std::min(m.min_self_clearance_m, world.selfDistance(q, settings.clearance_cap_m).distance_m);
+  };
+  visit(path.front());
+  for (size_t t = 1; t < path.size(); ++t) {
+    const int n = segmentSteps(path[t - 1], path[t], settings.resolution_rad);
+    for (int i = 1; i <= n; ++i) visit(segmentPoint(path[t - 1], path[t], i, n));
   }
   return m;
 }

@@ -47,6 +47,7 @@ class FmpPlanner : public Planner {
     const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n);
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
+    if (spec_.goal_completion && sel.satisfied) completeToGoal(out, world.judge, task.goal);
     out.candidates_checked = sel.candidates_checked;
     out.configurations_checked = sel.configurations_checked;
     out.details["check_s"] = sel.check_s;
@@ -69,6 +70,14 @@ class FmpPlanner : public Planner {
       if (r.repaired) out.path = r.path;
     }
     return out;
+  }
+
+  /// Goal completion of the chosen path (timed with the planner).
+  void completeToGoal(PlannerOutput& out, CollisionWorld& judge, const Eigen::VectorXd& goal) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double step = policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad;
+    out.details["goal_completion"] = evaluator::completeToGoal(judge, out.path, goal, step, config_.motion_resolution_rad);
+    out.details["goal_completion_s"] = secondsSince(t0);
   }
 
  private:
@@ -183,6 +192,17 @@ bool isOmplPlanner(const std::string& name) {
 
 }  // namespace
 
+std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal, double max_step_rad,
+                           double resolution_rad) {
+  if (path.empty()) throw Error("goal completion: empty path");
+  const Eigen::VectorXd end = path.back();
+  if ((end - goal).cwiseAbs().maxCoeff() <= 1e-12) return "at_goal";
+  if (!judge.segmentFree(end, goal, resolution_rad)) return "segment_in_collision";
+  const JointPath tail = interpolateToMaxStep({end, goal}, max_step_rad);
+  path.insert(path.end(), tail.begin() + 1, tail.end());
+  return "joined";
+}
+
 std::vector<JointPath> Planner::sampleCandidates(const Task&, double&) {
   throw Error("this planner does not sample candidate sets (the diversity study needs fmp-N)");
 }
@@ -191,6 +211,7 @@ std::string PlannerSpec::label() const {
   if (!isPolicy()) return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
   std::string s = "fmp-" + std::to_string(candidates);
   if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
+  if (!goal_completion) s += "@truncated";
   if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
   if (guide) s += "+guide";
   if (repair) s += "+opt";
@@ -256,6 +277,7 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
     j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
                          {"angle_rad", config.best_of_n.goal.angle_rad}};
     j["device"] = config.device;
+    j["goal_completion"] = spec.goal_completion;
     if (spec.guide) {
       j["guidance"] = {{"steps", config.guidance.steps}, {"weight", config.guidance.weight},
                        {"safety_distance_m", config.guidance.safety_distance_m}, {"include_self", config.guidance.include_self},

@@ -246,7 +246,7 @@ ReportResult writeReport(const ReportSettings& settings) {
       c.candidates = c.settings.value("candidates", 0);
       c.flow_steps = c.settings.value("flow_steps", 0);
       c.selection = c.settings.value("selection", std::string());
-      c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair");
+      c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair") && c.settings.value("goal_completion", true);
       const auto n = query(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + *r[0]);
       if (num(n[0][0]) == 0) continue;
       all.push_back(std::move(c));
@@ -282,18 +282,32 @@ ReportResult writeReport(const ReportSettings& settings) {
     if (!table.empty()) {
       out << "\n### Table I — planners × task families (best value in bold)\n";
       out << "\nColumns: ";
-      for (const Column& c : table) out << "`" << c.label << "` = eval run " << c.eval_run_id << " (config " << c.settings.value("config_hash", std::string()) << "); ";
+      for (const Column& c : table) {
+        out << "`" << c.label << "` = eval run " << c.eval_run_id << " (config " << c.settings.value("config_hash", std::string());
+        if (c.kind == "fmp") {
+          out << (!c.settings.contains("goal_completion") ? ", goal completion not recorded (before it existed: truncated)"
+                  : c.settings.value("goal_completion", true) ? ", goal completion on: the chosen path is joined to the goal configuration"
+                                                               : ", goal completion off: truncated at the goal region (paper protocol)");
+        }
+        out << "); ";
+      }
       out << "\n";
       for (const Metric& m : metricBlocks()) {
         writeBlock(out, db, m, table, families);
         out << "\n<details><summary>SQL</summary>\n\n```sql\n" << blockSql(m, joinIds(table), true) << ";\n```\n</details>\n";
       }
       // Extra per-task columns: statuses, candidates checked, clearance.
-      out << "\n### Outcomes per planner\n\n| planner | tasks | success | no_path | collision | goal_missed | timeout | error | candidates checked (mean) | min clearance m (mean, successes) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      out << "\n### Outcomes per planner\n\nClearances are the least over the configurations the collision check visits "
+             "(waypoints and segment samples); path sanity is of the paths as the planners returned them.\n\n"
+             "| planner | tasks | success | no_path | collision | goal_missed | timeout | error | candidates checked (mean) | "
+             "min scene clearance m (mean, successes) | min self clearance m (mean, successes) | max step rad (largest) | "
+             "waypoints (mean) | goal distance rad (mean, successes) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
       const std::string sql_status =
           "SELECT r.eval_run_id, count(*), sum(r.status = 'success'), sum(r.status = 'no_path'), sum(r.status = 'collision'), "
           "sum(r.status = 'goal_missed'), sum(r.status = 'timeout'), sum(r.status = 'error'), avg(r.candidates_checked), "
-          "avg(CASE WHEN r.status = 'success' THEN r.min_clearance_m END) FROM eval_results r WHERE r.eval_run_id IN (" +
+          "avg(CASE WHEN r.status = 'success' THEN r.min_clearance_m END), "
+          "avg(CASE WHEN r.status = 'success' THEN r.min_self_clearance_m END), max(r.max_step_rad), avg(r.waypoints), "
+          "avg(CASE WHEN r.status = 'success' THEN r.goal_distance_rad END) FROM eval_results r WHERE r.eval_run_id IN (" +
           joinIds(table) + ") GROUP BY r.eval_run_id";
       std::map<int64_t, Row> by_run;
       for (const Row& r : query(db, sql_status)) by_run[std::stoll(*r[0])] = r;
@@ -301,7 +315,9 @@ ReportResult writeReport(const ReportSettings& settings) {
         const Row& r = by_run[c.eval_run_id];
         out << "| " << c.label;
         for (int k = 1; k <= 7; ++k) out << " | " << text(r[static_cast<size_t>(k)]);
-        out << " | " << (r[8] ? fixed(num(r[8]), 1) : "–") << " | " << (r[9] ? fixed(num(r[9]), 4) : "–") << " |\n";
+        out << " | " << (r[8] ? fixed(num(r[8]), 1) : "–") << " | " << (r[9] ? fixed(num(r[9]), 4) : "–") << " | "
+            << (r[10] ? fixed(num(r[10]), 4) : "–") << " | " << (r[11] ? fixed(num(r[11]), 4) : "–") << " | "
+            << (r[12] ? fixed(num(r[12]), 1) : "–") << " | " << (r[13] ? fixed(num(r[13]), 4) : "–") << " |\n";
       }
       out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_status << ";\n```\n</details>\n";
 

@@ -5,6 +5,7 @@
 
 #include "fixtures.h"
 #include "fmp/evaluator/diversity.h"
+#include "fmp/evaluator/planners.h"
 #include "fmp/expert/planner.h"
 
 namespace fmp::evaluator {
@@ -142,6 +143,32 @@ TEST_F(BestOfNTest, DiversityOfKnownOffsetsAndCounts) {
   EXPECT_EQ(three.collision_free, 2);  // valid and misses
   EXPECT_EQ(three.both, 1);
   EXPECT_GT(three.ee_m.mean, 0.0);
+}
+
+}  // namespace
+}  // namespace fmp::evaluator
+
+namespace fmp::evaluator {
+namespace {
+
+TEST(GoalCompletion, AFreeSegmentJoinsTheGoalAtTheDatasetStepAndABlockedOneLeavesThePath) {
+  CollisionWorld world(test::ur5e());
+  world.setObstacles(test::wallScene());
+  // Near the goal, on its side of the wall: joined, ending exactly at the goal configuration.
+  Eigen::VectorXd near = test::goal();
+  near[0] -= 0.3;
+  JointPath path = {near};
+  EXPECT_EQ(completeToGoal(world, path, test::goal(), 0.12, 0.01), "joined");
+  EXPECT_EQ(path.back(), test::goal());
+  EXPECT_EQ(path.size(), 4u);  // 0.3 rad at 0.12 rad per step: 3 steps
+  EXPECT_LE(maxStep(path), 0.12 + 1e-12);
+  // Already there: nothing to add.
+  EXPECT_EQ(completeToGoal(world, path, test::goal(), 0.12, 0.01), "at_goal");
+  EXPECT_EQ(path.size(), 4u);
+  // From the start's side of the wall the straight segment crosses it: unchanged.
+  JointPath blocked = {test::start()};
+  EXPECT_EQ(completeToGoal(world, blocked, test::goal(), 0.12, 0.01), "segment_in_collision");
+  EXPECT_EQ(blocked.size(), 1u);
 }
 
 }  // namespace

@@ -103,3 +103,69 @@ TEST(MetricsTest, SummaryIsMeanAndPopulationStd) {
 
 }  // namespace
 }  // namespace fmp::evaluator
+
+namespace fmp::evaluator {
+namespace {
+
+/// A thin vertical post `offset` radially outward (in the base's xy plane) from the tool at q.
+std::vector<Obstacle> postAt(const Eigen::VectorXd& q, double offset) {
+  const Eigen::Vector3d tip = test::tipPose(q).translation();
+  const Eigen::Vector3d out = Eigen::Vector3d(tip.x(), tip.y(), 0).normalized();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = tip + offset * out;
+  return {{"post", Box{Eigen::Vector3d(0.005, 0.005, 0.3)}, pose}};
+}
+
+TEST(MetricsTest, ClearanceIsTheLeastOverTheCheckedConfigurationsNotTheMetricSteps) {
+  // Two waypoints 1.2 rad of shoulder pan apart: the metric steps are 0.12 rad, the collision
+  // check's 0.01 rad. The post stands beside the tool at pan +0.06 rad from the start,
+  // halfway between two metric steps.
+  const Eigen::VectorXd a = test::start();
+  Eigen::VectorXd b = a, mid = a;
+  b[0] += 1.2;
+  mid[0] += 0.06;
+  CollisionWorld world(test::ur5e());
+  world.setObstacles(postAt(mid, 0.08));
+  MetricSettings s;
+  const PathMetrics m = measurePath(world, {a, b}, test::tipPose(b), s);
+  // Brute force at 0.001 rad: the true closest approach.
+  double truth = 1.0, metric_steps = 1.0;
+  for (int i = 0; i <= 1200; ++i) {
+    Eigen::VectorXd q = a;
+    q[0] += 0.001 * i;
+    truth = std::min(truth, world.sceneDistance(q, 0.1).distance_m);
+  }
+  for (const Eigen::VectorXd& q : interpolateToMaxStep({a, b}, s.max_step_rad)) {
+    metric_steps = std::min(metric_steps, world.sceneDistance(q, 0.1).distance_m);
+  }
+  ASSERT_GT(truth, 0.0);
+  EXPECT_GT(metric_steps, truth + 0.005);  // what the metric steps would have said (optimistic)
+  // Within what the tool can travel in half a 0.01 rad step (~0.6 m lever: 3 mm).
+  EXPECT_GE(m.min_clearance_m, truth - 1e-9);
+  EXPECT_LE(m.min_clearance_m, truth + 0.003);
+}
+
+TEST(MetricsTest, SelfClearanceAndPathSanityHaveKnownValues) {
+  CollisionWorld world(test::ur5e());
+  MetricSettings s;
+  const Eigen::VectorXd q = test::start();
+  // One configuration held: the self clearance is Bullet's self distance there.
+  const PathMetrics held = measurePath(world, {q, q}, test::tipPose(q), s);
+  EXPECT_NEAR(held.min_self_clearance_m, std::min(s.clearance_cap_m, world.selfDistance(q, s.clearance_cap_m).distance_m), 1e-12);
+  // Steps 0.1 (joint 1), then 0.3 (joint 2) and 0.05 (joint 0): the largest is 0.3.
+  Eigen::VectorXd q1 = q, q2 = q;
+  q1[1] += 0.1;
+  q2 = q1;
+  q2[2] += 0.3;
+  q2[0] += 0.05;
+  Eigen::VectorXd goal = q2;
+  goal[5] += 0.4;  // 0.4 rad from the goal configuration, in joint space
+  const PathMetrics m = measurePath(world, {q, q1, q2}, test::tipPose(q2), s, &goal);
+  EXPECT_NEAR(m.max_step_rad, 0.3, 1e-12);
+  EXPECT_EQ(m.path_waypoints, 3);
+  EXPECT_NEAR(m.goal_joint_distance_rad, 0.4, 1e-12);
+  EXPECT_TRUE(std::isnan(measurePath(world, {q, q1}, test::tipPose(q1), s).goal_joint_distance_rad));
+}
+
+}  // namespace
+}  // namespace fmp::evaluator

@@ -51,7 +51,15 @@ struct PathMetrics {
   bool reaches_goal_strict{false};
   double length_rad{0.0}, smoothness{0.0}, jerk{0.0};  ///< on the interpolated path
   int waypoints{0};            ///< of the interpolated path
-  double min_clearance_m{0.0};  ///< minimum robot–scene signed distance over interpolated waypoints (capped)
+  /// Least robot–scene and robot–self signed distances (capped at MetricSettings::clearance_cap_m)
+  /// over exactly the configurations the collision check visits: every waypoint and every
+  /// segment sample at MetricSettings::resolution_rad. NaN when the path leaves the joint limits.
+  double min_clearance_m{0.0};
+  double min_self_clearance_m{0.0};
+  /// Path sanity, of the path as the planner returned it (before interpolation).
+  double max_step_rad{0.0};        ///< largest per-joint change between consecutive waypoints
+  int path_waypoints{0};           ///< waypoints
+  double goal_joint_distance_rad{0.0};  ///< ‖q_last − q_goal‖₂ (NaN when no goal configuration is given)
 
   bool success() const { return within_limits && collision_free && reaches_goal; }
   bool successStrict() const { return success() && reaches_goal_strict; }
@@ -60,7 +68,7 @@ struct PathMetrics {
 /// Measures `path` in the world's current scene against the goal pose. Throws fmp::Error for an
 /// empty path or wrong-sized waypoints.
 PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
-                        const MetricSettings& settings);
+                        const MetricSettings& settings, const Eigen::VectorXd* goal_q = nullptr);
 
 /// Outcome of one task, as stored in eval_results.status.
 enum class TaskStatus { Success, NoPath, Collision, GoalMissed, Timeout, Error };

@@ -70,14 +70,25 @@ struct PlannerSpec {
   Selection selection{Selection::FirstValid};  ///< fmp only
   bool guide{false};   ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
   bool repair{false};  ///< fmp only: optimiser repair when no candidate is valid (PlannerConfig::repair)
+  /// fmp only: the chosen candidate, truncated where it reaches the goal region (Alg. 2), gets a
+  /// final joint-space segment to the goal configuration when Bullet finds that segment free;
+  /// false is the paper's protocol (label suffix "@truncated").
+  bool goal_completion{true};
   CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100+min-cost", "fmp-100+guide",
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100@truncated" (no goal
+  /// completion), "fmp-100+min-cost", "fmp-100+guide",
   /// "fmp-100+opt", "fmp-100+guide+opt", "rrtc", "rrtc@bullet" (the Bullet hot-loop checker
   /// instead of the default spheres), ...
   std::string label() const;
 };
+
+/// Goal completion: appends to `path` the joint-space segment from its last waypoint to `goal`,
+/// interpolated at `max_step_rad`, when Bullet (`judge`) finds it free at `resolution_rad`.
+/// Returns "joined", "segment_in_collision" (path unchanged) or "at_goal" (nothing to add).
+std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal, double max_step_rad,
+                           double resolution_rad);
 
 /// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "expert" or an OMPL
 /// planner name; throws fmp::Error naming the text and the choices otherwise.
