@@ -38,7 +38,14 @@ rm -f "$WORK/dataset.db" "$WORK/dataset.db-wal" "$WORK/dataset.db-shm"
 "$FMP" db stats "$WORK/dataset.db" | head -20
 
 step "train: a small Flow Motion Policy, 300 steps (the paper-size model: drop --small, raise --steps)"
-"$FMP" train --db "$WORK/dataset.db" --out "$WORK/model.pt" --small --steps 300 --batch 32 --log-every 50
+train=("$FMP" train --db "$WORK/dataset.db" --out "$WORK/model.pt" --small --steps 300 --batch 32 --log-every 50)
+# A checkpoint left by an earlier quickstart resumes; one made on other data (the shards changed,
+# e.g. after an fmp update re-solved them) is refused by fmp train, and the demo starts over.
+if ! "${train[@]}" 2> >(tee "$WORK/train.err" >&2); then
+  grep -q "dataset hash differs" "$WORK/train.err" || exit 1
+  echo "quickstart: the dataset changed since the checkpoint in $WORK was made; training from the start"
+  "${train[@]}" --no-resume
+fi
 
 step "held-out suite: 2 problems per family (scenes/heldout)"
 "$FMP" -q suite make --name quick --out "$WORK/suite.db" --per-family 2 --problems-per-scene 2 --seed 1
