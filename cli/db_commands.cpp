@@ -1,11 +1,15 @@
 // `fmp db init|info|query|check|merge|stats`: create, inspect, query and merge fmp databases.
 #include <iostream>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "commands.h"
 #include "fmp/db/database.h"
+#include "fmp/db/provenance.h"
 #include "fmp/db/inspect.h"
 #include "fmp/db/merge.h"
 #include "fmp/db/schema.h"
@@ -91,6 +95,45 @@ void addDbCommands(CLI::App& app, Action& action) {
                 << " rows/s), merge run " << r.run_id << "\n";
       // A shard skipped for any reason but "already merged" needs the user's attention.
       return r.shards_skipped > r.shards_already_merged ? 1 : 0;
+    };
+  });
+
+  CLI::App* runs = db->add_subcommand("runs", "List the runs (stage, status, host, process, times); end those left running by a dead process");
+  auto runs_path = std::make_shared<std::string>();
+  runs->add_option("PATH", *runs_path, "Database file")->required()->check(CLI::ExistingFile);
+  auto end_stale = std::make_shared<bool>(false);
+  auto runs_json = std::make_shared<bool>(false);
+  runs->add_flag("--end-stale", *end_stale,
+                 "Mark 'interrupted' the runs left 'running' by a process of this host that no longer exists "
+                 "(runs of other hosts are left alone)");
+  runs->add_flag("--json", *runs_json, "JSON output");
+  runs->callback([&action, runs_path, end_stale, runs_json] {
+    action = [=] {
+      std::vector<int64_t> ended;
+      if (*end_stale) {
+        db::Database d = db::Database::open(*runs_path);
+        ended = db::endStaleRuns(d);
+        spdlog::info("{}: {} stale run(s) marked interrupted", *runs_path, ended.size());
+      }
+      db::Database d = db::Database::open(*runs_path, db::OpenMode::ReadOnly);
+      const std::vector<db::RunRow> rows = db::listRuns(d);
+      if (*runs_json) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const db::RunRow& r : rows) {
+          j.push_back({{"id", r.id}, {"kind", r.kind}, {"status", r.status}, {"host", r.host},
+                       {"pid", r.pid ? nlohmann::json(*r.pid) : nlohmann::json(nullptr)}, {"started_at", r.started_at},
+                       {"ended_at", r.ended_at}, {"code_version", r.code_version}, {"note", r.note}});
+        }
+        std::cout << j.dump(2) << "\n";
+        return 0;
+      }
+      std::cout << "id\tkind\tstatus\thost\tpid\tstarted_at\tended_at\tcode_version\n";
+      for (const db::RunRow& r : rows) {
+        std::cout << r.id << "\t" << r.kind << "\t" << r.status << "\t" << r.host << "\t"
+                  << (r.pid ? std::to_string(*r.pid) : "-") << "\t" << r.started_at << "\t"
+                  << (r.ended_at.empty() ? "-" : r.ended_at) << "\t" << r.code_version << "\n";
+      }
+      return 0;
     };
   });
 

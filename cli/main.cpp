@@ -37,7 +37,7 @@ std::string commandPath(const CLI::App& app) {
 
 /// Commands whose stdout is their result, not a progress summary.
 bool inspects(const CLI::App& app) {
-  static const std::set<std::string> inspection = {"db info", "db query", "db check", "db stats", "robot info",
+  static const std::set<std::string> inspection = {"db info", "db query", "db check", "db stats", "db runs", "robot info",
                                                    "robot fk", "robot check", "model info", "spec validate", "spec prompt"};
   return inspection.count(commandPath(app)) > 0;
 }

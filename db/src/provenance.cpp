@@ -1,7 +1,10 @@
 // beginRun / endRun: the runs rows that give every data row its provenance.
 #include "fmp/db/provenance.h"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <chrono>
 #include <climits>
@@ -43,8 +46,8 @@ int64_t beginRun(Database& db, const RunInfo& info) {
     throw Error(db.path() + ": runs.settings_json: not valid JSON: '" + shown + "'");
   }
   Statement insert = db.prepare(
-      "INSERT INTO runs (kind, code_version, seed, settings_json, host, started_at, status, note) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, 'running', ?7) RETURNING id");
+      "INSERT INTO runs (kind, code_version, seed, settings_json, host, started_at, status, note, pid) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, 'running', ?7, ?8) RETURNING id");
   insert.bind(1, info.kind);
   insert.bind(2, codeVersion());
   insert.bind(3, info.seed);
@@ -56,6 +59,7 @@ int64_t beginRun(Database& db, const RunInfo& info) {
   } else {
     insert.bind(7, info.note);
   }
+  insert.bind(8, static_cast<int64_t>(::getpid()));
   if (!insert.step()) throw Error(db.path() + ": INSERT INTO runs returned no id");
   const int64_t id = insert.columnInt64(0);
   insert.run();  // finish the statement so it releases its write
@@ -81,6 +85,49 @@ void endRun(Database& db, int64_t run_id, const std::string& status) {
   if (!find.step()) throw Error(db.path() + ": runs.id: no run with id " + std::to_string(run_id));
   throw Error(db.path() + ": runs.status: run " + std::to_string(run_id) +
               " has already ended as '" + find.columnText(0) + "'");
+}
+
+std::vector<RunRow> listRuns(Database& db) {
+  std::vector<RunRow> rows;
+  Statement st = db.prepare(
+      "SELECT id, kind, status, coalesce(host, ''), started_at, coalesce(ended_at, ''), code_version, coalesce(note, ''), pid "
+      "FROM runs ORDER BY id");
+  while (st.step()) {
+    RunRow r;
+    r.id = st.columnInt64(0);
+    r.kind = st.columnText(1);
+    r.status = st.columnText(2);
+    r.host = st.columnText(3);
+    r.started_at = st.columnText(4);
+    r.ended_at = st.columnText(5);
+    r.code_version = st.columnText(6);
+    r.note = st.columnText(7);
+    if (!st.columnIsNull(8)) r.pid = st.columnInt64(8);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+bool processAlive(int64_t pid) {
+  if (pid <= 0) return false;
+  return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+}
+
+std::vector<int64_t> endStaleRuns(Database& db) {
+  std::vector<int64_t> ended;
+  const std::string host = hostName();
+  for (const RunRow& r : listRuns(db)) {
+    if (r.status != "running" || r.host != host || !r.pid || processAlive(*r.pid)) continue;
+    Statement up = db.prepare(
+        "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
+        "WHERE id = ?3 AND status = 'running'");
+    up.bind(1, utcNow());
+    up.bind(2, "ended by fmp db runs --end-stale: process " + std::to_string(*r.pid) + " on " + host + " is gone");
+    up.bind(3, r.id);
+    up.run();
+    ended.push_back(r.id);
+  }
+  return ended;
 }
 
 }  // namespace fmp::db

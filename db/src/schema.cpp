@@ -296,6 +296,11 @@ ALTER TABLE eval_results ADD COLUMN waypoints INTEGER CHECK (waypoints IS NULL O
 ALTER TABLE eval_results ADD COLUMN goal_distance_rad REAL;
 )sql";
 
+// v6: the process that runs a run, so `fmp db runs --end-stale` can tell a dead one.
+constexpr const char* kSchemaV6 = R"sql(
+ALTER TABLE runs ADD COLUMN pid INTEGER;
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -306,6 +311,7 @@ const std::vector<Migration>& migrations() {
       {3, kSchemaV3},
       {4, kSchemaV4},
       {5, kSchemaV5},
+      {6, kSchemaV6},
   };
   return kMigrations;
 }

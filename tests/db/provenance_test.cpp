@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <ctime>
 #include <regex>
 
@@ -98,6 +101,43 @@ TEST(ProvenanceTest, EndRunRecordsStatusAndEndTimeOnce) {
   endRun(db, other, "interrupted");
   EXPECT_EQ(test::queryText(db, "SELECT status FROM runs WHERE id = " + std::to_string(other)),
             "interrupted");
+}
+
+TEST(ProvenanceTest, StaleRunsOfDeadProcessesAreEndedAndLiveOnesAreLeft) {
+  TempDir dir;
+  Database db = Database::open(dir.file("runs.db"));
+  const int64_t live = beginRun(db, {"generate", 1, "{}", ""});
+  // A process that has exited: its pid is free (reaped), so nothing answers kill(pid, 0).
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_FALSE(processAlive(child));
+  EXPECT_TRUE(processAlive(::getpid()));
+  const int64_t dead = beginRun(db, {"expert", 2, "{}", "batch"});
+  db.exec("UPDATE runs SET pid = " + std::to_string(child) + " WHERE id = " + std::to_string(dead));
+  const int64_t elsewhere = beginRun(db, {"eval", 3, "{}", ""});
+  db.exec("UPDATE runs SET pid = " + std::to_string(child) + ", host = 'another-node' WHERE id = " + std::to_string(elsewhere));
+  const int64_t done = beginRun(db, {"train", 4, "{}", ""});
+  endRun(db, done, "done");
+
+  const std::vector<RunRow> before = listRuns(db);
+  ASSERT_EQ(before.size(), 4u);
+  ASSERT_TRUE(before[0].pid.has_value());
+  EXPECT_EQ(*before[0].pid, ::getpid());
+  EXPECT_EQ(before[0].host, hostName());
+
+  EXPECT_EQ(endStaleRuns(db), std::vector<int64_t>{dead});
+  const std::vector<RunRow> after = listRuns(db);
+  EXPECT_EQ(after[0].status, "running");      // this process: alive
+  EXPECT_EQ(after[1].status, "interrupted");  // its process is gone
+  EXPECT_FALSE(after[1].ended_at.empty());
+  EXPECT_EQ(after[1].note, "batch; ended by fmp db runs --end-stale: process " + std::to_string(child) + " on " + hostName() + " is gone");
+  EXPECT_EQ(after[2].status, "running");      // another host: nothing here can tell
+  EXPECT_EQ(after[3].status, "done");
+  EXPECT_TRUE(endStaleRuns(db).empty());      // once
+  (void)live;
 }
 
 TEST(ProvenanceTest, BeginRunRejectsBadInput) {
