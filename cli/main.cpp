@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("fmp ") + fmp::codeVersion());
   bool verbose = false, quiet = false;
   app.add_flag("-v,--verbose", verbose, "More log output (debug level)");
-  app.add_flag("-q,--quiet", quiet, "Print nothing but errors (inspection commands — db info/query/check/stats, "
+  app.add_flag("-q,--quiet", quiet, "Print nothing but errors (inspection commands — db info/query/check/stats/runs, "
                                      "robot, model info, spec — still print what they were asked for)");
   fmp::cli::Action action;
   fmp::cli::addRobotCommands(app, action);

@@ -63,7 +63,7 @@ class FmpPlanner : public Planner {
     out.details["goal_waypoints"] = goals;
     if (spec_.repair && !sel.satisfied) {
       const RepairOutcome r = repairCandidates(world.judge, world.screen, candidates, task.goal_pose, task.goal,
-                                               config_.best_of_n, config_.repair, config_.expert.optimizer, policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad);
+                                               config_.best_of_n, config_.repair, config_.expert.optimizer, datasetStep());
       out.details["repair_s"] = r.time_s;
       out.details["repair"] = {{"repaired", r.repaired}, {"candidate", r.candidate}, {"tried", r.tried},
                                {"eligible", r.eligible}, {"detail", r.detail}};
@@ -72,15 +72,19 @@ class FmpPlanner : public Planner {
     return out;
   }
 
+ private:
+  /// The per-joint step of the model's training data (else the evaluator's): repaired and
+  /// completed paths keep to it.
+  double datasetStep() const { return policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad; }
+
   /// Goal completion of the chosen path (timed with the planner).
   void completeToGoal(PlannerOutput& out, CollisionWorld& judge, const Eigen::VectorXd& goal) const {
     const auto t0 = std::chrono::steady_clock::now();
-    const double step = policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad;
-    out.details["goal_completion"] = evaluator::completeToGoal(judge, out.path, goal, step, config_.motion_resolution_rad);
+    out.details["goal_completion"] =
+        evaluator::completeToGoal(judge, out.path, goal, datasetStep(), config_.motion_resolution_rad);
     out.details["goal_completion_s"] = secondsSince(t0);
   }
 
- private:
   /// N candidates; with `guide`, the sampler's last Euler steps follow the clearance cost on it.
   policy::Candidates draw(const Task& task, CollisionChecker* guide) {
     policy::PolicyQuery query;

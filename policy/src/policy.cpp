@@ -75,6 +75,11 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
 
 namespace {
 
+/// A chunk x (N x H·dof, normalised) as increments in radians: N x H x dof doubles on the CPU.
+torch::Tensor incrementsOf(const torch::Tensor& x, int64_t n, int64_t h, int dof, const NormalizationTensors& norm) {
+  return (x.view({n, h, dof}) * norm.dq_std + norm.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+}
+
 /// One guidance step on a chunk x (N x H·dof, normalised increments): the first `apply`
 /// increments of each candidate move along −λ ∂C/∂Δq (a reversed cumulative sum of ∂C/∂q over
 /// the waypoints they reach from `q_from`) or, in waypoint space, so that each waypoint moves
@@ -84,7 +89,7 @@ torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, 
   const int64_t n = x.size(0);
   const int dof = static_cast<int>(q_from.cols());
   const int64_t h = x.size(1) / dof;
-  const torch::Tensor dq_t = (x.view({n, h, dof}) * norm.dq_std + norm.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+  const torch::Tensor dq_t = incrementsOf(x, n, h, dof, norm);
   std::vector<double> dq(dq_t.data_ptr<double>(), dq_t.data_ptr<double>() + dq_t.numel());
   Eigen::MatrixXd q(n * apply, dof), grad = Eigen::MatrixXd::Zero(n * apply, dof);
   for (int64_t i = 0; i < n; ++i) {
@@ -178,7 +183,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     }
     const torch::Tensor x = eulerSample([&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->velocity(xt, tau, cond); },
                                         noise, s.flow_steps, guide);
-    const torch::Tensor dq = (x.view({n, h, dof}) * m.norm_t.dq_std + m.norm_t.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+    const torch::Tensor dq = incrementsOf(x, n, h, dof, m.norm_t);
     const double* d = dq.data_ptr<double>();
     for (int step = 0; step < apply; ++step) {
       for (int i = 0; i < n; ++i) {
