@@ -27,6 +27,14 @@ std::vector<int> parseInts(const std::string& option, const std::string& text) {
   return out;
 }
 
+std::vector<double> parseNonNegativeDoubles(const std::string& option, const std::string& text) {
+  std::vector<double> out = parseNumbers(option, text);
+  for (double v : out) {
+    if (!(v >= 0)) throw Error(option + " " + text + ": expected numbers >= 0");
+  }
+  return out;
+}
+
 void addSuiteCommand(CLI::App& app, Action& action) {
   auto s = std::make_shared<evaluator::SuiteSettings>();
   s->specs_dir = (sourceDir() / "scenes" / "heldout").string();
@@ -71,6 +79,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto planners = std::make_shared<std::vector<std::string>>();
   auto ns = std::make_shared<std::string>();
   auto flow_steps = std::make_shared<std::string>();
+  auto noise_scales = std::make_shared<std::string>();
   auto selection = std::make_shared<std::string>("first-valid");
   auto goal_deg = std::make_shared<double>(15.0);
   auto checkers = std::make_shared<std::string>("spheres");
@@ -88,6 +97,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
                    "--task-timeout + 10 % (at least 1 s); the task is then recorded as timeout");
   cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp planner");
   cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
+  cmd->add_option("--noise-scale", *noise_scales,
+                  "fmp planners: standard deviation of the flow's initial noise (temperature), or a sweep, e.g. "
+                  "1,0.5,0 (default 1; labels @ns0.5)");
   cmd->add_option("--selection", *selection, "Best-of-N rule: first-valid (Alg. 3) or min-cost")->capture_default_str();
   cmd->add_option("--safety", s->planner.best_of_n.safety_distance_m, "δ_safe of the best-of-N cost (m)")->capture_default_str();
   cmd->add_option("--guide-steps", s->planner.guidance.steps, "fmp-N+guide: last Euler steps of each policy call that follow the clearance gradient (k)")->capture_default_str()->check(CLI::PositiveNumber);
@@ -122,8 +134,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
       ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
-    action = [s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales] {
+    action = [s, urdf, planners, ns, flow_steps, noise_scales, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
       s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
       std::vector<CheckerKind> checker_kinds;
@@ -135,6 +147,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
       const evaluator::Selection sel = evaluator::parseSelection(*selection);
       const std::vector<int> n_values = ns->empty() ? std::vector<int>{} : parseInts("--n", *ns);
       const std::vector<int> fs_values = flow_steps->empty() ? std::vector<int>{20} : parseInts("--flow-steps", *flow_steps);
+      const std::vector<double> ns_values =
+          noise_scales->empty() ? std::vector<double>{1.0} : parseNonNegativeDoubles("--noise-scale", *noise_scales);
       for (const std::string& text : *planners) {
        for (CheckerKind kind : checker_kinds) {
         evaluator::PlannerSpec base = evaluator::parsePlannerSpec(text);
@@ -150,14 +164,17 @@ void addEvalCommand(CLI::App& app, Action& action) {
         if (*goal_completion != "on") completions.push_back(false);
         for (int n : n_list) {
           for (int fs : fs_values) {
-            for (bool gc : completions) {
-              evaluator::PlannerSpec p = base;
-              p.candidates = n;
-              p.flow_steps = fs;
-              p.goal_completion = gc;
-              bool dup = false;
-              for (const auto& q : s->planners) dup = dup || q.label() == p.label();
-              if (!dup) s->planners.push_back(p);
+            for (double scale : ns_values) {
+              for (bool gc : completions) {
+                evaluator::PlannerSpec p = base;
+                p.candidates = n;
+                p.flow_steps = fs;
+                p.noise_scale = scale;
+                p.goal_completion = gc;
+                bool dup = false;
+                for (const auto& q : s->planners) dup = dup || q.label() == p.label();
+                if (!dup) s->planners.push_back(p);
+              }
             }
           }
         }

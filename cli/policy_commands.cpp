@@ -155,6 +155,8 @@ void addPlan(CLI::App& app, Action& action) {
   cmd->add_option("--steps", o->sample.flow_steps, "Euler flow steps from tau = 1 to 0")->capture_default_str();
   cmd->add_option("--rollout", o->sample.rollout_steps, "T waypoints after the start (0 = the model's)")->capture_default_str();
   cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
+  cmd->add_option("--noise-scale", o->sample.noise_scale, "Standard deviation of the initial noise (temperature; 1 = the trained prior)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Write the candidate paths as JSON here");
   cmd->add_option("--threads", o->threads, "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")->capture_default_str();
   cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
@@ -196,6 +198,7 @@ void addPlan(CLI::App& app, Action& action) {
         const nlohmann::json j = {{"problem_id", o->problem}, {"model", o->model},
                                   {"model_hash", policy->metadata().value("file_hash", "")},
                                   {"candidates", o->sample.candidates}, {"flow_steps", o->sample.flow_steps},
+                                  {"noise_scale", o->sample.noise_scale},
                                   {"seed", o->sample.seed}, {"rollout", c.paths.front().size() - 1},
                                   {"times_s", {{"scene_encode", c.times.scene_encode_s}, {"rollout", c.times.rollout_s}, {"total", c.times.total_s}}},
                                   {"closest_goal_distance_m", best_dist}, {"paths", paths}};

@@ -1,6 +1,7 @@
 # fmp::core — errors, logging, seeding, robot model, kinematics, Bullet collision world.
 fmp_stage_library(core SOURCES
   src/collision_world.cpp
+  src/convex_decomposition.cpp
   src/ik.cpp
   src/kinematics.cpp
   src/log.cpp
@@ -17,10 +18,15 @@ fmp_stage_library(core SOURCES
   ${FMP_VERSION_CPP})
 add_dependencies(fmp_core fmp_version_file)
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+# HACD (convex pieces of concave link meshes) ships in libbullet-extras-dev.
+find_library(FMP_HACD_LIBRARY NAMES HACD-float64 HACD)
+if(NOT FMP_HACD_LIBRARY)
+  message(FATAL_ERROR "HACD not found: install libbullet-extras-dev (scripts/setup.sh does)")
+endif()
 target_link_libraries(fmp_core
   PUBLIC Eigen3::Eigen spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::BULLET PkgConfig::URDFDOM PkgConfig::ASSIMP
-          PkgConfig::TINYXML)
+          PkgConfig::TINYXML ${FMP_HACD_LIBRARY})
 # The sphere kernel is vectorised by the compiler; no clone may fuse multiply-adds, so the
 # AVX-512, AVX2 and baseline clones and the one-lane path give the same answers bit for bit.
 # -fno-math-errno lets sqrt vectorise (it changes no result, only errno for negative input).

@@ -19,7 +19,7 @@ done
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libbullet-dev libompl-dev coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
+  libeigen3-dev libbullet-dev libbullet-extras-dev libompl-dev coinor-libipopt-dev libcgal-dev libgmp-dev libmpfr-dev
   liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libconsole-bridge-dev libassimp-dev
   libsqlite3-dev sqlite3 nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   libboost-filesystem-dev libboost-serialization-dev libboost-system-dev libboost-program-options-dev

@@ -233,6 +233,7 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   model.name_ = urdf->getName();
   model.source_ = source;
   model.urdf_text_ = xml;
+  model.link_mesh_mode_ = options.link_meshes;
   const fs::path urdf_dir = base_dir.empty() ? fs::current_path() : fs::path(base_dir);
 
   // Optional robot config: defaults for base/tip and held joints, disabled pairs (read later).
@@ -267,7 +268,34 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
     if (collisions.empty() && ul.collision) collisions.push_back(ul.collision);
     for (size_t c = 0; c < collisions.size(); ++c) {
       const std::string where = source + ": link '" + ul.name + "' collision " + std::to_string(c);
-      link.collision.push_back(convertCollision(*collisions[c], where, urdf_dir, options));
+      PlacedShape placed = convertCollision(*collisions[c], where, urdf_dir, options);
+      const auto* mesh = std::get_if<Mesh>(&placed.shape);
+      if (!mesh) {
+        link.collision.push_back(std::move(placed));
+        continue;
+      }
+      LinkMeshInfo info;
+      info.link = ul.name;
+      info.file = mesh->source;
+      if (options.link_meshes == LinkMeshMode::Pieces) {
+        const ConvexDecomposition d = decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
+        info.decomposed = d.decomposed;
+        info.pieces = static_cast<int>(d.pieces.size());
+        info.mesh_volume_m3 = d.mesh_volume;
+        info.hull_volume_m3 = d.hull_volume;
+        for (size_t k = 0; k < d.pieces.size(); ++k) {
+          PlacedShape piece;
+          piece.parent_T_shape = placed.parent_T_shape;
+          piece.shape = Mesh{std::make_shared<TriangleMesh>(d.pieces[k]),
+                             d.decomposed ? mesh->source + "#piece" + std::to_string(k) : mesh->source};
+          link.collision.push_back(std::move(piece));
+        }
+      } else {
+        info.mesh_volume_m3 = meshVolume(*mesh->mesh);
+        info.hull_volume_m3 = meshVolume(convexHull(*mesh->mesh));
+        link.collision.push_back(std::move(placed));
+      }
+      model.link_meshes_.push_back(std::move(info));
     }
     if (i == 0) continue;
     const urdf::Joint& uj = *ul.parent_joint;

@@ -2,6 +2,7 @@
 #include "fmp/evaluator/planners.h"
 
 #include <chrono>
+#include <cstdio>
 
 #include "fmp/core/error.h"
 #include "fmp/expert/planner.h"
@@ -9,6 +10,13 @@
 
 namespace fmp::evaluator {
 namespace {
+
+/// 0.5 -> "0.5", 0.25 -> "0.25", 0 -> "0": a label's number, at most three significant digits.
+std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -94,6 +102,7 @@ class FmpPlanner : public Planner {
     policy::SampleSettings s;
     s.candidates = spec_.candidates;
     s.flow_steps = spec_.flow_steps;
+    s.noise_scale = spec_.noise_scale;
     s.rollout_steps = config_.rollout_steps;
     s.seed = task.seed;
     if (guide) {
@@ -215,6 +224,7 @@ std::string PlannerSpec::label() const {
   if (!isPolicy()) return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
   std::string s = "fmp-" + std::to_string(candidates);
   if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
+  if (noise_scale != 1.0) s += "@ns" + shortNumber(noise_scale);
   if (!goal_completion) s += "@truncated";
   if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
   if (guide) s += "+guide";
@@ -274,6 +284,7 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
   if (spec.isPolicy()) {
     j["candidates"] = spec.candidates;
     j["flow_steps"] = spec.flow_steps;
+    j["noise_scale"] = spec.noise_scale;
     j["selection"] = selectionName(spec.selection);
     j["rollout_steps"] = config.rollout_steps;
     j["safety_distance_m"] = config.best_of_n.safety_distance_m;

@@ -169,7 +169,9 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     const torch::Tensor cond = m.net->headCondition(m.net->condition(q, goal, robot_pts, m.robot_index, scene_tokens));
     // Independent noise per candidate and per call.
     auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
-    const torch::Tensor noise = torch::randn({n, h * dof}, gen).to(m.device);
+    torch::Tensor noise = torch::randn({n, h * dof}, gen);
+    if (s.noise_scale != 1.0) noise.mul_(s.noise_scale);
+    noise = noise.to(m.device);
     const int apply = std::min(h, rollout - call * h);
     std::function<torch::Tensor(const torch::Tensor&, int)> guide;
     if (s.guidance.active()) {

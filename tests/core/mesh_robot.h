@@ -25,6 +25,35 @@ inline TriangleMesh noisyMesh(const Shape& shape, uint64_t seed, double noise_m 
   return m;
 }
 
+/// A closed U-shaped prism, outward faces: a palm of `base_m` thickness across x in
+/// [-width/2, width/2] at z in [0, base], and two fingers of `finger_m` thickness rising to
+/// z = height at both ends; `depth_m` along y. The gap between the fingers is open towards +z.
+inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, double height_m = 0.08,
+                               double base_m = 0.02, double finger_m = 0.015) {
+  const double w = width_m / 2, t = finger_m, b = base_m, h = height_m;
+  // The U outline in (x, z), counter-clockwise, with the points where the fingers meet the palm.
+  const std::vector<Eigen::Vector2d> p = {{-w, 0}, {w, 0},  {w, b},      {w, h},  {w - t, h},
+                                          {w - t, b}, {-w + t, b}, {-w + t, h}, {-w, h}, {-w, b}};
+  const std::vector<Eigen::Vector3i> caps = {{0, 1, 2}, {0, 2, 5}, {0, 5, 6}, {0, 6, 9},
+                                             {5, 2, 3}, {5, 3, 4}, {9, 6, 7}, {9, 7, 8}};
+  TriangleMesh m;
+  const int n = static_cast<int>(p.size());
+  for (double y : {-depth_m / 2, depth_m / 2}) {
+    for (const Eigen::Vector2d& q : p) m.vertices.emplace_back(q.x(), y, q.y());
+  }
+  // Counter-clockwise in (x, z) faces -y: the y = -depth/2 cap as it is, the other reversed.
+  for (const Eigen::Vector3i& c : caps) {
+    m.faces.push_back(c);
+    m.faces.emplace_back(c[0] + n, c[2] + n, c[1] + n);
+  }
+  for (int i = 0; i < n; ++i) {
+    const int a = i, b2 = (i + 1) % n;
+    m.faces.emplace_back(a, b2 + n, b2);
+    m.faces.emplace_back(a, a + n, b2 + n);
+  }
+  return m;
+}
+
 /// fmp's UR5e with every collision cylinder replaced by an STL mesh of it, plus a parallel
 /// gripper (palm and two fingers, STL meshes) on tool0; its self-collision pairs are found by
 /// the sampling pass and stored in `ur5e_mesh_gripper.fmp.json`. Returns the URDF path.

@@ -131,5 +131,18 @@ TEST(PlannerSpec, GuideAndOptSuffixesParseLabelAndEnterTheSettings) {
   }
 }
 
+TEST(PlannerSpec, NoiseScaleEntersTheLabelAndTheSettings) {
+  PlannerSpec p = parsePlannerSpec("fmp-1");
+  PlannerConfig config;
+  EXPECT_EQ(p.label(), "fmp-1");
+  EXPECT_EQ(plannerSettingsJson(p, config).at("noise_scale"), 1.0);
+  p.noise_scale = 0.0;
+  EXPECT_EQ(p.label(), "fmp-1@ns0");
+  p.noise_scale = 0.25;
+  p.flow_steps = 5;
+  EXPECT_EQ(p.label(), "fmp-1@fs5@ns0.25");
+  EXPECT_EQ(plannerSettingsJson(p, config).at("noise_scale"), 0.25);
+}
+
 }  // namespace
 }  // namespace fmp::evaluator

@@ -315,6 +315,24 @@ TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) 
   const Candidates other = FlowPolicy::load(s.out_path, ur5e())->sample(query, ss);
   EXPECT_NE(other.paths[0].back(), a.paths[0].back());
   EXPECT_NE(a.paths[0].back(), a.paths[1].back());  // independent noise per candidate
+  // Noise scale 0: the flow starts at the prior's mean, so every candidate and every seed gives
+  // the same path; a small scale stays near it.
+  SampleSettings mean = ss;
+  mean.noise_scale = 0.0;
+  const Candidates m1 = FlowPolicy::load(s.out_path, ur5e())->sample(query, mean);
+  mean.seed = 7;
+  const Candidates m2 = FlowPolicy::load(s.out_path, ur5e())->sample(query, mean);
+  // The same up to the last bits a batched product may round differently per row.
+  auto furthest = [](const JointPath& p, const JointPath& q) {
+    double d = 0;
+    for (size_t t = 0; t < p.size(); ++t) d = std::max(d, (p[t] - q[t]).cwiseAbs().maxCoeff());
+    return d;
+  };
+  ASSERT_EQ(m1.paths[0].size(), m2.paths[2].size());
+  EXPECT_LT(furthest(m1.paths[0], m1.paths[1]), 1e-5);
+  EXPECT_LT(furthest(m1.paths[0], m2.paths[2]), 1e-5);
+  EXPECT_GT(furthest(a.paths[0], a.paths[1]), 1e-3);
+  EXPECT_NE(m1.paths[0].back(), a.paths[0].back());
 
   // The models row: one per finished training, with the file's hash.
   db::Statement m = db.prepare("SELECT count(*), max(length(file_hash)) FROM models WHERE path = ?");

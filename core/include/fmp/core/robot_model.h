@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "fmp/core/convex_decomposition.h"
 #include "fmp/core/geometry.h"
 
 namespace fmp {
@@ -73,6 +74,20 @@ struct RobotLoadOptions {
   /// beside the URDF if it exists; otherwise only adjacent pairs are disabled until
   /// `computeDisabledPairs` is run.
   std::string config_path;
+  /// Robot link meshes: convex pieces where a mesh is concave (a gripper's fingers), or the
+  /// hull of each mesh (the collision model fmp used before pieces).
+  LinkMeshMode link_meshes{LinkMeshMode::Pieces};
+  ConvexDecompositionSettings decomposition;
+};
+
+/// What became of one robot link mesh (`RobotModel::linkMeshes`).
+struct LinkMeshInfo {
+  std::string link;
+  std::string file;
+  int pieces{1};            ///< convex shapes it collides as
+  bool decomposed{false};   ///< false: its hull
+  double mesh_volume_m3{0.0};
+  double hull_volume_m3{0.0};
 };
 
 /// Immutable robot model: topologically ordered links and joints, the planning chain, limits and
@@ -92,6 +107,9 @@ class RobotModel {
   const std::string& source() const { return source_; }  ///< URDF path (or given name)
   const std::string& configPath() const { return config_path_; }  ///< "" when none was read
   const std::string& urdfText() const { return urdf_text_; }
+  LinkMeshMode linkMeshMode() const { return link_mesh_mode_; }
+  /// Every link mesh and how it collides (empty for a robot of primitives).
+  const std::vector<LinkMeshInfo>& linkMeshes() const { return link_meshes_; }
 
   const std::vector<Link>& links() const { return links_; }  ///< parents before children
   const std::vector<Joint>& joints() const { return joints_; }  ///< parents before children
@@ -150,6 +168,8 @@ class RobotModel {
   std::string source_;
   std::string config_path_;
   std::string urdf_text_;
+  LinkMeshMode link_mesh_mode_{LinkMeshMode::Pieces};
+  std::vector<LinkMeshInfo> link_meshes_;
   std::vector<Link> links_;
   std::vector<Joint> joints_;
   std::vector<int> chain_;

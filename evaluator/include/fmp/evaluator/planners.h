@@ -67,6 +67,7 @@ struct PlannerSpec {
   std::string kind;    ///< "fmp", "expert" or an OMPL planner name ("rrtc", "bitstar", ...)
   int candidates{1};   ///< N (fmp only)
   int flow_steps{20};  ///< Euler steps (fmp only)
+  double noise_scale{1.0};  ///< fmp only: the initial noise's standard deviation (policy::SampleSettings)
   Selection selection{Selection::FirstValid};  ///< fmp only
   bool guide{false};   ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
   bool repair{false};  ///< fmp only: optimiser repair when no candidate is valid (PlannerConfig::repair)
@@ -77,7 +78,8 @@ struct PlannerSpec {
   CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-100@truncated" (no goal
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-1@ns0.5" (noise scale other
+  /// than 1), "fmp-100@truncated" (no goal
   /// completion), "fmp-100+min-cost", "fmp-100+guide",
   /// "fmp-100+opt", "fmp-100+guide+opt", "rrtc", "rrtc@bullet" (the Bullet hot-loop checker
   /// instead of the default spheres), ...

@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,49 @@ struct ImportOptions {
 int64_t importMoveIt(db::Database& db, const std::string& scene_yaml,
                      const std::string& request_yaml, const RobotModel& robot,
                      const ImportOptions& options);
+
+/// What `importMoveItSet` does with a problem whose start or goal is in collision.
+enum class InvalidProblems { Keep, Skip };
+
+struct MoveItSetOptions {
+  ImportOptions import;          ///< family: used for a flat folder (default: the folder's name)
+  bool family_given{false};      ///< true: `import.family` names every problem's family
+  InvalidProblems invalid{InvalidProblems::Keep};
+};
+
+/// One scene/request pair of a MotionBenchMaker-layout folder.
+struct MoveItPair {
+  std::string family;
+  std::string number;  ///< "0001" of scene0001.yaml / request0001.yaml
+  std::string scene_yaml;
+  std::string request_yaml;
+};
+
+/// The pairs of a problem set: DIR/<family>/sceneNNNN.yaml + requestNNNN.yaml (family from the
+/// folder name), or the same files flat in DIR. Sorted by family, then number. Throws
+/// fmp::Error naming the folder when it has no pairs, or naming a scene without its request.
+std::vector<MoveItPair> findMoveItPairs(const std::string& dir, const std::string& flat_family);
+
+struct MoveItSetReport {
+  int pairs{0};            ///< found in the folder
+  int imported{0};         ///< written by this call (valid and kept invalid ones)
+  int already{0};          ///< imported by an earlier call (same scene and request bytes)
+  int invalid{0};          ///< start or goal in collision (kept or skipped per the options)
+  int invalid_skipped{0};
+  int rejected{0};         ///< unreadable: bad YAML, unknown joint, outside the limits
+  std::vector<std::string> messages;  ///< one per invalid or rejected problem
+  int64_t run_id{0};
+  double seconds{0.0};
+};
+
+/// Imports a whole MoveIt problem set for `robot` (loaded once by the caller): one transaction
+/// per problem, all under one `runs` row of kind "import"; a problem already imported (same
+/// file hashes, same family) is skipped, so a killed import resumes. An invalid problem is
+/// named with the colliding pair; a rejected one with file, line and field, and the set goes on.
+/// `progress(done, total)` is called after every pair.
+MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const RobotModel& robot,
+                                const MoveItSetOptions& options,
+                                const std::function<void(int, int)>& progress = {});
 
 /// Imports a triangle mesh file (anything assimp reads) as one concave `Mesh` obstacle named
 /// after the file: vertices scaled by `scale` (per axis) in the file's frame, then placed with

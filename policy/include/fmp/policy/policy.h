@@ -48,6 +48,10 @@ struct SampleSettings {
   int flow_steps{20};      ///< Euler steps from tau = 1 to 0
   int rollout_steps{0};    ///< T waypoints after the start; 0 = the model's default
   uint64_t seed{1};        ///< noise seed (independent noise per candidate and per call)
+  /// Standard deviation of the initial noise x_1 (the sampling temperature). 1 samples the
+  /// trained prior; below 1 draws from nearer the flow's modes, trading diversity for
+  /// single-sample quality (0 = one deterministic path per call).
+  double noise_scale{1.0};
   SampleGuidance guidance;
 };
 

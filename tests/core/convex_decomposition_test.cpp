@@ -1,0 +1,130 @@
+// Concave robot link meshes: convex pieces (HACD) instead of one hull, cached by content hash.
+#include "fmp/core/convex_decomposition.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/error.h"
+#include "fmp/core/mesh_io.h"
+#include "fmp/core/robot_model.h"
+#include "mesh_robot.h"
+
+namespace fmp {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() : path_(fs::temp_directory_path() / ("fmp_convex_" + std::to_string(::getpid()))) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+/// A one-joint robot whose only link is a U-shaped gripper mesh (fingers along +z).
+std::string writeGripperRobot(const fs::path& dir) {
+  saveMesh(test::uShapeMesh(), (dir / "u_gripper.stl").string(), "stlb");
+  const std::string path = (dir / "u_gripper.urdf").string();
+  std::ofstream(path) << R"(<robot name="u_gripper">
+  <link name="base"/>
+  <link name="gripper"><collision><geometry><mesh filename="u_gripper.stl"/></geometry></collision></link>
+  <joint name="slide" type="prismatic"><parent link="base"/><child link="gripper"/><axis xyz="0 0 1"/>
+    <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+</robot>)";
+  return path;
+}
+
+TEST(ConvexDecomposition, UShapeVolumeAndHull) {
+  const TriangleMesh u = test::uShapeMesh();
+  // Palm 0.09 x 0.02 plus two fingers 0.015 x 0.06, all 0.04 deep.
+  EXPECT_NEAR(meshVolume(u), (0.09 * 0.02 + 2 * 0.015 * 0.06) * 0.04, 1e-12);
+  EXPECT_NEAR(meshVolume(convexHull(u)), 0.09 * 0.08 * 0.04, 1e-9);
+}
+
+TEST(ConvexDecomposition, ABoxBetweenTheFingersIsFreeWithPiecesAndCollidesWithTheHull) {
+  TempDir dir;
+  RobotLoadOptions pieces;
+  pieces.decomposition.cache_dir = (dir.path() / "cache").string();
+  RobotLoadOptions hull = pieces;
+  hull.link_meshes = LinkMeshMode::Hull;
+  const std::string urdf = writeGripperRobot(dir.path());
+  const RobotModel with_pieces = RobotModel::fromUrdfFile(urdf, pieces);
+  const RobotModel with_hull = RobotModel::fromUrdfFile(urdf, hull);
+
+  ASSERT_EQ(with_pieces.linkMeshes().size(), 1u);
+  const LinkMeshInfo& info = with_pieces.linkMeshes()[0];
+  EXPECT_EQ(info.link, "gripper");
+  EXPECT_TRUE(info.decomposed);
+  EXPECT_GE(info.pieces, 3);  // palm and two fingers at least
+  EXPECT_EQ(with_pieces.links()[static_cast<size_t>(with_pieces.linkIndex("gripper"))].collision.size(),
+            static_cast<size_t>(info.pieces));
+  EXPECT_FALSE(with_hull.linkMeshes()[0].decomposed);
+  EXPECT_EQ(with_hull.links()[static_cast<size_t>(with_hull.linkIndex("gripper"))].collision.size(), 1u);
+
+  // A 2 cm cube in the middle of the 6 cm gap, 3 cm above the palm.
+  const Obstacle cube{"cube", Box{Eigen::Vector3d(0.02, 0.02, 0.02)},
+                      Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, 0.05))};
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(1);
+  CollisionWorld world_pieces(with_pieces), world_hull(with_hull);
+  world_pieces.setObstacles({cube});
+  world_hull.setObstacles({cube});
+  EXPECT_TRUE(world_hull.inCollision(q));
+  EXPECT_FALSE(world_pieces.inCollision(q));
+  const double gap = world_pieces.sceneDistance(q, 0.1).distance_m;
+  EXPECT_GT(gap, 0.015);  // 2 cm from each finger, less HACD's concavity allowance
+  EXPECT_LT(gap, 0.021);
+  // Lowered into the palm, the cube collides with both models.
+  Eigen::VectorXd down(1);
+  down << 0.035;
+  EXPECT_TRUE(world_pieces.inCollision(down));
+}
+
+TEST(ConvexDecomposition, PiecesAreComputedOnceThenReadFromTheCacheUnchanged) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  const TriangleMesh u = test::uShapeMesh();
+  const ConvexDecomposition first = decomposeConvex(u, "u", s);
+  const ConvexDecomposition second = decomposeConvex(u, "u", s);
+  EXPECT_FALSE(first.from_cache);
+  EXPECT_TRUE(second.from_cache);
+  EXPECT_EQ(first.key, second.key);
+  ASSERT_EQ(first.pieces.size(), second.pieces.size());
+  for (size_t k = 0; k < first.pieces.size(); ++k) EXPECT_EQ(first.pieces[k].vertices, second.pieces[k].vertices);
+  EXPECT_TRUE(fs::is_regular_file(fs::path(s.cache_dir) / "convex" / (first.key + ".json")));
+  // Deterministic: without the cache, the same pieces again.
+  fs::remove_all(s.cache_dir);
+  const ConvexDecomposition again = decomposeConvex(u, "u", s);
+  EXPECT_FALSE(again.from_cache);
+  ASSERT_EQ(again.pieces.size(), first.pieces.size());
+  for (size_t k = 0; k < first.pieces.size(); ++k) EXPECT_EQ(again.pieces[k].vertices, first.pieces[k].vertices);
+  // Every piece is convex: its own hull has its volume.
+  for (const TriangleMesh& p : first.pieces) EXPECT_NEAR(meshVolume(convexHull(p)), meshVolume(p), 1e-3 * meshVolume(p));  // the hull computer rounds
+}
+
+TEST(ConvexDecomposition, ANearlyConvexMeshKeepsItsHull) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  const ConvexDecomposition d = decomposeConvex(test::noisyMesh(Box{Eigen::Vector3d(0.1, 0.05, 0.05)}, 3, 0.0005), "box", s);
+  EXPECT_FALSE(d.decomposed);
+  EXPECT_EQ(d.pieces.size(), 1u);
+  EXPECT_THROW(linkMeshModeFromName("convex"), Error);
+  try {
+    linkMeshModeFromName("convex");
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "link meshes: expected hull or pieces, got 'convex'");
+  }
+}
+
+}  // namespace
+}  // namespace fmp
