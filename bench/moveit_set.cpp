@@ -1,13 +1,17 @@
-// Writes a MoveIt-format problem set for a mesh robot with a gripper: PlanningScene and MotionPlanRequest YAML files.
+// Writes a MoveIt-format problem set for a mesh robot with a gripper, in MotionBenchMaker's
+// layout: OUT_DIR/<family>/sceneNNNN.yaml (moveit_msgs/PlanningScene) and requestNNNN.yaml
+// (MotionPlanRequest with joint goals), numbered from 0001.
 //
-// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED]
-// OUT_DIR gets robot/ (fmp's UR5e with STL links and a mesh parallel gripper, its self-collision
-// config) and, per family (cage, shelf, table) and problem i, <family>_<i>.scene.yaml and
-// <family>_<i>.request.yaml, the way MotionBenchMaker ships its problems. Goals put the gripper
-// inside the cage, between shelf boards or just above the table; starts are free configurations
-// whose straight joint-space segment to the goal collides (no trivial problems). Everything is
-// checked with Bullet. The files are then read with `fmp import moveit`, like anyone else's.
+// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED] [fingers|u]
+// OUT_DIR gets robot/ (fmp's UR5e with STL links and a mesh gripper, its self-collision config)
+// and the families cage, shelf and table. With `u`, the gripper is one concave U-shaped mesh and
+// a fourth family, grasp, puts a small can between its fingers at the goal (free for the true
+// mesh, in collision for its convex hull). Goals put the gripper inside the cage, between shelf
+// boards or just above the table; starts are free configurations whose straight joint-space
+// segment to the goal collides (no trivial problems). Everything is checked with Bullet, the
+// gripper as convex pieces. The files are then read with `fmp import moveit --dir`.
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -93,6 +97,14 @@ Family table(fmp::Rng& rng) {
   return f;
 }
 
+/// A table, and a can held between the gripper's fingers at the goal (placed once the goal is drawn).
+Family grasp(fmp::Rng& rng) {
+  Family f = table(rng);
+  f.name = "grasp";
+  f.obstacles.resize(1);  // the table only; the held can comes with the goal
+  return f;
+}
+
 std::string pose(const Eigen::Isometry3d& t) {
   const Eigen::Quaterniond q(t.linear());
   std::ostringstream s;
@@ -139,26 +151,32 @@ void writeRequest(const std::string& path, const fmp::RobotModel& robot, const E
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1]\n";
+    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1] [fingers|u]\n";
     return argc < 2 ? 2 : 0;
   }
   const std::filesystem::path out(argv[1]);
   const int per_family = argc > 2 ? std::atoi(argv[2]) : 10;
   const uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
+  const bool u_gripper = argc > 4 && std::string(argv[4]) == "u";
+  if (argc > 4 && !u_gripper && std::string(argv[4]) != "fingers") {
+    std::cerr << "moveit_set: gripper: expected fingers or u, got '" << argv[4] << "'\n";
+    return 2;
+  }
   std::filesystem::create_directories(out);
-  const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(out / "robot"));
+  const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(out / "robot", 4000, u_gripper));
   fmp::CollisionWorld world(robot);
   fmp::KinematicsData kin(robot);
-  // The gripper's tool point: between the fingertips.
+  // The gripper's tool point: between the fingertips (the U gripper's gap centre).
   const int palm = robot.linkIndex("gripper_palm");
-  const Eigen::Vector3d tool_palm(0, 0, 0.09);
-  const std::vector<std::string> families = {"cage", "shelf", "table"};
+  const Eigen::Vector3d tool_palm(0, 0, u_gripper ? 0.05 : 0.09);
+  std::vector<std::string> families = {"cage", "shelf", "table"};
+  if (u_gripper) families.push_back("grasp");
   for (size_t family = 0; family < families.size(); ++family) {
     const std::string& name = families[family];
     fmp::Rng rng(fmp::deriveSeed(seed, {family}));
     int written = 0;
     for (int attempt = 0; written < per_family && attempt < per_family * 50; ++attempt) {
-      const Family f = name == std::string("cage") ? cage(rng) : name == std::string("shelf") ? shelf(rng) : table(rng);
+      Family f = name == "cage" ? cage(rng) : name == "shelf" ? shelf(rng) : name == "table" ? table(rng) : grasp(rng);
       world.setObstacles(f.obstacles);
       Eigen::VectorXd goal, start;
       for (int k = 0; k < 200000 && goal.size() == 0; ++k) {
@@ -167,15 +185,27 @@ int main(int argc, char** argv) {
         if (f.goal_region.contains(kin.base_T_link[static_cast<size_t>(palm)] * tool_palm) && !world.inCollision(q)) goal = q;
       }
       if (goal.size() == 0) continue;
+      if (name == "grasp") {
+        // A can across the gap, its axis along the gripper's depth (y): 3 cm long, 1.5 cm radius.
+        fmp::forwardKinematics(robot, kin, goal);
+        const Eigen::Isometry3d gripper = kin.base_T_link[static_cast<size_t>(palm)];
+        Eigen::Isometry3d can = gripper * Eigen::Translation3d(tool_palm);
+        can.linear() = gripper.linear() * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+        f.obstacles.push_back({"held_can", fmp::Cylinder{0.015, 0.03}, can});
+        world.setObstacles(f.obstacles);
+        if (world.inCollision(goal)) continue;
+      }
       for (int k = 0; k < 2000 && start.size() == 0; ++k) {
         const Eigen::VectorXd q = robot.randomConfiguration(rng);
         if (!world.inCollision(q) && !world.segmentFree(q, goal, 0.01)) start = q;
       }
       if (start.size() == 0) continue;
-      const std::string stem = (out / (name + "_" + std::to_string(written))).string();
-      writeScene(stem + ".scene.yaml", name + "_" + std::to_string(written), f.obstacles);
-      writeRequest(stem + ".request.yaml", robot, start, goal);
       ++written;
+      char number[16];
+      std::snprintf(number, sizeof number, "%04d", written);
+      std::filesystem::create_directories(out / name);
+      writeScene((out / name / ("scene" + std::string(number) + ".yaml")).string(), name + "_" + number, f.obstacles);
+      writeRequest((out / name / ("request" + std::string(number) + ".yaml")).string(), robot, start, goal);
     }
     std::cout << name << ": " << written << " problems\n";
   }

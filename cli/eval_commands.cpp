@@ -80,6 +80,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto ns = std::make_shared<std::string>();
   auto flow_steps = std::make_shared<std::string>();
   auto noise_scales = std::make_shared<std::string>();
+  auto link_meshes = std::make_shared<std::string>("pieces");
   auto selection = std::make_shared<std::string>("first-valid");
   auto goal_deg = std::make_shared<double>(15.0);
   auto checkers = std::make_shared<std::string>("spheres");
@@ -134,8 +135,11 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
       ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales] {
-    action = [s, urdf, planners, ns, flow_steps, noise_scales, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
+  cmd->add_option("--link-meshes", *link_meshes,
+                  "Robot link meshes: convex pieces where a mesh is concave (pieces), or one convex hull per mesh (hull)")
+      ->capture_default_str()->check(CLI::IsMember({"pieces", "hull"}));
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales, link_meshes] {
+    action = [s, urdf, planners, ns, flow_steps, noise_scales, link_meshes, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
       s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
       std::vector<CheckerKind> checker_kinds;
@@ -185,7 +189,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
         if (p.isPolicy() && s->planner.model_path.empty()) throw Error("--planner " + p.label() + " needs --model (a file from fmp train)");
       }
       s->note = "fmp eval";
-      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      RobotLoadOptions load;
+      load.link_meshes = linkMeshModeFromName(*link_meshes);
+      const RobotModel robot = RobotModel::fromUrdfFile(*urdf, load);
       const auto start = std::chrono::steady_clock::now();
       auto last = start;
       const evaluator::EvalReport r = evaluator::runEvaluation(

@@ -1,5 +1,7 @@
 // `fmp scene export` and `fmp import mesh|moveit`: scenes out to viewers, MoveIt and meshes in.
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -87,7 +89,9 @@ int sceneExport(const ExportArgs& args) {
 }
 
 struct ImportArgs {
-  std::string db, mesh, scene_yaml, request_yaml, robot, xyz{"0,0,0"}, rpy{"0,0,0"}, scale{"1"};
+  std::string db, mesh, scene_yaml, request_yaml, dir, robot, xyz{"0,0,0"}, rpy{"0,0,0"}, scale{"1"};
+  std::string invalid{"keep"}, link_meshes{"pieces"};
+  bool family_given{false};
   generator::ImportOptions options;
 };
 
@@ -134,8 +138,37 @@ int importMeshCommand(const ImportArgs& args) {
   return 0;
 }
 
+/// `fmp import moveit --dir`: a whole MotionBenchMaker-layout set, with progress and counts.
+int importMoveItSetCommand(const ImportArgs& args, const RobotModel& robot) {
+  db::Database db = db::Database::open(args.db);
+  generator::MoveItSetOptions o;
+  o.import = args.options;
+  o.family_given = args.family_given;
+  o.invalid = args.invalid == "skip" ? generator::InvalidProblems::Skip : generator::InvalidProblems::Keep;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  const generator::MoveItSetReport r = generator::importMoveItSet(db, args.dir, robot, o, [&](int done, int total) {
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last < std::chrono::seconds(2)) return;
+    last = now;
+    const double s = std::chrono::duration<double>(now - start).count();
+    spdlog::info("{}/{} problems  {:.1f}/s  ETA {:.0f} s", done, total, done / std::max(s, 1e-9),
+                 (total - done) * s / std::max(done, 1));
+  });
+  for (const std::string& m : r.messages) spdlog::warn("{}", m);
+  std::cout << args.db << ": " << r.pairs << " problems in " << args.dir << " (run " << r.run_id << ", "
+            << r.seconds << " s, " << (r.seconds > 0 ? (r.pairs - r.already) / r.seconds : 0.0) << " problems/s): "
+            << r.imported << " imported, " << r.already << " already there, " << r.invalid
+            << " in collision (" << (o.invalid == generator::InvalidProblems::Skip ? "skipped" : "kept") << "), "
+            << r.rejected << " rejected; link meshes as " << linkMeshModeName(robot.linkMeshMode()) << "\n";
+  return r.rejected > 0 ? 1 : 0;
+}
+
 int importMoveItCommand(const ImportArgs& args) {
-  const RobotModel robot = RobotModel::fromUrdfFile(args.robot);
+  RobotLoadOptions load;
+  load.link_meshes = linkMeshModeFromName(args.link_meshes);
+  const RobotModel robot = RobotModel::fromUrdfFile(args.robot, load);
+  if (!args.dir.empty()) return importMoveItSetCommand(args, robot);
   db::Database db = db::Database::open(args.db);
   const int64_t scene_id = generator::importMoveIt(db, args.scene_yaml, args.request_yaml, robot, args.options);
   db::Statement row = db.prepare(
@@ -189,13 +222,28 @@ void addSceneCommands(CLI::App& app, Action& action) {
 
   auto moveit = std::make_shared<ImportArgs>();
   moveit->robot = FMP_DEFAULT_URDF;
-  CLI::App* mv = import->add_subcommand("moveit", "Import a moveit_msgs/PlanningScene YAML (+ MotionPlanRequest)");
-  mv->add_option("--scene", moveit->scene_yaml, "PlanningScene YAML")->required()->check(CLI::ExistingFile);
+  CLI::App* mv = import->add_subcommand(
+      "moveit", "Import a moveit_msgs/PlanningScene YAML (+ MotionPlanRequest), or a whole MotionBenchMaker-layout set (--dir)");
+  auto* scene_opt = mv->add_option("--scene", moveit->scene_yaml, "PlanningScene YAML")->check(CLI::ExistingFile);
   mv->add_option("--request", moveit->request_yaml, "MotionPlanRequest YAML: adds one problem")
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingFile)->needs(scene_opt);
+  auto* dir_opt = mv->add_option("--dir", moveit->dir,
+                                 "A problem set: DIR/<family>/sceneNNNN.yaml + requestNNNN.yaml (family from the folder "
+                                 "name), or the pairs flat in DIR (family: --family, else the folder's name); resumable")
+                      ->check(CLI::ExistingDirectory)->excludes(scene_opt);
+  mv->add_option("--invalid", moveit->invalid, "--dir: a problem whose start or goal collides is kept (flagged in the "
+                                               "scene metadata) or skipped; either way it is named with the colliding pair")
+      ->check(CLI::IsMember({"keep", "skip"}))->capture_default_str();
+  mv->add_option("--link-meshes", moveit->link_meshes,
+                 "Robot link meshes: convex pieces where a mesh is concave (pieces), or one convex hull per mesh (hull)")
+      ->check(CLI::IsMember({"pieces", "hull"}))->capture_default_str();
   mv->add_option("--robot", moveit->robot, "Robot URDF (default: fmp's own UR5e)");
   addImportOptions(mv, *moveit);
-  mv->callback([&action, moveit] { action = [moveit] { return importMoveItCommand(*moveit); }; });
+  mv->callback([&action, moveit, mv, scene_opt, dir_opt] {
+    if (scene_opt->count() == 0 && dir_opt->count() == 0) throw CLI::RequiredError("--scene or --dir");
+    moveit->family_given = mv->get_option("--family")->count() > 0;
+    action = [moveit] { return importMoveItCommand(*moveit); };
+  });
 }
 
 }  // namespace fmp::cli

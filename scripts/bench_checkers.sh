@@ -53,12 +53,7 @@ echo "== MoveIt-format set (UR5e with STL links and a mesh gripper), $MOVEIT_PER
 SET="$OUT/moveit"
 if [[ ! -f "$SET/set.db" ]]; then
   build/bench/moveit_set "$SET" "$MOVEIT_PER_FAMILY" 1 >/dev/null
-  for req in "$SET"/*.request.yaml; do
-    stem="${req%.request.yaml}"
-    family="$(basename "$stem" | sed 's/_[0-9]*$//')"
-    "$FMP" -q import moveit --robot "$SET/robot/ur5e_mesh_gripper.urdf" --scene "$stem.scene.yaml" --request "$req" \
-      --db "$SET/set.db" --family "$family" --split heldout >/dev/null
-  done
+  "$FMP" -q import moveit --robot "$SET/robot/ur5e_mesh_gripper.urdf" --dir "$SET" --db "$SET/set.db" --split heldout >/dev/null
   "$FMP" -q suite make --name moveit-mesh --out "$SET/set.db" --existing --per-family 0 \
     --urdf "$SET/robot/ur5e_mesh_gripper.urdf" >/dev/null
 fi

@@ -57,7 +57,10 @@ inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, dou
 /// fmp's UR5e with every collision cylinder replaced by an STL mesh of it, plus a parallel
 /// gripper (palm and two fingers, STL meshes) on tool0; its self-collision pairs are found by
 /// the sampling pass and stored in `ur5e_mesh_gripper.fmp.json`. Returns the URDF path.
-inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int self_samples = 4000) {
+/// With `one_piece_gripper`, the gripper is instead a single concave U-shaped STL (palm and
+/// fingers in one mesh, fingers along tool z, mounted beyond tool0's 6 cm tool volume, the gap centred 11 cm out), as many vendors ship it.
+inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int self_samples = 4000,
+                                        bool one_piece_gripper = false) {
   std::filesystem::create_directories(dir);
   std::ifstream in(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   std::stringstream ss;
@@ -78,14 +81,18 @@ inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int se
   out += urdf.substr(last);
   saveMesh(noisyMesh(Box{Eigen::Vector3d(0.09, 0.04, 0.05)}, 101), (dir / "palm.stl").string(), "stlb");
   saveMesh(noisyMesh(Box{Eigen::Vector3d(0.014, 0.02, 0.055)}, 102, 0.001), (dir / "finger.stl").string(), "stlb");
-  const std::string gripper = R"(
+  saveMesh(uShapeMesh(), (dir / "u_gripper.stl").string(), "stlb");
+  const std::string gripper = one_piece_gripper ? std::string(R"(
+  <link name="gripper_palm"><collision><geometry><mesh filename="u_gripper.stl"/></geometry></collision></link>
+  <joint name="tool0_palm" type="fixed"><parent link="tool0"/><child link="gripper_palm"/><origin xyz="0 0 0.06"/></joint>
+</robot>)") : std::string(R"(
   <link name="gripper_palm"><collision><origin xyz="0 0 0.025"/><geometry><mesh filename="palm.stl"/></geometry></collision></link>
   <link name="finger_left"><collision><origin xyz="0 0 0.0275"/><geometry><mesh filename="finger.stl"/></geometry></collision></link>
   <link name="finger_right"><collision><origin xyz="0 0 0.0275"/><geometry><mesh filename="finger.stl"/></geometry></collision></link>
   <joint name="tool0_palm" type="fixed"><parent link="tool0"/><child link="gripper_palm"/></joint>
   <joint name="palm_left" type="fixed"><parent link="gripper_palm"/><child link="finger_left"/><origin xyz="0.03 0 0.05"/></joint>
   <joint name="palm_right" type="fixed"><parent link="gripper_palm"/><child link="finger_right"/><origin xyz="-0.03 0 0.05"/></joint>
-</robot>)";
+</robot>)");
   out = std::regex_replace(out, std::regex(R"(</robot>\s*$)"), gripper);
   out = std::regex_replace(out, std::regex(R"re(<robot name="[^"]*")re"), "<robot name=\"ur5e_mesh_gripper\"");
   const std::string path = (dir / "ur5e_mesh_gripper.urdf").string();

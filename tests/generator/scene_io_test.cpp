@@ -317,6 +317,131 @@ TEST(ImportMoveItTest, SameSeedGivesSamePoints) {
   EXPECT_EQ(count(db, "runs"), 2);
 }
 
+/// A PlanningScene whose one box encloses the robot's base: every configuration collides.
+const char* kCageScene = R"(name: cage
+world:
+  collision_objects:
+    - id: cage
+      header: {frame_id: base_link}
+      primitives:
+        - {type: box, dimensions: [0.3, 0.3, 0.3]}
+      primitive_poses:
+        - position: {x: 0.0, y: 0.0, z: 0.1}
+          orientation: {x: 0.0, y: 0.0, z: 0.0, w: 1.0}
+)";
+
+/// A MotionBenchMaker-layout set: table/ with a valid and a colliding problem, shelf/ with a
+/// valid one (other scene bytes) and one whose request names a joint the UR5e lacks.
+std::string writeMoveItSet(const TempDir& dir) {
+  namespace fs = std::filesystem;
+  const fs::path root = dir.file("set");
+  fs::create_directories(root / "table");
+  fs::create_directories(root / "shelf");
+  fs::copy_file(kData + "tabletop_scene.yaml", root / "table" / "scene0001.yaml");
+  fs::copy_file(kData + "ur5e_request.yaml", root / "table" / "request0001.yaml");
+  std::ofstream(root / "table" / "scene0002.yaml") << kCageScene;
+  fs::copy_file(kData + "ur5e_request.yaml", root / "table" / "request0002.yaml");
+  {
+    std::ifstream in(kData + "tabletop_scene.yaml");
+    std::ofstream out(root / "shelf" / "scene0001.yaml");
+    out << "# another scene\n" << in.rdbuf();
+  }
+  fs::copy_file(kData + "ur5e_request.yaml", root / "shelf" / "request0001.yaml");
+  fs::copy_file(kData + "tabletop_scene.yaml", root / "shelf" / "scene0002.yaml");
+  fs::copy_file(kData + "broken_request_joint.yaml", root / "shelf" / "request0002.yaml");
+  std::ofstream(root / "notes.txt") << "not a problem\n";
+  return root.string();
+}
+
+TEST(ImportMoveItSetTest, FamiliesFromFoldersInvalidKeptRejectedNamedAndASecondCallImportsNothing) {
+  TempDir dir;
+  const std::string set = writeMoveItSet(dir);
+  const std::vector<MoveItPair> pairs = findMoveItPairs(set, "");
+  ASSERT_EQ(pairs.size(), 4u);
+  EXPECT_EQ(pairs[0].family, "shelf");  // families sorted, then numbers
+  EXPECT_EQ(pairs[0].number, "0001");
+  EXPECT_EQ(pairs[3].family, "table");
+  EXPECT_EQ(pairs[3].number, "0002");
+
+  db::Database db = db::Database::open(dir.file("set.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  MoveItSetOptions options;
+  options.import.points = 64;
+  int calls = 0;
+  const MoveItSetReport r = importMoveItSet(db, set, robot, options, [&](int done, int total) {
+    EXPECT_EQ(done, ++calls);
+    EXPECT_EQ(total, 4);
+  });
+  EXPECT_EQ(r.pairs, 4);
+  EXPECT_EQ(r.imported, 3);
+  EXPECT_EQ(r.invalid, 1);
+  EXPECT_EQ(r.invalid_skipped, 0);
+  EXPECT_EQ(r.rejected, 1);
+  EXPECT_EQ(count(db, "problems"), 3);
+  EXPECT_EQ(count(db, "runs"), 1);
+  ASSERT_EQ(r.messages.size(), 2u);
+  EXPECT_TRUE(hasSubstr(r.messages[0], "shelf/request0002.yaml")) << r.messages[0];
+  EXPECT_TRUE(hasSubstr(r.messages[0], "gripper_finger_joint")) << r.messages[0];
+  EXPECT_TRUE(hasSubstr(r.messages[1], "table/request0002.yaml: in collision (kept): start: link '")) << r.messages[1];
+  EXPECT_TRUE(hasSubstr(r.messages[1], "with object 'cage'")) << r.messages[1];
+  db::Statement families = db.prepare(
+      "SELECT p.family, count(*), sum(json_extract(s.metadata_json, '$.request.goal_in_collision')) FROM problems p "
+      "JOIN scenes s ON s.id = p.scene_id GROUP BY p.family ORDER BY p.family");
+  ASSERT_TRUE(families.step());
+  EXPECT_EQ(families.columnText(0), "shelf");
+  EXPECT_EQ(families.columnInt64(1), 1);
+  ASSERT_TRUE(families.step());
+  EXPECT_EQ(families.columnText(0), "table");
+  EXPECT_EQ(families.columnInt64(1), 2);
+  EXPECT_EQ(families.columnInt64(2), 1);
+
+  const MoveItSetReport again = importMoveItSet(db, set, robot, options);
+  EXPECT_EQ(again.already, 3);
+  EXPECT_EQ(again.imported, 0);
+  EXPECT_EQ(again.rejected, 1);
+  EXPECT_EQ(count(db, "problems"), 3);
+}
+
+TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToTheSameRows) {
+  TempDir dir;
+  const std::string set = writeMoveItSet(dir);
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  MoveItSetOptions options;
+  options.import.points = 64;
+  options.invalid = InvalidProblems::Skip;
+  {
+    db::Database db = db::Database::open(dir.file("skip.db"));
+    const MoveItSetReport r = importMoveItSet(db, set, robot, options);
+    EXPECT_EQ(r.imported, 2);
+    EXPECT_EQ(r.invalid_skipped, 1);
+    EXPECT_EQ(count(db, "problems"), 2);
+    EXPECT_EQ(count(db, "scenes"), 2);
+  }
+  // Killed after the second pair: two rows stay, the rerun adds exactly the missing one.
+  options.invalid = InvalidProblems::Keep;
+  db::Database db = db::Database::open(dir.file("resume.db"));
+  EXPECT_THROW(importMoveItSet(db, set, robot, options, [](int done, int) {
+                 if (done == 2) throw std::runtime_error("killed");
+               }),
+               std::runtime_error);
+  EXPECT_EQ(count(db, "problems"), 1);  // shelf/0001 imported, shelf/0002 rejected
+  const MoveItSetReport resumed = importMoveItSet(db, set, robot, options);
+  EXPECT_EQ(resumed.already, 1);
+  EXPECT_EQ(resumed.imported, 2);
+  EXPECT_EQ(count(db, "problems"), 3);
+  EXPECT_EQ(count(db, "scenes"), 3);
+
+  // A flat folder: the family is the folder's name unless one is given.
+  const std::vector<MoveItPair> flat = findMoveItPairs(set + "/table", "");
+  ASSERT_EQ(flat.size(), 2u);
+  EXPECT_EQ(flat[0].family, "table");
+  EXPECT_EQ(findMoveItPairs(set + "/table", "bench")[1].family, "bench");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(dir.file("set.db-missing"), ""); }), "not a folder"));
+  std::filesystem::remove(set + "/table/request0002.yaml");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(set, ""); }),
+                        "table/scene0002.yaml: no request0002.yaml beside it"));
+}
+
 TEST(ImportMeshTest, StlBecomesOneConcaveMeshObstacleWithPoseAndScale) {
   TempDir dir;
   const std::string stl = dir.file("crate.stl");
