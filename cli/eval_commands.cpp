@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "parse.h"
+#include "stored_robot.h"
 #include "fmp/core/error.h"
 #include "fmp/evaluator/evaluate.h"
 #include "fmp/evaluator/report.h"
@@ -38,7 +39,7 @@ std::vector<double> parseNonNegativeDoubles(const std::string& option, const std
 void addSuiteCommand(CLI::App& app, Action& action) {
   auto s = std::make_shared<evaluator::SuiteSettings>();
   s->specs_dir = (sourceDir() / "scenes" / "heldout").string();
-  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto urdf = std::make_shared<std::string>();
   auto families = std::make_shared<std::vector<std::string>>();
   CLI::App* suite = app.add_subcommand("suite", "Held-out suites: fixed, hashed, immutable problem sets");
   suite->require_subcommand(1);
@@ -53,7 +54,7 @@ void addSuiteCommand(CLI::App& app, Action& action) {
   cmd->add_option("--points", s->scene.points, "Scene point-cloud size")->capture_default_str();
   cmd->add_flag("--existing", s->from_existing, "Make the suite from problems already in --out (e.g. fmp import moveit)");
   cmd->add_option("--split", s->split, "With --existing: the problems' split")->capture_default_str();
-  cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e)");
+  cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e; with --existing, the robot the problems store)");
   cmd->callback([&action, s, urdf, families] {
     action = [s, urdf, families] {
       if (!families->empty()) {
@@ -61,7 +62,9 @@ void addSuiteCommand(CLI::App& app, Action& action) {
       } else if (s->from_existing) {
         s->families.clear();
       }
-      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const RobotModel robot = s->from_existing && urdf->empty() && std::filesystem::exists(s->out)
+                                   ? robotFor("", s->out)
+                                   : RobotModel::fromUrdfFile(urdf->empty() ? std::string(FMP_DEFAULT_URDF) : *urdf);
       const evaluator::SuiteInfo info = evaluator::makeSuite(*s, robot, [](const std::string& family, int have, int want) {
         spdlog::info("{}: {} of {} problems", family, std::min(have, want), want);
       });
@@ -75,7 +78,7 @@ void addSuiteCommand(CLI::App& app, Action& action) {
 
 void addEvalCommand(CLI::App& app, Action& action) {
   auto s = std::make_shared<evaluator::EvalSettings>();
-  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto urdf = std::make_shared<std::string>();
   auto planners = std::make_shared<std::vector<std::string>>();
   auto ns = std::make_shared<std::string>();
   auto flow_steps = std::make_shared<std::string>();
@@ -134,7 +137,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "Hot-loop checker(s) for OMPL, the expert and the best-of-N screen: spheres, bullet, or both "
                   "(spheres,bullet: one result set each, labelled e.g. rrtc and rrtc@bullet); SR is always Bullet's")
       ->capture_default_str();
-  cmd->add_option("--urdf", *urdf, "Robot URDF (must be the suite's robot)");
+  cmd->add_option("--urdf", *urdf, "Robot URDF (default: the robot the suite stores; given, it must be that robot)");
   cmd->add_option("--link-meshes", *link_meshes,
                   "Robot link meshes: convex pieces where a mesh is concave (pieces), or one convex hull per mesh (hull)")
       ->capture_default_str()->check(CLI::IsMember({"pieces", "hull"}));
@@ -189,9 +192,12 @@ void addEvalCommand(CLI::App& app, Action& action) {
         if (p.isPolicy() && s->planner.model_path.empty()) throw Error("--planner " + p.label() + " needs --model (a file from fmp train)");
       }
       s->note = "fmp eval";
-      RobotLoadOptions load;
-      load.link_meshes = linkMeshModeFromName(*link_meshes);
-      const RobotModel robot = RobotModel::fromUrdfFile(*urdf, load);
+      std::optional<int64_t> suite_id;
+      {
+        db::Database suite_db = db::Database::open(s->suite_path, db::OpenMode::ReadOnly);
+        suite_id = evaluator::findSuite(suite_db, s->suite).id;
+      }
+      const RobotModel robot = robotFor(*urdf, s->suite_path, suite_id, linkMeshModeFromName(*link_meshes));
       const auto start = std::chrono::steady_clock::now();
       auto last = start;
       const evaluator::EvalReport r = evaluator::runEvaluation(

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "stored_robot.h"
 #include "fmp/core/error.h"
 #include "fmp/expert/batch.h"
 
@@ -28,7 +29,7 @@ void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, doubl
 
 void addExpertCommands(CLI::App& app, Action& action) {
   auto s = std::make_shared<expert::BatchSettings>();
-  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto urdf = std::make_shared<std::string>();
   auto settings_file = std::make_shared<std::string>();
   auto checker = std::make_shared<std::string>("spheres");
   CLI::App* cmd = app.add_subcommand("expert", "Solve a shard's problems: OMPL seed -> Ipopt optimisation -> dense Bullet verification");
@@ -49,7 +50,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"spheres", "bullet"}))
       ->capture_default_str();
   cmd->add_option("--settings", *settings_file, "Expert settings JSON (as stored in runs.settings_json); flags override nothing in it");
-  cmd->add_option("--urdf", *urdf, "Robot URDF (must be the shard's robot)");
+  cmd->add_option("--urdf", *urdf, "Robot URDF (default: the robot the shard's problems store; given, it must be that robot)");
   cmd->callback([&action, s, urdf, settings_file, checker, isolation, cmd] {
     const bool checker_given = cmd->count("--checker") > 0;
     action = [s, urdf, settings_file, checker, isolation, checker_given] {
@@ -66,7 +67,7 @@ void addExpertCommands(CLI::App& app, Action& action) {
           throw Error(*settings_file + ": not valid JSON: " + e.what());
         }
       }
-      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const RobotModel robot = robotFor(*urdf, s->db_path);
       const auto start = std::chrono::steady_clock::now();
       auto last = start;
       const expert::BatchReport r = expert::runExpertBatch(*s, robot, [&](int done, int total, int ok) {

@@ -238,11 +238,13 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
 
   // Optional robot config: defaults for base/tip and held joints, disabled pairs (read later).
   nlohmann::json config;
-  if (!options.config_path.empty()) {
+  const std::string config_where = options.config_text.empty() ? options.config_path : source + " (stored robot config)";
+  if (!options.config_text.empty() || !options.config_path.empty()) {
     try {
-      config = nlohmann::json::parse(readFile(options.config_path, "robot config"));
+      config = nlohmann::json::parse(options.config_text.empty() ? readFile(options.config_path, "robot config")
+                                                                 : options.config_text);
     } catch (const nlohmann::json::exception& e) {
-      throw Error(options.config_path + ": not valid JSON: " + e.what());
+      throw Error(config_where + ": not valid JSON: " + e.what());
     }
     model.config_path_ = options.config_path;
   }
@@ -441,7 +443,7 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   std::map<std::string, double> held;
   if (config.contains("held_joints") && config["held_joints"].is_object()) {
     for (const auto& [k, v] : config["held_joints"].items()) {
-      if (!v.is_number()) throw Error(options.config_path + ": /held_joints/" + k + ": expected a number");
+      if (!v.is_number()) throw Error(config_where + ": /held_joints/" + k + ": expected a number");
       held[k] = v.get<double>();
     }
   }
@@ -466,7 +468,11 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
 
   model.disabled_matrix_.assign(model.links_.size(), std::vector<char>(model.links_.size(), 0));
   model.addAdjacentPairs();
-  if (!options.config_path.empty()) model.loadConfig(options.config_path);
+  if (!options.config_text.empty()) {
+    model.loadConfigText(options.config_text, config_where);
+  } else if (!options.config_path.empty()) {
+    model.loadConfig(options.config_path);
+  }
   return model;
 }
 
@@ -609,8 +615,10 @@ void RobotModel::setCollisionSpheres(const std::vector<CollisionSphere>& spheres
   sphere_fit_json_ = fit_json;
 }
 
-void RobotModel::loadConfig(const std::string& path) {
-  nlohmann::json config = nlohmann::json::parse(readFile(path, "robot config"));
+void RobotModel::loadConfig(const std::string& path) { loadConfigText(readFile(path, "robot config"), path); }
+
+void RobotModel::loadConfigText(const std::string& text, const std::string& path) {
+  nlohmann::json config = nlohmann::json::parse(text);
   if (config.contains("collision_spheres")) {
     std::vector<CollisionSphere> spheres = parseSpheres(config["collision_spheres"], path, *this);
     setCollisionSpheres(spheres, config["collision_spheres"].value("fit", nlohmann::json::object()).dump());

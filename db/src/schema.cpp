@@ -301,6 +301,14 @@ constexpr const char* kSchemaV6 = R"sql(
 ALTER TABLE runs ADD COLUMN pid INTEGER;
 )sql";
 
+// v7: a robots row carries the robot itself (URDF text, its config, its mesh files' hashes), so
+// a suite or shard is evaluated without giving the robot again.
+constexpr const char* kSchemaV7 = R"sql(
+ALTER TABLE robots ADD COLUMN urdf_text TEXT;
+ALTER TABLE robots ADD COLUMN config_text TEXT;
+ALTER TABLE robots ADD COLUMN meshes_json TEXT CHECK (meshes_json IS NULL OR json_valid(meshes_json));
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -312,6 +320,7 @@ const std::vector<Migration>& migrations() {
       {4, kSchemaV4},
       {5, kSchemaV5},
       {6, kSchemaV6},
+      {7, kSchemaV7},
   };
   return kMigrations;
 }

@@ -1,6 +1,11 @@
 // Reading and writing scenes, problems and robots rows (schema v2).
 #include "fmp/generator/scene_store.h"
 
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/db/blob.h"
@@ -208,19 +213,47 @@ Problem loadProblem(db::Database& db, int64_t id) {
   return p;
 }
 
+namespace {
+
+std::string readWholeFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+/// Every mesh file the robot read, with its content hash: what a stored robot must find again.
+nlohmann::json meshFiles(const RobotModel& robot) {
+  nlohmann::json out = nlohmann::json::array();
+  std::set<std::string> seen;
+  for (const LinkMeshInfo& m : robot.linkMeshes()) {
+    if (!seen.insert(m.file).second) continue;
+    const std::string bytes = readWholeFile(m.file);
+    out.push_back({{"link", m.link}, {"path", std::filesystem::absolute(m.file).string()}, {"hash", contentHash(bytes)}});
+  }
+  return out;
+}
+
+/// The robot config as a robots row stores it: the config file the robot was loaded with (its
+/// spheres included), else the disabled pairs and held joints it has.
+std::string configText(const RobotModel& robot, const nlohmann::json& config_json) {
+  if (!robot.configPath().empty()) {
+    const std::string text = readWholeFile(robot.configPath());
+    if (!text.empty()) return text;
+  }
+  return config_json.dump();
+}
+
+}  // namespace
+
 int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
   const std::string hash = contentHash(robot.urdfText());
   const std::string base = robot.links()[static_cast<size_t>(robot.baseLink())].name;
   const std::string tip = robot.links()[static_cast<size_t>(robot.tipLink())].name;
-  {
-    db::Statement find = db.prepare(
-        "SELECT id FROM robots WHERE urdf_hash = ?1 AND base_link = ?2 AND tip_link = ?3 LIMIT 1");
-    find.bind(1, hash);
-    find.bind(2, base);
-    find.bind(3, tip);
-    if (find.step()) return find.columnInt64(0);
-  }
   nlohmann::json config;
+  config["base_link"] = base;
+  config["tip_link"] = tip;
   config["held_joints"] = nlohmann::json::object();
   for (const auto& [name, value] : robot.heldJointValues()) config["held_joints"][name] = value;
   nlohmann::json pairs = nlohmann::json::array();
@@ -228,20 +261,101 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
   config["disabled_collision_pairs"] = pairs;
   config["lower"] = std::vector<double>(robot.lowerLimits().data(), robot.lowerLimits().data() + robot.dof());
   config["upper"] = std::vector<double>(robot.upperLimits().data(), robot.upperLimits().data() + robot.dof());
+  config["link_meshes"] = linkMeshModeName(robot.linkMeshMode());
+  {
+    db::Statement find = db.prepare(
+        "SELECT id, urdf_text IS NULL FROM robots WHERE urdf_hash = ?1 AND base_link = ?2 AND tip_link = ?3 LIMIT 1");
+    find.bind(1, hash);
+    find.bind(2, base);
+    find.bind(3, tip);
+    if (find.step()) {
+      const int64_t id = find.columnInt64(0);
+      if (find.columnInt64(1) != 0) {  // a row written before robots carried their URDF: fill it in
+        db::Statement fill = db.prepare("UPDATE robots SET urdf_text = ?2, config_text = ?3, meshes_json = ?4 WHERE id = ?1");
+        fill.bind(1, id);
+        fill.bind(2, robot.urdfText());
+        fill.bind(3, configText(robot, config));
+        fill.bind(4, meshFiles(robot).dump());
+        fill.run();
+      }
+      return id;
+    }
+  }
   db::Statement st = db.prepare(
       "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, base_link, "
-      "tip_link, config_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+      "tip_link, config_json, urdf_text, config_text, meshes_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
   st.bind(1, run_id);
   st.bind(2, robot.name());
-  st.bind(3, robot.source());
+  st.bind(3, std::filesystem::absolute(robot.source()).string());
   st.bind(4, hash);
   st.bind(5, static_cast<int64_t>(robot.dof()));
   st.bind(6, nlohmann::json(robot.chainJointNames()).dump());
   st.bind(7, base);
   st.bind(8, tip);
   st.bind(9, config.dump());
+  st.bind(10, robot.urdfText());
+  st.bind(11, configText(robot, config));
+  st.bind(12, meshFiles(robot).dump());
   st.run();
   return db.lastInsertId();
+}
+
+RobotModel loadStoredRobot(db::Database& db, int64_t robot_id, LinkMeshMode link_meshes) {
+  db::Statement st = db.prepare(
+      "SELECT name, urdf_path, urdf_hash, base_link, tip_link, config_json, urdf_text, config_text, meshes_json "
+      "FROM robots WHERE id = ?1");
+  st.bind(1, robot_id);
+  const std::string where = db.path() + ": robots row " + std::to_string(robot_id);
+  if (!st.step()) throw Error(where + ": no such robot");
+  const std::string urdf_path = st.columnText(1);
+  const std::string urdf_hash = st.columnText(2);
+  RobotLoadOptions options;
+  options.link_meshes = link_meshes;
+  options.base_link = st.columnText(3);
+  options.tip_link = st.columnText(4);
+  if (st.columnIsNull(6)) {
+    // Written before robots carried their URDF: the recorded file, if it is still the same.
+    if (!std::filesystem::is_regular_file(urdf_path) || contentHash(readWholeFile(urdf_path)) != urdf_hash) {
+      throw Error(where + " ('" + st.columnText(0) + "') was stored without its URDF (an older fmp), and " + urdf_path +
+                  (std::filesystem::is_regular_file(urdf_path) ? " has changed since" : " is gone") +
+                  ": give the robot with --urdf");
+    }
+    return RobotModel::fromUrdfFile(urdf_path, options);
+  }
+  const std::string urdf_text = st.columnText(6);
+  options.config_text = st.columnIsNull(7) ? "" : st.columnText(7);
+  const nlohmann::json meshes = st.columnIsNull(8) ? nlohmann::json::array() : nlohmann::json::parse(st.columnText(8));
+  // Mesh files are found where they were found before, and must be unchanged.
+  for (const auto& m : meshes) {
+    const std::string path = m.at("path").get<std::string>();
+    if (!std::filesystem::is_regular_file(path)) {
+      throw Error(where + ": mesh " + path + " of link '" + m.value("link", "") +
+                  "' is missing (moved or deleted since the robot was stored); put it back or give the robot with --urdf");
+    }
+    const std::string now = contentHash(readWholeFile(path));
+    if (now != m.at("hash").get<std::string>()) {
+      throw Error(where + ": mesh " + path + " of link '" + m.value("link", "") + "' has changed since the robot was stored (hash " +
+                  m.at("hash").get<std::string>() + ", now " + now + ")");
+    }
+  }
+  return RobotModel::fromUrdfString(urdf_text, urdf_path, std::filesystem::path(urdf_path).parent_path().string(), options);
+}
+
+std::optional<int64_t> soleRobotId(db::Database& db, std::optional<int64_t> suite_id) {
+  db::Statement st = db.prepare(
+      suite_id ? "SELECT DISTINCT p.robot_id FROM suite_problems sp JOIN problems p ON p.id = sp.problem_id "
+                 "WHERE sp.suite_id = ?1 AND p.robot_id IS NOT NULL ORDER BY 1"
+               : "SELECT DISTINCT robot_id FROM problems WHERE robot_id IS NOT NULL ORDER BY 1");
+  if (suite_id) st.bind(1, *suite_id);
+  std::vector<int64_t> ids;
+  while (st.step()) ids.push_back(st.columnInt64(0));
+  if (ids.empty()) return std::nullopt;
+  if (ids.size() > 1) {
+    std::string list;
+    for (int64_t id : ids) list += (list.empty() ? "" : ", ") + std::to_string(id);
+    throw Error(db.path() + ": problems of several robots (robots rows " + list + "): give the one to use with --urdf");
+  }
+  return ids.front();
 }
 
 }  // namespace fmp::generator

@@ -74,6 +74,9 @@ struct RobotLoadOptions {
   /// beside the URDF if it exists; otherwise only adjacent pairs are disabled until
   /// `computeDisabledPairs` is run.
   std::string config_path;
+  /// The robot config JSON itself (what a robots row stores); used instead of `config_path`
+  /// when not empty.
+  std::string config_text;
   /// Robot link meshes: convex pieces where a mesh is concave (a gripper's fingers), or the
   /// hull of each mesh (the collision model fmp used before pieces).
   LinkMeshMode link_meshes{LinkMeshMode::Pieces};
@@ -162,6 +165,7 @@ class RobotModel {
 
  private:
   void loadConfig(const std::string& path);
+  void loadConfigText(const std::string& text, const std::string& where);
   void addAdjacentPairs();
 
   std::string name_;

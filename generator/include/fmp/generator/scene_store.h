@@ -57,7 +57,18 @@ Scene loadScene(db::Database& db, int64_t id);
 int64_t insertProblem(db::Database& db, int64_t run_id, const Problem& problem);
 Problem loadProblem(db::Database& db, int64_t id);
 
-/// The robots row for this model (matched by URDF hash, base and tip), inserted when absent.
+/// The robots row for this model (matched by URDF hash, base and tip), inserted when absent,
+/// with the URDF text, the robot config (spheres included) and every mesh file's path and hash.
 int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id);
+
+/// The robot of a robots row, rebuilt from its stored URDF text and config; mesh files are read
+/// from the paths where they were found and must have their stored hashes. Throws fmp::Error
+/// naming the row and the file for a missing or changed mesh, and asking for --urdf for a row
+/// an older fmp wrote without its URDF whose file is gone or changed.
+RobotModel loadStoredRobot(db::Database& db, int64_t robot_id, LinkMeshMode link_meshes = LinkMeshMode::Pieces);
+
+/// The one robot the problems (of suite `suite_id`, else all) were made for; nullopt when none
+/// records one. Throws fmp::Error listing the rows when there are several.
+std::optional<int64_t> soleRobotId(db::Database& db, std::optional<int64_t> suite_id = std::nullopt);
 
 }  // namespace fmp::generator
