@@ -13,6 +13,7 @@
 
 #include "commands.h"
 #include "parse.h"
+#include "stored_robot.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/log.h"
@@ -186,6 +187,21 @@ int importMoveItCommand(const ImportArgs& args) {
   return 0;
 }
 
+struct ExportMoveItArgs {
+  std::string db, out, urdf;
+  std::vector<int64_t> problems;
+};
+
+int exportMoveItCommand(const ExportMoveItArgs& args) {
+  const RobotModel robot = robotFor(args.urdf, args.db);
+  db::Database db = db::Database::open(args.db, db::OpenMode::ReadOnly);
+  for (int64_t id : args.problems) {
+    const generator::ExportedMoveIt files = generator::exportMoveIt(db, id, robot, args.out);
+    std::cout << args.db << ": problem " << id << " -> " << files.scene_yaml << ", " << files.request_yaml << "\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 void addSceneCommands(CLI::App& app, Action& action) {
@@ -219,6 +235,17 @@ void addSceneCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   m->add_option("--robot", mesh->robot, "URDF of the robot the scene is for (adds its robots row)");
   m->callback([&action, mesh] { action = [mesh] { return importMeshCommand(*mesh); }; });
+
+  CLI::App* export_cmd = app.add_subcommand("export", "Export problems to other tools' formats");
+  export_cmd->require_subcommand(1);
+  auto em = std::make_shared<ExportMoveItArgs>();
+  CLI::App* emc = export_cmd->add_subcommand(
+      "moveit", "Write problems as moveit_msgs/PlanningScene + MotionPlanRequest YAML (sceneNNNN.yaml, requestNNNN.yaml)");
+  emc->add_option("--db", em->db, "Database holding the problems")->required()->check(CLI::ExistingFile);
+  emc->add_option("--problem", em->problems, "problems.id (repeatable)")->required();
+  emc->add_option("--out", em->out, "Output folder (created; NNNN is the problem id)")->required();
+  emc->add_option("--urdf", em->urdf, "Robot URDF (default: the robot the database stores)");
+  emc->callback([&action, em] { action = [em] { return exportMoveItCommand(*em); }; });
 
   auto moveit = std::make_shared<ImportArgs>();
   moveit->robot = FMP_DEFAULT_URDF;

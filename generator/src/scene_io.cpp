@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -833,6 +834,141 @@ MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const 
   db::endRun(db, report.run_id, "done");
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
+}
+
+namespace {
+
+void emitPose(YAML::Emitter& out, const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.linear());
+  out << YAML::BeginMap;
+  out << YAML::Key << "position" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value
+      << t.translation().x() << YAML::Key << "y" << YAML::Value << t.translation().y() << YAML::Key << "z" << YAML::Value
+      << t.translation().z() << YAML::EndMap;
+  out << YAML::Key << "orientation" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << q.x()
+      << YAML::Key << "y" << YAML::Value << q.y() << YAML::Key << "z" << YAML::Value << q.z() << YAML::Key << "w"
+      << YAML::Value << q.w() << YAML::EndMap;
+  out << YAML::EndMap;
+}
+
+void emitMesh(YAML::Emitter& out, const TriangleMesh& m) {
+  out << YAML::BeginMap << YAML::Key << "vertices" << YAML::Value << YAML::BeginSeq;
+  for (const Eigen::Vector3d& v : m.vertices) {
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << v.x() << YAML::Key << "y" << YAML::Value << v.y()
+        << YAML::Key << "z" << YAML::Value << v.z() << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::Key << "triangles" << YAML::Value << YAML::BeginSeq;
+  for (const Eigen::Vector3i& f : m.faces) {
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "vertex_indices" << YAML::Value << YAML::Flow << YAML::BeginSeq << f[0]
+        << f[1] << f[2] << YAML::EndSeq << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+}
+
+void writeText(const std::string& path, const std::string& header, const YAML::Emitter& out) {
+  if (!out.good()) throw Error(path + ": cannot write YAML: " + out.GetLastError());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream file(tmp);
+    if (!file) throw Error(path + ": cannot write the file");
+    file << header << out.c_str() << "\n";
+    if (!file) throw Error(path + ": cannot write the file");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
+
+ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot, const std::string& out_dir) {
+  const Problem problem = loadProblem(db, problem_id);
+  const Scene scene = loadScene(db, problem.scene_id);
+  robot.checkConfiguration(problem.start);
+  robot.checkConfiguration(problem.goal);
+  if (scene.obstacles.empty()) {
+    throw Error(db.path() + ": problem " + std::to_string(problem_id) + ": scene " + std::to_string(problem.scene_id) +
+                " has no obstacles to export (a scene given only as a mesh or point cloud)");
+  }
+  std::filesystem::create_directories(out_dir);
+  char number[32];
+  std::snprintf(number, sizeof number, "%04lld", static_cast<long long>(problem_id));
+  ExportedMoveIt files{(std::filesystem::path(out_dir) / ("scene" + std::string(number) + ".yaml")).string(),
+                       (std::filesystem::path(out_dir) / ("request" + std::string(number) + ".yaml")).string()};
+  const std::string base = linkName(robot, robot.baseLink());
+  const std::string header = "# written by fmp export moveit from " + db.path() + ", problem " + std::to_string(problem_id) +
+                             " (family " + problem.family + ")\n";
+
+  YAML::Emitter sc;
+  sc.SetDoublePrecision(17);
+  sc << YAML::BeginMap << YAML::Key << "name" << YAML::Value << ("fmp_problem_" + std::string(number));
+  sc << YAML::Key << "robot_model_name" << YAML::Value << robot.name() << YAML::Key << "is_diff" << YAML::Value << true;
+  sc << YAML::Key << "world" << YAML::Value << YAML::BeginMap << YAML::Key << "collision_objects" << YAML::Value << YAML::BeginSeq;
+  std::set<std::string> ids;
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    const Obstacle& o = scene.obstacles[i];
+    // MoveIt object ids are unique; generated scenes repeat part names ("table/leg").
+    std::string id = o.name.empty() ? "object_" + std::to_string(i) : o.name;
+    if (!ids.insert(id).second) {
+      id += "_" + std::to_string(i);
+      ids.insert(id);
+    }
+    sc << YAML::BeginMap << YAML::Key << "id" << YAML::Value << id;
+    sc << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << base
+       << YAML::EndMap;
+    sc << YAML::Key << "pose" << YAML::Value;
+    emitPose(sc, o.base_T_shape);
+    const bool primitive = std::holds_alternative<Box>(o.shape) || std::holds_alternative<Sphere>(o.shape) ||
+                           std::holds_alternative<Cylinder>(o.shape);
+    if (primitive) {
+      sc << YAML::Key << "primitives" << YAML::Value << YAML::BeginSeq << YAML::Flow << YAML::BeginMap;
+      if (const auto* b = std::get_if<Box>(&o.shape)) {
+        sc << YAML::Key << "type" << YAML::Value << "box" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
+           << YAML::BeginSeq << b->size_m.x() << b->size_m.y() << b->size_m.z() << YAML::EndSeq;
+      } else if (const auto* p = std::get_if<Sphere>(&o.shape)) {
+        sc << YAML::Key << "type" << YAML::Value << "sphere" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
+           << YAML::BeginSeq << p->radius_m << YAML::EndSeq;
+      } else {
+        const auto& c = std::get<Cylinder>(o.shape);
+        sc << YAML::Key << "type" << YAML::Value << "cylinder" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
+           << YAML::BeginSeq << c.length_m << c.radius_m << YAML::EndSeq;  // [height, radius]
+      }
+      sc << YAML::EndMap << YAML::EndSeq;
+      sc << YAML::Key << "primitive_poses" << YAML::Value << YAML::BeginSeq;
+      emitPose(sc, Eigen::Isometry3d::Identity());
+      sc << YAML::EndSeq;
+    } else {
+      const auto* m = std::get_if<Mesh>(&o.shape);
+      const TriangleMesh mesh = m ? *m->mesh : tessellate(o.shape, 24);
+      sc << YAML::Key << "meshes" << YAML::Value << YAML::BeginSeq;
+      emitMesh(sc, mesh);
+      sc << YAML::EndSeq << YAML::Key << "mesh_poses" << YAML::Value << YAML::BeginSeq;
+      emitPose(sc, Eigen::Isometry3d::Identity());
+      sc << YAML::EndSeq;
+    }
+    sc << YAML::Key << "operation" << YAML::Value << "add" << YAML::EndMap;
+  }
+  sc << YAML::EndSeq << YAML::EndMap << YAML::EndMap;
+  writeText(files.scene_yaml, header, sc);
+
+  const std::vector<std::string> names = robot.chainJointNames();
+  YAML::Emitter rq;
+  rq.SetDoublePrecision(17);
+  rq << YAML::BeginMap << YAML::Key << "group_name" << YAML::Value << "manipulator";
+  rq << YAML::Key << "start_state" << YAML::Value << YAML::BeginMap << YAML::Key << "joint_state" << YAML::Value << YAML::BeginMap;
+  rq << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << base
+     << YAML::EndMap;
+  rq << YAML::Key << "name" << YAML::Value << YAML::Flow << names;
+  rq << YAML::Key << "position" << YAML::Value << YAML::Flow
+     << std::vector<double>(problem.start.data(), problem.start.data() + problem.start.size());
+  rq << YAML::EndMap << YAML::EndMap;
+  rq << YAML::Key << "goal_constraints" << YAML::Value << YAML::BeginSeq << YAML::BeginMap << YAML::Key << "name" << YAML::Value
+     << "goal" << YAML::Key << "joint_constraints" << YAML::Value << YAML::BeginSeq;
+  for (size_t j = 0; j < names.size(); ++j) {
+    rq << YAML::Flow << YAML::BeginMap << YAML::Key << "joint_name" << YAML::Value << names[j] << YAML::Key << "position"
+       << YAML::Value << problem.goal[static_cast<Eigen::Index>(j)] << YAML::Key << "tolerance_above" << YAML::Value << 0.001
+       << YAML::Key << "tolerance_below" << YAML::Value << 0.001 << YAML::Key << "weight" << YAML::Value << 1.0 << YAML::EndMap;
+  }
+  rq << YAML::EndSeq << YAML::EndMap << YAML::EndSeq << YAML::EndMap;
+  writeText(files.request_yaml, header, rq);
+  return files;
 }
 
 int64_t importMesh(db::Database& db, const std::string& mesh_path, const Eigen::Isometry3d& base_T_mesh,

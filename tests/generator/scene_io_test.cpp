@@ -442,6 +442,51 @@ TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToT
                         "table/scene0002.yaml: no request0002.yaml beside it"));
 }
 
+TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {
+  TempDir dir;
+  db::Database db = db::Database::open(dir.file("a.db"));
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  ImportOptions options;
+  options.points = 64;
+  importMoveIt(db, kData + "tabletop_scene.yaml", kData + "ur5e_request.yaml", robot, options);
+  // A capsule too (no SolidPrimitive for it: it goes out as a mesh).
+  const Scene original = loadScene(db, 1);
+  const ExportedMoveIt files = exportMoveIt(db, 1, robot, dir.file("out"));
+  EXPECT_TRUE(hasSubstr(files.scene_yaml, "out/scene0001.yaml"));
+  EXPECT_TRUE(hasSubstr(files.request_yaml, "out/request0001.yaml"));
+
+  db::Database back = db::Database::open(dir.file("b.db"));
+  importMoveIt(back, files.scene_yaml, files.request_yaml, robot, options);
+  const Scene again = loadScene(back, 1);
+  ASSERT_EQ(again.obstacles.size(), original.obstacles.size());
+  for (size_t i = 0; i < original.obstacles.size(); ++i) {
+    const Obstacle& a = original.obstacles[i];
+    const Obstacle& b = again.obstacles[i];
+    EXPECT_EQ(b.name, a.name);
+    EXPECT_EQ(shapeKind(b.shape), shapeKind(a.shape)) << a.name;
+    EXPECT_LT((b.base_T_shape.matrix() - a.base_T_shape.matrix()).cwiseAbs().maxCoeff(), 1e-12) << a.name;
+    if (const auto* box = std::get_if<Box>(&a.shape)) EXPECT_EQ(std::get<Box>(b.shape).size_m, box->size_m);
+    if (const auto* cyl = std::get_if<Cylinder>(&a.shape)) {
+      EXPECT_EQ(std::get<Cylinder>(b.shape).radius_m, cyl->radius_m);
+      EXPECT_EQ(std::get<Cylinder>(b.shape).length_m, cyl->length_m);
+    }
+    if (const auto* mesh = std::get_if<Mesh>(&a.shape)) {
+      EXPECT_EQ(std::get<Mesh>(b.shape).mesh->vertices, mesh->mesh->vertices);
+      EXPECT_EQ(std::get<Mesh>(b.shape).mesh->faces, mesh->mesh->faces);
+    }
+  }
+  const Problem p = loadProblem(db, 1);
+  const Problem q = loadProblem(back, 1);
+  EXPECT_EQ(q.start, p.start);  // 17 significant digits: exactly the same doubles
+  EXPECT_EQ(q.goal, p.goal);
+  EXPECT_LT((q.goal_pose.matrix() - p.goal_pose.matrix()).norm(), 1e-12);
+  // The export folder is itself a set.
+  const std::vector<MoveItPair> pairs = findMoveItPairs(dir.file("out"), "exported");
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0].number, "0001");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { exportMoveIt(db, 7, robot, dir.file("out")); }), "7"));
+}
+
 TEST(ImportMeshTest, StlBecomesOneConcaveMeshObstacleWithPoseAndScale) {
   TempDir dir;
   const std::string stl = dir.file("crate.stl");

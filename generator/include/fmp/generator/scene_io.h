@@ -130,6 +130,20 @@ MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const 
                                 const MoveItSetOptions& options,
                                 const std::function<void(int, int)>& progress = {});
 
+/// The files `exportMoveIt` wrote.
+struct ExportedMoveIt {
+  std::string scene_yaml;    ///< DIR/sceneNNNN.yaml (NNNN: the problem id, at least 4 digits)
+  std::string request_yaml;  ///< DIR/requestNNNN.yaml
+};
+
+/// Writes problem `problem_id` of `db` as a moveit_msgs/PlanningScene and a MotionPlanRequest
+/// (joint goal) that MoveIt and `importMoveIt` read back to the same problem: obstacles as
+/// SolidPrimitives (boxes, spheres, cylinders) or shape_msgs/Mesh (meshes; capsules tessellated),
+/// in the robot base frame, numbers with 17 significant digits; a repeated obstacle name gets
+/// "_<index>" (MoveIt ids are unique). A folder of exports is itself a
+/// set for `importMoveItSet`. Throws fmp::Error naming the problem or the file.
+ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot, const std::string& out_dir);
+
 /// Imports a triangle mesh file (anything assimp reads) as one concave `Mesh` obstacle named
 /// after the file: vertices scaled by `scale` (per axis) in the file's frame, then placed with
 /// `base_T_mesh`. When `robot` is given its robots row is ensured and the scene metadata records
