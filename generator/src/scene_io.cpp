@@ -22,6 +22,7 @@
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
+#include "fmp/core/ik.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/log.h"
 #include "fmp/core/mesh_io.h"
@@ -566,6 +567,53 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
   return out;
 }
 
+/// The tip pose a position + orientation constraint pair asks for.
+static Eigen::Isometry3d poseGoal(const Field& positions, const Field& orientations, const RobotModel& robot, const Eigen::VectorXd& start) {
+  if (sequenceSize(positions) != 1) positions.fail("a pose goal needs exactly one position constraint, got " + describe(positions.node));
+  if (sequenceSize(orientations) != 1) {
+    orientations.fail("a pose goal needs exactly one orientation constraint, got " + describe(orientations.node));
+  }
+  const Field pc = positions.item(0);
+  const Field oc = orientations.item(0);
+  const std::string link = text(pc.child("link_name"));
+  if (text(oc.child("link_name")) != link) {
+    oc.child("link_name").fail("expected the position constraint's link '" + link + "', got " + describe(oc.child("link_name").node));
+  }
+  const int link_index = robot.findLink(link);
+  if (link_index < 0) pc.child("link_name").fail("unknown link '" + link + "' (robot '" + robot.name() + "' has no such link)");
+  const int tip = robot.tipLink();
+  if (robot.links()[static_cast<size_t>(link_index)].body != robot.links()[static_cast<size_t>(tip)].body) {
+    pc.child("link_name").fail("link '" + link + "' does not move with the tip '" + linkName(robot, tip) +
+                               "' (pose goals are solved for the tip)");
+  }
+  for (const Field& c : {pc, oc}) {
+    const Field frame = c.child("header").child("frame_id");
+    if (frame.present() && !acceptedFrame(text(frame), linkName(robot, robot.baseLink()))) {
+      frame.fail("expected the robot base frame or world, got " + describe(frame.node));
+    }
+  }
+  const Field region_poses = pc.child("constraint_region").child("primitive_poses");
+  if (sequenceSize(region_poses) == 0) region_poses.fail("expected the target region's pose, got " + describe(region_poses.node));
+  const Eigen::Vector3d target = pose(region_poses.item(0)).translation();
+  const Field offset_field = pc.child("target_point_offset");
+  const Eigen::Vector3d offset = offset_field.present() ? point3(offset_field) : Eigen::Vector3d::Zero();
+  Eigen::Isometry3d link_pose = Eigen::Isometry3d::Identity();
+  {
+    Field orientation{oc.file, oc.path, YAML::Node(YAML::NodeType::Map)};
+    orientation.node["orientation"] = oc.child("orientation").node;
+    link_pose.linear() = pose(orientation).linear();
+  }
+  link_pose.translation() = target - link_pose.linear() * offset;
+  // The tip pose, through the rigid link -> tip transform (any configuration shows it).
+  KinematicsData data(robot);
+  forwardKinematics(robot, data, start);
+  const Eigen::Isometry3d link_T_tip = data.base_T_link[static_cast<size_t>(link_index)].inverse() * data.base_T_link[static_cast<size_t>(tip)];
+  return link_pose * link_T_tip;
+}
+
+static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
+                                             const Eigen::VectorXd& seed, const std::string& source, int attempt);
+
 ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel& robot) {
   const Field root{&yaml_path, "", loadYaml(yaml_path)};
   if (!root.node.IsMap()) root.fail("expected a moveit_msgs/MotionPlanRequest mapping, got " + describe(root.node));
@@ -590,13 +638,24 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
     spdlog::warn("{}: goal_constraints: {} sets given, only the first is imported", yaml_path, goals.node.size());
   }
   const Field goal = goals.item(0);
-  for (const char* other : {"position_constraints", "orientation_constraints", "visibility_constraints"}) {
-    if (sequenceSize(goal.child(other)) > 0) {
-      spdlog::warn("{}: {}/{}: ignored, only joint constraints are imported", yaml_path, goal.path, other);
-    }
+  if (sequenceSize(goal.child("visibility_constraints")) > 0) {
+    spdlog::warn("{}: {}/visibility_constraints: ignored", yaml_path, goal.path);
   }
   const Field constraints = goal.child("joint_constraints");
   const size_t nc = sequenceSize(constraints);
+  const Field positions_c = goal.child("position_constraints");
+  const Field orientations_c = goal.child("orientation_constraints");
+  if (nc == 0 && (sequenceSize(positions_c) > 0 || sequenceSize(orientations_c) > 0)) {
+    out.goal_pose = poseGoal(positions_c, orientations_c, robot, out.start);
+    out.goal = poseGoalConfiguration(robot, *out.goal_pose, out.start, yaml_path, 0);
+    return out;
+  }
+  for (const char* other : {"position_constraints", "orientation_constraints"}) {
+    if (sequenceSize(goal.child(other)) > 0) {
+      spdlog::warn("{}: {}/{}: ignored beside joint constraints", yaml_path, goal.path, other);
+    }
+  }
+  if (nc == 0) constraints.fail("expected joint constraints, or position and orientation constraints, got nothing");
   JointCollector target(robot, yaml_path, "goal_constraints/0");
   for (size_t i = 0; i < nc; ++i) {
     const Field c = constraints.item(i);
@@ -605,6 +664,19 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   }
   out.goal = target.finish(constraints);
   return out;
+}
+
+static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
+                                             const Eigen::VectorXd& seed, const std::string& source, int attempt) {
+  Rng rng(deriveSeed(0x1c0ffee, {static_cast<uint64_t>(attempt)}));
+  IkSettings s;
+  s.restarts = 40;
+  const IkResult ik = solveIk(robot, tip_goal, attempt == 0 ? seed : robot.randomConfiguration(rng), rng, s);
+  if (ik.status != IkStatus::Solved) {
+    throw Error(source + ": goal_constraints/0: no IK solution reaches the goal pose (best " +
+                std::to_string(ik.position_error_m * 100) + " cm, " + std::to_string(ik.rotation_error_rad) + " rad off)");
+  }
+  return ik.q;
 }
 
 namespace {
@@ -665,6 +737,15 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   if (!world) world = &own.emplace(robot);
   world->setObstacles(scene.obstacles);
   const bool start_hit = world->inCollision(request->start);
+  if (request->goal_pose) {
+    // A pose goal: the first of a fixed sequence of IK solutions that is collision-free.
+    for (int attempt = 1; attempt <= 20 && world->inCollision(request->goal); ++attempt) {
+      try {
+        request->goal = poseGoalConfiguration(robot, *request->goal_pose, request->start, request_yaml, attempt);
+      } catch (const Error&) {
+      }
+    }
+  }
   const bool goal_hit = world->inCollision(request->goal);
   if (start_hit) out.collision = collidingPairs(*world, request->start, "start");
   if (goal_hit) out.collision += (out.collision.empty() ? "" : "; ") + collidingPairs(*world, request->goal, "goal");
@@ -679,7 +760,8 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   problem.seed = static_cast<int64_t>(options.seed);
   problem.start = request->start;
   problem.goal = request->goal;
-  problem.goal_pose = endEffectorPose(robot, data);
+  problem.goal_pose = request->goal_pose ? *request->goal_pose : endEffectorPose(robot, data);
+  scene.metadata["request"]["goal"] = request->goal_pose ? "pose" : "joints";
   problem.target_region = "imported";
   problem.problem_index = 0;
   problem.start_kind = "imported";

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "fmp/core/error.h"
@@ -440,6 +441,59 @@ TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToT
   std::filesystem::remove(set + "/table/request0002.yaml");
   EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(set, ""); }),
                         "table/scene0002.yaml: no request0002.yaml beside it"));
+}
+
+/// A MotionPlanRequest whose goal is the tip pose `goal` (position + orientation constraints
+/// on `link`, `offset` in the link frame), starting where ur5e_request.yaml starts.
+std::string poseRequest(const Eigen::Isometry3d& goal, const std::string& link, const Eigen::Vector3d& offset,
+                        const std::string& orientation_link) {
+  const Eigen::Vector3d target = goal * offset;
+  const Eigen::Quaterniond q(goal.linear());
+  std::ostringstream s;
+  s.precision(17);
+  s << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
+    << "    position: [0.1, -1.2, 1.3, -1.5, -1.5707963267948966, 0.25]\n"
+    << "goal_constraints:\n  - name: pose_goal\n    position_constraints:\n      - link_name: " << link
+    << "\n        target_point_offset: {x: " << offset.x() << ", y: " << offset.y() << ", z: " << offset.z() << "}\n"
+    << "        constraint_region:\n          primitives: [{type: sphere, dimensions: [0.001]}]\n"
+    << "          primitive_poses: [{position: {x: " << target.x() << ", y: " << target.y() << ", z: " << target.z() << "}}]\n"
+    << "    orientation_constraints:\n      - link_name: " << orientation_link << "\n        orientation: {x: " << q.x()
+    << ", y: " << q.y() << ", z: " << q.z() << ", w: " << q.w() << "}\n"
+    << "        absolute_x_axis_tolerance: 0.01\n        absolute_y_axis_tolerance: 0.01\n        absolute_z_axis_tolerance: 0.01\n";
+  return s.str();
+}
+
+TEST(ImportMoveItTest, APoseGoalIsSolvedByIkAndItsPoseIsTheProblemsGoalPose) {
+  TempDir dir;
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  const ImportedRequest joints = readMoveItRequest(kData + "ur5e_request.yaml", robot);
+  KinematicsData data(robot);
+  forwardKinematics(robot, data, joints.goal);
+  const Eigen::Isometry3d goal = endEffectorPose(robot, data);
+  const std::string tip = robot.links()[static_cast<size_t>(robot.tipLink())].name;
+  std::ofstream(dir.file("pose.yaml")) << poseRequest(goal, tip, Eigen::Vector3d(0, 0, 0.1), tip);
+
+  const ImportedRequest r = readMoveItRequest(dir.file("pose.yaml"), robot);
+  ASSERT_TRUE(r.goal_pose.has_value());
+  EXPECT_LT((r.goal_pose->matrix() - goal.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  forwardKinematics(robot, data, r.goal);
+  EXPECT_LT((endEffectorPose(robot, data).translation() - goal.translation()).norm(), 2e-4);
+
+  db::Database db = db::Database::open(dir.file("pose.db"));
+  ImportOptions options;
+  options.points = 64;
+  importMoveIt(db, kData + "tabletop_scene.yaml", dir.file("pose.yaml"), robot, options);
+  const Problem p = loadProblem(db, 1);
+  EXPECT_LT((p.goal_pose.matrix() - goal.matrix()).cwiseAbs().maxCoeff(), 1e-9);  // SR is measured against the asked pose
+  EXPECT_EQ(loadScene(db, 1).metadata["request"]["goal"], "pose");
+
+  std::ofstream(dir.file("mixed.yaml")) << poseRequest(goal, tip, Eigen::Vector3d::Zero(), "forearm_link");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItRequest(dir.file("mixed.yaml"), robot); }),
+                        "goal_constraints/0/orientation_constraints/0/link_name: expected the position constraint's link '" + tip +
+                            "', got 'forearm_link'"));
+  std::ofstream(dir.file("base.yaml")) << poseRequest(goal, "forearm_link", Eigen::Vector3d::Zero(), "forearm_link");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItRequest(dir.file("base.yaml"), robot); }),
+                        "link 'forearm_link' does not move with the tip"));
 }
 
 TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {

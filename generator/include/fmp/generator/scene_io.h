@@ -62,10 +62,15 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
 /// Start and goal configurations (planning-chain order, rad / m) of a MotionPlanRequest.
 struct ImportedRequest {
   Eigen::VectorXd start;
-  Eigen::VectorXd goal;
+  Eigen::VectorXd goal;  ///< a joint goal; for a pose goal, an IK solution (prepared imports prefer a free one)
+  /// A pose goal (position + orientation constraints): the tip pose it asks for, base frame.
+  std::optional<Eigen::Isometry3d> goal_pose;
 };
 
-/// Reads `start_state/joint_state` and the first `goal_constraints` entry's joint constraints
+/// Reads `start_state/joint_state` and the first `goal_constraints` entry: its joint constraints,
+/// or a pose goal (one position constraint, whose region's first primitive pose is the target
+/// of the link's `target_point_offset`, and one orientation constraint, on the same link rigidly
+/// attached to the tip), solved by IK. Its joint constraints
 /// of a `moveit_msgs/MotionPlanRequest` YAML file, matching joints by name to
 /// `robot.chainJointNames()`. Joints of the URDF outside the chain are ignored. Throws
 /// fmp::Error naming the file, field and joint for a missing chain joint, a name the robot does
