@@ -93,6 +93,7 @@ struct RobotElement {
 
 struct ObstacleEntry {
   Obstacle description;
+  std::vector<char> allowed;  ///< per robot element: 1 when its link may touch this obstacle
   std::shared_ptr<const BulletShape> shape;
   btTransform base_T_shape;
   btTransform shape_T_base;
@@ -236,6 +237,7 @@ struct CollisionWorld::Impl {
   /// Element vs obstacle, only when their boxes are within `pad`.
   PairResult elementObstacle(size_t i, const ObstacleEntry& o, double pad, bool stop_at_contact) const {
     const RobotElement& e = elements[i];
+    if (!o.allowed.empty() && o.allowed[i]) return {};
     if (!overlaps(element_min[i], element_max[i], o.aabb_min, o.aabb_max, pad)) return {};
     if (!o.shape->concave) {
       if (e.shape->shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE &&
@@ -327,6 +329,19 @@ int CollisionWorld::addObstacle(const Obstacle& obstacle) {
   entry.base_T_shape = toBullet(obstacle.base_T_shape);
   entry.shape_T_base = entry.base_T_shape.inverse();
   entry.shape->shape->getAabb(entry.base_T_shape, entry.aabb_min, entry.aabb_max);
+  if (!obstacle.allowed_links.empty()) {
+    entry.allowed.assign(impl_->elements.size(), 0);
+    for (const std::string& name : obstacle.allowed_links) {
+      const int link = impl_->robot->findLink(name);
+      if (link < 0) {
+        throw Error("obstacle '" + obstacle.name + "': allowed link '" + name + "' is not a link of robot '" +
+                    impl_->robot->name() + "'");
+      }
+      for (size_t i = 0; i < impl_->elements.size(); ++i) {
+        if (impl_->elements[i].link == link) entry.allowed[i] = 1;
+      }
+    }
+  }
   impl_->obstacles.push_back(std::move(entry));
   return obstacleCount() - 1;
 }

@@ -564,7 +564,81 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
     }
   }
   if (out.frame.empty()) out.frame = "world";
+
+  const Field acm = root.child("allowed_collision_matrix");
+  if (acm.present()) {
+    if (!acm.node.IsMap()) acm.fail("expected {entry_names, entry_values, ...}, got " + describe(acm.node));
+    auto boolean = [](const Field& f) {
+      if (!f.node.IsScalar()) f.fail("expected true or false, got " + describe(f.node));
+      const std::string v = lower(f.node.Scalar());
+      if (v == "true" || v == "1") return true;
+      if (v == "false" || v == "0") return false;
+      f.fail("expected true or false, got " + describe(f.node));
+    };
+    const Field names = acm.child("entry_names");
+    const Field values = acm.child("entry_values");
+    const size_t n = sequenceSize(names);
+    if (sequenceSize(values) != n) {
+      values.fail("expected " + std::to_string(n) + " rows (one per entry name), got " + std::to_string(sequenceSize(values)));
+    }
+    for (size_t a = 0; a < n; ++a) {
+      const Field row = values.item(a).child("enabled");
+      if (sequenceSize(row) != n) row.fail("expected " + std::to_string(n) + " values, got " + describe(row.node));
+      for (size_t b = a + 1; b < n; ++b) {
+        if (boolean(row.item(b))) out.allowed_pairs.emplace_back(text(names.item(a)), text(names.item(b)));
+      }
+    }
+    const Field default_names = acm.child("default_entry_names");
+    const Field default_values = acm.child("default_entry_values");
+    if (sequenceSize(default_values) != sequenceSize(default_names)) {
+      default_values.fail("expected " + std::to_string(sequenceSize(default_names)) + " values (one per default entry name), got " +
+                          std::to_string(sequenceSize(default_values)));
+    }
+    for (size_t k = 0; k < sequenceSize(default_names); ++k) {
+      if (boolean(default_values.item(k))) out.allowed_everywhere.push_back(text(default_names.item(k)));
+    }
+  }
   return out;
+}
+
+std::vector<std::string> allowMoveItContacts(ImportedScene& scene, const RobotModel& robot) {
+  // Object id -> its obstacles ("id" or "id/k").
+  std::map<std::string, std::vector<size_t>> objects;
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    const std::string& name = scene.obstacles[i].name;
+    const size_t slash = name.rfind('/');
+    const bool part = slash != std::string::npos &&
+                      std::all_of(name.begin() + static_cast<long>(slash) + 1, name.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+    objects[part ? name.substr(0, slash) : name].push_back(i);
+    if (part) objects[name].push_back(i);
+  }
+  std::set<std::string> unknown;
+  auto allow = [&](const std::string& link, const std::string& object) {
+    for (size_t i : objects[object]) {
+      std::vector<std::string>& links = scene.obstacles[i].allowed_links;
+      if (std::find(links.begin(), links.end(), link) == links.end()) links.push_back(link);
+    }
+  };
+  auto isLink = [&](const std::string& name) { return robot.findLink(name) >= 0; };
+  auto isObject = [&](const std::string& name) { return objects.count(name) > 0; };
+  for (const auto& [a, b] : scene.allowed_pairs) {
+    for (const std::string* name : {&a, &b}) {
+      if (!isLink(*name) && !isObject(*name)) unknown.insert(*name);
+    }
+    if (isLink(a) && isObject(b)) allow(a, b);
+    if (isLink(b) && isObject(a)) allow(b, a);
+  }
+  for (const std::string& name : scene.allowed_everywhere) {
+    if (isObject(name)) {
+      for (const Link& l : robot.links()) allow(l.name, name);
+    } else if (isLink(name)) {
+      for (const auto& [object, _] : objects) allow(name, object);
+    } else {
+      unknown.insert(name);
+    }
+  }
+  for (Obstacle& o : scene.obstacles) std::sort(o.allowed_links.begin(), o.allowed_links.end());
+  return {unknown.begin(), unknown.end()};
 }
 
 /// The tip pose a position + orientation constraint pair asks for.
@@ -710,9 +784,15 @@ std::string collidingPairs(CollisionWorld& world, const Eigen::VectorXd& q, cons
 PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& request_yaml, const RobotModel& robot,
                              const ImportOptions& options, CollisionWorld* world) {
   const std::string base_frame = linkName(robot, robot.baseLink());
-  const ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
+  ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
   if (imported.obstacles.empty()) {
     throw Error(scene_yaml + ": world/collision_objects: no collision objects to import");
+  }
+  const std::vector<std::string> unknown = allowMoveItContacts(imported, robot);
+  if (!unknown.empty()) {
+    std::string list;
+    for (const std::string& u : unknown) list += (list.empty() ? "'" : ", '") + u + "'";
+    spdlog::debug("{}: allowed_collision_matrix: {} neither a robot link nor an object; ignored", scene_yaml, list);
   }
   std::optional<ImportedRequest> request;
   if (!request_yaml.empty()) request = readMoveItRequest(request_yaml, robot);
@@ -731,6 +811,9 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   }
   scene.metadata["source"] = source;
   scene.metadata["objects"] = imported.obstacles.size();
+  size_t allowed = 0;
+  for (const Obstacle& o : imported.obstacles) allowed += o.allowed_links.size();
+  if (allowed > 0) scene.metadata["allowed_contacts"] = allowed;
   if (!request) return out;
 
   std::optional<CollisionWorld> own;

@@ -73,6 +73,7 @@ nlohmann::json obstaclesToJson(const std::vector<Obstacle>& obstacles) {
       j["faces"] = f;
       j["source"] = m.source;
     }
+    if (!o.allowed_links.empty()) j["allowed_links"] = o.allowed_links;
     out.push_back(j);
   }
   return out;
@@ -105,6 +106,13 @@ std::vector<Obstacle> obstaclesFromJson(const nlohmann::json& json, const std::s
       o.shape = Mesh{mesh, j.value("source", std::string())};
     } else {
       throw Error(at + "/kind: expected box, cylinder, sphere, capsule or mesh, got '" + kind + "'");
+    }
+    if (j.contains("allowed_links")) {
+      if (!j["allowed_links"].is_array()) throw Error(at + "/allowed_links: expected an array of link names");
+      for (const auto& l : j["allowed_links"]) {
+        if (!l.is_string()) throw Error(at + "/allowed_links: expected link names, got " + l.dump());
+        o.allowed_links.push_back(l.get<std::string>());
+      }
     }
     out.push_back(std::move(o));
   }

@@ -174,6 +174,29 @@ TEST_F(Ur5eCollision, KnownFreeConfiguration) {
   EXPECT_FALSE(dut_.inCollision(robot_.neutralConfiguration()));
 }
 
+TEST_F(Ur5eCollision, AnAllowedLinkMayTouchItsObstacleAndNoOtherLinkMay) {
+  // A mount plate through the base cylinder (z 0 ... 9 cm), well below the shoulder.
+  Obstacle plate{"mount", Box{Eigen::Vector3d(0.3, 0.3, 0.02)}, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.02))};
+  dut_.setObstacles({plate});
+  EXPECT_TRUE(dut_.inCollision(home()));
+  plate.allowed_links = {"base_link"};
+  dut_.setObstacles({plate});
+  EXPECT_FALSE(dut_.inCollision(home()));
+  EXPECT_TRUE(dut_.nearPairs(home(), 0.0, false).empty());
+  EXPECT_EQ(dut_.clone()->inCollision(home()), false);
+  // The same allowance does not cover another link: the plate raised into the shoulder collides.
+  plate.base_T_shape = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.12));
+  dut_.setObstacles({plate});
+  EXPECT_TRUE(dut_.inCollision(home()));
+  plate.allowed_links = {"no_such_link"};
+  try {
+    dut_.setObstacles({plate});
+    FAIL() << "an unknown allowed link was taken";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "obstacle 'mount': allowed link 'no_such_link' is not a link of robot 'ur5e'");
+  }
+}
+
 TEST_F(Ur5eCollision, FoldedArmCollidesWithItself) {
   Eigen::VectorXd q = home();
   q[2] = 3.1;  // elbow folded back onto the upper arm

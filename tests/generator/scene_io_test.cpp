@@ -496,6 +496,51 @@ TEST(ImportMoveItTest, APoseGoalIsSolvedByIkAndItsPoseIsTheProblemsGoalPose) {
                         "link 'forearm_link' does not move with the tip"));
 }
 
+TEST(ImportMoveItTest, TheAllowedCollisionMatrixLetsTheBaseTouchItsMountPlate) {
+  TempDir dir;
+  const std::string plate = R"(name: mounted
+world:
+  collision_objects:
+    - id: mount
+      header: {frame_id: base_link}
+      primitives: [{type: box, dimensions: [0.3, 0.3, 0.02]}]
+      primitive_poses: [{position: {x: 0, y: 0, z: 0.02}}]
+)";
+  const std::string acm = R"(allowed_collision_matrix:
+  entry_names: [base_link, mount, shoulder_link, ghost]
+  entry_values:
+    - enabled: [false, true, false, true]
+    - enabled: [true, false, false, false]
+    - enabled: [false, false, false, false]
+    - enabled: [true, false, false, false]
+)";
+  std::ofstream(dir.file("plain.yaml")) << plate;
+  std::ofstream(dir.file("acm.yaml")) << plate << acm;
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  ImportOptions options;
+  options.points = 64;
+  db::Database db = db::Database::open(dir.file("acm.db"));
+  importMoveIt(db, dir.file("plain.yaml"), kData + "ur5e_request.yaml", robot, options);
+  importMoveIt(db, dir.file("acm.yaml"), kData + "ur5e_request.yaml", robot, options);
+  const Scene plain = loadScene(db, 1);
+  const Scene allowed = loadScene(db, 2);
+  EXPECT_TRUE(plain.metadata["request"]["start_in_collision"].get<bool>());
+  EXPECT_FALSE(allowed.metadata["request"]["start_in_collision"].get<bool>());
+  ASSERT_EQ(allowed.obstacles.size(), 1u);
+  EXPECT_EQ(allowed.obstacles[0].allowed_links, std::vector<std::string>{"base_link"});  // stored with the scene
+  EXPECT_TRUE(plain.obstacles[0].allowed_links.empty());
+
+  const ImportedScene read = readMoveItScene(dir.file("acm.yaml"), "base_link");
+  EXPECT_EQ(read.allowed_pairs.size(), 2u);
+  ImportedScene copy = read;
+  EXPECT_EQ(allowMoveItContacts(copy, robot), std::vector<std::string>{"ghost"});
+
+  std::ofstream(dir.file("bad.yaml")) << plate << "allowed_collision_matrix:\n  entry_names: [base_link, mount]\n"
+                                      << "  entry_values:\n    - enabled: [false, true]\n    - enabled: [true]\n";
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItScene(dir.file("bad.yaml"), "base_link"); }),
+                        "allowed_collision_matrix/entry_values/1/enabled: expected 2 values, got [true]"));
+}
+
 TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {
   TempDir dir;
   db::Database db = db::Database::open(dir.file("a.db"));

@@ -56,6 +56,10 @@ struct Obstacle {
   std::string name;
   Shape shape;
   Eigen::Isometry3d base_T_shape{Eigen::Isometry3d::Identity()};
+  /// Robot links allowed to touch it (a MoveIt allowed collision matrix entry: a mount plate,
+  /// a held object): Bullet skips those link–obstacle pairs; the sphere screen keeps them, so it
+  /// stays conservative and asks Bullet.
+  std::vector<std::string> allowed_links;
 };
 
 }  // namespace fmp

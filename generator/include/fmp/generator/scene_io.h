@@ -47,7 +47,18 @@ struct ImportedScene {
   std::string name;                ///< top-level `name` ("" when absent)
   std::vector<Obstacle> obstacles;  ///< in the robot base frame, one per primitive / mesh
   std::string frame;               ///< the frame the objects were given in ("world" when none)
+  /// `allowed_collision_matrix`: the name pairs whose contact is allowed (entry_values true),
+  /// and the names allowed to touch anything (default_entry_values true). Names are robot links
+  /// or object ids; `allowMoveItContacts` turns the robot–object ones into obstacle entries.
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;
+  std::vector<std::string> allowed_everywhere;
 };
+
+/// Applies a scene's allowed collision matrix for `robot`: each allowed (robot link, object id)
+/// pair becomes the link in that object's obstacles' `allowed_links`; a name allowed to touch
+/// anything allows all pairs it is in. Robot–robot pairs are left to the robot config (its
+/// disabled pairs). Returns the names that are neither a link nor an object (ignored).
+std::vector<std::string> allowMoveItContacts(ImportedScene& scene, const RobotModel& robot);
 
 /// Reads `world/collision_objects` of a PlanningScene YAML file. Primitives follow
 /// shape_msgs/SolidPrimitive: BOX [x, y, z], SPHERE [radius], CYLINDER [height, radius]; the type
