@@ -87,6 +87,7 @@ std::shared_ptr<const BulletShape> makeShape(const Shape& shape, bool robot_link
 struct RobotElement {
   int link{-1};
   int body{-1};
+  int attached{-1};  ///< index in Impl::attached for a held body, -1 for the robot's own geometry
   std::shared_ptr<const BulletShape> shape;
   btTransform link_T_shape;
 };
@@ -194,6 +195,9 @@ struct CollisionWorld::Impl {
   std::vector<std::pair<int, int>> self_pairs;      ///< enabled element pairs
   std::vector<std::pair<int, int>> nonadjacent_pairs;  ///< every non-adjacent element pair
   std::vector<ObstacleEntry> obstacles;
+  std::vector<Obstacle> attached;  ///< held bodies: elements past `robot_elements`
+  size_t robot_elements{0};
+  size_t robot_self_pairs{0};
   KinematicsData kin;
   std::vector<btTransform> element_tf;
   std::vector<btVector3> element_min, element_max;
@@ -220,9 +224,47 @@ struct CollisionWorld::Impl {
         if (!model.collisionDisabled(a, b)) self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
       }
     }
+    robot_elements = elements.size();
+    robot_self_pairs = self_pairs.size();
     element_tf.resize(elements.size());
     element_min.resize(elements.size());
     element_max.resize(elements.size());
+  }
+
+  /// A held body becomes robot geometry on its link: it meets the scene, and every robot body
+  /// but its own and its touch links'.
+  void attach(const Obstacle& o) {
+    const int link = robot->findLink(o.attached_link);
+    if (link < 0) {
+      throw Error("attached body '" + o.name + "': link '" + o.attached_link + "' is not a link of robot '" + robot->name() + "'");
+    }
+    std::vector<int> touch{robot->links()[static_cast<size_t>(link)].body};
+    for (const std::string& name : o.allowed_links) {
+      const int l = robot->findLink(name);
+      if (l < 0) throw Error("attached body '" + o.name + "': touch link '" + name + "' is not a link of robot '" + robot->name() + "'");
+      touch.push_back(robot->links()[static_cast<size_t>(l)].body);
+    }
+    RobotElement e;
+    e.link = link;
+    e.body = robot->links()[static_cast<size_t>(link)].body;
+    e.attached = static_cast<int>(attached.size());
+    e.shape = makeShape(o.shape, true, "attached body '" + o.name + "' (" + shapeKind(o.shape) + ")");
+    e.link_T_shape = toBullet(o.base_T_shape);
+    const int index = static_cast<int>(elements.size());
+    for (size_t j = 0; j < robot_elements; ++j) {
+      if (std::find(touch.begin(), touch.end(), elements[j].body) == touch.end()) self_pairs.emplace_back(static_cast<int>(j), index);
+    }
+    elements.push_back(std::move(e));
+    attached.push_back(o);
+    element_tf.resize(elements.size());
+    element_min.resize(elements.size());
+    element_max.resize(elements.size());
+  }
+
+  void detachAll() {
+    elements.resize(robot_elements);
+    self_pairs.resize(robot_self_pairs);
+    attached.clear();
   }
 
   void update(const Eigen::VectorXd& q) {
@@ -237,7 +279,7 @@ struct CollisionWorld::Impl {
   /// Element vs obstacle, only when their boxes are within `pad`.
   PairResult elementObstacle(size_t i, const ObstacleEntry& o, double pad, bool stop_at_contact) const {
     const RobotElement& e = elements[i];
-    if (!o.allowed.empty() && o.allowed[i]) return {};
+    if (i < o.allowed.size() && o.allowed[i]) return {};  // held bodies (past the robot's elements) have no allowance
     if (!overlaps(element_min[i], element_max[i], o.aabb_min, o.aabb_max, pad)) return {};
     if (!o.shape->concave) {
       if (e.shape->shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE &&
@@ -322,6 +364,10 @@ const Obstacle& CollisionWorld::obstacle(int index) const {
 }
 
 int CollisionWorld::addObstacle(const Obstacle& obstacle) {
+  if (obstacle.attached()) {
+    impl_->attach(obstacle);
+    return -1;
+  }
   ObstacleEntry entry;
   entry.description = obstacle;
   entry.shape = makeShape(obstacle.shape, false,
@@ -351,7 +397,12 @@ void CollisionWorld::setObstacles(const std::vector<Obstacle>& obstacles) {
   for (const Obstacle& o : obstacles) addObstacle(o);
 }
 
-void CollisionWorld::clearObstacles() { impl_->obstacles.clear(); }
+void CollisionWorld::clearObstacles() {
+  impl_->obstacles.clear();
+  impl_->detachAll();
+}
+
+int CollisionWorld::attachedCount() const { return static_cast<int>(impl_->attached.size()); }
 
 bool CollisionWorld::inCollision(const Eigen::VectorXd& q) {
   impl_->update(q);

@@ -875,6 +875,12 @@ const SphereCheckerStats& SphereChecker::stats() const { return impl_->stats; }
 void SphereChecker::resetStats() { impl_->stats = {}; }
 
 void SphereChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
+  for (const Obstacle& o : obstacles) {
+    if (o.attached()) {
+      throw Error("sphere checker: held body '" + o.name + "' (on link '" + o.attached_link +
+                  "') is not in the sphere model; check such scenes with Bullet (ScreenedChecker does)");
+    }
+  }
   std::vector<ObstacleData> all;
   for (size_t i = 0; i < obstacles.size(); ++i) all.push_back(makeObstacle(obstacles[i], static_cast<int>(i)));
   std::vector<ObstacleData> active;
@@ -1076,14 +1082,22 @@ ScreenedChecker::ScreenedChecker(std::unique_ptr<SphereChecker> spheres, std::un
 ScreenedChecker::~ScreenedChecker() = default;
 
 std::unique_ptr<CollisionChecker> ScreenedChecker::cloneChecker() const {
-  return std::make_unique<ScreenedChecker>(spheres_->clone(), bullet_->clone());
+  auto copy = std::make_unique<ScreenedChecker>(spheres_->clone(), bullet_->clone());
+  copy->bullet_only_ = bullet_only_;
+  return copy;
 }
 
 const RobotModel& ScreenedChecker::robot() const { return spheres_->robot(); }
 const KinematicsData& ScreenedChecker::kinematics() const { return kin_from_bullet_ ? bullet_->kinematics() : kin_; }
 
 void ScreenedChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
-  spheres_->setObstacles(obstacles);
+  // The sphere model has no held bodies: a scene with one is answered by Bullet alone.
+  std::vector<Obstacle> fixed;
+  for (const Obstacle& o : obstacles) {
+    if (!o.attached()) fixed.push_back(o);
+  }
+  bullet_only_ = fixed.size() != obstacles.size();
+  spheres_->setObstacles(fixed);
   bullet_->setObstacles(obstacles);
 }
 
@@ -1098,11 +1112,13 @@ bool ScreenedChecker::confirm(const Eigen::VectorXd& q, const BatchOptions& opti
 
 bool ScreenedChecker::inCollision(const Eigen::VectorXd& q) {
   ++stats_.configurations;
+  if (bullet_only_) return bullet_->inCollision(q);
   return spheres_->inCollision(q) && confirm(q, BatchOptions{});
 }
 
 bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
   ++stats_.configurations;
+  if (bullet_only_) return bullet_->inSelfCollision(q);
   if (!spheres_->inSelfCollision(q)) return false;
   ++stats_.flagged;
   const bool hit = bullet_->inSelfCollision(q);
@@ -1111,6 +1127,7 @@ bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
 }
 
 SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
+  if (bullet_only_) return bullet_->sceneDistance(q, threshold_m);
   // The spheres contain the exact geometry, so nothing beyond the threshold for them is within it
   // for Bullet; only then is Bullet asked. The slack covers GJK's own tolerance.
   if (spheres_->sceneDistance(q, threshold_m + kDistanceSlack_m).beyond_threshold) {
@@ -1123,6 +1140,10 @@ SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double t
 }
 
 std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+  if (bullet_only_) {
+    kin_from_bullet_ = true;
+    return bullet_->nearPairs(q, threshold_m, include_self);
+  }
   if (spheres_->nearPairs(q, threshold_m + kDistanceSlack_m, include_self).empty()) {
     forwardKinematicsUnchecked(robot(), kin_, q);  // witnesses refer to q even when there are none
     kin_from_bullet_ = false;
@@ -1134,6 +1155,7 @@ std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, doub
 }
 
 bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+  if (bullet_only_) return bullet_->segmentFree(a, b, resolution_rad);
   const int n = segmentSteps(a, b, resolution_rad);
   const std::vector<int> order = coarseToFineOrder(n);
   Eigen::MatrixXd block(a.size(), SphereChecker::kLanes);
@@ -1151,6 +1173,10 @@ bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorX
 }
 
 BatchResult ScreenedChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options) {
+  if (bullet_only_) {
+    stats_.configurations += static_cast<int64_t>(configurations.size());
+    return bullet_->checkBatch(configurations, options);
+  }
   BatchResult result;
   const int n = static_cast<int>(configurations.size());
   Eigen::MatrixXd block(robot().dof(), SphereChecker::kLanes);

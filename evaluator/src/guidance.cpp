@@ -14,7 +14,7 @@ namespace fmp::evaluator {
 double clearanceCost(CollisionChecker& checker, const Eigen::MatrixXd& q, double safety_m, bool include_self,
                      Eigen::MatrixXd* grad) {
   CollisionChecker* c = &checker;
-  if (auto* screened = dynamic_cast<ScreenedChecker*>(&checker)) c = &screened->spheres();
+  if (auto* screened = dynamic_cast<ScreenedChecker*>(&checker); screened && screened->spheresCoverScene()) c = &screened->spheres();
   const RobotModel& robot = c->robot();
   if (q.cols() != robot.dof()) {
     throw Error("clearance cost: configurations have " + std::to_string(q.cols()) + " joints, robot has " +

@@ -528,7 +528,9 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   // features and Ipopt then oscillates (measured: 100 iterations without convergence on the
   // wall test, against 14 with the sphere rows).
   CollisionChecker* rows_checker = &world;
-  if (auto* screened = dynamic_cast<ScreenedChecker*>(&world)) rows_checker = &screened->spheres();
+  if (auto* screened = dynamic_cast<ScreenedChecker*>(&world); screened && screened->spheresCoverScene()) {
+    rows_checker = &screened->spheres();
+  }
   const int substeps = std::max(1, static_cast<int>(std::ceil(settings.max_step_rad / settings.check_resolution_rad - 1e-9)));
   const double cap = settings.safety_distance_m + settings.active_distance_m;
   ClearanceRows rows(*rows_checker, out.waypoints, substeps, cap, settings.softmin_m);

@@ -13,7 +13,9 @@ namespace fmp::generator {
 
 TriangleMesh obstaclesMesh(const std::vector<Obstacle>& obstacles, int segments) {
   TriangleMesh out;
-  for (const Obstacle& o : obstacles) appendTransformed(out, tessellate(o.shape, segments), o.base_T_shape);
+  for (const Obstacle& o : obstacles) {
+    if (!o.attached()) appendTransformed(out, tessellate(o.shape, segments), o.base_T_shape);  // held bodies move with the robot
+  }
   return out;
 }
 

@@ -495,6 +495,37 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
   }
 }
 
+/// The shapes of a moveit_msgs/CollisionObject: its primitives and meshes, each placed with the
+/// object pose times its own pose, named "<id>" or "<id>/<k>".
+static std::vector<Obstacle> objectShapes(const Field& object, const std::string& id, const std::string& yaml_path) {
+  const Field object_pose = object.child("pose");
+  const Eigen::Isometry3d world_T_object = object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
+  std::vector<Obstacle> shapes;
+  auto addShapes = [&](const char* list_key, const char* poses_key, bool is_mesh) {
+    const Field list = object.child(list_key);
+    const Field poses = object.child(poses_key);
+    const size_t n = sequenceSize(list);
+    const size_t np = sequenceSize(poses);
+    if (poses.present() && np != n) {
+      poses.fail("expected " + std::to_string(n) + " poses (one per entry of " + list_key + "), got " + std::to_string(np));
+    }
+    for (size_t k = 0; k < n; ++k) {
+      Obstacle o;
+      o.shape = is_mesh ? meshShape(list.item(k), yaml_path + ": " + id) : primitive(list.item(k));
+      o.base_T_shape = world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
+      shapes.push_back(std::move(o));
+    }
+  };
+  addShapes("primitives", "primitive_poses", false);
+  addShapes("meshes", "mesh_poses", true);
+  if (object.child("planes").present() && sequenceSize(object.child("planes")) > 0) {
+    object.child("planes").fail("object '" + id + "': planes (infinite half-spaces) cannot be imported");
+  }
+  if (shapes.empty()) object.fail("object '" + id + "' has no primitives or meshes");
+  for (size_t k = 0; k < shapes.size(); ++k) shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
+  return shapes;
+}
+
 ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame) {
   const Field root{&yaml_path, "", loadYaml(yaml_path)};
   if (!root.node.IsMap()) root.fail("expected a moveit_msgs/PlanningScene mapping, got " + describe(root.node));
@@ -531,36 +562,32 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
       }
     }
 
-    const Field object_pose = object.child("pose");
-    const Eigen::Isometry3d world_T_object =
-        object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
+    for (Obstacle& o : objectShapes(object, id, yaml_path)) out.obstacles.push_back(std::move(o));
+  }
 
-    std::vector<Obstacle> shapes;
-    auto addShapes = [&](const char* list_key, const char* poses_key, bool is_mesh) {
-      const Field list = object.child(list_key);
-      const Field poses = object.child(poses_key);
-      const size_t n = sequenceSize(list);
-      const size_t np = sequenceSize(poses);
-      if (poses.present() && np != n) {
-        poses.fail("expected " + std::to_string(n) + " poses (one per entry of " + list_key + "), got " +
-                   std::to_string(np));
-      }
-      for (size_t k = 0; k < n; ++k) {
-        Obstacle o;
-        o.shape = is_mesh ? meshShape(list.item(k), yaml_path + ": " + id) : primitive(list.item(k));
-        o.base_T_shape = world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
-        shapes.push_back(std::move(o));
-      }
-    };
-    addShapes("primitives", "primitive_poses", false);
-    addShapes("meshes", "mesh_poses", true);
-    if (object.child("planes").present() && sequenceSize(object.child("planes")) > 0) {
-      object.child("planes").fail("object '" + id + "': planes (infinite half-spaces) cannot be imported");
+  // Held bodies: robot_state/attached_collision_objects, each in its link's frame.
+  const Field held = root.child("robot_state").child("attached_collision_objects");
+  for (size_t i = 0; i < sequenceSize(held); ++i) {
+    const Field a = held.item(i);
+    if (!a.node.IsMap()) a.fail("expected an attached collision object, got " + describe(a.node));
+    const std::string link = text(a.child("link_name"));
+    const Field object = a.child("object");
+    if (!object.node.IsMap()) object.fail("expected a collision object, got " + describe(object.node));
+    const Field id_field = object.child("id");
+    const std::string id = id_field.present() ? text(id_field) : "attached_" + std::to_string(i);
+    if (!ids.insert(id).second) id_field.fail("object id '" + id + "' is used twice");
+    const Field frame_field = object.child("header").child("frame_id");
+    if (frame_field.present() && !text(frame_field).empty() && text(frame_field) != link) {
+      frame_field.fail("held object '" + id + "' is given in frame '" + text(frame_field) + "'; expected its link '" + link +
+                       "' (there is no TF tree to resolve other frames)");
     }
-    if (shapes.empty()) object.fail("object '" + id + "' has no primitives or meshes");
-    for (size_t k = 0; k < shapes.size(); ++k) {
-      shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
-      out.obstacles.push_back(std::move(shapes[k]));
+    std::vector<std::string> touch;
+    const Field touch_links = a.child("touch_links");
+    for (size_t k = 0; k < sequenceSize(touch_links); ++k) touch.push_back(text(touch_links.item(k)));
+    for (Obstacle& o : objectShapes(object, id, yaml_path)) {
+      o.attached_link = link;
+      o.allowed_links = touch;
+      out.obstacles.push_back(std::move(o));
     }
   }
   if (out.frame.empty()) out.frame = "world";
@@ -785,7 +812,24 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
                              const ImportOptions& options, CollisionWorld* world) {
   const std::string base_frame = linkName(robot, robot.baseLink());
   ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
-  if (imported.obstacles.empty()) {
+  size_t held = 0;
+  for (const Obstacle& o : imported.obstacles) {
+    if (!o.attached()) continue;
+    ++held;
+    for (const std::string& link : std::vector<std::string>{o.attached_link}) {
+      if (robot.findLink(link) < 0) {
+        throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "' is held by link '" + link +
+                    "', which robot '" + robot.name() + "' does not have");
+      }
+    }
+    for (const std::string& link : o.allowed_links) {
+      if (robot.findLink(link) < 0) {
+        throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "': touch link '" + link +
+                    "' is not a link of robot '" + robot.name() + "'");
+      }
+    }
+  }
+  if (imported.obstacles.size() == held) {
     throw Error(scene_yaml + ": world/collision_objects: no collision objects to import");
   }
   const std::vector<std::string> unknown = allowMoveItContacts(imported, robot);
@@ -810,7 +854,8 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
     source["request_hash"] = fileHash(request_yaml);
   }
   scene.metadata["source"] = source;
-  scene.metadata["objects"] = imported.obstacles.size();
+  scene.metadata["objects"] = imported.obstacles.size() - held;
+  if (held > 0) scene.metadata["held_objects"] = held;
   size_t allowed = 0;
   for (const Obstacle& o : imported.obstacles) allowed += o.allowed_links.size();
   if (allowed > 0) scene.metadata["allowed_contacts"] = allowed;
@@ -1067,16 +1112,19 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
   sc << YAML::Key << "robot_model_name" << YAML::Value << robot.name() << YAML::Key << "is_diff" << YAML::Value << true;
   sc << YAML::Key << "world" << YAML::Value << YAML::BeginMap << YAML::Key << "collision_objects" << YAML::Value << YAML::BeginSeq;
   std::set<std::string> ids;
-  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
-    const Obstacle& o = scene.obstacles[i];
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;  // (link, object id) of the matrix
+  auto emitObject = [&](const Obstacle& o, size_t i, const std::string& frame) {
     // MoveIt object ids are unique; generated scenes repeat part names ("table/leg").
     std::string id = o.name.empty() ? "object_" + std::to_string(i) : o.name;
     if (!ids.insert(id).second) {
       id += "_" + std::to_string(i);
       ids.insert(id);
     }
+    if (!o.attached()) {
+      for (const std::string& link : o.allowed_links) allowed_pairs.emplace_back(link, id);
+    }
     sc << YAML::BeginMap << YAML::Key << "id" << YAML::Value << id;
-    sc << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << base
+    sc << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << frame
        << YAML::EndMap;
     sc << YAML::Key << "pose" << YAML::Value;
     emitPose(sc, o.base_T_shape);
@@ -1109,8 +1157,45 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
       sc << YAML::EndSeq;
     }
     sc << YAML::Key << "operation" << YAML::Value << "add" << YAML::EndMap;
+  };
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    if (!scene.obstacles[i].attached()) emitObject(scene.obstacles[i], i, base);
   }
-  sc << YAML::EndSeq << YAML::EndMap << YAML::EndMap;
+  sc << YAML::EndSeq << YAML::EndMap;
+  bool any_held = false;
+  for (size_t i = 0; i < scene.obstacles.size(); ++i) {
+    const Obstacle& o = scene.obstacles[i];
+    if (!o.attached()) continue;
+    if (!any_held) {
+      sc << YAML::Key << "robot_state" << YAML::Value << YAML::BeginMap << YAML::Key << "attached_collision_objects" << YAML::Value
+         << YAML::BeginSeq;
+      any_held = true;
+    }
+    sc << YAML::BeginMap << YAML::Key << "link_name" << YAML::Value << o.attached_link << YAML::Key << "object" << YAML::Value;
+    emitObject(o, i, o.attached_link);
+    sc << YAML::Key << "touch_links" << YAML::Value << YAML::Flow << o.allowed_links << YAML::EndMap;
+  }
+  if (any_held) sc << YAML::EndSeq << YAML::EndMap;
+  if (!allowed_pairs.empty()) {
+    std::vector<std::string> names;
+    for (const auto& [a, b] : allowed_pairs) {
+      for (const std::string* n : {&a, &b}) {
+        if (std::find(names.begin(), names.end(), *n) == names.end()) names.push_back(*n);
+      }
+    }
+    sc << YAML::Key << "allowed_collision_matrix" << YAML::Value << YAML::BeginMap << YAML::Key << "entry_names" << YAML::Value
+       << YAML::Flow << names << YAML::Key << "entry_values" << YAML::Value << YAML::BeginSeq;
+    for (const std::string& a : names) {
+      std::vector<bool> row;
+      for (const std::string& b : names) {
+        row.push_back(std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(a, b)) != allowed_pairs.end() ||
+                      std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(b, a)) != allowed_pairs.end());
+      }
+      sc << YAML::Flow << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value << YAML::Flow << row << YAML::EndMap;
+    }
+    sc << YAML::EndSeq << YAML::EndMap;
+  }
+  sc << YAML::EndMap;
   writeText(files.scene_yaml, header, sc);
 
   const std::vector<std::string> names = robot.chainJointNames();

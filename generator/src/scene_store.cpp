@@ -74,6 +74,7 @@ nlohmann::json obstaclesToJson(const std::vector<Obstacle>& obstacles) {
       j["source"] = m.source;
     }
     if (!o.allowed_links.empty()) j["allowed_links"] = o.allowed_links;
+    if (o.attached()) j["attached_link"] = o.attached_link;
     out.push_back(j);
   }
   return out;
@@ -113,6 +114,10 @@ std::vector<Obstacle> obstaclesFromJson(const nlohmann::json& json, const std::s
         if (!l.is_string()) throw Error(at + "/allowed_links: expected link names, got " + l.dump());
         o.allowed_links.push_back(l.get<std::string>());
       }
+    }
+    if (j.contains("attached_link")) {
+      if (!j["attached_link"].is_string()) throw Error(at + "/attached_link: expected a link name");
+      o.attached_link = j["attached_link"].get<std::string>();
     }
     out.push_back(std::move(o));
   }

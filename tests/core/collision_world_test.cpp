@@ -1,5 +1,6 @@
 // Collision world against analytic answers: distances, witness points, penetration, self collision.
 #include "fmp/core/collision_world.h"
+#include "fmp/core/sphere_checker.h"
 
 #include <gtest/gtest.h>
 
@@ -195,6 +196,51 @@ TEST_F(Ur5eCollision, AnAllowedLinkMayTouchItsObstacleAndNoOtherLinkMay) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "obstacle 'mount': allowed link 'no_such_link' is not a link of robot 'ur5e'");
   }
+}
+
+TEST_F(Ur5eCollision, AHeldBodyMovesWithItsLinkMeetsTheSceneAndTheRestOfTheRobot) {
+  KinematicsData kin(robot_);
+  forwardKinematics(robot_, kin, home());
+  const Eigen::Isometry3d tool = kin.base_T_link[static_cast<size_t>(robot_.linkIndex("tool0"))];
+  // A 4 cm cube 12 cm out along tool z: beyond the tool volume (6 cm), so only a held body reaches it.
+  const Obstacle target{"target", Box{Eigen::Vector3d(0.04, 0.04, 0.04)}, tool * Eigen::Translation3d(0, 0, 0.12)};
+  Obstacle held{"held", Box{Eigen::Vector3d(0.05, 0.05, 0.05)}, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.1))};
+  held.attached_link = "tool0";
+  dut_.setObstacles({target});
+  EXPECT_FALSE(dut_.inCollision(home()));
+  dut_.setObstacles({target, held});
+  EXPECT_EQ(dut_.obstacleCount(), 1);
+  EXPECT_EQ(dut_.attachedCount(), 1);
+  EXPECT_TRUE(dut_.inSceneCollision(home()));
+  EXPECT_FALSE(dut_.inSelfCollision(home()));  // its own link (tool0's body) may touch it
+  // It moves with the link: with the wrist turned the other way it leaves the target.
+  Eigen::VectorXd away = home();
+  away[0] += 1.0;
+  EXPECT_FALSE(dut_.inCollision(away));
+  // The screened checker answers such a scene with Bullet alone, so it sees the held body too.
+  ScreenedChecker screened(robot_);
+  screened.setObstacles({target, held});
+  EXPECT_TRUE(screened.inCollision(home()));
+  EXPECT_FALSE(screened.inCollision(away));
+  EXPECT_TRUE(screened.cloneChecker()->inCollision(home()));
+  SphereChecker spheres(robot_);
+  EXPECT_THROW(spheres.setObstacles({held}), Error);
+  // A held bar long enough to reach back to the forearm collides with the robot itself,
+  // unless the forearm is one of its touch links.
+  Obstacle bar{"bar", Box{Eigen::Vector3d(0.03, 0.03, 1.2)}, Eigen::Isometry3d::Identity()};
+  bar.attached_link = "tool0";
+  dut_.setObstacles({bar});
+  const bool self = dut_.inSelfCollision(home());
+  std::vector<std::string> touching;
+  for (const auto& [a, b] : dut_.selfCollidingPairs(home(), false)) touching.push_back(robot_.links()[static_cast<size_t>(b)].name);
+  EXPECT_TRUE(self);
+  bar.allowed_links = {"wrist_1_link", "wrist_2_link", "forearm_link", "upper_arm_link", "shoulder_link", "base_link"};
+  dut_.setObstacles({bar});
+  EXPECT_FALSE(dut_.inSelfCollision(home()));
+  dut_.clearObstacles();
+  EXPECT_EQ(dut_.attachedCount(), 0);
+  bar.attached_link = "no_link";
+  EXPECT_THROW(dut_.setObstacles({bar}), Error);
 }
 
 TEST_F(Ur5eCollision, FoldedArmCollidesWithItself) {

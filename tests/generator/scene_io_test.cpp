@@ -541,6 +541,67 @@ world:
                         "allowed_collision_matrix/entry_values/1/enabled: expected 2 values, got [true]"));
 }
 
+TEST(ImportMoveItTest, AHeldObjectIsStoredOnItsLinkAndRoundTrips) {
+  TempDir dir;
+  std::ofstream(dir.file("held.yaml")) << R"(name: held
+world:
+  collision_objects:
+    - id: wall
+      header: {frame_id: base_link}
+      primitives: [{type: box, dimensions: [0.05, 2.0, 2.0]}]
+      primitive_poses: [{position: {x: -1.2, y: 0, z: 0.5}}]
+robot_state:
+  attached_collision_objects:
+    - link_name: tool0
+      object:
+        id: can
+        header: {frame_id: tool0}
+        primitives: [{type: cylinder, dimensions: [0.1, 0.03]}]
+        primitive_poses: [{position: {x: 0, y: 0, z: 0.1}}]
+      touch_links: [wrist_3_link]
+allowed_collision_matrix:
+  entry_names: [base_link, wall]
+  entry_values:
+    - enabled: [false, true]
+    - enabled: [true, false]
+)";
+  const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
+  ImportOptions options;
+  options.points = 64;
+  db::Database db = db::Database::open(dir.file("held.db"));
+  importMoveIt(db, dir.file("held.yaml"), kData + "ur5e_request.yaml", robot, options);
+  const Scene scene = loadScene(db, 1);
+  ASSERT_EQ(scene.obstacles.size(), 2u);
+  EXPECT_EQ(scene.obstacles[1].name, "can");
+  EXPECT_EQ(scene.obstacles[1].attached_link, "tool0");
+  EXPECT_EQ(scene.obstacles[1].allowed_links, std::vector<std::string>{"wrist_3_link"});
+  EXPECT_EQ(scene.metadata["held_objects"], 1);
+  // The point cloud is the fixed scene only: every point lies on the wall.
+  for (const Eigen::Vector3f& p : scene.points) EXPECT_NEAR(p.x(), -1.2, 0.026);
+
+  const ExportedMoveIt files = exportMoveIt(db, 1, robot, dir.file("out"));
+  db::Database back = db::Database::open(dir.file("back.db"));
+  importMoveIt(back, files.scene_yaml, files.request_yaml, robot, options);
+  const Scene again = loadScene(back, 1);
+  ASSERT_EQ(again.obstacles.size(), 2u);
+  EXPECT_EQ(again.obstacles[0].allowed_links, std::vector<std::string>{"base_link"});
+  EXPECT_EQ(again.obstacles[1].attached_link, "tool0");
+  EXPECT_EQ(again.obstacles[1].allowed_links, std::vector<std::string>{"wrist_3_link"});
+  EXPECT_LT((again.obstacles[1].base_T_shape.matrix() - scene.obstacles[1].base_T_shape.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+
+  std::ofstream(dir.file("bad_link.yaml")) << R"(world:
+  collision_objects:
+    - id: wall
+      primitives: [{type: box, dimensions: [0.05, 2.0, 2.0]}]
+robot_state:
+  attached_collision_objects:
+    - link_name: gripper
+      object: {id: can, primitives: [{type: sphere, dimensions: [0.03]}]}
+)";
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { importMoveIt(db, dir.file("bad_link.yaml"), kData + "ur5e_request.yaml", robot, options); }),
+                        "object 'can' is held by link 'gripper', which robot 'ur5e' does not have"));
+}
+
 TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {
   TempDir dir;
   db::Database db = db::Database::open(dir.file("a.db"));

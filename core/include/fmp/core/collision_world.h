@@ -39,10 +39,15 @@ class CollisionWorld : public CollisionChecker {
   const RobotModel& robot() const override;
   /// Adds an obstacle (base frame) and returns its index. Throws fmp::Error on a degenerate
   /// shape (non-positive size, empty mesh) naming the obstacle.
+  /// Returns the obstacle's index; a held body (`Obstacle::attached()`) becomes geometry of its
+  /// link instead (it meets the scene and every other robot body but its touch links; a contact
+  /// with the robot counts as self collision) and -1 is returned. Throws fmp::Error naming an
+  /// unknown link.
   int addObstacle(const Obstacle& obstacle);
   void setObstacles(const std::vector<Obstacle>& obstacles) override;
   void clearObstacles();
-  int obstacleCount() const;
+  int obstacleCount() const;   ///< fixed obstacles (held bodies not counted)
+  int attachedCount() const;   ///< held bodies
   const Obstacle& obstacle(int index) const;
 
   /// True when the robot at q touches an obstacle or itself (distance <= 0).

@@ -60,6 +60,12 @@ struct Obstacle {
   /// a held object): Bullet skips those link–obstacle pairs; the sphere screen keeps them, so it
   /// stays conservative and asks Bullet.
   std::vector<std::string> allowed_links;
+  /// Empty: fixed in the scene. Otherwise a body carried by this robot link (MoveIt's
+  /// attached_collision_objects: a held object): `base_T_shape` is then its pose in the link's
+  /// frame, `allowed_links` its touch links, and it collides with the scene and with the rest of
+  /// the robot as robot geometry (a mesh as its hull).
+  std::string attached_link;
+  bool attached() const { return !attached_link.empty(); }
 };
 
 }  // namespace fmp

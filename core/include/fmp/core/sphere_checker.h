@@ -102,6 +102,8 @@ struct ScreenStats {
 /// Bullet. The model is conservative, so every answer is exactly Bullet's, at the sphere
 /// model's cost wherever the robot is clear of obstacles (most of a planner's checks). The
 /// sphere model's own distances (lower bounds of Bullet's) stay available through `spheres()`.
+/// A scene with held bodies (`Obstacle::attached()`) is answered by Bullet alone: the sphere
+/// model does not carry them yet.
 class ScreenedChecker : public CollisionChecker {
  public:
   /// The model must outlive the checker.
@@ -125,6 +127,9 @@ class ScreenedChecker : public CollisionChecker {
   BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) override;
 
   SphereChecker& spheres() { return *spheres_; }
+  /// False when the scene has held bodies: the sphere model does not cover them, so whoever
+  /// reads `spheres()` directly must ask Bullet instead (this checker itself then does).
+  bool spheresCoverScene() const { return !bullet_only_; }
   const ScreenStats& screenStats() const { return stats_; }
 
  private:
@@ -138,6 +143,7 @@ class ScreenedChecker : public CollisionChecker {
   std::unique_ptr<CollisionWorld> bullet_;
   KinematicsData kin_;          ///< poses of the last distance query the spheres settled
   bool kin_from_bullet_{false};
+  bool bullet_only_{false};  ///< the scene has held bodies, which the sphere model lacks
   ScreenStats stats_;
 };
 
