@@ -591,9 +591,12 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
     nlp->setDeadline(begin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                  std::chrono::duration<double>(std::max(0.0, settings.max_cpu_s))));
     status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(nlp));
+    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+    if (Ipopt::IsValid(stats)) out.iterations = stats->IterationCount();
+    // The application owns MUMPS: its destructor ends the MUMPS instance (job -2), which must
+    // not run beside another thread's factorisation either.
+    app = nullptr;
   }
-  Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
-  if (Ipopt::IsValid(stats)) out.iterations = stats->IterationCount();
   out.status = mapStatus(status, nlp->stalled());
   out.ipopt_status = nlp->stalled() ? "Stalled_At_Best_Feasible" : statusText(status);
   out.path = nlp->result();
