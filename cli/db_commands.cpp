@@ -106,10 +106,20 @@ void addDbCommands(CLI::App& app, Action& action) {
   runs->add_flag("--end-stale", *end_stale,
                  "Mark 'interrupted' the runs left 'running' by a process of this host that no longer exists "
                  "(runs of other hosts are left alone)");
+  auto end_running = std::make_shared<std::string>();
+  runs->add_option("--end-running", *end_running,
+                   "Mark 'interrupted' every run left 'running', on any host, noting this reason; only when nothing "
+                   "writes the file (e.g. while holding its lock, as scripts/slurm does)")
+      ->excludes("--end-stale");
   runs->add_flag("--json", *runs_json, "JSON output");
-  runs->callback([&action, runs_path, end_stale, runs_json] {
+  runs->callback([&action, runs_path, end_stale, runs_json, end_running] {
     action = [=] {
       std::vector<int64_t> ended;
+      if (!end_running->empty()) {
+        db::Database d = db::Database::open(*runs_path);
+        ended = db::endRunningRuns(d, *end_running);
+        spdlog::info("{}: {} running run(s) marked interrupted", *runs_path, ended.size());
+      }
       if (*end_stale) {
         db::Database d = db::Database::open(*runs_path);
         ended = db::endStaleRuns(d);

@@ -130,4 +130,22 @@ std::vector<int64_t> endStaleRuns(Database& db) {
   return ended;
 }
 
+std::vector<int64_t> endRunningRuns(Database& db, const std::string& why) {
+  std::vector<int64_t> ended;
+  Transaction transaction(db);
+  for (const RunRow& r : listRuns(db)) {
+    if (r.status != "running") continue;
+    Statement up = db.prepare(
+        "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
+        "WHERE id = ?3 AND status = 'running'");
+    up.bind(1, utcNow());
+    up.bind(2, "ended by fmp db runs --end-running: " + why);
+    up.bind(3, r.id);
+    up.run();
+    ended.push_back(r.id);
+  }
+  transaction.commit();
+  return ended;
+}
+
 }  // namespace fmp::db

@@ -38,9 +38,7 @@ fmp_mark_interrupted() {
   n=$("$FMP" -q db query "$db" "SELECT count(*) FROM runs WHERE status = 'running'" --csv | tail -n 1) || n=0
   ((n > 0)) || return 0
   fmp_log "marking $n run(s) left 'running' in $db as interrupted ($why)"
-  fmp_sql_write "$db" "UPDATE runs SET status = 'interrupted', ended_at = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'),
-    note = coalesce(note || '; ', '') || 'marked interrupted by scripts/slurm: $why'
-    WHERE status = 'running';"
+  "$FMP" -q db runs "$db" --end-running "scripts/slurm: $why" >/dev/null
 }
 
 # Prints "running generate_done scenes problems problems_without_trajectory trajectories runs failed".

@@ -137,6 +137,14 @@ TEST(ProvenanceTest, StaleRunsOfDeadProcessesAreEndedAndLiveOnesAreLeft) {
   EXPECT_EQ(after[2].status, "running");      // another host: nothing here can tell
   EXPECT_EQ(after[3].status, "done");
   EXPECT_TRUE(endStaleRuns(db).empty());      // once
+  // Under the file's lock nothing writes it: every run still 'running' ends, any host.
+  EXPECT_EQ(endRunningRuns(db, "requeued").size(), 2u);
+  const std::vector<RunRow> ended = listRuns(db);
+  EXPECT_EQ(ended[0].status, "interrupted");
+  EXPECT_EQ(ended[2].status, "interrupted");
+  EXPECT_EQ(ended[2].note.substr(ended[2].note.size() - 44), "ended by fmp db runs --end-running: requeued");
+  EXPECT_EQ(ended[3].status, "done");
+  EXPECT_TRUE(endRunningRuns(db, "again").empty());
   (void)live;
 }
 

@@ -45,6 +45,11 @@ bool processAlive(int64_t pid);
 /// Runs of other hosts, or without a pid, are left alone (nothing here can tell).
 std::vector<int64_t> endStaleRuns(Database& db);
 
+/// Every run left 'running', whatever its host, set 'interrupted' with the note `why`; returns
+/// their ids. Only for a caller that knows no process writes the file (one holding its lock, as
+/// the Slurm scripts do before they resume a shard).
+std::vector<int64_t> endRunningRuns(Database& db, const std::string& why);
+
 /// The current UTC time as ISO-8601 with milliseconds: "2024-05-01T12:34:56.789Z".
 std::string utcNow();
 
