@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "fmp/core/error.h"
 #include "fmp/core/log.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/core/version.h"
 
 namespace {
@@ -77,8 +78,14 @@ int main(int argc, char** argv) {
     std::streambuf* buffer;
     ~Restore() { std::cout.rdbuf(buffer); }
   } restore{cout_buffer};
+  // SIGINT / SIGTERM (Ctrl-C, Slurm's preemption and scancel): generate, expert, eval and train
+  // stop between items, mark their run interrupted, and fmp exits with 128 + the signal.
+  fmp::installShutdownHandlers();
   try {
     return action ? action() : 0;
+  } catch (const fmp::Interrupted& e) {
+    std::cerr << "fmp: " << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const fmp::Error& e) {
     std::cerr << "fmp: error: " << e.what() << "\n";
     return 1;

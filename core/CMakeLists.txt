@@ -12,6 +12,7 @@ fmp_stage_library(core SOURCES
   src/path_metrics.cpp
   src/raycast.cpp
   src/self_collision.cpp
+  src/shutdown.cpp
   src/sphere_checker.cpp
   src/sphere_model.cpp
   src/tessellate.cpp

@@ -23,6 +23,7 @@
 #include <fmt/format.h>
 
 #include "fmp/core/error.h"
+#include "fmp/core/shutdown.h"
 
 namespace fmp {
 
@@ -82,7 +83,7 @@ void runThreads(size_t jobs, int workers, const WorkerFactory& make_worker, cons
     threads.emplace_back([&, w] {
       std::string factory_error;
       const JobFunction fn = makeOrExplain(make_worker, w, factory_error);
-      for (size_t i = next++; i < jobs; i = next++) {
+      for (size_t i = next++; i < jobs && !shutdownSignal(); i = next++) {
         JobOutcome out = runOne(fn, factory_error, i);
         std::lock_guard<std::mutex> lock(mutex);
         done.emplace_back(i, std::move(out));
@@ -111,6 +112,8 @@ void runThreads(size_t jobs, int workers, const WorkerFactory& make_worker, cons
     throw;
   }
   for (std::thread& t : threads) t.join();
+  // Each thread finished its current job (written above) and took no other.
+  throwIfShutdown("after " + std::to_string(std::min<size_t>(next, jobs)) + " of " + std::to_string(jobs) + " jobs");
 }
 
 // ---- processes -------------------------------------------------------------------------------
@@ -312,6 +315,11 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
     if (fds.empty()) throw Error("job runner: no worker left with " + std::to_string(jobs - written) + " jobs unwritten");
     const int ready = ::poll(fds.data(), fds.size(), timeout_ms);
     if (ready < 0 && errno != EINTR) throw Error(std::string("job runner: poll failed: ") + std::strerror(errno));
+    if (shutdownSignal()) {
+      // Abandon the jobs in flight (nothing of theirs is written); the pool reaps the workers.
+      for (Worker& w : pool.workers()) pool.stop(w, true);
+      throwIfShutdown("with " + std::to_string(written) + " of " + std::to_string(jobs) + " jobs written");
+    }
     for (size_t k = 0; ready > 0 && k < fds.size(); ++k) {
       if (fds[k].revents == 0) continue;
       Worker& w = pool.workers()[owner[k]];

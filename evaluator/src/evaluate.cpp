@@ -18,6 +18,7 @@
 #include "fmp/core/hash.h"
 #include "fmp/core/job_runner.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
 #include "fmp/db/merge.h"
@@ -650,6 +651,9 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   };
   try {
     runJobs(jobs.size(), options, make_worker, write);
+  } catch (const Interrupted&) {
+    db::endRun(db, run_id, "interrupted");
+    throw;
   } catch (...) {
     // The runner has stopped and joined the workers.
     db::endRun(db, run_id, "failed");

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "fmp/core/error.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/job_runner.h"
 #include "fmp/core/rng.h"
@@ -222,6 +223,9 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   };
   try {
     runJobs(pending.size(), options, make_worker, write);
+  } catch (const Interrupted&) {
+    db::endRun(db, report.run_id, "interrupted");
+    throw;
   } catch (...) {
     // A failing write (disk full, a locked or corrupt shard): the runner has stopped and joined
     // the workers; mark the run failed and report the error.

@@ -12,6 +12,7 @@
 #include "fmp/core/ik.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/db/provenance.h"
 #include "fmp/core/tessellate.h"
@@ -551,7 +552,12 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       ++report.scenes_written;
       report.problems_written += static_cast<int>(problems.size());
       if (progress) progress(i + 1, settings.scenes, report.problems_written);
+      // Between scenes: each one is committed whole or not at all.
+      if (i + 1 < settings.scenes) throwIfShutdown("after scene " + std::to_string(i + 1) + " of " + std::to_string(settings.scenes));
     }
+  } catch (const Interrupted&) {
+    db::endRun(db, report.run_id, "interrupted");
+    throw;
   } catch (...) {
     try {
       db::endRun(db, report.run_id, "failed");

@@ -9,6 +9,7 @@
 
 #include "augment.h"
 #include "data.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/rng.h"
@@ -486,7 +487,9 @@ TrainResult Trainer::run() {
         window_loss = 0.0;
         window_steps = 0;
       }
-      const bool stopping = s_.stop_after > 0 && steps_this_run >= s_.stop_after && step < s_.steps;
+      // A shutdown signal stops training like --stop-after: a checkpoint at this step, the run
+      // interrupted, and the same command continues from here.
+      const bool stopping = (shutdownSignal() != 0 || (s_.stop_after > 0 && steps_this_run >= s_.stop_after)) && step < s_.steps;
       if (step % s_.checkpoint_every == 0 || step == s_.steps || stopping) saveCheckpoint(step, curve, elapsed_before + elapsed);
       if (stopping) break;
     }
@@ -507,6 +510,7 @@ TrainResult Trainer::run() {
   if (step < s_.steps) {
     db::endRun(db, run_id_, "interrupted");
     spdlog::info("stopped at step {}/{}; run the same command again to continue from {}", step, s_.steps, ckpt);
+    throwIfShutdown("at training step " + std::to_string(step) + " of " + std::to_string(s_.steps) + " (checkpoint " + ckpt + ")");
     return result;
   }
 

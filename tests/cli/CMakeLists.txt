@@ -7,3 +7,7 @@ set_tests_properties(cli_quiet PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_stored_robot
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/stored_robot_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_stored_robot PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_signals
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/signal_test.sh $<TARGET_FILE:fmp>
+                 ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
+set_tests_properties(cli_signals PROPERTIES LABELS "unit" TIMEOUT 300)
