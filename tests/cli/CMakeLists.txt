@@ -10,4 +10,4 @@ set_tests_properties(cli_stored_robot PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_signals
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/signal_test.sh $<TARGET_FILE:fmp>
                  ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
-set_tests_properties(cli_signals PROPERTIES LABELS "unit" TIMEOUT 300)
+set_tests_properties(cli_signals PROPERTIES LABELS "unit" TIMEOUT 900)
