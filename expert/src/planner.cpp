@@ -1,6 +1,8 @@
 // OMPL planning: joint space, checker state validity and motion validation, seeded sampler, shortcutting.
 #include "fmp/expert/planner.h"
 
+#include <spdlog/spdlog.h>
+
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateSampler.h>
@@ -47,7 +49,8 @@ std::vector<std::string> availablePlanners() {
 void seedOmpl(uint64_t seed) {
   static std::once_flag once;
   std::call_once(once, [seed] {
-    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    // OMPL's console follows fmp's level: -q (errors only) silences its warnings too.
+    ompl::msg::setLogLevel(spdlog::get_level() >= spdlog::level::err ? ompl::msg::LOG_ERROR : ompl::msg::LOG_WARN);
     ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(mixSeed(seed) & 0x7FFFFFFF));
   });
 }

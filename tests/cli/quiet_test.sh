@@ -19,6 +19,12 @@ fail() { echo "quiet_test: $*" >&2; exit 1; }
 "$FMP" -q db merge "$dir/m.db" "$dir/a.db" >"$dir/out" 2>&1 || fail "fmp -q db merge failed"
 [[ ! -s $dir/out ]] || fail "fmp -q db merge printed: $(head -c 300 "$dir/out")"
 
+# OMPL's own console (BIT* warns whenever one is made) is quiet too.
+"$FMP" -q suite make --name q --out "$dir/s.db" --per-family 1 --seed 2 >"$dir/out" 2>"$dir/err" || fail "fmp -q suite make failed: $(cat "$dir/err")"
+"$FMP" -q eval --suite "$dir/s.db" --planner bitstar --time-limit 0.2 --limit 1 --results "$dir/r.db" >>"$dir/out" 2>>"$dir/err" ||
+  fail "fmp -q eval failed: $(cat "$dir/err")"
+[[ ! -s $dir/out && ! -s $dir/err ]] || fail "fmp -q suite make / eval printed: $(head -c 300 "$dir/out" "$dir/err")"
+
 # An inspection command keeps its result.
 n=$("$FMP" -q db query "$dir/a.db" "SELECT count(*) FROM scenes" --csv 2>"$dir/err" | tail -n 1)
 [[ $n == 1 ]] || fail "fmp -q db query printed '$n', expected 1"
