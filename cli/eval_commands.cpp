@@ -1,7 +1,6 @@
 // `fmp suite make`, `fmp eval` and `fmp report`: held-out evaluation.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -198,17 +197,12 @@ void addEvalCommand(CLI::App& app, Action& action) {
         suite_id = evaluator::findSuite(suite_db, s->suite).id;
       }
       const RobotModel robot = robotFor(*urdf, s->suite_path, suite_id, linkMeshModeFromName(*link_meshes));
-      const auto start = std::chrono::steady_clock::now();
-      auto last = start;
+      ProgressClock clock;
       const evaluator::EvalReport r = evaluator::runEvaluation(
           *s, robot, evaluator::makeBuiltinPlanner, [&](const evaluator::EvalProgressInfo& p) {
-            const auto now = std::chrono::steady_clock::now();
-            if (p.done < p.total && now - last < std::chrono::seconds(2)) return;
-            last = now;
-            const double elapsed = std::chrono::duration<double>(now - start).count();
-            const double rate = elapsed > 0 ? p.done / elapsed : 0.0;
-            spdlog::info("task {}/{} ({})  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", p.done, p.total, p.label, rate,
-                         p.done > 0 ? 100.0 * p.successes / p.done : 0.0, rate > 0 ? (p.total - p.done) / rate : 0.0);
+            if (!clock.due(p.done, p.total)) return;
+            spdlog::info("task {}/{} ({})  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", p.done, p.total, p.label, clock.rate(),
+                         p.done > 0 ? 100.0 * p.successes / p.done : 0.0, clock.etaS());
           });
       std::cout << r.results_path << ": suite " << r.suite_hash << " (" << r.suite_tasks << " tasks), run " << r.run_id << ", "
                 << r.seconds << " s\n";

@@ -1,12 +1,12 @@
 // `fmp expert`: fill a shard's problems with verified expert trajectories (resumable).
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <fstream>
 #include <iostream>
 #include <memory>
 
 #include "commands.h"
+#include "parse.h"
 #include "stored_robot.h"
 #include "fmp/core/error.h"
 #include "fmp/expert/batch.h"
@@ -68,16 +68,11 @@ void addExpertCommands(CLI::App& app, Action& action) {
         }
       }
       const RobotModel robot = robotFor(*urdf, s->db_path);
-      const auto start = std::chrono::steady_clock::now();
-      auto last = start;
+      ProgressClock clock;
       const expert::BatchReport r = expert::runExpertBatch(*s, robot, [&](int done, int total, int ok) {
-        const auto now = std::chrono::steady_clock::now();
-        if (done < total && now - last < std::chrono::seconds(2)) return;
-        last = now;
-        const double elapsed = std::chrono::duration<double>(now - start).count();
-        const double rate = elapsed > 0 ? done / elapsed : 0.0;
-        spdlog::info("problem {}/{}  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", done, total, rate,
-                     done > 0 ? 100.0 * ok / done : 0.0, rate > 0 ? (total - done) / rate : 0.0);
+        if (!clock.due(done, total)) return;
+        spdlog::info("problem {}/{}  {:.2f}/s  success {:.1f}%  ETA {:.0f} s", done, total, clock.rate(),
+                     done > 0 ? 100.0 * ok / done : 0.0, clock.etaS());
       });
       std::cout << s->db_path << ": " << r.processed << " of " << r.pending << " pending problems solved in " << r.seconds
                 << " s (run " << r.run_id << ")\n";

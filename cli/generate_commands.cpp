@@ -1,7 +1,6 @@
 // `fmp generate`: one resumable, deterministic shard of scenes and problems from a spec.
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -43,16 +42,11 @@ void addGenerateCommands(CLI::App& app, Action& action) {
     action = [s, urdf, eye, look] {
       s->scene.camera.base_T_camera = generator::lookAt(parseVector(*eye, "--camera-eye"), parseVector(*look, "--camera-target"));
       const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
-      const auto start = std::chrono::steady_clock::now();
-      auto last = start;
+      ProgressClock clock;
       const generator::GenerateReport r = generator::generateShard(*s, robot, [&](int done, int total, int problems) {
-        const auto now = std::chrono::steady_clock::now();
-        if (done < total && now - last < std::chrono::seconds(2)) return;
-        last = now;
-        const double elapsed = std::chrono::duration<double>(now - start).count();
-        const double rate = elapsed > 0 ? done / elapsed : 0.0;
-        spdlog::info("scene {}/{}  {:.2f} scenes/s  {} problems  ETA {:.0f} s", done, total, rate, problems,
-                     rate > 0 ? (total - done) / rate : 0.0);
+        if (!clock.due(done, total)) return;
+        spdlog::info("scene {}/{}  {:.2f} scenes/s  {} problems  ETA {:.0f} s", done, total, clock.rate(), problems,
+                     clock.etaS());
       });
       std::cout << s->out << ": " << r.scenes_written << " scenes and " << r.problems_written << " problems written";
       if (r.scenes_skipped > 0) std::cout << ", " << r.scenes_skipped << " scenes already present (resumed)";

@@ -1,6 +1,7 @@
 // Parsing of number-list flags ("x,y,z", "[q1, q2, ...]") shared by the fmp subcommands.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -55,6 +56,27 @@ inline std::vector<std::string> splitList(const std::string& text) {
   }
   return out;
 }
+
+/// Paces a long job's progress lines: `due(done, total)` is true at most every 2 s and at the
+/// end; `rate()` (items/s) and `etaS()` then describe the work so far.
+class ProgressClock {
+ public:
+  bool due(int done, int total) {
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::seconds(2)) return false;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    rate_ = elapsed > 0 ? done / elapsed : 0.0;
+    eta_s_ = rate_ > 0 ? (total - done) / rate_ : 0.0;
+    return true;
+  }
+  double rate() const { return rate_; }
+  double etaS() const { return eta_s_; }
+
+ private:
+  std::chrono::steady_clock::time_point start_{std::chrono::steady_clock::now()}, last_{start_};
+  double rate_{0.0}, eta_s_{0.0};
+};
 
 /// A policy given as a model file, or by the name of a model shipped in the repository's
 /// models/ folder (`ur5e-fmp` -> models/ur5e-fmp.pt). "" stays "".

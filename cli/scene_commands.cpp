@@ -1,7 +1,5 @@
 // `fmp scene export` and `fmp import mesh|moveit`: scenes out to viewers, MoveIt and meshes in.
 #include <Eigen/Geometry>
-#include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -146,15 +144,9 @@ int importMoveItSetCommand(const ImportArgs& args, const RobotModel& robot) {
   o.import = args.options;
   o.family_given = args.family_given;
   o.invalid = args.invalid == "skip" ? generator::InvalidProblems::Skip : generator::InvalidProblems::Keep;
-  const auto start = std::chrono::steady_clock::now();
-  auto last = start;
+  ProgressClock clock;
   const generator::MoveItSetReport r = generator::importMoveItSet(db, args.dir, robot, o, [&](int done, int total) {
-    const auto now = std::chrono::steady_clock::now();
-    if (done < total && now - last < std::chrono::seconds(2)) return;
-    last = now;
-    const double s = std::chrono::duration<double>(now - start).count();
-    spdlog::info("{}/{} problems  {:.1f}/s  ETA {:.0f} s", done, total, done / std::max(s, 1e-9),
-                 (total - done) * s / std::max(done, 1));
+    if (clock.due(done, total)) spdlog::info("{}/{} problems  {:.1f}/s  ETA {:.0f} s", done, total, clock.rate(), clock.etaS());
   });
   for (const std::string& m : r.messages) spdlog::warn("{}", m);
   std::cout << args.db << ": " << r.pairs << " problems in " << args.dir << " (run " << r.run_id << ", "
