@@ -113,18 +113,27 @@ bool processAlive(int64_t pid) {
   return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
 }
 
+namespace {
+
+/// Ends a run still 'running' as 'interrupted', appending `note` to its note.
+void markInterrupted(Database& db, int64_t run_id, const std::string& note) {
+  Statement up = db.prepare(
+      "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
+      "WHERE id = ?3 AND status = 'running'");
+  up.bind(1, utcNow());
+  up.bind(2, note);
+  up.bind(3, run_id);
+  up.run();
+}
+
+}  // namespace
+
 std::vector<int64_t> endStaleRuns(Database& db) {
   std::vector<int64_t> ended;
   const std::string host = hostName();
   for (const RunRow& r : listRuns(db)) {
     if (r.status != "running" || r.host != host || !r.pid || processAlive(*r.pid)) continue;
-    Statement up = db.prepare(
-        "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
-        "WHERE id = ?3 AND status = 'running'");
-    up.bind(1, utcNow());
-    up.bind(2, "ended by fmp db runs --end-stale: process " + std::to_string(*r.pid) + " on " + host + " is gone");
-    up.bind(3, r.id);
-    up.run();
+    markInterrupted(db, r.id, "ended by fmp db runs --end-stale: process " + std::to_string(*r.pid) + " on " + host + " is gone");
     ended.push_back(r.id);
   }
   return ended;
@@ -135,13 +144,7 @@ std::vector<int64_t> endRunningRuns(Database& db, const std::string& why) {
   Transaction transaction(db);
   for (const RunRow& r : listRuns(db)) {
     if (r.status != "running") continue;
-    Statement up = db.prepare(
-        "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
-        "WHERE id = ?3 AND status = 'running'");
-    up.bind(1, utcNow());
-    up.bind(2, "ended by fmp db runs --end-running: " + why);
-    up.bind(3, r.id);
-    up.run();
+    markInterrupted(db, r.id, "ended by fmp db runs --end-running: " + why);
     ended.push_back(r.id);
   }
   transaction.commit();

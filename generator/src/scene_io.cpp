@@ -214,37 +214,39 @@ Eigen::Vector3d point3(const Field& f) {
   return p;
 }
 
+/// geometry_msgs/Quaternion {x, y, z, w} (or [x, y, z, w]) as a rotation; absent is the
+/// identity, and so is a zero quaternion (as MoveIt reads it, with a warning).
+Eigen::Matrix3d orientation(const Field& f) {
+  if (!f.present()) return Eigen::Matrix3d::Identity();
+  double q[4] = {0, 0, 0, 0};  // x y z w
+  if (f.node.IsSequence()) {
+    if (f.node.size() != 4) f.fail("expected 4 numbers [x, y, z, w], got " + describe(f.node));
+    for (size_t k = 0; k < 4; ++k) q[k] = number(f.item(k));
+  } else if (f.node.IsMap()) {
+    const char* keys[4] = {"x", "y", "z", "w"};
+    for (size_t k = 0; k < 4; ++k) {
+      const Field c = f.child(keys[k]);
+      q[k] = c.present() ? number(c) : 0.0;
+    }
+  } else {
+    f.fail("expected {x, y, z, w}, got " + describe(f.node));
+  }
+  const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
+  if (quat.norm() < 1e-12) {
+    spdlog::warn("{}: {}: zero quaternion, using the identity orientation", *f.file, f.path);
+    return Eigen::Matrix3d::Identity();
+  }
+  return quat.normalized().toRotationMatrix();
+}
+
 /// geometry_msgs/Pose: position {x, y, z}, orientation {x, y, z, w}; absent parts are the
-/// identity. A zero quaternion is read as the identity (as MoveIt does, with a warning).
+/// identity.
 Eigen::Isometry3d pose(const Field& f) {
   if (!f.node.IsMap()) f.fail("expected a pose {position, orientation}, got " + describe(f.node));
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   const Field position = f.child("position");
   if (position.present()) out.translation() = point3(position);
-  const Field orientation = f.child("orientation");
-  if (orientation.present()) {
-    double q[4] = {0, 0, 0, 0};  // x y z w
-    if (orientation.node.IsSequence()) {
-      if (orientation.node.size() != 4) {
-        orientation.fail("expected 4 numbers [x, y, z, w], got " + describe(orientation.node));
-      }
-      for (size_t k = 0; k < 4; ++k) q[k] = number(orientation.item(k));
-    } else if (orientation.node.IsMap()) {
-      const char* keys[4] = {"x", "y", "z", "w"};
-      for (size_t k = 0; k < 4; ++k) {
-        const Field c = orientation.child(keys[k]);
-        q[k] = c.present() ? number(c) : 0.0;
-      }
-    } else {
-      orientation.fail("expected {x, y, z, w}, got " + describe(orientation.node));
-    }
-    const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
-    if (quat.norm() < 1e-12) {
-      spdlog::warn("{}: {}: zero quaternion, using the identity orientation", *f.file, orientation.path);
-    } else {
-      out.linear() = quat.normalized().toRotationMatrix();
-    }
-  }
+  out.linear() = orientation(f.child("orientation"));
   return out;
 }
 
@@ -699,11 +701,7 @@ static Eigen::Isometry3d poseGoal(const Field& positions, const Field& orientati
   const Field offset_field = pc.child("target_point_offset");
   const Eigen::Vector3d offset = offset_field.present() ? point3(offset_field) : Eigen::Vector3d::Zero();
   Eigen::Isometry3d link_pose = Eigen::Isometry3d::Identity();
-  {
-    Field orientation{oc.file, oc.path, YAML::Node(YAML::NodeType::Map)};
-    orientation.node["orientation"] = oc.child("orientation").node;
-    link_pose.linear() = pose(orientation).linear();
-  }
+  link_pose.linear() = orientation(oc.child("orientation"));
   link_pose.translation() = target - link_pose.linear() * offset;
   // The tip pose, through the rigid link -> tip transform (any configuration shows it).
   KinematicsData data(robot);
@@ -808,19 +806,19 @@ std::string collidingPairs(CollisionWorld& world, const Eigen::VectorXd& q, cons
   return out;
 }
 
+/// `scene_hash` / `request_hash`: the files' hashes when the caller has them already ("" = hash here).
 PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& request_yaml, const RobotModel& robot,
-                             const ImportOptions& options, CollisionWorld* world) {
+                             const ImportOptions& options, CollisionWorld* world, std::string scene_hash = "",
+                             std::string request_hash = "") {
   const std::string base_frame = linkName(robot, robot.baseLink());
   ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
   size_t held = 0;
   for (const Obstacle& o : imported.obstacles) {
     if (!o.attached()) continue;
     ++held;
-    for (const std::string& link : std::vector<std::string>{o.attached_link}) {
-      if (robot.findLink(link) < 0) {
-        throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "' is held by link '" + link +
-                    "', which robot '" + robot.name() + "' does not have");
-      }
+    if (robot.findLink(o.attached_link) < 0) {
+      throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "' is held by link '" +
+                  o.attached_link + "', which robot '" + robot.name() + "' does not have");
     }
     for (const std::string& link : o.allowed_links) {
       if (robot.findLink(link) < 0) {
@@ -847,11 +845,12 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   scene.obstacles = imported.obstacles;
   scene.mesh = obstaclesMesh(scene.obstacles);
   scene.points = sampleSurface(scene.mesh, options.points, options.seed);
-  nlohmann::json source{{"kind", "moveit"}, {"scene_yaml", scene_yaml}, {"scene_hash", fileHash(scene_yaml)},
+  nlohmann::json source{{"kind", "moveit"}, {"scene_yaml", scene_yaml},
+                        {"scene_hash", scene_hash.empty() ? fileHash(scene_yaml) : scene_hash},
                         {"scene_name", imported.name}, {"frame", imported.frame}};
   if (request) {
     source["request_yaml"] = request_yaml;
-    source["request_hash"] = fileHash(request_yaml);
+    source["request_hash"] = request_hash.empty() ? fileHash(request_yaml) : request_hash;
   }
   scene.metadata["source"] = source;
   scene.metadata["objects"] = imported.obstacles.size() - held;
@@ -1016,10 +1015,11 @@ MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const 
     ImportOptions o = options.import;
     o.family = pair.family;
     try {
-      if (done.count(pair.family + "|" + fileHash(pair.scene_yaml) + "|" + fileHash(pair.request_yaml))) {
+      const std::string scene_hash = fileHash(pair.scene_yaml), request_hash = fileHash(pair.request_yaml);
+      if (done.count(pair.family + "|" + scene_hash + "|" + request_hash)) {
         ++report.already;
       } else {
-        PreparedMoveIt prepared = prepareMoveIt(pair.scene_yaml, pair.request_yaml, robot, o, &world);
+        PreparedMoveIt prepared = prepareMoveIt(pair.scene_yaml, pair.request_yaml, robot, o, &world, scene_hash, request_hash);
         prepared.scene.metadata["source"]["number"] = pair.number;
         const bool invalid = !prepared.collision.empty();
         if (invalid) {
