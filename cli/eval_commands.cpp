@@ -124,7 +124,10 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--goal-position", s->metrics.goal.position_m, "SR position tolerance (m)")->capture_default_str();
   cmd->add_option("--goal-angle", *goal_deg, "SR (and strict SR) orientation tolerance (deg)")->capture_default_str();
   cmd->add_option("--resolution", s->metrics.resolution_rad, "Segment collision-check step (rad)")->capture_default_str();
-  cmd->add_option("--task-timeout", s->task_timeout_s, "A task slower than this (s) is recorded as timeout")->capture_default_str();
+  cmd->add_option("--task-timeout", s->task_timeout_s,
+                  "A task slower than this (s) is stopped (OMPL, Ipopt, the policy and best-of-N look at it between their steps) and recorded as timeout")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", s->seed, "Eval seed; task seeds derive from (seed, problem id)")->capture_default_str();
   cmd->add_option("--limit", s->limit, "At most N pending tasks per planner this call (0 = all)")->capture_default_str();
   cmd->add_option("--error-attempts", s->error_attempts, "A task whose row is `error` runs again on a later call until it has failed this often")->capture_default_str()->check(CLI::PositiveNumber);

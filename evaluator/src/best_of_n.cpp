@@ -44,7 +44,7 @@ int firstGoalWaypoint(const RobotModel& robot, KinematicsData& kin, const JointP
 }
 
 BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath>& candidates,
-                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings) {
+                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings, const Deadline& deadline) {
   const auto t0 = std::chrono::steady_clock::now();
   const RobotModel& robot = world.robot();
   KinematicsData kin(robot);
@@ -59,6 +59,10 @@ BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath
   int best_cost = 0;
   std::vector<Eigen::VectorXd> waypoints;
   for (size_t i = 0; i < candidates.size(); ++i) {
+    if (deadline.passed()) {
+      result.stopped_at_deadline = true;
+      break;
+    }
     const JointPath& path = candidates[i];
     CandidateCheck check;
     if (path.empty()) throw Error("best-of-N: candidate " + std::to_string(i) + " is empty");
@@ -94,7 +98,7 @@ BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath
     result.candidates_checked = static_cast<int>(i) + 1;
     if (early && reaches && check.cost == 0) break;
   }
-  if (!candidates.empty()) {
+  if (!result.checks.empty()) {
     if (best < 0 && !early) {
       // Nothing reaches the goal: min-cost still returns the cheapest path.
       for (size_t i = 0; i < result.checks.size(); ++i) {

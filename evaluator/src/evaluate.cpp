@@ -498,7 +498,9 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       } else {
         CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres ? *state->spheres : static_cast<CollisionChecker&>(world);
         TaskWorld task_world{world, screen};
-        f.output = planner->plan(task, task_world);
+        Task timed = task;
+        timed.deadline = Deadline::after(settings.task_timeout_s, start);
+        f.output = planner->plan(timed, task_world);
         f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
                    f.output.details.value("screen_check_s", 0.0);
         if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {

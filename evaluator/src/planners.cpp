@@ -1,6 +1,7 @@
 // Built-in evaluator planners: fmp-N (FlowPolicy + best-of-N), OMPL planners and the expert.
 #include "fmp/evaluator/planners.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -48,11 +49,13 @@ class FmpPlanner : public Planner {
     out.details["policy_rollout_s"] = drawn.times.rollout_s;
     if (spec_.guide) out.details["guidance_s"] = drawn.times.guidance_s;
     out.details["candidates"] = candidates.size();
+    if (drawn.stopped_at_deadline) return stoppedAtDeadline(std::move(out), "sampling");
     if (candidates.empty()) {
       out.details["detail"] = "the policy returned no candidate";
       return out;
     }
-    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n);
+    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n, task.deadline);
+    if (sel.stopped_at_deadline && !sel.satisfied) return stoppedAtDeadline(std::move(out), "best-of-N selection");
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
     if (spec_.goal_completion && sel.satisfied) completeToGoal(out, world.judge, task.goal);
@@ -70,13 +73,22 @@ class FmpPlanner : public Planner {
     out.details["costs"] = costs;
     out.details["goal_waypoints"] = goals;
     if (spec_.repair && !sel.satisfied) {
+      RepairSettings repair = config_.repair;
+      repair.budget_s = std::min(repair.budget_s, task.deadline.remainingS());
       const RepairOutcome r = repairCandidates(world.judge, world.screen, candidates, task.goal_pose, task.goal,
-                                               config_.best_of_n, config_.repair, config_.expert.optimizer, datasetStep());
+                                               config_.best_of_n, repair, config_.expert.optimizer, datasetStep());
       out.details["repair_s"] = r.time_s;
       out.details["repair"] = {{"repaired", r.repaired}, {"candidate", r.candidate}, {"tried", r.tried},
                                {"eligible", r.eligible}, {"detail", r.detail}};
       if (r.repaired) out.path = r.path;
     }
+    return out;
+  }
+
+  /// The task's deadline passed during `phase`: a timeout, with the times so far.
+  static PlannerOutput stoppedAtDeadline(PlannerOutput out, const char* phase) {
+    out.outcome = PlanOutcome::Timeout;
+    out.details["detail"] = std::string("task deadline passed during ") + phase;
     return out;
   }
 
@@ -105,6 +117,7 @@ class FmpPlanner : public Planner {
     s.noise_scale = spec_.noise_scale;
     s.rollout_steps = config_.rollout_steps;
     s.seed = task.seed;
+    s.deadline = task.deadline;
     if (guide) {
       const GuidanceSettings& g = config_.guidance;
       s.guidance.steps = g.steps;
@@ -135,6 +148,7 @@ class OmplPlanner : public Planner {
     s.motion_resolution_rad = config_.motion_resolution_rad;
     s.shortcut_iterations = config_.shortcut_iterations;
     s.seed = task.seed;
+    s.deadline = task.deadline;
     const expert::PlanResult r = expert::planPath(world.screen, task.start, task.goal, s);
     PlannerOutput out;
     out.details["plan_s"] = r.plan_time_s;
@@ -173,8 +187,10 @@ class ExpertPlanner : public Planner {
   explicit ExpertPlanner(const PlannerConfig& config) : config_(config) {}
 
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
-    const expert::ExpertResult r =
-        expert::solveExpert(world.judge, world.screen, task.start, task.goal, config_.expert, task.seed);
+    // The task's deadline caps the expert's own problem budget (planning and Ipopt both keep it).
+    expert::ExpertSettings settings = config_.expert;
+    settings.problem_timeout_s = std::min(settings.problem_timeout_s, task.deadline.remainingS());
+    const expert::ExpertResult r = expert::solveExpert(world.judge, world.screen, task.start, task.goal, settings, task.seed);
     PlannerOutput out;
     out.details = {{"expert_status", expert::expertStatusName(r.status)}, {"detail", r.detail},
                    {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},

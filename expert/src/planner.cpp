@@ -22,6 +22,7 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <algorithm>
 #include <chrono>
 #include <mutex>
 
@@ -105,7 +106,13 @@ ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPt
   } else if (name == "informedrrtstar") {
     p = std::make_shared<og::InformedRRTstar>(si);
   } else if (name == "bitstar") {
-    p = std::make_shared<og::BITstar>(si);
+    // Pruning off: OMPL 1.5's GNAT rebuilds itself whenever a removed sample was one of its
+    // pivots, so pruning the 10^5 samples a fast checker makes in seconds took up to 97 s
+    // inside one iterate() on a 1 s budget, with the termination condition never looked at
+    // (docs/results/reliability/).
+    auto b = std::make_shared<og::BITstar>(si);
+    b->setPruning(false);
+    p = b;
   } else if (name == "prm") {
     p = std::make_shared<og::PRM>(si);
   } else if (name == "kpiece") {
@@ -191,11 +198,11 @@ bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen
 }  // namespace
 
 JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed,
-                       double clearance_m) {
+                       double clearance_m, const Deadline& deadline) {
   if (path.size() < 3 || iterations <= 0) return path;
   JointPath p = path;
   Rng rng(seed);
-  for (int it = 0; it < iterations && p.size() > 2; ++it) {
+  for (int it = 0; it < iterations && p.size() > 2 && !deadline.passed(); ++it) {
     // Pick two points on the path (segment index + fraction) and try to join them directly.
     const size_t segs = p.size() - 1;
     size_t i = static_cast<size_t>(rng() % segs), j = static_cast<size_t>(rng() % segs);
@@ -257,7 +264,8 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   setup.setPlanner(makePlanner(settings.planner, setup.getSpaceInformation(), settings.range_rad));
   setup.setup();
   const auto t0 = std::chrono::steady_clock::now();
-  const ob::PlannerStatus status = setup.solve(settings.time_limit_s);
+  const double time_limit_s = std::min(settings.time_limit_s, settings.deadline.remainingS());
+  const ob::PlannerStatus status = time_limit_s > 0 ? setup.solve(time_limit_s) : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
   result.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.status = PlanStatus::Timeout;
@@ -267,7 +275,7 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   for (unsigned i = 0; i < static_cast<unsigned>(path.getStateCount()); ++i) result.raw.push_back(toEigen(path.getState(i), dof));
   const auto t1 = std::chrono::steady_clock::now();
   result.simplified = shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad,
-                                   mixSeed(seed ^ 0x5C0DE), settings.shortcut_clearance_m);
+                                   mixSeed(seed ^ 0x5C0DE), settings.shortcut_clearance_m, settings.deadline);
   result.simplify_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   result.status = PlanStatus::Solved;
   return result;

@@ -248,9 +248,11 @@ torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, 
 
 torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
                           torch::Tensor x, int steps,
-                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after) {
+                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after,
+                          const std::function<bool()>& stop) {
   const double dt = 1.0 / steps;
   for (int k = 0; k < steps; ++k) {
+    if (stop && stop()) return torch::Tensor();
     const torch::Tensor tau = torch::full({1}, 1.0 - k * dt, x.options());
     x = x - dt * v(x, tau);
     if (after) x = after(x, k);

@@ -139,10 +139,12 @@ torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, 
                                const torch::Tensor& mask);
 /// Euler integration of dx/dtau = v(x, tau) from tau = 1 (x = noise) to tau = 0 in `steps`
 /// equal steps (Eq. 6); v gets tau as a [1] tensor. `after`, when set, maps x after step k
-/// (0-based) to the x the next step starts from (cost guidance).
+/// (0-based) to the x the next step starts from (cost guidance). `stop`, when set, is asked
+/// before each step; true ends the integration with an undefined tensor (a caller's deadline).
 torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
                           torch::Tensor x, int steps,
-                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after = nullptr);
+                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after = nullptr,
+                          const std::function<bool()>& stop = nullptr);
 
 /// Stops glibc from unmapping freed tensor memory (page faults dominated sampling otherwise).
 void keepAllocatorMemory();

@@ -158,6 +158,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     out.paths[static_cast<size_t>(i)].push_back(query.start);
   }
   std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3), qf(static_cast<size_t>(n * dof));
+  const std::function<bool()> stop = [&s] { return s.deadline.passed(); };
   for (int call = 0; call < calls; ++call) {
     for (int i = 0; i < n; ++i) {
       const Eigen::VectorXd qi = q_cur.row(i).transpose();
@@ -184,7 +185,12 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
       };
     }
     const torch::Tensor x = eulerSample([&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->velocity(xt, tau, cond); },
-                                        noise, s.flow_steps, guide);
+                                        noise, s.flow_steps, guide, s.deadline.set() ? stop : nullptr);
+    if (!x.defined()) {
+      out.paths.clear();
+      out.stopped_at_deadline = true;
+      break;
+    }
     const torch::Tensor dq = incrementsOf(x, n, h, dof, m.norm_t);
     const double* d = dq.data_ptr<double>();
     for (int step = 0; step < apply; ++step) {

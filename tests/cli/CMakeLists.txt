@@ -11,3 +11,6 @@ add_test(NAME cli_signals
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/signal_test.sh $<TARGET_FILE:fmp>
                  ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
 set_tests_properties(cli_signals PROPERTIES LABELS "unit" TIMEOUT 900)
+add_test(NAME cli_deadlines
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/deadline_test.sh $<TARGET_FILE:fmp>)
+set_tests_properties(cli_deadlines PROPERTIES LABELS "unit" TIMEOUT 300)

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "fixtures.h"
 #include "fmp/evaluator/diversity.h"
 #include "fmp/evaluator/planners.h"
@@ -125,6 +127,39 @@ TEST_F(BestOfNTest, WithoutAValidCandidateTheGoalReachingOneIsReturnedUnsatisfie
   EXPECT_FALSE(w.satisfied);
   EXPECT_EQ(w.checks[0].cost, 1);
   EXPECT_EQ(selectBestOfN(world_, {}, goal_pose_, settings_).chosen, -1);
+}
+
+TEST_F(BestOfNTest, APassedDeadlineStopsBeforeTheNextCandidate) {
+  // Already passed: nothing is examined, nothing is chosen.
+  const BestOfNResult none = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_, settings_, Deadline::after(0.0));
+  EXPECT_TRUE(none.stopped_at_deadline);
+  EXPECT_EQ(none.candidates_checked, 0);
+  EXPECT_EQ(none.chosen, -1);
+  EXPECT_FALSE(none.satisfied);
+  EXPECT_TRUE(none.path.empty());
+  // Far away: the same choice as without one.
+  const BestOfNResult all = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_, settings_, Deadline::after(3600.0));
+  EXPECT_FALSE(all.stopped_at_deadline);
+  EXPECT_EQ(all.chosen, 2);
+  EXPECT_TRUE(all.satisfied);
+}
+
+TEST(DeadlineTest, SetPassedRemainingAndEarliest) {
+  const Deadline never;
+  EXPECT_FALSE(never.set());
+  EXPECT_FALSE(never.passed());
+  EXPECT_TRUE(std::isinf(never.remainingS()));
+  EXPECT_FALSE(Deadline::after(1e12).set());  // past the clock's range: never
+  const Deadline soon = Deadline::after(100.0);
+  EXPECT_TRUE(soon.set());
+  EXPECT_FALSE(soon.passed());
+  EXPECT_GT(soon.remainingS(), 99.0);
+  EXPECT_LE(soon.remainingS(), 100.0);
+  const Deadline past = Deadline::after(-1.0);
+  EXPECT_TRUE(past.passed());
+  EXPECT_EQ(past.remainingS(), 0.0);
+  EXPECT_EQ(soon.earliest(past).at(), past.at());
+  EXPECT_EQ(never.earliest(soon).at(), soon.at());
 }
 
 TEST_F(BestOfNTest, DiversityOfKnownOffsetsAndCounts) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fmp/core/collision_world.h"
+#include "fmp/core/deadline.h"
 #include "fmp/core/path_metrics.h"
 #include "fmp/evaluator/metrics.h"
 
@@ -51,6 +52,9 @@ struct BestOfNResult {
   int64_t configurations_checked{0};  ///< distance queries over all candidates
   double check_s{0.0};             ///< wall-clock time of the selection
   std::vector<CandidateCheck> checks;  ///< one per candidate examined
+  /// The deadline passed before every candidate was examined: the choice is among `checks`
+  /// (chosen is -1 and the path empty when none was).
+  bool stopped_at_deadline{false};
 };
 
 /// Selects among `candidates` (each a path starting at the start configuration) in the world's
@@ -58,9 +62,11 @@ struct BestOfNResult {
 /// When no candidate satisfies the rule, the first goal-reaching candidate with the least known
 /// cost is returned (else candidate 0), so the evaluator can say why the task failed.
 /// `world` is the hot-loop checker: Bullet, or the sphere screen whose flags Bullet confirms
-/// (the same costs, at the sphere model's speed for free waypoints).
+/// (the same costs, at the sphere model's speed for free waypoints). `deadline` is looked at
+/// before each candidate.
 BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath>& candidates,
-                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings);
+                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings,
+                            const Deadline& deadline = Deadline());
 
 /// The first waypoint index t >= 1 whose end-effector pose is within `tolerance` of the goal,
 /// or -1.

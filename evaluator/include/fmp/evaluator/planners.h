@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fmp/core/collision_world.h"
+#include "fmp/core/deadline.h"
 #include "fmp/core/path_metrics.h"
 #include "fmp/evaluator/best_of_n.h"
 #include "fmp/evaluator/guidance.h"
@@ -32,6 +33,9 @@ struct Task {
   Eigen::Isometry3d goal_pose{Eigen::Isometry3d::Identity()};  ///< base_T_tip of the goal
   const std::vector<Eigen::Vector3f>* scene_points{nullptr};    ///< the scene's point cloud
   uint64_t seed{0};  ///< derived from (eval seed, problem id); the planner's only randomness
+  /// When the task's time is up (its start + the task timeout): the built-in planners look at
+  /// it between their steps and return PlanOutcome::Timeout with what they had.
+  Deadline deadline;
 };
 
 enum class PlanOutcome { Path, NoPath, Timeout };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fmp/core/collision_checker.h"
+#include "fmp/core/deadline.h"
 #include "fmp/core/path_metrics.h"
 
 namespace fmp::expert {
@@ -22,6 +23,10 @@ struct PlannerSettings {
   /// hands the optimiser does not start by violating the clearance constraints.
   double shortcut_clearance_m{0.0};
   uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
+  /// A caller's wall-clock stop (e.g. the evaluator's task timeout): planning ends at the
+  /// earlier of it and time_limit_s, and shortcutting stops there with the path it has. Not a
+  /// result-determining setting (not hashed).
+  Deadline deadline;
 };
 
 enum class PlanStatus { Solved, Timeout, InvalidStart, InvalidGoal };
@@ -53,6 +58,7 @@ void seedOmpl(uint64_t seed);
 /// Random shortcutting with a seeded RNG: repeatedly joins two random points of the path when
 /// the straight segment between them is valid at `resolution_rad`.
 JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations,
-                       double resolution_rad, uint64_t seed, double clearance_m = 0.0);
+                       double resolution_rad, uint64_t seed, double clearance_m = 0.0,
+                       const Deadline& deadline = Deadline());
 
 }  // namespace fmp::expert

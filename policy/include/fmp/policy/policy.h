@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "fmp/core/deadline.h"
 #include "fmp/core/path_metrics.h"
 #include "fmp/core/robot_model.h"
 
@@ -53,6 +54,9 @@ struct SampleSettings {
   /// single-sample quality (0 = one deterministic path per call).
   double noise_scale{1.0};
   SampleGuidance guidance;
+  /// A caller's wall-clock stop, looked at before each Euler step of every policy call: past
+  /// it, sampling returns at once with Candidates::stopped_at_deadline set.
+  Deadline deadline;
 };
 
 /// Where the time of one sample() call went (seconds).
@@ -66,6 +70,8 @@ struct SampleTimes {
 struct Candidates {
   std::vector<JointPath> paths;  ///< N paths, each T+1 waypoints starting at the start
   SampleTimes times;
+  /// SampleSettings::deadline passed before the last Euler step: `paths` is empty.
+  bool stopped_at_deadline{false};
 };
 
 /// A trained model loaded for inference. Not thread-safe: one per thread.
