@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -159,28 +160,39 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       g.problems.count = settings.problems_per_scene;
       g.scene = settings.scene;
       g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
+      g.skip_barren_scenes = false;
       std::vector<int64_t> ids;
       int seed_attempt = 0;
       nlohmann::json seeds_used = nlohmann::json::array({g.seed});
-      for (int round = 0; round < 8; ++round) {
+      for (int round = 0; round < 20; ++round) {
         try {
           generator::generateShard(g, robot);  // resumes: scenes already there are skipped
         } catch (const Error& e) {
           // A scene that yields no problem stops the shard; go on with a derived seed (still
           // deterministic: the same settings always take the same detours).
-          if (++seed_attempt > 4) throw;
-          spdlog::warn("{}: {}; continuing with derived seed attempt {}", family, e.what(), seed_attempt);
-          g.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(seed_attempt)});
-          g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
-          seeds_used.push_back(g.seed);
+          // After four detours (large suites meet barren scenes often) barren scenes are skipped
+          // instead; suites that never needed that are the same as before.
+          if (g.skip_barren_scenes) throw;
+          if (++seed_attempt > 4) {
+            spdlog::warn("{}: {}; from now on scenes without a valid problem are skipped", family, e.what());
+            g.skip_barren_scenes = true;
+            js["barren_scenes_skipped"][family] = true;
+          } else {
+            spdlog::warn("{}: {}; continuing with derived seed attempt {}", family, e.what(), seed_attempt);
+            g.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(seed_attempt)});
+            g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
+            seeds_used.push_back(g.seed);
+          }
         }
         db::Database db = db::Database::open(settings.out);
         ids = generatedProblems(db, family);
         if (progress) progress(family, static_cast<int>(ids.size()), settings.per_family);
         if (static_cast<int>(ids.size()) >= settings.per_family) break;
-        // Some scenes gave fewer problems than asked: add scenes (new indices, new seeds).
+        // Some scenes gave fewer problems than asked (or none): add scenes (new indices, new
+        // seeds) at the yield seen so far.
         const int missing = settings.per_family - static_cast<int>(ids.size());
-        g.scenes += (missing + settings.problems_per_scene - 1) / settings.problems_per_scene + 1;
+        const double yield = std::max(0.5, static_cast<double>(ids.size()) / std::max(1, g.scenes));
+        g.scenes += static_cast<int>(std::ceil(missing / yield)) + 1;
       }
       if (static_cast<int>(ids.size()) < settings.per_family) {
         throw Error(spec + ": only " + std::to_string(ids.size()) + " problems after " + std::to_string(g.scenes) +

@@ -534,9 +534,19 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       if (problems.empty()) {
         std::string counts;
         for (const auto& [k, v] : rejections) counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(v);
-        throw Error(settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
-                    std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")" +
-                    (placement_failure.empty() ? "" : "; last placement failure: " + placement_failure));
+        const std::string why = settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
+                                std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")" +
+                                (placement_failure.empty() ? "" : "; last placement failure: " + placement_failure);
+        ++report.scenes_barren;
+        const int yielded = report.scenes_written + report.scenes_skipped;
+        if (!settings.skip_barren_scenes || (report.scenes_barren >= kBarrenScenesTolerated && report.scenes_barren > yielded) ||
+            (i + 1 == settings.scenes && yielded == 0)) {
+          throw Error(why + "; " + std::to_string(report.scenes_barren) + " of " + std::to_string(report.scenes_barren + yielded) +
+                      " scenes so far had none (the spec's targets or objects leave no valid start/goal)");
+        }
+        spdlog::warn("{}; skipped", why);
+        if (progress) progress(i + 1, settings.scenes, report.problems_written);
+        continue;
       }
       assembled.scene.metadata["rejections"] = rejections;
       assembled.scene.metadata["problems_found"] = problems.size();

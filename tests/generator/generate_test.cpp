@@ -112,6 +112,57 @@ TEST(GenerateShard, APlacementFailureTriesTheNextSubSeedAndNamesItWhenAllFail) {
   }
 }
 
+TEST(GenerateShard, ABarrenSceneIsSkippedAndTheShardGoesOn) {
+  // The held-out bins family at seed 1: scene 0 gives no valid problem in its 6 samples (its
+  // goals all collide), scene 1 does. Before, scene 0 ended the whole shard.
+  TempDir dir;
+  GenerateSettings s;
+  s.spec_path = std::string(FMP_SOURCE_DIR) + "/scenes/heldout/bins.json";
+  s.split = "heldout";
+  s.scenes = 2;
+  s.problems_per_scene = 5;
+  s.seed = 1;
+  s.out = dir.file("bins.db");
+  const GenerateReport r = generateShard(s, ur5e());
+  EXPECT_EQ(r.scenes_barren, 1);
+  EXPECT_EQ(r.scenes_written, 1);
+  EXPECT_EQ(r.rejections.at("scene:no_problem_found"), 6);
+  db::Database db = db::Database::open(s.out);
+  db::Statement st = db.prepare("SELECT count(*), min(scene_index) FROM scenes");
+  ASSERT_TRUE(st.step());
+  EXPECT_EQ(st.columnInt64(0), 1);
+  EXPECT_EQ(st.columnInt64(1), 1);
+  // The rerun retries the barren scene, skips it again and writes nothing twice.
+  const GenerateReport again = generateShard(s, ur5e());
+  EXPECT_EQ(again.scenes_barren, 1);
+  EXPECT_EQ(again.scenes_skipped, 1);
+  EXPECT_EQ(again.scenes_written, 0);
+}
+
+TEST(GenerateShard, ASpecWhoseScenesAreMostlyBarrenStopsAfterThree) {
+  TempDir dir;
+  nlohmann::json j = loadSpec(kSpec).json;
+  j["objects"][1]["params"]["size_x"] = 2.0;  // never fits
+  const std::string path = dir.file("big.json");
+  std::ofstream(path) << j.dump(2);
+  GenerateSettings s;
+  s.spec_path = path;
+  s.scenes = 50;
+  s.problems_per_scene = 1;
+  s.scene_retries = 0;
+  s.scene.placement_tries = 5;
+  s.scene.points = 256;
+  s.out = dir.file("big.db");
+  try {
+    generateShard(s, ur5e());
+    FAIL();
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("scene 2: no valid problem in 1 scene samples"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("3 of 3 scenes so far had none"), std::string::npos) << msg;
+  }
+}
+
 TEST(AssembleScene, TriangleBoundIsEnforced) {
   SceneSettings settings;
   settings.max_triangles_per_object = 10;  // a table has more

@@ -86,12 +86,24 @@ struct GenerateSettings {
   SceneSettings scene;
   ProblemSettings problems;
   int scene_retries{5};  ///< new sub-seeds for a scene that yields no problem
+  /// A barren scene (no valid problem in any of its samples) is skipped and the job goes on;
+  /// false: it ends the job with fmp::Error (how held-out suites were made before, kept so
+  /// their documented seeds still make the same suites).
+  bool skip_barren_scenes{true};
 };
+
+/// How many barren scenes (no valid problem in any of their scene_retries + 1 samples) a shard
+/// skips before it decides the spec itself is at fault: from this many on, once they outnumber
+/// the scenes written, the job stops with the last one's reasons.
+constexpr int kBarrenScenesTolerated = 3;
 
 struct GenerateReport {
   int scenes_written{0};
   int scenes_skipped{0};  ///< already in the shard (resumed)
   int problems_written{0};
+  /// Scenes skipped because none of their samples gave a valid problem (not stored; a rerun
+  /// tries them again and skips them again).
+  int scenes_barren{0};
   double seconds{0.0};
   Rejections rejections;
   int64_t run_id{0};
@@ -102,8 +114,11 @@ using Progress = std::function<void(int, int, int)>;
 
 /// Fills `settings.out` with scenes and problems of the spec: one transaction per scene (a kill
 /// loses at most the scene in progress), resumable (scenes already present are skipped),
-/// deterministic (same arguments, same rows). Refuses train/val data from a held-out spec and
-/// held-out data from a training spec.
+/// deterministic (same arguments, same rows). A barren scene is skipped with a warning and the
+/// job goes on (GenerateSettings::skip_barren_scenes); it throws fmp::Error naming the scene and
+/// its rejections when barren scenes reach kBarrenScenesTolerated and outnumber the written
+/// ones, or when no scene yields at all.
+/// Refuses train/val data from a held-out spec and held-out data from a training spec.
 GenerateReport generateShard(const GenerateSettings& settings, const RobotModel& robot,
                              const Progress& progress = nullptr);
 
