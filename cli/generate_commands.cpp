@@ -50,6 +50,7 @@ void addGenerateCommands(CLI::App& app, Action& action) {
       });
       std::cout << s->out << ": " << r.scenes_written << " scenes and " << r.problems_written << " problems written";
       if (r.scenes_skipped > 0) std::cout << ", " << r.scenes_skipped << " scenes already present (resumed)";
+      if (r.scenes_barren > 0) std::cout << ", " << r.scenes_barren << " scenes skipped without a valid problem";
       std::cout << " in " << r.seconds << " s (run " << r.run_id << ")\n";
       if (!r.rejections.empty()) {
         std::cout << "rejections:\n";
