@@ -26,6 +26,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib
+  clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
 )
 
