@@ -1,4 +1,7 @@
 // `fmp db init|info|query|check|merge|stats`: create, inspect, query and merge fmp databases.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -8,6 +11,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "fmp/core/error.h"
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
 #include "fmp/db/inspect.h"
@@ -51,13 +55,39 @@ void addDbCommands(CLI::App& app, Action& action) {
   CLI::App* query = db->add_subcommand("query", "Run SQL on a read-only connection and print the rows");
   query->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
   query->add_option("SQL", *sql, "SQL statement")->required();
-  auto* csv_flag = query->add_flag("--csv", *csv, "CSV output (RFC 4180)");
-  query->add_flag("--json", *json, "JSON output (array of objects)")->excludes(csv_flag);
-  query->callback([&action, path, sql, csv, json] {
+  auto format_name = std::make_shared<std::string>("table");
+  auto out_path = std::make_shared<std::string>();
+  auto raw = std::make_shared<bool>(false);
+  auto* format_opt = query->add_option("--format", *format_name, "table, csv (RFC 4180), json (array of objects) or markdown (a pipe table)")
+                         ->check(CLI::IsMember({"table", "csv", "json", "markdown"}))
+                         ->capture_default_str();
+  auto* csv_flag = query->add_flag("--csv", *csv, "Same as --format csv")->excludes(format_opt);
+  query->add_flag("--json", *json, "Same as --format json")->excludes(csv_flag)->excludes(format_opt);
+  query->add_option("--out", *out_path, "Write the rows to this file instead of standard output");
+  query->add_flag("--raw", *raw, "Blobs as their byte counts, also where a <column>_shape gives their array");
+  query->callback([&action, path, sql, csv, json, format_name, out_path, raw] {
     action = [=] {
       db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
-      const db::QueryFormat format = *csv ? db::QueryFormat::Csv : *json ? db::QueryFormat::Json : db::QueryFormat::Table;
-      db::runQuery(d, *sql, format, std::cout);
+      const db::QueryFormat format = *csv ? db::QueryFormat::Csv : *json ? db::QueryFormat::Json : db::parseQueryFormat(*format_name);
+      if (out_path->empty()) {
+        db::runQuery(d, *sql, format, std::cout, *raw);
+        return 0;
+      }
+      // Written beside the target and renamed: a failed query leaves no half file.
+      const std::string tmp = *out_path + ".tmp";
+      {
+        std::ofstream file(tmp, std::ios::trunc);
+        if (!file) throw fmp::Error(*out_path + ": cannot write (--out)");
+        try {
+          db::runQuery(d, *sql, format, file, *raw);
+        } catch (...) {
+          file.close();
+          std::remove(tmp.c_str());
+          throw;
+        }
+        if (!file.flush()) throw fmp::Error(*out_path + ": write failed (--out)");
+      }
+      std::filesystem::rename(tmp, *out_path);
       return 0;
     };
   });

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "fmp/core/error.h"
+#include "array_functions.h"
 #include "fmp/db/schema.h"
 
 namespace fmp::db {
@@ -368,6 +369,7 @@ Database Database::open(const std::string& path, OpenMode mode) {
   validateIdentity(readIdentity(raw, path), path, read_only);
 
   execRaw(raw, path, "PRAGMA foreign_keys = ON");
+  internal::registerArrayFunctions(raw);
   if (!read_only) {
     const std::string journal = queryText(raw, path, "PRAGMA journal_mode = WAL");
     if (journal != "wal" && journal != "memory") {

@@ -6,10 +6,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <ostream>
 
 #include "fmp/core/error.h"
 #include "fmp/db/database.h"
+#include "array_functions.h"
 #include "sql_text.h"
 
 namespace fmp::db {
@@ -170,12 +172,43 @@ void printInfo(const DbInfo& info, std::ostream& out) {
   }
 }
 
-int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out) {
+QueryFormat parseQueryFormat(const std::string& name) {
+  if (name == "table") return QueryFormat::Table;
+  if (name == "csv") return QueryFormat::Csv;
+  if (name == "json") return QueryFormat::Json;
+  if (name == "markdown") return QueryFormat::Markdown;
+  throw Error("--format " + name + ": expected table, csv, json or markdown");
+}
+
+int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out, bool raw_blobs) {
   Statement statement = db.prepare(sql);
   const int columns = statement.columnCount();
   std::vector<std::string> names;
   for (int c = 0; c < columns; ++c) names.push_back(statement.columnName(c));
   int64_t rows = 0;
+
+  // Blob columns that have their shape beside them in the result print as arrays.
+  std::vector<int> shape_column(static_cast<size_t>(columns), -1);
+  if (!raw_blobs) {
+    for (int c = 0; c < columns; ++c) {
+      const auto it = std::find(names.begin(), names.end(), names[static_cast<size_t>(c)] + "_shape");
+      if (it != names.end()) shape_column[static_cast<size_t>(c)] = static_cast<int>(it - names.begin());
+    }
+  }
+  // The array in column c of the current row (row: 1-based, for messages), or null when c is
+  // not such a column.
+  const auto arrayCell = [&](int c, int64_t row) -> std::optional<nlohmann::json> {
+    const int s = shape_column[static_cast<size_t>(c)];
+    if (s < 0 || statement.columnType(c) != ColumnType::Blob || statement.columnType(s) != ColumnType::Text) return std::nullopt;
+    const std::string& name = names[static_cast<size_t>(c)];
+    const bool faces = name.size() >= 5 && name.compare(name.size() - 5, 5, "faces") == 0;
+    return internal::arrayJson(statement.columnBlob(c), statement.columnText(s), faces ? "int32" : "",
+                               "column '" + name + "', row " + std::to_string(row));
+  };
+  const auto text = [&](int c, int64_t row, const std::string& null_text) {
+    if (const auto a = arrayCell(c, row)) return a->dump();
+    return cellText(statement, c, null_text);
+  };
 
   switch (format) {
     case QueryFormat::Table: {
@@ -187,7 +220,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
         ++rows;
         cells.emplace_back();
         for (int c = 0; c < columns; ++c)
-          cells.back().push_back(tableCell(cellText(statement, c, "NULL")));
+          cells.back().push_back(tableCell(text(c, rows, "NULL")));
       }
       if (columns == 0) return rows;
       std::vector<size_t> widths(static_cast<size_t>(columns), 0);
@@ -220,8 +253,31 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
       while (statement.step()) {
         ++rows;
         for (int c = 0; c < columns; ++c) {
-          out << (c > 0 ? "," : "") << csvField(cellText(statement, c, ""));
+          out << (c > 0 ? "," : "") << csvField(text(c, rows, ""));
         }
+        out << "\n";
+      }
+      break;
+    }
+    case QueryFormat::Markdown: {
+      const auto cell = [](const std::string& value) {
+        std::string out;
+        for (char c : tableCell(value)) out += c == '|' ? std::string("\\|") : std::string(1, c);
+        return out;
+      };
+      if (columns == 0) {
+        while (statement.step()) ++rows;
+        return rows;
+      }
+      out << "|";
+      for (const auto& name : names) out << " " << cell(name) << " |";
+      out << "\n|";
+      for (int c = 0; c < columns; ++c) out << "---|";
+      out << "\n";
+      while (statement.step()) {
+        ++rows;
+        out << "|";
+        for (int c = 0; c < columns; ++c) out << " " << cell(text(c, rows, "")) << " |";
         out << "\n";
       }
       break;
@@ -231,8 +287,10 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
       out << "[";
       while (statement.step()) {
         nlohmann::ordered_json object = nlohmann::ordered_json::object();
-        for (int c = 0; c < columns; ++c)
-          object[keys[static_cast<size_t>(c)]] = cellJson(statement, c);
+        for (int c = 0; c < columns; ++c) {
+          const auto a = arrayCell(c, rows + 1);
+          object[keys[static_cast<size_t>(c)]] = a ? nlohmann::ordered_json(*a) : cellJson(statement, c);
+        }
         out << (rows == 0 ? "\n" : ",\n")
             << object.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
         ++rows;

@@ -37,13 +37,20 @@ enum class QueryFormat {
   Table,  ///< header, dashes, rows; columns padded to their widest cell; NULL prints as NULL
   Csv,    ///< RFC 4180 quoting ("" inside quoted fields), "\n" line ends; NULL is an empty field
   Json,   ///< an array of objects, one per line; NULL is null
+  Markdown,  ///< a pipe table (header, |---|, rows) that pastes into a paper or an issue; NULL is empty
 };
 
-/// Runs one SQL statement and prints its header and rows to `out` in `format`. Blobs print as
-/// "<blob N bytes>" (Table, Csv) or {"blob_bytes":N} (Json); reals print with the fewest digits
-/// that read back to the same double. Returns the number of rows. Throws fmp::Error with
-/// SQLite's message for bad SQL (and for writes on a read-only handle).
-int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out);
+/// "table", "csv", "json" or "markdown"; throws fmp::Error naming the value otherwise.
+QueryFormat parseQueryFormat(const std::string& name);
+
+/// Runs one SQL statement and prints its header and rows to `out` in `format`. A blob column
+/// whose `<name>_shape` sibling is in the result prints as its array (nested JSON lists;
+/// int32 for `*faces`, else float64 or float32 by the bytes per element) unless `raw_blobs`;
+/// other blobs print as "<blob N bytes>" (Table, Csv, Markdown) or {"blob_bytes":N} (Json).
+/// Reals print with the fewest digits that read back to the same double. Returns the number
+/// of rows. Throws fmp::Error with SQLite's message for bad SQL (and for writes on a read-only
+/// handle), and naming the column and row for an array whose bytes do not fit its shape.
+int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out, bool raw_blobs = false);
 
 /// Result of check().
 struct CheckReport {
