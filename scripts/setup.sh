@@ -25,7 +25,7 @@ PACKAGES=(
   libboost-filesystem-dev libboost-serialization-dev libboost-system-dev libboost-program-options-dev
   libtorch-dev libopenblas0-pthread
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-matplotlib
+  python3 python3-matplotlib python3-numpy
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
 )

@@ -14,3 +14,6 @@ set_tests_properties(cli_signals PROPERTIES LABELS "unit" TIMEOUT 900)
 add_test(NAME cli_deadlines
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/deadline_test.sh $<TARGET_FILE:fmp>)
 set_tests_properties(cli_deadlines PROPERTIES LABELS "unit" TIMEOUT 300)
+add_test(NAME cli_query_example
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/query_example_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_query_example PROPERTIES LABELS "unit" TIMEOUT 120)
