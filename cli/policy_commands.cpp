@@ -12,6 +12,7 @@
 #include "fmp/core/kinematics.h"
 #include "fmp/db/database.h"
 #include "fmp/evaluator/evaluate.h"
+#include "fmp/evaluator/suite.h"
 #include "fmp/generator/scene_store.h"
 #include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
@@ -99,6 +100,11 @@ void addTrain(CLI::App& app, Action& action) {
           if (!specs.back().isPolicy()) throw Error("--probe-planners: '" + name + "' is not an fmp planner (fmp-1, fmp-100, ...)");
         }
         if (specs.empty()) throw Error("--probe-planners: no planner given");
+        {
+          // Now, not at the first probe an hour in: the suite must open and be intact.
+          db::Database suite_db = db::Database::open(*probe_suite, db::OpenMode::ReadOnly);
+          evaluator::verifySuite(suite_db, evaluator::findSuite(suite_db, ""));
+        }
         // Captures values, not `s`: the function is stored in *s (a shared_ptr cycle would leak).
         const std::string results_path = s->out_path + ".probe.db";
         const int threads = s->threads;

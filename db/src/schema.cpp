@@ -309,6 +309,65 @@ ALTER TABLE robots ADD COLUMN config_text TEXT;
 ALTER TABLE robots ADD COLUMN meshes_json TEXT CHECK (meshes_json IS NULL OR json_valid(meshes_json));
 )sql";
 
+// v8: views for the questions users ask of a results or dataset file (db/README.md). They
+// hold no data, so the step loses nothing; `fmp report` reads its Table I from v_table1.
+constexpr const char* kSchemaV8 = R"sql(
+CREATE VIEW v_results AS
+SELECT r.id AS result_id, r.eval_run_id, e.planner, e.suite_hash, p.family, r.problem_id,
+       CAST(json_extract(e.settings_json, '$.candidates') AS INTEGER) AS n,
+       json_extract(e.settings_json, '$.model.name') AS model,
+       r.status, r.time_s AS t_s, r.success_5cm AS sr, r.success_1cm AS sr_strict,
+       r.length_rad AS c_rad, r.smoothness AS s, r.jerk AS j, r.min_clearance_m AS clearance_m,
+       r.candidates_checked, r.trajectory_id, e.config_hash, e.settings_json
+FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id JOIN problems p ON p.id = r.problem_id;
+
+CREATE VIEW v_table1 AS
+WITH rows AS (
+  SELECT eval_run_id, planner, suite_hash, family, status, t_s, sr, sr_strict, c_rad, s, j FROM v_results
+  UNION ALL
+  SELECT eval_run_id, planner, suite_hash, 'all', status, t_s, sr, sr_strict, c_rad, s, j FROM v_results),
+metrics AS (
+  SELECT eval_run_id, planner, suite_hash, family, count(*) AS tasks,
+         count(CASE WHEN status <> 'error' THEN t_s END) AS t_n,
+         avg(CASE WHEN status <> 'error' THEN t_s END) AS t_mean,
+         avg(CASE WHEN status <> 'error' THEN t_s * t_s END) AS t_sq,
+         count(sr) AS sr_n, 100.0 * avg(sr) AS sr_pct, 100.0 * avg(sr_strict) AS sr_strict_pct,
+         count(CASE WHEN status = 'success' THEN c_rad END) AS c_n,
+         avg(CASE WHEN status = 'success' THEN c_rad END) AS c_mean,
+         avg(CASE WHEN status = 'success' THEN c_rad * c_rad END) AS c_sq,
+         count(CASE WHEN status = 'success' THEN s END) AS s_n,
+         avg(CASE WHEN status = 'success' THEN s END) AS s_mean,
+         avg(CASE WHEN status = 'success' THEN s * s END) AS s_sq,
+         count(CASE WHEN status = 'success' THEN j END) AS j_n,
+         avg(CASE WHEN status = 'success' THEN j END) AS j_mean,
+         avg(CASE WHEN status = 'success' THEN j * j END) AS j_sq
+  FROM rows GROUP BY eval_run_id, planner, suite_hash, family)
+SELECT eval_run_id, planner, suite_hash, family, tasks, sr_n, sr_pct, sr_strict_pct,
+       t_n, t_mean, sqrt(max(0.0, t_sq - t_mean * t_mean)) AS t_std,
+       c_n, c_mean, sqrt(max(0.0, c_sq - c_mean * c_mean)) AS c_std,
+       s_n, s_mean, sqrt(max(0.0, s_sq - s_mean * s_mean)) AS s_std,
+       j_n, j_mean, sqrt(max(0.0, j_sq - j_mean * j_mean)) AS j_std
+FROM metrics;
+
+CREATE VIEW v_expert AS
+SELECT t.problem_id, p.family, p.split, t.id AS trajectory_id, t.status,
+       json_extract(t.solver_stats_json, '$.source') AS source, t.attempts,
+       t.time_s, json_extract(t.solver_stats_json, '$.plan_s') AS plan_s,
+       json_extract(t.solver_stats_json, '$.optimize_s') AS optimize_s,
+       json_extract(t.solver_stats_json, '$.ipopt_iterations') AS ipopt_iterations,
+       t.length_rad AS c_rad, t.smoothness AS s, t.jerk AS j,
+       json_extract(t.solver_stats_json, '$.detail') AS detail, t.config_hash
+FROM trajectories t JOIN problems p ON p.id = t.problem_id WHERE t.planner = 'expert';
+
+CREATE VIEW v_dataset AS
+SELECT p.family, p.split, count(DISTINCT p.scene_id) AS scenes, count(*) AS problems,
+       coalesce(sum(tc.verified), 0) AS trajectories
+FROM problems p
+LEFT JOIN (SELECT problem_id, count(*) AS verified FROM trajectories WHERE planner = 'expert' AND status = 'success'
+           GROUP BY problem_id) tc ON tc.problem_id = p.id
+GROUP BY p.family, p.split;
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
@@ -321,6 +380,7 @@ const std::vector<Migration>& migrations() {
       {5, kSchemaV5},
       {6, kSchemaV6},
       {7, kSchemaV7},
+      {8, kSchemaV8},
   };
   return kMigrations;
 }

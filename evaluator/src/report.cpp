@@ -85,31 +85,32 @@ std::string joinIds(const std::vector<Column>& cols) {
 
 struct Metric {
   const char* title;   // block heading
-  const char* expr;    // SQL expression over eval_results r
-  const char* where;   // which tasks count
+  const char* column;  // v_table1 columns <column>_n, <column>_mean (or _pct) and <column>_std
   bool higher_better;
   int digits;
-  bool percent;        // mean only, as %
+  bool percent;        // mean only, already in %
 };
 
 const std::vector<Metric>& metricBlocks() {
   static const std::vector<Metric> kBlocks = {
-      {"T (s) ↓", "r.time_s", "r.status <> 'error'", false, 3, false},
-      {"SR (%) ↑ — 5 cm / 15°", "r.success_5cm", "1", true, 1, true},
-      {"SR strict (%) ↑ — 1 cm / 15°", "r.success_1cm", "1", true, 1, true},
-      {"C (rad) ↓", "r.length_rad", "r.status = 'success'", false, 2, false},
-      {"S (rad step⁻²) ↓", "r.smoothness", "r.status = 'success'", false, 3, false},
-      {"J (rad step⁻³) ↓", "r.jerk", "r.status = 'success'", false, 3, false},
+      {"T (s) ↓", "t", false, 3, false},
+      {"SR (%) ↑ — 5 cm / 15°", "sr", true, 1, true},
+      {"SR strict (%) ↑ — 1 cm / 15°", "sr_strict", true, 1, true},
+      {"C (rad) ↓", "c", false, 2, false},
+      {"S (rad step⁻²) ↓", "s", false, 3, false},
+      {"J (rad step⁻³) ↓", "j", false, 3, false},
   };
   return kBlocks;
 }
 
-std::string blockSql(const Metric& m, const std::string& ids, bool by_family) {
-  const std::string x = m.expr;
-  return std::string("SELECT ") + (by_family ? "p.family" : "'all'") + ", r.eval_run_id, count(" + x + "), avg(" + x +
-         "), avg(" + x + " * " + x + ") - avg(" + x + ") * avg(" + x +
-         ") FROM eval_results r JOIN problems p ON p.id = r.problem_id WHERE r.eval_run_id IN (" + ids + ") AND " +
-         m.where + (by_family ? " GROUP BY p.family, r.eval_run_id" : " GROUP BY r.eval_run_id");
+/// One metric's cells from the v_table1 view (db/README.md): count, mean and population std
+/// per family (and 'all') and eval run. SR counts every task and has no std.
+std::string blockSql(const Metric& m, const std::string& ids) {
+  const std::string c = m.column;
+  const std::string n = m.percent ? "sr_n" : c + "_n";
+  const std::string mean = m.percent ? c + "_pct" : c + "_mean";
+  const std::string sd = m.percent ? "0.0" : c + "_std";
+  return "SELECT family, eval_run_id, " + n + ", " + mean + ", " + sd + " FROM v_table1 WHERE eval_run_id IN (" + ids + ")";
 }
 
 /// A Markdown table of one metric: families as rows, columns as given, best mean in bold.
@@ -117,14 +118,12 @@ void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std:
                 const std::vector<std::string>& families) {
   const std::string ids = joinIds(cols);
   std::map<std::pair<std::string, int64_t>, Cell> cells;
-  for (bool by_family : {true, false}) {
-    for (const Row& r : query(db, blockSql(m, ids, by_family))) {
-      Cell c;
-      c.n = static_cast<int>(num(r[2]));
-      c.mean = num(r[3]);
-      c.std = std::sqrt(std::max(0.0, num(r[4])));
-      cells[{*r[0], std::stoll(*r[1])}] = c;
-    }
+  for (const Row& r : query(db, blockSql(m, ids))) {
+    Cell c;
+    c.n = static_cast<int>(num(r[2]));
+    c.mean = num(r[3]);
+    c.std = num(r[4]);
+    cells[{*r[0], std::stoll(*r[1])}] = c;
   }
   out << "\n### " << m.title << "\n\n| family |";
   for (const Column& c : cols) out << " " << c.label << " |";
@@ -139,8 +138,7 @@ void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std:
     for (size_t i = 0; i < cols.size(); ++i) {
       const auto it = cells.find({f, cols[i].eval_run_id});
       if (it == cells.end() || it->second.n == 0) continue;
-      const double shown = m.percent ? 100.0 * it->second.mean : it->second.mean;
-      means[i] = fixed(shown, m.digits);
+      means[i] = fixed(it->second.mean, m.digits);
       const double rounded = std::stod(means[i]);
       if (!best || (m.higher_better ? rounded > *best : rounded < *best)) best = rounded;
     }
@@ -294,7 +292,7 @@ ReportResult writeReport(const ReportSettings& settings) {
       out << "\n";
       for (const Metric& m : metricBlocks()) {
         writeBlock(out, db, m, table, families);
-        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << blockSql(m, joinIds(table), true) << ";\n```\n</details>\n";
+        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << blockSql(m, joinIds(table)) << ";\n```\n</details>\n";
       }
       // Extra per-task columns: statuses, candidates checked, clearance.
       out << "\n### Outcomes per planner\n\nClearances are the least over the configurations the collision check visits "

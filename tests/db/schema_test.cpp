@@ -5,6 +5,7 @@
 #include <sqlite3.h>
 
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "fixtures.h"
@@ -208,6 +209,106 @@ TEST(SchemaTest, VersionThreeFileGainsSuitesAndTheyAreImmutable) {
   // Rows outside every suite stay editable.
   EXPECT_NO_THROW(dut.exec("UPDATE problems SET seed = 9 WHERE id = " + std::to_string(outsider)));
   EXPECT_NO_THROW(dut.exec("UPDATE scenes SET family = 'box' WHERE id = " + std::to_string(other_scene)));
+}
+
+/// Every row of `table` as text, in rowid order, over the given columns (the old file's).
+std::string tableText(sqlite3* raw, const std::string& table, const std::string& columns) {
+  std::string text;
+  sqlite3_stmt* st = nullptr;
+  // quote() takes one argument: join the columns with || ',' || quote(...).
+  std::string joined;
+  size_t start = 0;
+  while (start <= columns.size()) {
+    const size_t comma = columns.find(',', start);
+    const std::string c = columns.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    joined += (joined.empty() ? "" : " || ',' || ") + std::string("quote(") + c + ")";
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  const std::string q = "SELECT " + joined + " FROM " + table + " ORDER BY rowid";
+  EXPECT_EQ(sqlite3_prepare_v2(raw, q.c_str(), -1, &st, nullptr), SQLITE_OK) << q << ": " << sqlite3_errmsg(raw);
+  while (sqlite3_step(st) == SQLITE_ROW) text += std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) + "\n";
+  sqlite3_finalize(st);
+  return text;
+}
+
+std::string columnsOf(sqlite3* raw, const std::string& table) {
+  std::string columns;
+  sqlite3_stmt* st = nullptr;
+  const std::string q = "SELECT name FROM pragma_table_info('" + table + "') ORDER BY cid";
+  EXPECT_EQ(sqlite3_prepare_v2(raw, q.c_str(), -1, &st, nullptr), SQLITE_OK);
+  while (sqlite3_step(st) == SQLITE_ROW) columns += (columns.empty() ? "" : ",") + std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)));
+  sqlite3_finalize(st);
+  return columns;
+}
+
+TEST(SchemaTest, VersionFourResultsFileKeepsEveryRowAndGainsTheViews) {
+  TempDir dir;
+  const std::string path = dir.file("v4.db");
+  // A results file as a v4 build left it: two held-out problems, an expert trajectory, one eval
+  // run with a success and a collision.
+  std::map<std::string, std::string> before;
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    std::string sql;
+    for (const Migration& m : migrations()) {
+      if (m.version <= 4) sql += m.sql;
+    }
+    sql += "PRAGMA user_version = 4; PRAGMA application_id = " + std::to_string(kApplicationId) + ";"
+           "INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', 'v4', '{}', 't');"
+           "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, base_link, tip_link) "
+           "  VALUES (1, 'arm', 'arm.urdf', 'sha256:00', 2, '[\"j1\",\"j2\"]', 'base', 'tip');"
+           "INSERT INTO scenes (run_id, family, seed, base_pose) VALUES (1, 'shelf', 1, zeroblob(128));"
+           "INSERT INTO problems (run_id, scene_id, robot_id, family, split, start, start_shape, goal, goal_shape, goal_pose) "
+           "  VALUES (1, 1, 1, 'shelf', 'heldout', x'00000000000000000000000000000040', '[2]', zeroblob(16), '[2]', zeroblob(128)),"
+           "         (1, 1, 1, 'shelf', 'heldout', zeroblob(16), '[2]', zeroblob(16), '[2]', zeroblob(128));"
+           "INSERT INTO trajectories (run_id, problem_id, planner, status, time_s, length_rad, smoothness, jerk, solver_stats_json, attempts) "
+           "  VALUES (1, 1, 'expert', 'success', 0.5, 2.0, 0.001, 0.002, '{\"source\":\"optimizer\",\"plan_s\":0.1}', 1);"
+           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES (1, 'h', 'fmp-100', '{\"candidates\":100,\"model\":{\"name\":\"m\"}}', 't');"
+           "INSERT INTO eval_results (eval_run_id, problem_id, status, time_s, success_5cm, success_1cm, length_rad, smoothness, jerk) "
+           "  VALUES (1, 1, 'success', 0.2, 1, 1, 3.0, 0.01, 0.02), (1, 2, 'collision', 0.4, 0, 0, 5.0, 0.03, 0.04);";
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(raw);
+    for (const std::string& t : kAllTables) before[t] = columnsOf(raw, t) + "\n" + tableText(raw, t, columnsOf(raw, t));
+    sqlite3_close(raw);
+  }
+  {
+    Database dut = Database::open(path);
+    EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
+    EXPECT_EQ(namesOf(dut, "view"), (std::set<std::string>{"v_dataset", "v_expert", "v_results", "v_table1"}));
+  }
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    for (const std::string& t : kAllTables) {
+      const std::string old_columns = before[t].substr(0, before[t].find('\n'));
+      EXPECT_EQ(old_columns + "\n" + tableText(raw, t, old_columns), before[t]) << t;
+    }
+    sqlite3_close(raw);
+  }
+  Database dut = Database::open(path, OpenMode::ReadOnly);
+  // One row per task, with the run's planner, N and model.
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_results WHERE planner = 'fmp-100' AND n = 100 AND model = 'm' AND family = 'shelf'"), 2);
+  // Table I: SR over both tasks, C, S and J over the success only, T over both.
+  Statement t1 = dut.prepare("SELECT tasks, sr_pct, t_n, t_mean, t_std, c_n, c_mean, c_std FROM v_table1 WHERE family = 'all'");
+  ASSERT_TRUE(t1.step());
+  EXPECT_EQ(t1.columnInt64(0), 2);
+  EXPECT_DOUBLE_EQ(t1.columnDouble(1), 50.0);
+  EXPECT_EQ(t1.columnInt64(2), 2);
+  EXPECT_NEAR(t1.columnDouble(3), 0.3, 1e-12);
+  EXPECT_NEAR(t1.columnDouble(4), 0.1, 1e-9);
+  EXPECT_EQ(t1.columnInt64(5), 1);
+  EXPECT_DOUBLE_EQ(t1.columnDouble(6), 3.0);
+  EXPECT_NEAR(t1.columnDouble(7), 0.0, 1e-9);
+  EXPECT_FALSE(t1.step());
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_table1"), 2);  // shelf and all
+  // The expert's problem, and the dataset counts.
+  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_expert WHERE problem_id = 1 AND source = 'optimizer' AND attempts = 1 AND s = 0.001"), 1);
+  EXPECT_EQ(queryInt(dut, "SELECT scenes * 100 + problems * 10 + trajectories FROM v_dataset WHERE family = 'shelf' AND split = 'heldout'"), 121);
+  // fmp_array on the migrated rows: start of problem 1 is (0, 2).
+  Statement a = dut.prepare("SELECT fmp_array(start, start_shape) FROM problems WHERE id = 1");
+  ASSERT_TRUE(a.step());
+  EXPECT_EQ(a.columnText(0), "[0.0,2.0]");
 }
 
 class SchemaV1Test : public ::testing::Test {

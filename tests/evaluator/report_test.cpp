@@ -3,11 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <fstream>
 #include <sstream>
 
 #include "fixtures.h"
 #include "fmp/core/error.h"
+#include "fmp/db/database.h"
 #include "fmp/db/inspect.h"
 #include "fmp/evaluator/evaluate.h"
 
@@ -80,7 +83,20 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
   const std::string sql = md.substr(sql_at, md.find(";\n```", sql_at) - sql_at);
   db::Database db = db::Database::open(results, db::OpenMode::ReadOnly);
   std::ostringstream out;
-  EXPECT_EQ(db::runQuery(db, sql, db::QueryFormat::Csv, out), 2);  // tabletop × 2 planners (box has no successes)
+  // tabletop, box and all × 2 planners (box has no successes: n = 0, shown as –).
+  EXPECT_EQ(db::runQuery(db, sql, db::QueryFormat::Csv, out), 6);
+  // v_table1 holds exactly the numbers the report prints.
+  std::string unbolded = row;
+  unbolded.erase(std::remove(unbolded.begin(), unbolded.end(), '*'), unbolded.end());
+  db::Statement cells = db.prepare("SELECT printf('%.2f ± %.2f', c_mean, c_std), printf('%.1f%%', sr_pct) FROM v_table1 "
+                                   "WHERE family = 'tabletop' ORDER BY planner");
+  int seen = 0;
+  while (cells.step()) {
+    ++seen;
+    EXPECT_NE(unbolded.find(" " + cells.columnText(0) + " |"), std::string::npos) << unbolded << " lacks " << cells.columnText(0);
+    EXPECT_EQ(cells.columnText(1), "100.0%");
+  }
+  EXPECT_EQ(seen, 2);
   // Header: machine, metric definitions.
   EXPECT_NE(md.find("**Machines**"), std::string::npos);
   EXPECT_NE(md.find("**Metric definitions**"), std::string::npos);
