@@ -93,6 +93,11 @@ if ! seed db || ! seed model; then
   rm -rf "$tmp"
 fi
 
+# Inputs that once crashed or hung a harness stay in its corpus (fuzz/regressions/NAME/).
+for n in "${ONLY[@]}"; do
+  if [[ -d fuzz/regressions/$n ]]; then cp -n fuzz/regressions/$n/* "$B/corpus/$n/"; fi
+done
+
 # Run: each harness alone for TIME s, JOBS at once; a finding ends it at once.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -79,6 +79,25 @@ Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
 
 /// Structural checks urdfdom does not make (or reports without naming the element): malformed
 /// XML with its line, links that are the child of two joints, and cycles.
+/// urdfdom hands attribute values it cannot parse to printf as the format of its message, so a
+/// '%' there is undefined behaviour (found by fuzz/urdf_fuzz: "%n" in a box size wrote through
+/// a null pointer). No URDF quantity or name needs one.
+void refusePercentSigns(const TiXmlElement* element, const std::string& source) {
+  for (; element != nullptr; element = element->NextSiblingElement()) {
+    for (const TiXmlAttribute* a = element->FirstAttribute(); a != nullptr; a = a->Next()) {
+      if (std::string(a->Value()).find('%') != std::string::npos) {
+        throw Error(source + ":" + std::to_string(element->Row()) + ": <" + element->Value() + " " + a->Name() + "=\"" +
+                    a->Value() + "\">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
+      }
+    }
+    if (element->GetText() != nullptr && std::string(element->GetText()).find('%') != std::string::npos) {
+      throw Error(source + ":" + std::to_string(element->Row()) + ": <" + element->Value() +
+                  ">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
+    }
+    refusePercentSigns(element->FirstChildElement(), source);
+  }
+}
+
 void prepassXml(const std::string& xml, const std::string& source) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
@@ -88,6 +107,7 @@ void prepassXml(const std::string& xml, const std::string& source) {
   }
   const TiXmlElement* robot = doc.FirstChildElement("robot");
   if (robot == nullptr) throw Error(source + ": no <robot> element");
+  refusePercentSigns(robot, source);
   std::map<std::string, std::string> parent_joint_of;  // child link -> joint
   std::map<std::string, std::string> parent_of;        // child link -> parent link
   for (const TiXmlElement* j = robot->FirstChildElement("joint"); j != nullptr;

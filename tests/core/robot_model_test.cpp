@@ -100,6 +100,16 @@ TEST(RobotModel, MalformedXmlGivesTheLine) {
   EXPECT_NE(msg.find("malformed XML"), std::string::npos) << msg;
 }
 
+TEST(RobotModelTest, APercentSignInAValueIsRefusedBeforeUrdfdomFormatsIt) {
+  // urdfdom prints a value it cannot parse with the value as the printf format: "%n" wrote
+  // through a null pointer (found by fuzz/urdf_fuzz).
+  const std::string xml =
+      "<robot name=\"r\"><link name=\"a\"><collision><geometry><box size=\"0.4 0.par%n4 0.1\"/></geometry>"
+      "</collision></link></robot>";
+  const std::string msg = errorOf([&] { RobotModel::fromUrdfString(xml, "pct.urdf", "."); });
+  EXPECT_NE(msg.find("pct.urdf:1: <box size=\"0.4 0.par%n4 0.1\">: '%' in a URDF value is not supported"), std::string::npos) << msg;
+}
+
 TEST(RobotModel, FloatingJointIsRejected) {
   const std::string msg = errorOf([] { RobotModel::fromUrdfFile(test::robotFixture("floating.urdf")); });
   EXPECT_NE(msg.find("joint 'free_flyer': type 'floating' is not supported"), std::string::npos) << msg;
