@@ -327,6 +327,20 @@ std::string readBytes(const std::string& path) {
 
 }  // namespace
 
+std::string torchMessage(const std::exception& e) {
+  const auto* c10 = dynamic_cast<const c10::Error*>(&e);
+  const std::string raw = c10 != nullptr ? c10->what_without_backtrace() : e.what();
+  // One line: Torch's messages span several.
+  std::string text;
+  for (char c : raw) {
+    const bool space = c == '\n' || c == '\r' || c == '\t' || c == ' ';
+    if (space && (text.empty() || text.back() == ' ')) continue;
+    text += space ? ' ' : c;
+  }
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  return text.substr(0, 300);
+}
+
 std::string modelFileHash(const std::string& path) { return contentHash(readBytes(path)); }
 
 ModelFile openModelFile(const std::string& path) {
@@ -334,13 +348,15 @@ ModelFile openModelFile(const std::string& path) {
   file.path = path;
   const std::string bytes = readBytes(path);
   file.hash = contentHash(bytes);
+  c10::IValue value;
+  bool has_metadata = false;
   try {
     file.archive.load_from(bytes.data(), bytes.size());
-  } catch (const c10::Error& e) {
-    throw Error(path + ": not a model file written by `fmp train` (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+    has_metadata = file.archive.try_read("metadata", value) && value.isString();
+  } catch (const std::exception& e) {
+    throw Error(path + ": not a model file written by `fmp train` (" + torchMessage(e) + ")");
   }
-  c10::IValue value;
-  if (!file.archive.try_read("metadata", value) || !value.isString()) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
+  if (!has_metadata) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
   try {
     file.metadata = nlohmann::json::parse(value.toStringRef());
   } catch (const nlohmann::json::exception& e) {
@@ -351,11 +367,13 @@ ModelFile openModelFile(const std::string& path) {
 
 void loadModelParameters(ModelFile& file, FlowNet& net) {
   torch::serialize::InputArchive params;
-  if (!file.archive.try_read("net", params)) throw Error(file.path + ": model file has no parameters");
   try {
+    if (!file.archive.try_read("net", params)) throw Error(file.path + ": model file has no parameters");
     net->load(params);
-  } catch (const c10::Error& e) {
-    throw Error(file.path + ": parameters do not match the model config (" + std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(file.path + ": parameters do not match the model config (" + torchMessage(e) + ")");
   }
 }
 

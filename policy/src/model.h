@@ -137,6 +137,11 @@ torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps,
 /// || v - (eps - x0) ||^2 averaged over the entries where mask is 1 (padding is not learned).
 torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
                                const torch::Tensor& mask);
+/// What a Torch failure says, without its C++ backtrace (at most 300 characters). Torch throws
+/// c10::Error and also torch::jit::ErrorReport, which is not one (a corrupted archive: found by
+/// fuzz/model_fuzz), so callers catch std::exception.
+std::string torchMessage(const std::exception& e);
+
 /// Euler integration of dx/dtau = v(x, tau) from tau = 1 (x = noise) to tau = 0 in `steps`
 /// equal steps (Eq. 6); v gets tau as a [1] tensor. `after`, when set, maps x after step k
 /// (0-based) to the x the next step starts from (cost guidance). `stop`, when set, is asked

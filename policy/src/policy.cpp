@@ -60,8 +60,10 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
     loadModelParameters(file, impl->net);
   } catch (const nlohmann::json::exception& e) {
     throw Error(model_path + ": bad model metadata: " + e.what());
-  } catch (const c10::Error& e) {
-    throw Error(model_path + ": LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 300));
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(model_path + ": LibTorch error: " + torchMessage(e));
   }
   impl->net->to(impl->device);
   impl->net->eval();
@@ -213,8 +215,10 @@ nlohmann::json readModelMetadata(const std::string& model_path) {
     ModelFile file = openModelFile(model_path);
     file.metadata["file_hash"] = file.hash;
     return file.metadata;
-  } catch (const c10::Error& e) {
-    throw Error(model_path + ": LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 300));
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(model_path + ": LibTorch error: " + torchMessage(e));
   }
 }
 

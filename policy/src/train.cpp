@@ -545,8 +545,11 @@ TrainResult Trainer::run() {
 TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) {
   try {
     return Trainer(settings, robot).run();
-  } catch (const c10::Error& e) {
-    throw Error("fmp train: LibTorch error: " + std::string(e.what_without_backtrace()).substr(0, 400));
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    if (dynamic_cast<const nlohmann::json::exception*>(&e) != nullptr) throw;
+    throw Error("fmp train: LibTorch error: " + torchMessage(e));
   }
 }
 

@@ -448,6 +448,13 @@ TEST_F(PolicyData, ClearErrors) {
   std::ofstream(junk) << "not a model";
   EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(junk, ur5e()); }), "not a model file written by `fmp train`"));
   EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(dir_->file("missing.pt"), ur5e()); }), "no such model file"));
+  // A corrupted archive on which Torch throws torch::jit::ErrorReport, not c10::Error (found by
+  // fuzz/model_fuzz): still fmp's one-line error naming the file.
+  const std::string mangled = std::string(FMP_SOURCE_DIR) + "/fuzz/regressions/model/jit_error_report.pt";
+  const std::string why = errorMessage([&] { readModelMetadata(mangled); });
+  EXPECT_TRUE(hasSubstr(why, mangled + ": not a model file written by `fmp train` (Unknown type name"));
+  EXPECT_EQ(why.find('\n'), std::string::npos) << why;
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(mangled, ur5e()); }), "not a model file written by `fmp train`"));
   const std::string empty = dir_->file("empty.db");
   db::Database::open(empty);
   TrainSettings e = settings("e.pt");
