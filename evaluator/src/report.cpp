@@ -182,7 +182,7 @@ ReportResult writeReport(const ReportSettings& settings) {
   out << "# fmp evaluation report\n\n";
   out << "Written " << db::utcNow() << " by fmp " << codeVersion() << " from `" << settings.results_path
       << "`. Every number below is computed by the SQL shown under its table; run it with "
-      << "`fmp db query " << settings.results_path << " \"SQL\"` to reproduce it (std = sqrt of the last column).\n";
+      << "`fmp db query " << settings.results_path << " \"SQL\"` to reproduce it (Table I blocks read the `v_table1` view, db/README.md; in the other tables std = sqrt of the last column).\n";
 
   // Machines: every run that wrote a result or a diversity row.
   out << "\n## Setup\n\n**Machines** (runs that wrote results):\n\n| run | host | CPU | hardware threads | OS | started | code version | seed |\n|---|---|---|---|---|---|---|---|\n";
