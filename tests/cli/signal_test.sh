@@ -58,13 +58,15 @@ done_before=$(q "$dir/s.db" "SELECT count(DISTINCT problem_id) FROM trajectories
 [[ $(q "$dir/s.db" "SELECT count(*) FROM trajectories") == "$problems" ]] ||
   fail "expert: $(q "$dir/s.db" "SELECT count(*) FROM trajectories") trajectory rows for $problems problems after the rerun"
 
-# eval: stopped after its first result row; the rerun writes exactly the rest.
+# eval: stopped after its first result row; the rerun writes exactly the rest. BIT* uses its
+# whole --time-limit: 3 s a task keeps the job (12 tasks, 2 workers) running well past the
+# first row even when the polling queries are slow (AddressSanitizer).
 "$FMP" -q suite make --name sig --out "$dir/suite.db" --per-family 2 --seed 4 || fail "suite make failed"
 tasks=$(q "$dir/suite.db" "SELECT problem_count FROM suites")
 stop_when "$dir/r.db" "SELECT count(*) FROM eval_results" eval \
-  "$FMP" eval --suite "$dir/suite.db" --planner bitstar --time-limit 1 --results "$dir/r.db" --workers 2
+  "$FMP" eval --suite "$dir/suite.db" --planner bitstar --time-limit 3 --results "$dir/r.db" --workers 2
 [[ $(q "$dir/r.db" "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'interrupted'") == 1 ]] ||
   fail "eval: its run is not interrupted"
-"$FMP" -q eval --suite "$dir/suite.db" --planner bitstar --time-limit 1 --results "$dir/r.db" --workers 2 || fail "eval: the rerun failed"
+"$FMP" -q eval --suite "$dir/suite.db" --planner bitstar --time-limit 3 --results "$dir/r.db" --workers 2 || fail "eval: the rerun failed"
 [[ $(q "$dir/r.db" "SELECT count(*) FROM eval_results") == "$tasks" ]] || fail "eval: not $tasks rows after the rerun"
 echo "signal_test: ok ($scenes of $N scenes, $done_before of $problems trajectories before the stops)"
