@@ -45,7 +45,7 @@ scenes=$(q "$dir/g.db" "SELECT count(*) FROM scenes")
 "$FMP" -q generate --spec "$SPEC" --scenes $N --problems-per-scene 1 --seed 5 --out "$dir/g.db" || fail "generate: the rerun failed"
 [[ $(q "$dir/g.db" "SELECT count(*) FROM scenes") == "$N" ]] || fail "generate: the rerun did not complete $N scenes"
 
-"$FMP" -q generate --spec "$SPEC" --scenes 30 --problems-per-scene 2 --seed 6 --out "$dir/s.db" || fail "generate for the expert failed"
+"$FMP" -q generate --spec "$SPEC" --scenes 80 --problems-per-scene 2 --seed 6 --out "$dir/s.db" || fail "generate for the expert failed"
 problems=$(q "$dir/s.db" "SELECT count(*) FROM problems")
 
 # expert: stopped after its first trajectory; the rerun solves exactly the rest.
