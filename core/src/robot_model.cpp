@@ -77,8 +77,6 @@ Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
   return t;
 }
 
-/// Structural checks urdfdom does not make (or reports without naming the element): malformed
-/// XML with its line, links that are the child of two joints, and cycles.
 /// urdfdom hands attribute values it cannot parse to printf as the format of its message, so a
 /// '%' there is undefined behaviour (found by fuzz/urdf_fuzz: "%n" in a box size wrote through
 /// a null pointer). No URDF quantity or name needs one.
@@ -98,6 +96,8 @@ void refusePercentSigns(const TiXmlElement* element, const std::string& source) 
   }
 }
 
+/// Structural checks urdfdom does not make (or reports without naming the element): malformed
+/// XML with its line, links that are the child of two joints, and cycles.
 void prepassXml(const std::string& xml, const std::string& source) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());

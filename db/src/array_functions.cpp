@@ -36,6 +36,22 @@ std::vector<double> valuesOf(const Array& array, const std::string& column) {
   return std::vector<double>(v.begin(), v.end());
 }
 
+/// A blob checked against its shape and read as doubles, with the dtype it was read as.
+struct DecodedArray {
+  std::vector<int64_t> shape;
+  DType dtype{DType::Float64};
+  std::vector<double> values;
+};
+
+DecodedArray decode(const std::vector<uint8_t>& bytes, const std::string& shape_json, const std::string& dtype,
+                    const std::string& column) {
+  DecodedArray a;
+  a.shape = shapeFromJson(shape_json, column);
+  a.dtype = resolveDtype(bytes, a.shape, dtype, column);
+  a.values = valuesOf(makeArray(a.dtype, bytes, shape_json, column), column);
+  return a;
+}
+
 nlohmann::json element(const std::vector<double>& values, size_t i, DType dtype) {
   const double v = values[i];
   if (dtype == DType::Int32) return static_cast<int64_t>(v);
@@ -83,11 +99,10 @@ void atFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
     return;
   }
   try {
-    const std::vector<uint8_t> bytes = blobArg(argv[0]);
     const std::string shape_json = textArg(argv[1]);
-    const std::vector<int64_t> shape = shapeFromJson(shape_json, "fmp_at");
-    const DType dtype = resolveDtype(bytes, shape, "", "fmp_at");
-    const std::vector<double> values = valuesOf(makeArray(dtype, bytes, shape_json, "fmp_at"), "fmp_at");
+    const DecodedArray a = decode(blobArg(argv[0]), shape_json, "", "fmp_at");
+    const std::vector<int64_t>& shape = a.shape;
+    const std::vector<double>& values = a.values;
     // One index: the flat (row-major) element; two: [i][j] of a matrix.
     const int64_t i = sqlite3_value_int64(argv[2]);
     int64_t flat = i;
@@ -103,7 +118,7 @@ void atFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
                   " elements of shape " + shape_json);
     }
     const double v = values[static_cast<size_t>(flat)];
-    if (dtype == DType::Int32) {
+    if (a.dtype == DType::Int32) {
       sqlite3_result_int64(ctx, static_cast<int64_t>(v));
     } else {
       sqlite3_result_double(ctx, v);
@@ -117,11 +132,9 @@ void atFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
 
 nlohmann::json arrayJson(const std::vector<uint8_t>& bytes, const std::string& shape_json, const std::string& dtype,
                          const std::string& column) {
-  const std::vector<int64_t> shape = shapeFromJson(shape_json, column);
-  const DType resolved = resolveDtype(bytes, shape, dtype, column);
-  const std::vector<double> values = valuesOf(makeArray(resolved, bytes, shape_json, column), column);
+  const DecodedArray a = decode(bytes, shape_json, dtype, column);
   size_t next = 0;
-  return nest(values, shape, 0, next, resolved);
+  return nest(a.values, a.shape, 0, next, a.dtype);
 }
 
 void registerArrayFunctions(sqlite3* db) {

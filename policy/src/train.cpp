@@ -547,8 +547,9 @@ TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) 
     return Trainer(settings, robot).run();
   } catch (const Error&) {
     throw;
+  } catch (const nlohmann::json::exception&) {
+    throw;
   } catch (const std::exception& e) {
-    if (dynamic_cast<const nlohmann::json::exception*>(&e) != nullptr) throw;
     throw Error("fmp train: LibTorch error: " + torchMessage(e));
   }
 }

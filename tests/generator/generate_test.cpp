@@ -87,20 +87,27 @@ TEST(AssembleScene, ImpossiblePlacementNamesTheObjectAndCounts) {
   }
 }
 
-TEST(GenerateShard, APlacementFailureTriesTheNextSubSeedAndNamesItWhenAllFail) {
-  TempDir dir;
+/// A shard of mini_table with one object too large to place anywhere (every sub-seed fails),
+/// written to `dir`; one problem per scene, small clouds.
+GenerateSettings neverFitsShard(TempDir& dir) {
   nlohmann::json j = loadSpec(kSpec).json;
-  j["objects"][1]["params"]["size_x"] = 2.0;  // never fits: every sub-seed fails to place it
-  const std::string path = dir.file("big.json");
-  std::ofstream(path) << j.dump(2);
+  j["objects"][1]["params"]["size_x"] = 2.0;
   GenerateSettings s;
-  s.spec_path = path;
-  s.scenes = 1;
+  s.spec_path = dir.file("big.json");
+  std::ofstream(s.spec_path) << j.dump(2);
   s.problems_per_scene = 1;
-  s.scene_retries = 2;
-  s.scene.placement_tries = 10;
   s.scene.points = 256;
   s.out = dir.file("big.db");
+  return s;
+}
+
+TEST(GenerateShard, APlacementFailureTriesTheNextSubSeedAndNamesItWhenAllFail) {
+  TempDir dir;
+  GenerateSettings s = neverFitsShard(dir);
+  const std::string& path = s.spec_path;
+  s.scenes = 1;
+  s.scene_retries = 2;
+  s.scene.placement_tries = 10;
   try {
     generateShard(s, ur5e());
     FAIL();
@@ -141,18 +148,10 @@ TEST(GenerateShard, ABarrenSceneIsSkippedAndTheShardGoesOn) {
 
 TEST(GenerateShard, ASpecWhoseScenesAreMostlyBarrenStopsAfterThree) {
   TempDir dir;
-  nlohmann::json j = loadSpec(kSpec).json;
-  j["objects"][1]["params"]["size_x"] = 2.0;  // never fits
-  const std::string path = dir.file("big.json");
-  std::ofstream(path) << j.dump(2);
-  GenerateSettings s;
-  s.spec_path = path;
+  GenerateSettings s = neverFitsShard(dir);
   s.scenes = 50;
-  s.problems_per_scene = 1;
   s.scene_retries = 0;
   s.scene.placement_tries = 5;
-  s.scene.points = 256;
-  s.out = dir.file("big.db");
   try {
     generateShard(s, ur5e());
     FAIL();
