@@ -162,6 +162,12 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3), qf(static_cast<size_t>(n * dof));
   const std::function<bool()> stop = [&s] { return s.deadline.passed(); };
   for (int call = 0; call < calls; ++call) {
+    // Between calls too: the robot clouds and the condition of N candidates are one block each.
+    if (s.deadline.passed()) {
+      out.paths.clear();
+      out.stopped_at_deadline = true;
+      break;
+    }
     for (int i = 0; i < n; ++i) {
       const Eigen::VectorXd qi = q_cur.row(i).transpose();
       m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # fmp eval stops a task at --task-timeout from inside the planner (threads mode: nothing is
-# killed): a BIT* given 30 s and a 500-candidate policy roll-out of 4,096 steps (2 s) both end within
-# the rule (the timeout + 10 %, at least 1 s) and are recorded `timeout`.
+# killed): a BIT* given 30 s and a 100-candidate policy roll-out of 4,096 steps (2 s) both end within
+# the rule (the timeout + 10 %, at least 1 s) and are recorded `timeout`. The policy is checked
+# between its calls and Euler steps, so one call must stay well under 1 s: 500 candidates take
+# 1.7 s a call under AddressSanitizer, 100 about 0.35 s.
 # Usage: deadline_test.sh FMP
 set -uo pipefail
 FMP=$1
@@ -33,7 +35,7 @@ check() {
 "$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner bitstar --time-limit 30 --task-timeout 1 \
   --isolation threads --hard-deadline 300 2>"$dir/err" || fail "fmp eval bitstar failed: $(cat "$dir/err")"
 check bitstar 1
-"$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner fmp-500 --model ur5e-fmp --rollout-steps 4096 \
-  --task-timeout 2 --isolation threads --hard-deadline 300 2>"$dir/err" || fail "fmp eval fmp-500 failed: $(cat "$dir/err")"
-check fmp-500 2
+"$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner fmp-100 --model ur5e-fmp --rollout-steps 4096 \
+  --task-timeout 2 --isolation threads --hard-deadline 300 2>"$dir/err" || fail "fmp eval fmp-100 failed: $(cat "$dir/err")"
+check fmp-100 2
 echo "deadline_test: ok"
