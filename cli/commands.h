@@ -32,5 +32,7 @@ void addExpertCommands(CLI::App& app, Action& action);
 void addPolicyCommands(CLI::App& app, Action& action);
 /// Adds `fmp suite make`, `fmp eval` and `fmp report`.
 void addEvalCommands(CLI::App& app, Action& action);
+/// Adds `fmp view`.
+void addViewCommands(CLI::App& app, Action& action);
 
 }  // namespace fmp::cli

@@ -234,6 +234,9 @@ void addReportCommand(CLI::App& app, Action& action) {
   cmd->add_option("--plot-script", s->plot_script, "Plot script")->capture_default_str();
   cmd->add_option("--python", s->python, "Python with matplotlib (Debian's python3-matplotlib)")->capture_default_str();
   cmd->add_flag("--no-plots", *no_plots, "Skip the PNG plots");
+  cmd->add_option("--views", s->views, "Viewer pages (fmp view) of the K most informative tasks, linked from the report")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->callback([&action, s, no_plots] {
     action = [s, no_plots] {
       if (*no_plots) s->plot_script.clear();
@@ -241,6 +244,7 @@ void addReportCommand(CLI::App& app, Action& action) {
       if (!r.plot_message.empty()) spdlog::warn("{}", r.plot_message);
       std::cout << "report: " << std::filesystem::absolute(r.markdown_path).string() << "\n";
       for (const std::string& p : r.plots) std::cout << "  plot: " << p << "\n";
+      for (const std::string& v : r.views) std::cout << "  view: " << v << "\n";
       return 0;
     };
   });

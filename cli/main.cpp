@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   fmp::cli::addSceneCommands(app, action);
   fmp::cli::addPolicyCommands(app, action);
   fmp::cli::addEvalCommands(app, action);
+  fmp::cli::addViewCommands(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -8,7 +8,10 @@ fmp_stage_library(evaluator SOURCES
   src/guidance.cpp
   src/suite.cpp
   src/evaluate.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/view.cpp)
 target_link_libraries(fmp_evaluator PUBLIC fmp::core fmp::db fmp::generator fmp::expert fmp::policy
                                            nlohmann_json::nlohmann_json
                       PRIVATE spdlog::spdlog)
+# fmp view copies the viewer's page and three.js from the source tree (FMP_VIEWER_DIR overrides).
+target_compile_definitions(fmp_evaluator PRIVATE FMP_VIEWER_DIR="${PROJECT_SOURCE_DIR}/viewer")

@@ -6,7 +6,8 @@
 #          [--fmp PATH] [--no-expert] [-- extra fmp expert flags]
 #   --out DIR         where everything goes (default work/dataset): shards/, logs/, dataset.db,
 #                     dataset.json (the settings and code version of the run)
-#   --scenes N        training scenes per family (default 170: 12 families -> 2,040 scenes)
+#   --scenes N        training scenes per family (default 185: 12 families -> 2,220 scenes;
+#                     the generator keeps about 9 of 10 problems, so about 21 k problems)
 #   --val-scenes V    validation scenes per family, in their own shards with split 'val' (default 8)
 #   --problems M      start/goal problems per scene (default 10; the generator may keep fewer)
 #   --shards S        training shards per family (default 10); a shard is the unit of parallel
@@ -29,7 +30,7 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 
 OUT=work/dataset
-SCENES=170
+SCENES=185
 VAL_SCENES=8
 PROBLEMS=10
 SHARDS=10

@@ -28,6 +28,7 @@ PACKAGES=(
   python3 python3-matplotlib python3-numpy
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
+  nodejs chromium python3-pil  # fmp view: three.js from npm, its node and headless-browser tests
 )
 
 missing=()
@@ -52,6 +53,16 @@ if command -v update-alternatives >/dev/null; then
       ${SUDO:-} update-alternatives --set "$alt" "$best" >/dev/null 2>&1 || true
     fi
   done
+fi
+
+# fmp view's page uses three.js, pinned in viewer/package.json and its lockfile. Debian's nodejs
+# comes without npm (a NodeSource nodejs brings its own, and conflicts with Debian's npm).
+if ! command -v npm >/dev/null; then
+  DEBIAN_FRONTEND=noninteractive ${SUDO:-} apt-get install -y -q --no-install-recommends npm
+fi
+if ! node -e 'const v = p => require("./viewer/" + p); process.exit(v("node_modules/three/package.json").version === v("package.json").dependencies.three ? 0 : 1)' 2>/dev/null; then
+  echo "setup: installing three.js for fmp view (npm ci in viewer/)"
+  (cd viewer && npm ci --no-audit --no-fund --loglevel=error)
 fi
 
 [[ $BUILD -eq 1 ]] || exit 0

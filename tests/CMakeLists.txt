@@ -23,6 +23,7 @@ add_subdirectory(policy)
 add_subdirectory(evaluator)
 add_subdirectory(slurm)
 add_subdirectory(cli)
+add_subdirectory(viewer)
 
 # The sphere-model command as a user runs it: fits, reports, compares self collision with Bullet
 # (a false free would exit 1) and writes a config a later load reads.

@@ -38,6 +38,10 @@ class FmpPlanner : public Planner {
     return std::move(c.paths);
   }
 
+  std::vector<JointPath> drawnCandidates(const Task& task, TaskWorld& world) override {
+    return draw(task, spec_.guide ? &world.screen : nullptr).paths;
+  }
+
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
     const auto t0 = std::chrono::steady_clock::now();
     policy::Candidates drawn = draw(task, spec_.guide ? &world.screen : nullptr);
@@ -234,6 +238,10 @@ std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::
 
 std::vector<JointPath> Planner::sampleCandidates(const Task&, double&) {
   throw Error("this planner does not sample candidate sets (the diversity study needs fmp-N)");
+}
+
+std::vector<JointPath> Planner::drawnCandidates(const Task&, TaskWorld&) {
+  throw Error("this planner draws no candidate set (only fmp-N planners do)");
 }
 
 std::string PlannerSpec::label() const {

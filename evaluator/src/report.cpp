@@ -17,6 +17,7 @@
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
 #include "fmp/evaluator/suite.h"
+#include "fmp/evaluator/view.h"
 
 namespace fmp::evaluator {
 namespace {
@@ -163,6 +164,44 @@ void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std:
 }
 
 std::string text(const std::optional<std::string>& v) { return v ? *v : "NULL"; }
+
+
+/// The `views` most informative tasks as viewer pages, linked from a table: the best planner's
+/// failures first (best = highest SR over the table-study runs), then the tasks most runs failed.
+void writeViews(db::Database& db, const ReportSettings& settings, std::ostringstream& out, ReportResult& result) {
+  const std::string table = "json_extract(e.settings_json, '$.study') IS NOT 'diversity'";
+  const std::vector<Row> best = query(db,
+      "SELECT e.id, e.planner FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id WHERE " + table +
+      " GROUP BY e.id ORDER BY avg(r.success_5cm) DESC, e.id LIMIT 1");
+  if (best.empty()) return;
+  const std::string sql =
+      "SELECT r.problem_id, p.family, max(CASE WHEN r.eval_run_id = " + text(best[0][0]) +
+      " THEN 1 - r.success_5cm ELSE 0 END) AS best_failed, sum(1 - r.success_5cm) AS failed, count(*) AS runs "
+      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id JOIN problems p ON p.id = r.problem_id WHERE " + table +
+      " GROUP BY r.problem_id ORDER BY best_failed DESC, failed DESC, r.problem_id LIMIT " + std::to_string(settings.views);
+  out << "\n## Views\n\nBrowser pages (`fmp view`; open from disk) of the " << settings.views
+      << " most informative tasks: those " << text(best[0][1]) << " (the best SR) failed first, then those most runs failed. "
+      << "Each shows every planner's path and the re-drawn best-of-N fan.\n\n| task | family | "
+      << text(best[0][1]) << " failed | runs failed | page |\n|---:|---|---|---:|---|\n";
+  for (const Row& r : query(db, sql)) {
+    const std::string dir = "views/task-" + text(r[0]);
+    ViewOptions v;
+    v.db_path = settings.results_path;
+    v.task = std::stoll(text(r[0]));
+    v.out_dir = (std::filesystem::path(settings.out_dir) / dir).string();
+    std::string link;
+    try {
+      const ViewSummary s = writeView(v);
+      result.views.push_back(s.index_path);
+      link = "[" + dir + "/index.html](" + dir + "/index.html)" + (s.notes.empty() ? "" : " (" + s.notes.front() + ")");
+    } catch (const Error& e) {
+      link = std::string("not written: ") + e.what();
+    }
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << (text(r[2]) == "1" ? "yes" : "no") << " | " << text(r[3])
+        << "/" << text(r[4]) << " | " << link << " |\n";
+  }
+  out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql << ";\n```\n</details>\n";
+}
 
 }  // namespace
 
@@ -454,6 +493,7 @@ ReportResult writeReport(const ReportSettings& settings) {
     }
   }
   if (!result.plot_message.empty()) out << "\n> Plots: " << result.plot_message << "\n";
+  if (settings.views > 0) writeViews(db, settings, out, result);
   std::ofstream file(result.markdown_path);
   if (!file) throw Error(result.markdown_path + ": cannot write the report");
   file << out.str();

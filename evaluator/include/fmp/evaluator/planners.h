@@ -64,6 +64,9 @@ class Planner {
   /// N candidate paths for the diversity study (each starting at the task's start), with the
   /// sampling time in `sample_s`. Planners without candidates throw fmp::Error.
   virtual std::vector<JointPath> sampleCandidates(const Task& task, double& sample_s);
+  /// The N candidates plan() draws for `task` before it selects (guided when the planner
+  /// guides), for `fmp view`'s candidate fans. Planners without candidates throw fmp::Error.
+  virtual std::vector<JointPath> drawnCandidates(const Task& task, TaskWorld& world);
 };
 
 /// A planner as named on the command line and in eval_runs.planner.
