@@ -264,7 +264,7 @@
   setTime(time);
   render();
   status.ready = true;
-  status.first_frame_ms = Math.round(performance.now() - t0);
+  status.first_frame_ms = Math.round(performance.now());  // since navigation start: parsing three.js and data.js included
   status.t = time;
   status.frames = animated.map(a => L.frameAt(a.motion, time));
   status.canvas = [canvas.clientWidth, canvas.clientHeight];

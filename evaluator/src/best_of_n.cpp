@@ -8,7 +8,6 @@
 #include "fmp/core/kinematics.h"
 
 namespace fmp::evaluator {
-namespace {
 
 bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
   for (int j = 0; j < robot.dof(); ++j) {
@@ -16,8 +15,6 @@ bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
   }
   return true;
 }
-
-}  // namespace
 
 const char* selectionName(Selection selection) {
   return selection == Selection::FirstValid ? "first-valid" : "min-cost";

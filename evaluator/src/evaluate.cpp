@@ -290,7 +290,14 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     settings.isolation = WorkerIsolation::Threads;
   }
   nlohmann::json machine = machineInfo();
+  const int torch_threads = [&] {
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    return settings.torch_threads > 0 ? settings.torch_threads : std::max(1, static_cast<int>(hw) / settings.workers);
+  }();
+  // The thread count is recorded: OpenBLAS sums in another order with another count, so fmp view
+  // needs it to draw a policy run's candidates again bit for bit.
   nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},
+                              {"torch_threads", torch_threads},
                               {"isolation", workerIsolationName(settings.isolation)},
                               {"seed", settings.seed}, {"machine", machine}, {"metrics", metricsJson(settings.metrics)}};
   nlohmann::json planners_json = nlohmann::json::array();
@@ -303,10 +310,6 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   std::optional<int64_t> model_id;
   nlohmann::json model_json = nullptr;
   const bool processes = settings.isolation == WorkerIsolation::Processes;
-  const int torch_threads = [&] {
-    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-    return settings.torch_threads > 0 ? settings.torch_threads : std::max(1, static_cast<int>(hw) / settings.workers);
-  }();
   // Worker processes are forked from this one, and thread pools do not survive fork: this
   // process loads the model with one thread (no pool started) and each worker sets its own count.
   if (any_policy) policy::setTorchThreads(processes ? 1 : torch_threads);

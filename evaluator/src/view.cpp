@@ -158,10 +158,6 @@ std::optional<Eigen::MatrixXd> storedWaypoints(db::Database& db, int64_t traject
   return db::decodeF64Matrix(st.columnBlob(0), st.columnText(1), "trajectories.waypoints");
 }
 
-bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
-  return ((q - robot.lowerLimits()).array() >= -1e-6).all() && ((robot.upperLimits() - q).array() >= -1e-6).all();
-}
-
 /// One eval run's row for the task.
 struct TaskRow {
   int64_t eval_run_id{0};
@@ -172,12 +168,14 @@ struct TaskRow {
   std::optional<int64_t> trajectory_id;
   json details;
   json settings;
+  json run_settings;  ///< the runs row's (workers, torch threads, machine)
 };
 
 std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, int64_t task) {
   db::Statement st = results.prepare(
-      "SELECT e.id, e.planner, r.status, r.success_5cm, r.time_s, r.trajectory_id, r.details_json, e.settings_json "
-      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id WHERE r.problem_id = ?1 ORDER BY e.id");
+      "SELECT e.id, e.planner, r.status, r.success_5cm, r.time_s, r.trajectory_id, r.details_json, e.settings_json, ru.settings_json "
+      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id LEFT JOIN runs ru ON ru.id = r.run_id "
+      "WHERE r.problem_id = ?1 ORDER BY e.id");
   st.bind(1, task);
   std::vector<TaskRow> rows;
   while (st.step()) {
@@ -190,6 +188,7 @@ std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, in
     if (!st.columnIsNull(5)) r.trajectory_id = st.columnInt64(5);
     r.details = st.columnIsNull(6) ? json::object() : json::parse(st.columnText(6));
     r.settings = json::parse(st.columnText(7));
+    r.run_settings = st.columnIsNull(8) ? json::object() : json::parse(st.columnText(8));
     if (r.settings.value("study", std::string("table")) == "diversity") continue;
     rows.push_back(std::move(r));
   }
@@ -411,6 +410,13 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         TaskWorld world{judge, spheres ? *spheres : static_cast<CollisionChecker&>(judge)};
         WorkerResources resources;
         resources.robot = &*robot;
+        // The run's matrix-product thread count: OpenBLAS sums in another order with another count,
+        // and 128 roll-out steps turn that into different candidates.
+        const json& rs = fan->run_settings;
+        const int threads = rs.value("torch_threads", 0) > 0
+                                ? rs.value("torch_threads", 0)
+                                : std::max(1, rs.value("/machine/hardware_threads"_json_pointer, 1) / std::max(1, rs.value("workers", 1)));
+        policy::setTorchThreads(threads);
         std::unique_ptr<Planner> planner = plannerOf(*fan, model_path, resources);
         Task task;
         task.problem_id = o.task;

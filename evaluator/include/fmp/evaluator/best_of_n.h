@@ -68,6 +68,9 @@ BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath
                             const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings,
                             const Deadline& deadline = Deadline());
 
+/// Best-of-N's joint-limit rule: every joint finite and within its limits (1e-9 of slack).
+bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q);
+
 /// The first waypoint index t >= 1 whose end-effector pose is within `tolerance` of the goal,
 /// or -1.
 int firstGoalWaypoint(const RobotModel& robot, KinematicsData& kin, const JointPath& path,
