@@ -264,10 +264,15 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   setup.setPlanner(makePlanner(settings.planner, setup.getSpaceInformation(), settings.range_rad));
   setup.setup();
   const auto t0 = std::chrono::steady_clock::now();
+  const bool capped = settings.deadline.remainingS() < settings.time_limit_s;
   const double time_limit_s = std::min(settings.time_limit_s, settings.deadline.remainingS());
   const ob::PlannerStatus status = time_limit_s > 0 ? setup.solve(time_limit_s) : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
   result.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+  // Stopped by the task's deadline rather than by its own time limit: a timeout, even when an
+  // anytime planner (BIT*) holds a path by then. Otherwise whether such a task counts as solved
+  // would depend on the milliseconds between the deadline and the planner's last check.
+  const bool stopped_by_deadline = capped && settings.deadline.passed();
+  if (status != ob::PlannerStatus::EXACT_SOLUTION || stopped_by_deadline) {
     result.status = PlanStatus::Timeout;
     return result;
   }

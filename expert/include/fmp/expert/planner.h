@@ -24,8 +24,9 @@ struct PlannerSettings {
   double shortcut_clearance_m{0.0};
   uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
   /// A caller's wall-clock stop (e.g. the evaluator's task timeout): planning ends at the
-  /// earlier of it and time_limit_s, and shortcutting stops there with the path it has. Not a
-  /// result-determining setting (not hashed).
+  /// earlier of it and time_limit_s, and shortcutting stops there with the path it has. A
+  /// planning stopped by the deadline (not by time_limit_s) is a Timeout, even with a path.
+  /// Not a result-determining setting (not hashed).
   Deadline deadline;
 };
 
