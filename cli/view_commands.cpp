@@ -17,13 +17,14 @@ void addViewCommands(CLI::App& app, Action& action) {
   auto no_fan = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "view", "Write a browser page (index.html, opens from disk, no server) of a scene, problem, trajectory or eval task");
-  cmd->add_option("--db", o->db_path, "Database with the scenes and problems (a shard, suite or results file)")
+  cmd->add_option("--db", o->db_path, "Database with the scenes and problems (a shard, suite or results file; with --task, --results when given)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--scene", o->scene_id, "Show this scene");
-  cmd->add_option("--problem", o->problem_id, "Show this problem: start, goal and every trajectory stored for it");
+  cmd->add_option("--problem", o->problem_id, "Show this problem: start, goal and the trajectories stored for it (the first 8)");
   cmd->add_option("--trajectory", o->trajectory_id, "Show this stored trajectory");
-  cmd->add_option("--results", o->results_path, "Eval results (fmp eval; default: --db)")->check(CLI::ExistingFile);
+  cmd->add_option("--results", o->results_path, "Eval results (fmp eval; default: --db); with --task, its scenes and problems are shown")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--task", o->task, "Show this eval task (its problem id): every planner's path and the best-of-N fan");
   cmd->add_option("--planner", o->planners, "Only these eval runs' planners (repeatable; default: all)");
   cmd->add_option("--model", o->model, "Model that re-draws the fan (a file or a shipped name; default: the one the eval run recorded)");

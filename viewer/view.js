@@ -7,6 +7,7 @@
   const status = { ready: false };
   const statusEl = document.getElementById('fmp-status');
   function publish() { statusEl.textContent = JSON.stringify(status); }
+  const esc = t => String(t).replace(/[&<>"]/g, c => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;' })[c]);
   let view;
   try {
     view = L.load(window.FMP_VIEW);
@@ -151,12 +152,13 @@
     const s = L.summary(view);
     document.getElementById('fan-title').hidden = false;
     document.getElementById('fan').innerHTML =
-      '<div>' + view.fan.planner + ': ' + s.candidates + ' candidates</div>' +
+      '<div>' + esc(view.fan.planner) + ': ' + s.candidates + ' candidates</div>' +
       '<div><span class="swatch" style="background:#2ca02c"></span>valid ' + s.valid + '</div>' +
       '<div><span class="swatch" style="background:#d62728"></span>collision ' + s.collision + ' (red dot: first waypoint in collision' +
       (view.fan.safety_distance_m > 0 ? ' or nearer than ' + (1000 * view.fan.safety_distance_m).toFixed(0) + ' mm' : '') + ')</div>' +
       '<div><span class="swatch" style="background:#9a9a9a"></span>goal missed ' + s.goal_missed + '</div>' +
-      '<div><span class="swatch" style="background:#ffbf00"></span>chosen: candidate ' + view.fan.chosen +
+      '<div><span class="swatch" style="background:#ffbf00"></span>chosen: ' +
+      (view.fan.chosen >= 0 ? 'candidate ' + view.fan.chosen : 'none (the run stopped before choosing)') +
       (view.fan.chosen_matches === true ? ' (= the stored path)' : view.fan.chosen_matches === false ? ' (differs from the stored path)' : '') + '</div>';
     toggle('candidate fan', null, fan, true);
   }
@@ -165,12 +167,12 @@
   const title = view.task ? 'task ' + view.task.problem_id : view.problem_id ? 'problem ' + view.problem_id : 'scene ' + view.scene_id;
   document.getElementById('title').textContent = 'fmp view — ' + title;
   document.title = 'fmp view — ' + title;
-  let info = view.family + ' · scene ' + view.scene_id + ' · ' + view.scene.obstacles + ' obstacles · ' + view.db;
+  let info = esc(view.family) + ' · scene ' + view.scene_id + ' · ' + view.scene.obstacles + ' obstacles · ' + esc(view.db);
   if (view.task) {
-    info += '<br>' + view.task.planners.map(p => p.label + ': ' + p.status + ' (' + p.time_s.toFixed(3) + ' s)' + (p.path ? '' : ', no path')).join('<br>');
+    info += '<br>' + view.task.planners.map(p => esc(p.label) + ': ' + esc(p.status) + ' (' + p.time_s.toFixed(3) + ' s)' + (p.path ? '' : ', no path')).join('<br>');
   }
   document.getElementById('info').innerHTML = info;
-  document.getElementById('notes').innerHTML = (view.notes || []).map(n => '<p>' + n + '</p>').join('');
+  document.getElementById('notes').innerHTML = (view.notes || []).map(n => '<p>' + esc(n) + '</p>').join('');
 
   // Camera: looks at the scene and robot from a fixed direction; z is up.
   const box = new THREE.Box3().setFromObject(sceneMesh);
@@ -240,7 +242,13 @@
   });
   canvas.addEventListener('wheel', e => { e.preventDefault(); orbit.distance *= Math.exp(e.deltaY * 0.001); placeCamera(); render(); }, { passive: false });
   window.addEventListener('resize', () => { resize(); render(); });
-  window.addEventListener('hashchange', () => { const h = L.parseHash(window.location.hash); playing = h.play; setTime(h.t); render(); });
+  window.addEventListener('hashchange', () => {
+    const h = L.parseHash(window.location.hash);
+    playing = h.play && animated.length > 0;
+    playButton.textContent = playing ? 'Pause' : 'Play';
+    setTime(h.t);
+    render();
+  });
 
   // Screen rectangle (canvas pixels) of an object's bounding box: what the browser test checks.
   function screenBox(object) {

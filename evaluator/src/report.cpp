@@ -189,13 +189,18 @@ void writeViews(db::Database& db, const ReportSettings& settings, std::ostringst
     v.db_path = settings.results_path;
     v.task = std::stoll(text(r[0]));
     v.out_dir = (std::filesystem::path(settings.out_dir) / dir).string();
+    // A Markdown table cell: no pipes, no line breaks.
+    auto cell = [](std::string t) {
+      for (char& c : t) c = (c == '|' || c == '\n' || c == '\r') ? ' ' : c;
+      return t;
+    };
     std::string link;
     try {
       const ViewSummary s = writeView(v);
       result.views.push_back(s.index_path);
-      link = "[" + dir + "/index.html](" + dir + "/index.html)" + (s.notes.empty() ? "" : " (" + s.notes.front() + ")");
-    } catch (const Error& e) {
-      link = std::string("not written: ") + e.what();
+      link = "[" + dir + "/index.html](" + dir + "/index.html)" + (s.notes.empty() ? "" : " (" + cell(s.notes.front()) + ")");
+    } catch (const std::exception& e) {  // one page that cannot be written does not cost the report
+      link = "not written: " + cell(e.what());
     }
     out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << (text(r[2]) == "1" ? "yes" : "no") << " | " << text(r[3])
         << "/" << text(r[4]) << " | " << link << " |\n";

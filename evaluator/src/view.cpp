@@ -30,6 +30,8 @@ namespace {
 
 using nlohmann::json;
 
+constexpr int kMaxProblemPaths = 8;  ///< paths a --problem page animates side by side
+
 std::string base64(const void* data, size_t size) {
   static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   const auto* p = static_cast<const unsigned char*>(data);
@@ -196,14 +198,26 @@ std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, in
   return rows;
 }
 
-/// The planner a row's eval run used, rebuilt from its stored settings, to draw its candidates again.
-std::unique_ptr<Planner> plannerOf(const TaskRow& row, const std::string& model_path, WorkerResources& resources) {
-  const json& js = row.settings;
-  PlannerSpec spec = parsePlannerSpec(js.value("planner", row.planner));
+/// An fmp-N run's planner spec from its stored settings (its label's suffixes — @fs, @ns,
+/// @truncated, +min-cost, @bullet — are written by PlannerSpec::label, not parsed back).
+PlannerSpec policySpecOf(const json& js) {
+  PlannerSpec spec;
+  spec.kind = "fmp";
   spec.candidates = js.value("candidates", spec.candidates);
   spec.flow_steps = js.value("flow_steps", spec.flow_steps);
   spec.noise_scale = js.value("noise_scale", spec.noise_scale);
+  spec.selection = parseSelection(js.value("selection", std::string(selectionName(spec.selection))));
+  spec.checker = parseCheckerKind(js.value("checker", std::string(checkerKindName(spec.checker))), "eval run checker");
+  spec.guide = js.contains("guidance");
+  spec.goal_completion = js.value("goal_completion", spec.goal_completion);
   spec.repair = false;  // the fan is what was drawn; repair works on it afterwards
+  return spec;
+}
+
+/// The planner a row's eval run used, rebuilt from its stored settings, to draw its candidates again.
+std::unique_ptr<Planner> plannerOf(const TaskRow& row, const std::string& model_path, WorkerResources& resources) {
+  const json& js = row.settings;
+  const PlannerSpec spec = policySpecOf(js);
   PlannerConfig config;
   config.rollout_steps = js.value("rollout_steps", 0);
   config.model_path = model_path;
@@ -241,8 +255,11 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   ViewSummary& sum = summary ? *summary : local;
   const int given = (o.scene_id > 0) + (o.problem_id > 0) + (o.trajectory_id > 0) + (o.task > 0);
   if (given != 1) throw Error("fmp view: give exactly one of --scene, --problem, --trajectory and --task");
-  db::Database db = db::Database::open(o.db_path, db::OpenMode::ReadOnly);
   const std::string results_path = o.results_path.empty() ? o.db_path : o.results_path;
+  // An eval task's scene, problem and robot come from the results file too: it holds its own copy
+  // of every suite it evaluated, and a merge may have moved ids relative to the suite file.
+  const std::string& scene_db_path = o.task > 0 ? results_path : o.db_path;
+  db::Database db = db::Database::open(scene_db_path, db::OpenMode::ReadOnly);
 
   // What is shown: the problem (if any) and its scene.
   int64_t problem_id = o.problem_id > 0 ? o.problem_id : o.task;
@@ -251,11 +268,11 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   if (o.trajectory_id > 0) {
     db::Statement st = db.prepare("SELECT problem_id, planner, status FROM trajectories WHERE id = ?1");
     st.bind(1, o.trajectory_id);
-    if (!st.step()) throw Error(o.db_path + ": no trajectory " + std::to_string(o.trajectory_id));
+    if (!st.step()) throw Error(scene_db_path + ": no trajectory " + std::to_string(o.trajectory_id));
     problem_id = st.columnInt64(0);
     one_planner = st.columnText(1) + " (" + st.columnText(2) + ")";
-    one_trajectory = storedWaypoints(db, o.trajectory_id, o.db_path);
-    if (!one_trajectory) throw Error(o.db_path + ": trajectory " + std::to_string(o.trajectory_id) + " has no waypoints");
+    one_trajectory = storedWaypoints(db, o.trajectory_id, scene_db_path);
+    if (!one_trajectory) throw Error(scene_db_path + ": trajectory " + std::to_string(o.trajectory_id) + " has no waypoints");
   }
   std::optional<db::Database> results_db;
   std::vector<TaskRow> rows;
@@ -268,14 +285,14 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   if (problem_id > 0) {
     db::Statement st = db.prepare("SELECT 1 FROM problems WHERE id = ?1");
     st.bind(1, problem_id);
-    if (!st.step()) throw Error(o.db_path + ": no problem " + std::to_string(problem_id));
+    if (!st.step()) throw Error(scene_db_path + ": no problem " + std::to_string(problem_id));
     problem = generator::loadProblem(db, problem_id);
     scene_id = problem->scene_id;
   }
   {
     db::Statement st = db.prepare("SELECT 1 FROM scenes WHERE id = ?1");
     st.bind(1, scene_id);
-    if (!st.step()) throw Error(o.db_path + ": no scene " + std::to_string(scene_id));
+    if (!st.step()) throw Error(scene_db_path + ": no scene " + std::to_string(scene_id));
   }
   const generator::Scene scene = generator::loadScene(db, scene_id);
 
@@ -289,13 +306,13 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   } else if (robot_id) {
     robot = generator::loadStoredRobot(db, *robot_id);
   }
-  if (problem && !robot) throw Error(o.db_path + ": no robot stored for problem " + std::to_string(problem_id) + "; give --urdf");
+  if (problem && !robot) throw Error(scene_db_path + ": no robot stored for problem " + std::to_string(problem_id) + "; give --urdf");
   if (problem && robot->dof() != problem->start.size()) {
     throw Error("--urdf " + o.urdf + ": robot has " + std::to_string(robot->dof()) + " joints but problem " +
                 std::to_string(problem_id) + " has " + std::to_string(problem->start.size()));
   }
 
-  json data{{"format", "fmp-view/1"}, {"code_version", codeVersion()}, {"db", o.db_path}, {"scene_id", scene_id},
+  json data{{"format", "fmp-view/1"}, {"code_version", codeVersion()}, {"db", scene_db_path}, {"scene_id", scene_id},
             {"family", scene.family}, {"notes", json::array()}};
   const TriangleMesh surface = scene.mesh.faces.empty() ? generator::obstaclesMesh(scene.obstacles) : scene.mesh;
   data["scene"] = meshJson(surface);
@@ -339,11 +356,17 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
     addMotion(one_planner, pathOf(*one_trajectory), {{"trajectory_id", o.trajectory_id}});
   } else if (o.problem_id > 0) {
     db::Statement st = db.prepare(
-        "SELECT id, planner, status FROM trajectories WHERE problem_id = ?1 AND waypoints IS NOT NULL ORDER BY id LIMIT 8");
+        "SELECT id, planner, status FROM trajectories WHERE problem_id = ?1 AND waypoints IS NOT NULL ORDER BY id");
     st.bind(1, problem_id);
+    int stored = 0;
     while (st.step()) {
+      if (++stored > kMaxProblemPaths) continue;
       const int64_t id = st.columnInt64(0);
-      addMotion(st.columnText(1) + " (" + st.columnText(2) + ")", pathOf(*storedWaypoints(db, id, o.db_path)), {{"trajectory_id", id}});
+      addMotion(st.columnText(1) + " (" + st.columnText(2) + ")", pathOf(*storedWaypoints(db, id, scene_db_path)), {{"trajectory_id", id}});
+    }
+    if (stored > kMaxProblemPaths) {
+      note("problem " + std::to_string(problem_id) + " has " + std::to_string(stored) + " stored trajectories; the first " +
+           std::to_string(kMaxProblemPaths) + " by id are shown (--trajectory ID shows any one)");
     }
     if (sum.motions == 0) note("problem " + std::to_string(problem_id) + " has no stored trajectory: start and goal only");
   } else if (o.task > 0) {
@@ -402,7 +425,7 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         CollisionWorld judge(*robot);
         judge.setObstacles(scene.obstacles);
         std::unique_ptr<CollisionChecker> spheres;
-        const PlannerSpec spec = parsePlannerSpec(fan->settings.value("planner", fan->planner));
+        const PlannerSpec spec = policySpecOf(fan->settings);
         if (spec.checker == CheckerKind::Spheres) {
           spheres = makeChecker(CheckerKind::Spheres, *robot);
           spheres->setObstacles(scene.obstacles);
@@ -417,6 +440,9 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
                                 ? rs.value("torch_threads", 0)
                                 : std::max(1, rs.value("/machine/hardware_threads"_json_pointer, 1) / std::max(1, rs.value("workers", 1)));
         policy::setTorchThreads(threads);
+        if (const std::string device = fan->settings.value("device", std::string("cpu")); device != "cpu") {
+          note("eval run " + std::to_string(fan->eval_run_id) + " sampled on " + device + "; the fan is drawn on the CPU, so it may differ");
+        }
         std::unique_ptr<Planner> planner = plannerOf(*fan, model_path, resources);
         Task task;
         task.problem_id = o.task;
@@ -461,12 +487,17 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         // Is this the fan the run chose from? Its chosen candidate is the stored path's prefix.
         json matches = nullptr;
         const TaskRow& fr = *fan;
-        if (chosen >= 0 && chosen < static_cast<int>(candidates.size()) && fr.trajectory_id) {
+        const bool repaired = fr.details.contains("repair") && fr.details["repair"].value("repaired", false);
+        if (repaired) {
+          note("the stored path is the optimiser's repair of candidate " + fr.details["repair"].value("candidate", json(-1)).dump() +
+               ", so it cannot tell whether this fan is the run's");
+        } else if (chosen >= 0 && chosen < static_cast<int>(candidates.size()) && fr.trajectory_id) {
           if (const std::optional<Eigen::MatrixXd> q = storedWaypoints(*results_db, *fr.trajectory_id, results_path)) {
+            // The stored path is the chosen candidate up to its goal waypoint (then goal completion).
             const JointPath& c = candidates[static_cast<size_t>(chosen)];
             const int goal_wp = items[static_cast<size_t>(chosen)]["goal_waypoint"].get<int>();
-            const size_t n = std::min<size_t>(static_cast<size_t>(q->rows()), goal_wp >= 0 ? static_cast<size_t>(goal_wp) + 1 : c.size());
-            bool same = n > 0;
+            const size_t n = goal_wp >= 0 ? static_cast<size_t>(goal_wp) + 1 : c.size();
+            bool same = static_cast<size_t>(q->rows()) >= n;
             for (size_t t = 0; t < n && same; ++t) same = (q->row(static_cast<Eigen::Index>(t)).transpose() - c[t]).cwiseAbs().maxCoeff() < 1e-9;
             matches = same;
           }

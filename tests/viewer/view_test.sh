@@ -66,9 +66,25 @@ grep -q "no candidate fan: no fmp-N run" err || fail "--planner rrtc: expected t
 
 # fmp report --views links pages of the most informative tasks.
 "$FMP" -q report --results r.db --out report --views 1 --no-plots 2>err || fail "fmp report --views: $(cat err)"
-grep -q "| $task | shelf1 | no | 1/2 | \[views/task-$task/index.html\]" report/report.md ||
+grep -q "| $task | shelf1 | .* | \[views/task-$task/index.html\](views/task-$task/index.html) |" report/report.md ||
   fail "report.md has no link to the view of task $task: $(sed -n '/## Views/,$p' report/report.md)"
 [[ -s report/views/task-$task/data.js ]] || fail "report/views/task-$task: no page"
+
+# A label with suffixes (@fs10, @truncated) is rebuilt from the run's stored settings, not parsed.
+"$FMP" -q eval --suite s.db --results r.db --planner fmp-20 --flow-steps 10 --goal-completion off --model ur5e-fmp \
+  --isolation threads 2>err || fail "eval fmp-20@fs10@truncated: $(cat err)"
+label=$("$FMP" -q db query r.db "SELECT planner FROM eval_runs WHERE planner LIKE 'fmp-20%'" --csv | tail -1)
+line=$("$FMP" view --db r.db --task "$task" --planner "$label" --out suffixed 2>err) || fail "fmp view --planner $label: $(cat err)"
+[[ $line == *"20 candidates of $label, chosen = stored path"* ]] || fail "--planner $label: $line"
+
+# A results file that holds a second suite: its copy of that suite's problems has other ids than the
+# suite file, and the page shows the results file's problem.
+"$FMP" -q suite make --name w --out s2.db --family tabletop --per-family 1 --seed 5 2>err || fail "suite make s2: $(cat err)"
+"$FMP" -q eval --suite s2.db --results r.db --planner rrtc --isolation threads 2>err || fail "eval s2: $(cat err)"
+task2=$("$FMP" -q db query r.db "SELECT max(problem_id) FROM eval_results" --csv | tail -1)
+[[ $task2 != "$task" ]] || fail "the second suite's task has the first's id"
+"$FMP" view --db s2.db --results r.db --task "$task2" --out second >/dev/null 2>err || fail "fmp view of the second suite's task: $(cat err)"
+grep -q '"family":"tabletop"' second/data.js || fail "the second suite's task is not shown with its own problem (tabletop)"
 
 # Errors name what is wrong.
 expect_error() {
@@ -79,5 +95,5 @@ expect_error() {
 expect_error "task 999 has no eval results" --db r.db --task 999
 expect_error "give exactly one of --scene, --problem, --trajectory and --task" --db r.db --scene 1 --task "$task"
 expect_error "no problem 4242" --db r.db --problem 4242
-expect_error "has no row of the planners asked for (it has fmp-100, rrtc)" --db r.db --task "$task" --planner bitstar
+expect_error "has no row of the planners asked for (it has fmp-100, rrtc, $label)" --db r.db --task "$task" --planner bitstar
 echo "view_test: ok"

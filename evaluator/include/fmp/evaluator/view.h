@@ -12,8 +12,9 @@ namespace fmp::evaluator {
 /// What to show. Exactly one of scene_id, problem_id, trajectory_id and task is set (> 0).
 struct ViewOptions {
   std::string db_path;        ///< scenes, problems and trajectories (a shard, a suite or a results file)
+                              ///< (with `task`, the results file is read for all of them)
   int64_t scene_id{0};        ///< the scene alone
-  int64_t problem_id{0};      ///< the problem's start and goal, with every trajectory stored for it
+  int64_t problem_id{0};      ///< the problem's start and goal, with the trajectories stored for it (the first 8)
   int64_t trajectory_id{0};   ///< one stored trajectory
   std::string results_path;   ///< eval results (with task); "" = db_path
   int64_t task{0};            ///< an eval task (its problem id): each planner's path, and the candidate fan
