@@ -77,6 +77,8 @@ Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
   return t;
 }
 
+constexpr size_t kXmlPadding = 64;  ///< zero bytes after the URDF text handed to TinyXML
+
 /// urdfdom hands attribute values it cannot parse to printf as the format of its message, so a
 /// '%' there is undefined behaviour (found by fuzz/urdf_fuzz: "%n" in a box size wrote through
 /// a null pointer). No URDF quantity or name needs one.
@@ -236,13 +238,18 @@ RobotModel RobotModel::fromUrdfFile(const std::string& path, const RobotLoadOpti
 RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string& source,
                                       const std::string& base_dir,
                                       const RobotLoadOptions& options) {
-  prepassXml(xml, source);
+  // TinyXML 2.6 once read 6 bytes starting 8 bytes past the text's terminating NUL (fuzz/urdf_fuzz,
+  // fuzz/known/urdf/): both parsers get the text followed by zeros, so a short overrun of that
+  // kind reads zeros inside the buffer. The text they see is unchanged (it ends at the first NUL).
+  std::string padded = xml;
+  padded.append(kXmlPadding, '\0');
+  prepassXml(padded, source);
   urdf::ModelInterfaceSharedPtr urdf;
   {
     std::lock_guard<std::mutex> lock(consoleMutex());
     CapturedConsole console;
     console_bridge::useOutputHandler(&console);
-    urdf = urdf::parseURDF(xml);
+    urdf = urdf::parseURDF(padded);
     console_bridge::restorePreviousOutputHandler();
     if (!urdf) {
       throw Error(source + ": not a valid URDF" +
