@@ -79,6 +79,13 @@ Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
 
 constexpr size_t kXmlPadding = 64;  ///< zero bytes after the URDF text handed to TinyXML
 
+/// fs::is_regular_file without its filesystem_error: a name the OS refuses (too long, found by
+/// fuzz/urdf_fuzz) is simply not a file, and the caller's fmp::Error names it.
+bool isRegularFile(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
 /// urdfdom hands attribute values it cannot parse to printf as the format of its message, so a
 /// '%' there is undefined behaviour (found by fuzz/urdf_fuzz: "%n" in a box size wrote through
 /// a null pointer). No URDF quantity or name needs one.
@@ -160,13 +167,13 @@ std::string resolveUri(const std::string& uri, const fs::path& urdf_dir,
   dirs.push_back(urdf_dir);
   dirs.push_back(urdf_dir.parent_path());
   for (const fs::path& dir : dirs) {
-    if (const fs::path c = dir / package / inner; fs::is_regular_file(c)) {
+    if (const fs::path c = dir / package / inner; isRegularFile(c)) {
       return c.lexically_normal().string();
     }
     const fs::path named = dir.lexically_normal().filename().empty()
                                ? dir.lexically_normal().parent_path().filename()
                                : dir.lexically_normal().filename();
-    if (const fs::path c = dir / inner; named == package && fs::is_regular_file(c)) {
+    if (const fs::path c = dir / inner; named == package && isRegularFile(c)) {
       return c.lexically_normal().string();
     }
   }
@@ -208,7 +215,7 @@ PlacedShape convertCollision(const urdf::Collision& collision, const std::string
     case urdf::Geometry::MESH: {
       const auto& m = static_cast<const urdf::Mesh&>(g);
       const std::string path = resolveUri(m.filename, urdf_dir, options.package_paths);
-      if (path.empty() || !fs::is_regular_file(path)) {
+      if (path.empty() || !isRegularFile(path)) {
         throw Error(where + ": mesh '" + m.filename + "' not found (searched: " +
                     (path.empty() ? searchList(urdf_dir, options.package_paths) : path) + ")");
       }
@@ -224,13 +231,13 @@ PlacedShape convertCollision(const urdf::Collision& collision, const std::string
 }  // namespace
 
 RobotModel RobotModel::fromUrdfFile(const std::string& path, const RobotLoadOptions& options) {
-  if (!fs::is_regular_file(path)) throw Error(path + ": URDF file not found");
+  if (!isRegularFile(path)) throw Error(path + ": URDF file not found");
   const std::string xml = readFile(path, "URDF");
   RobotLoadOptions opts = options;
   if (opts.config_path.empty()) {
     fs::path config = fs::path(path);
     config.replace_extension(".fmp.json");
-    if (fs::is_regular_file(config)) opts.config_path = config.string();
+    if (isRegularFile(config)) opts.config_path = config.string();
   }
   return fromUrdfString(xml, path, fs::path(path).parent_path().string(), opts);
 }

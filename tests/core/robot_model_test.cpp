@@ -110,6 +110,16 @@ TEST(RobotModelTest, APercentSignInAValueIsRefusedBeforeUrdfdomFormatsIt) {
   EXPECT_NE(msg.find("pct.urdf:1: <box size=\"0.4 0.par%n4 0.1\">: '%' in a URDF value is not supported"), std::string::npos) << msg;
 }
 
+TEST(RobotModelTest, AMeshNameTheOsRefusesIsNotFoundNotAFilesystemError) {
+  // std::filesystem threw filesystem_error ("File name too long") out of the loader (found by
+  // fuzz/urdf_fuzz); it is an fmp::Error naming the mesh.
+  const std::string name(5000, 'm');
+  const std::string xml = "<robot name=\"r\"><link name=\"a\"><collision><geometry><mesh filename=\"" + name +
+                          ".stl\"/></geometry></collision></link></robot>";
+  const std::string msg = errorOf([&] { RobotModel::fromUrdfString(xml, "long.urdf", "."); });
+  EXPECT_NE(msg.find("mesh '" + name + ".stl' not found"), std::string::npos) << msg.substr(0, 200);
+}
+
 TEST(RobotModel, FloatingJointIsRejected) {
   const std::string msg = errorOf([] { RobotModel::fromUrdfFile(test::robotFixture("floating.urdf")); });
   EXPECT_NE(msg.find("joint 'free_flyer': type 'floating' is not supported"), std::string::npos) << msg;
