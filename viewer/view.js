@@ -3,7 +3,6 @@
 (function () {
   'use strict';
   const L = window.FmpViewLoader;
-  const t0 = performance.now();
   const status = { ready: false };
   const statusEl = document.getElementById('fmp-status');
   function publish() { statusEl.textContent = JSON.stringify(status); }

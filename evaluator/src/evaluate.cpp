@@ -205,6 +205,10 @@ nlohmann::json machineInfo() {
 
 double taskDeadline(double task_timeout_s) { return task_timeout_s + std::max(1.0, 0.1 * task_timeout_s); }
 
+int torchThreadsFor(int requested, int hardware_threads, int workers) {
+  return requested > 0 ? requested : std::max(1, std::max(1, hardware_threads) / std::max(1, workers));
+}
+
 EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robot, const PlannerFactory& factory,
                          const EvalProgress& progress) {
   EvalSettings settings = settings_in;
@@ -290,10 +294,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     settings.isolation = WorkerIsolation::Threads;
   }
   nlohmann::json machine = machineInfo();
-  const int torch_threads = [&] {
-    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-    return settings.torch_threads > 0 ? settings.torch_threads : std::max(1, static_cast<int>(hw) / settings.workers);
-  }();
+  const int torch_threads = torchThreadsFor(settings.torch_threads, static_cast<int>(std::thread::hardware_concurrency()),
+                                            settings.workers);
   // The thread count is recorded: OpenBLAS sums in another order with another count, so fmp view
   // needs it to draw a policy run's candidates again bit for bit.
   nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},

@@ -183,17 +183,17 @@ void writeViews(db::Database& db, const ReportSettings& settings, std::ostringst
       << " most informative tasks: those " << text(best[0][1]) << " (the best SR) failed first, then those most runs failed. "
       << "Each shows every planner's path and the re-drawn best-of-N fan.\n\n| task | family | "
       << text(best[0][1]) << " failed | runs failed | page |\n|---:|---|---|---:|---|\n";
+  // A Markdown table cell: no pipes, no line breaks.
+  auto cell = [](std::string t) {
+    for (char& c : t) c = (c == '|' || c == '\n' || c == '\r') ? ' ' : c;
+    return t;
+  };
   for (const Row& r : query(db, sql)) {
     const std::string dir = "views/task-" + text(r[0]);
     ViewOptions v;
     v.db_path = settings.results_path;
     v.task = std::stoll(text(r[0]));
     v.out_dir = (std::filesystem::path(settings.out_dir) / dir).string();
-    // A Markdown table cell: no pipes, no line breaks.
-    auto cell = [](std::string t) {
-      for (char& c : t) c = (c == '|' || c == '\n' || c == '\r') ? ' ' : c;
-      return t;
-    };
     std::string link;
     try {
       const ViewSummary s = writeView(v);

@@ -19,6 +19,7 @@
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
 #include "fmp/evaluator/best_of_n.h"
+#include "fmp/evaluator/evaluate.h"
 #include "fmp/evaluator/metrics.h"
 #include "fmp/evaluator/planners.h"
 #include "fmp/generator/point_cloud.h"
@@ -104,32 +105,44 @@ JointPath densify(const JointPath& path, double step, std::vector<int>& waypoint
   return frames;
 }
 
-/// 12 floats per drawn link and frame: the rotation's columns, then the translation (base frame).
-std::vector<float> linkPoses(const RobotDrawing& drawing, const JointPath& frames) {
+void appendTip(const RobotModel& robot, const KinematicsData& kin, std::vector<float>& tip) {
+  const Eigen::Vector3d p = endEffectorPose(robot, kin).translation();
+  for (int k = 0; k < 3; ++k) tip.push_back(static_cast<float>(p[k]));
+}
+
+/// The tool position at every configuration of `path` (base frame).
+std::vector<float> tipTrace(const RobotModel& robot, const JointPath& path) {
+  KinematicsData kin(robot);
+  std::vector<float> tip;
+  tip.reserve(path.size() * 3);
+  for (const Eigen::VectorXd& q : path) {
+    forwardKinematicsUnchecked(robot, kin, q);
+    appendTip(robot, kin, tip);
+  }
+  return tip;
+}
+
+/// One FK pass over the frames: 12 floats per drawn link and frame (the rotation's columns, then
+/// the translation, base frame) and the tip trace.
+struct FramePoses {
+  std::vector<float> links;
+  std::vector<float> tip;
+};
+FramePoses framePoses(const RobotDrawing& drawing, const JointPath& frames) {
   KinematicsData kin(drawing.robot);
-  std::vector<float> out;
-  out.reserve(frames.size() * drawing.links.size() * 12);
+  FramePoses out;
+  out.links.reserve(frames.size() * drawing.links.size() * 12);
+  out.tip.reserve(frames.size() * 3);
   for (const Eigen::VectorXd& q : frames) {
     forwardKinematicsUnchecked(drawing.robot, kin, q);
     for (int l : drawing.links) {
       const Eigen::Isometry3d& T = kin.base_T_link[static_cast<size_t>(l)];
       for (int c = 0; c < 3; ++c) {
-        for (int r = 0; r < 3; ++r) out.push_back(static_cast<float>(T.linear()(r, c)));
+        for (int r = 0; r < 3; ++r) out.links.push_back(static_cast<float>(T.linear()(r, c)));
       }
-      for (int r = 0; r < 3; ++r) out.push_back(static_cast<float>(T.translation()[r]));
+      for (int r = 0; r < 3; ++r) out.links.push_back(static_cast<float>(T.translation()[r]));
     }
-  }
-  return out;
-}
-
-std::vector<float> tipTrace(const RobotModel& robot, const JointPath& path) {
-  KinematicsData kin(robot);
-  std::vector<float> out;
-  out.reserve(path.size() * 3);
-  for (const Eigen::VectorXd& q : path) {
-    forwardKinematicsUnchecked(robot, kin, q);
-    const Eigen::Vector3d p = endEffectorPose(robot, kin).translation();
-    for (int k = 0; k < 3; ++k) out.push_back(static_cast<float>(p[k]));
+    appendTip(drawing.robot, kin, out.tip);
   }
   return out;
 }
@@ -142,8 +155,9 @@ json motionJson(const RobotDrawing& drawing, const JointPath& path, double step)
   const double frame_step = std::max(step, length / 2000.0);
   std::vector<int> waypoint_frames;
   const JointPath frames = densify(path, frame_step, waypoint_frames);
+  const FramePoses poses = framePoses(drawing, frames);
   return {{"frames", frames.size()}, {"waypoints", path.size()}, {"waypoint_frames", waypoint_frames},
-          {"poses", packed(linkPoses(drawing, frames))}, {"tip", packed(tipTrace(drawing.robot, frames))}};
+          {"poses", packed(poses.links)}, {"tip", packed(poses.tip)}};
 }
 
 JointPath pathOf(const Eigen::MatrixXd& q) {
@@ -214,15 +228,25 @@ PlannerSpec policySpecOf(const json& js) {
   return spec;
 }
 
-/// The planner a row's eval run used, rebuilt from its stored settings, to draw its candidates again.
-std::unique_ptr<Planner> plannerOf(const TaskRow& row, const std::string& model_path, WorkerResources& resources) {
-  const json& js = row.settings;
-  const PlannerSpec spec = policySpecOf(js);
+/// An fmp-N run's best-of-N rule (reached-goal tolerance, δ_safe, self collision) from its settings.
+BestOfNSettings bestOfNOf(const json& js) {
+  BestOfNSettings b;
+  b.safety_distance_m = js.value("safety_distance_m", b.safety_distance_m);
+  b.include_self = js.value("include_self", b.include_self);
+  if (js.contains("reached_goal")) {
+    b.goal.position_m = js["reached_goal"].value("position_m", b.goal.position_m);
+    b.goal.angle_rad = js["reached_goal"].value("angle_rad", b.goal.angle_rad);
+  }
+  return b;
+}
+
+/// The planner of an fmp-N run (`spec`, its stored settings `js`), to draw its candidates again.
+std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js, const std::string& model_path,
+                                   WorkerResources& resources) {
   PlannerConfig config;
   config.rollout_steps = js.value("rollout_steps", 0);
   config.model_path = model_path;
-  config.best_of_n.safety_distance_m = js.value("safety_distance_m", config.best_of_n.safety_distance_m);
-  config.best_of_n.include_self = js.value("include_self", config.best_of_n.include_self);
+  config.best_of_n = bestOfNOf(js);
   if (js.contains("guidance")) {
     const json& g = js.at("guidance");
     config.guidance.steps = g.value("steps", config.guidance.steps);
@@ -232,15 +256,6 @@ std::unique_ptr<Planner> plannerOf(const TaskRow& row, const std::string& model_
     config.guidance.waypoint_space = g.value("space", std::string("waypoints")) == "waypoints";
   }
   return makeBuiltinPlanner(spec, config, resources);
-}
-
-GoalTolerance reachedGoal(const json& settings) {
-  GoalTolerance tol{0.05, 15.0 * kDegree};
-  if (settings.contains("reached_goal")) {
-    tol.position_m = settings["reached_goal"].value("position_m", tol.position_m);
-    tol.angle_rad = settings["reached_goal"].value("angle_rad", tol.angle_rad);
-  }
-  return tol;
 }
 
 }  // namespace
@@ -436,14 +451,12 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         // The run's matrix-product thread count: OpenBLAS sums in another order with another count,
         // and 128 roll-out steps turn that into different candidates.
         const json& rs = fan->run_settings;
-        const int threads = rs.value("torch_threads", 0) > 0
-                                ? rs.value("torch_threads", 0)
-                                : std::max(1, rs.value("/machine/hardware_threads"_json_pointer, 1) / std::max(1, rs.value("workers", 1)));
-        policy::setTorchThreads(threads);
+        policy::setTorchThreads(torchThreadsFor(rs.value("torch_threads", 0), rs.value("/machine/hardware_threads"_json_pointer, 1),
+                                                rs.value("workers", 1)));
         if (const std::string device = fan->settings.value("device", std::string("cpu")); device != "cpu") {
           note("eval run " + std::to_string(fan->eval_run_id) + " sampled on " + device + "; the fan is drawn on the CPU, so it may differ");
         }
-        std::unique_ptr<Planner> planner = plannerOf(*fan, model_path, resources);
+        std::unique_ptr<Planner> planner = plannerOf(spec, fan->settings, model_path, resources);
         Task task;
         task.problem_id = o.task;
         task.scene_id = scene_id;
@@ -455,10 +468,11 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         task.seed = deriveSeed(fan->settings.value("seed", uint64_t{0}), {static_cast<uint64_t>(o.task)});
         const std::vector<JointPath> candidates = planner->drawnCandidates(task, world);
 
-        const GoalTolerance tol = reachedGoal(fan->settings);
+        const BestOfNSettings rule = bestOfNOf(fan->settings);
+        const GoalTolerance& tol = rule.goal;
         BatchOptions batch;
-        batch.clearance_m = fan->settings.value("safety_distance_m", 0.0);
-        batch.include_self = fan->settings.value("include_self", true);
+        batch.clearance_m = rule.safety_distance_m;
+        batch.include_self = rule.include_self;
         batch.stop_at_first = true;
         KinematicsData kin(*robot);
         const int chosen = fan->details.value("chosen", -1);

@@ -51,6 +51,10 @@ struct EvalSettings {
 /// The evaluator's default hard deadline for a task timeout: 10 % over it, at least 1 s over.
 double taskDeadline(double task_timeout_s);
 
+/// The matrix-product threads of each policy worker: `requested` when > 0, else the hardware
+/// threads shared among the workers (at least 1).
+int torchThreadsFor(int requested, int hardware_threads, int workers);
+
 struct PlannerRunReport {
   std::string label;
   bool diversity{false};
