@@ -81,6 +81,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
   auto planners = std::make_shared<std::vector<std::string>>();
   auto ns = std::make_shared<std::string>();
   auto flow_steps = std::make_shared<std::string>();
+  auto denoise_steps = std::make_shared<std::string>();
   auto noise_scales = std::make_shared<std::string>();
   auto link_meshes = std::make_shared<std::string>("pieces");
   auto selection = std::make_shared<std::string>("first-valid");
@@ -92,14 +93,17 @@ void addEvalCommand(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("eval", "Evaluate planners on a held-out suite; results into an SQLite file (resumable)");
   cmd->add_option("--suite", s->suite_path, "Suite database (fmp suite make)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--suite-name", s->suite, "Suite name or hash within it (default: the only one)");
-  cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1; fmp-N+guide, fmp-N+opt, fmp-N+guide+opt: clearance guidance, optimiser repair), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
+  cmd->add_option("--planner", *planners, "fmp-N (N = 1 is FMP-1; fmp-N+guide, fmp-N+opt, fmp-N+guide+opt: clearance guidance, optimiser repair), dmp-N, gmm-N, det-1 (the diffusion, mixture and regression heads: the model's head must match), rrtc, bitstar, expert, or another OMPL planner; repeatable")->required();
   cmd->add_option("--model", s->planner.model_path, "Trained policy for the fmp planners: a file from fmp train, or a shipped model's name (models/: ur5e-fmp)");
   cmd->add_option("--results", s->results_path, "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
   addWorkerOptions(*cmd, s->workers, *isolation, s->hard_deadline_s, "task", "--task-timeout",
                    "--task-timeout + 10 % (at least 1 s); the task is then recorded as timeout");
-  cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp planner");
-  cmd->add_option("--flow-steps", *flow_steps, "Flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
+  cmd->add_option("--n", *ns, "Best-of-N sweep, e.g. 1,10,50,100,200: one result set per N for each fmp, dmp and gmm planner (det stays 1)");
+  cmd->add_option("--flow-steps", *flow_steps, "fmp planners: flow-step sweep, e.g. 5,10,20,50,90 (default 20)");
+  cmd->add_option("--denoise-steps", *denoise_steps,
+                  "dmp planners: denoising-step sweep, e.g. 5,10,20,100: the model's DDPM steps sample DDPM, fewer DDIM "
+                  "(default: the model's DDPM steps; labels @ds10)");
   cmd->add_option("--noise-scale", *noise_scales,
                   "fmp planners: standard deviation of the flow's initial noise (temperature), or a sweep, e.g. "
                   "1,0.5,0 (default 1; labels @ns0.5)");
@@ -143,8 +147,8 @@ void addEvalCommand(CLI::App& app, Action& action) {
   cmd->add_option("--link-meshes", *link_meshes,
                   "Robot link meshes: convex pieces where a mesh is concave (pieces), or one convex hull per mesh (hull)")
       ->capture_default_str()->check(CLI::IsMember({"pieces", "hull"}));
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales, link_meshes] {
-    action = [s, urdf, planners, ns, flow_steps, noise_scales, link_meshes, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
+  cmd->callback([&action, s, urdf, planners, ns, flow_steps, denoise_steps, selection, goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales, link_meshes] {
+    action = [s, urdf, planners, ns, flow_steps, denoise_steps, noise_scales, link_meshes, selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
       s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
       std::vector<CheckerKind> checker_kinds;
@@ -156,6 +160,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
       const evaluator::Selection sel = evaluator::parseSelection(*selection);
       const std::vector<int> n_values = ns->empty() ? std::vector<int>{} : parseInts("--n", *ns);
       const std::vector<int> fs_values = flow_steps->empty() ? std::vector<int>{20} : parseInts("--flow-steps", *flow_steps);
+      const std::vector<int> ds_values = denoise_steps->empty() ? std::vector<int>{0} : parseInts("--denoise-steps", *denoise_steps);
       const std::vector<double> ns_values =
           noise_scales->empty() ? std::vector<double>{1.0} : parseNonNegativeDoubles("--noise-scale", *noise_scales);
       for (const std::string& text : *planners) {
@@ -167,17 +172,22 @@ void addEvalCommand(CLI::App& app, Action& action) {
           continue;
         }
         base.selection = sel;
-        std::vector<int> n_list = n_values.empty() ? std::vector<int>{base.candidates} : n_values;
+        std::vector<int> n_list = n_values.empty() || base.family == "det" ? std::vector<int>{base.candidates} : n_values;
+        // Each family sweeps its own sampler's steps.
+        const std::vector<int> fs_list = base.family == "fmp" ? fs_values : std::vector<int>{base.flow_steps};
+        const std::vector<int> ds_list = base.family == "dmp" ? ds_values : std::vector<int>{0};
         std::vector<bool> completions;
         if (*goal_completion != "off") completions.push_back(true);
         if (*goal_completion != "on") completions.push_back(false);
         for (int n : n_list) {
-          for (int fs : fs_values) {
+          for (int fs : fs_list) {
+           for (int ds : ds_list) {
             for (double scale : ns_values) {
               for (bool gc : completions) {
                 evaluator::PlannerSpec p = base;
                 p.candidates = n;
                 p.flow_steps = fs;
+                p.denoise_steps = ds;
                 p.noise_scale = scale;
                 p.goal_completion = gc;
                 bool dup = false;
@@ -185,6 +195,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
                 if (!dup) s->planners.push_back(p);
               }
             }
+           }
           }
         }
        }

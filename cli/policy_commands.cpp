@@ -54,6 +54,16 @@ void addTrain(CLI::App& app, Action& action) {
   cmd->add_option("--device", s->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--name", s->name, "Model name in the models table (default: file stem)");
   cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")->capture_default_str();
+  cmd->add_option("--head", s->model.head,
+                  "What the head learns: flow (flow matching, FMP), diffusion (DDPM epsilon-prediction, DMP), gmm "
+                  "(a K-component Gaussian mixture over the chunk) or regression (one deterministic chunk, L2)")
+      ->capture_default_str()->check(CLI::IsMember(policy::headNames()));
+  cmd->add_option("--head-arch", s->model.head_arch,
+                  "The flow/diffusion head's network: mlp, unet (1-D temporal U-Net, FiLM), transformer (decoder "
+                  "cross-attending to the encoder tokens) or dit (adaLN-Zero blocks); gmm and regression use mlp")
+      ->capture_default_str()->check(CLI::IsMember(policy::headArchNames()));
+  cmd->add_option("--gmm-components", s->model.gmm_components, "gmm head: mixture components K")->capture_default_str();
+  cmd->add_option("--diffusion-steps", s->model.diffusion_steps, "diffusion head: DDPM steps of the schedule")->capture_default_str();
   cmd->add_option("--model-config", *model_file, "Model config JSON (keys of ModelConfig: d_model, layers, chunk, ...)");
   cmd->add_flag("--small", *small, "A small model (d=64, 2 layers, ~0.5 M parameters) for quick runs and tests");
   cmd->add_flag("--no-resume", *no_resume, "Ignore an existing checkpoint and start over");
@@ -158,7 +168,9 @@ void addPlan(CLI::App& app, Action& action) {
   cmd->add_option("--db", o->db, "Database holding the problem and its scene")->required()->check(CLI::ExistingFile);
   cmd->add_option("--problem", o->problem, "problems.id")->required();
   cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")->capture_default_str();
-  cmd->add_option("--steps", o->sample.flow_steps, "Euler flow steps from tau = 1 to 0")->capture_default_str();
+  cmd->add_option("--steps", o->sample.flow_steps, "flow head: Euler flow steps from tau = 1 to 0")->capture_default_str();
+  cmd->add_option("--denoise-steps", o->sample.denoise_steps,
+                  "diffusion head: denoising steps (0 = the model's DDPM steps; fewer sample DDIM)")->capture_default_str();
   cmd->add_option("--rollout", o->sample.rollout_steps, "T waypoints after the start (0 = the model's)")->capture_default_str();
   cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
   cmd->add_option("--noise-scale", o->sample.noise_scale, "Standard deviation of the initial noise (temperature; 1 = the trained prior)")
@@ -241,6 +253,8 @@ void addModelInfo(CLI::App& app, Action& action) {
       const nlohmann::json& ts = m.value("train_settings", nlohmann::json::object());
       std::cout << path << ": '" << m.value("name", "?") << "', " << st.value("parameters", 0) << " parameters, "
                 << st.value("steps", 0) << " steps (" << st.value("weights", "?") << " weights), file " << m.value("file_hash", "?") << "\n"
+                << "  head " << m.value("config", nlohmann::json::object()).value("head", "flow") << ", network "
+                << m.value("config", nlohmann::json::object()).value("head_arch", "mlp") << "\n"
                 << "  robot " << m.value("robot", nlohmann::json::object()).value("name", "?") << ", code " << m.value("code_version", "?")
                 << ", made " << m.value("created_at", "?") << "\n"
                 << "  data: " << d.value("train_trajectories", 0) << " train / " << d.value("val_trajectories", 0) << " val trajectories, "

@@ -209,6 +209,20 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
     if (const auto a = arrayCell(c, row)) return a->dump();
     return cellText(statement, c, null_text);
   };
+  // The next row; an SQL error (fmp_array or fmp_at on a malformed blob, say) names the row it
+  // stopped at and the result columns that call the array functions.
+  const auto step = [&] {
+    try {
+      return statement.step();
+    } catch (const Error& e) {
+      std::string calls;
+      for (const std::string& name : names) {
+        if (name.find("fmp_array(") != std::string::npos || name.find("fmp_at(") != std::string::npos)
+          calls += (calls.empty() ? "" : ", ") + std::string("'") + name + "'";
+      }
+      throw Error(std::string(e.what()) + " (at result row " + std::to_string(rows + 1) + (calls.empty() ? "" : ", column " + calls) + ")");
+    }
+  };
 
   switch (format) {
     case QueryFormat::Table: {
@@ -216,7 +230,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
       std::vector<std::vector<std::string>> cells;
       cells.emplace_back();
       for (const auto& name : names) cells.back().push_back(tableCell(name));
-      while (statement.step()) {
+      while (step()) {
         ++rows;
         cells.emplace_back();
         for (int c = 0; c < columns; ++c)
@@ -244,13 +258,13 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
     }
     case QueryFormat::Csv: {
       if (columns == 0) {
-        while (statement.step()) ++rows;
+        while (step()) ++rows;
         return rows;
       }
       for (int c = 0; c < columns; ++c)
         out << (c > 0 ? "," : "") << csvField(names[static_cast<size_t>(c)]);
       out << "\n";
-      while (statement.step()) {
+      while (step()) {
         ++rows;
         for (int c = 0; c < columns; ++c) {
           out << (c > 0 ? "," : "") << csvField(text(c, rows, ""));
@@ -266,7 +280,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
         return out;
       };
       if (columns == 0) {
-        while (statement.step()) ++rows;
+        while (step()) ++rows;
         return rows;
       }
       out << "|";
@@ -274,7 +288,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
       out << "\n|";
       for (int c = 0; c < columns; ++c) out << "---|";
       out << "\n";
-      while (statement.step()) {
+      while (step()) {
         ++rows;
         out << "|";
         for (int c = 0; c < columns; ++c) out << " " << cell(text(c, rows, "")) << " |";
@@ -285,7 +299,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
     case QueryFormat::Json: {
       const std::vector<std::string> keys = uniqueNames(names);
       out << "[";
-      while (statement.step()) {
+      while (step()) {
         nlohmann::ordered_json object = nlohmann::ordered_json::object();
         for (int c = 0; c < columns; ++c) {
           const auto a = arrayCell(c, rows + 1);

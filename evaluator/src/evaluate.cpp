@@ -319,6 +319,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     if (any_policy && !settings.planner.model_path.empty()) {
       main_policy = policy::FlowPolicy::load(settings.planner.model_path, robot, settings.planner.device);
       const nlohmann::json& meta = main_policy->metadata();
+      for (const PlannerSpec& p : settings.planners) checkModelHead(p, main_policy->head(), settings.planner.model_path);
       {
         db::Transaction tx(db);
         model_id = ensureModelRow(db, meta, settings.planner.model_path, run_id);
@@ -326,7 +327,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       }
       model_json = {{"path", settings.planner.model_path}, {"file_hash", meta.value("file_hash", std::string())},
                     {"name", meta.value("name", std::string())}, {"max_step_rad", main_policy->maxStepRad()},
-                    {"rollout_steps", main_policy->rolloutSteps()}, {"chunk_size", main_policy->chunkSize()}};
+                    {"rollout_steps", main_policy->rolloutSteps()}, {"chunk_size", main_policy->chunkSize()},
+                    {"head", main_policy->head()}, {"head_arch", meta.at("config").value("head_arch", std::string("mlp"))}};
       if (settings.metrics.max_step_rad <= 0 && main_policy->maxStepRad() > 0) settings.metrics.max_step_rad = main_policy->maxStepRad();
     } else if (any_policy) {
       model_json = {{"path", settings.planner.model_path}};

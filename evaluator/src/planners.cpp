@@ -118,6 +118,7 @@ class FmpPlanner : public Planner {
     policy::SampleSettings s;
     s.candidates = spec_.candidates;
     s.flow_steps = spec_.flow_steps;
+    s.denoise_steps = spec_.denoise_steps;
     s.noise_scale = spec_.noise_scale;
     s.rollout_steps = config_.rollout_steps;
     s.seed = task.seed;
@@ -246,8 +247,9 @@ std::vector<JointPath> Planner::drawnCandidates(const Task&, TaskWorld&) {
 
 std::string PlannerSpec::label() const {
   if (!isPolicy()) return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
-  std::string s = "fmp-" + std::to_string(candidates);
-  if (flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
+  std::string s = family + "-" + std::to_string(candidates);
+  if (family == "fmp" && flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
+  if (family == "dmp" && denoise_steps != 0) s += "@ds" + std::to_string(denoise_steps);
   if (noise_scale != 1.0) s += "@ns" + shortNumber(noise_scale);
   if (!goal_completion) s += "@truncated";
   if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
@@ -257,14 +259,43 @@ std::string PlannerSpec::label() const {
   return s;
 }
 
+namespace {
+
+const std::vector<std::pair<std::string, std::string>>& policyFamilies() {
+  static const std::vector<std::pair<std::string, std::string>> families{
+      {"fmp", "flow"}, {"dmp", "diffusion"}, {"gmm", "gmm"}, {"det", "regression"}};
+  return families;
+}
+
+}  // namespace
+
+std::string headOfFamily(const std::string& family) {
+  for (const auto& [f, head] : policyFamilies())
+    if (f == family) return head;
+  throw Error("unknown policy family '" + family + "' (fmp, dmp, gmm or det)");
+}
+
+void checkModelHead(const PlannerSpec& spec, const std::string& model_head, const std::string& model_path) {
+  if (!spec.isPolicy() || headOfFamily(spec.family) == model_head) return;
+  std::string fits = "none";
+  for (const auto& [f, head] : policyFamilies())
+    if (head == model_head) fits = f + "-N";
+  throw Error("--planner " + spec.label() + " samples a " + headOfFamily(spec.family) + " head, but " + model_path + " has a " +
+              model_head + " head (use " + fits + " with this model)");
+}
+
 PlannerSpec parsePlannerSpec(const std::string& text) {
   PlannerSpec spec;
   if (text == "fmp") {
     spec.kind = "fmp";
     return spec;
   }
-  if (text.rfind("fmp-", 0) == 0) {
+  const std::string prefix = text.substr(0, 4);
+  bool policy = false;
+  for (const auto& [f, head] : policyFamilies()) policy = policy || prefix == f + "-";
+  if (policy) {
     spec.kind = "fmp";
+    spec.family = text.substr(0, 3);
     std::string n = text.substr(4);
     // Suffixes, each at most once, in the order of the label: +guide, then +opt.
     const size_t plus = n.find('+');
@@ -278,8 +309,11 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
       } else if (suffix == "+guide+opt") {
         spec.guide = spec.repair = true;
       } else {
-        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (fmp-N takes +guide, +opt or +guide+opt)");
+        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (" + spec.family + "-N takes " +
+                    (spec.family == "fmp" ? "+guide, +opt or +guide+opt)" : "+opt)"));
       }
+      if (spec.guide && spec.family != "fmp")
+        throw Error("--planner " + text + ": +guide steers the flow head's Euler steps (fmp-N+guide only)");
     }
     size_t used = 0;
     int value = 0;
@@ -289,8 +323,11 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
       used = 0;
     }
     if (used == 0 || used != n.size() || value < 1) {
-      throw Error("--planner " + text + ": expected fmp-N with N a positive integer (e.g. fmp-1, fmp-100)");
+      throw Error("--planner " + text + ": expected " + spec.family + "-N with N a positive integer (e.g. " + spec.family + "-1, " +
+                  spec.family + "-100)");
     }
+    if (spec.family == "det" && value != 1)
+      throw Error("--planner " + text + ": the regression head is deterministic, so its N candidates would be one path N times and best-of-N has nothing to choose (use det-1)");
     spec.candidates = value;
     return spec;
   }
@@ -298,7 +335,7 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
     spec.kind = text;
     return spec;
   }
-  std::string names = "fmp-N, expert";
+  std::string names = "fmp-N, dmp-N, gmm-N, det-1, expert";
   for (const std::string& p : expert::availablePlanners()) names += ", " + p;
   throw Error("--planner " + text + ": unknown planner (choose one of " + names + ")");
 }
@@ -306,8 +343,10 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
 nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
   nlohmann::json j{{"planner", spec.label()}, {"kind", spec.kind}, {"checker", checkerKindName(spec.checker)}};
   if (spec.isPolicy()) {
+    if (spec.family != "fmp") j["family"] = spec.family;  // absent: fmp (the hash of older fmp runs is kept)
     j["candidates"] = spec.candidates;
     j["flow_steps"] = spec.flow_steps;
+    if (spec.family == "dmp") j["denoise_steps"] = spec.denoise_steps;
     j["noise_scale"] = spec.noise_scale;
     j["selection"] = selectionName(spec.selection);
     j["rollout_steps"] = config.rollout_steps;
@@ -350,6 +389,7 @@ std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const Plann
       if (config.model_path.empty()) throw Error("planner " + spec.label() + " needs --model");
       worker.policy = policy::FlowPolicy::load(config.model_path, *worker.robot, config.device);
     }
+    checkModelHead(spec, worker.policy->head(), config.model_path);
     return std::make_unique<FmpPlanner>(spec, config, *worker.policy);
   }
   if (spec.kind == "expert") {

@@ -18,6 +18,7 @@
 #include "fmp/db/provenance.h"
 #include "fmp/evaluator/suite.h"
 #include "fmp/evaluator/view.h"
+#include "fmp/policy/train.h"
 
 namespace fmp::evaluator {
 namespace {
@@ -49,9 +50,21 @@ struct Column {
   std::string kind;
   int candidates{0};
   int flow_steps{0};
+  int denoise_steps{0};
+  std::string family;  ///< learned policies: fmp, dmp, gmm, det
   std::string selection;
   bool plain{true};  ///< fmp without guidance or repair (the N and flow-step sweeps)
   nlohmann::json settings;
+  int64_t model_id{0};  ///< 0: none
+  std::string head, arch;  ///< the model's head and network (ModelConfig)
+  int64_t parameters{0};
+  int diffusion_steps{0};  ///< the diffusion model's DDPM steps
+  /// A policy run at its sampler's default steps (flow 20, the diffusion model's DDPM steps).
+  bool defaultSteps() const {
+    if (kind != "fmp") return true;
+    if (family == "dmp") return denoise_steps == 0 || denoise_steps == diffusion_steps;
+    return family != "fmp" || flow_steps == 20;
+  }
 };
 
 /// One cell: n, mean, std (population, sqrt of avg(x²) − avg(x)²).
@@ -164,6 +177,151 @@ void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std:
 }
 
 std::string text(const std::optional<std::string>& v) { return v ? *v : "NULL"; }
+
+/// The paper's Table III parameter counts of its flow/diffusion head networks (millions).
+std::string paperParameters(const std::string& head, const std::string& arch) {
+  if (head != "flow" && head != "diffusion") return "–";
+  if (arch == "mlp") return "1.40 M";
+  if (arch == "unet") return "2.29 M";
+  if (arch == "transformer") return "2.97 M";
+  if (arch == "dit") return "3.20 M";
+  return "–";
+}
+
+std::string formulationName(const std::string& head) {
+  if (head == "flow") return "flow matching (FMP)";
+  if (head == "diffusion") return "diffusion, DDPM ε (DMP)";
+  if (head == "gmm") return "Gaussian mixture (Neural MP style)";
+  if (head == "regression") return "regression (PerFACT style)";
+  return head;
+}
+
+/// The ablation (several models on one suite): Table II (T and SR per family for each
+/// formulation x network), the parameter counts, and SR/T against N and against the sampler's
+/// steps (NFE) per model, all from v_table1 and eval_results.
+void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column>& cols, const std::vector<std::string>& families) {
+  std::map<int64_t, std::vector<Column>> by_model;
+  for (const Column& c : cols) {
+    if (c.model_id > 0 && c.plain && c.selection == "first-valid") by_model[c.model_id].push_back(c);
+  }
+  if (by_model.size() < 2) return;
+  // Table II: per model, its default-steps run with the largest N.
+  std::vector<Column> rows;
+  for (auto& [id, runs] : by_model) {
+    const Column* best = nullptr;
+    for (const Column& c : runs) {
+      if (c.defaultSteps() && (!best || c.candidates > best->candidates)) best = &c;
+    }
+    if (best) rows.push_back(*best);
+  }
+  const auto order = [](const Column& c) {
+    const auto& heads = policy::headNames();
+    const auto& archs = policy::headArchNames();
+    return std::make_tuple(std::find(heads.begin(), heads.end(), c.head) - heads.begin(),
+                           std::find(archs.begin(), archs.end(), c.arch) - archs.begin(), c.model_id);
+  };
+  std::sort(rows.begin(), rows.end(), [&](const Column& a, const Column& b) { return order(a) < order(b); });
+  const std::string sql = "SELECT eval_run_id, family, tasks, sr_pct, t_mean FROM v_table1 WHERE eval_run_id IN (" + joinIds(rows) + ")";
+  std::map<std::pair<int64_t, std::string>, Row> cells;
+  for (const Row& r : query(db, sql)) cells[{std::stoll(*r[0]), *r[1]}] = r;
+  std::vector<std::string> fams = families;
+  fams.push_back("all");
+  out << "\n### Ablation — formulations × head networks (paper Table II)\n\nOne backbone (PointNet++ set abstraction + "
+         "transformer encoder) with each head; per model its best-of-N run with the most candidates at the sampler's default "
+         "steps (flow: 20 Euler steps, diffusion: the model's DDPM steps). T in s, SR in %. The regression head returns one "
+         "deterministic path, so best-of-N has nothing to choose from: it runs as det-1 only.\n\n| formulation | network | planner | parameters |";
+  for (const std::string& f : fams) out << " " << f << " T | " << f << " SR |";
+  out << "\n|---|---|---|---:|";
+  for (size_t i = 0; i < fams.size(); ++i) out << "---:|---:|";
+  out << "\n";
+  for (const Column& c : rows) {
+    out << "| " << formulationName(c.head) << " | " << c.arch << " | " << c.label << " | " << c.parameters << " |";
+    for (const std::string& f : fams) {
+      const auto it = cells.find({c.eval_run_id, f});
+      if (it == cells.end()) {
+        out << " – | – |";
+      } else {
+        out << " " << fixed(num(it->second[4]), 3) << " | " << fixed(num(it->second[3]), 1) << " |";
+      }
+    }
+    out << "\n";
+  }
+  out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql << ";\n```\n</details>\n";
+
+  // Parameter counts.
+  const std::string sql_params =
+      "SELECT id, name, json_extract(config_json, '$.head'), json_extract(config_json, '$.head_arch'), "
+      "json_extract(stats_json, '$.parameters'), json_extract(stats_json, '$.steps') FROM models WHERE id IN (" +
+      [&] {
+        std::string ids;
+        for (const auto& [id, runs] : by_model) ids += (ids.empty() ? "" : ",") + std::to_string(id);
+        return ids;
+      }() + ") ORDER BY id";
+  out << "\n### Parameter counts (paper Table III)\n\nThe paper's counts are for its own widths; fmp's heads share fmp's "
+         "encoder (d, layers, tokens), so compare the differences between heads, not the totals.\n\n"
+         "| model | name | head | network | parameters | training steps | paper |\n|---:|---|---|---|---:|---:|---:|\n";
+  for (const Row& r : query(db, sql_params)) {
+    const std::string head = r[2] ? *r[2] : "flow", arch = r[3] ? *r[3] : "mlp";
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << head << " | " << arch << " | " << text(r[4]) << " | " << text(r[5])
+        << " | " << paperParameters(head, arch) << " |\n";
+  }
+  out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_params << ";\n```\n</details>\n";
+
+  // SR and T against N, and against the sampler's steps, per model.
+  const std::string sql_runs =
+      "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END) "
+      "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(cols) + ") GROUP BY r.eval_run_id";
+  std::map<int64_t, Row> stats;
+  for (const Row& r : query(db, sql_runs)) stats[std::stoll(*r[0])] = r;
+  std::ostringstream n_table, nfe_table;
+  for (auto& [id, runs] : by_model) {
+    std::vector<Column> n_runs;
+    std::map<int, std::vector<Column>> steps_runs;  // per N
+    for (const Column& c : runs) {
+      if (c.defaultSteps()) n_runs.push_back(c);
+      if (c.family == "fmp" || c.family == "dmp") steps_runs[c.candidates].push_back(c);
+    }
+    std::sort(n_runs.begin(), n_runs.end(), [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
+    if (n_runs.size() >= 2) {
+      for (const Column& c : n_runs) {
+        const Row& r = stats[c.eval_run_id];
+        n_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | " << c.candidates << " | " << text(r[1])
+                << " | " << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4) << " |\n";
+      }
+    }
+    for (auto& [n, list] : steps_runs) {
+      if (list.size() < 2) continue;
+      // Steps per policy call: flow's Euler steps; diffusion's denoising steps (0 = all DDPM steps).
+      const auto steps = [](const Column& c) {
+        if (c.family == "fmp") return c.flow_steps;
+        return c.denoise_steps > 0 ? c.denoise_steps : c.diffusion_steps;
+      };
+      std::sort(list.begin(), list.end(), [&](const Column& a, const Column& b) {
+        return std::make_pair(steps(a), a.flow_steps) < std::make_pair(steps(b), b.flow_steps);
+      });
+      for (const Column& c : list) {
+        const Row& r = stats[c.eval_run_id];
+        const int k = steps(c);
+        const std::string sampler = c.family == "fmp" ? "Euler" : k == c.diffusion_steps || k == 0 ? "DDPM" : "DDIM";
+        nfe_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | " << n << " | " << sampler << " | "
+                  << (k > 0 ? std::to_string(k) : std::string("all")) << " | " << text(r[1]) << " | " << fixed(num(r[2]), 1) << " | "
+                  << fixed(num(r[3]), 4) << " |\n";
+      }
+    }
+  }
+  if (!n_table.str().empty()) {
+    out << "\n### SR and T against N per head (paper Fig. 3 / Fig. 6)\n\n| model | planner | N | tasks | SR (%) | T (s) |\n"
+           "|---|---|---:|---:|---:|---:|\n" << n_table.str();
+    out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_runs << ";\n```\n</details>\n";
+  }
+  if (!nfe_table.str().empty()) {
+    out << "\n### SR and T against the sampler's steps (NFE per policy call, paper Fig. 5)\n\nOne network evaluation per "
+           "step: flow's Euler steps, diffusion's DDPM (all steps) or DDIM steps.\n\n"
+           "| model | planner | N | sampler | NFE per call | tasks | SR (%) | T (s) |\n|---|---|---:|---|---:|---:|---:|---:|\n"
+        << nfe_table.str();
+    out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_runs << ";\n```\n</details>\n";
+  }
+}
 
 
 /// The `views` most informative tasks as viewer pages, linked from a table: the best planner's
@@ -278,20 +436,39 @@ ReportResult writeReport(const ReportSettings& settings) {
         << text(srow[6]) << " at " << text(srow[7]) << "; settings `" << text(srow[4]) << "`.\n";
 
     std::vector<Column> all;
-    for (const Row& r : query(db, "SELECT id, planner, settings_json FROM eval_runs WHERE suite_hash = '" + hash +
-                                      "' AND json_extract(settings_json, '$.study') IS NOT 'diversity' ORDER BY id")) {
+    for (const Row& r : query(db, "SELECT e.id, e.planner, e.settings_json, e.model_id, json_extract(m.config_json, '$.head'), "
+                                      "json_extract(m.config_json, '$.head_arch'), json_extract(m.stats_json, '$.parameters'), "
+                                      "json_extract(m.config_json, '$.diffusion_steps') FROM eval_runs e LEFT JOIN models m ON m.id = e.model_id WHERE e.suite_hash = '" + hash +
+                                      "' AND json_extract(e.settings_json, '$.study') IS NOT 'diversity' ORDER BY e.id")) {
       Column c;
       c.eval_run_id = std::stoll(*r[0]);
       c.label = *r[1];
       c.settings = nlohmann::json::parse(*r[2], nullptr, false);
       c.kind = c.settings.value("kind", c.label);
+      c.family = c.settings.value("family", std::string("fmp"));
       c.candidates = c.settings.value("candidates", 0);
       c.flow_steps = c.settings.value("flow_steps", 0);
+      c.denoise_steps = c.settings.value("denoise_steps", 0);
+      c.model_id = r[3] ? std::stoll(*r[3]) : 0;
+      c.head = r[4] ? *r[4] : "flow";  // model rows from before the heads
+      c.arch = r[5] ? *r[5] : "mlp";
+      c.parameters = r[6] ? std::stoll(*r[6]) : 0;
+      c.diffusion_steps = r[7] ? std::stoi(*r[7]) : 0;
       c.selection = c.settings.value("selection", std::string());
       c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair") && c.settings.value("goal_completion", true);
       const auto n = query(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + *r[0]);
       if (num(n[0][0]) == 0) continue;
       all.push_back(std::move(c));
+    }
+    // Several models (the ablation): a policy label names its model's network and id.
+    std::set<int64_t> model_ids;
+    for (const Column& c : all) {
+      if (c.model_id > 0) model_ids.insert(c.model_id);
+    }
+    if (model_ids.size() > 1) {
+      for (Column& c : all) {
+        if (c.model_id > 0) c.label += " [" + c.arch + " #" + std::to_string(c.model_id) + "]";
+      }
     }
     // One column per label: the latest eval run of that label.
     std::map<std::string, Column> latest;
@@ -308,7 +485,7 @@ ReportResult writeReport(const ReportSettings& settings) {
     std::sort(cols.begin(), cols.end(), [&](const Column& a, const Column& b) { return rank(a) < rank(b); });
     std::vector<Column> table;  // Table I: default flow steps only
     for (const Column& c : cols) {
-      if (c.kind != "fmp" || c.flow_steps == 20) table.push_back(c);
+      if (c.defaultSteps()) table.push_back(c);
     }
     if (all.size() != cols.size()) {
       out << "\nSeveral eval runs share a label; each column uses the latest (eval runs "
@@ -452,6 +629,8 @@ ReportResult writeReport(const ReportSettings& settings) {
         }
       }
     }
+
+    if (model_ids.size() > 1) writeAblation(out, db, cols, families);
 
     // Diversity study.
     const std::string sql_div =

@@ -217,8 +217,10 @@ std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, in
 PlannerSpec policySpecOf(const json& js) {
   PlannerSpec spec;
   spec.kind = "fmp";
+  spec.family = js.value("family", spec.family);
   spec.candidates = js.value("candidates", spec.candidates);
   spec.flow_steps = js.value("flow_steps", spec.flow_steps);
+  spec.denoise_steps = js.value("denoise_steps", spec.denoise_steps);
   spec.noise_scale = js.value("noise_scale", spec.noise_scale);
   spec.selection = parseSelection(js.value("selection", std::string(selectionName(spec.selection))));
   spec.checker = parseCheckerKind(js.value("checker", std::string(checkerKindName(spec.checker))), "eval run checker");

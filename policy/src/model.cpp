@@ -86,16 +86,17 @@ using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMa
 using MatMap = Eigen::Map<RowMat>;
 using ConstMatMap = Eigen::Map<const RowMat>;
 
-/// softmax(Q K^T * scale) V for n independent [l, dh] blocks; P (n x l x l) is kept for backward.
+/// softmax(Q K^T * scale) V for n independent blocks (Q [lq, dh], K and V [lk, dh]); P (n x lq x
+/// lk) is kept for backward.
 void attentionForward(const float* q, const float* k, const float* v, float* o, float* p, int64_t n,
-                      int64_t l, int64_t dh, float scale) {
+                      int64_t lq, int64_t lk, int64_t dh, float scale) {
   at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
-      ConstMatMap Q(q + b * l * dh, l, dh), K(k + b * l * dh, l, dh), V(v + b * l * dh, l, dh);
-      MatMap P(p + b * l * l, l, l), O(o + b * l * dh, l, dh);
+      ConstMatMap Q(q + b * lq * dh, lq, dh), K(k + b * lk * dh, lk, dh), V(v + b * lk * dh, lk, dh);
+      MatMap P(p + b * lq * lk, lq, lk), O(o + b * lq * dh, lq, dh);
       P.noalias() = Q * K.transpose();
       P *= scale;
-      for (int64_t i = 0; i < l; ++i) {
+      for (int64_t i = 0; i < lq; ++i) {
         auto row = P.row(i);
         row = (row.array() - row.maxCoeff()).exp();
         row /= row.sum();
@@ -112,10 +113,10 @@ struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& q_in,
                                const torch::Tensor& k_in, const torch::Tensor& v_in) {
     const torch::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
-    const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
-    torch::Tensor o = torch::empty_like(q), p = torch::empty({n, l, l}, q.options());
+    const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
+    torch::Tensor o = torch::empty_like(q), p = torch::empty({n, lq, lk}, q.options());
     attentionForward(q.data_ptr<float>(), k.data_ptr<float>(), v.data_ptr<float>(), o.data_ptr<float>(),
-                     p.data_ptr<float>(), n, l, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+                     p.data_ptr<float>(), n, lq, lk, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
     ctx->save_for_backward({q, k, v, p});
     return o;
   }
@@ -125,17 +126,17 @@ struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &q = saved[0], &k = saved[1], &v = saved[2], &p = saved[3];
     const torch::Tensor go = grads[0].contiguous();
-    const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
+    const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
     const float scale = static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh)));
     torch::Tensor gq = torch::empty_like(q), gk = torch::empty_like(k), gv = torch::empty_like(v);
     const float *qp = q.data_ptr<float>(), *kp = k.data_ptr<float>(), *vp = v.data_ptr<float>(), *pp = p.data_ptr<float>(), *gop = go.data_ptr<float>();
     float *gqp = gq.data_ptr<float>(), *gkp = gk.data_ptr<float>(), *gvp = gv.data_ptr<float>();
     at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
-      RowMat dp(l, l);
+      RowMat dp(lq, lk);
       for (int64_t b = b0; b < b1; ++b) {
-        ConstMatMap Q(qp + b * l * dh, l, dh), K(kp + b * l * dh, l, dh), V(vp + b * l * dh, l, dh);
-        ConstMatMap P(pp + b * l * l, l, l), dO(gop + b * l * dh, l, dh);
-        MatMap dQ(gqp + b * l * dh, l, dh), dK(gkp + b * l * dh, l, dh), dV(gvp + b * l * dh, l, dh);
+        ConstMatMap Q(qp + b * lq * dh, lq, dh), K(kp + b * lk * dh, lk, dh), V(vp + b * lk * dh, lk, dh);
+        ConstMatMap P(pp + b * lq * lk, lq, lk), dO(gop + b * lq * dh, lq, dh);
+        MatMap dQ(gqp + b * lq * dh, lq, dh), dK(gkp + b * lk * dh, lk, dh), dV(gvp + b * lk * dh, lk, dh);
         dV.noalias() = P.transpose() * dO;
         dp.noalias() = dO * V.transpose();
         // dS = P o (dP - rowsum(dP o P)), then through the scale.
@@ -159,10 +160,10 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
   if (torch::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad()))
     return AttentionFunction::apply(q, k, v);
   const torch::Tensor qc = q.contiguous(), kc = k.contiguous(), vc = v.contiguous();
-  const int64_t n = q.size(0), l = q.size(1), dh = q.size(2);
-  torch::Tensor o = torch::empty_like(qc), p = torch::empty({n, l, l}, qc.options());
+  const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
+  torch::Tensor o = torch::empty_like(qc), p = torch::empty({n, lq, lk}, qc.options());
   attentionForward(qc.data_ptr<float>(), kc.data_ptr<float>(), vc.data_ptr<float>(), o.data_ptr<float>(),
-                   p.data_ptr<float>(), n, l, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+                   p.data_ptr<float>(), n, lq, lk, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
   return o;
 }
 
@@ -185,7 +186,7 @@ torch::Tensor EncoderBlockImpl::forward(const torch::Tensor& x) {
   return y + ff2->forward(torch::gelu(ff1->forward(ln2->forward(y)), "tanh"));
 }
 
-FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c) {
+FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c), head(headOf(c)), arch(headArchOf(c)) {
   const int d = c.d_model;
   q_embed = register_module("q_embed", nn::Sequential(nn::Linear(c.dof, d), nn::SiLU(), nn::Linear(d, d)));
   robot_encoder = register_module("robot_encoder", CloudEncoder(std::vector<int>{32, 64}, std::vector<int>{128}, c.robot_sa1_radius, c.robot_sa2_radius, d));
@@ -194,10 +195,18 @@ FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c) {
   blocks = register_module("blocks", nn::ModuleList());
   for (int i = 0; i < c.layers; ++i) blocks->push_back(EncoderBlock(d, c.heads, c.ff));
   final_ln = register_module("final_ln", nn::LayerNorm(nn::LayerNormOptions({d})));
-  time_mlp = register_module("time_mlp", nn::Sequential(nn::Linear(c.time_embed, d), nn::SiLU(), nn::Linear(d, d)));
+  if (iterativeHead(head)) time_mlp = register_module("time_mlp", nn::Sequential(nn::Linear(c.time_embed, d), nn::SiLU(), nn::Linear(d, d)));
+  if (head == Head::Diffusion) schedule = std::make_unique<DiffusionSchedule>(c.diffusion_steps);
+  if (arch != HeadArch::Mlp) {
+    chunk_net = register_module("chunk_net", makeChunkNet(c));
+    return;
+  }
   const int hd = c.chunk * c.dof;
-  head_x = register_module("head_x", nn::Linear(nn::LinearOptions(hd, c.head_hidden).bias(false)));
-  head_t = register_module("head_t", nn::Linear(nn::LinearOptions(d, c.head_hidden).bias(false)));
+  const int64_t outputs = head == Head::Gmm ? gmmOutputs(c.gmm_components, hd) : hd;
+  if (iterativeHead(head)) {
+    head_x = register_module("head_x", nn::Linear(nn::LinearOptions(hd, c.head_hidden).bias(false)));
+    head_t = register_module("head_t", nn::Linear(nn::LinearOptions(d, c.head_hidden).bias(false)));
+  }
   head_c = register_module("head_c", nn::Linear(3 * d, c.head_hidden));
   head_rest = register_module("head_rest", nn::Sequential());
   head_rest->push_back(nn::SiLU());
@@ -205,33 +214,57 @@ FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c) {
     head_rest->push_back(nn::Linear(c.head_hidden, c.head_hidden));
     head_rest->push_back(nn::SiLU());
   }
-  head_rest->push_back(nn::Linear(c.head_hidden, hd));
+  head_rest->push_back(nn::Linear(c.head_hidden, outputs));
 }
 
 torch::Tensor FlowNetImpl::encodeScene(const torch::Tensor& points, const CloudIndex& i) {
   return scene_encoder->forward(points, i.c1, i.g1, i.c2, i.g2) + token_type[3];
 }
 
-torch::Tensor FlowNetImpl::condition(const torch::Tensor& q, const torch::Tensor& goal,
-                                     const torch::Tensor& robot_points, const CloudIndex& ri,
-                                     const torch::Tensor& scene_tokens) {
+Encoded FlowNetImpl::encode(const torch::Tensor& q, const torch::Tensor& goal, const torch::Tensor& robot_points,
+                            const CloudIndex& ri, const torch::Tensor& scene_tokens) {
   const torch::Tensor hq = (q_embed->forward(q) + token_type[0]).unsqueeze(1);
   const torch::Tensor hg = (q_embed->forward(goal) + token_type[1]).unsqueeze(1);
   const torch::Tensor hr = robot_encoder->forward(robot_points, ri.c1, ri.g1, ri.c2, ri.g2) + token_type[2];
   torch::Tensor x = torch::cat({hq, hg, hr, scene_tokens.expand({q.size(0), -1, -1})}, 1);
   for (const auto& block : *blocks) x = block->as<EncoderBlock>()->forward(x);
   x = final_ln->forward(x);
-  return torch::cat({x.select(1, 0), x.select(1, 1), x.mean(1)}, -1);
+  return {x, torch::cat({x.select(1, 0), x.select(1, 1), x.mean(1)}, -1)};
 }
 
-torch::Tensor FlowNetImpl::headCondition(const torch::Tensor& cond) { return head_c->forward(cond); }
+HeadState FlowNetImpl::prepareHead(const Encoded& e) {
+  if (chunk_net) return chunk_net->prepare(e.cond, e.tokens);
+  return {head_c->forward(e.cond), {}};
+}
 
-torch::Tensor FlowNetImpl::velocity(const torch::Tensor& x, const torch::Tensor& tau, const torch::Tensor& head_cond) {
-  const int64_t half = config.time_embed / 2;
-  const torch::Tensor freqs = torch::exp(torch::arange(half, tau.options()) * (-std::log(10000.0) / static_cast<double>(half)));
-  const torch::Tensor args = tau.unsqueeze(-1) * 1000.0 * freqs.unsqueeze(0);
-  const torch::Tensor temb = time_mlp->forward(torch::cat({torch::sin(args), torch::cos(args)}, -1));
-  return head_rest->forward(head_x->forward(x) + head_t->forward(temb) + head_cond);
+torch::Tensor FlowNetImpl::denoise(const torch::Tensor& x, const torch::Tensor& tau, const HeadState& s) {
+  if (!iterativeHead(head)) throw Error("model: the " + config.head + " head does not denoise");
+  const torch::Tensor temb = time_mlp->forward(timeFeatures(tau, config.time_embed));
+  if (chunk_net) return chunk_net->forward(x, temb, s);
+  return head_rest->forward(head_x->forward(x) + head_t->forward(temb) + s.cond);
+}
+
+torch::Tensor FlowNetImpl::predict(const HeadState& s) {
+  if (iterativeHead(head)) throw Error("model: the " + config.head + " head samples from noise; it predicts nothing directly");
+  return head_rest->forward(s.cond);
+}
+
+torch::Tensor FlowNetImpl::loss(const Encoded& e, const torch::Tensor& x0, const torch::Tensor& mask,
+                                const torch::Tensor& tau, const torch::Tensor& eps) {
+  const HeadState s = prepareHead(e);
+  switch (head) {
+    case Head::Flow:
+      return flowMatchingLoss(denoise(flowInterpolate(x0, eps, tau), tau, s), x0, eps, mask);
+    case Head::Diffusion: {
+      const torch::Tensor t = diffusionStepOf(tau, *schedule);
+      return maskedSquaredError(denoise(diffusionNoised(x0, eps, t, *schedule), diffusionTau(t, *schedule), s), eps, mask);
+    }
+    case Head::Gmm:
+      return gmmLoss(predict(s), x0, mask, config.gmm_components);
+    case Head::Regression:
+      return maskedSquaredError(predict(s), x0, mask);
+  }
+  throw Error("model: unknown head");
 }
 
 torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps, const torch::Tensor& tau) {
@@ -243,7 +276,7 @@ torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps,
 
 torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
                                const torch::Tensor& mask) {
-  return ((v - (eps - x0)).square() * mask).sum() / mask.sum().clamp_min(1.0);
+  return maskedSquaredError(v, eps - x0, mask);
 }
 
 torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,

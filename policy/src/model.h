@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "data.h"
+#include "heads.h"
 #include "fmp/policy/train.h"
 #include "point_sets.h"
 
@@ -47,7 +48,7 @@ struct CloudEncoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(CloudEncoder);
 
-/// softmax(q k^T / sqrt(dh)) v over [n, l, dh] blocks (CPU float32: Eigen kernels with an
+/// softmax(q k^T / sqrt(dh)) v over [n, lq, dh] queries and [n, lk, dh] keys and values (CPU float32: Eigen kernels with an
 /// exact hand-written backward; elsewhere plain matmuls).
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
@@ -66,31 +67,48 @@ struct CloudIndex {
   torch::Tensor c1, g1, c2, g2;
 };
 
+/// The encoder's output for a batch of observations.
+struct Encoded {
+  torch::Tensor tokens;  ///< [B, L, d] after the final LayerNorm (L = 2 + K_r + K_w)
+  torch::Tensor cond;    ///< [B, 3d]: out(q_t), out(goal), mean(out)
+};
+
 struct FlowNetImpl : torch::nn::Module {
   explicit FlowNetImpl(const ModelConfig& config);
 
   /// Scene clouds [S, Nw, 3] -> scene tokens [S, Kw, d] (encoded once per problem).
   torch::Tensor encodeScene(const torch::Tensor& points, const CloudIndex& index);
-  /// Observation -> condition vector [B, 3d]: normalised q_t and q_goal [B, dof], robot cloud
-  /// [B, Nr, 3] (with the shared robot index), scene tokens [B, Kw, d].
-  torch::Tensor condition(const torch::Tensor& q, const torch::Tensor& goal,
-                          const torch::Tensor& robot_points, const CloudIndex& robot_index,
-                          const torch::Tensor& scene_tokens);
-  /// The condition's share of the head's first layer [B, hidden]: computed once per policy
-  /// call, reused by every Euler step.
-  torch::Tensor headCondition(const torch::Tensor& cond);
-  /// Velocity field v(x^tau, tau | O): x [B, H*dof], tau [B] or [1], head condition [B, hidden].
-  torch::Tensor velocity(const torch::Tensor& x, const torch::Tensor& tau, const torch::Tensor& head_cond);
+  /// Observation -> encoder tokens and condition: normalised q_t and q_goal [B, dof], robot
+  /// cloud [B, Nr, 3] (with the shared robot index), scene tokens [B, Kw, d].
+  Encoded encode(const torch::Tensor& q, const torch::Tensor& goal, const torch::Tensor& robot_points,
+                 const CloudIndex& robot_index, const torch::Tensor& scene_tokens);
+  /// What the head computes once per policy call and every sampling step reuses (the MLP: the
+  /// condition's share of its first layer).
+  HeadState prepareHead(const Encoded& encoded);
+  /// Flow and diffusion heads: the network at x [B, H*dof], tau [B] or [1] (flow: the
+  /// velocity field v(x^tau, tau | O); diffusion: epsilon at step tau T).
+  torch::Tensor denoise(const torch::Tensor& x, const torch::Tensor& tau, const HeadState& state);
+  /// Gmm and regression heads: the head's output (mixture parameters; the chunk).
+  torch::Tensor predict(const HeadState& state);
+  /// The head's training loss on target chunks x0 [B, H*dof] (masked where padded); tau [B]
+  /// and eps (same shape as x0) are the draws of the iterative heads.
+  torch::Tensor loss(const Encoded& encoded, const torch::Tensor& x0, const torch::Tensor& mask,
+                     const torch::Tensor& tau, const torch::Tensor& eps);
 
   ModelConfig config;
+  Head head;
+  HeadArch arch;
   torch::nn::Sequential q_embed{nullptr};
   CloudEncoder robot_encoder{nullptr}, scene_encoder{nullptr};
   torch::Tensor token_type;  ///< [4, d]: q_t, goal, robot, scene
   torch::nn::ModuleList blocks{nullptr};
   torch::nn::LayerNorm final_ln{nullptr};
-  torch::nn::Sequential time_mlp{nullptr};
+  torch::nn::Sequential time_mlp{nullptr};  ///< flow and diffusion
+  // The MLP head (FMP's): head_x and head_t only for flow and diffusion.
   torch::nn::Linear head_x{nullptr}, head_t{nullptr}, head_c{nullptr};
   torch::nn::Sequential head_rest{nullptr};
+  std::shared_ptr<ChunkNet> chunk_net;  ///< unet, transformer, dit
+  std::unique_ptr<DiffusionSchedule> schedule;  ///< diffusion
 };
 TORCH_MODULE(FlowNet);
 

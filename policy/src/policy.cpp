@@ -133,7 +133,13 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   const ModelConfig& c = m.config;
   const int dof = c.dof, h = c.chunk, n = s.candidates, nr = m.cloud->size();
   if (n <= 0) throw Error("sample: candidates must be > 0, got " + std::to_string(n));
-  if (s.flow_steps <= 0) throw Error("sample: flow steps must be > 0, got " + std::to_string(s.flow_steps));
+  const Head head = m.net->head;
+  if (head == Head::Flow && s.flow_steps <= 0) throw Error("sample: flow steps must be > 0, got " + std::to_string(s.flow_steps));
+  const int denoise_steps = s.denoise_steps > 0 ? s.denoise_steps : c.diffusion_steps;
+  if (head == Head::Diffusion && (s.denoise_steps < 0 || denoise_steps > c.diffusion_steps))
+    throw Error("sample: denoising steps must be 1.." + std::to_string(c.diffusion_steps) + " (the model's DDPM steps; fewer use DDIM), got " +
+                std::to_string(s.denoise_steps));
+  if (s.guidance.active() && head != Head::Flow) throw Error("sample: cost guidance steers the flow head's Euler steps; this model has a " + c.head + " head");
   if (query.start.size() != dof || query.goal.size() != dof)
     throw Error("sample: start/goal must have " + std::to_string(dof) + " joints");
   const int rollout = s.rollout_steps > 0 ? s.rollout_steps : c.rollout;
@@ -175,25 +181,37 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     }
     const torch::Tensor q = (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) / m.norm_t.q_std;
     const torch::Tensor robot_pts = torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
-    const torch::Tensor cond = m.net->headCondition(m.net->condition(q, goal, robot_pts, m.robot_index, scene_tokens));
+    const HeadState state = m.net->prepareHead(m.net->encode(q, goal, robot_pts, m.robot_index, scene_tokens));
     // Independent noise per candidate and per call.
     auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
-    torch::Tensor noise = torch::randn({n, h * dof}, gen);
-    if (s.noise_scale != 1.0) noise.mul_(s.noise_scale);
-    noise = noise.to(m.device);
     const int apply = std::min(h, rollout - call * h);
-    std::function<torch::Tensor(const torch::Tensor&, int)> guide;
-    if (s.guidance.active()) {
-      guide = [&](const torch::Tensor& xk, int k) {
-        if (k < s.flow_steps - s.guidance.steps) return xk;
-        const auto tg = Clock::now();
-        const torch::Tensor next = guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
-        out.times.guidance_s += std::chrono::duration<double>(Clock::now() - tg).count();
-        return next;
-      };
+    const std::function<bool()>& stop_if = s.deadline.set() ? stop : nullptr;
+    torch::Tensor x;
+    if (head == Head::Gmm) {
+      x = gmmSample(m.net->predict(state), c.gmm_components, gen, s.noise_scale);
+    } else if (head == Head::Regression) {
+      x = m.net->predict(state);
+    } else {
+      torch::Tensor noise = torch::randn({n, h * dof}, gen);
+      if (s.noise_scale != 1.0) noise.mul_(s.noise_scale);
+      noise = noise.to(m.device);
+      const auto net_at = [&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->denoise(xt, tau, state); };
+      if (head == Head::Diffusion) {
+        x = diffusionSample(net_at, noise, *m.net->schedule, denoise_steps, gen, stop_if);
+      } else {
+        std::function<torch::Tensor(const torch::Tensor&, int)> guide;
+        if (s.guidance.active()) {
+          guide = [&](const torch::Tensor& xk, int k) {
+            if (k < s.flow_steps - s.guidance.steps) return xk;
+            const auto tg = Clock::now();
+            const torch::Tensor next = guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
+            out.times.guidance_s += std::chrono::duration<double>(Clock::now() - tg).count();
+            return next;
+          };
+        }
+        x = eulerSample(net_at, noise, s.flow_steps, guide, stop_if);
+      }
     }
-    const torch::Tensor x = eulerSample([&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->velocity(xt, tau, cond); },
-                                        noise, s.flow_steps, guide, s.deadline.set() ? stop : nullptr);
     if (!x.defined()) {
       out.paths.clear();
       out.stopped_at_deadline = true;
@@ -229,6 +247,7 @@ nlohmann::json readModelMetadata(const std::string& model_path) {
 }
 
 int FlowPolicy::chunkSize() const { return impl_->config.chunk; }
+const std::string& FlowPolicy::head() const { return impl_->config.head; }
 int FlowPolicy::rolloutSteps() const { return impl_->config.rollout; }
 double FlowPolicy::maxStepRad() const { return impl_->norm.max_step_rad; }
 const nlohmann::json& FlowPolicy::metadata() const { return impl_->metadata; }

@@ -203,9 +203,7 @@ torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
 torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps) {
   // Each scene of the batch is encoded once and shared by its samples.
   const torch::Tensor tokens = sceneTokens(net, b.scenes, b.scene_yaw).index_select(0, b.scene_of);
-  const torch::Tensor cond = net->condition(b.q, b.goal, b.robot_points, robot_index_, tokens);
-  const torch::Tensor v = net->velocity(flowInterpolate(b.x0, eps, tau), tau, net->headCondition(cond));
-  return flowMatchingLoss(v, b.x0, eps, b.mask);
+  return net->loss(net->encode(b.q, b.goal, b.robot_points, robot_index_, tokens), b.x0, b.mask, tau, eps);
 }
 
 double Trainer::validationLoss(FlowNet& net) {
@@ -313,8 +311,9 @@ TrainResult Trainer::run() {
   net_ = FlowNet(config_);
   net_->to(device_);
   n_params_ = parameterCount(*net_);
-  spdlog::info("Flow Motion Policy: {} parameters (H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params_, config_.chunk,
-               config_.rollout, config_.d_model, config_.layers, config_.robot_tokens, config_.scene_tokens);
+  spdlog::info("policy: {} parameters ({} head, {} network; H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params_,
+               config_.head, config_.head_arch, config_.chunk, config_.rollout, config_.d_model, config_.layers,
+               config_.robot_tokens, config_.scene_tokens);
   if (s_.ema > 0) {
     ema_ = FlowNet(config_);
     ema_->to(device_);

@@ -155,6 +155,9 @@ TEST(InspectTest, ArrayFunctionErrorsNameTheProblem) {
   EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_array(m, m_shape, 'float16') FROM arrays", QueryFormat::Csv, &rows); }), "fmp_array: unknown dtype 'float16'"));
   EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_array(m, 'x') FROM arrays", QueryFormat::Csv, &rows); }), "shape must be a JSON array of non-negative integers, got 'x'"));
   EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_at(m, m_shape, 2, 0) FROM arrays", QueryFormat::Csv, &rows); }), "fmp_at: index [2][0] is outside shape [2,3]"));
+  // The message names the result row and the column that calls the function.
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT id, fmp_array(m, '[4,4]') FROM arrays", QueryFormat::Table, &rows); }),
+                        "(at result row 1, column 'fmp_array(m, '[4,4]')')"));
 }
 
 TEST(InspectTest, QueriesShowArraysBesideTheirShapesUnlessRaw) {

@@ -7,3 +7,7 @@ target_include_directories(policy_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src 
 # Torch-free: the yaw symmetry's conditions and exactness.
 fmp_add_test(augment_test SOURCES augment_test.cpp LIBS fmp::policy fmp::db)
 target_include_directories(augment_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)
+# The ablation heads (diffusion, gmm, regression; U-Net, transformer, DiT networks).
+fmp_add_test(heads_test SOURCES heads_test.cpp LIBS fmp::policy fmp::db ${TORCH_LIBRARIES})
+target_include_directories(heads_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_include_directories(heads_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)

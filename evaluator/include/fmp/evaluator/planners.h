@@ -71,9 +71,13 @@ class Planner {
 
 /// A planner as named on the command line and in eval_runs.planner.
 struct PlannerSpec {
-  std::string kind;    ///< "fmp", "expert" or an OMPL planner name ("rrtc", "bitstar", ...)
+  std::string kind;    ///< "fmp" (every learned policy), "expert" or an OMPL planner name ("rrtc", "bitstar", ...)
+  /// The learned policy's name, after its model's head: "fmp" (flow), "dmp" (diffusion), "gmm"
+  /// (Gaussian mixture) or "det" (regression, N = 1 only).
+  std::string family{"fmp"};
   int candidates{1};   ///< N (fmp only)
-  int flow_steps{20};  ///< Euler steps (fmp only)
+  int flow_steps{20};  ///< Euler steps (the flow head)
+  int denoise_steps{0};  ///< denoising steps of the diffusion head (0: the model's DDPM steps; fewer: DDIM)
   double noise_scale{1.0};  ///< fmp only: the initial noise's standard deviation (policy::SampleSettings)
   Selection selection{Selection::FirstValid};  ///< fmp only
   bool guide{false};   ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
@@ -85,7 +89,8 @@ struct PlannerSpec {
   CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "fmp-1@ns0.5" (noise scale other
+  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "dmp-100@ds10" (10 DDIM steps),
+  /// "gmm-100", "det-1", "fmp-1@ns0.5" (noise scale other
   /// than 1), "fmp-100@truncated" (no goal
   /// completion), "fmp-100+min-cost", "fmp-100+guide",
   /// "fmp-100+opt", "fmp-100+guide+opt", "rrtc", "rrtc@bullet" (the Bullet hot-loop checker
@@ -99,9 +104,16 @@ struct PlannerSpec {
 std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal, double max_step_rad,
                            double resolution_rad);
 
-/// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "expert" or an OMPL
-/// planner name; throws fmp::Error naming the text and the choices otherwise.
+/// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "dmp-N", "gmm-N" (with
+/// "+opt"), "det-1", "expert" or an OMPL planner name; throws fmp::Error naming the text and
+/// the choices otherwise.
 PlannerSpec parsePlannerSpec(const std::string& text);
+
+/// The model head a policy family needs: fmp -> flow, dmp -> diffusion, gmm -> gmm, det -> regression.
+std::string headOfFamily(const std::string& family);
+/// Throws fmp::Error when the model's head is not the one `spec`'s family needs (naming both
+/// and the family that fits the model).
+void checkModelHead(const PlannerSpec& spec, const std::string& model_head, const std::string& model_path);
 
 /// Settings shared by the planners of one evaluation; stored with every eval run.
 struct PlannerConfig {

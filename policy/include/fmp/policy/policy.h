@@ -46,10 +46,14 @@ struct SampleGuidance {
 
 struct SampleSettings {
   int candidates{100};     ///< N paths in one batched tensor
-  int flow_steps{20};      ///< Euler steps from tau = 1 to 0
+  int flow_steps{20};      ///< flow head: Euler steps from tau = 1 to 0
+  /// Diffusion head: denoising steps; the model's DDPM steps (0 = those) sample DDPM, fewer
+  /// deterministic DDIM on evenly spaced steps.
+  int denoise_steps{0};
   int rollout_steps{0};    ///< T waypoints after the start; 0 = the model's default
   uint64_t seed{1};        ///< noise seed (independent noise per candidate and per call)
-  /// Standard deviation of the initial noise x_1 (the sampling temperature). 1 samples the
+  /// Standard deviation of the initial noise x_1 (the sampling temperature; the gmm head: of
+  /// its Gaussian draw; the regression head has none). 1 samples the
   /// trained prior; below 1 draws from nearer the flow's modes, trading diversity for
   /// single-sample quality (0 = one deterministic path per call).
   double noise_scale{1.0};
@@ -88,6 +92,8 @@ class FlowPolicy {
   Candidates sample(const PolicyQuery& query, const SampleSettings& settings) const;
 
   int chunkSize() const;      ///< H
+  /// The model's head: flow, diffusion, gmm or regression (ModelConfig::head).
+  const std::string& head() const;
   int rolloutSteps() const;   ///< default T
   double maxStepRad() const;  ///< the training data's per-joint step bound
   /// The model's metadata as stored in the `models` table: name, config, normalization,

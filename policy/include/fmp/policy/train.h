@@ -5,6 +5,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "fmp/core/robot_model.h"
 
@@ -43,10 +44,22 @@ struct ModelConfig {
   int scene_tokens{16};  ///< K_w
   int scene_sa2_k{32};
   double scene_sa2_radius{0.40};
-  // Flow head.
+  // Head (the paper's ablations, Table II / Fig. 3): what it learns and what network does it.
+  /// flow (flow matching, Euler sampling: FMP), diffusion (DDPM epsilon-prediction: DMP), gmm
+  /// (a K-component Gaussian mixture over the chunk, Neural MP style) or regression (one
+  /// deterministic chunk, L2: a PerFACT-style baseline).
+  std::string head{"flow"};
+  /// The flow/diffusion network over (x, tau, condition): mlp (FMP's), unet (1-D temporal
+  /// U-Net over the chunk with FiLM), transformer (decoder over the chunk's tokens
+  /// cross-attending to the encoder's tokens) or dit (DiT blocks with adaLN-Zero). gmm and
+  /// regression use the MLP.
+  std::string head_arch{"mlp"};
   int head_hidden{384};
-  int head_layers{2};
+  int head_layers{2};  ///< MLP layers; blocks of the transformer and DiT heads
   int time_embed{64};
+  int gmm_components{8};     ///< K of the gmm head
+  int diffusion_steps{100};  ///< DDPM steps of the diffusion head (its training schedule)
+  int unet_channels{64};     ///< the U-Net's first level width (doubled at the second)
 
   nlohmann::json toJson() const;
   /// Reads a config; unknown keys are errors naming `where` and the key.
@@ -54,6 +67,10 @@ struct ModelConfig {
   /// Throws fmp::Error naming the field when a value is out of range.
   void validate() const;
 };
+
+/// The heads and head architectures ModelConfig accepts.
+const std::vector<std::string>& headNames();
+const std::vector<std::string>& headArchNames();
 
 /// Everything `fmp train` takes.
 struct TrainSettings {
