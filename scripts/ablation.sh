@@ -5,7 +5,7 @@
 # `fmp report` of it (Table II block, parameter counts, SR/T against N and against NFE).
 # Usage: scripts/ablation.sh --db DATASET --suite SUITE --out DIR [--steps N] [--batch B]
 #          [--seed S] [--variants LIST] [--n LIST] [--flow-steps LIST] [--denoise-steps LIST]
-#          [--limit K] [--parallel P] [--estimate-only] [--fmp PATH] [-- extra fmp train flags]
+#          [--parallel P] [--estimate-only] [--fmp PATH] [-- extra fmp train flags]
 #   --variants      head/network pairs, comma-separated (default: flow/mlp,flow/unet,
 #                   flow/transformer,flow/dit,diffusion/mlp,diffusion/unet,diffusion/transformer,
 #                   diffusion/dit,gmm/mlp,regression/mlp)
@@ -15,7 +15,8 @@
 #   --flow-steps    flow variants' Euler-step sweep (default 20)
 #   --denoise-steps diffusion variants' sweep, e.g. 10,100 (default: the model's 100 DDPM steps;
 #                   fewer = DDIM)
-#   --limit         evaluate the first K tasks of the suite only (default: all)
+# Every variant is evaluated on every task of SUITE: for a shorter run make a smaller suite
+# (fmp suite make --per-family K).
 #   --parallel      trainings at once, one core each (default: nproc); evaluations run one at a
 #                   time with --parallel workers
 #   --estimate-only print the wall-time estimate and stop
@@ -24,7 +25,7 @@
 # training resumes from its checkpoint, and fmp eval skips the tasks it has.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-DB= SUITE= OUT= STEPS=3000 BATCH=64 SEED=1 N=1,100 FLOW_STEPS=20 DENOISE_STEPS= LIMIT=0 PARALLEL=$(nproc)
+DB= SUITE= OUT= STEPS=3000 BATCH=64 SEED=1 N=1,100 FLOW_STEPS=20 DENOISE_STEPS= PARALLEL=$(nproc)
 FMP=build/cli/fmp ESTIMATE_ONLY=0
 VARIANTS=flow/mlp,flow/unet,flow/transformer,flow/dit,diffusion/mlp,diffusion/unet,diffusion/transformer,diffusion/dit,gmm/mlp,regression/mlp
 EXTRA=()
@@ -41,7 +42,6 @@ while [[ $# -gt 0 ]]; do
     --n) N=$2; shift 2 ;;
     --flow-steps) FLOW_STEPS=$2; shift 2 ;;
     --denoise-steps) DENOISE_STEPS=$2; shift 2 ;;
-    --limit) LIMIT=$2; shift 2 ;;
     --parallel) PARALLEL=$2; shift 2 ;;
     --estimate-only) ESTIMATE_ONLY=1; shift ;;
     --fmp) FMP=$2; shift 2 ;;
@@ -55,7 +55,6 @@ done
 [[ -n $OUT ]] || die "--out is required"
 [[ -x $FMP ]] || die "--fmp '$FMP' is not an executable"
 for v in STEPS BATCH PARALLEL; do [[ ${!v} =~ ^[0-9]+$ ]] && ((${!v} > 0)) || die "--${v,,} must be a positive integer, got '${!v}'"; done
-[[ $LIMIT =~ ^[0-9]+$ ]] || die "--limit must be a non-negative integer, got '$LIMIT'"
 IFS=, read -r -a variants <<<"$VARIANTS"
 for v in "${variants[@]}"; do
   [[ $v =~ ^(flow|diffusion)/(mlp|unet|transformer|dit)$ || $v =~ ^(gmm|regression)/mlp$ ]] ||
@@ -65,8 +64,6 @@ mkdir -p "$OUT"
 RESULTS=$OUT/results.db
 PY=python3
 [[ -x /usr/bin/python3 ]] && PY=/usr/bin/python3
-limit_flag=()
-((LIMIT > 0)) && limit_flag=(--limit "$LIMIT")
 name() { echo "${1/\//-}"; }  # flow/unet -> flow-unet
 planner_of() {  # the eval planner names of a variant
   case "${1%/*}" in
@@ -84,7 +81,6 @@ eval_flags() {  # the eval sweep of a variant
 }
 train_flags() { echo "--head ${1%/*} --head-arch ${1#*/} --steps $STEPS --batch $BATCH --seed $SEED --threads 1"; }
 tasks=$("$FMP" -q db query "$SUITE" "SELECT count(*) FROM suite_problems" --format csv | tail -n 1)
-((LIMIT > 0 && LIMIT < tasks)) && tasks=$LIMIT
 
 # ---- the estimate: a 4-step training and a 2-task evaluation of each variant, timed.
 est=$OUT/estimate
@@ -134,7 +130,7 @@ printf '%s\n' "${variants[@]}" | xargs -P "$PARALLEL" -I{} bash -c '
 for v in "${variants[@]}"; do
   n=$(name "$v")
   # shellcheck disable=SC2046
-  "$FMP" -q eval --suite "$SUITE" --model "$OUT/$n.pt" --results "$RESULTS" --workers "$PARALLEL" "${limit_flag[@]}" \
+  "$FMP" -q eval --suite "$SUITE" --model "$OUT/$n.pt" --results "$RESULTS" --workers "$PARALLEL" \
     $(eval_flags "$v") >"$OUT/eval-$n.log" 2>&1 || die "evaluating $v failed (see $OUT/eval-$n.log)"
   echo "ablation.sh: $v evaluated"
 done

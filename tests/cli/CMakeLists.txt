@@ -17,3 +17,6 @@ set_tests_properties(cli_deadlines PROPERTIES LABELS "unit" TIMEOUT 300)
 add_test(NAME cli_query_example
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/query_example_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_query_example PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_ablation
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/ablation_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_ablation PROPERTIES LABELS "unit" TIMEOUT 600)

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "fixtures.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/expert/expert.h"
@@ -129,6 +131,43 @@ TEST(PlannerSpec, GuideAndOptSuffixesParseLabelAndEnterTheSettings) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "--planner fmp-100+opt+guide: unknown suffix '+opt+guide' (fmp-N takes +guide, +opt or +guide+opt)");
   }
+}
+
+TEST(PlannerSpec, AblationFamiliesParseLabelAndMustMatchTheModelsHead) {
+  const PlannerSpec dmp = parsePlannerSpec("dmp-100");
+  EXPECT_TRUE(dmp.isPolicy());
+  EXPECT_EQ(dmp.family, "dmp");
+  EXPECT_EQ(dmp.candidates, 100);
+  PlannerSpec ddim = dmp;
+  ddim.denoise_steps = 10;
+  ddim.flow_steps = 5;  // not dmp's: left out of its label
+  EXPECT_EQ(ddim.label(), "dmp-100@ds10");
+  EXPECT_EQ(parsePlannerSpec("gmm-50+opt").label(), "gmm-50+opt");
+  EXPECT_EQ(parsePlannerSpec("det-1").label(), "det-1");
+  PlannerConfig config;
+  EXPECT_EQ(plannerSettingsJson(ddim, config).at("family"), "dmp");
+  EXPECT_EQ(plannerSettingsJson(ddim, config).at("denoise_steps"), 10);
+  // fmp's settings (and so the config hash of older fmp runs) have no family key.
+  EXPECT_FALSE(plannerSettingsJson(parsePlannerSpec("fmp-100"), config).contains("family"));
+  EXPECT_EQ(headOfFamily("dmp"), "diffusion");
+  EXPECT_EQ(headOfFamily("det"), "regression");
+  EXPECT_NO_THROW(checkModelHead(dmp, "diffusion", "m.pt"));
+  EXPECT_NO_THROW(checkModelHead(parsePlannerSpec("rrtc"), "diffusion", "m.pt"));  // not a policy
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { checkModelHead(dmp, "gmm", "m.pt"); }),
+            "--planner dmp-100 samples a diffusion head, but m.pt has a gmm head (use gmm-N with this model)");
+  EXPECT_EQ(message([] { parsePlannerSpec("det-10"); }),
+            "--planner det-10: the regression head is deterministic, so its N candidates would be one path N times and best-of-N "
+            "has nothing to choose (use det-1)");
+  EXPECT_EQ(message([] { parsePlannerSpec("gmm-10+guide"); }), "--planner gmm-10+guide: +guide steers the flow head's Euler steps (fmp-N+guide only)");
+  EXPECT_EQ(message([] { parsePlannerSpec("dmp-x"); }), "--planner dmp-x: expected dmp-N with N a positive integer (e.g. dmp-1, dmp-100)");
 }
 
 TEST(PlannerSpec, NoiseScaleEntersTheLabelAndTheSettings) {
