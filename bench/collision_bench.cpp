@@ -1,4 +1,5 @@
-// Collision tiers on one core: Bullet vs the sphere model (one lane, 16 lanes) on heldout-v1 scenes, UR5e and a mesh robot.
+// Collision tiers on one core: Bullet vs the sphere model (one lane, 16 lanes) on heldout-v1
+// scenes, UR5e and a mesh robot.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -14,7 +15,8 @@ namespace {
 
 /// 0: fmp's UR5e (cylinders), 1: the UR5e with STL links and a mesh gripper.
 const fmp::RobotModel& robot(int which) {
-  static const fmp::RobotModel ur5e = fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const fmp::RobotModel ur5e =
+      fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   static const fmp::RobotModel mesh = [] {
     const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_mesh_gripper";
     return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir));
@@ -29,10 +31,12 @@ const std::vector<fmp::Obstacle>& scene(int which) {
   static std::map<int, std::vector<fmp::Obstacle>> cache;
   auto it = cache.find(which);
   if (it == cache.end()) {
-    const auto spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" + kScenes[which] + ".json");
+    const auto spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" +
+                                               kScenes[which] + ".json");
     fmp::generator::SceneSettings settings;
     settings.points = 64;
-    it = cache.emplace(which, fmp::generator::assembleScene(spec, 1, settings).scene.obstacles).first;
+    it = cache.emplace(which, fmp::generator::assembleScene(spec, 1, settings).scene.obstacles)
+             .first;
   }
   return it->second;
 }
@@ -58,8 +62,8 @@ const std::vector<Eigen::VectorXd>& configurations(int robot_id, int scene_id, i
 }
 
 void label(benchmark::State& state) {
-  state.SetLabel(std::string(robot(static_cast<int>(state.range(0))).name()) + "/" + kScenes[state.range(1)] +
-                 (state.range(2) ? "/free" : "/random"));
+  state.SetLabel(std::string(robot(static_cast<int>(state.range(0))).name()) + "/" +
+                 kScenes[state.range(1)] + (state.range(2) ? "/free" : "/random"));
 }
 
 /// One configuration per call: how OMPL's validity checker asks.
@@ -100,7 +104,8 @@ void BM_SpheresBatched(benchmark::State& state) {
     hits += static_cast<size_t>(std::count(flags.begin(), flags.end(), 1));
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(qs.size()));
-  state.counters["collide"] = static_cast<double>(hits) / static_cast<double>(state.iterations() * qs.size());
+  state.counters["collide"] =
+      static_cast<double>(hits) / static_cast<double>(state.iterations() * qs.size());
   state.counters["obstacles_in_reach"] = checker.activeObstacleCount();
   label(state);
 }

@@ -32,7 +32,8 @@ std::vector<fmp::Obstacle> twentyBoxes() {
     if (std::hypot(x, y) < 0.25) continue;
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.translation() = Eigen::Vector3d(x, y, z);
-    pose.linear() = Eigen::AngleAxisd(fmp::uniform01(rng) * M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    pose.linear() =
+        Eigen::AngleAxisd(fmp::uniform01(rng) * M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const Eigen::Vector3d size(0.05 + 0.2 * fmp::uniform01(rng), 0.05 + 0.2 * fmp::uniform01(rng),
                                0.05 + 0.2 * fmp::uniform01(rng));
     scene.push_back({"box" + std::to_string(scene.size()), fmp::Box{size}, pose});
@@ -59,7 +60,8 @@ void BM_CollisionCheckSceneAndSelf(benchmark::State& state) {
   size_t i = 0, hits = 0;
   for (auto _ : state) hits += world.inCollision(qs[i++ & 1023]);
   state.SetItemsProcessed(state.iterations());
-  state.counters["colliding_share"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
+  state.counters["colliding_share"] =
+      static_cast<double>(hits) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_CollisionCheckSceneAndSelf);
 
@@ -68,7 +70,8 @@ void BM_SceneDistance5cm(benchmark::State& state) {
   world.setObstacles(twentyBoxes());
   const auto qs = configurations(1024, 3);
   size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(world.sceneDistance(qs[i++ & 1023], 0.05).distance_m);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(world.sceneDistance(qs[i++ & 1023], 0.05).distance_m);
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_SceneDistance5cm);
@@ -78,7 +81,8 @@ void BM_LinkProximities5cm(benchmark::State& state) {
   world.setObstacles(twentyBoxes());
   const auto qs = configurations(1024, 4);
   size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(world.linkProximities(qs[i++ & 1023], 0.05, true).size());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(world.linkProximities(qs[i++ & 1023], 0.05, true).size());
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_LinkProximities5cm);

@@ -12,7 +12,8 @@
 namespace {
 
 const fmp::RobotModel& ur5e() {
-  static const fmp::RobotModel model = fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const fmp::RobotModel model =
+      fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return model;
 }
 
@@ -32,7 +33,8 @@ const Workload& workload(const std::string& family) {
   auto& w = cache[family];
   if (w) return *w;
   w = std::make_unique<Workload>();
-  const fmp::generator::Spec spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" + family + ".json");
+  const fmp::generator::Spec spec =
+      fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" + family + ".json");
   fmp::generator::SceneSettings ss;
   ss.points = 64;
   const auto scene = fmp::generator::assembleScene(spec, 5, ss);
@@ -40,7 +42,8 @@ const Workload& workload(const std::string& family) {
   fmp::generator::Rejections rejections;
   fmp::generator::ProblemSettings ps;
   ps.count = 1;
-  const auto problems = fmp::generator::sampleProblems(spec, scene, ur5e(), w->world, 9, ps, rejections);
+  const auto problems =
+      fmp::generator::sampleProblems(spec, scene, ur5e(), w->world, 9, ps, rejections);
   Eigen::VectorXd start = ur5e().neutralConfiguration(), goal = start;
   if (!problems.empty()) {
     start = problems[0].start;
@@ -95,12 +98,25 @@ void BM_BestOfNFirstValid(benchmark::State& state, const std::string& family) {
   }
   state.SetItemsProcessed(configs);
   state.counters["candidates_checked"] =
-      benchmark::Counter(static_cast<double>(candidates) / static_cast<double>(state.iterations()), benchmark::Counter::kAvgThreads);
+      benchmark::Counter(static_cast<double>(candidates) / static_cast<double>(state.iterations()),
+                         benchmark::Counter::kAvgThreads);
   state.SetLabel(w.label);
 }
 
-BENCHMARK_CAPTURE(BM_BestOfNAllCosts, tabletop, std::string("tabletop"))->Threads(1)->Threads(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_BestOfNAllCosts, shelf2, std::string("shelf2"))->Threads(1)->Threads(2)->UseRealTime()->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_BestOfNFirstValid, shelf2, std::string("shelf2"))->Threads(1)->Threads(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BestOfNAllCosts, tabletop, std::string("tabletop"))
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BestOfNAllCosts, shelf2, std::string("shelf2"))
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BestOfNFirstValid, shelf2, std::string("shelf2"))
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -12,10 +12,12 @@ const fmp::RobotModel& ur5e() {
   return model;
 }
 
-const std::vector<std::string> kSpecs = {"scenes/specs/tabletop_clutter.json", "scenes/specs/shelf_wide.json"};
+const std::vector<std::string> kSpecs = {"scenes/specs/tabletop_clutter.json",
+                                         "scenes/specs/shelf_wide.json"};
 
 void BM_AssembleScene(benchmark::State& state) {
-  const fmp::generator::Spec spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/" + kSpecs[static_cast<size_t>(state.range(0))]);
+  const fmp::generator::Spec spec = fmp::generator::loadSpec(
+      std::string(FMP_SOURCE_DIR) + "/" + kSpecs[static_cast<size_t>(state.range(0))]);
   state.SetLabel(spec.name);
   fmp::generator::SceneSettings settings;
   uint64_t seed = 1;
@@ -26,13 +28,16 @@ void BM_AssembleScene(benchmark::State& state) {
     primitives += scene.scene.obstacles.size();
   }
   state.SetItemsProcessed(state.iterations());
-  state.counters["triangles"] = static_cast<double>(triangles) / static_cast<double>(state.iterations());
-  state.counters["primitives"] = static_cast<double>(primitives) / static_cast<double>(state.iterations());
+  state.counters["triangles"] =
+      static_cast<double>(triangles) / static_cast<double>(state.iterations());
+  state.counters["primitives"] =
+      static_cast<double>(primitives) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_AssembleScene)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_SampleProblems(benchmark::State& state) {
-  const fmp::generator::Spec spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/" + kSpecs[static_cast<size_t>(state.range(0))]);
+  const fmp::generator::Spec spec = fmp::generator::loadSpec(
+      std::string(FMP_SOURCE_DIR) + "/" + kSpecs[static_cast<size_t>(state.range(0))]);
   state.SetLabel(spec.name);
   fmp::generator::SceneSettings settings;
   settings.points = 64;
@@ -44,9 +49,11 @@ void BM_SampleProblems(benchmark::State& state) {
   size_t problems = 0;
   for (auto _ : state) {
     fmp::generator::Rejections rejections;
-    problems += fmp::generator::sampleProblems(spec, scene, ur5e(), world, seed++, ps, rejections).size();
+    problems +=
+        fmp::generator::sampleProblems(spec, scene, ur5e(), world, seed++, ps, rejections).size();
   }
-  state.counters["problems_per_s"] = benchmark::Counter(static_cast<double>(problems), benchmark::Counter::kIsRate);
+  state.counters["problems_per_s"] =
+      benchmark::Counter(static_cast<double>(problems), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SampleProblems)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

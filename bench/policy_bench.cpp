@@ -19,7 +19,8 @@ const fmp::RobotModel& ur5e() {
 
 fmp::policy::FlowPolicy& policy() {
   static std::unique_ptr<fmp::policy::FlowPolicy> p = [] {
-    const std::string path = (std::filesystem::temp_directory_path() / "fmp_policy_bench.pt").string();
+    const std::string path =
+        (std::filesystem::temp_directory_path() / "fmp_policy_bench.pt").string();
     fmp::policy::writeUntrainedModel(fmp::policy::ModelConfig{}, ur5e(), path);
     return fmp::policy::FlowPolicy::load(path, ur5e());
   }();
@@ -31,7 +32,8 @@ std::vector<Eigen::Vector3f> sceneCloud() {
   fmp::Rng rng(4);
   std::vector<Eigen::Vector3f> pts;
   for (int i = 0; i < 4096; ++i) {
-    const float x = static_cast<float>(fmp::uniform01(rng) * 1.2 - 0.6), y = static_cast<float>(fmp::uniform01(rng) * 0.8 + 0.2);
+    const float x = static_cast<float>(fmp::uniform01(rng) * 1.2 - 0.6),
+                y = static_cast<float>(fmp::uniform01(rng) * 0.8 + 0.2);
     const float z = i % 4 == 0 ? static_cast<float>(fmp::uniform01(rng) * 0.3) : 0.0f;
     pts.emplace_back(x, y, z);
   }
@@ -60,10 +62,17 @@ void BM_PolicySample(benchmark::State& state) {
   }
   state.counters["scene_ms"] = 1e3 * scene_s / static_cast<double>(state.iterations());
   state.counters["rollout_ms"] = 1e3 * rollout_s / static_cast<double>(state.iterations());
-  state.counters["params"] = static_cast<double>(policy().metadata().at("stats").at("parameters").get<int64_t>());
+  state.counters["params"] =
+      static_cast<double>(policy().metadata().at("stats").at("parameters").get<int64_t>());
 }
 // Args: {N candidates, torch threads}
-BENCHMARK(BM_PolicySample)->Args({1, 1})->Args({1, 2})->Args({100, 1})->Args({100, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PolicySample)
+    ->Args({1, 1})
+    ->Args({1, 2})
+    ->Args({100, 1})
+    ->Args({100, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 /// The ablation's variants at the shipped model's H = 32, T = 128 (4 policy calls per rollout):
 /// head, network, and the sampler's steps (flow: Euler; diffusion: 100 = DDPM, fewer = DDIM).
@@ -73,10 +82,13 @@ struct Variant {
   int steps;
 };
 const std::vector<Variant>& variants() {
-  static const std::vector<Variant> v{{"flow", "mlp", 20},         {"flow", "unet", 20},          {"flow", "transformer", 20},
-                                      {"flow", "dit", 20},         {"diffusion", "mlp", 100},     {"diffusion", "mlp", 10},
-                                      {"diffusion", "unet", 100},  {"diffusion", "transformer", 100}, {"diffusion", "dit", 100},
-                                      {"gmm", "mlp", 0},           {"regression", "mlp", 0}};
+  static const std::vector<Variant> v{
+      {"flow", "mlp", 20},         {"flow", "unet", 20},
+      {"flow", "transformer", 20}, {"flow", "dit", 20},
+      {"diffusion", "mlp", 100},   {"diffusion", "mlp", 10},
+      {"diffusion", "unet", 100},  {"diffusion", "transformer", 100},
+      {"diffusion", "dit", 100},   {"gmm", "mlp", 0},
+      {"regression", "mlp", 0}};
   return v;
 }
 
@@ -89,7 +101,9 @@ fmp::policy::FlowPolicy& variantPolicy(size_t i) {
     c.rollout = 128;
     c.head = variants()[i].head;
     c.head_arch = variants()[i].arch;
-    const std::string path = (std::filesystem::temp_directory_path() / ("fmp_head_bench_" + std::to_string(i) + ".pt")).string();
+    const std::string path =
+        (std::filesystem::temp_directory_path() / ("fmp_head_bench_" + std::to_string(i) + ".pt"))
+            .string();
     fmp::policy::writeUntrainedModel(c, ur5e(), path);
     p = fmp::policy::FlowPolicy::load(path, ur5e());
   }
@@ -117,8 +131,10 @@ void BM_HeadSample(benchmark::State& state) {
     benchmark::DoNotOptimize(c.paths.data());
     ++s.seed;
   }
-  state.SetLabel(std::string(v.head) + "/" + v.arch + (v.steps > 0 ? " steps " + std::to_string(v.steps) : ""));
-  state.counters["params"] = static_cast<double>(policy.metadata().at("stats").at("parameters").get<int64_t>());
+  state.SetLabel(std::string(v.head) + "/" + v.arch +
+                 (v.steps > 0 ? " steps " + std::to_string(v.steps) : ""));
+  state.counters["params"] =
+      static_cast<double>(policy.metadata().at("stats").at("parameters").get<int64_t>());
 }
 void headArgs(benchmark::internal::Benchmark* b) {
   for (int64_t i = 0; i < static_cast<int64_t>(variants().size()); ++i) {

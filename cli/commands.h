@@ -12,8 +12,8 @@ using Action = std::function<int()>;
 
 /// Adds --workers, --isolation and --hard-deadline to a batch command (`item`: "problem" or
 /// "task", `budget_flag`: the per-item budget the default deadline derives from).
-void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, double& hard_deadline_s, const std::string& item,
-                      const std::string& budget_flag,
+void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, double& hard_deadline_s,
+                      const std::string& item, const std::string& budget_flag,
                       const std::string& zero_means = "");
 
 /// Adds `fmp robot ...`; sets `action` when one of its subcommands is chosen.

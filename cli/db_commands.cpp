@@ -1,21 +1,21 @@
 // `fmp db init|info|query|check|merge|stats`: create, inspect, query and merge fmp databases.
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "commands.h"
 #include "fmp/core/error.h"
 #include "fmp/db/database.h"
-#include "fmp/db/provenance.h"
 #include "fmp/db/inspect.h"
 #include "fmp/db/merge.h"
+#include "fmp/db/provenance.h"
 #include "fmp/db/schema.h"
 #include "fmp/db/stats.h"
 
@@ -26,7 +26,8 @@ void addDbCommands(CLI::App& app, Action& action) {
   db->require_subcommand(1);
   auto path = std::make_shared<std::string>();
 
-  CLI::App* init = db->add_subcommand("init", "Create a database (or migrate an older one) at PATH");
+  CLI::App* init =
+      db->add_subcommand("init", "Create a database (or migrate an older one) at PATH");
   init->add_option("PATH", *path, "Database file")->required();
   init->callback([&action, path] {
     action = [path] {
@@ -42,9 +43,10 @@ void addDbCommands(CLI::App& app, Action& action) {
     action = [path] {
       db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
       const db::DbInfo i = db::describe(d);
-      std::cout << i.path << ": schema version " << i.schema_version << ", journal " << i.journal_mode
-                << ", " << i.page_count * i.page_size / 1024 << " KiB\n";
-      for (const db::TableCount& t : i.tables) std::cout << "  " << t.table << ": " << t.rows << " rows\n";
+      std::cout << i.path << ": schema version " << i.schema_version << ", journal "
+                << i.journal_mode << ", " << i.page_count * i.page_size / 1024 << " KiB\n";
+      for (const db::TableCount& t : i.tables)
+        std::cout << "  " << t.table << ": " << t.rows << " rows\n";
       return 0;
     };
   });
@@ -52,23 +54,32 @@ void addDbCommands(CLI::App& app, Action& action) {
   auto sql = std::make_shared<std::string>();
   auto csv = std::make_shared<bool>(false);
   auto json = std::make_shared<bool>(false);
-  CLI::App* query = db->add_subcommand("query", "Run SQL on a read-only connection and print the rows");
+  CLI::App* query =
+      db->add_subcommand("query", "Run SQL on a read-only connection and print the rows");
   query->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
   query->add_option("SQL", *sql, "SQL statement")->required();
   auto format_name = std::make_shared<std::string>("table");
   auto out_path = std::make_shared<std::string>();
   auto raw = std::make_shared<bool>(false);
-  auto* format_opt = query->add_option("--format", *format_name, "table, csv (RFC 4180), json (array of objects) or markdown (a pipe table)")
-                         ->check(CLI::IsMember({"table", "csv", "json", "markdown"}))
-                         ->capture_default_str();
+  auto* format_opt =
+      query
+          ->add_option("--format", *format_name,
+                       "table, csv (RFC 4180), json (array of objects) or markdown (a pipe table)")
+          ->check(CLI::IsMember({"table", "csv", "json", "markdown"}))
+          ->capture_default_str();
   auto* csv_flag = query->add_flag("--csv", *csv, "Same as --format csv")->excludes(format_opt);
-  query->add_flag("--json", *json, "Same as --format json")->excludes(csv_flag)->excludes(format_opt);
+  query->add_flag("--json", *json, "Same as --format json")
+      ->excludes(csv_flag)
+      ->excludes(format_opt);
   query->add_option("--out", *out_path, "Write the rows to this file instead of standard output");
-  query->add_flag("--raw", *raw, "Blobs as their byte counts, also where a <column>_shape gives their array");
+  query->add_flag("--raw", *raw,
+                  "Blobs as their byte counts, also where a <column>_shape gives their array");
   query->callback([&action, path, sql, csv, json, format_name, out_path, raw] {
     action = [=] {
       db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
-      const db::QueryFormat format = *csv ? db::QueryFormat::Csv : *json ? db::QueryFormat::Json : db::parseQueryFormat(*format_name);
+      const db::QueryFormat format = *csv    ? db::QueryFormat::Csv
+                                     : *json ? db::QueryFormat::Json
+                                             : db::parseQueryFormat(*format_name);
       if (out_path->empty()) {
         db::runQuery(d, *sql, format, std::cout, *raw);
         return 0;
@@ -99,7 +110,8 @@ void addDbCommands(CLI::App& app, Action& action) {
       db::Database d = db::Database::open(*path, db::OpenMode::ReadOnly);
       const db::CheckReport r = db::check(d);
       for (const std::string& p : r.problems) std::cout << "  " << p << "\n";
-      std::cout << *path << ": " << (r.ok ? "ok" : std::to_string(r.problems.size()) + " problem(s)") << "\n";
+      std::cout << *path << ": "
+                << (r.ok ? "ok" : std::to_string(r.problems.size()) + " problem(s)") << "\n";
       return r.ok ? 0 : 1;
     };
   });
@@ -116,29 +128,37 @@ void addDbCommands(CLI::App& app, Action& action) {
   merge->callback([&action, out, shards, merge_options] {
     action = [=] {
       const db::MergeReport r = db::mergeShards(*out, *shards, *merge_options);
-      for (const auto& [table, rows] : r.rows_copied) std::cout << "  " << table << ": " << rows << " rows\n";
-      for (const std::string& reason : r.skipped_reasons) std::cout << "  skipped " << reason << "\n";
+      for (const auto& [table, rows] : r.rows_copied)
+        std::cout << "  " << table << ": " << rows << " rows\n";
+      for (const std::string& reason : r.skipped_reasons)
+        std::cout << "  skipped " << reason << "\n";
       const int64_t total = r.totalRows();
-      std::cout << *out << ": merged " << r.shards_merged << " shard(s), skipped " << r.shards_skipped << " ("
-                << r.shards_already_merged << " already merged); " << total << " rows in " << r.seconds << " s ("
-                << static_cast<int64_t>(r.seconds > 0.0 ? static_cast<double>(total) / r.seconds : 0.0)
+      std::cout << *out << ": merged " << r.shards_merged << " shard(s), skipped "
+                << r.shards_skipped << " (" << r.shards_already_merged << " already merged); "
+                << total << " rows in " << r.seconds << " s ("
+                << static_cast<int64_t>(r.seconds > 0.0 ? static_cast<double>(total) / r.seconds
+                                                        : 0.0)
                 << " rows/s), merge run " << r.run_id << "\n";
       // A shard skipped for any reason but "already merged" needs the user's attention.
       return r.shards_skipped > r.shards_already_merged ? 1 : 0;
     };
   });
 
-  CLI::App* runs = db->add_subcommand("runs", "List the runs (stage, status, host, process, times); end those left running by a dead process");
+  CLI::App* runs = db->add_subcommand("runs",
+                                      "List the runs (stage, status, host, process, times); end "
+                                      "those left running by a dead process");
   auto runs_path = std::make_shared<std::string>();
   runs->add_option("PATH", *runs_path, "Database file")->required()->check(CLI::ExistingFile);
   auto end_stale = std::make_shared<bool>(false);
   auto runs_json = std::make_shared<bool>(false);
-  runs->add_flag("--end-stale", *end_stale,
-                 "Mark 'interrupted' the runs left 'running' by a process of this host that no longer exists "
-                 "(runs of other hosts are left alone)");
+  runs->add_flag(
+      "--end-stale", *end_stale,
+      "Mark 'interrupted' the runs left 'running' by a process of this host that no longer exists "
+      "(runs of other hosts are left alone)");
   auto end_running = std::make_shared<std::string>();
   runs->add_option("--end-running", *end_running,
-                   "Mark 'interrupted' every run left 'running', on any host, noting this reason; only when nothing "
+                   "Mark 'interrupted' every run left 'running', on any host, noting this reason; "
+                   "only when nothing "
                    "writes the file (e.g. while holding its lock, as scripts/slurm does)")
       ->excludes("--end-stale");
   runs->add_flag("--json", *runs_json, "JSON output");
@@ -160,9 +180,15 @@ void addDbCommands(CLI::App& app, Action& action) {
       if (*runs_json) {
         nlohmann::json j = nlohmann::json::array();
         for (const db::RunRow& r : rows) {
-          j.push_back({{"id", r.id}, {"kind", r.kind}, {"status", r.status}, {"host", r.host},
-                       {"pid", r.pid ? nlohmann::json(*r.pid) : nlohmann::json(nullptr)}, {"started_at", r.started_at},
-                       {"ended_at", r.ended_at}, {"code_version", r.code_version}, {"note", r.note}});
+          j.push_back({{"id", r.id},
+                       {"kind", r.kind},
+                       {"status", r.status},
+                       {"host", r.host},
+                       {"pid", r.pid ? nlohmann::json(*r.pid) : nlohmann::json(nullptr)},
+                       {"started_at", r.started_at},
+                       {"ended_at", r.ended_at},
+                       {"code_version", r.code_version},
+                       {"note", r.note}});
         }
         std::cout << j.dump(2) << "\n";
         return 0;
@@ -177,7 +203,8 @@ void addDbCommands(CLI::App& app, Action& action) {
     };
   });
 
-  CLI::App* stats = db->add_subcommand("stats", "Counts by family/split/planner/status and metric distributions");
+  CLI::App* stats =
+      db->add_subcommand("stats", "Counts by family/split/planner/status and metric distributions");
   stats->add_option("PATH", *path, "Database file")->required()->check(CLI::ExistingFile);
   auto stats_json = std::make_shared<bool>(false);
   stats->add_flag("--json", *stats_json, "JSON output");

@@ -24,7 +24,8 @@ std::string commandPath(const CLI::App& app) {
   std::string path;
   const CLI::App* at = &app;
   while (true) {
-    const std::vector<const CLI::App*> chosen = at->get_subcommands([](const CLI::App*) { return true; });
+    const std::vector<const CLI::App*> chosen =
+        at->get_subcommands([](const CLI::App*) { return true; });
     const CLI::App* next = nullptr;
     for (const CLI::App* c : chosen) {
       if (c->parsed()) next = c;
@@ -38,22 +39,25 @@ std::string commandPath(const CLI::App& app) {
 
 /// Commands whose stdout is their result, not a progress summary.
 bool inspects(const CLI::App& app) {
-  static const std::set<std::string> inspection = {"db info", "db query", "db check", "db stats", "db runs", "robot info",
-                                                   "robot fk", "robot check", "model info", "spec validate", "spec prompt"};
+  static const std::set<std::string> inspection = {
+      "db info",  "db query",    "db check",   "db stats",      "db runs",    "robot info",
+      "robot fk", "robot check", "model info", "spec validate", "spec prompt"};
   return inspection.count(commandPath(app)) > 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"fmp — learned manipulator motion planning: scene generation, expert "
-               "trajectories, Flow Motion Policy training and evaluation, all in SQLite."};
+  CLI::App app{
+      "fmp — learned manipulator motion planning: scene generation, expert "
+      "trajectories, Flow Motion Policy training and evaluation, all in SQLite."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("fmp ") + fmp::codeVersion());
   bool verbose = false, quiet = false;
   app.add_flag("-v,--verbose", verbose, "More log output (debug level)");
-  app.add_flag("-q,--quiet", quiet, "Print nothing but errors (inspection commands — db info/query/check/stats/runs, "
-                                     "robot, model info, spec — still print what they were asked for)");
+  app.add_flag("-q,--quiet", quiet,
+               "Print nothing but errors (inspection commands — db info/query/check/stats/runs, "
+               "robot, model info, spec — still print what they were asked for)");
   fmp::cli::Action action;
   fmp::cli::addRobotCommands(app, action);
   fmp::cli::addDbCommands(app, action);

@@ -13,7 +13,8 @@ namespace fmp::cli {
 
 /// Numbers separated by commas, spaces or brackets. `expected` > 0 demands that many; the
 /// message names `option`, the text and the offending token.
-inline std::vector<double> parseNumbers(const std::string& option, const std::string& text, size_t expected = 0) {
+inline std::vector<double> parseNumbers(const std::string& option, const std::string& text,
+                                        size_t expected = 0) {
   std::string s = text;
   for (char& c : s) {
     if (c == ',' || c == '[' || c == ']') c = ' ';
@@ -31,8 +32,8 @@ inline std::vector<double> parseNumbers(const std::string& option, const std::st
     }
   }
   if (expected > 0 && values.size() != expected) {
-    throw Error(option + " " + text + ": expected " + std::to_string(expected) + " comma-separated numbers, got " +
-                std::to_string(values.size()));
+    throw Error(option + " " + text + ": expected " + std::to_string(expected) +
+                " comma-separated numbers, got " + std::to_string(values.size()));
   }
   return values;
 }
@@ -83,7 +84,8 @@ class ProgressClock {
 inline std::string resolveModel(const std::string& given) {
   if (given.empty() || std::filesystem::exists(given)) return given;
   const std::filesystem::path shipped = sourceDir() / "models" / (given + ".pt");
-  if (given.find('/') == std::string::npos && std::filesystem::exists(shipped)) return shipped.string();
+  if (given.find('/') == std::string::npos && std::filesystem::exists(shipped))
+    return shipped.string();
   throw Error("--model " + given + ": no such file, and no shipped model " + shipped.string() +
               " (shipped models are the .pt files of " + (sourceDir() / "models").string() + ")");
 }

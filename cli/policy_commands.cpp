@@ -7,7 +7,6 @@
 #include <memory>
 
 #include "commands.h"
-#include "parse.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/db/database.h"
@@ -16,6 +15,7 @@
 #include "fmp/generator/scene_store.h"
 #include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
+#include "parse.h"
 
 namespace fmp::cli {
 
@@ -29,51 +29,93 @@ void addTrain(CLI::App& app, Action& action) {
   auto small = std::make_shared<bool>(false);
   auto probe_suite = std::make_shared<std::string>();
   auto probe_planners = std::make_shared<std::string>("fmp-1,fmp-100");
-  CLI::App* cmd = app.add_subcommand("train", "Train the Flow Motion Policy on a dataset's expert trajectories (flow matching; resumable)");
-  cmd->add_option("--db", s->db_path, "Dataset database (fmp generate + fmp expert [+ fmp db merge])")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", s->out_path, "Model file to write; the checkpoint is <out>.ckpt")->required();
+  CLI::App* cmd = app.add_subcommand(
+      "train",
+      "Train the Flow Motion Policy on a dataset's expert trajectories (flow matching; resumable)");
+  cmd->add_option("--db", s->db_path,
+                  "Dataset database (fmp generate + fmp expert [+ fmp db merge])")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", s->out_path, "Model file to write; the checkpoint is <out>.ckpt")
+      ->required();
   cmd->add_option("--steps", s->steps, "Optimisation steps")->capture_default_str();
   cmd->add_option("--batch", s->batch, "Samples per step")->capture_default_str();
-  cmd->add_option("--scenes-per-batch", s->scenes_per_batch, "Scenes a batch draws from (each encoded once)")->capture_default_str();
-  cmd->add_option("--lr", s->lr, "Peak learning rate (AdamW; linear warm-up, cosine decay)")->capture_default_str();
+  cmd->add_option("--scenes-per-batch", s->scenes_per_batch,
+                  "Scenes a batch draws from (each encoded once)")
+      ->capture_default_str();
+  cmd->add_option("--lr", s->lr, "Peak learning rate (AdamW; linear warm-up, cosine decay)")
+      ->capture_default_str();
   cmd->add_option("--weight-decay", s->weight_decay, "AdamW weight decay")->capture_default_str();
-  cmd->add_option("--warmup", s->warmup_fraction, "Warm-up share of the steps")->capture_default_str();
-  cmd->add_option("--grad-clip", s->grad_clip, "Gradient norm clip (0 = off)")->capture_default_str();
-  cmd->add_option("--augment", s->augment,
-                  "none | yaw: turn each batch scene about the base z axis and the base joint with it (exact; "
-                  "refused for robots whose first joint is not a yaw about the base z axis spanning 2 pi)")
+  cmd->add_option("--warmup", s->warmup_fraction, "Warm-up share of the steps")
+      ->capture_default_str();
+  cmd->add_option("--grad-clip", s->grad_clip, "Gradient norm clip (0 = off)")
+      ->capture_default_str();
+  cmd->add_option(
+         "--augment", s->augment,
+         "none | yaw: turn each batch scene about the base z axis and the base joint with it "
+         "(exact; "
+         "refused for robots whose first joint is not a yaw about the base z axis spanning 2 pi)")
       ->check(CLI::IsMember({"none", "yaw"}))
       ->capture_default_str();
-  cmd->add_option("--ema", s->ema, "EMA decay of the weights, e.g. 0.999 (0 = off; the file gets EMA weights)")->capture_default_str();
-  cmd->add_option("--eval-every", s->eval_every, "Steps between validation passes (0 = once per epoch)")->capture_default_str();
-  cmd->add_option("--checkpoint-every", s->checkpoint_every, "Steps between checkpoints")->capture_default_str();
-  cmd->add_option("--val-fraction", s->val_fraction, "Share of scenes held out when the db has no val split")->capture_default_str();
-  cmd->add_option("--max-trajectories", s->max_trajectories, "Use at most N training trajectories (0 = all)")->capture_default_str();
-  cmd->add_option("--seed", s->seed, "Seed (initialisation, batches, noise)")->capture_default_str();
-  cmd->add_option("--threads", s->threads, "Matrix-product threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--ema", s->ema,
+                  "EMA decay of the weights, e.g. 0.999 (0 = off; the file gets EMA weights)")
+      ->capture_default_str();
+  cmd->add_option("--eval-every", s->eval_every,
+                  "Steps between validation passes (0 = once per epoch)")
+      ->capture_default_str();
+  cmd->add_option("--checkpoint-every", s->checkpoint_every, "Steps between checkpoints")
+      ->capture_default_str();
+  cmd->add_option("--val-fraction", s->val_fraction,
+                  "Share of scenes held out when the db has no val split")
+      ->capture_default_str();
+  cmd->add_option("--max-trajectories", s->max_trajectories,
+                  "Use at most N training trajectories (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Seed (initialisation, batches, noise)")
+      ->capture_default_str();
+  cmd->add_option("--threads", s->threads, "Matrix-product threads (0 = all cores)")
+      ->capture_default_str();
   cmd->add_option("--device", s->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--name", s->name, "Model name in the models table (default: file stem)");
-  cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")->capture_default_str();
+  cmd->add_option("--chunk", s->model.chunk, "H: increments per policy call")
+      ->capture_default_str();
   cmd->add_option("--head", s->model.head,
-                  "What the head learns: flow (flow matching, FMP), diffusion (DDPM epsilon-prediction, DMP), gmm "
-                  "(a K-component Gaussian mixture over the chunk) or regression (one deterministic chunk, L2)")
-      ->capture_default_str()->check(CLI::IsMember(policy::headNames()));
+                  "What the head learns: flow (flow matching, FMP), diffusion (DDPM "
+                  "epsilon-prediction, DMP), gmm "
+                  "(a K-component Gaussian mixture over the chunk) or regression (one "
+                  "deterministic chunk, L2)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(policy::headNames()));
   cmd->add_option("--head-arch", s->model.head_arch,
-                  "The flow/diffusion head's network: mlp, unet (1-D temporal U-Net, FiLM), transformer (decoder "
-                  "cross-attending to the encoder tokens) or dit (adaLN-Zero blocks); gmm and regression use mlp")
-      ->capture_default_str()->check(CLI::IsMember(policy::headArchNames()));
-  cmd->add_option("--gmm-components", s->model.gmm_components, "gmm head: mixture components K")->capture_default_str();
-  cmd->add_option("--diffusion-steps", s->model.diffusion_steps, "diffusion head: DDPM steps of the schedule")->capture_default_str();
-  cmd->add_option("--model-config", *model_file, "Model config JSON (keys of ModelConfig: d_model, layers, chunk, ...)");
-  cmd->add_flag("--small", *small, "A small model (d=64, 2 layers, ~0.5 M parameters) for quick runs and tests");
+                  "The flow/diffusion head's network: mlp, unet (1-D temporal U-Net, FiLM), "
+                  "transformer (decoder "
+                  "cross-attending to the encoder tokens) or dit (adaLN-Zero blocks); gmm and "
+                  "regression use mlp")
+      ->capture_default_str()
+      ->check(CLI::IsMember(policy::headArchNames()));
+  cmd->add_option("--gmm-components", s->model.gmm_components, "gmm head: mixture components K")
+      ->capture_default_str();
+  cmd->add_option("--diffusion-steps", s->model.diffusion_steps,
+                  "diffusion head: DDPM steps of the schedule")
+      ->capture_default_str();
+  cmd->add_option("--model-config", *model_file,
+                  "Model config JSON (keys of ModelConfig: d_model, layers, chunk, ...)");
+  cmd->add_flag("--small", *small,
+                "A small model (d=64, 2 layers, ~0.5 M parameters) for quick runs and tests");
   cmd->add_flag("--no-resume", *no_resume, "Ignore an existing checkpoint and start over");
-  cmd->add_option("--stop-after", s->stop_after, "Stop (checkpointed) after N steps in this run (0 = run to the end)");
-  cmd->add_option("--log-every", s->log_every, "Steps between progress lines")->capture_default_str();
+  cmd->add_option("--stop-after", s->stop_after,
+                  "Stop (checkpointed) after N steps in this run (0 = run to the end)");
+  cmd->add_option("--log-every", s->log_every, "Steps between progress lines")
+      ->capture_default_str();
   cmd->add_option("--probe-suite", *probe_suite,
-                  "Held-out suite (fmp suite make) to measure success on during training; the rates go into the curve")
+                  "Held-out suite (fmp suite make) to measure success on during training; the "
+                  "rates go into the curve")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--probe-every", s->probe_every, "Steps between probes (0 with --probe-suite: at the end only)")->capture_default_str();
-  cmd->add_option("--probe-planners", *probe_planners, "fmp planners of the probe, comma-separated")->capture_default_str();
+  cmd->add_option("--probe-every", s->probe_every,
+                  "Steps between probes (0 with --probe-suite: at the end only)")
+      ->capture_default_str();
+  cmd->add_option("--probe-planners", *probe_planners, "fmp planners of the probe, comma-separated")
+      ->capture_default_str();
   cmd->add_option("--urdf", *urdf, "Robot URDF (the dataset's robot)");
   cmd->callback([&action, s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
     action = [s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
@@ -107,7 +149,9 @@ void addTrain(CLI::App& app, Action& action) {
         std::vector<evaluator::PlannerSpec> specs;
         for (const std::string& name : splitList(*probe_planners)) {
           specs.push_back(evaluator::parsePlannerSpec(name));
-          if (!specs.back().isPolicy()) throw Error("--probe-planners: '" + name + "' is not an fmp planner (fmp-1, fmp-100, ...)");
+          if (!specs.back().isPolicy())
+            throw Error("--probe-planners: '" + name +
+                        "' is not an fmp planner (fmp-1, fmp-100, ...)");
         }
         if (specs.empty()) throw Error("--probe-planners: no planner given");
         {
@@ -118,13 +162,16 @@ void addTrain(CLI::App& app, Action& action) {
         // Captures values, not `s`: the function is stored in *s (a shared_ptr cycle would leak).
         const std::string results_path = s->out_path + ".probe.db";
         const int threads = s->threads;
-        s->probe = [results_path, threads, probe_suite, specs, &robot](const std::string& file, int) {
-          // A fresh results file per probe, in this process (threads: no fork under a training process).
+        s->probe = [results_path, threads, probe_suite, specs, &robot](const std::string& file,
+                                                                       int) {
+          // A fresh results file per probe, in this process (threads: no fork under a training
+          // process).
           evaluator::EvalSettings e;
           e.suite_path = *probe_suite;
           e.results_path = results_path;
           auto clear = [&] {
-            for (const char* ext : {"", "-wal", "-shm"}) std::filesystem::remove(e.results_path + ext);
+            for (const char* ext : {"", "-wal", "-shm"})
+              std::filesystem::remove(e.results_path + ext);
           };
           clear();
           e.planners = specs;
@@ -139,14 +186,18 @@ void addTrain(CLI::App& app, Action& action) {
           nlohmann::json out = {{"suite", *probe_suite}, {"tasks", r.suite_tasks}};
           for (const evaluator::PlannerRunReport& pr : r.runs) {
             const auto it = pr.by_status.find("success");
-            out[pr.label] = r.suite_tasks > 0 ? (it == pr.by_status.end() ? 0 : it->second) / static_cast<double>(r.suite_tasks) : 0.0;
+            out[pr.label] = r.suite_tasks > 0 ? (it == pr.by_status.end() ? 0 : it->second) /
+                                                    static_cast<double>(r.suite_tasks)
+                                              : 0.0;
           }
           return out;
         };
       }
       const policy::TrainResult r = policy::trainPolicy(*s, robot);
-      std::cout << s->out_path << (r.finished ? ": trained " : ": stopped at step ") << r.steps_done << " steps, "
-                << r.parameters << " parameters, " << static_cast<int>(r.samples_per_s) << " samples/s (" << static_cast<int>(100 * r.data_share) << " % in batch assembly), train loss "
+      std::cout << s->out_path << (r.finished ? ": trained " : ": stopped at step ") << r.steps_done
+                << " steps, " << r.parameters << " parameters, "
+                << static_cast<int>(r.samples_per_s) << " samples/s ("
+                << static_cast<int>(100 * r.data_share) << " % in batch assembly), train loss "
                 << r.last_train_loss << ", validation loss " << r.last_val_loss;
       if (r.finished) std::cout << " (models.id " << r.model_id << " in " << s->db_path << ")";
       std::cout << "\n";
@@ -163,20 +214,34 @@ void addPlan(CLI::App& app, Action& action) {
     int threads{1};
   };
   auto o = std::make_shared<Opts>();
-  CLI::App* cmd = app.add_subcommand("plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
-  cmd->add_option("--model", o->model, "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp)")->required();
-  cmd->add_option("--db", o->db, "Database holding the problem and its scene")->required()->check(CLI::ExistingFile);
+  CLI::App* cmd = app.add_subcommand(
+      "plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
+  cmd->add_option("--model", o->model,
+                  "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp)")
+      ->required();
+  cmd->add_option("--db", o->db, "Database holding the problem and its scene")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--problem", o->problem, "problems.id")->required();
-  cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")->capture_default_str();
-  cmd->add_option("--steps", o->sample.flow_steps, "flow head: Euler flow steps from tau = 1 to 0")->capture_default_str();
+  cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")
+      ->capture_default_str();
+  cmd->add_option("--steps", o->sample.flow_steps, "flow head: Euler flow steps from tau = 1 to 0")
+      ->capture_default_str();
   cmd->add_option("--denoise-steps", o->sample.denoise_steps,
-                  "diffusion head: denoising steps (0 = the model's DDPM steps; fewer sample DDIM)")->capture_default_str();
-  cmd->add_option("--rollout", o->sample.rollout_steps, "T waypoints after the start (0 = the model's)")->capture_default_str();
+                  "diffusion head: denoising steps (0 = the model's DDPM steps; fewer sample DDIM)")
+      ->capture_default_str();
+  cmd->add_option("--rollout", o->sample.rollout_steps,
+                  "T waypoints after the start (0 = the model's)")
+      ->capture_default_str();
   cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
-  cmd->add_option("--noise-scale", o->sample.noise_scale, "Standard deviation of the initial noise (temperature; 1 = the trained prior)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--noise-scale", o->sample.noise_scale,
+                  "Standard deviation of the initial noise (temperature; 1 = the trained prior)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", o->out, "Write the candidate paths as JSON here");
-  cmd->add_option("--threads", o->threads, "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")->capture_default_str();
+  cmd->add_option("--threads", o->threads,
+                  "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")
+      ->capture_default_str();
   cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--urdf", o->urdf, "Robot URDF");
   cmd->callback([&action, o] {
@@ -198,7 +263,9 @@ void addPlan(CLI::App& app, Action& action) {
         nlohmann::json jp = nlohmann::json::array();
         for (const Eigen::VectorXd& q : p) {
           forwardKinematicsUnchecked(robot, kd, q);
-          best = std::min(best, (endEffectorPose(robot, kd).translation() - problem.goal_pose.translation()).norm());
+          best = std::min(
+              best,
+              (endEffectorPose(robot, kd).translation() - problem.goal_pose.translation()).norm());
           jp.push_back(std::vector<double>(q.data(), q.data() + q.size()));
         }
         best_dist.push_back(best);
@@ -206,20 +273,31 @@ void addPlan(CLI::App& app, Action& action) {
       }
       std::vector<double> sorted = best_dist;
       std::sort(sorted.begin(), sorted.end());
-      const int within = static_cast<int>(std::count_if(sorted.begin(), sorted.end(), [](double d) { return d <= 0.05; }));
-      std::cout << "problem " << o->problem << " (" << problem.family << "): " << c.paths.size() << " candidates of "
-                << (c.paths.empty() ? 0 : c.paths.front().size()) << " waypoints in " << c.times.total_s * 1e3
-                << " ms (scene " << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3 << " ms)\n"
-                << "  end effector within 5 cm of the goal at some waypoint: " << within << "/" << c.paths.size()
-                << "; closest approach median " << sorted[sorted.size() / 2] << " m, best " << sorted.front() << " m\n";
+      const int within = static_cast<int>(
+          std::count_if(sorted.begin(), sorted.end(), [](double d) { return d <= 0.05; }));
+      std::cout << "problem " << o->problem << " (" << problem.family << "): " << c.paths.size()
+                << " candidates of " << (c.paths.empty() ? 0 : c.paths.front().size())
+                << " waypoints in " << c.times.total_s * 1e3 << " ms (scene "
+                << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3
+                << " ms)\n"
+                << "  end effector within 5 cm of the goal at some waypoint: " << within << "/"
+                << c.paths.size() << "; closest approach median " << sorted[sorted.size() / 2]
+                << " m, best " << sorted.front() << " m\n";
       if (!o->out.empty()) {
-        const nlohmann::json j = {{"problem_id", o->problem}, {"model", o->model},
+        const nlohmann::json j = {{"problem_id", o->problem},
+                                  {"model", o->model},
                                   {"model_hash", policy->metadata().value("file_hash", "")},
-                                  {"candidates", o->sample.candidates}, {"flow_steps", o->sample.flow_steps},
+                                  {"candidates", o->sample.candidates},
+                                  {"flow_steps", o->sample.flow_steps},
                                   {"noise_scale", o->sample.noise_scale},
-                                  {"seed", o->sample.seed}, {"rollout", c.paths.front().size() - 1},
-                                  {"times_s", {{"scene_encode", c.times.scene_encode_s}, {"rollout", c.times.rollout_s}, {"total", c.times.total_s}}},
-                                  {"closest_goal_distance_m", best_dist}, {"paths", paths}};
+                                  {"seed", o->sample.seed},
+                                  {"rollout", c.paths.front().size() - 1},
+                                  {"times_s",
+                                   {{"scene_encode", c.times.scene_encode_s},
+                                    {"rollout", c.times.rollout_s},
+                                    {"total", c.times.total_s}}},
+                                  {"closest_goal_distance_m", best_dist},
+                                  {"paths", paths}};
         std::ofstream out(o->out);
         if (!out) throw Error(o->out + ": cannot write");
         out << j.dump() << "\n";
@@ -237,8 +315,10 @@ void addModelInfo(CLI::App& app, Action& action) {
   auto json = std::make_shared<bool>(false);
   CLI::App* group = app.add_subcommand("model", "Inspect trained policies");
   group->require_subcommand(1);
-  CLI::App* cmd = group->add_subcommand("info", "What a model file says about itself: data, training, curve, probes");
-  cmd->add_option("model", *model, "Model file, or a shipped model's name (models/: ur5e-fmp)")->required();
+  CLI::App* cmd = group->add_subcommand(
+      "info", "What a model file says about itself: data, training, curve, probes");
+  cmd->add_option("model", *model, "Model file, or a shipped model's name (models/: ur5e-fmp)")
+      ->required();
   cmd->add_flag("--json", *json, "The whole metadata as JSON");
   cmd->callback([&action, model, json] {
     action = [model, json] {
@@ -251,19 +331,26 @@ void addModelInfo(CLI::App& app, Action& action) {
       const nlohmann::json& st = m.value("stats", nlohmann::json::object());
       const nlohmann::json& d = m.value("dataset", nlohmann::json::object());
       const nlohmann::json& ts = m.value("train_settings", nlohmann::json::object());
-      std::cout << path << ": '" << m.value("name", "?") << "', " << st.value("parameters", 0) << " parameters, "
-                << st.value("steps", 0) << " steps (" << st.value("weights", "?") << " weights), file " << m.value("file_hash", "?") << "\n"
-                << "  head " << m.value("config", nlohmann::json::object()).value("head", "flow") << ", network "
+      std::cout << path << ": '" << m.value("name", "?") << "', " << st.value("parameters", 0)
+                << " parameters, " << st.value("steps", 0) << " steps (" << st.value("weights", "?")
+                << " weights), file " << m.value("file_hash", "?") << "\n"
+                << "  head " << m.value("config", nlohmann::json::object()).value("head", "flow")
+                << ", network "
                 << m.value("config", nlohmann::json::object()).value("head_arch", "mlp") << "\n"
-                << "  robot " << m.value("robot", nlohmann::json::object()).value("name", "?") << ", code " << m.value("code_version", "?")
-                << ", made " << m.value("created_at", "?") << "\n"
-                << "  data: " << d.value("train_trajectories", 0) << " train / " << d.value("val_trajectories", 0) << " val trajectories, "
-                << d.value("scenes", 0) << " scenes, dataset " << m.value("dataset_hash", "?") << " (" << d.value("db", "?") << ")\n"
-                << "  training: batch " << ts.value("batch", 0) << ", lr " << ts.value("lr", 0.0) << ", ema " << ts.value("ema", 0.0)
-                << ", augment " << ts.value("augment", "none") << ", " << static_cast<int>(st.value("samples_per_s", 0.0))
-                << " samples/s, wall " << static_cast<int>(st.value("wall_s", 0.0)) << " s\n";
+                << "  robot " << m.value("robot", nlohmann::json::object()).value("name", "?")
+                << ", code " << m.value("code_version", "?") << ", made "
+                << m.value("created_at", "?") << "\n"
+                << "  data: " << d.value("train_trajectories", 0) << " train / "
+                << d.value("val_trajectories", 0) << " val trajectories, " << d.value("scenes", 0)
+                << " scenes, dataset " << m.value("dataset_hash", "?") << " (" << d.value("db", "?")
+                << ")\n"
+                << "  training: batch " << ts.value("batch", 0) << ", lr " << ts.value("lr", 0.0)
+                << ", ema " << ts.value("ema", 0.0) << ", augment " << ts.value("augment", "none")
+                << ", " << static_cast<int>(st.value("samples_per_s", 0.0)) << " samples/s, wall "
+                << static_cast<int>(st.value("wall_s", 0.0)) << " s\n";
       for (const nlohmann::json& c : st.value("curve", nlohmann::json::array())) {
-        std::cout << "  step " << c.value("step", 0) << ": train " << c.value("train_loss", 0.0) << ", val " << c.value("val_loss", 0.0);
+        std::cout << "  step " << c.value("step", 0) << ": train " << c.value("train_loss", 0.0)
+                  << ", val " << c.value("val_loss", 0.0);
         if (c.contains("probe")) std::cout << ", probe " << c["probe"].dump();
         if (c.contains("probe_raw")) std::cout << ", raw " << c["probe_raw"].dump();
         std::cout << "\n";

@@ -10,16 +10,16 @@
 #include <sstream>
 
 #include "commands.h"
-#include "parse.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
+#include "fmp/core/rng.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/core/self_collision.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/core/sphere_model.h"
-#include "fmp/core/rng.h"
 #include "fmp/core/version.h"
+#include "parse.h"
 
 namespace fmp::cli {
 namespace {
@@ -35,11 +35,15 @@ void addRobotOptions(CLI::App* cmd, RobotArgs& args) {
   cmd->add_option("--urdf", args.urdf, "Robot URDF file (default: fmp's own UR5e)");
   cmd->add_option("--package-path", args.package_paths,
                   "Directory searched for package:// mesh URIs (repeatable)");
-  cmd->add_option("--base-link", args.base_link, "First link of the planning chain (default: URDF root)");
-  cmd->add_option("--tip-link", args.tip_link, "End-effector link (default: end of the longest chain)");
-  cmd->add_option("--hold", args.held, "Value of a joint outside the chain, NAME=VALUE (repeatable)");
-  cmd->add_option("--config", args.config,
-                  "Robot config JSON with disabled self-collision pairs (default: <urdf>.fmp.json)");
+  cmd->add_option("--base-link", args.base_link,
+                  "First link of the planning chain (default: URDF root)");
+  cmd->add_option("--tip-link", args.tip_link,
+                  "End-effector link (default: end of the longest chain)");
+  cmd->add_option("--hold", args.held,
+                  "Value of a joint outside the chain, NAME=VALUE (repeatable)");
+  cmd->add_option(
+      "--config", args.config,
+      "Robot config JSON with disabled self-collision pairs (default: <urdf>.fmp.json)");
 }
 
 RobotModel loadRobot(const RobotArgs& args) {
@@ -78,7 +82,8 @@ std::string shapeText(const PlacedShape& placed) {
       [&](const auto& shape) {
         using T = std::decay_t<decltype(shape)>;
         if constexpr (std::is_same_v<T, Box>) {
-          s << "box " << shape.size_m.x() << " x " << shape.size_m.y() << " x " << shape.size_m.z() << " m";
+          s << "box " << shape.size_m.x() << " x " << shape.size_m.y() << " x " << shape.size_m.z()
+            << " m";
         } else if constexpr (std::is_same_v<T, Cylinder>) {
           s << "cylinder r=" << shape.radius_m << " l=" << shape.length_m << " m";
         } else if constexpr (std::is_same_v<T, Sphere>) {
@@ -99,11 +104,13 @@ std::string shapeText(const PlacedShape& placed) {
 int robotInfo(const RobotArgs& args) {
   const RobotModel robot = loadRobot(args);
   std::cout << "robot " << robot.name() << " (" << robot.source() << ")\n"
-            << "  dof " << robot.dof() << ", base " << robot.links()[static_cast<size_t>(robot.baseLink())].name
-            << ", tip " << robot.links()[static_cast<size_t>(robot.tipLink())].name << "\n"
+            << "  dof " << robot.dof() << ", base "
+            << robot.links()[static_cast<size_t>(robot.baseLink())].name << ", tip "
+            << robot.links()[static_cast<size_t>(robot.tipLink())].name << "\n"
             << "joints:\n";
   for (const Joint& j : robot.joints()) {
-    std::cout << "  " << std::left << std::setw(22) << j.name << std::setw(11) << jointTypeName(j.type);
+    std::cout << "  " << std::left << std::setw(22) << j.name << std::setw(11)
+              << jointTypeName(j.type);
     if (j.chain_index >= 0) {
       std::cout << "q[" << j.chain_index << "]";
     } else if (j.mimic_of >= 0) {
@@ -119,7 +126,8 @@ int robotInfo(const RobotArgs& args) {
   std::cout << "links (collision shapes in the link frame):\n";
   for (const Link& l : robot.links()) {
     std::cout << "  " << l.name;
-    if (l.body != robot.findLink(l.name)) std::cout << " (fixed to " << robot.links()[static_cast<size_t>(l.body)].name << ")";
+    if (l.body != robot.findLink(l.name))
+      std::cout << " (fixed to " << robot.links()[static_cast<size_t>(l.body)].name << ")";
     std::cout << "\n";
     for (const PlacedShape& s : l.collision) std::cout << "    " << shapeText(s) << "\n";
   }
@@ -127,8 +135,9 @@ int robotInfo(const RobotArgs& args) {
   for (const DisabledPair& p : robot.disabledPairs()) adjacent += p.reason == "adjacent";
   std::cout << "self-collision: " << adjacent << " adjacent pairs, "
             << robot.disabledPairs().size() - static_cast<size_t>(adjacent) << " more disabled"
-            << (robot.configPath().empty() ? " (no robot config file; run `fmp robot check --write-config`)"
-                                           : " (from " + robot.configPath() + ")")
+            << (robot.configPath().empty()
+                    ? " (no robot config file; run `fmp robot check --write-config`)"
+                    : " (from " + robot.configPath() + ")")
             << "\n";
   return 0;
 }
@@ -143,7 +152,8 @@ int robotFk(const RobotArgs& args, const std::string& q_text, bool json) {
     out["robot"] = robot.name();
     out["base_link"] = robot.links()[static_cast<size_t>(robot.baseLink())].name;
     out["q"] = std::vector<double>(q.data(), q.data() + q.size());
-    for (size_t i = 0; i < robot.links().size(); ++i) out["links"][robot.links()[i].name] = poseJson(data.base_T_link[i]);
+    for (size_t i = 0; i < robot.links().size(); ++i)
+      out["links"][robot.links()[i].name] = poseJson(data.base_T_link[i]);
     out["end_effector"] = poseJson(endEffectorPose(robot, data));
     out["end_effector"]["link"] = robot.links()[static_cast<size_t>(robot.tipLink())].name;
     std::cout << out.dump(2) << "\n";
@@ -156,10 +166,12 @@ int robotFk(const RobotArgs& args, const std::string& q_text, bool json) {
     const Eigen::Quaterniond quat(pose.linear());
     const Eigen::Vector3d& t = pose.translation();
     std::cout << "  " << std::left << std::setw(20) << name << std::right << std::setw(10) << t.x()
-              << std::setw(11) << t.y() << std::setw(11) << t.z() << "   " << std::setw(9) << quat.w()
-              << std::setw(10) << quat.x() << std::setw(10) << quat.y() << std::setw(10) << quat.z() << "\n";
+              << std::setw(11) << t.y() << std::setw(11) << t.z() << "   " << std::setw(9)
+              << quat.w() << std::setw(10) << quat.x() << std::setw(10) << quat.y() << std::setw(10)
+              << quat.z() << "\n";
   };
-  for (size_t i = 0; i < robot.links().size(); ++i) print(robot.links()[i].name, data.base_T_link[i]);
+  for (size_t i = 0; i < robot.links().size(); ++i)
+    print(robot.links()[i].name, data.base_T_link[i]);
   print("end effector", endEffectorPose(robot, data));
   return 0;
 }
@@ -171,7 +183,8 @@ int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::str
   std::cout << "robot " << robot.name() << ": loads, " << robot.dof() << " DOF, "
             << robot.links().size() << " links, " << robot.bodies().size() << " rigid bodies\n";
   for (int i = 0; i < robot.dof(); ++i) {
-    const Joint& j = robot.joints()[static_cast<size_t>(robot.chainJoints()[static_cast<size_t>(i)])];
+    const Joint& j =
+        robot.joints()[static_cast<size_t>(robot.chainJoints()[static_cast<size_t>(i)])];
     if (j.type != JointType::Continuous && !(j.upper > j.lower)) {
       std::cout << "  problem: joint '" << j.name << "' has an empty range\n";
       ++problems;
@@ -181,15 +194,17 @@ int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::str
     bool has = false;
     for (const Link& l : robot.links()) has = has || (l.body == body && !l.collision.empty());
     const bool moves = !robot.ancestorJoints(body).empty();
-    if (!has && moves) std::cout << "  note: body '" << robot.links()[static_cast<size_t>(body)].name << "' has no collision geometry\n";
+    if (!has && moves)
+      std::cout << "  note: body '" << robot.links()[static_cast<size_t>(body)].name
+                << "' has no collision geometry\n";
   }
   SelfCollisionSettings settings;
   settings.samples = samples;
   settings.seed = seed;
   const SelfCollisionReport report = computeDisabledPairs(robot, settings);
-  std::cout << "self-collision sampling (" << report.samples << " samples, seed " << seed << "): "
-            << report.adjacent.size() << " adjacent, " << report.disabled.size() << " disabled, "
-            << report.enabled_pairs << " pairs checked\n";
+  std::cout << "self-collision sampling (" << report.samples << " samples, seed " << seed
+            << "): " << report.adjacent.size() << " adjacent, " << report.disabled.size()
+            << " disabled, " << report.enabled_pairs << " pairs checked\n";
   for (const DisabledPair& p : report.disabled) {
     std::cout << "  disable " << p.link_a << " - " << p.link_b << " (" << p.reason << ")\n";
   }
@@ -197,10 +212,12 @@ int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::str
   if (!robot.configPath().empty()) {
     auto key = [](const DisabledPair& p) { return std::minmax(p.link_a, p.link_b); };
     std::set<std::pair<std::string, std::string>> stored, fresh;
-    for (const DisabledPair& p : robot.disabledPairs()) if (p.reason != "adjacent") stored.insert(key(p));
+    for (const DisabledPair& p : robot.disabledPairs())
+      if (p.reason != "adjacent") stored.insert(key(p));
     for (const DisabledPair& p : report.disabled) fresh.insert(key(p));
     std::cout << "stored config " << robot.configPath() << ": "
-              << (stored == fresh ? "matches the sampling pass" : "differs from the sampling pass") << "\n";
+              << (stored == fresh ? "matches the sampling pass" : "differs from the sampling pass")
+              << "\n";
   }
   robot.setDisabledPairs(report.disabled);
   CollisionWorld world(robot);
@@ -236,21 +253,26 @@ struct SphereArgs {
 int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
   RobotModel robot = loadRobot(args);
   const SphereFitReport report = fitSphereModel(robot, sa.fit);
-  std::cout << robot.name() << ": sphere model, at most " << sa.fit.max_per_body << " per body, radial excess "
-            << sa.fit.radial_excess << ", mesh sample spacing " << sa.fit.mesh_sample_spacing_m << " m\n";
-  std::cout << std::left << std::setw(22) << "  body" << std::right << std::setw(8) << "spheres" << std::setw(8) << "shapes"
-            << std::setw(16) << "cover err (m)" << std::setw(15) << "tolerance (m)" << std::setw(14) << "excess vol"
-            << std::setw(14) << "max r (m)" << "\n";
+  std::cout << robot.name() << ": sphere model, at most " << sa.fit.max_per_body
+            << " per body, radial excess " << sa.fit.radial_excess << ", mesh sample spacing "
+            << sa.fit.mesh_sample_spacing_m << " m\n";
+  std::cout << std::left << std::setw(22) << "  body" << std::right << std::setw(8) << "spheres"
+            << std::setw(8) << "shapes" << std::setw(16) << "cover err (m)" << std::setw(15)
+            << "tolerance (m)" << std::setw(14) << "excess vol" << std::setw(14) << "max r (m)"
+            << "\n";
   int total = 0;
   for (const BodySphereFit& b : report.bodies) {
     total += b.spheres;
-    std::cout << "  " << std::left << std::setw(20) << b.name << std::right << std::setw(8) << b.spheres << std::setw(8)
-              << b.shapes << std::setw(16) << std::setprecision(3) << b.covering_error_m << std::setw(15)
-              << b.covering_tolerance_m << std::setw(13) << std::fixed << std::setprecision(1) << 100 * b.excess_volume << "%"
-              << std::setw(14) << std::setprecision(4) << b.max_radius_m << std::defaultfloat << "\n";
+    std::cout << "  " << std::left << std::setw(20) << b.name << std::right << std::setw(8)
+              << b.spheres << std::setw(8) << b.shapes << std::setw(16) << std::setprecision(3)
+              << b.covering_error_m << std::setw(15) << b.covering_tolerance_m << std::setw(13)
+              << std::fixed << std::setprecision(1) << 100 * b.excess_volume << "%" << std::setw(14)
+              << std::setprecision(4) << b.max_radius_m << std::defaultfloat << "\n";
   }
-  std::cout << "  " << total << " spheres; covering error is the largest distance by which one of 20000 surface samples "
-            << "per body lies outside every sphere (0 = conservative)\n";
+  std::cout
+      << "  " << total
+      << " spheres; covering error is the largest distance by which one of 20000 surface samples "
+      << "per body lies outside every sphere (0 = conservative)\n";
   if (sa.agreement > 0) {
     // Self collision against Bullet on random configurations: the model must never call a
     // Bullet collision free.
@@ -265,8 +287,9 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
       sphere_hits += s;
       false_free += b && !s;
     }
-    std::cout << "self collision on " << sa.agreement << " random configurations: Bullet " << bullet_hits << ", spheres "
-              << sphere_hits << ", false free " << false_free << "\n";
+    std::cout << "self collision on " << sa.agreement << " random configurations: Bullet "
+              << bullet_hits << ", spheres " << sphere_hits << ", false free " << false_free
+              << "\n";
     if (false_free > 0) {
       std::cout << "  problem: the sphere model missed a self collision\n";
       return 1;
@@ -275,7 +298,8 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
   std::string out = sa.write_to;
   if (out.empty() && sa.write_default) {
     out = robot.configPath();
-    if (out.empty()) out = std::filesystem::path(robot.source()).replace_extension(".fmp.json").string();
+    if (out.empty())
+      out = std::filesystem::path(robot.source()).replace_extension(".fmp.json").string();
   }
   if (!out.empty()) {
     nlohmann::json fit = report.toJson();
@@ -288,7 +312,8 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
       if (old.is_object() && old.contains("provenance")) prov = old["provenance"];
     }
     robot.saveConfig(out, prov.dump());
-    std::cout << "wrote " << out << " (collision_spheres beside the disabled pairs; every later load reads it)\n";
+    std::cout << "wrote " << out
+              << " (collision_spheres beside the disabled pairs; every later load reads it)\n";
   }
   return 0;
 }
@@ -296,7 +321,8 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
 }  // namespace
 
 void addRobotCommands(CLI::App& app, Action& action) {
-  CLI::App* robot = app.add_subcommand("robot", "Inspect a robot: joints, links, FK, self-collision");
+  CLI::App* robot =
+      app.add_subcommand("robot", "Inspect a robot: joints, links, FK, self-collision");
   robot->require_subcommand(1);
 
   auto args = std::make_shared<RobotArgs>();
@@ -308,38 +334,59 @@ void addRobotCommands(CLI::App& app, Action& action) {
   auto json = std::make_shared<bool>(false);
   CLI::App* fk = robot->add_subcommand("fk", "Pose of every link and the end effector at q");
   addRobotOptions(fk, *args);
-  fk->add_option("--q", *q, "Configuration \"q1,...,qn\" (rad / m), planning-chain order")->required();
+  fk->add_option("--q", *q, "Configuration \"q1,...,qn\" (rad / m), planning-chain order")
+      ->required();
   fk->add_flag("--json", *json, "Print JSON instead of a table");
-  fk->callback([&action, args, q, json] { action = [args, q, json] { return robotFk(*args, *q, *json); }; });
+  fk->callback(
+      [&action, args, q, json] { action = [args, q, json] { return robotFk(*args, *q, *json); }; });
 
   auto samples = std::make_shared<int>(20000);
   auto seed = std::make_shared<uint64_t>(1);
   auto write = std::make_shared<std::string>();
   auto write_default = std::make_shared<bool>(false);
-  CLI::App* check = robot->add_subcommand("check", "Load, find never-colliding pairs by sampling, sanity report");
+  CLI::App* check =
+      robot->add_subcommand("check", "Load, find never-colliding pairs by sampling, sanity report");
   addRobotOptions(check, *args);
-  check->add_option("--samples", *samples, "Random configurations for the self-collision pass")->capture_default_str();
+  check->add_option("--samples", *samples, "Random configurations for the self-collision pass")
+      ->capture_default_str();
   check->add_option("--seed", *seed, "Seed of the sampling pass")->capture_default_str();
-  auto* w = check->add_option("--write-config-to", *write, "Write the robot config (disabled pairs) to this file");
-  check->add_flag("--write-config", *write_default, "Write the robot config beside the URDF (<urdf>.fmp.json)")->excludes(w);
+  auto* w = check->add_option("--write-config-to", *write,
+                              "Write the robot config (disabled pairs) to this file");
+  check
+      ->add_flag("--write-config", *write_default,
+                 "Write the robot config beside the URDF (<urdf>.fmp.json)")
+      ->excludes(w);
   check->callback([&action, args, samples, seed, write, write_default] {
     action = [=] { return robotCheck(*args, *samples, *seed, *write, *write_default); };
   });
 
   auto sa = std::make_shared<SphereArgs>();
-  CLI::App* spheres = robot->add_subcommand(
-      "spheres", "Fit the conservative sphere model of the robot (the fast collision tier), report its fit, store it");
+  CLI::App* spheres = robot->add_subcommand("spheres",
+                                            "Fit the conservative sphere model of the robot (the "
+                                            "fast collision tier), report its fit, store it");
   addRobotOptions(spheres, *args);
-  spheres->add_option("--max-per-body", sa->fit.max_per_body, "Most spheres per body")->capture_default_str()->check(CLI::PositiveNumber);
-  spheres->add_option("--radial-excess", sa->fit.radial_excess, "Cylinders/capsules: largest sphere radius over shape radius, minus 1")
+  spheres->add_option("--max-per-body", sa->fit.max_per_body, "Most spheres per body")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  spheres
+      ->add_option("--radial-excess", sa->fit.radial_excess,
+                   "Cylinders/capsules: largest sphere radius over shape radius, minus 1")
       ->capture_default_str();
-  spheres->add_option("--mesh-spacing", sa->fit.mesh_sample_spacing_m, "Mesh links: surface sample spacing (m); tolerance = spacing/sqrt(3)")
+  spheres
+      ->add_option("--mesh-spacing", sa->fit.mesh_sample_spacing_m,
+                   "Mesh links: surface sample spacing (m); tolerance = spacing/sqrt(3)")
       ->capture_default_str();
-  spheres->add_option("--agreement", sa->agreement, "Random configurations to compare self collision with Bullet (0 = skip)")
+  spheres
+      ->add_option("--agreement", sa->agreement,
+                   "Random configurations to compare self collision with Bullet (0 = skip)")
       ->capture_default_str();
   spheres->add_option("--seed", sa->seed, "Seed of the agreement check")->capture_default_str();
-  auto* wt = spheres->add_option("--write-to", sa->write_to, "Write the robot config with the spheres to this file");
-  spheres->add_flag("--write", sa->write_default, "Store the spheres in the robot config (<urdf>.fmp.json, or --config)")->excludes(wt);
+  auto* wt = spheres->add_option("--write-to", sa->write_to,
+                                 "Write the robot config with the spheres to this file");
+  spheres
+      ->add_flag("--write", sa->write_default,
+                 "Store the spheres in the robot config (<urdf>.fmp.json, or --config)")
+      ->excludes(wt);
   spheres->callback([&action, args, sa] { action = [=] { return robotSpheres(*args, *sa); }; });
 }
 

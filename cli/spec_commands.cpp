@@ -14,7 +14,8 @@
 namespace fmp::cli {
 
 void addSpecCommands(CLI::App& app, Action& action) {
-  CLI::App* spec = app.add_subcommand("spec", "Validate scene specs; print the LLM prompt for writing one");
+  CLI::App* spec =
+      app.add_subcommand("spec", "Validate scene specs; print the LLM prompt for writing one");
   spec->require_subcommand(1);
 
   auto files = std::make_shared<std::vector<std::string>>();
@@ -27,7 +28,8 @@ void addSpecCommands(CLI::App& app, Action& action) {
       for (const std::string& file : *files) {
         const std::vector<generator::SpecProblem> problems = generator::validateSpecFile(file);
         if (problems.empty()) std::cout << file << ": ok\n";
-        for (const generator::SpecProblem& p : problems) std::cout << generator::formatProblem(file, p) << "\n";
+        for (const generator::SpecProblem& p : problems)
+          std::cout << generator::formatProblem(file, p) << "\n";
         all_ok = all_ok && problems.empty();
       }
       return all_ok ? 0 : 1;
@@ -42,12 +44,16 @@ void addSpecCommands(CLI::App& app, Action& action) {
     int samples = 20000;
   };
   auto options = std::make_shared<PromptOptions>();
-  CLI::App* prompt = spec->add_subcommand("prompt", "Print the prompt asking an LLM for one new family spec");
+  CLI::App* prompt =
+      spec->add_subcommand("prompt", "Print the prompt asking an LLM for one new family spec");
   prompt->add_option("--urdf", options->urdf, "Robot whose reach the prompt states")
       ->capture_default_str()
       ->check(CLI::ExistingFile);
-  prompt->add_option("--hint", options->hint, "What kind of workspace to ask for, e.g. \"a kitchen counter\"");
-  prompt->add_option("--examples", options->examples, "Training specs shown as examples (comma-separated)")
+  prompt->add_option("--hint", options->hint,
+                     "What kind of workspace to ask for, e.g. \"a kitchen counter\"");
+  prompt
+      ->add_option("--examples", options->examples,
+                   "Training specs shown as examples (comma-separated)")
       ->delimiter(',')
       ->check(CLI::ExistingFile);
   prompt->add_option("--template", options->template_path, "Prompt template")
@@ -66,7 +72,8 @@ void addSpecCommands(CLI::App& app, Action& action) {
       inputs.examples = options->examples;
       std::ifstream in(options->template_path, std::ios::binary);
       if (!in) throw Error(options->template_path + ": cannot open the prompt template");
-      const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
       std::cout << generator::renderSpecPrompt(text, options->template_path, inputs);
       return 0;
     };

@@ -13,7 +13,8 @@ namespace fmp::cli {
 /// `urdf` when not empty (an override: the commands check its hash against the rows'); else
 /// the one robot the problems of `db_path` (of suite `suite_id`, when given) were made for, as
 /// stored with them; else fmp's own UR5e (a database without robots rows).
-inline RobotModel robotFor(const std::string& urdf, const std::string& db_path, std::optional<int64_t> suite_id = std::nullopt,
+inline RobotModel robotFor(const std::string& urdf, const std::string& db_path,
+                           std::optional<int64_t> suite_id = std::nullopt,
                            LinkMeshMode link_meshes = LinkMeshMode::Pieces) {
   RobotLoadOptions load;
   load.link_meshes = link_meshes;

@@ -22,7 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   attempt([&] { (void)fmp::db::decodePose(bytes, shape, "fuzz"); });
   attempt([&] { (void)fmp::db::decodeF32Points(bytes, shape, "fuzz"); });
   attempt([&] { (void)fmp::db::decodeI32Faces(bytes, shape, "fuzz"); });
-  for (fmp::db::DType dtype : {fmp::db::DType::Float32, fmp::db::DType::Float64, fmp::db::DType::Int32}) {
+  for (fmp::db::DType dtype :
+       {fmp::db::DType::Float32, fmp::db::DType::Float64, fmp::db::DType::Int32}) {
     attempt([&] {
       const fmp::db::Array a = fmp::db::makeArray(dtype, bytes, shape, "fuzz");
       (void)fmp::db::toF32(a, "fuzz");

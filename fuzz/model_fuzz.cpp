@@ -6,7 +6,8 @@
 #include "fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(FMP_SOURCE_DIR "/robots/ur5e/ur5e.urdf");
+  static const fmp::RobotModel robot =
+      fmp::RobotModel::fromUrdfFile(FMP_SOURCE_DIR "/robots/ur5e/ur5e.urdf");
   const std::string& path = fmp::fuzz::inputFile(data, size, ".pt");
   try {
     (void)fmp::policy::readModelMetadata(path);

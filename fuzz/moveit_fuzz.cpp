@@ -6,7 +6,8 @@
 #include "fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(FMP_SOURCE_DIR "/robots/ur5e/ur5e.urdf");
+  static const fmp::RobotModel robot =
+      fmp::RobotModel::fromUrdfFile(FMP_SOURCE_DIR "/robots/ur5e/ur5e.urdf");
   if (size < 1) return 0;
   const std::string& path = fmp::fuzz::inputFile(data + 1, size - 1, ".yaml");
   try {

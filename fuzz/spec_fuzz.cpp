@@ -8,11 +8,13 @@
 #include "fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const nlohmann::json spec = nlohmann::json::parse(fmp::fuzz::text(data, size), nullptr, /*allow_exceptions=*/false);
+  const nlohmann::json spec =
+      nlohmann::json::parse(fmp::fuzz::text(data, size), nullptr, /*allow_exceptions=*/false);
   if (spec.is_discarded()) return 0;
   try {
     const std::vector<fmp::generator::SpecProblem> problems = fmp::generator::validateSpec(spec);
-    for (const fmp::generator::SpecProblem& p : problems) (void)fmp::generator::formatProblem("fuzz.json", p);
+    for (const fmp::generator::SpecProblem& p : problems)
+      (void)fmp::generator::formatProblem("fuzz.json", p);
     if (problems.empty()) (void)fmp::generator::parseSpec(spec, "fuzz.json");
   } catch (const fmp::Error&) {
   }

@@ -8,9 +8,10 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     fmp::RobotLoadOptions options;
-    options.link_meshes = fmp::LinkMeshMode::Hull;  // a mesh's pieces are the decomposition's harness, not this one's
-    const fmp::RobotModel robot =
-        fmp::RobotModel::fromUrdfString(fmp::fuzz::text(data, size), "fuzz.urdf", FMP_SOURCE_DIR "/robots/ur5e", options);
+    options.link_meshes =
+        fmp::LinkMeshMode::Hull;  // a mesh's pieces are the decomposition's harness, not this one's
+    const fmp::RobotModel robot = fmp::RobotModel::fromUrdfString(
+        fmp::fuzz::text(data, size), "fuzz.urdf", FMP_SOURCE_DIR "/robots/ur5e", options);
     fmp::KinematicsData kin(robot);
     const Eigen::VectorXd mid = 0.5 * (robot.lowerLimits() + robot.upperLimits());
     fmp::forwardKinematics(robot, kin, mid);

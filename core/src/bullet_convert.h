@@ -12,7 +12,8 @@ inline Eigen::Vector3d toEigen(const btVector3& v) { return Eigen::Vector3d(v.x(
 
 inline btTransform toBullet(const Eigen::Isometry3d& t) {
   const Eigen::Matrix3d& r = t.linear();
-  btMatrix3x3 basis(r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1), r(1, 2), r(2, 0), r(2, 1), r(2, 2));
+  btMatrix3x3 basis(r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1), r(1, 2), r(2, 0), r(2, 1),
+                    r(2, 2));
   return btTransform(basis, toBullet(Eigen::Vector3d(t.translation())));
 }
 

@@ -14,8 +14,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <limits>
+#include <map>
 
 #include "bullet_convert.h"
 #include "fmp/core/error.h"
@@ -43,15 +43,18 @@ std::shared_ptr<const BulletShape> makeShape(const Shape& shape, bool robot_link
     out->shape = std::make_unique<btBoxShape>(toBullet(Eigen::Vector3d(box->size_m / 2)));
     out->shape->setMargin(0);
   } else if (const auto* cyl = std::get_if<Cylinder>(&shape)) {
-    if (!(cyl->radius_m > 0 && cyl->length_m > 0)) throw Error(name + ": cylinder radius and length must be > 0");
-    out->shape = std::make_unique<btCylinderShapeZ>(btVector3(cyl->radius_m, cyl->radius_m, cyl->length_m / 2));
+    if (!(cyl->radius_m > 0 && cyl->length_m > 0))
+      throw Error(name + ": cylinder radius and length must be > 0");
+    out->shape = std::make_unique<btCylinderShapeZ>(
+        btVector3(cyl->radius_m, cyl->radius_m, cyl->length_m / 2));
     out->shape->setMargin(0);
   } else if (const auto* sph = std::get_if<Sphere>(&shape)) {
     if (!(sph->radius_m > 0)) throw Error(name + ": sphere radius must be > 0");
     out->shape = std::make_unique<btSphereShape>(sph->radius_m);  // radius is the margin
     out->core_margin = sph->radius_m;
   } else if (const auto* cap = std::get_if<Capsule>(&shape)) {
-    if (!(cap->radius_m > 0 && cap->length_m >= 0)) throw Error(name + ": capsule radius must be > 0 and length >= 0");
+    if (!(cap->radius_m > 0 && cap->length_m >= 0))
+      throw Error(name + ": capsule radius must be > 0 and length >= 0");
     out->shape = std::make_unique<btCapsuleShapeZ>(cap->radius_m, cap->length_m);
     out->core_margin = cap->radius_m;
   } else {
@@ -73,7 +76,8 @@ std::shared_ptr<const BulletShape> makeShape(const Shape& shape, bool robot_link
             throw Error(name + ": mesh face index " + std::to_string(f[k]) + " out of range");
           }
         }
-        out->triangles->addTriangle(toBullet(v[static_cast<size_t>(f[0])]), toBullet(v[static_cast<size_t>(f[1])]),
+        out->triangles->addTriangle(toBullet(v[static_cast<size_t>(f[0])]),
+                                    toBullet(v[static_cast<size_t>(f[1])]),
                                     toBullet(v[static_cast<size_t>(f[2])]), false);
       }
       out->shape = std::make_unique<btBvhTriangleMeshShape>(out->triangles.get(), true, true);
@@ -149,7 +153,10 @@ class TriangleScan : public btTriangleCallback {
  public:
   TriangleScan(const btConvexShape* robot, double robot_margin, const btTransform& base_T_robot,
                const btTransform& base_T_mesh, bool stop_at_contact)
-      : robot_(robot), margin_(robot_margin), robot_tf_(base_T_robot), mesh_tf_(base_T_mesh),
+      : robot_(robot),
+        margin_(robot_margin),
+        robot_tf_(base_T_robot),
+        mesh_tf_(base_T_mesh),
         stop_at_contact_(stop_at_contact) {}
 
   void processTriangle(btVector3* tri, int, int) override {
@@ -192,7 +199,7 @@ double obstacleDistance(const Obstacle& a, const Obstacle& b) {
 struct CollisionWorld::Impl {
   const RobotModel* robot;
   std::vector<RobotElement> elements;
-  std::vector<std::pair<int, int>> self_pairs;      ///< enabled element pairs
+  std::vector<std::pair<int, int>> self_pairs;         ///< enabled element pairs
   std::vector<std::pair<int, int>> nonadjacent_pairs;  ///< every non-adjacent element pair
   std::vector<ObstacleEntry> obstacles;
   std::vector<Obstacle> attached;  ///< held bodies: elements past `robot_elements`
@@ -210,8 +217,9 @@ struct CollisionWorld::Impl {
         RobotElement e;
         e.link = static_cast<int>(l);
         e.body = links[l].body;
-        e.shape = makeShape(placed.shape, true,
-                            model.source() + ": link '" + links[l].name + "' collision " + std::to_string(c));
+        e.shape = makeShape(
+            placed.shape, true,
+            model.source() + ": link '" + links[l].name + "' collision " + std::to_string(c));
         e.link_T_shape = toBullet(placed.parent_T_shape);
         elements.push_back(std::move(e));
       }
@@ -221,7 +229,8 @@ struct CollisionWorld::Impl {
         const int a = elements[i].body, b = elements[j].body;
         if (a == b || model.adjacent(a, b)) continue;
         nonadjacent_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
-        if (!model.collisionDisabled(a, b)) self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+        if (!model.collisionDisabled(a, b))
+          self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
       }
     }
     robot_elements = elements.size();
@@ -236,23 +245,28 @@ struct CollisionWorld::Impl {
   void attach(const Obstacle& o) {
     const int link = robot->findLink(o.attached_link);
     if (link < 0) {
-      throw Error("attached body '" + o.name + "': link '" + o.attached_link + "' is not a link of robot '" + robot->name() + "'");
+      throw Error("attached body '" + o.name + "': link '" + o.attached_link +
+                  "' is not a link of robot '" + robot->name() + "'");
     }
     std::vector<int> touch{robot->links()[static_cast<size_t>(link)].body};
     for (const std::string& name : o.allowed_links) {
       const int l = robot->findLink(name);
-      if (l < 0) throw Error("attached body '" + o.name + "': touch link '" + name + "' is not a link of robot '" + robot->name() + "'");
+      if (l < 0)
+        throw Error("attached body '" + o.name + "': touch link '" + name +
+                    "' is not a link of robot '" + robot->name() + "'");
       touch.push_back(robot->links()[static_cast<size_t>(l)].body);
     }
     RobotElement e;
     e.link = link;
     e.body = robot->links()[static_cast<size_t>(link)].body;
     e.attached = static_cast<int>(attached.size());
-    e.shape = makeShape(o.shape, true, "attached body '" + o.name + "' (" + shapeKind(o.shape) + ")");
+    e.shape =
+        makeShape(o.shape, true, "attached body '" + o.name + "' (" + shapeKind(o.shape) + ")");
     e.link_T_shape = toBullet(o.base_T_shape);
     const int index = static_cast<int>(elements.size());
     for (size_t j = 0; j < robot_elements; ++j) {
-      if (std::find(touch.begin(), touch.end(), elements[j].body) == touch.end()) self_pairs.emplace_back(static_cast<int>(j), index);
+      if (std::find(touch.begin(), touch.end(), elements[j].body) == touch.end())
+        self_pairs.emplace_back(static_cast<int>(j), index);
     }
     elements.push_back(std::move(e));
     attached.push_back(o);
@@ -277,9 +291,11 @@ struct CollisionWorld::Impl {
   }
 
   /// Element vs obstacle, only when their boxes are within `pad`.
-  PairResult elementObstacle(size_t i, const ObstacleEntry& o, double pad, bool stop_at_contact) const {
+  PairResult elementObstacle(size_t i, const ObstacleEntry& o, double pad,
+                             bool stop_at_contact) const {
     const RobotElement& e = elements[i];
-    if (i < o.allowed.size() && o.allowed[i]) return {};  // held bodies (past the robot's elements) have no allowance
+    if (i < o.allowed.size() && o.allowed[i])
+      return {};  // held bodies (past the robot's elements) have no allowance
     if (!overlaps(element_min[i], element_max[i], o.aabb_min, o.aabb_max, pad)) return {};
     if (!o.shape->concave) {
       if (e.shape->shape->getShapeType() == SPHERE_SHAPE_PROXYTYPE &&
@@ -294,24 +310,27 @@ struct CollisionWorld::Impl {
         return r;
       }
       return convexDistance(e.shape->convex(), e.shape->core_margin, element_tf[i],
-                            o.shape->convex(), o.shape->core_margin, o.base_T_shape, !stop_at_contact);
+                            o.shape->convex(), o.shape->core_margin, o.base_T_shape,
+                            !stop_at_contact);
     }
     btVector3 lmin, lmax;
     e.shape->shape->getAabb(o.shape_T_base * element_tf[i], lmin, lmax);
     const btVector3 padv(pad, pad, pad);
     lmin -= padv;
     lmax += padv;
-    TriangleScan scan(e.shape->convex(), e.shape->core_margin, element_tf[i], o.base_T_shape, stop_at_contact);
-    static_cast<const btBvhTriangleMeshShape*>(o.shape->shape.get())->processAllTriangles(&scan, lmin, lmax);
+    TriangleScan scan(e.shape->convex(), e.shape->core_margin, element_tf[i], o.base_T_shape,
+                      stop_at_contact);
+    static_cast<const btBvhTriangleMeshShape*>(o.shape->shape.get())
+        ->processAllTriangles(&scan, lmin, lmax);
     return scan.best();
   }
 
   PairResult elementPair(int i, int j, double pad, bool need_depth = true) const {
     const size_t a = static_cast<size_t>(i), b = static_cast<size_t>(j);
     if (!overlaps(element_min[a], element_max[a], element_min[b], element_max[b], pad)) return {};
-    return convexDistance(elements[a].shape->convex(), elements[a].shape->core_margin, element_tf[a],
-                          elements[b].shape->convex(), elements[b].shape->core_margin, element_tf[b],
-                          need_depth);
+    return convexDistance(elements[a].shape->convex(), elements[a].shape->core_margin,
+                          element_tf[a], elements[b].shape->convex(),
+                          elements[b].shape->core_margin, element_tf[b], need_depth);
   }
 
   bool sceneContact() const {
@@ -380,8 +399,8 @@ int CollisionWorld::addObstacle(const Obstacle& obstacle) {
     for (const std::string& name : obstacle.allowed_links) {
       const int link = impl_->robot->findLink(name);
       if (link < 0) {
-        throw Error("obstacle '" + obstacle.name + "': allowed link '" + name + "' is not a link of robot '" +
-                    impl_->robot->name() + "'");
+        throw Error("obstacle '" + obstacle.name + "': allowed link '" + name +
+                    "' is not a link of robot '" + impl_->robot->name() + "'");
       }
       for (size_t i = 0; i < impl_->elements.size(); ++i) {
         if (impl_->elements[i].link == link) entry.allowed[i] = 1;
@@ -498,7 +517,8 @@ std::vector<Proximity> CollisionWorld::linkProximities(const Eigen::VectorXd& q,
   return out;
 }
 
-std::vector<Proximity> CollisionWorld::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+std::vector<Proximity> CollisionWorld::nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                                 bool include_self) {
   impl_->update(q);
   std::map<std::pair<int, int>, Proximity> best;  // (body, obstacle or -1 - other body)
   for (size_t i = 0; i < impl_->elements.size(); ++i) {
@@ -519,12 +539,14 @@ std::vector<Proximity> CollisionWorld::nearPairs(const Eigen::VectorXd& q, doubl
       if (!(r.distance < threshold_m)) continue;
       int a = i, b = j;
       PairResult rr = r;
-      if (impl_->elements[static_cast<size_t>(a)].body > impl_->elements[static_cast<size_t>(b)].body) {
+      if (impl_->elements[static_cast<size_t>(a)].body >
+          impl_->elements[static_cast<size_t>(b)].body) {
         std::swap(a, b);
         std::swap(rr.point_a, rr.point_b);
         rr.normal = -rr.normal;
       }
-      const int body_a = impl_->elements[static_cast<size_t>(a)].body, body_b = impl_->elements[static_cast<size_t>(b)].body;
+      const int body_a = impl_->elements[static_cast<size_t>(a)].body,
+                body_b = impl_->elements[static_cast<size_t>(b)].body;
       const std::pair<int, int> key{body_a, -1 - body_b};
       auto it = best.find(key);
       if (it != best.end() && it->second.distance_m <= rr.distance) continue;
@@ -554,7 +576,8 @@ std::vector<std::pair<int, int>> CollisionWorld::selfCollidingPairs(const Eigen:
   return out;
 }
 
-bool CollisionWorld::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+bool CollisionWorld::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                 double resolution_rad) {
   const int n = segmentSteps(a, b, resolution_rad);
   for (int i : coarseToFineOrder(n)) {
     if (inCollision(segmentPoint(a, b, i, n))) return false;

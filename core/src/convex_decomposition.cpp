@@ -3,17 +3,17 @@
 
 #include <HACD/hacdHACD.h>
 #include <LinearMath/btConvexHullComputer.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <map>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <unistd.h>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
@@ -29,11 +29,14 @@ constexpr int kAlgorithmVersion = 1;
 std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings& s) {
   std::string bytes;
   bytes.reserve(mesh.vertices.size() * 24 + mesh.faces.size() * 12 + 64);
-  for (const Eigen::Vector3d& v : mesh.vertices) bytes.append(reinterpret_cast<const char*>(v.data()), 3 * sizeof(double));
-  for (const Eigen::Vector3i& f : mesh.faces) bytes.append(reinterpret_cast<const char*>(f.data()), 3 * sizeof(int));
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    bytes.append(reinterpret_cast<const char*>(v.data()), 3 * sizeof(double));
+  for (const Eigen::Vector3i& f : mesh.faces)
+    bytes.append(reinterpret_cast<const char*>(f.data()), 3 * sizeof(int));
   std::ostringstream settings;
   settings.precision(17);
-  settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|" << s.max_vertices_per_piece;
+  settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|"
+           << s.max_vertices_per_piece;
   return contentHash(bytes + settings.str());
 }
 
@@ -41,7 +44,8 @@ fs::path cacheFolder(const ConvexDecompositionSettings& s) {
   if (!s.cache_dir.empty()) return fs::path(s.cache_dir) / "convex";
   if (const char* d = std::getenv("FMP_CACHE_DIR"); d && *d) return fs::path(d) / "convex";
   if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "fmp" / "convex";
-  if (const char* d = std::getenv("HOME"); d && *d) return fs::path(d) / ".cache" / "fmp" / "convex";
+  if (const char* d = std::getenv("HOME"); d && *d)
+    return fs::path(d) / ".cache" / "fmp" / "convex";
   return {};
 }
 
@@ -53,8 +57,11 @@ nlohmann::json toJson(const ConvexDecomposition& d) {
     for (const Eigen::Vector3i& t : p.faces) f.push_back({t.x(), t.y(), t.z()});
     pieces.push_back({{"vertices", v}, {"faces", f}});
   }
-  return {{"key", d.key}, {"decomposed", d.decomposed}, {"mesh_volume", d.mesh_volume},
-          {"hull_volume", d.hull_volume}, {"pieces", pieces}};
+  return {{"key", d.key},
+          {"decomposed", d.decomposed},
+          {"mesh_volume", d.mesh_volume},
+          {"hull_volume", d.hull_volume},
+          {"pieces", pieces}};
 }
 
 bool fromJson(const nlohmann::json& j, const std::string& key, ConvexDecomposition& d) {
@@ -65,8 +72,10 @@ bool fromJson(const nlohmann::json& j, const std::string& key, ConvexDecompositi
   d.hull_volume = j.at("hull_volume").get<double>();
   for (const auto& p : j.at("pieces")) {
     TriangleMesh m;
-    for (const auto& v : p.at("vertices")) m.vertices.emplace_back(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
-    for (const auto& f : p.at("faces")) m.faces.emplace_back(f[0].get<int>(), f[1].get<int>(), f[2].get<int>());
+    for (const auto& v : p.at("vertices"))
+      m.vertices.emplace_back(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+    for (const auto& f : p.at("faces"))
+      m.faces.emplace_back(f[0].get<int>(), f[1].get<int>(), f[2].get<int>());
     if (m.vertices.size() < 4 || m.faces.empty()) return false;
     d.pieces.push_back(std::move(m));
   }
@@ -103,20 +112,23 @@ TriangleMesh welded(const TriangleMesh& mesh) {
   TriangleMesh out;
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const Eigen::Vector3d g = ((mesh.vertices[i] - lo) / cell).array().round();
-    const std::array<long long, 3> key{static_cast<long long>(g.x()), static_cast<long long>(g.y()), static_cast<long long>(g.z())};
+    const std::array<long long, 3> key{static_cast<long long>(g.x()), static_cast<long long>(g.y()),
+                                       static_cast<long long>(g.z())};
     const auto [it, added] = index.emplace(key, static_cast<int>(out.vertices.size()));
     if (added) out.vertices.push_back(mesh.vertices[i]);
     remap[i] = it->second;
   }
   for (const Eigen::Vector3i& f : mesh.faces) {
-    const Eigen::Vector3i g(remap[static_cast<size_t>(f[0])], remap[static_cast<size_t>(f[1])], remap[static_cast<size_t>(f[2])]);
+    const Eigen::Vector3i g(remap[static_cast<size_t>(f[0])], remap[static_cast<size_t>(f[1])],
+                            remap[static_cast<size_t>(f[2])]);
     if (g[0] != g[1] && g[1] != g[2] && g[0] != g[2]) out.faces.push_back(g);
   }
   return out;
 }
 
 /// HACD on the mesh mapped into [0, 1000]³ (the range HACD's concavity is measured in).
-std::vector<TriangleMesh> hacdPieces(const TriangleMesh& mesh, double whole_volume, const ConvexDecompositionSettings& s) {
+std::vector<TriangleMesh> hacdPieces(const TriangleMesh& mesh, double whole_volume,
+                                     const ConvexDecompositionSettings& s) {
   Eigen::Vector3d lo = mesh.vertices.front(), hi = mesh.vertices.front();
   for (const Eigen::Vector3d& v : mesh.vertices) {
     lo = lo.cwiseMin(v);
@@ -152,7 +164,8 @@ std::vector<TriangleMesh> hacdPieces(const TriangleMesh& mesh, double whole_volu
     std::vector<HACD::Vec3<long>> t(hacd.GetNTrianglesCH(c));
     if (p.size() < 4 || !hacd.GetCH(c, p.data(), t.data())) continue;
     TriangleMesh piece;
-    for (const auto& x : p) piece.vertices.push_back(lo + Eigen::Vector3d(x.X(), x.Y(), x.Z()) / scale);
+    for (const auto& x : p)
+      piece.vertices.push_back(lo + Eigen::Vector3d(x.X(), x.Y(), x.Z()) / scale);
     // The cluster's points, hulled again in metres: faces outward and the piece exactly convex.
     // A flat piece (a cluster of coplanar faces) adds no volume and would span gaps in its plane.
     TriangleMesh hull = convexHull(piece);
@@ -169,7 +182,9 @@ LinkMeshMode linkMeshModeFromName(const std::string& name) {
   throw Error("link meshes: expected hull or pieces, got '" + name + "'");
 }
 
-const char* linkMeshModeName(LinkMeshMode mode) { return mode == LinkMeshMode::Hull ? "hull" : "pieces"; }
+const char* linkMeshModeName(LinkMeshMode mode) {
+  return mode == LinkMeshMode::Hull ? "hull" : "pieces";
+}
 
 double meshVolume(const TriangleMesh& mesh) {
   double six_v = 0.0;
@@ -187,7 +202,8 @@ TriangleMesh convexHull(const TriangleMesh& mesh) {
   coords.reserve(mesh.vertices.size() * 3);
   for (const Eigen::Vector3d& v : mesh.vertices) coords.insert(coords.end(), {v.x(), v.y(), v.z()});
   btConvexHullComputer hull;
-  hull.compute(coords.data(), static_cast<int>(3 * sizeof(double)), static_cast<int>(mesh.vertices.size()), 0, 0);
+  hull.compute(coords.data(), static_cast<int>(3 * sizeof(double)),
+               static_cast<int>(mesh.vertices.size()), 0, 0);
   TriangleMesh out;
   for (int i = 0; i < hull.vertices.size(); ++i) {
     out.vertices.emplace_back(hull.vertices[i].x(), hull.vertices[i].y(), hull.vertices[i].z());
@@ -207,7 +223,8 @@ TriangleMesh convexHull(const TriangleMesh& mesh) {
 
 ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string& source,
                                     const ConvexDecompositionSettings& settings) {
-  if (mesh.vertices.size() < 4 || mesh.faces.empty()) throw Error(source + ": mesh has no volume to decompose");
+  if (mesh.vertices.size() < 4 || mesh.faces.empty())
+    throw Error(source + ": mesh has no volume to decompose");
   ConvexDecomposition d;
   d.key = meshKey(mesh, settings);
   const fs::path folder = cacheFolder(settings);
@@ -222,7 +239,8 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
       }
     } catch (const std::exception&) {
     }
-    spdlog::warn("{}: convex piece cache {} is unreadable; decomposing again", source, file.string());
+    spdlog::warn("{}: convex piece cache {} is unreadable; decomposing again", source,
+                 file.string());
   }
   const TriangleMesh solid = welded(mesh);
   const TriangleMesh hull = convexHull(solid);
@@ -230,8 +248,10 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
   d.hull_volume = meshVolume(hull);
   const bool closed = d.mesh_volume > 0 && d.mesh_volume <= d.hull_volume * (1 + 1e-6);
   if (!closed) {
-    spdlog::warn("{}: mesh is not closed and outward-facing (volume {} m³ against its hull's {} m³); its convex hull is used",
-                  source, d.mesh_volume, d.hull_volume);
+    spdlog::warn(
+        "{}: mesh is not closed and outward-facing (volume {} m³ against its hull's {} m³); its "
+        "convex hull is used",
+        source, d.mesh_volume, d.hull_volume);
   }
   if (closed && d.hull_volume - d.mesh_volume > settings.concave_share * d.hull_volume) {
     d.pieces = hacdPieces(solid, d.hull_volume, settings);

@@ -7,7 +7,8 @@ namespace fmp {
 namespace {
 
 /// 6-vector error (position; rotation as angle-axis), base frame.
-Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& current, const Eigen::Isometry3d& target) {
+Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& current,
+                                      const Eigen::Isometry3d& target) {
   Eigen::Matrix<double, 6, 1> e;
   e.head<3>() = target.translation() - current.translation();
   const Eigen::AngleAxisd rot(target.linear() * current.linear().transpose());
@@ -17,15 +18,19 @@ Eigen::Matrix<double, 6, 1> poseError(const Eigen::Isometry3d& current, const Ei
 
 /// Joints with more than a full turn of range reach the same pose at q ± 2π: pick the
 /// representation nearest the seed, so goals do not ask for needless full turns.
-Eigen::VectorXd nearestEquivalent(const RobotModel& model, Eigen::VectorXd q, const Eigen::VectorXd& seed) {
+Eigen::VectorXd nearestEquivalent(const RobotModel& model, Eigen::VectorXd q,
+                                  const Eigen::VectorXd& seed) {
   for (int j = 0; j < model.dof(); ++j) {
-    const Joint& joint = model.joints()[static_cast<size_t>(model.chainJoints()[static_cast<size_t>(j)])];
+    const Joint& joint =
+        model.joints()[static_cast<size_t>(model.chainJoints()[static_cast<size_t>(j)])];
     if (joint.type == JointType::Prismatic) continue;
     const double lo = model.lowerLimits()[j], hi = model.upperLimits()[j];
     const double turns = std::round((seed[j] - q[j]) / (2 * M_PI));
     for (double k : {turns, turns - 1, turns + 1}) {
       const double candidate = q[j] + 2 * M_PI * k;
-      if (candidate >= lo && candidate <= hi && std::abs(candidate - seed[j]) < std::abs(q[j] - seed[j])) q[j] = candidate;
+      if (candidate >= lo && candidate <= hi &&
+          std::abs(candidate - seed[j]) < std::abs(q[j] - seed[j]))
+        q[j] = candidate;
     }
   }
   return q;
@@ -48,7 +53,8 @@ IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target
     for (int it = 0; it < settings.max_iterations; ++it) {
       ++best.iterations;
       forwardKinematicsUnchecked(model, data, q);
-      const Eigen::Matrix<double, 6, 1> e = poseError(data.base_T_link[static_cast<size_t>(tip)], base_T_target);
+      const Eigen::Matrix<double, 6, 1> e =
+          poseError(data.base_T_link[static_cast<size_t>(tip)], base_T_target);
       const double pos = e.head<3>().norm(), rot = e.tail<3>().norm();
       if (pos + rot < best.position_error_m + best.rotation_error_rad) {
         best.q = q;
@@ -63,8 +69,10 @@ IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target
         best.rotation_error_rad = rot;
         return best;
       }
-      const Eigen::Matrix<double, 6, Eigen::Dynamic> jac = pointJacobian(model, data, tip, Eigen::Vector3d::Zero());
-      const Eigen::Matrix<double, 6, 6> jjt = jac * jac.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
+      const Eigen::Matrix<double, 6, Eigen::Dynamic> jac =
+          pointJacobian(model, data, tip, Eigen::Vector3d::Zero());
+      const Eigen::Matrix<double, 6, 6> jjt =
+          jac * jac.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
       Eigen::VectorXd dq = jac.transpose() * jjt.ldlt().solve(e);
       const double step = dq.cwiseAbs().maxCoeff();
       if (step > settings.max_step_rad) dq *= settings.max_step_rad / step;

@@ -1,6 +1,7 @@
 // The job runner: worker threads or forked worker processes over a socket each, one writer.
 #include "fmp/core/job_runner.h"
 
+#include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -20,8 +21,6 @@
 #include <thread>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "fmp/core/error.h"
 #include "fmp/core/shutdown.h"
 
@@ -37,7 +36,9 @@ WorkerIsolation parseWorkerIsolation(const std::string& text, const std::string&
   throw Error(where + ": expected 'processes' or 'threads', got '" + text + "'");
 }
 
-double hardDeadlineOrDefault(double given_s, double budget_s) { return given_s > 0 ? given_s : 2.0 * budget_s + 10.0; }
+double hardDeadlineOrDefault(double given_s, double budget_s) {
+  return given_s > 0 ? given_s : 2.0 * budget_s + 10.0;
+}
 
 namespace {
 
@@ -72,7 +73,8 @@ JobFunction makeOrExplain(const WorkerFactory& make_worker, int worker, std::str
   return nullptr;
 }
 
-void runThreads(size_t jobs, int workers, const WorkerFactory& make_worker, const JobWriter& write) {
+void runThreads(size_t jobs, int workers, const WorkerFactory& make_worker,
+                const JobWriter& write) {
   std::atomic<size_t> next{0};
   std::mutex mutex;
   std::condition_variable ready;
@@ -113,7 +115,8 @@ void runThreads(size_t jobs, int workers, const WorkerFactory& make_worker, cons
   }
   for (std::thread& t : threads) t.join();
   // Each thread finished its current job (written above) and took no other.
-  throwIfShutdown("after " + std::to_string(std::min<size_t>(next, jobs)) + " of " + std::to_string(jobs) + " jobs");
+  throwIfShutdown("after " + std::to_string(std::min<size_t>(next, jobs)) + " of " +
+                  std::to_string(jobs) + " jobs");
 }
 
 // ---- processes -------------------------------------------------------------------------------
@@ -153,12 +156,15 @@ bool readAll(int fd, void* data, size_t size) {
     const JobOutcome out = runOne(fn, factory_error, static_cast<size_t>(job));
     std::vector<std::uint8_t> payload;
     try {
-      payload = nlohmann::json::to_cbor(out.ok ? nlohmann::json{{"r", out.result}} : nlohmann::json{{"f", out.failure}});
+      payload = nlohmann::json::to_cbor(out.ok ? nlohmann::json{{"r", out.result}}
+                                               : nlohmann::json{{"f", out.failure}});
     } catch (const std::exception& e) {
-      payload = nlohmann::json::to_cbor(nlohmann::json{{"f", std::string("result not serialisable: ") + e.what()}});
+      payload = nlohmann::json::to_cbor(
+          nlohmann::json{{"f", std::string("result not serialisable: ") + e.what()}});
     }
     const uint64_t header[2] = {job, payload.size()};
-    if (!writeAll(fd, header, sizeof header) || !writeAll(fd, payload.data(), payload.size())) break;
+    if (!writeAll(fd, header, sizeof header) || !writeAll(fd, payload.data(), payload.size()))
+      break;
   }
   // No destructors, no atexit handlers, no flushing of buffers inherited from the parent.
   ::_exit(0);
@@ -194,7 +200,8 @@ class ProcessPool {
 
   Worker& spawn(int index) {
     int fds[2];
-    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0) throw Error(std::string("job runner: socketpair failed: ") + std::strerror(errno));
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) != 0)
+      throw Error(std::string("job runner: socketpair failed: ") + std::strerror(errno));
     const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
     if (pid < 0) {
@@ -254,7 +261,8 @@ std::optional<std::pair<size_t, JobOutcome>> takeFrame(std::vector<std::uint8_t>
   JobOutcome out;
   try {
     const auto begin = buffer.begin() + static_cast<std::ptrdiff_t>(sizeof header);
-    const nlohmann::json j = nlohmann::json::from_cbor(begin, begin + static_cast<std::ptrdiff_t>(header[1]));
+    const nlohmann::json j =
+        nlohmann::json::from_cbor(begin, begin + static_cast<std::ptrdiff_t>(header[1]));
     if (j.contains("r")) {
       out.ok = true;
       out.result = j.at("r");
@@ -264,16 +272,19 @@ std::optional<std::pair<size_t, JobOutcome>> takeFrame(std::vector<std::uint8_t>
   } catch (const std::exception& e) {
     out.failure = std::string("worker answer unreadable: ") + e.what();
   }
-  buffer.erase(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(sizeof header + header[1]));
+  buffer.erase(buffer.begin(),
+               buffer.begin() + static_cast<std::ptrdiff_t>(sizeof header + header[1]));
   return std::make_pair(static_cast<size_t>(header[0]), std::move(out));
 }
 
-void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write) {
+void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker,
+                  const JobWriter& write) {
   ProcessPool pool(make_worker);
   const int count = static_cast<int>(std::min<size_t>(static_cast<size_t>(options.workers), jobs));
   for (int w = 0; w < count; ++w) pool.spawn(w);
   size_t next = 0, written = 0;
-  const auto deadline = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.hard_deadline_s));
+  const auto deadline = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(options.hard_deadline_s));
   auto assign = [&](Worker& w) {
     if (next >= jobs || w.pid < 0) return;
     const uint64_t job = next;
@@ -307,18 +318,23 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
       fds.push_back({w.fd, POLLIN, 0});
       owner.push_back(i);
       if (w.job && options.hard_deadline_s > 0) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(w.taken + deadline - now).count();
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(w.taken + deadline - now).count();
         const int ms = static_cast<int>(std::max<long long>(0, left) + 1);
         timeout_ms = timeout_ms < 0 ? ms : std::min(timeout_ms, ms);
       }
     }
-    if (fds.empty()) throw Error("job runner: no worker left with " + std::to_string(jobs - written) + " jobs unwritten");
+    if (fds.empty())
+      throw Error("job runner: no worker left with " + std::to_string(jobs - written) +
+                  " jobs unwritten");
     const int ready = ::poll(fds.data(), fds.size(), timeout_ms);
-    if (ready < 0 && errno != EINTR) throw Error(std::string("job runner: poll failed: ") + std::strerror(errno));
+    if (ready < 0 && errno != EINTR)
+      throw Error(std::string("job runner: poll failed: ") + std::strerror(errno));
     if (shutdownSignal()) {
       // Abandon the jobs in flight (nothing of theirs is written); the pool reaps the workers.
       for (Worker& w : pool.workers()) pool.stop(w, true);
-      throwIfShutdown("with " + std::to_string(written) + " of " + std::to_string(jobs) + " jobs written");
+      throwIfShutdown("with " + std::to_string(written) + " of " + std::to_string(jobs) +
+                      " jobs written");
     }
     for (size_t k = 0; ready > 0 && k < fds.size(); ++k) {
       if (fds[k].revents == 0) continue;
@@ -345,8 +361,10 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
         Worker& w = pool.workers()[i];
         if (w.pid < 0 || !w.job || t - w.taken < deadline) continue;
         pool.stop(w, true);
-        replace(w, fmt::format("worker process killed: no answer {:g} s after it took the job (hard deadline)",
-                               options.hard_deadline_s),
+        replace(w,
+                fmt::format(
+                    "worker process killed: no answer {:g} s after it took the job (hard deadline)",
+                    options.hard_deadline_s),
                 true);
       }
     }
@@ -359,7 +377,8 @@ void runProcesses(size_t jobs, const JobRunnerOptions& options, const WorkerFact
 
 nlohmann::json jointPathToJson(const std::vector<Eigen::VectorXd>& path) {
   nlohmann::json a = nlohmann::json::array();
-  for (const Eigen::VectorXd& q : path) a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  for (const Eigen::VectorXd& q : path)
+    a.push_back(std::vector<double>(q.data(), q.data() + q.size()));
   return a;
 }
 
@@ -367,13 +386,16 @@ std::vector<Eigen::VectorXd> jointPathFromJson(const nlohmann::json& json) {
   std::vector<Eigen::VectorXd> path;
   for (const nlohmann::json& q : json) {
     const std::vector<double> v = q.get<std::vector<double>>();
-    path.push_back(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+    path.push_back(
+        Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
   }
   return path;
 }
 
-void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write) {
-  if (options.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(options.workers));
+void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker,
+             const JobWriter& write) {
+  if (options.workers < 1)
+    throw Error("--workers must be >= 1, got " + std::to_string(options.workers));
   if (jobs == 0) return;
   if (options.isolation == WorkerIsolation::Threads) {
     runThreads(jobs, options.workers, make_worker, write);

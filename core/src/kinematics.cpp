@@ -50,7 +50,8 @@ void forwardKinematicsUnchecked(const RobotModel& model, KinematicsData& data,
   for (size_t i = 0; i < n; ++i) {
     const Joint& j = joints[i];
     if (j.mimic_of >= 0) {
-      data.joint_values[i] = j.mimic_multiplier * data.joint_values[static_cast<size_t>(j.mimic_of)] + j.mimic_offset;
+      data.joint_values[i] =
+          j.mimic_multiplier * data.joint_values[static_cast<size_t>(j.mimic_of)] + j.mimic_offset;
     }
   }
   std::vector<Eigen::Isometry3d>& pose = data.base_T_link;
@@ -74,7 +75,8 @@ void forwardKinematics(const RobotModel& model, KinematicsData& data, const Eige
 Eigen::Matrix<double, 3, Eigen::Dynamic> pointJacobianBase(const RobotModel& model,
                                                            const KinematicsData& data, int link,
                                                            const Eigen::Vector3d& point_base) {
-  Eigen::Matrix<double, 3, Eigen::Dynamic> jac = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, model.dof());
+  Eigen::Matrix<double, 3, Eigen::Dynamic> jac =
+      Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, model.dof());
   const std::vector<Joint>& joints = model.joints();
   for (int ji : model.ancestorJoints(link)) {
     const Joint& j = joints[static_cast<size_t>(ji)];
@@ -106,7 +108,8 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> pointJacobian(const RobotModel& model,
     double scale = 1.0;
     const int column = qColumn(joints, j, scale);
     if (column < 0) continue;
-    jac.col(column).tail<3>() += scale * (data.base_T_link[static_cast<size_t>(j.child_link)].linear() * j.axis);
+    jac.col(column).tail<3>() +=
+        scale * (data.base_T_link[static_cast<size_t>(j.child_link)].linear() * j.axis);
   }
   return jac;
 }

@@ -1,11 +1,11 @@
 // assimp-backed mesh loading and writing.
 #include "fmp/core/mesh_io.h"
 
-#include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
 #include <filesystem>
 #include <memory>
 
@@ -19,10 +19,11 @@ TriangleMesh loadMesh(const std::string& path, const Eigen::Vector3d& scale) {
   }
   Assimp::Importer importer;
   // Points and lines carry no volume; drop them so only triangles remain.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                aiProcess_SortByPType);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr) {
     throw Error(path + ": assimp could not read the mesh: " + importer.GetErrorString());
   }

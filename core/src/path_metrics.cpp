@@ -17,7 +17,8 @@ double pathLength(const JointPath& path) {
 double pathSmoothness(const JointPath& path) {
   if (path.size() < 3) return 0.0;
   double total = 0.0;
-  for (size_t t = 1; t + 1 < path.size(); ++t) total += (path[t + 1] - 2 * path[t] + path[t - 1]).norm();
+  for (size_t t = 1; t + 1 < path.size(); ++t)
+    total += (path[t + 1] - 2 * path[t] + path[t - 1]).norm();
   return total / static_cast<double>(path.size() - 2);
 }
 
@@ -32,24 +33,28 @@ double pathJerk(const JointPath& path) {
 
 double maxStep(const JointPath& path) {
   double m = 0.0;
-  for (size_t t = 1; t < path.size(); ++t) m = std::max(m, (path[t] - path[t - 1]).cwiseAbs().maxCoeff());
+  for (size_t t = 1; t < path.size(); ++t)
+    m = std::max(m, (path[t] - path[t - 1]).cwiseAbs().maxCoeff());
   return m;
 }
 
 JointPath interpolateToMaxStep(const JointPath& path, double max_step) {
-  if (!(max_step > 0)) throw Error("interpolateToMaxStep: max_step must be > 0, got " + std::to_string(max_step));
+  if (!(max_step > 0))
+    throw Error("interpolateToMaxStep: max_step must be > 0, got " + std::to_string(max_step));
   if (path.empty()) return {};
   JointPath out{path.front()};
   for (size_t t = 1; t < path.size(); ++t) {
     const Eigen::VectorXd d = path[t] - path[t - 1];
-    const int n = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / max_step - 1e-12)));
+    const int n =
+        std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / max_step - 1e-12)));
     for (int i = 1; i <= n; ++i) out.push_back(path[t - 1] + d * (static_cast<double>(i) / n));
   }
   return out;
 }
 
 JointPath resampleUniform(const JointPath& path, int count) {
-  if (count < 2) throw Error("resampleUniform: need at least 2 waypoints, got " + std::to_string(count));
+  if (count < 2)
+    throw Error("resampleUniform: need at least 2 waypoints, got " + std::to_string(count));
   if (path.empty()) return {};
   if (path.size() == 1) return JointPath(static_cast<size_t>(count), path.front());
   std::vector<double> s{0.0};

@@ -41,8 +41,8 @@ RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
 
 RayCaster::~RayCaster() = default;
 
-std::optional<double> RayCaster::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                                      double max_range_m) const {
+std::optional<double> RayCaster::cast(const Eigen::Vector3d& origin,
+                                      const Eigen::Vector3d& direction, double max_range_m) const {
   const btVector3 from = toBullet(origin);
   const btVector3 to = toBullet(Eigen::Vector3d(origin + direction.normalized() * max_range_m));
   FirstHit hit(from, to);

@@ -24,10 +24,14 @@ namespace fs = std::filesystem;
 
 const char* jointTypeName(JointType type) {
   switch (type) {
-    case JointType::Revolute: return "revolute";
-    case JointType::Continuous: return "continuous";
-    case JointType::Prismatic: return "prismatic";
-    case JointType::Fixed: return "fixed";
+    case JointType::Revolute:
+      return "revolute";
+    case JointType::Continuous:
+      return "continuous";
+    case JointType::Prismatic:
+      return "prismatic";
+    case JointType::Fixed:
+      return "fixed";
   }
   return "unknown";
 }
@@ -70,10 +74,10 @@ std::string readFile(const std::string& path, const char* what) {
 Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
-  t.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                  pose.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .normalized()
+          .toRotationMatrix();
   return t;
 }
 
@@ -93,13 +97,17 @@ void refusePercentSigns(const TiXmlElement* element, const std::string& source) 
   for (; element != nullptr; element = element->NextSiblingElement()) {
     for (const TiXmlAttribute* a = element->FirstAttribute(); a != nullptr; a = a->Next()) {
       if (std::string(a->Value()).find('%') != std::string::npos) {
-        throw Error(source + ":" + std::to_string(element->Row()) + ": <" + element->Value() + " " + a->Name() + "=\"" +
-                    a->Value() + "\">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
+        throw Error(
+            source + ":" + std::to_string(element->Row()) + ": <" + element->Value() + " " +
+            a->Name() + "=\"" + a->Value() +
+            "\">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
       }
     }
-    if (element->GetText() != nullptr && std::string(element->GetText()).find('%') != std::string::npos) {
-      throw Error(source + ":" + std::to_string(element->Row()) + ": <" + element->Value() +
-                  ">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
+    if (element->GetText() != nullptr &&
+        std::string(element->GetText()).find('%') != std::string::npos) {
+      throw Error(
+          source + ":" + std::to_string(element->Row()) + ": <" + element->Value() +
+          ">: '%' in a URDF value is not supported (urdfdom would read it as a printf format)");
     }
     refusePercentSigns(element->FirstChildElement(), source);
   }
@@ -111,8 +119,8 @@ void prepassXml(const std::string& xml, const std::string& source) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
-    throw Error(source + ":" + std::to_string(doc.ErrorRow()) + ": malformed XML: " +
-                doc.ErrorDesc());
+    throw Error(source + ":" + std::to_string(doc.ErrorRow()) +
+                ": malformed XML: " + doc.ErrorDesc());
   }
   const TiXmlElement* robot = doc.FirstChildElement("robot");
   if (robot == nullptr) throw Error(source + ": no <robot> element");
@@ -196,19 +204,22 @@ PlacedShape convertCollision(const urdf::Collision& collision, const std::string
   switch (g.type) {
     case urdf::Geometry::SPHERE: {
       const auto& s = static_cast<const urdf::Sphere&>(g);
-      if (!(s.radius > 0)) throw Error(where + ": sphere radius must be > 0, got " + std::to_string(s.radius));
+      if (!(s.radius > 0))
+        throw Error(where + ": sphere radius must be > 0, got " + std::to_string(s.radius));
       placed.shape = Sphere{s.radius};
       break;
     }
     case urdf::Geometry::BOX: {
       const auto& b = static_cast<const urdf::Box&>(g);
-      if (!(b.dim.x > 0 && b.dim.y > 0 && b.dim.z > 0)) throw Error(where + ": box size must be > 0");
+      if (!(b.dim.x > 0 && b.dim.y > 0 && b.dim.z > 0))
+        throw Error(where + ": box size must be > 0");
       placed.shape = Box{Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z)};
       break;
     }
     case urdf::Geometry::CYLINDER: {
       const auto& c = static_cast<const urdf::Cylinder&>(g);
-      if (!(c.radius > 0 && c.length > 0)) throw Error(where + ": cylinder radius and length must be > 0");
+      if (!(c.radius > 0 && c.length > 0))
+        throw Error(where + ": cylinder radius and length must be > 0");
       placed.shape = Cylinder{c.radius, c.length};
       break;
     }
@@ -272,11 +283,13 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
 
   // Optional robot config: defaults for base/tip and held joints, disabled pairs (read later).
   nlohmann::json config;
-  const std::string config_where = options.config_text.empty() ? options.config_path : source + " (stored robot config)";
+  const std::string config_where =
+      options.config_text.empty() ? options.config_path : source + " (stored robot config)";
   if (!options.config_text.empty() || !options.config_path.empty()) {
     try {
-      config = nlohmann::json::parse(options.config_text.empty() ? readFile(options.config_path, "robot config")
-                                                                 : options.config_text);
+      config = nlohmann::json::parse(options.config_text.empty()
+                                         ? readFile(options.config_path, "robot config")
+                                         : options.config_text);
     } catch (const nlohmann::json::exception& e) {
       throw Error(config_where + ": not valid JSON: " + e.what());
     }
@@ -314,7 +327,8 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
       info.link = ul.name;
       info.file = mesh->source;
       if (options.link_meshes == LinkMeshMode::Pieces) {
-        const ConvexDecomposition d = decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
+        const ConvexDecomposition d =
+            decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
         info.decomposed = d.decomposed;
         info.pieces = static_cast<int>(d.pieces.size());
         info.mesh_volume_m3 = d.mesh_volume;
@@ -322,8 +336,9 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
         for (size_t k = 0; k < d.pieces.size(); ++k) {
           PlacedShape piece;
           piece.parent_T_shape = placed.parent_T_shape;
-          piece.shape = Mesh{std::make_shared<TriangleMesh>(d.pieces[k]),
-                             d.decomposed ? mesh->source + "#piece" + std::to_string(k) : mesh->source};
+          piece.shape =
+              Mesh{std::make_shared<TriangleMesh>(d.pieces[k]),
+                   d.decomposed ? mesh->source + "#piece" + std::to_string(k) : mesh->source};
           link.collision.push_back(std::move(piece));
         }
       } else {
@@ -339,17 +354,25 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
     joint.name = uj.name;
     const std::string where = source + ": joint '" + uj.name + "'";
     switch (uj.type) {
-      case urdf::Joint::REVOLUTE: joint.type = JointType::Revolute; break;
-      case urdf::Joint::CONTINUOUS: joint.type = JointType::Continuous; break;
-      case urdf::Joint::PRISMATIC: joint.type = JointType::Prismatic; break;
-      case urdf::Joint::FIXED: joint.type = JointType::Fixed; break;
+      case urdf::Joint::REVOLUTE:
+        joint.type = JointType::Revolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        joint.type = JointType::Continuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        joint.type = JointType::Prismatic;
+        break;
+      case urdf::Joint::FIXED:
+        joint.type = JointType::Fixed;
+        break;
       case urdf::Joint::FLOATING:
       case urdf::Joint::PLANAR:
       default:
         throw Error(where + ": type '" +
                     std::string(uj.type == urdf::Joint::FLOATING ? "floating"
                                 : uj.type == urdf::Joint::PLANAR ? "planar"
-                                                                  : "unknown") +
+                                                                 : "unknown") +
                     "' is not supported (use revolute, continuous, prismatic or fixed)");
     }
     joint.parent_link = link_index.at(uj.parent_link_name);
@@ -361,7 +384,8 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
       joint.axis = axis.normalized();
     }
     if (joint.type == JointType::Revolute || joint.type == JointType::Prismatic) {
-      if (!uj.limits) throw Error(where + ": a " + jointTypeName(joint.type) + " joint needs <limit>");
+      if (!uj.limits)
+        throw Error(where + ": a " + jointTypeName(joint.type) + " joint needs <limit>");
       joint.lower = uj.limits->lower;
       joint.upper = uj.limits->upper;
       if (!(joint.lower <= joint.upper)) {
@@ -400,7 +424,8 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
       continue;
     }
     const Joint& pj = model.joints_[static_cast<size_t>(link.parent_joint)];
-    link.body = pj.movable() ? static_cast<int>(i) : model.links_[static_cast<size_t>(pj.parent_link)].body;
+    link.body =
+        pj.movable() ? static_cast<int>(i) : model.links_[static_cast<size_t>(pj.parent_link)].body;
     model.ancestors_[i] = model.ancestors_[static_cast<size_t>(pj.parent_link)];
     if (pj.movable()) model.ancestors_[i].push_back(link.parent_joint);
   }
@@ -412,12 +437,15 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   auto configString = [&](const char* key) -> std::string {
     return config.contains(key) && config[key].is_string() ? config[key].get<std::string>() : "";
   };
-  std::string base_name = !options.base_link.empty() ? options.base_link : configString("base_link");
+  std::string base_name =
+      !options.base_link.empty() ? options.base_link : configString("base_link");
   std::string tip_name = !options.tip_link.empty() ? options.tip_link : configString("tip_link");
   model.base_link_ = 0;
   if (!base_name.empty()) {
     model.base_link_ = model.findLink(base_name);
-    if (model.base_link_ < 0) throw Error(source + ": base link '" + base_name + "' is not a link of robot '" + model.name_ + "'");
+    if (model.base_link_ < 0)
+      throw Error(source + ": base link '" + base_name + "' is not a link of robot '" +
+                  model.name_ + "'");
   }
   auto isBelow = [&](int link, int ancestor) {
     for (int l = link; l >= 0;) {
@@ -429,7 +457,9 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   };
   if (!tip_name.empty()) {
     model.tip_link_ = model.findLink(tip_name);
-    if (model.tip_link_ < 0) throw Error(source + ": tip link '" + tip_name + "' is not a link of robot '" + model.name_ + "'");
+    if (model.tip_link_ < 0)
+      throw Error(source + ": tip link '" + tip_name + "' is not a link of robot '" + model.name_ +
+                  "'");
   } else {
     size_t best_movable = 0, best_depth = 0;
     model.tip_link_ = model.base_link_;
@@ -437,7 +467,8 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
       if (!isBelow(static_cast<int>(i), model.base_link_)) continue;
       size_t depth = 0;
       for (int l = static_cast<int>(i); model.links_[static_cast<size_t>(l)].parent_joint >= 0;
-           l = model.joints_[static_cast<size_t>(model.links_[static_cast<size_t>(l)].parent_joint)].parent_link) {
+           l = model.joints_[static_cast<size_t>(model.links_[static_cast<size_t>(l)].parent_joint)]
+                   .parent_link) {
         ++depth;
       }
       const size_t movable = model.ancestors_[i].size();
@@ -450,11 +481,13 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   }
   if (!isBelow(model.tip_link_, model.base_link_)) {
     throw Error(source + ": tip link '" + model.links_[static_cast<size_t>(model.tip_link_)].name +
-                "' is not below base link '" + model.links_[static_cast<size_t>(model.base_link_)].name + "'");
+                "' is not below base link '" +
+                model.links_[static_cast<size_t>(model.base_link_)].name + "'");
   }
   const std::vector<int>& base_ancestors = model.ancestors_[static_cast<size_t>(model.base_link_)];
   for (int j : model.ancestors_[static_cast<size_t>(model.tip_link_)]) {
-    if (std::find(base_ancestors.begin(), base_ancestors.end(), j) != base_ancestors.end()) continue;
+    if (std::find(base_ancestors.begin(), base_ancestors.end(), j) != base_ancestors.end())
+      continue;
     if (model.joints_[static_cast<size_t>(j)].mimic_of >= 0) continue;  // follows its source
     model.joints_[static_cast<size_t>(j)].chain_index = static_cast<int>(model.chain_.size());
     model.chain_.push_back(j);
@@ -563,14 +596,19 @@ void RobotModel::addAdjacentPairs() {
     // Skip over bodies without geometry, as MoveIt does, so the next solid body up counts.
     std::vector<int> parents{parent};
     while (!hasGeometry(parent) && links_[static_cast<size_t>(parent)].parent_joint >= 0) {
-      parent = links_[static_cast<size_t>(joints_[static_cast<size_t>(links_[static_cast<size_t>(parent)].parent_joint)].parent_link)].body;
+      parent =
+          links_[static_cast<size_t>(
+                     joints_[static_cast<size_t>(links_[static_cast<size_t>(parent)].parent_joint)]
+                         .parent_link)]
+              .body;
       parents.push_back(parent);
     }
     for (int p : parents) {
       if (disabled_matrix_[static_cast<size_t>(p)][static_cast<size_t>(child)]) continue;
       disabled_matrix_[static_cast<size_t>(p)][static_cast<size_t>(child)] = 1;
       disabled_matrix_[static_cast<size_t>(child)][static_cast<size_t>(p)] = 1;
-      disabled_pairs_.push_back({links_[static_cast<size_t>(p)].name, links_[static_cast<size_t>(child)].name, "adjacent"});
+      disabled_pairs_.push_back({links_[static_cast<size_t>(p)].name,
+                                 links_[static_cast<size_t>(child)].name, "adjacent"});
     }
   }
 }
@@ -585,7 +623,8 @@ void RobotModel::setDisabledPairs(const std::vector<DisabledPair>& pairs) {
     if (disabled_matrix_[static_cast<size_t>(a)][static_cast<size_t>(b)]) continue;
     disabled_matrix_[static_cast<size_t>(a)][static_cast<size_t>(b)] = 1;
     disabled_matrix_[static_cast<size_t>(b)][static_cast<size_t>(a)] = 1;
-    disabled_pairs_.push_back({links_[static_cast<size_t>(a)].name, links_[static_cast<size_t>(b)].name, p.reason});
+    disabled_pairs_.push_back(
+        {links_[static_cast<size_t>(a)].name, links_[static_cast<size_t>(b)].name, p.reason});
   }
 }
 
@@ -596,23 +635,27 @@ std::vector<CollisionSphere> parseSpheres(const nlohmann::json& node, const std:
                                           const RobotModel& model) {
   const std::string where = path + ": /collision_spheres";
   if (!node.is_object() || !node.contains("bodies") || !node["bodies"].is_object()) {
-    throw Error(where + ": expected {\"bodies\": {link: [[x, y, z, radius], ...]}, \"fit\": {...}}");
+    throw Error(where +
+                ": expected {\"bodies\": {link: [[x, y, z, radius], ...]}, \"fit\": {...}}");
   }
   std::vector<CollisionSphere> out;
   for (const auto& [name, list] : node["bodies"].items()) {
     const std::string body_ptr = where + "/bodies/" + name;
     const int link = model.findLink(name);
-    if (link < 0) throw Error(body_ptr + ": unknown body '" + name + "' (no such link in " + model.source() + ")");
+    if (link < 0)
+      throw Error(body_ptr + ": unknown body '" + name + "' (no such link in " + model.source() +
+                  ")");
     const int body = model.links()[static_cast<size_t>(link)].body;
     if (body != link) {
-      throw Error(body_ptr + ": link is fixed to body '" + model.links()[static_cast<size_t>(body)].name +
-                  "'; spheres are stored per body");
+      throw Error(body_ptr + ": link is fixed to body '" +
+                  model.links()[static_cast<size_t>(body)].name + "'; spheres are stored per body");
     }
     if (!list.is_array()) throw Error(body_ptr + ": expected an array of [x, y, z, radius]");
     for (size_t i = 0; i < list.size(); ++i) {
       const nlohmann::json& e = list[i];
       const std::string ptr = body_ptr + "/" + std::to_string(i);
-      if (!e.is_array() || e.size() != 4) throw Error(ptr + ": expected [x, y, z, radius], got " + e.dump());
+      if (!e.is_array() || e.size() != 4)
+        throw Error(ptr + ": expected [x, y, z, radius], got " + e.dump());
       for (const auto& v : e) {
         if (!v.is_number()) throw Error(ptr + ": expected numbers, got " + e.dump());
       }
@@ -632,16 +675,18 @@ std::vector<CollisionSphere> parseSpheres(const nlohmann::json& node, const std:
 
 }  // namespace
 
-void RobotModel::setCollisionSpheres(const std::vector<CollisionSphere>& spheres, const std::string& fit_json) {
+void RobotModel::setCollisionSpheres(const std::vector<CollisionSphere>& spheres,
+                                     const std::string& fit_json) {
   for (size_t i = 0; i < spheres.size(); ++i) {
     const CollisionSphere& s = spheres[i];
     if (s.body < 0 || static_cast<size_t>(s.body) >= links_.size() ||
         links_[static_cast<size_t>(s.body)].body != s.body) {
-      throw Error(source_ + ": sphere " + std::to_string(i) + ": link index " + std::to_string(s.body) +
-                  " is not a robot body");
+      throw Error(source_ + ": sphere " + std::to_string(i) + ": link index " +
+                  std::to_string(s.body) + " is not a robot body");
     }
     if (!(s.radius_m > 0) || !std::isfinite(s.radius_m) || !s.center_body.allFinite()) {
-      throw Error(source_ + ": sphere " + std::to_string(i) + " on body '" + links_[static_cast<size_t>(s.body)].name +
+      throw Error(source_ + ": sphere " + std::to_string(i) + " on body '" +
+                  links_[static_cast<size_t>(s.body)].name +
                   "': radius must be finite and > 0, got " + std::to_string(s.radius_m));
     }
   }
@@ -649,13 +694,16 @@ void RobotModel::setCollisionSpheres(const std::vector<CollisionSphere>& spheres
   sphere_fit_json_ = fit_json;
 }
 
-void RobotModel::loadConfig(const std::string& path) { loadConfigText(readFile(path, "robot config"), path); }
+void RobotModel::loadConfig(const std::string& path) {
+  loadConfigText(readFile(path, "robot config"), path);
+}
 
 void RobotModel::loadConfigText(const std::string& text, const std::string& path) {
   nlohmann::json config = nlohmann::json::parse(text);
   if (config.contains("collision_spheres")) {
     std::vector<CollisionSphere> spheres = parseSpheres(config["collision_spheres"], path, *this);
-    setCollisionSpheres(spheres, config["collision_spheres"].value("fit", nlohmann::json::object()).dump());
+    setCollisionSpheres(spheres,
+                        config["collision_spheres"].value("fit", nlohmann::json::object()).dump());
   }
   if (!config.contains("disabled_collision_pairs")) return;
   const nlohmann::json& arr = config["disabled_collision_pairs"];
@@ -664,7 +712,8 @@ void RobotModel::loadConfigText(const std::string& text, const std::string& path
   for (size_t i = 0; i < arr.size(); ++i) {
     const std::string ptr = path + ": /disabled_collision_pairs/" + std::to_string(i);
     const nlohmann::json& e = arr[i];
-    if (!e.is_object() || !e.contains("a") || !e.contains("b") || !e["a"].is_string() || !e["b"].is_string()) {
+    if (!e.is_object() || !e.contains("a") || !e.contains("b") || !e["a"].is_string() ||
+        !e["b"].is_string()) {
       throw Error(ptr + ": expected {\"a\": link, \"b\": link, \"reason\": text}");
     }
     for (const char* key : {"a", "b"}) {
@@ -705,7 +754,8 @@ void RobotModel::saveConfig(const std::string& path, const std::string& provenan
       bodies[links_[static_cast<size_t>(sp.body)].name].push_back(
           {sp.center_body.x(), sp.center_body.y(), sp.center_body.z(), sp.radius_m});
     }
-    out["collision_spheres"] = {{"bodies", bodies}, {"fit", nlohmann::json::parse(sphere_fit_json_)}};
+    out["collision_spheres"] = {{"bodies", bodies},
+                                {"fit", nlohmann::json::parse(sphere_fit_json_)}};
   }
   out["provenance"] = nlohmann::json::parse(provenance_json);
   std::ofstream file(path);
@@ -719,12 +769,14 @@ void RobotModel::checkConfiguration(const Eigen::VectorXd& q, double tolerance) 
     std::string names;
     for (const std::string& n : chainJointNames()) names += (names.empty() ? "" : ", ") + n;
     throw Error(source_ + ": configuration has " + std::to_string(q.size()) +
-                " values, the planning chain has " + std::to_string(dof()) + " joints (" + names + ")");
+                " values, the planning chain has " + std::to_string(dof()) + " joints (" + names +
+                ")");
   }
   for (int i = 0; i < dof(); ++i) {
     const Joint& j = joints_[static_cast<size_t>(chain_[static_cast<size_t>(i)])];
     if (!std::isfinite(q[i])) {
-      throw Error(source_ + ": joint '" + j.name + "' (q[" + std::to_string(i) + "]) is not finite");
+      throw Error(source_ + ": joint '" + j.name + "' (q[" + std::to_string(i) +
+                  "]) is not finite");
     }
     if (j.type == JointType::Continuous) continue;
     if (q[i] < j.lower - tolerance || q[i] > j.upper + tolerance) {

@@ -20,7 +20,8 @@ SelfCollisionReport computeDisabledPairs(const RobotModel& model,
   const std::vector<int>& bodies = plain.bodies();
   for (size_t a = 0; a < bodies.size(); ++a) {
     for (size_t b = a + 1; b < bodies.size(); ++b) {
-      if (!plain.collisionDisabled(bodies[a], bodies[b])) candidates.emplace_back(bodies[a], bodies[b]);
+      if (!plain.collisionDisabled(bodies[a], bodies[b]))
+        candidates.emplace_back(bodies[a], bodies[b]);
     }
   }
   auto name = [&](int link) { return plain.links()[static_cast<size_t>(link)].name; };
@@ -38,8 +39,10 @@ SelfCollisionReport computeDisabledPairs(const RobotModel& model,
   for (const auto& pair : candidates) {
     if (decided.count(pair)) continue;
     const int count = hits.count(pair) ? hits[pair] : 0;
-    if (count == 0) decided[pair] = "never";
-    else if (count >= settings.always_fraction * settings.samples) decided[pair] = "always";
+    if (count == 0)
+      decided[pair] = "never";
+    else if (count >= settings.always_fraction * settings.samples)
+      decided[pair] = "always";
   }
   for (const auto& pair : candidates) {
     auto it = decided.find(pair);

@@ -20,12 +20,15 @@ extern "C" void onShutdownSignal(int sig) {
   }
 }
 
-std::string signalName(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "signal " + std::to_string(sig); }
+std::string signalName(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "signal " + std::to_string(sig);
+}
 
 }  // namespace
 
 Interrupted::Interrupted(int signal, const std::string& where)
-    : Error("interrupted by " + signalName(signal) + " " + where + "; the run is marked interrupted, rerun the command to resume"),
+    : Error("interrupted by " + signalName(signal) + " " + where +
+            "; the run is marked interrupted, rerun the command to resume"),
       signal_(signal) {}
 
 void installShutdownHandlers() {

@@ -1,4 +1,5 @@
-// SphereChecker: SoA float kernel over blocks of configurations (FK, spheres, obstacles, self pairs) and double distances.
+// SphereChecker: SoA float kernel over blocks of configurations (FK, spheres, obstacles, self
+// pairs) and double distances.
 #include "fmp/core/sphere_checker.h"
 
 #include <algorithm>
@@ -14,7 +15,8 @@
 // The kernel is built three times (AVX-512, AVX2, baseline) and picked when the program starts.
 // No clone may fuse multiply-adds (the TU is compiled with -ffp-contract=off), so every clone and
 // the one-lane path round identically.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && \
+    !defined(__SANITIZE_ADDRESS__)
 #define FMP_KERNEL_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define FMP_KERNEL_CLONES
@@ -23,7 +25,9 @@
 
 namespace fmp {
 
-const char* checkerKindName(CheckerKind kind) { return kind == CheckerKind::Bullet ? "bullet" : "spheres"; }
+const char* checkerKindName(CheckerKind kind) {
+  return kind == CheckerKind::Bullet ? "bullet" : "spheres";
+}
 
 CheckerKind parseCheckerKind(const std::string& name, const std::string& what) {
   if (name == "bullet") return CheckerKind::Bullet;
@@ -59,8 +63,8 @@ enum ObstacleType : int { kBox = 0, kCylinder = 1, kSphere = 2, kCapsule = 3, kM
 // ---- exact triangle geometry (double) ----
 
 /// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                  const Eigen::Vector3d& c) {
+Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return a;
@@ -75,7 +79,8 @@ Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
   const double denom = 1.0 / (va + vb + vc);
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
@@ -120,8 +125,9 @@ struct MeshTree {
       return tr[0][axis] + tr[1][axis] + tr[2][axis];
     };
     const int mid = first + count / 2;
-    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int x, int y) { return centre(x) < centre(y) || (centre(x) == centre(y) && x < y); });
+    std::nth_element(
+        order.begin() + first, order.begin() + mid, order.begin() + first + count,
+        [&](int x, int y) { return centre(x) < centre(y) || (centre(x) == centre(y) && x < y); });
     const int left = build(first, mid - first);
     const int right = build(mid, first + count - mid);
     nodes[static_cast<size_t>(index)].left = left;
@@ -197,11 +203,12 @@ struct ObstacleData {
 
 /// Signed distance from p (base frame) to the obstacle, with the closest surface point (base
 /// frame) and the unit gradient (pointing away from the obstacle).
-double obstacleSdf(const ObstacleData& o, const Eigen::Vector3d& p_base, Eigen::Vector3d& closest_base,
-                   Eigen::Vector3d& normal_base) {
+double obstacleSdf(const ObstacleData& o, const Eigen::Vector3d& p_base,
+                   Eigen::Vector3d& closest_base, Eigen::Vector3d& normal_base) {
   if (o.type == kMesh) {
     Eigen::Vector3d c;
-    if (!o.mesh->nearest(p_base, std::numeric_limits<double>::infinity(), c)) c = p_base + Eigen::Vector3d::UnitZ();
+    if (!o.mesh->nearest(p_base, std::numeric_limits<double>::infinity(), c))
+      c = p_base + Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d d = p_base - c;
     const double n = d.norm();
     closest_base = c;
@@ -229,7 +236,8 @@ double obstacleSdf(const ObstacleData& o, const Eigen::Vector3d& p_base, Eigen::
     }
   } else if (o.type == kCylinder) {
     const double rho = p.head<2>().norm();
-    const Eigen::Vector2d u = rho > 1e-12 ? Eigen::Vector2d(p.head<2>() / rho) : Eigen::Vector2d(1, 0);
+    const Eigen::Vector2d u =
+        rho > 1e-12 ? Eigen::Vector2d(p.head<2>() / rho) : Eigen::Vector2d(1, 0);
     const double dr = rho - o.hd[0], dz = std::abs(p.z()) - o.hd[1];
     if (dr > 0 || dz > 0) {
       c << std::min(rho, o.hd[0]) * u, std::clamp(p.z(), -o.hd[1], o.hd[1]);
@@ -246,7 +254,8 @@ double obstacleSdf(const ObstacleData& o, const Eigen::Vector3d& p_base, Eigen::
       c << p.x(), p.y(), n.z() * o.hd[1];
     }
   } else {
-    const Eigen::Vector3d axis_point(0, 0, o.type == kCapsule ? std::clamp(p.z(), -o.hd[1], o.hd[1]) : 0.0);
+    const Eigen::Vector3d axis_point(
+        0, 0, o.type == kCapsule ? std::clamp(p.z(), -o.hd[1], o.hd[1]) : 0.0);
     const Eigen::Vector3d d = p - axis_point;
     const double len = d.norm();
     n = len > 1e-12 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::UnitZ();
@@ -281,15 +290,15 @@ double obstacleDistance(const ObstacleData& o, const Eigen::Vector3d& p_base) {
 /// One body's forward-kinematics step: pose = parent pose · parent_T_joint · motion(value).
 struct BodyStep {
   int link{-1};
-  int parent{-1};           ///< index in Model::steps, -1 for the root body
-  float fixed[12]{};        ///< parent_T_joint (root: base_T_root): rotation row-major, then translation
+  int parent{-1};     ///< index in Model::steps, -1 for the root body
+  float fixed[12]{};  ///< parent_T_joint (root: base_T_root): rotation row-major, then translation
   float axis[3]{0, 0, 1};
-  int motion{0};            ///< 0 none, 1 revolute about z, 2 revolute about any axis, 3 prismatic
-  int column{-1};           ///< q column that drives it, -1 for a constant value
+  int motion{0};   ///< 0 none, 1 revolute about z, 2 revolute about any axis, 3 prismatic
+  int column{-1};  ///< q column that drives it, -1 for a constant value
   float scale{1}, offset{0};  ///< value = scale · q[column] + offset
   int sphere_begin{0}, sphere_end{0};
   int group_begin{0}, group_end{0};  ///< sphere groups (the middle level of the hierarchy)
-  float bound_c[3]{};       ///< bounding sphere of the body's spheres, body frame
+  float bound_c[3]{};                ///< bounding sphere of the body's spheres, body frame
   float bound_r{0};
 };
 
@@ -317,28 +326,33 @@ struct SphereChecker::Model {
   std::vector<SphereGroup> groups;       ///< by body, in step order
   std::vector<int> body_step;            ///< link index -> step index (-1 when not a body)
   std::vector<SelfPair> self_pairs;
-  double reach_m{0};                     ///< every sphere stays within this of the root origin
+  double reach_m{0};  ///< every sphere stays within this of the root origin
   Eigen::Vector3d reach_centre{Eigen::Vector3d::Zero()};
 };
 
 namespace {
 
 struct Scratch {
-  std::vector<float> pose;     ///< steps x 12 x lanes
-  std::vector<float> centres;  ///< spheres x 3 x lanes
-  std::vector<float> bounds;   ///< steps x 3 x lanes
+  std::vector<float> pose;           ///< steps x 12 x lanes
+  std::vector<float> centres;        ///< spheres x 3 x lanes
+  std::vector<float> bounds;         ///< steps x 3 x lanes
   std::vector<float> group_centres;  ///< groups x 3 x lanes
-  std::vector<float> q;        ///< dof x lanes
+  std::vector<float> q;              ///< dof x lanes
 };
 
 /// sin and cos of a float angle (|x| < 1e5): Cody–Waite reduction to [−π/4, π/4], then Cephes'
 /// minimax polynomials (absolute error ~1e-7, far inside the radius pad).
 FMP_INLINE void sinCos(float x, float& s, float& c) {
   const float k = (x * 0.636619772f + 12582912.0f) - 12582912.0f;
-  const float r = ((x - k * 1.5703125f) - k * 4.837512969970703125e-4f) - k * 7.54978995489188216e-8f;
+  const float r =
+      ((x - k * 1.5703125f) - k * 4.837512969970703125e-4f) - k * 7.54978995489188216e-8f;
   const float r2 = r * r;
-  const float sr = r + r * r2 * (-1.6666654611e-1f + r2 * (8.3321608736e-3f + r2 * -1.9515295891e-4f));
-  const float cr = 1.0f - 0.5f * r2 + r2 * r2 * (4.166664568298827e-2f + r2 * (-1.388731625493765e-3f + r2 * 2.443315711809948e-5f));
+  const float sr =
+      r + r * r2 * (-1.6666654611e-1f + r2 * (8.3321608736e-3f + r2 * -1.9515295891e-4f));
+  const float cr =
+      1.0f - 0.5f * r2 +
+      r2 * r2 *
+          (4.166664568298827e-2f + r2 * (-1.388731625493765e-3f + r2 * 2.443315711809948e-5f));
   const int quadrant = static_cast<int>(k);
   const bool swap = (quadrant & 1) != 0;
   const float sign_s = (quadrant & 2) != 0 ? -1.0f : 1.0f;
@@ -360,13 +374,15 @@ FMP_INLINE void forwardKinematicsBlock(const SphereChecker::Model& m, Scratch& w
       }
     } else {
       const float* __restrict p = pose + static_cast<size_t>(st.parent) * 12 * L;
-      const float f[12] = {st.fixed[0], st.fixed[1], st.fixed[2], st.fixed[3], st.fixed[4], st.fixed[5],
-                           st.fixed[6], st.fixed[7], st.fixed[8], st.fixed[9], st.fixed[10], st.fixed[11]};
+      const float f[12] = {st.fixed[0], st.fixed[1], st.fixed[2],  st.fixed[3],
+                           st.fixed[4], st.fixed[5], st.fixed[6],  st.fixed[7],
+                           st.fixed[8], st.fixed[9], st.fixed[10], st.fixed[11]};
       // out = parent · fixed
       for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
           for (int l = 0; l < L; ++l) {
-            out[(3 * r + c) * L + l] = p[(3 * r + 0) * L + l] * f[0 + c] + p[(3 * r + 1) * L + l] * f[3 + c] +
+            out[(3 * r + c) * L + l] = p[(3 * r + 0) * L + l] * f[0 + c] +
+                                       p[(3 * r + 1) * L + l] * f[3 + c] +
                                        p[(3 * r + 2) * L + l] * f[6 + c];
           }
         }
@@ -378,12 +394,15 @@ FMP_INLINE void forwardKinematicsBlock(const SphereChecker::Model& m, Scratch& w
     }
     if (st.motion == 0) continue;
     alignas(64) float value[L];
-    for (int l = 0; l < L; ++l) value[l] = st.column >= 0 ? st.scale * q[st.column * L + l] + st.offset : st.offset;
+    for (int l = 0; l < L; ++l)
+      value[l] = st.column >= 0 ? st.scale * q[st.column * L + l] + st.offset : st.offset;
     if (st.motion == 3) {
       for (int r = 0; r < 3; ++r) {
         for (int l = 0; l < L; ++l) {
-          out[(9 + r) * L + l] = out[(9 + r) * L + l] + (out[(3 * r) * L + l] * st.axis[0] + out[(3 * r + 1) * L + l] * st.axis[1] +
-                                                         out[(3 * r + 2) * L + l] * st.axis[2]) * value[l];
+          out[(9 + r) * L + l] = out[(9 + r) * L + l] + (out[(3 * r) * L + l] * st.axis[0] +
+                                                         out[(3 * r + 1) * L + l] * st.axis[1] +
+                                                         out[(3 * r + 2) * L + l] * st.axis[2]) *
+                                                            value[l];
         }
       }
       continue;
@@ -403,11 +422,15 @@ FMP_INLINE void forwardKinematicsBlock(const SphereChecker::Model& m, Scratch& w
       const float kx = st.axis[0], ky = st.axis[1], kz = st.axis[2];
       for (int l = 0; l < L; ++l) {
         const float cc = c[l], ss = s[l], t = 1.0f - cc;
-        const float m00 = cc + t * kx * kx, m01 = t * kx * ky - ss * kz, m02 = t * kx * kz + ss * ky;
-        const float m10 = t * kx * ky + ss * kz, m11 = cc + t * ky * ky, m12 = t * ky * kz - ss * kx;
-        const float m20 = t * kx * kz - ss * ky, m21 = t * ky * kz + ss * kx, m22 = cc + t * kz * kz;
+        const float m00 = cc + t * kx * kx, m01 = t * kx * ky - ss * kz,
+                    m02 = t * kx * kz + ss * ky;
+        const float m10 = t * kx * ky + ss * kz, m11 = cc + t * ky * ky,
+                    m12 = t * ky * kz - ss * kx;
+        const float m20 = t * kx * kz - ss * ky, m21 = t * ky * kz + ss * kx,
+                    m22 = cc + t * kz * kz;
         for (int r = 0; r < 3; ++r) {
-          const float a0 = out[(3 * r) * L + l], a1 = out[(3 * r + 1) * L + l], a2 = out[(3 * r + 2) * L + l];
+          const float a0 = out[(3 * r) * L + l], a1 = out[(3 * r + 1) * L + l],
+                      a2 = out[(3 * r + 2) * L + l];
           out[(3 * r) * L + l] = a0 * m00 + a1 * m10 + a2 * m20;
           out[(3 * r + 1) * L + l] = a0 * m01 + a1 * m11 + a2 * m21;
           out[(3 * r + 2) * L + l] = a0 * m02 + a1 * m12 + a2 * m22;
@@ -425,14 +448,15 @@ FMP_INLINE void placeBody(const SphereChecker::Model& m, Scratch& w, size_t si) 
   auto place = [&](const float* local, float* __restrict out) {
     for (int r = 0; r < 3; ++r) {
       for (int l = 0; l < L; ++l) {
-        out[r * L + l] = p[(3 * r) * L + l] * local[0] + p[(3 * r + 1) * L + l] * local[1] + p[(3 * r + 2) * L + l] * local[2] +
-                         p[(9 + r) * L + l];
+        out[r * L + l] = p[(3 * r) * L + l] * local[0] + p[(3 * r + 1) * L + l] * local[1] +
+                         p[(3 * r + 2) * L + l] * local[2] + p[(9 + r) * L + l];
       }
     }
   };
   place(st.bound_c, w.bounds.data() + si * 3 * L);
   for (int g = st.group_begin; g < st.group_end; ++g) {
-    place(m.groups[static_cast<size_t>(g)].bound_c, w.group_centres.data() + static_cast<size_t>(g) * 3 * L);
+    place(m.groups[static_cast<size_t>(g)].bound_c,
+          w.group_centres.data() + static_cast<size_t>(g) * 3 * L);
   }
   for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
     place(m.sphere_c.data() + 3 * s, w.centres.data() + static_cast<size_t>(s) * 3 * L);
@@ -443,19 +467,21 @@ FMP_INLINE void placeBody(const SphereChecker::Model& m, Scratch& w, size_t si) 
 /// obstacle's numbers are copied to locals and the arrays are restrict-qualified so the lane
 /// loops vectorise.
 template <int L>
-FMP_INLINE void obstacleHit(const ObstacleData& o, const float* __restrict c, float r, const int32_t* __restrict live,
-                            int32_t* __restrict hit) {
+FMP_INLINE void obstacleHit(const ObstacleData& o, const float* __restrict c, float r,
+                            const int32_t* __restrict live, int32_t* __restrict hit) {
   const float* __restrict x = c;
   const float* __restrict y = c + L;
   const float* __restrict z = c + 2 * L;
   if (o.type == kMesh) {
     for (int l = 0; l < L; ++l) {
-      if (live[l] && !hit[l] && o.mesh->within(Eigen::Vector3d(x[l], y[l], z[l]), static_cast<double>(r))) hit[l] = 1;
+      if (live[l] && !hit[l] &&
+          o.mesh->within(Eigen::Vector3d(x[l], y[l], z[l]), static_cast<double>(r)))
+        hit[l] = 1;
     }
     return;
   }
-  const float r0 = o.rt[0], r1 = o.rt[1], r2 = o.rt[2], r3 = o.rt[3], r4 = o.rt[4], r5 = o.rt[5], r6 = o.rt[6], r7 = o.rt[7],
-              r8 = o.rt[8];
+  const float r0 = o.rt[0], r1 = o.rt[1], r2 = o.rt[2], r3 = o.rt[3], r4 = o.rt[4], r5 = o.rt[5],
+              r6 = o.rt[6], r7 = o.rt[7], r8 = o.rt[8];
   const float t0 = o.t[0], t1 = o.t[1], t2 = o.t[2];
   const float h0 = o.h[0], h1 = o.h[1], h2 = o.h[2];
   alignas(64) float px[L], py[L], pz[L];
@@ -469,7 +495,8 @@ FMP_INLINE void obstacleHit(const ObstacleData& o, const float* __restrict c, fl
     case kBox: {
       const float rr = r * r;
       for (int l = 0; l < L; ++l) {
-        const float ox = std::max(std::abs(px[l]) - h0, 0.0f), oy = std::max(std::abs(py[l]) - h1, 0.0f),
+        const float ox = std::max(std::abs(px[l]) - h0, 0.0f),
+                    oy = std::max(std::abs(py[l]) - h1, 0.0f),
                     oz = std::max(std::abs(pz[l]) - h2, 0.0f);
         const float d2 = ox * ox + oy * oy + oz * oz;
         hit[l] |= live[l] & (d2 < rr ? 1 : 0);
@@ -518,8 +545,9 @@ FMP_INLINE bool anyLane(const int32_t* v) {
 /// Flags lanes in collision. `done[l]` lanes are skipped (already flagged, or padding); with
 /// `any` the kernel returns at the first flagged lane.
 template <int L>
-FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles, Scratch& w,
-                       float clearance, bool scene, bool self, bool any, int32_t* flag, const int32_t* padding) {
+FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles,
+                       Scratch& w, float clearance, bool scene, bool self, bool any, int32_t* flag,
+                       const int32_t* padding) {
   forwardKinematicsBlock<L>(m, w);
   alignas(64) int32_t live[L], near[L], group_near[L];
   for (int l = 0; l < L; ++l) {
@@ -550,13 +578,14 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
         const int32_t* lanes = near;
         if (!one_group) {
           for (int l = 0; l < L; ++l) group_near[l] = 0;
-          obstacleHit<L>(o, w.group_centres.data() + static_cast<size_t>(g) * 3 * L, group.bound_r + clearance, near, group_near);
+          obstacleHit<L>(o, w.group_centres.data() + static_cast<size_t>(g) * 3 * L,
+                         group.bound_r + clearance, near, group_near);
           if (!anyLane<L>(group_near)) continue;
           lanes = group_near;
         }
         for (int s = group.sphere_begin; s < group.sphere_end; ++s) {
-          obstacleHit<L>(o, w.centres.data() + static_cast<size_t>(s) * 3 * L, m.sphere_r[static_cast<size_t>(s)] + clearance, lanes,
-                         flag);
+          obstacleHit<L>(o, w.centres.data() + static_cast<size_t>(s) * 3 * L,
+                         m.sphere_r[static_cast<size_t>(s)] + clearance, lanes, flag);
         }
       }
       if (anyLane<L>(flag)) {
@@ -572,7 +601,8 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
     const float* cb = w.bounds.data() + static_cast<size_t>(pair.b) * 3 * L;
     const float rb = a.bound_r + b.bound_r;
     for (int l = 0; l < L; ++l) {
-      const float dx = ca[l] - cb[l], dy = ca[L + l] - cb[L + l], dz = ca[2 * L + l] - cb[2 * L + l];
+      const float dx = ca[l] - cb[l], dy = ca[L + l] - cb[L + l],
+                  dz = ca[2 * L + l] - cb[2 * L + l];
       near[l] = live[l] & (dx * dx + dy * dy + dz * dz < rb * rb ? 1 : 0);
     }
     if (!anyLane<L>(near)) continue;
@@ -582,7 +612,8 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
         const float* sj = w.centres.data() + static_cast<size_t>(j) * 3 * L;
         const float rs = m.sphere_r[static_cast<size_t>(i)] + m.sphere_r[static_cast<size_t>(j)];
         for (int l = 0; l < L; ++l) {
-          const float dx = si[l] - sj[l], dy = si[L + l] - sj[L + l], dz = si[2 * L + l] - sj[2 * L + l];
+          const float dx = si[l] - sj[l], dy = si[L + l] - sj[L + l],
+                      dz = si[2 * L + l] - sj[2 * L + l];
           flag[l] |= near[l] & (dx * dx + dy * dy + dz * dz < rs * rs ? 1 : 0);
         }
       }
@@ -593,21 +624,25 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
   }
 }
 
-FMP_KERNEL_CLONES void kernelBlock(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles, Scratch& w,
-                                   float clearance, bool scene, bool self, bool any, int32_t* flag, const int32_t* padding) {
+FMP_KERNEL_CLONES void kernelBlock(const SphereChecker::Model& m,
+                                   const std::vector<ObstacleData>& obstacles, Scratch& w,
+                                   float clearance, bool scene, bool self, bool any, int32_t* flag,
+                                   const int32_t* padding) {
   kernel<kW>(m, obstacles, w, clearance, scene, self, any, flag, padding);
 }
 
-void kernelSingle(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles, Scratch& w, float clearance,
-                  bool scene, bool self, bool any, int32_t* flag, const int32_t* padding) {
+void kernelSingle(const SphereChecker::Model& m, const std::vector<ObstacleData>& obstacles,
+                  Scratch& w, float clearance, bool scene, bool self, bool any, int32_t* flag,
+                  const int32_t* padding) {
   kernel<1>(m, obstacles, w, clearance, scene, self, any, flag, padding);
 }
 
 /// Columns 0.. of `block` (dof x kLanes) get the segment configurations order[start..], at most
 /// kLanes of them, computed in place (motion checks are a hot loop); returns how many.
-int fillSegmentBlock(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int n, const std::vector<int>& order, size_t start,
-                     Eigen::MatrixXd& block) {
-  const int count = static_cast<int>(std::min<size_t>(static_cast<size_t>(block.cols()), order.size() - start));
+int fillSegmentBlock(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int n,
+                     const std::vector<int>& order, size_t start, Eigen::MatrixXd& block) {
+  const int count =
+      static_cast<int>(std::min<size_t>(static_cast<size_t>(block.cols()), order.size() - start));
   for (int i = 0; i < count; ++i) {
     const int k = order[start + static_cast<size_t>(i)];
     if (k == n) {
@@ -626,7 +661,8 @@ void toFloat12(const Eigen::Isometry3d& t, float* out) {
   }
 }
 
-std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, const std::vector<CollisionSphere>& spheres) {
+std::shared_ptr<const SphereChecker::Model> buildModel(
+    const RobotModel& robot, const std::vector<CollisionSphere>& spheres) {
   auto m = std::make_shared<SphereChecker::Model>();
   m->robot = &robot;
   KinematicsData kin(robot);
@@ -644,9 +680,11 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
       const Joint& j = joints[static_cast<size_t>(link.parent_joint)];
       const int parent_body = links[static_cast<size_t>(j.parent_link)].body;
       st.parent = m->body_step[static_cast<size_t>(parent_body)];
-      if (st.parent < 0) throw Error(robot.source() + ": body '" + link.name + "' comes before its parent");
+      if (st.parent < 0)
+        throw Error(robot.source() + ": body '" + link.name + "' comes before its parent");
       const Eigen::Isometry3d fixed = kin.base_T_link[static_cast<size_t>(parent_body)].inverse() *
-                                      kin.base_T_link[static_cast<size_t>(j.parent_link)] * j.parent_T_joint;
+                                      kin.base_T_link[static_cast<size_t>(j.parent_link)] *
+                                      j.parent_T_joint;
       toFloat12(fixed, st.fixed);
       for (int k = 0; k < 3; ++k) st.axis[k] = static_cast<float>(j.axis[k]);
       if (j.type == JointType::Prismatic) {
@@ -658,7 +696,9 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
         const Joint& src = joints[static_cast<size_t>(j.mimic_of)];
         st.column = src.chain_index;
         st.scale = static_cast<float>(j.mimic_multiplier);
-        st.offset = static_cast<float>(src.chain_index >= 0 ? j.mimic_offset : j.mimic_multiplier * src.held_value + j.mimic_offset);
+        st.offset = static_cast<float>(src.chain_index >= 0
+                                           ? j.mimic_offset
+                                           : j.mimic_multiplier * src.held_value + j.mimic_offset);
       } else {
         st.column = j.chain_index;
         st.offset = j.chain_index >= 0 ? 0.0f : static_cast<float>(j.held_value);
@@ -679,9 +719,12 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
       if (!std::isfinite(travel)) travel = 1e3;
     }
     const Eigen::Vector3d offset(st.fixed[9], st.fixed[10], st.fixed[11]);
-    chain_reach[si] = (st.parent >= 0 ? chain_reach[static_cast<size_t>(st.parent)] + offset.norm() : 0.0) + travel;
+    chain_reach[si] =
+        (st.parent >= 0 ? chain_reach[static_cast<size_t>(st.parent)] + offset.norm() : 0.0) +
+        travel;
     st.sphere_begin = static_cast<int>(m->spheres.size());
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+                    hi = -lo;
     for (const CollisionSphere& s : spheres) {
       if (s.body != st.link) continue;
       m->spheres.push_back(s);
@@ -707,7 +750,8 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
       SphereGroup group;
       group.sphere_begin = g;
       group.sphere_end = std::min(g + kGroupSize, st.sphere_end);
-      Eigen::Vector3d glo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), ghi = -glo;
+      Eigen::Vector3d glo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+                      ghi = -glo;
       for (int k = group.sphere_begin; k < group.sphere_end; ++k) {
         glo = glo.cwiseMin(m->spheres[static_cast<size_t>(k)].center_body);
         ghi = ghi.cwiseMax(m->spheres[static_cast<size_t>(k)].center_body);
@@ -725,8 +769,10 @@ std::shared_ptr<const SphereChecker::Model> buildModel(const RobotModel& robot, 
     st.group_end = static_cast<int>(m->groups.size());
   }
   for (const CollisionSphere& s : spheres) {
-    if (s.body < 0 || static_cast<size_t>(s.body) >= links.size() || m->body_step[static_cast<size_t>(s.body)] < 0) {
-      throw Error(robot.source() + ": a sphere is attached to link index " + std::to_string(s.body) + ", which is not a body");
+    if (s.body < 0 || static_cast<size_t>(s.body) >= links.size() ||
+        m->body_step[static_cast<size_t>(s.body)] < 0) {
+      throw Error(robot.source() + ": a sphere is attached to link index " +
+                  std::to_string(s.body) + ", which is not a body");
     }
   }
   const float* root = m->steps.front().fixed;
@@ -752,7 +798,8 @@ ObstacleData makeObstacle(const Obstacle& ob, int index) {
     o.type = kBox;
     o.hd = b->size_m / 2;
   } else if (const auto* c = std::get_if<Cylinder>(&ob.shape)) {
-    if (!(c->radius_m > 0 && c->length_m > 0)) throw Error(name + ": cylinder radius and length must be > 0");
+    if (!(c->radius_m > 0 && c->length_m > 0))
+      throw Error(name + ": cylinder radius and length must be > 0");
     o.type = kCylinder;
     o.hd = Eigen::Vector3d(c->radius_m, c->length_m / 2, 0);
   } else if (const auto* s = std::get_if<Sphere>(&ob.shape)) {
@@ -760,7 +807,8 @@ ObstacleData makeObstacle(const Obstacle& ob, int index) {
     o.type = kSphere;
     o.hd = Eigen::Vector3d(s->radius_m, 0, 0);
   } else if (const auto* cap = std::get_if<Capsule>(&ob.shape)) {
-    if (!(cap->radius_m > 0 && cap->length_m >= 0)) throw Error(name + ": capsule radius must be > 0 and length >= 0");
+    if (!(cap->radius_m > 0 && cap->length_m >= 0))
+      throw Error(name + ": capsule radius must be > 0 and length >= 0");
     o.type = kCapsule;
     o.hd = Eigen::Vector3d(cap->radius_m, cap->length_m / 2, 0);
   } else {
@@ -774,7 +822,8 @@ ObstacleData makeObstacle(const Obstacle& ob, int index) {
           throw Error(name + ": mesh face index " + std::to_string(f[k]) + " out of range");
         }
       }
-      tree->tris.push_back({ob.base_T_shape * v[static_cast<size_t>(f[0])], ob.base_T_shape * v[static_cast<size_t>(f[1])],
+      tree->tris.push_back({ob.base_T_shape * v[static_cast<size_t>(f[0])],
+                            ob.base_T_shape * v[static_cast<size_t>(f[1])],
                             ob.base_T_shape * v[static_cast<size_t>(f[2])]});
     }
     tree->order.resize(tree->tris.size());
@@ -815,13 +864,15 @@ struct SphereChecker::Impl {
 
   /// Runs the kernel on `count` (<= lanes) configurations given by `column(i)`.
   template <class Column>
-  void run(int lanes, int count, const Column& column, float clearance, bool scene_on, bool self, bool any, int32_t* flag) {
+  void run(int lanes, int count, const Column& column, float clearance, bool scene_on, bool self,
+           bool any, int32_t* flag) {
     const int dof = model->robot->dof();
     alignas(64) int32_t padding[kW];
     for (int l = 0; l < lanes; ++l) {
       const auto q = column(std::min(l, count - 1));
       if (q.size() != dof) model->robot->checkConfiguration(q);  // throws with the sizes
-      for (int j = 0; j < dof; ++j) scratch.q[static_cast<size_t>(j * lanes + l)] = static_cast<float>(q[j]);
+      for (int j = 0; j < dof; ++j)
+        scratch.q[static_cast<size_t>(j * lanes + l)] = static_cast<float>(q[j]);
       padding[l] = l < count ? 0 : 1;
     }
     ++stats.batches;
@@ -835,7 +886,8 @@ struct SphereChecker::Impl {
 
   bool single(const Eigen::VectorXd& q, bool scene_on, bool self) {
     int32_t flag[1];
-    run(1, 1, [&](int) -> const Eigen::VectorXd& { return q; }, 0.0f, scene_on, self, true, flag);
+    run(
+        1, 1, [&](int) -> const Eigen::VectorXd& { return q; }, 0.0f, scene_on, self, true, flag);
     return flag[0] != 0;
   }
 
@@ -877,12 +929,14 @@ void SphereChecker::resetStats() { impl_->stats = {}; }
 void SphereChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
   for (const Obstacle& o : obstacles) {
     if (o.attached()) {
-      throw Error("sphere checker: held body '" + o.name + "' (on link '" + o.attached_link +
-                  "') is not in the sphere model; check such scenes with Bullet (ScreenedChecker does)");
+      throw Error(
+          "sphere checker: held body '" + o.name + "' (on link '" + o.attached_link +
+          "') is not in the sphere model; check such scenes with Bullet (ScreenedChecker does)");
     }
   }
   std::vector<ObstacleData> all;
-  for (size_t i = 0; i < obstacles.size(); ++i) all.push_back(makeObstacle(obstacles[i], static_cast<int>(i)));
+  for (size_t i = 0; i < obstacles.size(); ++i)
+    all.push_back(makeObstacle(obstacles[i], static_cast<int>(i)));
   std::vector<ObstacleData> active;
   const Model& m = *impl_->model;
   for (const ObstacleData& o : all) {
@@ -901,11 +955,15 @@ void SphereChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
 }
 
 bool SphereChecker::inCollision(const Eigen::VectorXd& q) { return impl_->single(q, true, true); }
-bool SphereChecker::inSelfCollision(const Eigen::VectorXd& q) { return impl_->single(q, false, true); }
+bool SphereChecker::inSelfCollision(const Eigen::VectorXd& q) {
+  return impl_->single(q, false, true);
+}
 
-int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags, double clearance_m,
-                                      bool include_self, bool stop_at_first, int lanes) {
-  if (lanes != 1 && lanes != kLanes) throw Error("SphereChecker: lanes must be 1 or " + std::to_string(kLanes));
+int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags,
+                                      double clearance_m, bool include_self, bool stop_at_first,
+                                      int lanes) {
+  if (lanes != 1 && lanes != kLanes)
+    throw Error("SphereChecker: lanes must be 1 or " + std::to_string(kLanes));
   const int n = static_cast<int>(qs.cols());
   flags.assign(static_cast<size_t>(n), 0);
   int evaluated = 0;
@@ -913,8 +971,9 @@ int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<cha
   for (int start = 0; start < n; start += lanes) {
     const int count = std::min(lanes, n - start);
     // Columns are read in place (no copies: this loop runs millions of times a second).
-    impl_->run(lanes, count, [&](int i) { return qs.col(start + i); }, static_cast<float>(clearance_m), true, include_self,
-               false, flag);
+    impl_->run(
+        lanes, count, [&](int i) { return qs.col(start + i); }, static_cast<float>(clearance_m),
+        true, include_self, false, flag);
     bool any = false;
     for (int i = 0; i < count; ++i) {
       flags[static_cast<size_t>(start + i)] = flag[i] ? 1 : 0;
@@ -926,7 +985,8 @@ int SphereChecker::flagConfigurations(const Eigen::MatrixXd& qs, std::vector<cha
   return evaluated;
 }
 
-bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                double resolution_rad) {
   const int n = segmentSteps(a, b, resolution_rad);
   const std::vector<int> order = coarseToFineOrder(n);
   Eigen::MatrixXd block(a.size(), kW);
@@ -935,7 +995,8 @@ bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd&
     const int count = fillSegmentBlock(a, b, n, order, start, block);
     // A lone first configuration (n == 1) runs on the one-lane path.
     const int lanes = count == 1 ? 1 : kW;
-    impl_->run(lanes, count, [&](int i) { return block.col(i); }, 0.0f, true, true, true, flag);
+    impl_->run(
+        lanes, count, [&](int i) { return block.col(i); }, 0.0f, true, true, true, flag);
     for (int i = 0; i < count; ++i) {
       if (flag[i]) return false;
     }
@@ -943,7 +1004,8 @@ bool SphereChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd&
   return true;
 }
 
-BatchResult SphereChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options) {
+BatchResult SphereChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                                      const BatchOptions& options) {
   BatchResult result;
   Eigen::MatrixXd qs(robot().dof(), static_cast<Eigen::Index>(configurations.size()));
   for (size_t i = 0; i < configurations.size(); ++i) {
@@ -951,20 +1013,23 @@ BatchResult SphereChecker::checkBatch(const std::vector<Eigen::VectorXd>& config
     qs.col(static_cast<Eigen::Index>(i)) = configurations[i];
   }
   std::vector<char> flags;
-  const int evaluated = flagConfigurations(qs, flags, options.clearance_m, options.include_self, options.stop_at_first);
+  const int evaluated = flagConfigurations(qs, flags, options.clearance_m, options.include_self,
+                                           options.stop_at_first);
   for (int i = 0; i < evaluated; ++i) {
     if (flags[static_cast<size_t>(i)]) {
       ++result.flagged_count;
       if (result.first_flagged < 0) result.first_flagged = i;
     }
   }
-  result.checked = options.stop_at_first && result.first_flagged >= 0 ? result.first_flagged + 1 : evaluated;
+  result.checked =
+      options.stop_at_first && result.first_flagged >= 0 ? result.first_flagged + 1 : evaluated;
   result.flagged.assign(flags.begin(), flags.begin() + result.checked);
   if (options.stop_at_first && result.first_flagged >= 0) result.flagged_count = 1;
   return result;
 }
 
-std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                                bool include_self) {
   const Model& m = *impl_->model;
   std::vector<Eigen::Vector3d> centres;
   impl_->spheresAt(q, centres);
@@ -972,7 +1037,8 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
   std::vector<Eigen::Vector3d> bounds(m.steps.size());
   for (size_t si = 0; si < m.steps.size(); ++si) {
     const BodyStep& st = m.steps[si];
-    bounds[si] = impl_->kin.base_T_link[static_cast<size_t>(st.link)] * Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]);
+    bounds[si] = impl_->kin.base_T_link[static_cast<size_t>(st.link)] *
+                 Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]);
   }
   std::vector<Proximity> out;
   for (size_t si = 0; si < m.steps.size(); ++si) {
@@ -1005,7 +1071,8 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
         // Distances only in the loop; the witness of the nearest sphere once.
         int nearest = -1;
         for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
-          const double d = obstacleDistance(o, centres[static_cast<size_t>(s)]) - m.spheres[static_cast<size_t>(s)].radius_m;
+          const double d = obstacleDistance(o, centres[static_cast<size_t>(s)]) -
+                           m.spheres[static_cast<size_t>(s)].radius_m;
           if (d >= best.distance_m) continue;
           best.distance_m = d;
           nearest = s;
@@ -1030,14 +1097,17 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
     const BodyStep& b = m.steps[static_cast<size_t>(pair.b)];
     // Body-level cull: the bounding spheres contain every sphere of their body, so bodies whose
     // bounds are the threshold apart have no sphere pair within it (most pairs, most of the time).
-    const double apart = (bounds[static_cast<size_t>(pair.a)] - bounds[static_cast<size_t>(pair.b)]).norm();
-    if (apart - static_cast<double>(a.bound_r) - static_cast<double>(b.bound_r) >= threshold_m) continue;
+    const double apart =
+        (bounds[static_cast<size_t>(pair.a)] - bounds[static_cast<size_t>(pair.b)]).norm();
+    if (apart - static_cast<double>(a.bound_r) - static_cast<double>(b.bound_r) >= threshold_m)
+      continue;
     Proximity best;
     best.distance_m = threshold_m;
     for (int i = a.sphere_begin; i < a.sphere_end; ++i) {
       for (int j = b.sphere_begin; j < b.sphere_end; ++j) {
         const Eigen::Vector3d d = centres[static_cast<size_t>(i)] - centres[static_cast<size_t>(j)];
-        const double ri = m.spheres[static_cast<size_t>(i)].radius_m, rj = m.spheres[static_cast<size_t>(j)].radius_m;
+        const double ri = m.spheres[static_cast<size_t>(i)].radius_m,
+                     rj = m.spheres[static_cast<size_t>(j)].radius_m;
         const double len = d.norm(), dist = len - ri - rj;
         if (dist >= best.distance_m) continue;
         const Eigen::Vector3d n = len > 1e-12 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::UnitZ();
@@ -1047,10 +1117,12 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
         // The normal points from the other body towards `link`.
         const bool a_is_link = a.link < b.link;
         best.normal_base = a_is_link ? n : Eigen::Vector3d(-n);
-        best.point_on_link_base = a_is_link ? Eigen::Vector3d(centres[static_cast<size_t>(i)] - n * ri)
-                                            : Eigen::Vector3d(centres[static_cast<size_t>(j)] + n * rj);
-        best.point_on_other_base = a_is_link ? Eigen::Vector3d(centres[static_cast<size_t>(j)] + n * rj)
-                                             : Eigen::Vector3d(centres[static_cast<size_t>(i)] - n * ri);
+        best.point_on_link_base = a_is_link
+                                      ? Eigen::Vector3d(centres[static_cast<size_t>(i)] - n * ri)
+                                      : Eigen::Vector3d(centres[static_cast<size_t>(j)] + n * rj);
+        best.point_on_other_base = a_is_link
+                                       ? Eigen::Vector3d(centres[static_cast<size_t>(j)] + n * rj)
+                                       : Eigen::Vector3d(centres[static_cast<size_t>(i)] - n * ri);
       }
     }
     if (best.link >= 0) out.push_back(best);
@@ -1074,9 +1146,12 @@ SignedDistance SphereChecker::sceneDistance(const Eigen::VectorXd& q, double thr
 // ---- ScreenedChecker ----
 
 ScreenedChecker::ScreenedChecker(const RobotModel& robot)
-    : spheres_(std::make_unique<SphereChecker>(robot)), bullet_(std::make_unique<CollisionWorld>(robot)), kin_(robot) {}
+    : spheres_(std::make_unique<SphereChecker>(robot)),
+      bullet_(std::make_unique<CollisionWorld>(robot)),
+      kin_(robot) {}
 
-ScreenedChecker::ScreenedChecker(std::unique_ptr<SphereChecker> spheres, std::unique_ptr<CollisionWorld> bullet)
+ScreenedChecker::ScreenedChecker(std::unique_ptr<SphereChecker> spheres,
+                                 std::unique_ptr<CollisionWorld> bullet)
     : spheres_(std::move(spheres)), bullet_(std::move(bullet)), kin_(spheres_->robot()) {}
 
 ScreenedChecker::~ScreenedChecker() = default;
@@ -1088,7 +1163,9 @@ std::unique_ptr<CollisionChecker> ScreenedChecker::cloneChecker() const {
 }
 
 const RobotModel& ScreenedChecker::robot() const { return spheres_->robot(); }
-const KinematicsData& ScreenedChecker::kinematics() const { return kin_from_bullet_ ? bullet_->kinematics() : kin_; }
+const KinematicsData& ScreenedChecker::kinematics() const {
+  return kin_from_bullet_ ? bullet_->kinematics() : kin_;
+}
 
 void ScreenedChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
   // The sphere model has no held bodies: a scene with one is answered by Bullet alone.
@@ -1139,7 +1216,8 @@ SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double t
   return bullet_->sceneDistance(q, threshold_m);
 }
 
-std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self) {
+std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                                  bool include_self) {
   if (bullet_only_) {
     kin_from_bullet_ = true;
     return bullet_->nearPairs(q, threshold_m, include_self);
@@ -1154,7 +1232,8 @@ std::vector<Proximity> ScreenedChecker::nearPairs(const Eigen::VectorXd& q, doub
   return bullet_->nearPairs(q, threshold_m, include_self);
 }
 
-bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) {
+bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                  double resolution_rad) {
   if (bullet_only_) return bullet_->segmentFree(a, b, resolution_rad);
   const int n = segmentSteps(a, b, resolution_rad);
   const std::vector<int> order = coarseToFineOrder(n);
@@ -1163,16 +1242,19 @@ bool ScreenedChecker::segmentFree(const Eigen::VectorXd& a, const Eigen::VectorX
   for (size_t start = 0; start < order.size(); start += SphereChecker::kLanes) {
     const int count = fillSegmentBlock(a, b, n, order, start, block);
     const Eigen::MatrixXd configurations = block.leftCols(count);
-    spheres_->flagConfigurations(configurations, flags, 0.0, true, false, count == 1 ? 1 : SphereChecker::kLanes);
+    spheres_->flagConfigurations(configurations, flags, 0.0, true, false,
+                                 count == 1 ? 1 : SphereChecker::kLanes);
     stats_.configurations += count;
     for (int i = 0; i < count; ++i) {
-      if (flags[static_cast<size_t>(i)] && confirm(configurations.col(i), BatchOptions{})) return false;
+      if (flags[static_cast<size_t>(i)] && confirm(configurations.col(i), BatchOptions{}))
+        return false;
     }
   }
   return true;
 }
 
-BatchResult ScreenedChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options) {
+BatchResult ScreenedChecker::checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                                        const BatchOptions& options) {
   if (bullet_only_) {
     stats_.configurations += static_cast<int64_t>(configurations.size());
     return bullet_->checkBatch(configurations, options);
@@ -1188,12 +1270,14 @@ BatchResult ScreenedChecker::checkBatch(const std::vector<Eigen::VectorXd>& conf
       if (q.size() != robot().dof()) robot().checkConfiguration(q);
       block.col(i) = q;
     }
-    spheres_->flagConfigurations(block.leftCols(count), flags, options.clearance_m, options.include_self, false,
+    spheres_->flagConfigurations(block.leftCols(count), flags, options.clearance_m,
+                                 options.include_self, false,
                                  count == 1 ? 1 : SphereChecker::kLanes);
     for (int i = 0; i < count; ++i) {
       ++stats_.configurations;
       ++result.checked;
-      const bool hit = flags[static_cast<size_t>(i)] && confirm(configurations[static_cast<size_t>(start + i)], options);
+      const bool hit = flags[static_cast<size_t>(i)] &&
+                       confirm(configurations[static_cast<size_t>(start + i)], options);
       result.flagged.push_back(hit ? 1 : 0);
       if (!hit) continue;
       ++result.flagged_count;

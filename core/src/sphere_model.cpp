@@ -32,7 +32,8 @@ Hull convexHull(const std::vector<Eigen::Vector3d>& points, const std::string& n
   coords.reserve(points.size() * 3);
   for (const Eigen::Vector3d& p : points) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
   btConvexHullComputer computer;
-  computer.compute(coords.data(), static_cast<int>(3 * sizeof(double)), static_cast<int>(points.size()), 0, 0);
+  computer.compute(coords.data(), static_cast<int>(3 * sizeof(double)),
+                   static_cast<int>(points.size()), 0, 0);
   Hull hull;
   for (int i = 0; i < computer.vertices.size(); ++i) {
     const btVector3& v = computer.vertices[i];
@@ -49,13 +50,15 @@ Hull convexHull(const std::vector<Eigen::Vector3d>& points, const std::string& n
       b = c;
     }
   }
-  if (hull.triangles.empty()) throw Error(name + ": the link mesh is degenerate (its convex hull has no faces)");
+  if (hull.triangles.empty())
+    throw Error(name + ": the link mesh is degenerate (its convex hull has no faces)");
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& v : hull.vertices) centroid += v;
   centroid /= static_cast<double>(hull.vertices.size());
   for (const Eigen::Vector3i& t : hull.triangles) {
     const Eigen::Vector3d& p0 = hull.vertices[static_cast<size_t>(t[0])];
-    Eigen::Vector3d n = (hull.vertices[static_cast<size_t>(t[1])] - p0).cross(hull.vertices[static_cast<size_t>(t[2])] - p0);
+    Eigen::Vector3d n = (hull.vertices[static_cast<size_t>(t[1])] - p0)
+                            .cross(hull.vertices[static_cast<size_t>(t[2])] - p0);
     if (n.norm() < 1e-15) continue;
     n.normalize();
     if (n.dot(p0 - centroid) < 0) n = -n;
@@ -83,7 +86,8 @@ std::vector<BodyShape> bodyShapes(const RobotModel& robot, int body) {
     for (const PlacedShape& ps : link.collision) {
       BodyShape bs{ps.shape, body_T_link * ps.parent_T_shape, {}};
       if (const auto* mesh = std::get_if<Mesh>(&ps.shape)) {
-        if (!mesh->mesh || mesh->mesh->vertices.empty()) throw Error(link.name + ": collision mesh is empty");
+        if (!mesh->mesh || mesh->mesh->vertices.empty())
+          throw Error(link.name + ": collision mesh is empty");
         std::vector<Eigen::Vector3d> pts;
         for (const Eigen::Vector3d& v : mesh->mesh->vertices) pts.push_back(bs.body_T_shape * v);
         bs.hull = convexHull(pts, link.name + " (" + mesh->source + ")");
@@ -111,7 +115,8 @@ int naturalAxialCount(double radius, double length, double radial_excess) {
 void coverCylinder(double r, double length, int n, std::vector<LocalSphere>& out) {
   const double h = length / (2.0 * n);
   const double radius = std::sqrt(r * r + h * h);
-  for (int i = 0; i < n; ++i) out.push_back({Eigen::Vector3d(0, 0, -length / 2 + h * (2 * i + 1)), radius});
+  for (int i = 0; i < n; ++i)
+    out.push_back({Eigen::Vector3d(0, 0, -length / 2 + h * (2 * i + 1)), radius});
 }
 
 /// Cell counts for a box of `size` with at most `budget` cells, cells as cube-like as possible.
@@ -119,7 +124,8 @@ Eigen::Vector3i cellCounts(const Eigen::Vector3d& size, int budget) {
   double edge = std::max(size.minCoeff(), 1e-6);
   for (int guard = 0; guard < 200; ++guard) {
     Eigen::Vector3i n;
-    for (int k = 0; k < 3; ++k) n[k] = std::max(1, static_cast<int>(std::ceil(size[k] / edge - 1e-9)));
+    for (int k = 0; k < 3; ++k)
+      n[k] = std::max(1, static_cast<int>(std::ceil(size[k] / edge - 1e-9)));
     if (n.prod() <= std::max(1, budget)) return n;
     edge *= 1.1;
   }
@@ -135,9 +141,11 @@ void coverBox(const Eigen::Vector3d& size, int budget, std::vector<LocalSphere>&
   for (int i = 0; i < n[0]; ++i) {
     for (int j = 0; j < n[1]; ++j) {
       for (int k = 0; k < n[2]; ++k) {
-        const bool surface = i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
+        const bool surface =
+            i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
         if (!surface) continue;
-        const Eigen::Vector3d c = -size / 2 + cell.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
+        const Eigen::Vector3d c =
+            -size / 2 + cell.cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5));
         out.push_back({c, radius});
       }
     }
@@ -145,9 +153,11 @@ void coverBox(const Eigen::Vector3d& size, int budget, std::vector<LocalSphere>&
 }
 
 int naturalCount(const BodyShape& s, const SphereFitSettings& settings) {
-  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess);
+  if (const auto* c = std::get_if<Cylinder>(&s.shape))
+    return naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess);
   if (const auto* c = std::get_if<Capsule>(&s.shape)) {
-    return c->length_m > 0 ? naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess) + 2 : 1;
+    return c->length_m > 0 ? naturalAxialCount(c->radius_m, c->length_m, settings.radial_excess) + 2
+                           : 1;
   }
   if (std::get_if<Sphere>(&s.shape)) return 1;
   return settings.max_per_body;  // boxes and meshes take what they are given
@@ -155,8 +165,8 @@ int naturalCount(const BodyShape& s, const SphereFitSettings& settings) {
 
 // ---- sampled cover of a convex hull (body frame) ----
 
-void bisectTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, double spacing,
-                    std::vector<Eigen::Vector3d>& out, int depth = 0) {
+void bisectTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    double spacing, std::vector<Eigen::Vector3d>& out, int depth = 0) {
   const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
   if (std::max({ab, bc, ca}) <= spacing || depth > 40) {
     out.push_back(a);
@@ -182,7 +192,8 @@ void bisectTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
 std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
   std::vector<Eigen::Vector3d> pts;
   for (const Eigen::Vector3i& t : hull.triangles) {
-    bisectTriangle(hull.vertices[static_cast<size_t>(t[0])], hull.vertices[static_cast<size_t>(t[1])],
+    bisectTriangle(hull.vertices[static_cast<size_t>(t[0])],
+                   hull.vertices[static_cast<size_t>(t[1])],
                    hull.vertices[static_cast<size_t>(t[2])], spacing, pts);
   }
   std::sort(pts.begin(), pts.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -194,7 +205,8 @@ std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
 
 /// Cells of the samples' principal-axes box; one sphere per non-empty cell, centred on the cell's
 /// samples and enlarged by the covering tolerance.
-void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double tolerance, std::vector<LocalSphere>& out) {
+void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double tolerance,
+                  std::vector<LocalSphere>& out) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : pts) mean += p;
   mean /= static_cast<double>(pts.size());
@@ -203,7 +215,11 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double to
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Matrix3d axes = eig.eigenvectors();
   for (int k = 0; k < 3; ++k) {  // a fixed sign per axis, for determinism across Eigen versions
-    const Eigen::Index big = [&] { Eigen::Index i; axes.col(k).cwiseAbs().maxCoeff(&i); return i; }();
+    const Eigen::Index big = [&] {
+      Eigen::Index i;
+      axes.col(k).cwiseAbs().maxCoeff(&i);
+      return i;
+    }();
     if (axes(big, k) < 0) axes.col(k) = -axes.col(k);
   }
   std::vector<Eigen::Vector3d> local(pts.size());
@@ -227,7 +243,8 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double to
         for (size_t i = 0; i < local.size(); ++i) {
           Eigen::Vector3i idx;
           for (int k = 0; k < 3; ++k) {
-            idx[k] = std::clamp(static_cast<int>((local[i][k] - lo[k]) / size[k] * n[k]), 0, n[k] - 1);
+            idx[k] =
+                std::clamp(static_cast<int>((local[i][k] - lo[k]) / size[k] * n[k]), 0, n[k] - 1);
           }
           members[(idx[0] * n[1] + idx[1]) * n[2] + idx[2]].push_back(i);
           if (static_cast<int>(members.size()) > budget) break;
@@ -264,14 +281,18 @@ double shapeArea(const BodyShape& s) {
     const Eigen::Vector3d& z = b->size_m;
     return 2 * (z.x() * z.y() + z.y() * z.z() + z.z() * z.x());
   }
-  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return 2 * kPi * c->radius_m * (c->radius_m + c->length_m);
+  if (const auto* c = std::get_if<Cylinder>(&s.shape))
+    return 2 * kPi * c->radius_m * (c->radius_m + c->length_m);
   if (const auto* c = std::get_if<Sphere>(&s.shape)) return 4 * kPi * c->radius_m * c->radius_m;
-  if (const auto* c = std::get_if<Capsule>(&s.shape)) return 2 * kPi * c->radius_m * (2 * c->radius_m + c->length_m);
+  if (const auto* c = std::get_if<Capsule>(&s.shape))
+    return 2 * kPi * c->radius_m * (2 * c->radius_m + c->length_m);
   double a = 0;
   for (const Eigen::Vector3i& t : s.hull.triangles) {
-    a += 0.5 * (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
-                   .cross(s.hull.vertices[static_cast<size_t>(t[2])] - s.hull.vertices[static_cast<size_t>(t[0])])
-                   .norm();
+    a += 0.5 *
+         (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
+             .cross(s.hull.vertices[static_cast<size_t>(t[2])] -
+                    s.hull.vertices[static_cast<size_t>(t[0])])
+             .norm();
   }
   return a;
 }
@@ -303,7 +324,8 @@ Eigen::Vector3d samplePoint(const BodyShape& s, Rng& rng) {
     const double pick = uniform01(rng) * (side + 2 * cap);
     if (pick < side) {
       const double phi = 2 * kPi * uniform01(rng);
-      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi), (uniform01(rng) - 0.5) * c->length_m};
+      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi),
+           (uniform01(rng) - 0.5) * c->length_m};
     } else {
       p = discPoint(c->radius_m, rng);
       p.z() = pick < side + cap ? -c->length_m / 2 : c->length_m / 2;
@@ -311,10 +333,12 @@ Eigen::Vector3d samplePoint(const BodyShape& s, Rng& rng) {
   } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
     p = c->radius_m * unitVector(rng);
   } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
-    const double side = 2 * kPi * c->radius_m * c->length_m, caps = 4 * kPi * c->radius_m * c->radius_m;
+    const double side = 2 * kPi * c->radius_m * c->length_m,
+                 caps = 4 * kPi * c->radius_m * c->radius_m;
     if (uniform01(rng) * (side + caps) < side) {
       const double phi = 2 * kPi * uniform01(rng);
-      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi), (uniform01(rng) - 0.5) * c->length_m};
+      p = {c->radius_m * std::cos(phi), c->radius_m * std::sin(phi),
+           (uniform01(rng) - 0.5) * c->length_m};
     } else {
       p = c->radius_m * unitVector(rng);
       p.z() += p.z() < 0 ? -c->length_m / 2 : c->length_m / 2;
@@ -324,12 +348,15 @@ Eigen::Vector3d samplePoint(const BodyShape& s, Rng& rng) {
     double total = 0;
     std::vector<double> cum;
     for (const Eigen::Vector3i& t : s.hull.triangles) {
-      total += (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
-                   .cross(s.hull.vertices[static_cast<size_t>(t[2])] - s.hull.vertices[static_cast<size_t>(t[0])])
-                   .norm();
+      total +=
+          (s.hull.vertices[static_cast<size_t>(t[1])] - s.hull.vertices[static_cast<size_t>(t[0])])
+              .cross(s.hull.vertices[static_cast<size_t>(t[2])] -
+                     s.hull.vertices[static_cast<size_t>(t[0])])
+              .norm();
       cum.push_back(total);
     }
-    const size_t i = static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    const size_t i = static_cast<size_t>(
+        std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
     const Eigen::Vector3i& t = s.hull.triangles[std::min(i, cum.size() - 1)];
     double u = uniform01(rng), v = uniform01(rng);
     if (u + v > 1) {
@@ -337,7 +364,8 @@ Eigen::Vector3d samplePoint(const BodyShape& s, Rng& rng) {
       v = 1 - v;
     }
     const Eigen::Vector3d& a = s.hull.vertices[static_cast<size_t>(t[0])];
-    return a + u * (s.hull.vertices[static_cast<size_t>(t[1])] - a) + v * (s.hull.vertices[static_cast<size_t>(t[2])] - a);
+    return a + u * (s.hull.vertices[static_cast<size_t>(t[1])] - a) +
+           v * (s.hull.vertices[static_cast<size_t>(t[2])] - a);
   }
   return s.body_T_shape * p;
 }
@@ -350,8 +378,10 @@ bool insideShape(const BodyShape& s, const Eigen::Vector3d& p_body) {
     return true;
   }
   const Eigen::Vector3d p = s.body_T_shape.inverse() * p_body;
-  if (const auto* b = std::get_if<Box>(&s.shape)) return (p.cwiseAbs() - b->size_m / 2).maxCoeff() <= 0;
-  if (const auto* c = std::get_if<Cylinder>(&s.shape)) return p.head<2>().norm() <= c->radius_m && std::abs(p.z()) <= c->length_m / 2;
+  if (const auto* b = std::get_if<Box>(&s.shape))
+    return (p.cwiseAbs() - b->size_m / 2).maxCoeff() <= 0;
+  if (const auto* c = std::get_if<Cylinder>(&s.shape))
+    return p.head<2>().norm() <= c->radius_m && std::abs(p.z()) <= c->length_m / 2;
   if (const auto* c = std::get_if<Sphere>(&s.shape)) return p.norm() <= c->radius_m;
   const auto& cap = std::get<Capsule>(s.shape);
   const double z = std::clamp(p.z(), -cap.length_m / 2, cap.length_m / 2);
@@ -374,7 +404,8 @@ BodySphereFit measureBody(const RobotModel& robot, int body, const std::vector<B
   fit.spheres = static_cast<int>(mine.size());
   auto outside = [&](const Eigen::Vector3d& p) {
     double best = 1e300;
-    for (const CollisionSphere* s : mine) best = std::min(best, (p - s->center_body).norm() - s->radius_m);
+    for (const CollisionSphere* s : mine)
+      best = std::min(best, (p - s->center_body).norm() - s->radius_m);
     return best;
   };
   for (const Eigen::Vector3d& p : sampleBodySurface(robot, body, samples, seed)) {
@@ -392,7 +423,8 @@ BodySphereFit measureBody(const RobotModel& robot, int body, const std::vector<B
   for (int i = 0; i < kGrid; ++i) {
     for (int j = 0; j < kGrid; ++j) {
       for (int k = 0; k < kGrid; ++k) {
-        const Eigen::Vector3d p = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) / kGrid);
+        const Eigen::Vector3d p =
+            lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) / kGrid);
         bool body_hit = false;
         for (const BodyShape& s : shapes) body_hit = body_hit || insideShape(s, p);
         if (body_hit) {
@@ -403,27 +435,35 @@ BodySphereFit measureBody(const RobotModel& robot, int body, const std::vector<B
       }
     }
   }
-  fit.excess_volume = in_body > 0 ? static_cast<double>(sphere_only) / static_cast<double>(in_body) : 0.0;
+  fit.excess_volume =
+      in_body > 0 ? static_cast<double>(sphere_only) / static_cast<double>(in_body) : 0.0;
   return fit;
 }
 
 }  // namespace
 
 nlohmann::json SphereFitSettings::toJson() const {
-  return {{"max_per_body", max_per_body}, {"radial_excess", radial_excess}, {"mesh_sample_spacing_m", mesh_sample_spacing_m}};
+  return {{"max_per_body", max_per_body},
+          {"radial_excess", radial_excess},
+          {"mesh_sample_spacing_m", mesh_sample_spacing_m}};
 }
 
 nlohmann::json SphereFitReport::toJson() const {
   nlohmann::json bodies_json = nlohmann::json::array();
   for (const BodySphereFit& b : bodies) {
-    bodies_json.push_back({{"body", b.name}, {"spheres", b.spheres}, {"shapes", b.shapes},
-                           {"covering_error_m", b.covering_error_m}, {"covering_tolerance_m", b.covering_tolerance_m},
-                           {"excess_volume", b.excess_volume}, {"max_radius_m", b.max_radius_m}});
+    bodies_json.push_back({{"body", b.name},
+                           {"spheres", b.spheres},
+                           {"shapes", b.shapes},
+                           {"covering_error_m", b.covering_error_m},
+                           {"covering_tolerance_m", b.covering_tolerance_m},
+                           {"excess_volume", b.excess_volume},
+                           {"max_radius_m", b.max_radius_m}});
   }
   return {{"settings", settings.toJson()}, {"bodies", bodies_json}};
 }
 
-std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body, int samples_per_body, uint64_t seed) {
+std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body,
+                                               int samples_per_body, uint64_t seed) {
   const std::vector<BodyShape> shapes = bodyShapes(robot, body);
   std::vector<Eigen::Vector3d> out;
   if (shapes.empty()) return out;
@@ -432,17 +472,23 @@ std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body
   for (const BodyShape& s : shapes) cum.push_back(total += shapeArea(s));
   Rng rng(deriveSeed(seed, {static_cast<uint64_t>(body)}));
   for (int i = 0; i < samples_per_body; ++i) {
-    const size_t k = static_cast<size_t>(std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
+    const size_t k = static_cast<size_t>(
+        std::lower_bound(cum.begin(), cum.end(), uniform01(rng) * total) - cum.begin());
     out.push_back(samplePoint(shapes[std::min(k, shapes.size() - 1)], rng));
   }
   return out;
 }
 
 SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings& settings) {
-  if (settings.max_per_body < 1) throw Error("sphere fit: max_per_body must be >= 1, got " + std::to_string(settings.max_per_body));
-  if (!(settings.radial_excess > 0)) throw Error("sphere fit: radial_excess must be > 0, got " + std::to_string(settings.radial_excess));
+  if (settings.max_per_body < 1)
+    throw Error("sphere fit: max_per_body must be >= 1, got " +
+                std::to_string(settings.max_per_body));
+  if (!(settings.radial_excess > 0))
+    throw Error("sphere fit: radial_excess must be > 0, got " +
+                std::to_string(settings.radial_excess));
   if (!(settings.mesh_sample_spacing_m > 0)) {
-    throw Error("sphere fit: mesh_sample_spacing_m must be > 0, got " + std::to_string(settings.mesh_sample_spacing_m));
+    throw Error("sphere fit: mesh_sample_spacing_m must be > 0, got " +
+                std::to_string(settings.mesh_sample_spacing_m));
   }
   SphereFitReport report;
   report.settings = settings;
@@ -466,7 +512,8 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
       if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
         coverCylinder(c->radius_m, c->length_m, counts[i], local);
       } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
-        if (c->length_m > 0 && counts[i] >= 3) coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local);
+        if (c->length_m > 0 && counts[i] >= 3)
+          coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local);
         if (c->length_m > 0 && counts[i] < 3) coverCylinder(c->radius_m, c->length_m, 1, local);
         local.push_back({Eigen::Vector3d(0, 0, -c->length_m / 2), c->radius_m});
         if (c->length_m > 0) local.push_back({Eigen::Vector3d(0, 0, c->length_m / 2), c->radius_m});
@@ -479,7 +526,8 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
         tolerance = std::max(tolerance, tol);
         coverSamples(hullSamples(s.hull, settings.mesh_sample_spacing_m), counts[i], tol, local);
       }
-      for (const LocalSphere& ls : local) report.spheres.push_back({body, s.body_T_shape * ls.c, ls.r});
+      for (const LocalSphere& ls : local)
+        report.spheres.push_back({body, s.body_T_shape * ls.c, ls.r});
     }
     BodySphereFit fit = measureBody(robot, body, shapes, report.spheres, 20000, 7);
     fit.covering_tolerance_m = tolerance;
@@ -488,20 +536,24 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
   return report;
 }
 
-std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot, const std::vector<CollisionSphere>& spheres,
+std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
+                                            const std::vector<CollisionSphere>& spheres,
                                             int samples_per_body, uint64_t seed) {
   std::vector<BodySphereFit> out;
   for (int body : robot.bodies()) {
     const std::vector<BodyShape> shapes = bodyShapes(robot, body);
-    if (!shapes.empty()) out.push_back(measureBody(robot, body, shapes, spheres, samples_per_body, seed));
+    if (!shapes.empty())
+      out.push_back(measureBody(robot, body, shapes, spheres, samples_per_body, seed));
   }
   return out;
 }
 
 std::vector<CollisionSphere> robotSpheres(const RobotModel& robot) {
   if (!robot.collisionSpheres().empty()) return robot.collisionSpheres();
-  spdlog::debug("{}: no collision_spheres in the robot config; fitting them (fmp robot spheres --write stores them)",
-             robot.source());
+  spdlog::debug(
+      "{}: no collision_spheres in the robot config; fitting them (fmp robot spheres --write "
+      "stores them)",
+      robot.source());
   return fitSphereModel(robot).spheres;
 }
 

@@ -43,7 +43,8 @@ TriangleMesh revolve(const std::vector<std::pair<double, double>>& profile, int 
       m.faces.emplace_back(ring(r, s), ring(r + 1, s + 1), ring(r + 1, s));
     }
   }
-  for (int s = 0; s < segments; ++s) m.faces.emplace_back(top, ring(rings - 2, s), ring(rings - 2, s + 1));
+  for (int s = 0; s < segments; ++s)
+    m.faces.emplace_back(top, ring(rings - 2, s), ring(rings - 2, s + 1));
   return m;
 }
 
@@ -76,10 +77,12 @@ TriangleMesh tessellate(const Shape& shape, int segments) {
   return *std::get<Mesh>(shape).mesh;
 }
 
-void appendTransformed(TriangleMesh& out, const TriangleMesh& part, const Eigen::Isometry3d& out_T_part) {
+void appendTransformed(TriangleMesh& out, const TriangleMesh& part,
+                       const Eigen::Isometry3d& out_T_part) {
   const int offset = static_cast<int>(out.vertices.size());
   for (const Eigen::Vector3d& v : part.vertices) out.vertices.push_back(out_T_part * v);
-  for (const Eigen::Vector3i& f : part.faces) out.faces.emplace_back(f + Eigen::Vector3i::Constant(offset));
+  for (const Eigen::Vector3i& f : part.faces)
+    out.faces.emplace_back(f + Eigen::Vector3i::Constant(offset));
 }
 
 }  // namespace fmp

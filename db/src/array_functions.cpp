@@ -10,19 +10,21 @@
 namespace fmp::db::internal {
 namespace {
 
-DType resolveDtype(const std::vector<uint8_t>& bytes, const std::vector<int64_t>& shape, const std::string& dtype,
-                   const std::string& column) {
+DType resolveDtype(const std::vector<uint8_t>& bytes, const std::vector<int64_t>& shape,
+                   const std::string& dtype, const std::string& column) {
   if (dtype == "float64") return DType::Float64;
   if (dtype == "float32") return DType::Float32;
   if (dtype == "int32") return DType::Int32;
-  if (!dtype.empty()) throw Error(column + ": unknown dtype '" + dtype + "' (float64, float32 or int32)");
+  if (!dtype.empty())
+    throw Error(column + ": unknown dtype '" + dtype + "' (float64, float32 or int32)");
   int64_t count = 1;
   for (int64_t d : shape) count *= d;  // shapeFromJson checked that this fits
   const auto n = static_cast<uint64_t>(count);
   if (n == 0 || (n <= bytes.size() / 8 && bytes.size() == n * 8)) return DType::Float64;
   if (n <= bytes.size() / 4 && bytes.size() == n * 4) return DType::Float32;
-  throw Error(column + ": blob has " + std::to_string(bytes.size()) + " bytes, which is neither 4 nor 8 bytes for each of the " +
-              std::to_string(count) + " elements of shape " + shapeToJson(shape));
+  throw Error(column + ": blob has " + std::to_string(bytes.size()) +
+              " bytes, which is neither 4 nor 8 bytes for each of the " + std::to_string(count) +
+              " elements of shape " + shapeToJson(shape));
 }
 
 /// The values of any dtype as doubles (float32 and int32 convert exactly).
@@ -43,8 +45,8 @@ struct DecodedArray {
   std::vector<double> values;
 };
 
-DecodedArray decode(const std::vector<uint8_t>& bytes, const std::string& shape_json, const std::string& dtype,
-                    const std::string& column) {
+DecodedArray decode(const std::vector<uint8_t>& bytes, const std::string& shape_json,
+                    const std::string& dtype, const std::string& column) {
   DecodedArray a;
   a.shape = shapeFromJson(shape_json, column);
   a.dtype = resolveDtype(bytes, a.shape, dtype, column);
@@ -59,8 +61,8 @@ nlohmann::json element(const std::vector<double>& values, size_t i, DType dtype)
   return v;
 }
 
-nlohmann::json nest(const std::vector<double>& values, const std::vector<int64_t>& shape, size_t dim, size_t& next,
-                    DType dtype) {
+nlohmann::json nest(const std::vector<double>& values, const std::vector<int64_t>& shape,
+                    size_t dim, size_t& next, DType dtype) {
   if (dim == shape.size()) return element(values, next++, dtype);
   nlohmann::json out = nlohmann::json::array();
   for (int64_t k = 0; k < shape[dim]; ++k) out.push_back(nest(values, shape, dim + 1, next, dtype));
@@ -75,7 +77,8 @@ std::vector<uint8_t> blobArg(sqlite3_value* v) {
 
 std::string textArg(sqlite3_value* v) {
   const auto* text = reinterpret_cast<const char*>(sqlite3_value_text(v));
-  return text == nullptr ? std::string() : std::string(text, static_cast<size_t>(sqlite3_value_bytes(v)));
+  return text == nullptr ? std::string()
+                         : std::string(text, static_cast<size_t>(sqlite3_value_bytes(v)));
 }
 
 void arrayFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
@@ -84,8 +87,9 @@ void arrayFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
     return;
   }
   try {
-    const std::string text =
-        arrayJson(blobArg(argv[0]), textArg(argv[1]), argc > 2 ? textArg(argv[2]) : std::string(), "fmp_array").dump();
+    const std::string text = arrayJson(blobArg(argv[0]), textArg(argv[1]),
+                                       argc > 2 ? textArg(argv[2]) : std::string(), "fmp_array")
+                                 .dump();
     sqlite3_result_text(ctx, text.c_str(), static_cast<int>(text.size()), SQLITE_TRANSIENT);
     sqlite3_result_subtype(ctx, 'J');  // JSON, for json_extract and friends
   } catch (const std::exception& e) {
@@ -107,15 +111,17 @@ void atFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
     const int64_t i = sqlite3_value_int64(argv[2]);
     int64_t flat = i;
     if (argc > 3) {
-      if (shape.size() != 2) throw Error("fmp_at: two indices need a matrix, the shape is " + shape_json);
+      if (shape.size() != 2)
+        throw Error("fmp_at: two indices need a matrix, the shape is " + shape_json);
       const int64_t j = sqlite3_value_int64(argv[3]);
       if (i < 0 || i >= shape[0] || j < 0 || j >= shape[1]) {
-        throw Error("fmp_at: index [" + std::to_string(i) + "][" + std::to_string(j) + "] is outside shape " + shape_json);
+        throw Error("fmp_at: index [" + std::to_string(i) + "][" + std::to_string(j) +
+                    "] is outside shape " + shape_json);
       }
       flat = i * shape[1] + j;
     } else if (i < 0 || i >= static_cast<int64_t>(values.size())) {
-      throw Error("fmp_at: index " + std::to_string(i) + " is outside the " + std::to_string(values.size()) +
-                  " elements of shape " + shape_json);
+      throw Error("fmp_at: index " + std::to_string(i) + " is outside the " +
+                  std::to_string(values.size()) + " elements of shape " + shape_json);
     }
     const double v = values[static_cast<size_t>(flat)];
     if (a.dtype == DType::Int32) {
@@ -130,8 +136,8 @@ void atFunction(sqlite3_context* ctx, int argc, sqlite3_value** argv) {
 
 }  // namespace
 
-nlohmann::json arrayJson(const std::vector<uint8_t>& bytes, const std::string& shape_json, const std::string& dtype,
-                         const std::string& column) {
+nlohmann::json arrayJson(const std::vector<uint8_t>& bytes, const std::string& shape_json,
+                         const std::string& dtype, const std::string& column) {
   const DecodedArray a = decode(bytes, shape_json, dtype, column);
   size_t next = 0;
   return nest(a.values, a.shape, 0, next, a.dtype);
@@ -139,8 +145,12 @@ nlohmann::json arrayJson(const std::vector<uint8_t>& bytes, const std::string& s
 
 void registerArrayFunctions(sqlite3* db) {
   const int flags = SQLITE_UTF8 | SQLITE_DETERMINISTIC | SQLITE_INNOCUOUS;
-  for (int argc : {2, 3}) sqlite3_create_function_v2(db, "fmp_array", argc, flags, nullptr, arrayFunction, nullptr, nullptr, nullptr);
-  for (int argc : {3, 4}) sqlite3_create_function_v2(db, "fmp_at", argc, flags, nullptr, atFunction, nullptr, nullptr, nullptr);
+  for (int argc : {2, 3})
+    sqlite3_create_function_v2(db, "fmp_array", argc, flags, nullptr, arrayFunction, nullptr,
+                               nullptr, nullptr);
+  for (int argc : {3, 4})
+    sqlite3_create_function_v2(db, "fmp_at", argc, flags, nullptr, atFunction, nullptr, nullptr,
+                               nullptr);
 }
 
 }  // namespace fmp::db::internal

@@ -8,8 +8,8 @@
 #include <limits>
 #include <utility>
 
-#include "fmp/core/error.h"
 #include "array_functions.h"
+#include "fmp/core/error.h"
 #include "fmp/db/schema.h"
 
 namespace fmp::db {

@@ -9,9 +9,9 @@
 #include <optional>
 #include <ostream>
 
+#include "array_functions.h"
 #include "fmp/core/error.h"
 #include "fmp/db/database.h"
-#include "array_functions.h"
 #include "sql_text.h"
 
 namespace fmp::db {
@@ -180,7 +180,8 @@ QueryFormat parseQueryFormat(const std::string& name) {
   throw Error("--format " + name + ": expected table, csv, json or markdown");
 }
 
-int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out, bool raw_blobs) {
+int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out,
+                 bool raw_blobs) {
   Statement statement = db.prepare(sql);
   const int columns = statement.columnCount();
   std::vector<std::string> names;
@@ -191,18 +192,23 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
   std::vector<int> shape_column(static_cast<size_t>(columns), -1);
   if (!raw_blobs) {
     for (int c = 0; c < columns; ++c) {
-      const auto it = std::find(names.begin(), names.end(), names[static_cast<size_t>(c)] + "_shape");
-      if (it != names.end()) shape_column[static_cast<size_t>(c)] = static_cast<int>(it - names.begin());
+      const auto it =
+          std::find(names.begin(), names.end(), names[static_cast<size_t>(c)] + "_shape");
+      if (it != names.end())
+        shape_column[static_cast<size_t>(c)] = static_cast<int>(it - names.begin());
     }
   }
   // The array in column c of the current row (row: 1-based, for messages), or null when c is
   // not such a column.
   const auto arrayCell = [&](int c, int64_t row) -> std::optional<nlohmann::json> {
     const int s = shape_column[static_cast<size_t>(c)];
-    if (s < 0 || statement.columnType(c) != ColumnType::Blob || statement.columnType(s) != ColumnType::Text) return std::nullopt;
+    if (s < 0 || statement.columnType(c) != ColumnType::Blob ||
+        statement.columnType(s) != ColumnType::Text)
+      return std::nullopt;
     const std::string& name = names[static_cast<size_t>(c)];
     const bool faces = name.size() >= 5 && name.compare(name.size() - 5, 5, "faces") == 0;
-    return internal::arrayJson(statement.columnBlob(c), statement.columnText(s), faces ? "int32" : "",
+    return internal::arrayJson(statement.columnBlob(c), statement.columnText(s),
+                               faces ? "int32" : "",
                                "column '" + name + "', row " + std::to_string(row));
   };
   const auto text = [&](int c, int64_t row, const std::string& null_text) {
@@ -217,10 +223,12 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
     } catch (const Error& e) {
       std::string calls;
       for (const std::string& name : names) {
-        if (name.find("fmp_array(") != std::string::npos || name.find("fmp_at(") != std::string::npos)
+        if (name.find("fmp_array(") != std::string::npos ||
+            name.find("fmp_at(") != std::string::npos)
           calls += (calls.empty() ? "" : ", ") + std::string("'") + name + "'";
       }
-      throw Error(std::string(e.what()) + " (at result row " + std::to_string(rows + 1) + (calls.empty() ? "" : ", column " + calls) + ")");
+      throw Error(std::string(e.what()) + " (at result row " + std::to_string(rows + 1) +
+                  (calls.empty() ? "" : ", column " + calls) + ")");
     }
   };
 
@@ -233,8 +241,7 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
       while (step()) {
         ++rows;
         cells.emplace_back();
-        for (int c = 0; c < columns; ++c)
-          cells.back().push_back(tableCell(text(c, rows, "NULL")));
+        for (int c = 0; c < columns; ++c) cells.back().push_back(tableCell(text(c, rows, "NULL")));
       }
       if (columns == 0) return rows;
       std::vector<size_t> widths(static_cast<size_t>(columns), 0);
@@ -303,7 +310,8 @@ int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::
         nlohmann::ordered_json object = nlohmann::ordered_json::object();
         for (int c = 0; c < columns; ++c) {
           const auto a = arrayCell(c, rows + 1);
-          object[keys[static_cast<size_t>(c)]] = a ? nlohmann::ordered_json(*a) : cellJson(statement, c);
+          object[keys[static_cast<size_t>(c)]] =
+              a ? nlohmann::ordered_json(*a) : cellJson(statement, c);
         }
         out << (rows == 0 ? "\n" : ",\n")
             << object.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);

@@ -15,8 +15,8 @@
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/db/database.h"
-#include "sql_text.h"
 #include "fmp/db/provenance.h"
+#include "sql_text.h"
 
 namespace fmp::db {
 namespace {
@@ -34,18 +34,12 @@ struct TablePlan {
 
 const std::vector<TablePlan>& tablePlans() {
   static const std::vector<TablePlan> kPlans = {
-      {"runs", {}},
-      {"robots", {"urdf_hash", "base_link", "tip_link"}},
-      {"specs", {"hash"}},
-      {"scenes", {}},
-      {"models", {}},
-      {"problems", {}},
-      {"trajectories", {}},
-      {"suites", {}},
-      {"suite_problems", {}},
-      {"eval_runs", {}},
-      {"eval_results", {}},
-      {"diversity_results", {}},
+      {"runs", {}},           {"robots", {"urdf_hash", "base_link", "tip_link"}},
+      {"specs", {"hash"}},    {"scenes", {}},
+      {"models", {}},         {"problems", {}},
+      {"trajectories", {}},   {"suites", {}},
+      {"suite_problems", {}}, {"eval_runs", {}},
+      {"eval_results", {}},   {"diversity_results", {}},
   };
   return kPlans;
 }
@@ -82,7 +76,8 @@ std::vector<TableShape> readShapes(Database& out) {
     shape.name = plan.name;
     for (const char* key : plan.dedup_key) shape.dedup_key.emplace_back(key);
 
-    Statement columns = out.prepare("SELECT name, pk FROM pragma_table_info(?1, 'main') ORDER BY cid");
+    Statement columns =
+        out.prepare("SELECT name, pk FROM pragma_table_info(?1, 'main') ORDER BY cid");
     columns.bind(1, shape.name);
     bool has_id = false;
     while (columns.step()) {
@@ -104,11 +99,10 @@ std::vector<TableShape> readShapes(Database& out) {
     while (keys.step()) {
       ForeignKey key{keys.columnText(0), keys.columnText(1)};
       const std::string to = keys.columnText(2);
-      const bool parent_known =
-          std::find(known.begin(), known.end(), key.parent) != known.end();
+      const bool parent_known = std::find(known.begin(), known.end(), key.parent) != known.end();
       if (!parent_known || (!to.empty() && to != "id")) {
-        throw Error(out.path() + ": merge: foreign key " + shape.name + "." + key.column +
-                    " -> " + key.parent + "(" + to +
+        throw Error(out.path() + ": merge: foreign key " + shape.name + "." + key.column + " -> " +
+                    key.parent + "(" + to +
                     ") is not one the merge can remap (parent must be an earlier table's id)");
       }
       shape.foreign_keys.push_back(std::move(key));
@@ -252,8 +246,8 @@ int64_t copyTable(Database& out, const TableShape& shape, const std::string& sha
     columns += quoteIdentifier(column);
     values += columnExpression(shape, column, offsets, deduplicated);
   }
-  std::string sql = "INSERT INTO " + main_table + " (" + columns + ") SELECT " + values +
-                    " FROM " + shard_table + " AS s";
+  std::string sql = "INSERT INTO " + main_table + " (" + columns + ") SELECT " + values + " FROM " +
+                    shard_table + " AS s";
   if (!shape.dedup_key.empty()) {
     // One representative per key, and only for keys the output does not hold yet.
     sql += " WHERE s.id = (SELECT min(k.id) FROM " + shard_table + " AS k WHERE " +
@@ -317,8 +311,9 @@ ShardResult mergeOne(Database& out, const std::vector<TableShape>& shapes,
         "ORDER BY r.id LIMIT 1");
     recorded.bind(1, hash);
     if (recorded.step()) {
-      return skip(shard_path + ": already merged (content hash " + hash + " recorded by merge run " +
-                      std::to_string(recorded.columnInt64(0)) + " of " + out.path() + ")",
+      return skip(shard_path + ": already merged (content hash " + hash +
+                      " recorded by merge run " + std::to_string(recorded.columnInt64(0)) + " of " +
+                      out.path() + ")",
                   true);
     }
   }
@@ -326,7 +321,8 @@ ShardResult mergeOne(Database& out, const std::vector<TableShape>& shapes,
     // Same run (all but its status, end time and note) already in the output: the shard grew
     // or finished since it was merged; copying it again would duplicate the earlier rows.
     Statement overlap = out.prepare(
-        "SELECT s.id, o.id FROM " + shard + ".runs AS s JOIN main.runs AS o ON o.kind = s.kind "
+        "SELECT s.id, o.id FROM " + shard +
+        ".runs AS s JOIN main.runs AS o ON o.kind = s.kind "
         "AND o.started_at = s.started_at AND o.code_version = s.code_version AND o.seed IS s.seed "
         "AND o.host IS s.host AND o.settings_json = s.settings_json ORDER BY s.id LIMIT 1");
     if (overlap.step()) {
@@ -339,8 +335,8 @@ ShardResult mergeOne(Database& out, const std::vector<TableShape>& shapes,
   }
   std::string running;
   {
-    Statement incomplete = out.prepare("SELECT id, kind FROM " + shard +
-                                       ".runs WHERE status = 'running' ORDER BY id");
+    Statement incomplete =
+        out.prepare("SELECT id, kind FROM " + shard + ".runs WHERE status = 'running' ORDER BY id");
     while (incomplete.step()) {
       if (!running.empty()) running += ", ";
       running += std::to_string(incomplete.columnInt64(0)) + " (" + incomplete.columnText(1) + ")";
@@ -355,8 +351,8 @@ ShardResult mergeOne(Database& out, const std::vector<TableShape>& shapes,
   std::map<std::string, int64_t> offsets;
   std::map<std::string, bool> deduplicated;
   for (const TableShape& shape : shapes) {
-    offsets[shape.name] = queryInt(out, "SELECT coalesce(max(id), 0) FROM main." +
-                                            quoteIdentifier(shape.name));
+    offsets[shape.name] =
+        queryInt(out, "SELECT coalesce(max(id), 0) FROM main." + quoteIdentifier(shape.name));
     deduplicated[shape.name] = !shape.dedup_key.empty();
   }
   nlohmann::json rows = nlohmann::json::object();
@@ -446,8 +442,7 @@ MergeReport mergeShards(const std::string& out_path, const std::vector<std::stri
     }
     throw;
   }
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
 

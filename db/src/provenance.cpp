@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-
 #include <chrono>
 #include <climits>
 #include <cstdio>
@@ -46,7 +45,8 @@ int64_t beginRun(Database& db, const RunInfo& info) {
     throw Error(db.path() + ": runs.settings_json: not valid JSON: '" + shown + "'");
   }
   Statement insert = db.prepare(
-      "INSERT INTO runs (kind, code_version, seed, settings_json, host, started_at, status, note, pid) "
+      "INSERT INTO runs (kind, code_version, seed, settings_json, host, started_at, status, note, "
+      "pid) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, 'running', ?7, ?8) RETURNING id");
   insert.bind(1, info.kind);
   insert.bind(2, codeVersion());
@@ -90,7 +90,8 @@ void endRun(Database& db, int64_t run_id, const std::string& status) {
 std::vector<RunRow> listRuns(Database& db) {
   std::vector<RunRow> rows;
   Statement st = db.prepare(
-      "SELECT id, kind, status, coalesce(host, ''), started_at, coalesce(ended_at, ''), code_version, coalesce(note, ''), pid "
+      "SELECT id, kind, status, coalesce(host, ''), started_at, coalesce(ended_at, ''), "
+      "code_version, coalesce(note, ''), pid "
       "FROM runs ORDER BY id");
   while (st.step()) {
     RunRow r;
@@ -118,7 +119,8 @@ namespace {
 /// Ends a run still 'running' as 'interrupted', appending `note` to its note.
 void markInterrupted(Database& db, int64_t run_id, const std::string& note) {
   Statement up = db.prepare(
-      "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || ?2 "
+      "UPDATE runs SET status = 'interrupted', ended_at = ?1, note = coalesce(note || '; ', '') || "
+      "?2 "
       "WHERE id = ?3 AND status = 'running'");
   up.bind(1, utcNow());
   up.bind(2, note);
@@ -133,7 +135,9 @@ std::vector<int64_t> endStaleRuns(Database& db) {
   const std::string host = hostName();
   for (const RunRow& r : listRuns(db)) {
     if (r.status != "running" || r.host != host || !r.pid || processAlive(*r.pid)) continue;
-    markInterrupted(db, r.id, "ended by fmp db runs --end-stale: process " + std::to_string(*r.pid) + " on " + host + " is gone");
+    markInterrupted(db, r.id,
+                    "ended by fmp db runs --end-stale: process " + std::to_string(*r.pid) + " on " +
+                        host + " is gone");
     ended.push_back(r.id);
   }
   return ended;

@@ -209,7 +209,6 @@ ALTER TABLE trajectories ADD COLUMN attempts INTEGER;
 CREATE UNIQUE INDEX trajectories_one_per_config ON trajectories(problem_id, planner, config_hash);
 )sql";
 
-
 // v4: the evaluator — held-out suites (immutable once made: triggers refuse changes to a suite,
 // its member list and the problems and scenes it names), resumable eval runs (one per suite,
 // planner label and settings hash), the run that wrote each result, and the diversity study.
@@ -373,14 +372,8 @@ GROUP BY p.family, p.split;
 const std::vector<Migration>& migrations() {
   // Append new steps here; never edit a step that has shipped (existing files already ran it).
   static const std::vector<Migration> kMigrations = {
-      {1, kSchemaV1},
-      {2, kSchemaV2},
-      {3, kSchemaV3},
-      {4, kSchemaV4},
-      {5, kSchemaV5},
-      {6, kSchemaV6},
-      {7, kSchemaV7},
-      {8, kSchemaV8},
+      {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4},
+      {5, kSchemaV5}, {6, kSchemaV6}, {7, kSchemaV7}, {8, kSchemaV8},
   };
   return kMigrations;
 }

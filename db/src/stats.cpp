@@ -104,12 +104,11 @@ void printCounts(std::ostream& out, const std::string& title, const std::string&
 
 void printMetrics(std::ostream& out, const std::string& title, const TrajectoryMetrics& metrics) {
   out << "\n" << title << "\n";
-  const std::pair<const char*, const Distribution*> named[] = {
-      {"time_s", &metrics.time_s},
-      {"length_rad", &metrics.length_rad},
-      {"smoothness", &metrics.smoothness},
-      {"jerk", &metrics.jerk},
-      {"waypoints", &metrics.waypoints}};
+  const std::pair<const char*, const Distribution*> named[] = {{"time_s", &metrics.time_s},
+                                                               {"length_rad", &metrics.length_rad},
+                                                               {"smoothness", &metrics.smoothness},
+                                                               {"jerk", &metrics.jerk},
+                                                               {"waypoints", &metrics.waypoints}};
   std::vector<std::vector<std::string>> rows;
   for (const auto& [name, d] : named) {
     rows.push_back({name, std::to_string(d->n), formatNumber(d->mean), formatNumber(d->std),
@@ -232,10 +231,9 @@ void printStats(const DatasetStats& stats, std::ostream& out) {
     };
     std::vector<std::vector<std::string>> rows;
     for (const std::string& family : families) {
-      rows.push_back({family, get(stats.scenes_by_family, family),
-                      get(stats.problems_by_family, family),
-                      get(stats.trajectories_by_family, family),
-                      get(stats.successes_by_family, family)});
+      rows.push_back(
+          {family, get(stats.scenes_by_family, family), get(stats.problems_by_family, family),
+           get(stats.trajectories_by_family, family), get(stats.successes_by_family, family)});
     }
     printTable(out, {"family", "scenes", "problems", "trajectories", "success"}, rows);
   }

@@ -11,7 +11,9 @@ namespace fmp::evaluator {
 
 bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
   for (int j = 0; j < robot.dof(); ++j) {
-    if (!std::isfinite(q[j]) || q[j] < robot.lowerLimits()[j] - 1e-9 || q[j] > robot.upperLimits()[j] + 1e-9) return false;
+    if (!std::isfinite(q[j]) || q[j] < robot.lowerLimits()[j] - 1e-9 ||
+        q[j] > robot.upperLimits()[j] + 1e-9)
+      return false;
   }
   return true;
 }
@@ -30,18 +32,21 @@ int firstGoalWaypoint(const RobotModel& robot, KinematicsData& kin, const JointP
                       const Eigen::Isometry3d& goal_pose, const GoalTolerance& tolerance) {
   for (size_t t = 1; t < path.size(); ++t) {
     if (path[t].size() != robot.dof()) {
-      throw Error("best-of-N: waypoint " + std::to_string(t) + " has " + std::to_string(path[t].size()) +
-                  " joints, robot has " + std::to_string(robot.dof()));
+      throw Error("best-of-N: waypoint " + std::to_string(t) + " has " +
+                  std::to_string(path[t].size()) + " joints, robot has " +
+                  std::to_string(robot.dof()));
     }
     if (!path[t].allFinite()) return -1;
     forwardKinematicsUnchecked(robot, kin, path[t]);
-    if (goalError(endEffectorPose(robot, kin), goal_pose).within(tolerance)) return static_cast<int>(t);
+    if (goalError(endEffectorPose(robot, kin), goal_pose).within(tolerance))
+      return static_cast<int>(t);
   }
   return -1;
 }
 
 BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath>& candidates,
-                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings, const Deadline& deadline) {
+                            const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings,
+                            const Deadline& deadline) {
   const auto t0 = std::chrono::steady_clock::now();
   const RobotModel& robot = world.robot();
   KinematicsData kin(robot);
@@ -52,7 +57,7 @@ BestOfNResult selectBestOfN(CollisionChecker& world, const std::vector<JointPath
   batch.include_self = settings.include_self;
   batch.stop_at_first = early;
 
-  int best = -1;           // goal-reaching candidate of least known cost
+  int best = -1;  // goal-reaching candidate of least known cost
   int best_cost = 0;
   std::vector<Eigen::VectorXd> waypoints;
   for (size_t i = 0; i < candidates.size(); ++i) {

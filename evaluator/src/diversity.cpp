@@ -8,7 +8,8 @@
 namespace fmp::evaluator {
 
 DiversityResult measureDiversity(CollisionWorld& world, const std::vector<JointPath>& candidates,
-                                 const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings) {
+                                 const Eigen::Isometry3d& goal_pose,
+                                 const BestOfNSettings& settings) {
   DiversityResult d;
   d.candidates = static_cast<int>(candidates.size());
   const RobotModel& robot = world.robot();

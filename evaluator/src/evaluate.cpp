@@ -48,7 +48,8 @@ struct EvalRun {
   std::string label;
   int64_t id{0};
   std::vector<size_t> pending;  // indices into tasks
-  std::map<int64_t, int> retried;  // problem id -> error attempts so far, for pending tasks whose row is `error`
+  std::map<int64_t, int>
+      retried;  // problem id -> error attempts so far, for pending tasks whose row is `error`
 };
 
 struct Job {
@@ -68,23 +69,34 @@ struct Finished {
 };
 
 /// Non-finite numbers (an uncapped clearance) cross as null.
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
+nlohmann::json number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+double number(const nlohmann::json& j) {
+  return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>();
+}
 
 /// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
 nlohmann::json toJson(const Finished& f) {
   const PathMetrics& m = f.metrics;
   const DiversityResult& d = f.diversity;
-  return {{"status", static_cast<int>(f.status)}, {"time_s", f.time_s},
-          {"outcome", static_cast<int>(f.output.outcome)}, {"path", jointPathToJson(f.output.path)},
-          {"candidates_checked", f.output.candidates_checked}, {"configurations_checked", f.output.configurations_checked},
-          {"details", f.output.details}, {"measured", f.measured},
-          {"metrics", {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m, m.goal_error.angle_rad,
-                       m.reaches_goal, m.reaches_goal_strict, m.length_rad, m.smoothness, m.jerk, m.waypoints,
-                       number(m.min_clearance_m), number(m.min_self_clearance_m), m.max_step_rad, m.path_waypoints,
-                       number(m.goal_joint_distance_rad)}},
-          {"diversity", {d.candidates, d.joint_rad.n, d.joint_rad.mean, d.joint_rad.std, d.ee_m.n, d.ee_m.mean, d.ee_m.std,
-                         d.goal_reaching, d.collision_free, d.both}}};
+  return {
+      {"status", static_cast<int>(f.status)},
+      {"time_s", f.time_s},
+      {"outcome", static_cast<int>(f.output.outcome)},
+      {"path", jointPathToJson(f.output.path)},
+      {"candidates_checked", f.output.candidates_checked},
+      {"configurations_checked", f.output.configurations_checked},
+      {"details", f.output.details},
+      {"measured", f.measured},
+      {"metrics",
+       {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m,
+        m.goal_error.angle_rad, m.reaches_goal, m.reaches_goal_strict, m.length_rad, m.smoothness,
+        m.jerk, m.waypoints, number(m.min_clearance_m), number(m.min_self_clearance_m),
+        m.max_step_rad, m.path_waypoints, number(m.goal_joint_distance_rad)}},
+      {"diversity",
+       {d.candidates, d.joint_rad.n, d.joint_rad.mean, d.joint_rad.std, d.ee_m.n, d.ee_m.mean,
+        d.ee_m.std, d.goal_reaching, d.collision_free, d.both}}};
 }
 
 Finished finishedFromJson(const nlohmann::json& j) {
@@ -126,9 +138,12 @@ Finished finishedFromJson(const nlohmann::json& j) {
 
 nlohmann::json metricsJson(const MetricSettings& m) {
   return {{"goal", {{"position_m", m.goal.position_m}, {"angle_rad", m.goal.angle_rad}}},
-          {"strict_goal", {{"position_m", m.strict_goal.position_m}, {"angle_rad", m.strict_goal.angle_rad}}},
-          {"max_step_rad", m.max_step_rad}, {"resolution_rad", m.resolution_rad},
-          {"clearance_cap_m", m.clearance_cap_m}, {"limit_tolerance", m.limit_tolerance}};
+          {"strict_goal",
+           {{"position_m", m.strict_goal.position_m}, {"angle_rad", m.strict_goal.angle_rad}}},
+          {"max_step_rad", m.max_step_rad},
+          {"resolution_rad", m.resolution_rad},
+          {"clearance_cap_m", m.clearance_cap_m},
+          {"limit_tolerance", m.limit_tolerance}};
 }
 
 std::string readCpuModel() {
@@ -144,14 +159,16 @@ std::string readCpuModel() {
 }
 
 /// The models row for the policy's metadata, inserted when no row has the same file hash.
-int64_t ensureModelRow(db::Database& db, const nlohmann::json& meta, const std::string& path, int64_t run_id) {
+int64_t ensureModelRow(db::Database& db, const nlohmann::json& meta, const std::string& path,
+                       int64_t run_id) {
   const auto text = [&](const char* key) -> std::string {
     if (!meta.contains(key) || meta[key].is_null()) return "";
     return meta[key].is_string() ? meta[key].get<std::string>() : meta[key].dump();
   };
   const auto json = [&](const char* key, const char* alt) -> std::string {
     for (const char* k : {key, alt}) {
-      if (meta.contains(k) && !meta[k].is_null()) return meta[k].is_string() ? meta[k].get<std::string>() : meta[k].dump();
+      if (meta.contains(k) && !meta[k].is_null())
+        return meta[k].is_string() ? meta[k].get<std::string>() : meta[k].dump();
     }
     return "{}";
   };
@@ -166,7 +183,8 @@ int64_t ensureModelRow(db::Database& db, const nlohmann::json& meta, const std::
   std::string dataset_hash = text("dataset_hash");
   if (dataset_hash.empty()) dataset_hash = "unknown";
   db::Statement ins = db.prepare(
-      "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, stats_json, dataset_hash) "
+      "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, "
+      "stats_json, dataset_hash) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
   ins.bind(1, run_id);
   ins.bind(2, name);
@@ -199,22 +217,29 @@ nlohmann::json machineInfo() {
   struct utsname u {};
   std::string os = "unknown";
   if (uname(&u) == 0) os = std::string(u.sysname) + " " + u.release + " " + u.machine;
-  return {{"host", db::hostName()}, {"cpu", readCpuModel()},
-          {"hardware_threads", std::thread::hardware_concurrency()}, {"os", os}};
+  return {{"host", db::hostName()},
+          {"cpu", readCpuModel()},
+          {"hardware_threads", std::thread::hardware_concurrency()},
+          {"os", os}};
 }
 
-double taskDeadline(double task_timeout_s) { return task_timeout_s + std::max(1.0, 0.1 * task_timeout_s); }
+double taskDeadline(double task_timeout_s) {
+  return task_timeout_s + std::max(1.0, 0.1 * task_timeout_s);
+}
 
 int torchThreadsFor(int requested, int hardware_threads, int workers) {
-  return requested > 0 ? requested : std::max(1, std::max(1, hardware_threads) / std::max(1, workers));
+  return requested > 0 ? requested
+                       : std::max(1, std::max(1, hardware_threads) / std::max(1, workers));
 }
 
-EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robot, const PlannerFactory& factory,
-                         const EvalProgress& progress) {
+EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robot,
+                         const PlannerFactory& factory, const EvalProgress& progress) {
   EvalSettings settings = settings_in;
-  if (settings.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
+  if (settings.workers < 1)
+    throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
   if (settings.planners.empty()) throw Error("fmp eval: no --planner given");
-  const std::string results_path = settings.results_path.empty() ? settings.suite_path : settings.results_path;
+  const std::string results_path =
+      settings.results_path.empty() ? settings.suite_path : settings.results_path;
   EvalReport report;
   report.results_path = results_path;
 
@@ -240,7 +265,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       const db::MergeReport m = db::mergeShards(results_path, {settings.suite_path});
       if (m.shards_merged != 1) {
         throw Error(results_path + ": could not copy the suite from " + settings.suite_path + ": " +
-                    (m.skipped_reasons.empty() ? std::string("unknown reason") : m.skipped_reasons.front()));
+                    (m.skipped_reasons.empty() ? std::string("unknown reason")
+                                               : m.skipped_reasons.front()));
       }
     }
   }
@@ -254,13 +280,15 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   std::vector<LoadedTask> tasks;
   std::map<int64_t, SceneData> scenes;
   {
-    db::Statement rh = db.prepare("SELECT r.urdf_hash FROM problems p JOIN robots r ON r.id = p.robot_id WHERE p.id = ?1");
+    db::Statement rh = db.prepare(
+        "SELECT r.urdf_hash FROM problems p JOIN robots r ON r.id = p.robot_id WHERE p.id = ?1");
     for (const SuiteTask& st : suiteTasks(db, suite.id)) {
       rh.reset();
       rh.bind(1, st.problem_id);
       if (rh.step() && rh.columnText(0) != urdf_hash) {
-        throw Error(results_path + ": suite problem " + std::to_string(st.problem_id) + " was made for another robot (URDF hash " +
-                    rh.columnText(0) + "; " + robot.source() + " has " + urdf_hash + ")");
+        throw Error(results_path + ": suite problem " + std::to_string(st.problem_id) +
+                    " was made for another robot (URDF hash " + rh.columnText(0) + "; " +
+                    robot.source() + " has " + urdf_hash + ")");
       }
       const generator::Problem p = generator::loadProblem(db, st.problem_id);
       if (!scenes.count(p.scene_id)) {
@@ -288,24 +316,33 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     any_policy = any_policy || p.isPolicy();
     any_ompl = any_ompl || !p.isPolicy();
   }
-  if (any_policy && settings.isolation == WorkerIsolation::Processes && settings.planner.device != "cpu") {
+  if (any_policy && settings.isolation == WorkerIsolation::Processes &&
+      settings.planner.device != "cpu") {
     // A CUDA context does not survive fork: the policy's device is shared by threads instead.
-    spdlog::info("--device {}: workers run as threads of one process (CUDA does not survive fork)", settings.planner.device);
+    spdlog::info("--device {}: workers run as threads of one process (CUDA does not survive fork)",
+                 settings.planner.device);
     settings.isolation = WorkerIsolation::Threads;
   }
   nlohmann::json machine = machineInfo();
-  const int torch_threads = torchThreadsFor(settings.torch_threads, static_cast<int>(std::thread::hardware_concurrency()),
-                                            settings.workers);
+  const int torch_threads =
+      torchThreadsFor(settings.torch_threads, static_cast<int>(std::thread::hardware_concurrency()),
+                      settings.workers);
   // The thread count is recorded: OpenBLAS sums in another order with another count, so fmp view
   // needs it to draw a policy run's candidates again bit for bit.
-  nlohmann::json run_settings{{"suite_hash", suite.hash}, {"suite", suite.name}, {"workers", settings.workers},
+  nlohmann::json run_settings{{"suite_hash", suite.hash},
+                              {"suite", suite.name},
+                              {"workers", settings.workers},
                               {"torch_threads", torch_threads},
                               {"isolation", workerIsolationName(settings.isolation)},
-                              {"seed", settings.seed}, {"machine", machine}, {"metrics", metricsJson(settings.metrics)}};
+                              {"seed", settings.seed},
+                              {"machine", machine},
+                              {"metrics", metricsJson(settings.metrics)}};
   nlohmann::json planners_json = nlohmann::json::array();
   for (const PlannerSpec& p : settings.planners) planners_json.push_back(p.label());
   run_settings["planners"] = planners_json;
-  const int64_t run_id = db::beginRun(db, {"eval", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), run_settings.dump(), settings.note});
+  const int64_t run_id =
+      db::beginRun(db, {"eval", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL),
+                        run_settings.dump(), settings.note});
   report.run_id = run_id;
 
   std::unique_ptr<policy::FlowPolicy> main_policy;
@@ -317,19 +354,26 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   if (any_policy) policy::setTorchThreads(processes ? 1 : torch_threads);
   try {
     if (any_policy && !settings.planner.model_path.empty()) {
-      main_policy = policy::FlowPolicy::load(settings.planner.model_path, robot, settings.planner.device);
+      main_policy =
+          policy::FlowPolicy::load(settings.planner.model_path, robot, settings.planner.device);
       const nlohmann::json& meta = main_policy->metadata();
-      for (const PlannerSpec& p : settings.planners) checkModelHead(p, main_policy->head(), settings.planner.model_path);
+      for (const PlannerSpec& p : settings.planners)
+        checkModelHead(p, main_policy->head(), settings.planner.model_path);
       {
         db::Transaction tx(db);
         model_id = ensureModelRow(db, meta, settings.planner.model_path, run_id);
         tx.commit();
       }
-      model_json = {{"path", settings.planner.model_path}, {"file_hash", meta.value("file_hash", std::string())},
-                    {"name", meta.value("name", std::string())}, {"max_step_rad", main_policy->maxStepRad()},
-                    {"rollout_steps", main_policy->rolloutSteps()}, {"chunk_size", main_policy->chunkSize()},
-                    {"head", main_policy->head()}, {"head_arch", meta.at("config").value("head_arch", std::string("mlp"))}};
-      if (settings.metrics.max_step_rad <= 0 && main_policy->maxStepRad() > 0) settings.metrics.max_step_rad = main_policy->maxStepRad();
+      model_json = {{"path", settings.planner.model_path},
+                    {"file_hash", meta.value("file_hash", std::string())},
+                    {"name", meta.value("name", std::string())},
+                    {"max_step_rad", main_policy->maxStepRad()},
+                    {"rollout_steps", main_policy->rolloutSteps()},
+                    {"chunk_size", main_policy->chunkSize()},
+                    {"head", main_policy->head()},
+                    {"head_arch", meta.at("config").value("head_arch", std::string("mlp"))}};
+      if (settings.metrics.max_step_rad <= 0 && main_policy->maxStepRad() > 0)
+        settings.metrics.max_step_rad = main_policy->maxStepRad();
     } else if (any_policy) {
       model_json = {{"path", settings.planner.model_path}};
     }
@@ -352,10 +396,12 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       if (!by_family.count(tasks[i].task.family)) order.push_back(tasks[i].task.family);
       by_family[tasks[i].task.family].push_back(i);
     }
-    for (size_t round = 0; diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries); ++round) {
+    for (size_t round = 0; diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries);
+         ++round) {
       bool any = false;
       for (const std::string& f : order) {
-        if (round < by_family[f].size() && diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries)) {
+        if (round < by_family[f].size() &&
+            diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries)) {
           diversity_tasks.push_back(by_family[f][round]);
           any = true;
         }
@@ -366,7 +412,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   for (const PlannerSpec& spec : settings.planners) {
     for (int study = 0; study < 2; ++study) {
       const bool diversity = study == 1;
-      if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy() || spec.candidates < 2)) continue;  // pairs need N >= 2
+      if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy() || spec.candidates < 2))
+        continue;  // pairs need N >= 2
       if (!diversity && settings.diversity_only) continue;
       EvalRun run;
       run.spec = spec;
@@ -378,12 +425,17 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       js["metrics"] = metricsJson(settings.metrics);
       js["study"] = diversity ? "diversity" : "table";
       if (!diversity) js["task_timeout_s"] = settings.task_timeout_s;
-      if (spec.isPolicy()) js["model"] = model_json.is_object() ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}} : nlohmann::json(nullptr);
+      if (spec.isPolicy())
+        js["model"] =
+            model_json.is_object()
+                ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}}
+                : nlohmann::json(nullptr);
       const std::string config_hash = "fnv1a64:" + contentHash(js.dump());
       js["config_hash"] = config_hash;
       if (spec.isPolicy()) js["model"] = model_json;
       {
-        db::Statement find = db.prepare("SELECT id FROM eval_runs WHERE suite_id = ?1 AND planner = ?2 AND config_hash = ?3");
+        db::Statement find = db.prepare(
+            "SELECT id FROM eval_runs WHERE suite_id = ?1 AND planner = ?2 AND config_hash = ?3");
         find.bind(1, suite.id);
         find.bind(2, run.label);
         find.bind(3, config_hash);
@@ -392,7 +444,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         } else {
           db::Transaction tx(db);
           db::Statement ins = db.prepare(
-              "INSERT INTO eval_runs (run_id, suite_hash, planner, model_id, settings_json, started_at, suite_id, config_hash) "
+              "INSERT INTO eval_runs (run_id, suite_hash, planner, model_id, settings_json, "
+              "started_at, suite_id, config_hash) "
               "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
           ins.bind(1, run_id);
           ins.bind(2, suite.hash);
@@ -417,13 +470,15 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         // before that its task is pending again and the new row replaces it.
         db::Statement st = db.prepare(
             diversity ? "SELECT problem_id, 'done', 0 FROM diversity_results WHERE eval_run_id = ?1"
-                      : "SELECT problem_id, status, coalesce(json_extract(details_json, '$.error_attempts'), 1) "
+                      : "SELECT problem_id, status, coalesce(json_extract(details_json, "
+                        "'$.error_attempts'), 1) "
                         "FROM eval_results WHERE eval_run_id = ?1");
         st.bind(1, run.id);
         while (st.step()) {
           const int64_t problem = st.columnInt64(0);
           const int attempts = static_cast<int>(st.columnInt64(2));
-          if (st.columnText(1) == "error" && (settings.retry_errors || attempts < settings.error_attempts)) {
+          if (st.columnText(1) == "error" &&
+              (settings.retry_errors || attempts < settings.error_attempts)) {
             run.retried[problem] = attempts;
           } else {
             done.insert(problem);
@@ -447,7 +502,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       pr.eval_run_id = run.id;
       pr.tasks = static_cast<int>(candidates_idx.size());
       pr.pending = static_cast<int>(run.pending.size());
-      for (size_t i : run.pending) pr.retried += run.retried.count(tasks[i].task.problem_id) ? 1 : 0;
+      for (size_t i : run.pending)
+        pr.retried += run.retried.count(tasks[i].task.problem_id) ? 1 : 0;
       report.runs.push_back(pr);
       runs.push_back(std::move(run));
     }
@@ -462,7 +518,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   CollisionWorld prototype(robot);
   // The sphere model is fitted (or read) once when a run uses it; workers clone it.
   bool any_spheres = false;
-  for (const EvalRun& run : runs) any_spheres = any_spheres || run.spec.checker == CheckerKind::Spheres;
+  for (const EvalRun& run : runs)
+    any_spheres = any_spheres || run.spec.checker == CheckerKind::Spheres;
   std::unique_ptr<CollisionChecker> sphere_prototype;
   if (any_spheres) sphere_prototype = makeChecker(CheckerKind::Spheres, robot);
   const WorkerFactory make_worker = [&](int worker) -> JobFunction {
@@ -499,11 +556,14 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         double sample_s = 0;
         const std::vector<JointPath> candidates = planner->sampleCandidates(task, sample_s);
         f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        f.diversity = measureDiversity(world, candidates, task.goal_pose, settings.planner.best_of_n);
+        f.diversity =
+            measureDiversity(world, candidates, task.goal_pose, settings.planner.best_of_n);
         f.output.details["sample_s"] = sample_s;
         f.status = TaskStatus::Success;
       } else {
-        CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres ? *state->spheres : static_cast<CollisionChecker&>(world);
+        CollisionChecker& screen = run.spec.checker == CheckerKind::Spheres
+                                       ? *state->spheres
+                                       : static_cast<CollisionChecker&>(world);
         TaskWorld task_world{world, screen};
         Task timed = task;
         timed.deadline = Deadline::after(settings.task_timeout_s, start);
@@ -511,7 +571,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
                    f.output.details.value("screen_check_s", 0.0);
         if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
-          f.metrics = measurePath(world, f.output.path, task.goal_pose, settings.metrics, &task.goal);
+          f.metrics =
+              measurePath(world, f.output.path, task.goal_pose, settings.metrics, &task.goal);
           f.measured = true;
         }
         f.status = classify(f.output, f.measured ? &f.metrics : nullptr);
@@ -523,19 +584,26 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   JobRunnerOptions options;
   options.workers = settings.workers;
   options.isolation = settings.isolation;
-  options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s : taskDeadline(settings.task_timeout_s);
+  options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s
+                                                         : taskDeadline(settings.task_timeout_s);
 
   db::Statement insert = db.prepare(
-      "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, success_5cm, success_1cm, "
-      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id, min_self_clearance_m, "
+      "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, "
+      "success_5cm, success_1cm, "
+      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id, "
+      "min_self_clearance_m, "
       "max_step_rad, waypoints, goal_distance_rad) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
   db::Statement insert_traj = db.prepare(
-      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, length_rad, "
-      "smoothness, jerk, solver_stats_json, seed, config_hash, attempts) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, 1)");
+      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, "
+      "time_s, length_rad, "
+      "smoothness, jerk, solver_stats_json, seed, config_hash, attempts) VALUES (?1, ?2, ?3, ?4, "
+      "?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, 1)");
   db::Statement insert_div = db.prepare(
-      "INSERT INTO diversity_results (eval_run_id, problem_id, run_id, candidates, joint_diversity_rad, joint_diversity_std, "
-      "ee_diversity_m, ee_diversity_std, goal_reaching, collision_free, both_ok, time_s, details_json) "
+      "INSERT INTO diversity_results (eval_run_id, problem_id, run_id, candidates, "
+      "joint_diversity_rad, joint_diversity_std, "
+      "ee_diversity_m, ee_diversity_std, goal_reaching, collision_free, both_ok, time_s, "
+      "details_json) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   std::map<size_t, std::string> config_hashes;
   for (size_t r = 0; r < runs.size(); ++r) {
@@ -564,11 +632,14 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
     if (!f.error.empty()) details["error"] = f.error;
     const auto earlier = run.retried.find(lt.task.problem_id);
-    if (f.status == TaskStatus::Error) details["error_attempts"] = (earlier != run.retried.end() ? earlier->second : 0) + 1;
+    if (f.status == TaskStatus::Error)
+      details["error_attempts"] = (earlier != run.retried.end() ? earlier->second : 0) + 1;
     db::Transaction tx(db);
     if (earlier != run.retried.end()) {
       // The earlier error row is replaced by this attempt's, in the same transaction.
-      db::Statement del = db.prepare("DELETE FROM eval_results WHERE eval_run_id = ?1 AND problem_id = ?2 AND status = 'error'");
+      db::Statement del = db.prepare(
+          "DELETE FROM eval_results WHERE eval_run_id = ?1 AND problem_id = ?2 AND status = "
+          "'error'");
       del.bind(1, run.id);
       del.bind(2, lt.task.problem_id);
       del.run();
@@ -602,7 +673,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         if (settings.store_paths) {
           const JointPath& path = f.output.path;
           Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
-          for (size_t t = 0; t < path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
+          for (size_t t = 0; t < path.size(); ++t)
+            w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
           insert_traj.reset();
           insert_traj.clearBindings();
           insert_traj.bind(1, run_id);
@@ -636,10 +708,12 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         insert.bind(9, f.metrics.smoothness);
         insert.bind(10, f.metrics.jerk);
         if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
-        if (std::isfinite(f.metrics.min_self_clearance_m)) insert.bind(15, f.metrics.min_self_clearance_m);
+        if (std::isfinite(f.metrics.min_self_clearance_m))
+          insert.bind(15, f.metrics.min_self_clearance_m);
         insert.bind(16, f.metrics.max_step_rad);
         insert.bind(17, f.metrics.path_waypoints);
-        if (std::isfinite(f.metrics.goal_joint_distance_rad)) insert.bind(18, f.metrics.goal_joint_distance_rad);
+        if (std::isfinite(f.metrics.goal_joint_distance_rad))
+          insert.bind(18, f.metrics.goal_joint_distance_rad);
       }
       insert.bind(11, f.output.candidates_checked);
       insert.bind(13, details.dump());
@@ -670,13 +744,15 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   }
   // An eval run is complete when every task (or diversity query) has a row.
   for (size_t r = 0; r < runs.size(); ++r) {
-    db::Statement count = db.prepare(runs[r].diversity ? "SELECT count(*) FROM diversity_results WHERE eval_run_id = ?1"
-                                                       : "SELECT count(*) FROM eval_results WHERE eval_run_id = ?1");
+    db::Statement count = db.prepare(
+        runs[r].diversity ? "SELECT count(*) FROM diversity_results WHERE eval_run_id = ?1"
+                          : "SELECT count(*) FROM eval_results WHERE eval_run_id = ?1");
     count.bind(1, runs[r].id);
     count.step();
     const int64_t rows = count.columnInt64(0);
     if (rows >= report.runs[r].tasks) {
-      db::Statement end = db.prepare("UPDATE eval_runs SET ended_at = ?2 WHERE id = ?1 AND ended_at IS NULL");
+      db::Statement end =
+          db.prepare("UPDATE eval_runs SET ended_at = ?2 WHERE id = ?1 AND ended_at IS NULL");
       end.bind(1, runs[r].id);
       end.bind(2, db::utcNow());
       end.run();

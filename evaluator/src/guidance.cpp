@@ -11,14 +11,16 @@
 
 namespace fmp::evaluator {
 
-double clearanceCost(CollisionChecker& checker, const Eigen::MatrixXd& q, double safety_m, bool include_self,
-                     Eigen::MatrixXd* grad) {
+double clearanceCost(CollisionChecker& checker, const Eigen::MatrixXd& q, double safety_m,
+                     bool include_self, Eigen::MatrixXd* grad) {
   CollisionChecker* c = &checker;
-  if (auto* screened = dynamic_cast<ScreenedChecker*>(&checker); screened && screened->spheresCoverScene()) c = &screened->spheres();
+  if (auto* screened = dynamic_cast<ScreenedChecker*>(&checker);
+      screened && screened->spheresCoverScene())
+    c = &screened->spheres();
   const RobotModel& robot = c->robot();
   if (q.cols() != robot.dof()) {
-    throw Error("clearance cost: configurations have " + std::to_string(q.cols()) + " joints, robot has " +
-                std::to_string(robot.dof()));
+    throw Error("clearance cost: configurations have " + std::to_string(q.cols()) +
+                " joints, robot has " + std::to_string(robot.dof()));
   }
   if (grad) grad->setZero(q.rows(), q.cols());
   double cost = 0;
@@ -32,20 +34,26 @@ double clearanceCost(CollisionChecker& checker, const Eigen::MatrixXd& q, double
       if (!grad) continue;
       // nearPairs left the kinematics at qr.
       const KinematicsData& kin = c->kinematics();
-      Eigen::VectorXd dd = pointJacobianBase(robot, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
-      if (p.other_link >= 0) dd -= pointJacobianBase(robot, kin, p.other_link, p.point_on_other_base).transpose() * p.normal_base;
+      Eigen::VectorXd dd =
+          pointJacobianBase(robot, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
+      if (p.other_link >= 0)
+        dd -= pointJacobianBase(robot, kin, p.other_link, p.point_on_other_base).transpose() *
+              p.normal_base;
       grad->row(r) -= dd.transpose();  // C falls as d grows
     }
   }
   return cost;
 }
 
-RepairOutcome repairCandidates(CollisionWorld& judge, CollisionChecker& screen, const std::vector<JointPath>& candidates,
+RepairOutcome repairCandidates(CollisionWorld& judge, CollisionChecker& screen,
+                               const std::vector<JointPath>& candidates,
                                const Eigen::Isometry3d& goal_pose, const Eigen::VectorXd& goal,
                                const BestOfNSettings& selection, const RepairSettings& settings,
                                expert::OptimizerSettings optimizer, double max_step_rad) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   RepairOutcome out;
   // Exact costs of every goal-reaching candidate (min-cost: no early exit).
   BestOfNSettings exact = selection;
@@ -77,8 +85,8 @@ RepairOutcome repairCandidates(CollisionWorld& judge, CollisionChecker& screen, 
     optimizer.max_cpu_s = left;
     ++out.tried;
     const expert::OptimizeResult r = expert::optimizeTrajectory(screen, seed, optimizer);
-    out.detail = std::string("candidate ") + std::to_string(index) + " (cost " + std::to_string(cost) + "): Ipopt " +
-                 r.ipopt_status;
+    out.detail = std::string("candidate ") + std::to_string(index) + " (cost " +
+                 std::to_string(cost) + "): Ipopt " + r.ipopt_status;
     if (r.path.empty()) continue;
     const expert::Verification v =
         expert::verifyTrajectory(judge, r.path, seed.front(), goal, max_step_rad, 0.01);

@@ -20,30 +20,39 @@ GoalError goalError(const Eigen::Isometry3d& base_T_tip, const Eigen::Isometry3d
 
 const char* taskStatusName(TaskStatus status) {
   switch (status) {
-    case TaskStatus::Success: return "success";
-    case TaskStatus::NoPath: return "no_path";
-    case TaskStatus::Collision: return "collision";
-    case TaskStatus::GoalMissed: return "goal_missed";
-    case TaskStatus::Timeout: return "timeout";
-    case TaskStatus::Error: return "error";
+    case TaskStatus::Success:
+      return "success";
+    case TaskStatus::NoPath:
+      return "no_path";
+    case TaskStatus::Collision:
+      return "collision";
+    case TaskStatus::GoalMissed:
+      return "goal_missed";
+    case TaskStatus::Timeout:
+      return "timeout";
+    case TaskStatus::Error:
+      return "error";
   }
   return "error";
 }
 
-PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
-                        const MetricSettings& settings, const Eigen::VectorXd* goal_q) {
+PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
+                        const Eigen::Isometry3d& goal_pose, const MetricSettings& settings,
+                        const Eigen::VectorXd* goal_q) {
   const RobotModel& robot = world.robot();
   if (path.empty()) throw Error("measurePath: empty path");
   for (size_t t = 0; t < path.size(); ++t) {
     if (path[t].size() != robot.dof()) {
-      throw Error("measurePath: waypoint " + std::to_string(t) + " has " + std::to_string(path[t].size()) +
-                  " joints, robot " + robot.name() + " has " + std::to_string(robot.dof()));
+      throw Error("measurePath: waypoint " + std::to_string(t) + " has " +
+                  std::to_string(path[t].size()) + " joints, robot " + robot.name() + " has " +
+                  std::to_string(robot.dof()));
     }
   }
   PathMetrics m;
   m.path_waypoints = static_cast<int>(path.size());
   m.max_step_rad = maxStep(path);
-  m.goal_joint_distance_rad = goal_q && goal_q->size() == robot.dof() ? (path.back() - *goal_q).norm() : std::nan("");
+  m.goal_joint_distance_rad =
+      goal_q && goal_q->size() == robot.dof() ? (path.back() - *goal_q).norm() : std::nan("");
   const JointPath dense = interpolateToMaxStep(path, settings.max_step_rad);
   m.waypoints = static_cast<int>(dense.size());
   m.length_rad = pathLength(dense);
@@ -63,7 +72,8 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eige
       if (!std::isfinite(v) || v < robot.lowerLimits()[j] - settings.limit_tolerance ||
           v > robot.upperLimits()[j] + settings.limit_tolerance) {
         m.within_limits = false;
-        m.failure = "joint " + std::to_string(j) + " outside its limits at waypoint " + std::to_string(t);
+        m.failure =
+            "joint " + std::to_string(j) + " outside its limits at waypoint " + std::to_string(t);
         break;
       }
     }
@@ -83,14 +93,17 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eige
   for (size_t t = 1; t < path.size() && m.collision_free; ++t) {
     if (!world.segmentFree(path[t - 1], path[t], settings.resolution_rad)) {
       m.collision_free = false;
-      m.failure = "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
+      m.failure =
+          "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
     }
   }
   // Clearance at the configurations the collision check visits (not the coarser metric steps).
   m.min_clearance_m = m.min_self_clearance_m = settings.clearance_cap_m;
   auto visit = [&](const Eigen::VectorXd& q) {
-    m.min_clearance_m = std::min(m.min_clearance_m, world.sceneDistance(q, settings.clearance_cap_m).distance_m);
-    m.min_self_clearance_m = std::min(m.min_self_clearance_m, world.selfDistance(q, settings.clearance_cap_m).distance_m);
+    m.min_clearance_m =
+        std::min(m.min_clearance_m, world.sceneDistance(q, settings.clearance_cap_m).distance_m);
+    m.min_self_clearance_m = std::min(m.min_self_clearance_m,
+                                      world.selfDistance(q, settings.clearance_cap_m).distance_m);
   };
   visit(path.front());
   for (size_t t = 1; t < path.size(); ++t) {

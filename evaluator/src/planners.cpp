@@ -58,8 +58,10 @@ class FmpPlanner : public Planner {
       out.details["detail"] = "the policy returned no candidate";
       return out;
     }
-    const BestOfNResult sel = selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n, task.deadline);
-    if (sel.stopped_at_deadline && !sel.satisfied) return stoppedAtDeadline(std::move(out), "best-of-N selection");
+    const BestOfNResult sel =
+        selectBestOfN(world.screen, candidates, task.goal_pose, config_.best_of_n, task.deadline);
+    if (sel.stopped_at_deadline && !sel.satisfied)
+      return stoppedAtDeadline(std::move(out), "best-of-N selection");
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
     if (spec_.goal_completion && sel.satisfied) completeToGoal(out, world.judge, task.goal);
@@ -79,11 +81,15 @@ class FmpPlanner : public Planner {
     if (spec_.repair && !sel.satisfied) {
       RepairSettings repair = config_.repair;
       repair.budget_s = std::min(repair.budget_s, task.deadline.remainingS());
-      const RepairOutcome r = repairCandidates(world.judge, world.screen, candidates, task.goal_pose, task.goal,
-                                               config_.best_of_n, repair, config_.expert.optimizer, datasetStep());
+      const RepairOutcome r =
+          repairCandidates(world.judge, world.screen, candidates, task.goal_pose, task.goal,
+                           config_.best_of_n, repair, config_.expert.optimizer, datasetStep());
       out.details["repair_s"] = r.time_s;
-      out.details["repair"] = {{"repaired", r.repaired}, {"candidate", r.candidate}, {"tried", r.tried},
-                               {"eligible", r.eligible}, {"detail", r.detail}};
+      out.details["repair"] = {{"repaired", r.repaired},
+                               {"candidate", r.candidate},
+                               {"tried", r.tried},
+                               {"eligible", r.eligible},
+                               {"detail", r.detail}};
       if (r.repaired) out.path = r.path;
     }
     return out;
@@ -99,13 +105,16 @@ class FmpPlanner : public Planner {
  private:
   /// The per-joint step of the model's training data (else the evaluator's): repaired and
   /// completed paths keep to it.
-  double datasetStep() const { return policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad; }
+  double datasetStep() const {
+    return policy_.maxStepRad() > 0 ? policy_.maxStepRad() : config_.max_step_rad;
+  }
 
   /// Goal completion of the chosen path (timed with the planner).
-  void completeToGoal(PlannerOutput& out, CollisionWorld& judge, const Eigen::VectorXd& goal) const {
+  void completeToGoal(PlannerOutput& out, CollisionWorld& judge,
+                      const Eigen::VectorXd& goal) const {
     const auto t0 = std::chrono::steady_clock::now();
-    out.details["goal_completion"] =
-        evaluator::completeToGoal(judge, out.path, goal, datasetStep(), config_.motion_resolution_rad);
+    out.details["goal_completion"] = evaluator::completeToGoal(judge, out.path, goal, datasetStep(),
+                                                               config_.motion_resolution_rad);
     out.details["goal_completion_s"] = secondsSince(t0);
   }
 
@@ -144,7 +153,8 @@ class FmpPlanner : public Planner {
 /// interpolated to the dataset's step before it is returned.
 class OmplPlanner : public Planner {
  public:
-  OmplPlanner(const PlannerSpec& spec, const PlannerConfig& config) : spec_(spec), config_(config) {}
+  OmplPlanner(const PlannerSpec& spec, const PlannerConfig& config)
+      : spec_(spec), config_(config) {}
 
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
     expert::PlannerSettings s;
@@ -169,7 +179,8 @@ class OmplPlanner : public Planner {
         const auto tc = std::chrono::steady_clock::now();
         bool accepted = true;
         for (size_t i = 1; i < r.simplified.size() && accepted; ++i) {
-          accepted = world.judge.segmentFree(r.simplified[i - 1], r.simplified[i], s.motion_resolution_rad);
+          accepted = world.judge.segmentFree(r.simplified[i - 1], r.simplified[i],
+                                             s.motion_resolution_rad);
         }
         out.details["screen_rejected"] = accepted ? 0 : 1;
         out.details["screen_check_s"] = secondsSince(tc);
@@ -186,7 +197,8 @@ class OmplPlanner : public Planner {
   PlannerConfig config_;
 };
 
-/// The expert (OMPL seed -> Ipopt -> verification), the analogue of the paper's optimisation baseline.
+/// The expert (OMPL seed -> Ipopt -> verification), the analogue of the paper's optimisation
+/// baseline.
 class ExpertPlanner : public Planner {
  public:
   explicit ExpertPlanner(const PlannerConfig& config) : config_(config) {}
@@ -195,20 +207,31 @@ class ExpertPlanner : public Planner {
     // The task's deadline caps the expert's own problem budget (planning and Ipopt both keep it).
     expert::ExpertSettings settings = config_.expert;
     settings.problem_timeout_s = std::min(settings.problem_timeout_s, task.deadline.remainingS());
-    const expert::ExpertResult r = expert::solveExpert(world.judge, world.screen, task.start, task.goal, settings, task.seed);
+    const expert::ExpertResult r =
+        expert::solveExpert(world.judge, world.screen, task.start, task.goal, settings, task.seed);
     PlannerOutput out;
-    out.details = {{"expert_status", expert::expertStatusName(r.status)}, {"detail", r.detail},
-                   {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
-                   {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                   {"verify_s", r.verify_s}, {"screen_rejected", r.screen_rejected}};
+    out.details = {{"expert_status", expert::expertStatusName(r.status)},
+                   {"detail", r.detail},
+                   {"attempts", r.attempts},
+                   {"ipopt_iterations", r.ipopt_iterations},
+                   {"plan_s", r.plan_s},
+                   {"simplify_s", r.simplify_s},
+                   {"optimize_s", r.optimize_s},
+                   {"verify_s", r.verify_s},
+                   {"screen_rejected", r.screen_rejected}};
     switch (r.status) {
       case expert::ExpertStatus::Success:
         out.outcome = PlanOutcome::Path;
         out.path = r.path;
         break;
-      case expert::ExpertStatus::Timeout: out.outcome = PlanOutcome::Timeout; break;
-      case expert::ExpertStatus::Error: throw Error("expert: " + r.detail);
-      default: out.outcome = PlanOutcome::NoPath; break;
+      case expert::ExpertStatus::Timeout:
+        out.outcome = PlanOutcome::Timeout;
+        break;
+      case expert::ExpertStatus::Error:
+        throw Error("expert: " + r.detail);
+      default:
+        out.outcome = PlanOutcome::NoPath;
+        break;
     }
     return out;
   }
@@ -226,8 +249,8 @@ bool isOmplPlanner(const std::string& name) {
 
 }  // namespace
 
-std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal, double max_step_rad,
-                           double resolution_rad) {
+std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal,
+                           double max_step_rad, double resolution_rad) {
   if (path.empty()) throw Error("goal completion: empty path");
   const Eigen::VectorXd end = path.back();
   if ((end - goal).cwiseAbs().maxCoeff() <= 1e-12) return "at_goal";
@@ -246,7 +269,8 @@ std::vector<JointPath> Planner::drawnCandidates(const Task&, TaskWorld&) {
 }
 
 std::string PlannerSpec::label() const {
-  if (!isPolicy()) return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
+  if (!isPolicy())
+    return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
   std::string s = family + "-" + std::to_string(candidates);
   if (family == "fmp" && flow_steps != 20) s += "@fs" + std::to_string(flow_steps);
   if (family == "dmp" && denoise_steps != 0) s += "@ds" + std::to_string(denoise_steps);
@@ -275,13 +299,15 @@ std::string headOfFamily(const std::string& family) {
   throw Error("unknown policy family '" + family + "' (fmp, dmp, gmm or det)");
 }
 
-void checkModelHead(const PlannerSpec& spec, const std::string& model_head, const std::string& model_path) {
+void checkModelHead(const PlannerSpec& spec, const std::string& model_head,
+                    const std::string& model_path) {
   if (!spec.isPolicy() || headOfFamily(spec.family) == model_head) return;
   std::string fits = "none";
   for (const auto& [f, head] : policyFamilies())
     if (head == model_head) fits = f + "-N";
-  throw Error("--planner " + spec.label() + " samples a " + headOfFamily(spec.family) + " head, but " + model_path + " has a " +
-              model_head + " head (use " + fits + " with this model)");
+  throw Error("--planner " + spec.label() + " samples a " + headOfFamily(spec.family) +
+              " head, but " + model_path + " has a " + model_head + " head (use " + fits +
+              " with this model)");
 }
 
 PlannerSpec parsePlannerSpec(const std::string& text) {
@@ -309,11 +335,12 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
       } else if (suffix == "+guide+opt") {
         spec.guide = spec.repair = true;
       } else {
-        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (" + spec.family + "-N takes " +
-                    (spec.family == "fmp" ? "+guide, +opt or +guide+opt)" : "+opt)"));
+        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (" + spec.family +
+                    "-N takes " + (spec.family == "fmp" ? "+guide, +opt or +guide+opt)" : "+opt)"));
       }
       if (spec.guide && spec.family != "fmp")
-        throw Error("--planner " + text + ": +guide steers the flow head's Euler steps (fmp-N+guide only)");
+        throw Error("--planner " + text +
+                    ": +guide steers the flow head's Euler steps (fmp-N+guide only)");
     }
     size_t used = 0;
     int value = 0;
@@ -323,11 +350,14 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
       used = 0;
     }
     if (used == 0 || used != n.size() || value < 1) {
-      throw Error("--planner " + text + ": expected " + spec.family + "-N with N a positive integer (e.g. " + spec.family + "-1, " +
-                  spec.family + "-100)");
+      throw Error("--planner " + text + ": expected " + spec.family +
+                  "-N with N a positive integer (e.g. " + spec.family + "-1, " + spec.family +
+                  "-100)");
     }
     if (spec.family == "det" && value != 1)
-      throw Error("--planner " + text + ": the regression head is deterministic, so its N candidates would be one path N times and best-of-N has nothing to choose (use det-1)");
+      throw Error("--planner " + text +
+                  ": the regression head is deterministic, so its N candidates would be one path N "
+                  "times and best-of-N has nothing to choose (use det-1)");
     spec.candidates = value;
     return spec;
   }
@@ -341,9 +371,11 @@ PlannerSpec parsePlannerSpec(const std::string& text) {
 }
 
 nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
-  nlohmann::json j{{"planner", spec.label()}, {"kind", spec.kind}, {"checker", checkerKindName(spec.checker)}};
+  nlohmann::json j{
+      {"planner", spec.label()}, {"kind", spec.kind}, {"checker", checkerKindName(spec.checker)}};
   if (spec.isPolicy()) {
-    if (spec.family != "fmp") j["family"] = spec.family;  // absent: fmp (the hash of older fmp runs is kept)
+    if (spec.family != "fmp")
+      j["family"] = spec.family;  // absent: fmp (the hash of older fmp runs is kept)
     j["candidates"] = spec.candidates;
     j["flow_steps"] = spec.flow_steps;
     if (spec.family == "dmp") j["denoise_steps"] = spec.denoise_steps;
@@ -357,12 +389,15 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
     j["device"] = config.device;
     j["goal_completion"] = spec.goal_completion;
     if (spec.guide) {
-      j["guidance"] = {{"steps", config.guidance.steps}, {"weight", config.guidance.weight},
-                       {"safety_distance_m", config.guidance.safety_distance_m}, {"include_self", config.guidance.include_self},
+      j["guidance"] = {{"steps", config.guidance.steps},
+                       {"weight", config.guidance.weight},
+                       {"safety_distance_m", config.guidance.safety_distance_m},
+                       {"include_self", config.guidance.include_self},
                        {"space", config.guidance.waypoint_space ? "waypoints" : "increments"}};
     }
     if (spec.repair) {
-      j["repair"] = {{"candidates", config.repair.candidates}, {"budget_s", config.repair.budget_s},
+      j["repair"] = {{"candidates", config.repair.candidates},
+                     {"budget_s", config.repair.budget_s},
                      {"optimizer", config.expert.toJson()["optimizer"]}};
     }
   } else if (spec.kind == "expert") {
@@ -383,7 +418,8 @@ WorkerResources::~WorkerResources() = default;
 WorkerResources::WorkerResources(WorkerResources&&) noexcept = default;
 WorkerResources& WorkerResources::operator=(WorkerResources&&) noexcept = default;
 
-std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker) {
+std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config,
+                                            WorkerResources& worker) {
   if (spec.isPolicy()) {
     if (!worker.policy) {
       if (config.model_path.empty()) throw Error("planner " + spec.label() + " needs --model");

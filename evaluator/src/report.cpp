@@ -55,7 +55,7 @@ struct Column {
   std::string selection;
   bool plain{true};  ///< fmp without guidance or repair (the N and flow-step sweeps)
   nlohmann::json settings;
-  int64_t model_id{0};  ///< 0: none
+  int64_t model_id{0};     ///< 0: none
   std::string head, arch;  ///< the model's head and network (ModelConfig)
   int64_t parameters{0};
   int diffusion_steps{0};  ///< the diffusion model's DDPM steps
@@ -102,7 +102,7 @@ struct Metric {
   const char* column;  // v_table1 columns <column>_n, <column>_mean (or _pct) and <column>_std
   bool higher_better;
   int digits;
-  bool percent;        // mean only, already in %
+  bool percent;  // mean only, already in %
 };
 
 const std::vector<Metric>& metricBlocks() {
@@ -124,12 +124,13 @@ std::string blockSql(const Metric& m, const std::string& ids) {
   const std::string n = m.percent ? "sr_n" : c + "_n";
   const std::string mean = m.percent ? c + "_pct" : c + "_mean";
   const std::string sd = m.percent ? "0.0" : c + "_std";
-  return "SELECT family, eval_run_id, " + n + ", " + mean + ", " + sd + " FROM v_table1 WHERE eval_run_id IN (" + ids + ")";
+  return "SELECT family, eval_run_id, " + n + ", " + mean + ", " + sd +
+         " FROM v_table1 WHERE eval_run_id IN (" + ids + ")";
 }
 
 /// A Markdown table of one metric: families as rows, columns as given, best mean in bold.
-void writeBlock(std::ostream& out, db::Database& db, const Metric& m, const std::vector<Column>& cols,
-                const std::vector<std::string>& families) {
+void writeBlock(std::ostream& out, db::Database& db, const Metric& m,
+                const std::vector<Column>& cols, const std::vector<std::string>& families) {
   const std::string ids = joinIds(cols);
   std::map<std::pair<std::string, int64_t>, Cell> cells;
   for (const Row& r : query(db, blockSql(m, ids))) {
@@ -199,10 +200,12 @@ std::string formulationName(const std::string& head) {
 /// The ablation (several models on one suite): Table II (T and SR per family for each
 /// formulation x network), the parameter counts, and SR/T against N and against the sampler's
 /// steps (NFE) per model, all from v_table1 and eval_results.
-void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column>& cols, const std::vector<std::string>& families) {
+void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column>& cols,
+                   const std::vector<std::string>& families) {
   std::map<int64_t, std::vector<Column>> by_model;
   for (const Column& c : cols) {
-    if (c.model_id > 0 && c.plain && c.selection == "first-valid") by_model[c.model_id].push_back(c);
+    if (c.model_id > 0 && c.plain && c.selection == "first-valid")
+      by_model[c.model_id].push_back(c);
   }
   if (by_model.size() < 2) return;
   // Table II: per model, its default-steps run with the largest N.
@@ -218,24 +221,33 @@ void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column
     const auto& heads = policy::headNames();
     const auto& archs = policy::headArchNames();
     return std::make_tuple(std::find(heads.begin(), heads.end(), c.head) - heads.begin(),
-                           std::find(archs.begin(), archs.end(), c.arch) - archs.begin(), c.model_id);
+                           std::find(archs.begin(), archs.end(), c.arch) - archs.begin(),
+                           c.model_id);
   };
-  std::sort(rows.begin(), rows.end(), [&](const Column& a, const Column& b) { return order(a) < order(b); });
-  const std::string sql = "SELECT eval_run_id, family, tasks, sr_pct, t_mean FROM v_table1 WHERE eval_run_id IN (" + joinIds(rows) + ")";
+  std::sort(rows.begin(), rows.end(),
+            [&](const Column& a, const Column& b) { return order(a) < order(b); });
+  const std::string sql =
+      "SELECT eval_run_id, family, tasks, sr_pct, t_mean FROM v_table1 WHERE eval_run_id IN (" +
+      joinIds(rows) + ")";
   std::map<std::pair<int64_t, std::string>, Row> cells;
   for (const Row& r : query(db, sql)) cells[{std::stoll(*r[0]), *r[1]}] = r;
   std::vector<std::string> fams = families;
   fams.push_back("all");
-  out << "\n### Ablation — formulations × head networks (paper Table II)\n\nOne backbone (PointNet++ set abstraction + "
-         "transformer encoder) with each head; per model its best-of-N run with the most candidates at the sampler's default "
-         "steps (flow: 20 Euler steps, diffusion: the model's DDPM steps). T in s, SR in %. The regression head returns one "
-         "deterministic path, so best-of-N has nothing to choose from: it runs as det-1 only.\n\n| formulation | network | planner | parameters |";
+  out << "\n### Ablation — formulations × head networks (paper Table II)\n\nOne backbone "
+         "(PointNet++ set abstraction + "
+         "transformer encoder) with each head; per model its best-of-N run with the most "
+         "candidates at the sampler's default "
+         "steps (flow: 20 Euler steps, diffusion: the model's DDPM steps). T in s, SR in %. The "
+         "regression head returns one "
+         "deterministic path, so best-of-N has nothing to choose from: it runs as det-1 only.\n\n| "
+         "formulation | network | planner | parameters |";
   for (const std::string& f : fams) out << " " << f << " T | " << f << " SR |";
   out << "\n|---|---|---|---:|";
   for (size_t i = 0; i < fams.size(); ++i) out << "---:|---:|";
   out << "\n";
   for (const Column& c : rows) {
-    out << "| " << formulationName(c.head) << " | " << c.arch << " | " << c.label << " | " << c.parameters << " |";
+    out << "| " << formulationName(c.head) << " | " << c.arch << " | " << c.label << " | "
+        << c.parameters << " |";
     for (const std::string& f : fams) {
       const auto it = cells.find({c.eval_run_id, f});
       if (it == cells.end()) {
@@ -250,27 +262,36 @@ void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column
 
   // Parameter counts.
   const std::string sql_params =
-      "SELECT id, name, json_extract(config_json, '$.head'), json_extract(config_json, '$.head_arch'), "
-      "json_extract(stats_json, '$.parameters'), json_extract(stats_json, '$.steps') FROM models WHERE id IN (" +
+      "SELECT id, name, json_extract(config_json, '$.head'), json_extract(config_json, "
+      "'$.head_arch'), "
+      "json_extract(stats_json, '$.parameters'), json_extract(stats_json, '$.steps') FROM models "
+      "WHERE id IN (" +
       [&] {
         std::string ids;
-        for (const auto& [id, runs] : by_model) ids += (ids.empty() ? "" : ",") + std::to_string(id);
+        for (const auto& [id, runs] : by_model)
+          ids += (ids.empty() ? "" : ",") + std::to_string(id);
         return ids;
-      }() + ") ORDER BY id";
-  out << "\n### Parameter counts (paper Table III)\n\nThe paper's counts are for its own widths; fmp's heads share fmp's "
-         "encoder (d, layers, tokens), so compare the differences between heads, not the totals.\n\n"
-         "| model | name | head | network | parameters | training steps | paper |\n|---:|---|---|---|---:|---:|---:|\n";
+      }() +
+      ") ORDER BY id";
+  out << "\n### Parameter counts (paper Table III)\n\nThe paper's counts are for its own widths; "
+         "fmp's heads share fmp's "
+         "encoder (d, layers, tokens), so compare the differences between heads, not the "
+         "totals.\n\n"
+         "| model | name | head | network | parameters | training steps | paper "
+         "|\n|---:|---|---|---|---:|---:|---:|\n";
   for (const Row& r : query(db, sql_params)) {
     const std::string head = r[2] ? *r[2] : "flow", arch = r[3] ? *r[3] : "mlp";
-    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << head << " | " << arch << " | " << text(r[4]) << " | " << text(r[5])
-        << " | " << paperParameters(head, arch) << " |\n";
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << head << " | " << arch << " | "
+        << text(r[4]) << " | " << text(r[5]) << " | " << paperParameters(head, arch) << " |\n";
   }
   out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_params << ";\n```\n</details>\n";
 
   // SR and T against N, and against the sampler's steps, per model.
   const std::string sql_runs =
-      "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END) "
-      "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(cols) + ") GROUP BY r.eval_run_id";
+      "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> "
+      "'error' THEN r.time_s END) "
+      "FROM eval_results r WHERE r.eval_run_id IN (" +
+      joinIds(cols) + ") GROUP BY r.eval_run_id";
   std::map<int64_t, Row> stats;
   for (const Row& r : query(db, sql_runs)) stats[std::stoll(*r[0])] = r;
   std::ostringstream n_table, nfe_table;
@@ -281,17 +302,20 @@ void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column
       if (c.defaultSteps()) n_runs.push_back(c);
       if (c.family == "fmp" || c.family == "dmp") steps_runs[c.candidates].push_back(c);
     }
-    std::sort(n_runs.begin(), n_runs.end(), [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
+    std::sort(n_runs.begin(), n_runs.end(),
+              [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
     if (n_runs.size() >= 2) {
       for (const Column& c : n_runs) {
         const Row& r = stats[c.eval_run_id];
-        n_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | " << c.candidates << " | " << text(r[1])
-                << " | " << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4) << " |\n";
+        n_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | "
+                << c.candidates << " | " << text(r[1]) << " | " << fixed(num(r[2]), 1) << " | "
+                << fixed(num(r[3]), 4) << " |\n";
       }
     }
     for (auto& [n, list] : steps_runs) {
       if (list.size() < 2) continue;
-      // Steps per policy call: flow's Euler steps; diffusion's denoising steps (0 = all DDPM steps).
+      // Steps per policy call: flow's Euler steps; diffusion's denoising steps (0 = all DDPM
+      // steps).
       const auto steps = [](const Column& c) {
         if (c.family == "fmp") return c.flow_steps;
         return c.denoise_steps > 0 ? c.denoise_steps : c.diffusion_steps;
@@ -302,43 +326,55 @@ void writeAblation(std::ostream& out, db::Database& db, const std::vector<Column
       for (const Column& c : list) {
         const Row& r = stats[c.eval_run_id];
         const int k = steps(c);
-        const std::string sampler = c.family == "fmp" ? "Euler" : k == c.diffusion_steps || k == 0 ? "DDPM" : "DDIM";
-        nfe_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | " << n << " | " << sampler << " | "
-                  << (k > 0 ? std::to_string(k) : std::string("all")) << " | " << text(r[1]) << " | " << fixed(num(r[2]), 1) << " | "
-                  << fixed(num(r[3]), 4) << " |\n";
+        const std::string sampler = c.family == "fmp"                  ? "Euler"
+                                    : k == c.diffusion_steps || k == 0 ? "DDPM"
+                                                                       : "DDIM";
+        nfe_table << "| " << c.head << " / " << c.arch << " (#" << id << ") | " << c.label << " | "
+                  << n << " | " << sampler << " | "
+                  << (k > 0 ? std::to_string(k) : std::string("all")) << " | " << text(r[1])
+                  << " | " << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4) << " |\n";
       }
     }
   }
   if (!n_table.str().empty()) {
-    out << "\n### SR and T against N per head (paper Fig. 3 / Fig. 6)\n\n| model | planner | N | tasks | SR (%) | T (s) |\n"
-           "|---|---|---:|---:|---:|---:|\n" << n_table.str();
+    out << "\n### SR and T against N per head (paper Fig. 3 / Fig. 6)\n\n| model | planner | N | "
+           "tasks | SR (%) | T (s) |\n"
+           "|---|---|---:|---:|---:|---:|\n"
+        << n_table.str();
     out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_runs << ";\n```\n</details>\n";
   }
   if (!nfe_table.str().empty()) {
-    out << "\n### SR and T against the sampler's steps (NFE per policy call, paper Fig. 5)\n\nOne network evaluation per "
+    out << "\n### SR and T against the sampler's steps (NFE per policy call, paper Fig. 5)\n\nOne "
+           "network evaluation per "
            "step: flow's Euler steps, diffusion's DDPM (all steps) or DDIM steps.\n\n"
-           "| model | planner | N | sampler | NFE per call | tasks | SR (%) | T (s) |\n|---|---|---:|---|---:|---:|---:|---:|\n"
+           "| model | planner | N | sampler | NFE per call | tasks | SR (%) | T (s) "
+           "|\n|---|---|---:|---|---:|---:|---:|---:|\n"
         << nfe_table.str();
     out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_runs << ";\n```\n</details>\n";
   }
 }
 
-
 /// The `views` most informative tasks as viewer pages, linked from a table: the best planner's
 /// failures first (best = highest SR over the table-study runs), then the tasks most runs failed.
-void writeViews(db::Database& db, const ReportSettings& settings, std::ostringstream& out, ReportResult& result) {
+void writeViews(db::Database& db, const ReportSettings& settings, std::ostringstream& out,
+                ReportResult& result) {
   const std::string table = "json_extract(e.settings_json, '$.study') IS NOT 'diversity'";
-  const std::vector<Row> best = query(db,
-      "SELECT e.id, e.planner FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id WHERE " + table +
-      " GROUP BY e.id ORDER BY avg(r.success_5cm) DESC, e.id LIMIT 1");
+  const std::vector<Row> best = query(
+      db,
+      "SELECT e.id, e.planner FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id WHERE " +
+          table + " GROUP BY e.id ORDER BY avg(r.success_5cm) DESC, e.id LIMIT 1");
   if (best.empty()) return;
   const std::string sql =
       "SELECT r.problem_id, p.family, max(CASE WHEN r.eval_run_id = " + text(best[0][0]) +
-      " THEN 1 - r.success_5cm ELSE 0 END) AS best_failed, sum(1 - r.success_5cm) AS failed, count(*) AS runs "
-      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id JOIN problems p ON p.id = r.problem_id WHERE " + table +
-      " GROUP BY r.problem_id ORDER BY best_failed DESC, failed DESC, r.problem_id LIMIT " + std::to_string(settings.views);
+      " THEN 1 - r.success_5cm ELSE 0 END) AS best_failed, sum(1 - r.success_5cm) AS failed, "
+      "count(*) AS runs "
+      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id JOIN problems p ON p.id = "
+      "r.problem_id WHERE " +
+      table + " GROUP BY r.problem_id ORDER BY best_failed DESC, failed DESC, r.problem_id LIMIT " +
+      std::to_string(settings.views);
   out << "\n## Views\n\nBrowser pages (`fmp view`; open from disk) of the " << settings.views
-      << " most informative tasks: those " << text(best[0][1]) << " (the best SR) failed first, then those most runs failed. "
+      << " most informative tasks: those " << text(best[0][1])
+      << " (the best SR) failed first, then those most runs failed. "
       << "Each shows every planner's path and the re-drawn best-of-N fan.\n\n| task | family | "
       << text(best[0][1]) << " failed | runs failed | page |\n|---:|---|---|---:|---|\n";
   // A Markdown table cell: no pipes, no line breaks.
@@ -356,12 +392,13 @@ void writeViews(db::Database& db, const ReportSettings& settings, std::ostringst
     try {
       const ViewSummary s = writeView(v);
       result.views.push_back(s.index_path);
-      link = "[" + dir + "/index.html](" + dir + "/index.html)" + (s.notes.empty() ? "" : " (" + cell(s.notes.front()) + ")");
+      link = "[" + dir + "/index.html](" + dir + "/index.html)" +
+             (s.notes.empty() ? "" : " (" + cell(s.notes.front()) + ")");
     } catch (const std::exception& e) {  // one page that cannot be written does not cost the report
       link = "not written: " + cell(e.what());
     }
-    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << (text(r[2]) == "1" ? "yes" : "no") << " | " << text(r[3])
-        << "/" << text(r[4]) << " | " << link << " |\n";
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << (text(r[2]) == "1" ? "yes" : "no")
+        << " | " << text(r[3]) << "/" << text(r[4]) << " | " << link << " |\n";
   }
   out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql << ";\n```\n</details>\n";
 }
@@ -376,33 +413,46 @@ ReportResult writeReport(const ReportSettings& settings) {
   std::ostringstream out;
 
   const std::vector<Row> suites = query(db,
-      "SELECT s.hash, s.name, s.problem_count, s.families_json, s.settings_json, r.seed, r.code_version, r.started_at "
-      "FROM suites s JOIN runs r ON r.id = s.run_id WHERE s.hash IN (SELECT suite_hash FROM eval_runs) "
-      "GROUP BY s.hash ORDER BY min(s.id)");
-  if (suites.empty()) throw Error(settings.results_path + ": no eval results for any suite (run fmp eval first)");
+                                        "SELECT s.hash, s.name, s.problem_count, s.families_json, "
+                                        "s.settings_json, r.seed, r.code_version, r.started_at "
+                                        "FROM suites s JOIN runs r ON r.id = s.run_id WHERE s.hash "
+                                        "IN (SELECT suite_hash FROM eval_runs) "
+                                        "GROUP BY s.hash ORDER BY min(s.id)");
+  if (suites.empty())
+    throw Error(settings.results_path + ": no eval results for any suite (run fmp eval first)");
 
   out << "# fmp evaluation report\n\n";
-  out << "Written " << db::utcNow() << " by fmp " << codeVersion() << " from `" << settings.results_path
+  out << "Written " << db::utcNow() << " by fmp " << codeVersion() << " from `"
+      << settings.results_path
       << "`. Every number below is computed by the SQL shown under its table; run it with "
-      << "`fmp db query " << settings.results_path << " \"SQL\"` to reproduce it (Table I blocks read the `v_table1` view, db/README.md; in the other tables std = sqrt of the last column).\n";
+      << "`fmp db query " << settings.results_path
+      << " \"SQL\"` to reproduce it (Table I blocks read the `v_table1` view, db/README.md; in the "
+         "other tables std = sqrt of the last column).\n";
 
   // Machines: every run that wrote a result or a diversity row.
-  out << "\n## Setup\n\n**Machines** (runs that wrote results):\n\n| run | host | CPU | hardware threads | OS | started | code version | seed |\n|---|---|---|---|---|---|---|---|\n";
+  out << "\n## Setup\n\n**Machines** (runs that wrote results):\n\n| run | host | CPU | hardware "
+         "threads | OS | started | code version | seed |\n|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : query(db,
-           "SELECT id, host, json_extract(settings_json, '$.machine.cpu'), json_extract(settings_json, '$.machine.hardware_threads'), "
-           "json_extract(settings_json, '$.machine.os'), started_at, code_version, seed FROM runs WHERE kind = 'eval' AND "
-           "(id IN (SELECT run_id FROM eval_results) OR id IN (SELECT run_id FROM diversity_results)) ORDER BY id")) {
-    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | " << text(r[3]) << " | " << text(r[4])
-        << " | " << text(r[5]) << " | " << text(r[6]) << " | " << text(r[7]) << " |\n";
+                            "SELECT id, host, json_extract(settings_json, '$.machine.cpu'), "
+                            "json_extract(settings_json, '$.machine.hardware_threads'), "
+                            "json_extract(settings_json, '$.machine.os'), started_at, "
+                            "code_version, seed FROM runs WHERE kind = 'eval' AND "
+                            "(id IN (SELECT run_id FROM eval_results) OR id IN (SELECT run_id FROM "
+                            "diversity_results)) ORDER BY id")) {
+    out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | " << text(r[3])
+        << " | " << text(r[4]) << " | " << text(r[5]) << " | " << text(r[6]) << " | " << text(r[7])
+        << " |\n";
   }
   out << "\n**Models:**\n\n";
-  const std::vector<Row> models = query(db,
-      "SELECT id, name, path, file_hash, dataset_hash, stats_json, config_json FROM models WHERE id IN "
-      "(SELECT model_id FROM eval_runs WHERE model_id IS NOT NULL) ORDER BY id");
+  const std::vector<Row> models =
+      query(db,
+            "SELECT id, name, path, file_hash, dataset_hash, stats_json, config_json FROM models "
+            "WHERE id IN "
+            "(SELECT model_id FROM eval_runs WHERE model_id IS NOT NULL) ORDER BY id");
   if (models.empty()) out << "- none (classical planners only)\n";
   for (const Row& r : models) {
-    out << "- model " << text(r[0]) << " `" << text(r[1]) << "` (" << text(r[2]) << "), file " << text(r[3])
-        << ", dataset " << text(r[4]) << "\n";
+    out << "- model " << text(r[0]) << " `" << text(r[1]) << "` (" << text(r[2]) << "), file "
+        << text(r[3]) << ", dataset " << text(r[4]) << "\n";
     if (r[5]) {
       nlohmann::json stats = nlohmann::json::parse(*r[5], nullptr, false);
       if (stats.is_object()) {
@@ -415,31 +465,48 @@ ReportResult writeReport(const ReportSettings& settings) {
     }
   }
   out << "\n**Metric definitions** (per task; per family mean ± population std):\n\n"
-      << "- **T**: wall-clock planning time from problem in to chosen path out (for fmp-N: policy sampling + best-of-N "
-         "collision checking, plus the guidance steps of +guide and the optimiser repair of +opt), same machine and run for every planner; over all tasks except `error` rows.\n"
-      << "- **SR**: share of tasks whose path ends with the end-effector within 5 cm and 15° of the goal pose "
-         "(strict: 1 cm / 15°), stays within joint limits and is free of scene and self collision at every waypoint "
-         "and on every segment (checked at a fixed joint resolution); over all tasks (errors and timeouts count as failures).\n"
+      << "- **T**: wall-clock planning time from problem in to chosen path out (for fmp-N: policy "
+         "sampling + best-of-N "
+         "collision checking, plus the guidance steps of +guide and the optimiser repair of +opt), "
+         "same machine and run for every planner; over all tasks except `error` rows.\n"
+      << "- **SR**: share of tasks whose path ends with the end-effector within 5 cm and 15° of "
+         "the goal pose "
+         "(strict: 1 cm / 15°), stays within joint limits and is free of scene and self collision "
+         "at every waypoint "
+         "and on every segment (checked at a fixed joint resolution); over all tasks (errors and "
+         "timeouts count as failures).\n"
       << "- **C** = Σ‖q_{t+1} − q_t‖₂ (rad), **S** = mean‖q_{t+1} − 2q_t + q_{t−1}‖₂ (rad/step²), "
-         "**J** = mean‖q_{t+2} − 3q_{t+1} + 3q_t − q_{t−1}‖₂ (rad/step³), on paths interpolated to the dataset's "
+         "**J** = mean‖q_{t+2} − 3q_{t+1} + 3q_t − q_{t−1}‖₂ (rad/step³), on paths interpolated to "
+         "the dataset's "
          "per-joint step (eval settings `metrics.max_step_rad`); over successful tasks.\n"
-      << "- **Best-of-N** (paper Alg. 3): each candidate is truncated at its first waypoint that reaches the goal "
-         "(5 cm / 15°); its cost is the number of waypoints whose robot–scene signed distance is below δ_safe (or in "
-         "self collision); the first candidate of cost 0 that reaches the goal is returned. Candidates checked counts "
+      << "- **Best-of-N** (paper Alg. 3): each candidate is truncated at its first waypoint that "
+         "reaches the goal "
+         "(5 cm / 15°); its cost is the number of waypoints whose robot–scene signed distance is "
+         "below δ_safe (or in "
+         "self collision); the first candidate of cost 0 that reaches the goal is returned. "
+         "Candidates checked counts "
          "candidates examined up to the choice.\n"
-      << "- Statuses: `success`, `no_path`, `collision` (also joint-limit violations), `goal_missed`, `timeout`, `error`.\n";
+      << "- Statuses: `success`, `no_path`, `collision` (also joint-limit violations), "
+         "`goal_missed`, `timeout`, `error`.\n";
 
   for (const Row& srow : suites) {
     const std::string hash = *srow[0];
     out << "\n## Suite `" << text(srow[1]) << "` — " << hash << "\n\n"
-        << text(srow[2]) << " problems, per family `" << text(srow[3]) << "`; made with seed " << text(srow[5]) << " by fmp "
-        << text(srow[6]) << " at " << text(srow[7]) << "; settings `" << text(srow[4]) << "`.\n";
+        << text(srow[2]) << " problems, per family `" << text(srow[3]) << "`; made with seed "
+        << text(srow[5]) << " by fmp " << text(srow[6]) << " at " << text(srow[7]) << "; settings `"
+        << text(srow[4]) << "`.\n";
 
     std::vector<Column> all;
-    for (const Row& r : query(db, "SELECT e.id, e.planner, e.settings_json, e.model_id, json_extract(m.config_json, '$.head'), "
-                                      "json_extract(m.config_json, '$.head_arch'), json_extract(m.stats_json, '$.parameters'), "
-                                      "json_extract(m.config_json, '$.diffusion_steps') FROM eval_runs e LEFT JOIN models m ON m.id = e.model_id WHERE e.suite_hash = '" + hash +
-                                      "' AND json_extract(e.settings_json, '$.study') IS NOT 'diversity' ORDER BY e.id")) {
+    for (const Row& r : query(db,
+                              "SELECT e.id, e.planner, e.settings_json, e.model_id, "
+                              "json_extract(m.config_json, '$.head'), "
+                              "json_extract(m.config_json, '$.head_arch'), "
+                              "json_extract(m.stats_json, '$.parameters'), "
+                              "json_extract(m.config_json, '$.diffusion_steps') FROM eval_runs e "
+                              "LEFT JOIN models m ON m.id = e.model_id WHERE e.suite_hash = '" +
+                                  hash +
+                                  "' AND json_extract(e.settings_json, '$.study') IS NOT "
+                                  "'diversity' ORDER BY e.id")) {
       Column c;
       c.eval_run_id = std::stoll(*r[0]);
       c.label = *r[1];
@@ -455,7 +522,8 @@ ReportResult writeReport(const ReportSettings& settings) {
       c.parameters = r[6] ? std::stoll(*r[6]) : 0;
       c.diffusion_steps = r[7] ? std::stoi(*r[7]) : 0;
       c.selection = c.settings.value("selection", std::string());
-      c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair") && c.settings.value("goal_completion", true);
+      c.plain = !c.settings.contains("guidance") && !c.settings.contains("repair") &&
+                c.settings.value("goal_completion", true);
       const auto n = query(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + *r[0]);
       if (num(n[0][0]) == 0) continue;
       all.push_back(std::move(c));
@@ -482,7 +550,8 @@ ReportResult writeReport(const ReportSettings& settings) {
       if (c.kind != "fmp") return std::make_tuple(2, 0, 0, c.label);
       return std::make_tuple(4, c.candidates, c.flow_steps, c.label);
     };
-    std::sort(cols.begin(), cols.end(), [&](const Column& a, const Column& b) { return rank(a) < rank(b); });
+    std::sort(cols.begin(), cols.end(),
+              [&](const Column& a, const Column& b) { return rank(a) < rank(b); });
     std::vector<Column> table;  // Table I: default flow steps only
     for (const Column& c : cols) {
       if (c.defaultSteps()) table.push_back(c);
@@ -492,8 +561,11 @@ ReportResult writeReport(const ReportSettings& settings) {
           << joinIds(cols) << "; all: " << joinIds(all) << ").\n";
     }
     std::set<std::string> fam_set;
-    for (const Row& r : query(db, "SELECT DISTINCT p.family FROM suite_problems sp JOIN suites s ON s.id = sp.suite_id "
-                                  "JOIN problems p ON p.id = sp.problem_id WHERE s.hash = '" + hash + "'")) {
+    for (const Row& r : query(
+             db,
+             "SELECT DISTINCT p.family FROM suite_problems sp JOIN suites s ON s.id = sp.suite_id "
+             "JOIN problems p ON p.id = sp.problem_id WHERE s.hash = '" +
+                 hash + "'")) {
       fam_set.insert(*r[0]);
     }
     const std::vector<std::string> families = familyOrder(fam_set);
@@ -502,31 +574,44 @@ ReportResult writeReport(const ReportSettings& settings) {
       out << "\n### Table I — planners × task families (best value in bold)\n";
       out << "\nColumns: ";
       for (const Column& c : table) {
-        out << "`" << c.label << "` = eval run " << c.eval_run_id << " (config " << c.settings.value("config_hash", std::string());
+        out << "`" << c.label << "` = eval run " << c.eval_run_id << " (config "
+            << c.settings.value("config_hash", std::string());
         if (c.kind == "fmp") {
-          out << (!c.settings.contains("goal_completion") ? ", goal completion not recorded (before it existed: truncated)"
-                  : c.settings.value("goal_completion", true) ? ", goal completion on: the chosen path is joined to the goal configuration"
-                                                               : ", goal completion off: truncated at the goal region (paper protocol)");
+          out << (!c.settings.contains("goal_completion")
+                      ? ", goal completion not recorded (before it existed: truncated)"
+                  : c.settings.value("goal_completion", true)
+                      ? ", goal completion on: the chosen path is joined to the goal configuration"
+                      : ", goal completion off: truncated at the goal region (paper protocol)");
         }
         out << "); ";
       }
       out << "\n";
       for (const Metric& m : metricBlocks()) {
         writeBlock(out, db, m, table, families);
-        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << blockSql(m, joinIds(table)) << ";\n```\n</details>\n";
+        out << "\n<details><summary>SQL</summary>\n\n```sql\n"
+            << blockSql(m, joinIds(table)) << ";\n```\n</details>\n";
       }
       // Extra per-task columns: statuses, candidates checked, clearance.
-      out << "\n### Outcomes per planner\n\nClearances are the least over the configurations the collision check visits "
-             "(waypoints and segment samples); path sanity is of the paths as the planners returned them.\n\n"
-             "| planner | tasks | success | no_path | collision | goal_missed | timeout | error | candidates checked (mean) | "
-             "min scene clearance m (mean, successes) | min self clearance m (mean, successes) | max step rad (largest) | "
-             "waypoints (mean) | goal distance rad (mean, successes) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      out << "\n### Outcomes per planner\n\nClearances are the least over the configurations the "
+             "collision check visits "
+             "(waypoints and segment samples); path sanity is of the paths as the planners "
+             "returned them.\n\n"
+             "| planner | tasks | success | no_path | collision | goal_missed | timeout | error | "
+             "candidates checked (mean) | "
+             "min scene clearance m (mean, successes) | min self clearance m (mean, successes) | "
+             "max step rad (largest) | "
+             "waypoints (mean) | goal distance rad (mean, successes) "
+             "|\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
       const std::string sql_status =
-          "SELECT r.eval_run_id, count(*), sum(r.status = 'success'), sum(r.status = 'no_path'), sum(r.status = 'collision'), "
-          "sum(r.status = 'goal_missed'), sum(r.status = 'timeout'), sum(r.status = 'error'), avg(r.candidates_checked), "
+          "SELECT r.eval_run_id, count(*), sum(r.status = 'success'), sum(r.status = 'no_path'), "
+          "sum(r.status = 'collision'), "
+          "sum(r.status = 'goal_missed'), sum(r.status = 'timeout'), sum(r.status = 'error'), "
+          "avg(r.candidates_checked), "
           "avg(CASE WHEN r.status = 'success' THEN r.min_clearance_m END), "
-          "avg(CASE WHEN r.status = 'success' THEN r.min_self_clearance_m END), max(r.max_step_rad), avg(r.waypoints), "
-          "avg(CASE WHEN r.status = 'success' THEN r.goal_distance_rad END) FROM eval_results r WHERE r.eval_run_id IN (" +
+          "avg(CASE WHEN r.status = 'success' THEN r.min_self_clearance_m END), "
+          "max(r.max_step_rad), avg(r.waypoints), "
+          "avg(CASE WHEN r.status = 'success' THEN r.goal_distance_rad END) FROM eval_results r "
+          "WHERE r.eval_run_id IN (" +
           joinIds(table) + ") GROUP BY r.eval_run_id";
       std::map<int64_t, Row> by_run;
       for (const Row& r : query(db, sql_status)) by_run[std::stoll(*r[0])] = r;
@@ -534,20 +619,27 @@ ReportResult writeReport(const ReportSettings& settings) {
         const Row& r = by_run[c.eval_run_id];
         out << "| " << c.label;
         for (int k = 1; k <= 7; ++k) out << " | " << text(r[static_cast<size_t>(k)]);
-        out << " | " << (r[8] ? fixed(num(r[8]), 1) : "–") << " | " << (r[9] ? fixed(num(r[9]), 4) : "–") << " | "
-            << (r[10] ? fixed(num(r[10]), 4) : "–") << " | " << (r[11] ? fixed(num(r[11]), 4) : "–") << " | "
-            << (r[12] ? fixed(num(r[12]), 1) : "–") << " | " << (r[13] ? fixed(num(r[13]), 4) : "–") << " |\n";
+        out << " | " << (r[8] ? fixed(num(r[8]), 1) : "–") << " | "
+            << (r[9] ? fixed(num(r[9]), 4) : "–") << " | " << (r[10] ? fixed(num(r[10]), 4) : "–")
+            << " | " << (r[11] ? fixed(num(r[11]), 4) : "–") << " | "
+            << (r[12] ? fixed(num(r[12]), 1) : "–") << " | " << (r[13] ? fixed(num(r[13]), 4) : "–")
+            << " |\n";
       }
-      out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_status << ";\n```\n</details>\n";
+      out << "\n<details><summary>SQL</summary>\n\n```sql\n"
+          << sql_status << ";\n```\n</details>\n";
 
       // The Pareto view: one point per planner (and per N), all tasks of the suite.
       const std::string sql_pareto =
-          "SELECT r.eval_run_id, 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END) "
-          "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(cols) + ") GROUP BY r.eval_run_id";
+          "SELECT r.eval_run_id, 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' "
+          "THEN r.time_s END) "
+          "FROM eval_results r WHERE r.eval_run_id IN (" +
+          joinIds(cols) + ") GROUP BY r.eval_run_id";
       std::map<int64_t, Row> pareto;
       for (const Row& r : query(db, sql_pareto)) pareto[std::stoll(*r[0])] = r;
-      out << "\n### SR versus T (one point per planner and per N)\n\nA planner is on the front when no other has both a "
-             "higher SR and a lower T.\n\n| planner | SR (%) | T (s) | on the front |\n|---|---:|---:|---|\n";
+      out << "\n### SR versus T (one point per planner and per N)\n\nA planner is on the front "
+             "when no other has both a "
+             "higher SR and a lower T.\n\n| planner | SR (%) | T (s) | on the front "
+             "|\n|---|---:|---:|---|\n";
       for (const Column& c : cols) {
         const Row& r = pareto[c.eval_run_id];
         bool front = true;
@@ -557,9 +649,11 @@ ReportResult writeReport(const ReportSettings& settings) {
             front = false;
           }
         }
-        out << "| " << c.label << " | " << fixed(num(r[1]), 1) << " | " << fixed(num(r[2]), 4) << " | " << (front ? "yes" : "") << " |\n";
+        out << "| " << c.label << " | " << fixed(num(r[1]), 1) << " | " << fixed(num(r[2]), 4)
+            << " | " << (front ? "yes" : "") << " |\n";
       }
-      out << "\n![SR versus T](sr_vs_t.png)\n\n<details><summary>SQL</summary>\n\n```sql\n" << sql_pareto << ";\n```\n</details>\n";
+      out << "\n![SR versus T](sr_vs_t.png)\n\n<details><summary>SQL</summary>\n\n```sql\n"
+          << sql_pareto << ";\n```\n</details>\n";
 
       // Time split of the fmp planners.
       std::vector<Column> fmp;
@@ -569,16 +663,25 @@ ReportResult writeReport(const ReportSettings& settings) {
       if (!fmp.empty()) {
         const std::string sql_split =
             "SELECT r.eval_run_id, count(*), avg(r.time_s), "
-            "avg(json_extract(r.details_json, '$.sample_s') - coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
-            "avg(json_extract(r.details_json, '$.check_s')), sum(json_extract(r.details_json, '$.configurations_checked')), "
-            "sum(json_extract(r.details_json, '$.check_s')), avg(coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
-            "avg(coalesce(json_extract(r.details_json, '$.repair_s'), 0)), count(json_extract(r.details_json, '$.repair_s')), "
+            "avg(json_extract(r.details_json, '$.sample_s') - "
+            "coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
+            "avg(json_extract(r.details_json, '$.check_s')), sum(json_extract(r.details_json, "
+            "'$.configurations_checked')), "
+            "sum(json_extract(r.details_json, '$.check_s')), "
+            "avg(coalesce(json_extract(r.details_json, '$.guidance_s'), 0)), "
+            "avg(coalesce(json_extract(r.details_json, '$.repair_s'), 0)), "
+            "count(json_extract(r.details_json, '$.repair_s')), "
             "sum(coalesce(json_extract(r.details_json, '$.repair.repaired'), 0)) "
-            "FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(fmp) + ") AND r.status <> 'error' GROUP BY r.eval_run_id";
-        out << "\n### fmp time split (mean per task)\n\nSampling is the policy without its guidance steps; checking is "
-               "best-of-N; optimisation is the repair of fmp-N+opt (tasks where no candidate was valid), whose verified "
-               "paths the evaluator then judges like any other.\n\n| planner | tasks | T (s) | policy sampling (s) | "
-               "guidance (s) | best-of-N checking (s) | optimisation (s) | repairs tried / verified | checked configurations/s |\n"
+            "FROM eval_results r WHERE r.eval_run_id IN (" +
+            joinIds(fmp) + ") AND r.status <> 'error' GROUP BY r.eval_run_id";
+        out << "\n### fmp time split (mean per task)\n\nSampling is the policy without its "
+               "guidance steps; checking is "
+               "best-of-N; optimisation is the repair of fmp-N+opt (tasks where no candidate was "
+               "valid), whose verified "
+               "paths the evaluator then judges like any other.\n\n| planner | tasks | T (s) | "
+               "policy sampling (s) | "
+               "guidance (s) | best-of-N checking (s) | optimisation (s) | repairs tried / "
+               "verified | checked configurations/s |\n"
                "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
         std::map<int64_t, Row> split;
         for (const Row& r : query(db, sql_split)) split[std::stoll(*r[0])] = r;
@@ -586,46 +689,56 @@ ReportResult writeReport(const ReportSettings& settings) {
           if (!split.count(c.eval_run_id)) continue;
           const Row& r = split[c.eval_run_id];
           const double rate = num(r[6]) > 0 && num(r[5]) > 0 ? num(r[5]) / num(r[6]) : std::nan("");
-          out << "| " << c.label << " | " << text(r[1]) << " | " << fixed(num(r[2]), 4) << " | " << fixed(num(r[3]), 4)
-              << " | " << fixed(num(r[7]), 4) << " | " << fixed(num(r[4]), 4) << " | " << fixed(num(r[8]), 4) << " | "
+          out << "| " << c.label << " | " << text(r[1]) << " | " << fixed(num(r[2]), 4) << " | "
+              << fixed(num(r[3]), 4) << " | " << fixed(num(r[7]), 4) << " | " << fixed(num(r[4]), 4)
+              << " | " << fixed(num(r[8]), 4) << " | "
               << (num(r[9]) > 0 ? text(r[9]) + " / " + text(r[10]) : "–") << " | "
               << (std::isfinite(rate) ? fixed(rate, 0) : "–") << " |\n";
         }
-        out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_split << ";\n```\n</details>\n";
+        out << "\n<details><summary>SQL</summary>\n\n```sql\n"
+            << sql_split << ";\n```\n</details>\n";
 
         // Sweeps: N at default flow steps; flow steps per N.
-        std::map<int, std::vector<Column>> by_n;     // flow steps sweep, per N
+        std::map<int, std::vector<Column>> by_n;  // flow steps sweep, per N
         std::vector<Column> n_sweep;
         for (const Column& c : fmp) {
           if (c.selection != "first-valid" || !c.plain) continue;
           if (c.flow_steps == 20) n_sweep.push_back(c);
           by_n[c.candidates].push_back(c);
         }
-        const auto sweepTable = [&](const std::string& title, const std::vector<Column>& runs, const std::string& x,
-                                    const std::string& png) {
+        const auto sweepTable = [&](const std::string& title, const std::vector<Column>& runs,
+                                    const std::string& x, const std::string& png) {
           const std::string sql =
-              "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status <> 'error' THEN r.time_s END), "
-              "avg(r.candidates_checked) FROM eval_results r WHERE r.eval_run_id IN (" + joinIds(runs) + ") GROUP BY r.eval_run_id";
+              "SELECT r.eval_run_id, count(*), 100.0 * avg(r.success_5cm), avg(CASE WHEN r.status "
+              "<> 'error' THEN r.time_s END), "
+              "avg(r.candidates_checked) FROM eval_results r WHERE r.eval_run_id IN (" +
+              joinIds(runs) + ") GROUP BY r.eval_run_id";
           std::map<int64_t, Row> rows;
           for (const Row& r : query(db, sql)) rows[std::stoll(*r[0])] = r;
-          out << "\n### " << title << "\n\n| planner | " << x << " | tasks | SR (%) | T (s) | candidates checked |\n|---|---:|---:|---:|---:|---:|\n";
+          out << "\n### " << title << "\n\n| planner | " << x
+              << " | tasks | SR (%) | T (s) | candidates checked "
+                 "|\n|---|---:|---:|---:|---:|---:|\n";
           for (const Column& c : runs) {
             const Row& r = rows[c.eval_run_id];
-            out << "| " << c.label << " | " << (x == "N" ? c.candidates : c.flow_steps) << " | " << text(r[1]) << " | "
-                << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4) << " | " << fixed(num(r[4]), 1) << " |\n";
+            out << "| " << c.label << " | " << (x == "N" ? c.candidates : c.flow_steps) << " | "
+                << text(r[1]) << " | " << fixed(num(r[2]), 1) << " | " << fixed(num(r[3]), 4)
+                << " | " << fixed(num(r[4]), 1) << " |\n";
           }
-          out << "\n![" << title << "](" << png << ")\n\n<details><summary>SQL</summary>\n\n```sql\n" << sql
-              << ";\n```\n</details>\n";
+          out << "\n![" << title << "](" << png
+              << ")\n\n<details><summary>SQL</summary>\n\n```sql\n"
+              << sql << ";\n```\n</details>\n";
         };
         if (n_sweep.size() >= 2) {
-          std::sort(n_sweep.begin(), n_sweep.end(), [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
+          std::sort(n_sweep.begin(), n_sweep.end(),
+                    [](const Column& a, const Column& b) { return a.candidates < b.candidates; });
           sweepTable("Best-of-N sweep: SR and T vs N (flow steps 20)", n_sweep, "N", "sr_vs_n.png");
         }
         for (auto& [n, runs] : by_n) {
           if (runs.size() < 2) continue;
-          std::sort(runs.begin(), runs.end(), [](const Column& a, const Column& b) { return a.flow_steps < b.flow_steps; });
-          sweepTable("Flow-step sweep: SR and T vs Euler steps (N = " + std::to_string(n) + ")", runs, "flow steps",
-                     "sr_vs_flow_steps.png");
+          std::sort(runs.begin(), runs.end(),
+                    [](const Column& a, const Column& b) { return a.flow_steps < b.flow_steps; });
+          sweepTable("Flow-step sweep: SR and T vs Euler steps (N = " + std::to_string(n) + ")",
+                     runs, "flow steps", "sr_vs_flow_steps.png");
         }
       }
     }
@@ -634,21 +747,29 @@ ReportResult writeReport(const ReportSettings& settings) {
 
     // Diversity study.
     const std::string sql_div =
-        "SELECT er.planner, d.problem_id, p.family, d.candidates, d.joint_diversity_rad, d.joint_diversity_std, d.ee_diversity_m, "
-        "d.ee_diversity_std, d.goal_reaching, d.collision_free, d.both_ok, d.time_s FROM diversity_results d "
-        "JOIN eval_runs er ON er.id = d.eval_run_id JOIN problems p ON p.id = d.problem_id WHERE er.suite_hash = '" + hash +
-        "' ORDER BY er.id, d.id";
+        "SELECT er.planner, d.problem_id, p.family, d.candidates, d.joint_diversity_rad, "
+        "d.joint_diversity_std, d.ee_diversity_m, "
+        "d.ee_diversity_std, d.goal_reaching, d.collision_free, d.both_ok, d.time_s FROM "
+        "diversity_results d "
+        "JOIN eval_runs er ON er.id = d.eval_run_id JOIN problems p ON p.id = d.problem_id WHERE "
+        "er.suite_hash = '" +
+        hash + "' ORDER BY er.id, d.id";
     const std::vector<Row> div = query(db, sql_div);
     if (!div.empty()) {
-      out << "\n### Best-of-N sampling: path diversity for fixed queries\n\nMean pairwise per-waypoint distance across the N "
-             "sampled paths (± std over pairs); goal-reaching and collision-free (cost 0 at δ_safe) counts out of N.\n\n"
-             "| planner | problem | family | N | joint diversity (rad) | EE diversity (m) | goal-reaching | collision-free | both |\n"
+      out << "\n### Best-of-N sampling: path diversity for fixed queries\n\nMean pairwise "
+             "per-waypoint distance across the N "
+             "sampled paths (± std over pairs); goal-reaching and collision-free (cost 0 at "
+             "δ_safe) counts out of N.\n\n"
+             "| planner | problem | family | N | joint diversity (rad) | EE diversity (m) | "
+             "goal-reaching | collision-free | both |\n"
              "|---|---:|---|---:|---:|---:|---:|---:|---:|\n";
       for (const Row& r : div) {
-        out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | " << text(r[3]) << " | "
+        out << "| " << text(r[0]) << " | " << text(r[1]) << " | " << text(r[2]) << " | "
+            << text(r[3]) << " | "
             << (r[4] ? fixed(num(r[4]), 3) + " ± " + fixed(num(r[5]), 3) : "–") << " | "
-            << (r[6] ? fixed(num(r[6]), 3) + " ± " + fixed(num(r[7]), 3) : "–") << " | " << text(r[8]) << "/" << text(r[3])
-            << " | " << text(r[9]) << "/" << text(r[3]) << " | " << text(r[10]) << "/" << text(r[3]) << " |\n";
+            << (r[6] ? fixed(num(r[6]), 3) + " ± " + fixed(num(r[7]), 3) : "–") << " | "
+            << text(r[8]) << "/" << text(r[3]) << " | " << text(r[9]) << "/" << text(r[3]) << " | "
+            << text(r[10]) << "/" << text(r[3]) << " |\n";
       }
       out << "\n<details><summary>SQL</summary>\n\n```sql\n" << sql_div << ";\n```\n</details>\n";
     }
@@ -659,8 +780,8 @@ ReportResult writeReport(const ReportSettings& settings) {
     if (!std::filesystem::exists(settings.plot_script)) {
       result.plot_message = settings.plot_script + ": plot script not found";
     } else {
-      const std::string cmd = settings.python + " '" + settings.plot_script + "' --results '" + settings.results_path +
-                              "' --out '" + settings.out_dir + "' 2>&1";
+      const std::string cmd = settings.python + " '" + settings.plot_script + "' --results '" +
+                              settings.results_path + "' --out '" + settings.out_dir + "' 2>&1";
       std::string output;
       if (FILE* pipe = popen(cmd.c_str(), "r")) {
         char buf[512];
@@ -670,7 +791,8 @@ ReportResult writeReport(const ReportSettings& settings) {
       } else {
         result.plot_message = "cannot run " + cmd;
       }
-      for (const char* png : {"sr_vs_t.png", "sr_vs_n.png", "time_vs_n.png", "sr_vs_flow_steps.png"}) {
+      for (const char* png :
+           {"sr_vs_t.png", "sr_vs_n.png", "time_vs_n.png", "sr_vs_flow_steps.png"}) {
         const auto p = std::filesystem::path(settings.out_dir) / png;
         if (std::filesystem::exists(p)) result.plots.push_back(p.string());
       }

@@ -24,7 +24,8 @@ std::string blobText(const db::Statement& st, int column) {
 /// Problems made from the held-out spec `family` (its scenes' spec), in generation order.
 std::vector<int64_t> generatedProblems(db::Database& db, const std::string& family) {
   db::Statement st = db.prepare(
-      "SELECT p.id FROM problems p JOIN scenes s ON s.id = p.scene_id JOIN specs sp ON sp.id = s.spec_id "
+      "SELECT p.id FROM problems p JOIN scenes s ON s.id = p.scene_id JOIN specs sp ON sp.id = "
+      "s.spec_id "
       "WHERE sp.name = ?1 AND sp.split = 'heldout' AND p.split = 'heldout' "
       "ORDER BY s.scene_index, s.id, p.problem_index, p.id");
   st.bind(1, family);
@@ -35,7 +36,9 @@ std::vector<int64_t> generatedProblems(db::Database& db, const std::string& fami
 
 std::vector<std::string> suiteNames(db::Database& db) {
   std::vector<std::string> names;
-  db::Statement st = db.prepare("SELECT name || ' (' || hash || ', ' || problem_count || ' problems)' FROM suites ORDER BY id");
+  db::Statement st = db.prepare(
+      "SELECT name || ' (' || hash || ', ' || problem_count || ' problems)' FROM suites ORDER BY "
+      "id");
   while (st.step()) names.push_back(st.columnText(0));
   return names;
 }
@@ -60,7 +63,8 @@ SuiteInfo readSuite(db::Database& db, int64_t id) {
 }  // namespace
 
 const std::vector<std::string>& heldoutFamilies() {
-  static const std::vector<std::string> kFamilies = {"tabletop", "box", "bins", "shelf1", "shelf2", "shelf3"};
+  static const std::vector<std::string> kFamilies = {"tabletop", "box",    "bins",
+                                                     "shelf1",   "shelf2", "shelf3"};
   return kFamilies;
 }
 
@@ -73,10 +77,12 @@ std::string hashProblems(db::Database& db, const std::vector<int64_t>& problem_i
   for (int64_t id : problem_ids) {
     st.reset();
     st.bind(1, id);
-    if (!st.step()) throw Error(db.path() + ": suite problem " + std::to_string(id) + " is missing");
+    if (!st.step())
+      throw Error(db.path() + ": suite problem " + std::to_string(id) + " is missing");
     std::string row;
     for (int c = 0; c < 11; ++c) {
-      const std::string field = st.columnType(c) == db::ColumnType::Blob ? blobText(st, c) : st.columnText(c);
+      const std::string field =
+          st.columnType(c) == db::ColumnType::Blob ? blobText(st, c) : st.columnText(c);
       // Length-prefixed fields, so no two different rows serialise alike.
       row += std::to_string(field.size()) + ":" + field + ";";
     }
@@ -102,14 +108,16 @@ SuiteInfo findSuite(db::Database& db, const std::string& name_or_hash) {
   std::string listed;
   for (const std::string& s : suiteNames(db)) listed += (listed.empty() ? "" : "; ") + s;
   if (ids.empty()) {
-    throw Error(db.path() + ": no suite" + (name_or_hash.empty() ? "" : " named '" + name_or_hash + "'") +
-                " (suites here: " + (listed.empty() ? "none; make one with fmp suite make" : listed) + ")");
+    throw Error(
+        db.path() + ": no suite" + (name_or_hash.empty() ? "" : " named '" + name_or_hash + "'") +
+        " (suites here: " + (listed.empty() ? "none; make one with fmp suite make" : listed) + ")");
   }
   // Several rows: identical copies (same hash) are one suite; otherwise the choice is ambiguous.
   const SuiteInfo first = readSuite(db, ids[0]);
   for (int64_t id : ids) {
     if (readSuite(db, id).hash != first.hash) {
-      throw Error(db.path() + ": several suites match '" + name_or_hash + "'; name one by hash (" + listed + ")");
+      throw Error(db.path() + ": several suites match '" + name_or_hash + "'; name one by hash (" +
+                  listed + ")");
     }
   }
   return readSuite(db, ids.back());
@@ -118,39 +126,51 @@ SuiteInfo findSuite(db::Database& db, const std::string& name_or_hash) {
 void verifySuite(db::Database& db, const SuiteInfo& suite) {
   const std::string now = computeSuiteHash(db, suite.id);
   if (now != suite.hash) {
-    throw Error(db.path() + ": suite '" + suite.name + "' was modified after it was made: recorded hash " + suite.hash +
+    throw Error(db.path() + ": suite '" + suite.name +
+                "' was modified after it was made: recorded hash " + suite.hash +
                 ", its problems now hash to " + now + " (suites are immutable; make a new one)");
   }
 }
 
 std::vector<SuiteTask> suiteTasks(db::Database& db, int64_t suite_id) {
   db::Statement st = db.prepare(
-      "SELECT p.id, p.scene_id, sp.position, p.family FROM suite_problems sp JOIN problems p ON p.id = sp.problem_id "
+      "SELECT p.id, p.scene_id, sp.position, p.family FROM suite_problems sp JOIN problems p ON "
+      "p.id = sp.problem_id "
       "WHERE sp.suite_id = ?1 ORDER BY sp.position");
   st.bind(1, suite_id);
   std::vector<SuiteTask> tasks;
   while (st.step()) {
-    tasks.push_back({st.columnInt64(0), st.columnInt64(1), static_cast<int>(st.columnInt64(2)), st.columnText(3)});
+    tasks.push_back({st.columnInt64(0), st.columnInt64(1), static_cast<int>(st.columnInt64(2)),
+                     st.columnText(3)});
   }
   return tasks;
 }
 
-SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, const SuiteProgress& progress) {
+SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot,
+                    const SuiteProgress& progress) {
   if (settings.name.empty()) throw Error("fmp suite make: --name must not be empty");
   if (settings.out.empty()) throw Error("fmp suite make: --out is required");
   if (!settings.from_existing && settings.per_family < 1) {
     throw Error("--per-family must be >= 1, got " + std::to_string(settings.per_family));
   }
-  nlohmann::json js{{"name", settings.name}, {"per_family", settings.per_family}, {"seed", settings.seed},
-                    {"families", settings.families}, {"problems_per_scene", settings.problems_per_scene},
-                    {"from_existing", settings.from_existing}, {"split", settings.split},
-                    {"points", settings.scene.points}, {"cloud", settings.scene.cloud}, {"robot", robot.name()}};
+  nlohmann::json js{{"name", settings.name},
+                    {"per_family", settings.per_family},
+                    {"seed", settings.seed},
+                    {"families", settings.families},
+                    {"problems_per_scene", settings.problems_per_scene},
+                    {"from_existing", settings.from_existing},
+                    {"split", settings.split},
+                    {"points", settings.scene.points},
+                    {"cloud", settings.scene.cloud},
+                    {"robot", robot.name()}};
   std::vector<int64_t> members;
   if (!settings.from_existing) {
     if (settings.problems_per_scene < 1) throw Error("--problems-per-scene must be >= 1");
     for (const std::string& family : settings.families) {
-      const std::string spec = (std::filesystem::path(settings.specs_dir) / (family + ".json")).string();
-      if (!std::filesystem::exists(spec)) throw Error(spec + ": no held-out spec for family '" + family + "'");
+      const std::string spec =
+          (std::filesystem::path(settings.specs_dir) / (family + ".json")).string();
+      if (!std::filesystem::exists(spec))
+        throw Error(spec + ": no held-out spec for family '" + family + "'");
       generator::GenerateSettings g;
       g.spec_path = spec;
       g.out = settings.out;
@@ -159,7 +179,8 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       g.problems_per_scene = settings.problems_per_scene;
       g.problems.count = settings.problems_per_scene;
       g.scene = settings.scene;
-      g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
+      g.scenes =
+          (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
       g.skip_barren_scenes = false;
       std::vector<int64_t> ids;
       int seed_attempt = 0;
@@ -174,13 +195,16 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
           // instead; suites that never needed that are the same as before.
           if (g.skip_barren_scenes) throw;
           if (++seed_attempt > 4) {
-            spdlog::warn("{}: {}; from now on scenes without a valid problem are skipped", family, e.what());
+            spdlog::warn("{}: {}; from now on scenes without a valid problem are skipped", family,
+                         e.what());
             g.skip_barren_scenes = true;
             js["barren_scenes_skipped"][family] = true;
           } else {
-            spdlog::warn("{}: {}; continuing with derived seed attempt {}", family, e.what(), seed_attempt);
+            spdlog::warn("{}: {}; continuing with derived seed attempt {}", family, e.what(),
+                         seed_attempt);
             g.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(seed_attempt)});
-            g.scenes = (settings.per_family + settings.problems_per_scene - 1) / settings.problems_per_scene;
+            g.scenes = (settings.per_family + settings.problems_per_scene - 1) /
+                       settings.problems_per_scene;
             seeds_used.push_back(g.seed);
           }
         }
@@ -195,8 +219,9 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
         g.scenes += static_cast<int>(std::ceil(missing / yield)) + 1;
       }
       if (static_cast<int>(ids.size()) < settings.per_family) {
-        throw Error(spec + ": only " + std::to_string(ids.size()) + " problems after " + std::to_string(g.scenes) +
-                    " scenes, wanted " + std::to_string(settings.per_family));
+        throw Error(spec + ": only " + std::to_string(ids.size()) + " problems after " +
+                    std::to_string(g.scenes) + " scenes, wanted " +
+                    std::to_string(settings.per_family));
       }
       members.insert(members.end(), ids.begin(), ids.begin() + settings.per_family);
       js["generation_seeds"][family] = seeds_used;
@@ -210,7 +235,8 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
     while (st.step()) {
       const std::string family = st.columnText(1);
       if (!settings.families.empty() &&
-          std::find(settings.families.begin(), settings.families.end(), family) == settings.families.end()) {
+          std::find(settings.families.begin(), settings.families.end(), family) ==
+              settings.families.end()) {
         continue;
       }
       if (settings.per_family > 0 && count[family] >= settings.per_family) continue;
@@ -218,8 +244,8 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       members.push_back(st.columnInt64(0));
     }
     if (members.empty()) {
-      throw Error(settings.out + ": no " + settings.split + " problems of the requested families to make suite '" +
-                  settings.name + "' from");
+      throw Error(settings.out + ": no " + settings.split +
+                  " problems of the requested families to make suite '" + settings.name + "' from");
     }
     // Family order as in Table I, then alphabetical; id order within a family.
     std::map<int64_t, std::string> family_of;
@@ -243,8 +269,9 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       const int64_t id = st.columnInt64(0);
       const std::string old = st.columnText(1);
       if (old != hash) {
-        throw Error(settings.out + ": suite '" + settings.name + "' already exists with hash " + old +
-                    " and these settings give " + hash + "; a suite is immutable once made: choose another --name or --out");
+        throw Error(settings.out + ": suite '" + settings.name + "' already exists with hash " +
+                    old + " and these settings give " + hash +
+                    "; a suite is immutable once made: choose another --name or --out");
       }
       SuiteInfo existing = readSuite(db, id);
       verifySuite(db, existing);
@@ -260,12 +287,14 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
       if (fam.step()) ++families[fam.columnText(0)];
     }
   }
-  const int64_t run_id = db::beginRun(db, {"suite", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), js.dump(), ""});
+  const int64_t run_id = db::beginRun(
+      db, {"suite", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), js.dump(), ""});
   int64_t suite_id = 0;
   try {
     db::Transaction tx(db);
     db::Statement ins = db.prepare(
-        "INSERT INTO suites (run_id, name, hash, problem_count, families_json, settings_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+        "INSERT INTO suites (run_id, name, hash, problem_count, families_json, settings_json) "
+        "VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
     ins.bind(1, run_id);
     ins.bind(2, settings.name);
     ins.bind(3, hash);
@@ -274,7 +303,8 @@ SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, cons
     ins.bind(6, js.dump());
     ins.run();
     suite_id = db.lastInsertId();
-    db::Statement add = db.prepare("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (?1, ?2, ?3)");
+    db::Statement add = db.prepare(
+        "INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (?1, ?2, ?3)");
     for (size_t i = 0; i < members.size(); ++i) {
       add.bind(1, suite_id);
       add.bind(2, members[i]);

@@ -66,8 +66,10 @@ json meshJson(const TriangleMesh& mesh) {
   for (const Eigen::Vector3i& f : mesh.faces) {
     for (int k = 0; k < 3; ++k) indices.push_back(static_cast<uint32_t>(f[k]));
   }
-  return {{"vertices", mesh.vertices.size()}, {"triangles", mesh.faces.size()},
-          {"positions", packed(positions)}, {"indices", packed(indices)}};
+  return {{"vertices", mesh.vertices.size()},
+          {"triangles", mesh.faces.size()},
+          {"positions", packed(positions)},
+          {"indices", packed(indices)}};
 }
 
 /// The robot as the page draws it: one mesh per link with collision geometry, in the link frame.
@@ -75,11 +77,15 @@ struct RobotDrawing {
   const RobotModel& robot;
   std::vector<int> links;  ///< link indices with geometry, in the order of the page's link list
   json toJson() const {
-    json out{{"name", robot.name()}, {"dof", robot.dof()}, {"joints", robot.chainJointNames()}, {"links", json::array()}};
+    json out{{"name", robot.name()},
+             {"dof", robot.dof()},
+             {"joints", robot.chainJointNames()},
+             {"links", json::array()}};
     for (int l : links) {
       const Link& link = robot.links()[static_cast<size_t>(l)];
       TriangleMesh mesh;
-      for (const PlacedShape& s : link.collision) appendTransformed(mesh, tessellate(s.shape), s.parent_T_shape);
+      for (const PlacedShape& s : link.collision)
+        appendTransformed(mesh, tessellate(s.shape), s.parent_T_shape);
       json m = meshJson(mesh);
       m["name"] = link.name;
       out["links"].push_back(std::move(m));
@@ -88,8 +94,8 @@ struct RobotDrawing {
   }
 };
 
-/// Per-joint steps of at most `step` between consecutive frames; `waypoint_frames` gets the frame of
-/// each waypoint.
+/// Per-joint steps of at most `step` between consecutive frames; `waypoint_frames` gets the frame
+/// of each waypoint.
 JointPath densify(const JointPath& path, double step, std::vector<int>& waypoint_frames) {
   JointPath frames;
   waypoint_frames.clear();
@@ -156,8 +162,11 @@ json motionJson(const RobotDrawing& drawing, const JointPath& path, double step)
   std::vector<int> waypoint_frames;
   const JointPath frames = densify(path, frame_step, waypoint_frames);
   const FramePoses poses = framePoses(drawing, frames);
-  return {{"frames", frames.size()}, {"waypoints", path.size()}, {"waypoint_frames", waypoint_frames},
-          {"poses", packed(poses.links)}, {"tip", packed(poses.tip)}};
+  return {{"frames", frames.size()},
+          {"waypoints", path.size()},
+          {"waypoint_frames", waypoint_frames},
+          {"poses", packed(poses.links)},
+          {"tip", packed(poses.tip)}};
 }
 
 JointPath pathOf(const Eigen::MatrixXd& q) {
@@ -166,8 +175,10 @@ JointPath pathOf(const Eigen::MatrixXd& q) {
   return path;
 }
 
-std::optional<Eigen::MatrixXd> storedWaypoints(db::Database& db, int64_t trajectory_id, const std::string& where) {
-  db::Statement st = db.prepare("SELECT waypoints, waypoints_shape FROM trajectories WHERE id = ?1");
+std::optional<Eigen::MatrixXd> storedWaypoints(db::Database& db, int64_t trajectory_id,
+                                               const std::string& where) {
+  db::Statement st =
+      db.prepare("SELECT waypoints, waypoints_shape FROM trajectories WHERE id = ?1");
   st.bind(1, trajectory_id);
   if (!st.step()) throw Error(where + ": no trajectory " + std::to_string(trajectory_id));
   if (st.columnIsNull(0)) return std::nullopt;
@@ -189,8 +200,10 @@ struct TaskRow {
 
 std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, int64_t task) {
   db::Statement st = results.prepare(
-      "SELECT e.id, e.planner, r.status, r.success_5cm, r.time_s, r.trajectory_id, r.details_json, e.settings_json, ru.settings_json "
-      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id LEFT JOIN runs ru ON ru.id = r.run_id "
+      "SELECT e.id, e.planner, r.status, r.success_5cm, r.time_s, r.trajectory_id, r.details_json, "
+      "e.settings_json, ru.settings_json "
+      "FROM eval_results r JOIN eval_runs e ON e.id = r.eval_run_id LEFT JOIN runs ru ON ru.id = "
+      "r.run_id "
       "WHERE r.problem_id = ?1 ORDER BY e.id");
   st.bind(1, task);
   std::vector<TaskRow> rows;
@@ -208,7 +221,10 @@ std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, in
     if (r.settings.value("study", std::string("table")) == "diversity") continue;
     rows.push_back(std::move(r));
   }
-  if (rows.empty()) throw Error(path + ": task " + std::to_string(task) + " has no eval results (see `fmp db query " + path + " \"SELECT DISTINCT problem_id FROM eval_results\"`)");
+  if (rows.empty())
+    throw Error(path + ": task " + std::to_string(task) +
+                " has no eval results (see `fmp db query " + path +
+                " \"SELECT DISTINCT problem_id FROM eval_results\"`)");
   return rows;
 }
 
@@ -222,15 +238,18 @@ PlannerSpec policySpecOf(const json& js) {
   spec.flow_steps = js.value("flow_steps", spec.flow_steps);
   spec.denoise_steps = js.value("denoise_steps", spec.denoise_steps);
   spec.noise_scale = js.value("noise_scale", spec.noise_scale);
-  spec.selection = parseSelection(js.value("selection", std::string(selectionName(spec.selection))));
-  spec.checker = parseCheckerKind(js.value("checker", std::string(checkerKindName(spec.checker))), "eval run checker");
+  spec.selection =
+      parseSelection(js.value("selection", std::string(selectionName(spec.selection))));
+  spec.checker = parseCheckerKind(js.value("checker", std::string(checkerKindName(spec.checker))),
+                                  "eval run checker");
   spec.guide = js.contains("guidance");
   spec.goal_completion = js.value("goal_completion", spec.goal_completion);
   spec.repair = false;  // the fan is what was drawn; repair works on it afterwards
   return spec;
 }
 
-/// An fmp-N run's best-of-N rule (reached-goal tolerance, δ_safe, self collision) from its settings.
+/// An fmp-N run's best-of-N rule (reached-goal tolerance, δ_safe, self collision) from its
+/// settings.
 BestOfNSettings bestOfNOf(const json& js) {
   BestOfNSettings b;
   b.safety_distance_m = js.value("safety_distance_m", b.safety_distance_m);
@@ -243,8 +262,8 @@ BestOfNSettings bestOfNOf(const json& js) {
 }
 
 /// The planner of an fmp-N run (`spec`, its stored settings `js`), to draw its candidates again.
-std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js, const std::string& model_path,
-                                   WorkerResources& resources) {
+std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js,
+                                   const std::string& model_path, WorkerResources& resources) {
   PlannerConfig config;
   config.rollout_steps = js.value("rollout_steps", 0);
   config.model_path = model_path;
@@ -253,7 +272,8 @@ std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js, cons
     const json& g = js.at("guidance");
     config.guidance.steps = g.value("steps", config.guidance.steps);
     config.guidance.weight = g.value("weight", config.guidance.weight);
-    config.guidance.safety_distance_m = g.value("safety_distance_m", config.guidance.safety_distance_m);
+    config.guidance.safety_distance_m =
+        g.value("safety_distance_m", config.guidance.safety_distance_m);
     config.guidance.include_self = g.value("include_self", config.guidance.include_self);
     config.guidance.waypoint_space = g.value("space", std::string("waypoints")) == "waypoints";
   }
@@ -271,7 +291,8 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   ViewSummary local;
   ViewSummary& sum = summary ? *summary : local;
   const int given = (o.scene_id > 0) + (o.problem_id > 0) + (o.trajectory_id > 0) + (o.task > 0);
-  if (given != 1) throw Error("fmp view: give exactly one of --scene, --problem, --trajectory and --task");
+  if (given != 1)
+    throw Error("fmp view: give exactly one of --scene, --problem, --trajectory and --task");
   const std::string results_path = o.results_path.empty() ? o.db_path : o.results_path;
   // An eval task's scene, problem and robot come from the results file too: it holds its own copy
   // of every suite it evaluated, and a merge may have moved ids relative to the suite file.
@@ -283,13 +304,17 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   std::optional<Eigen::MatrixXd> one_trajectory;
   std::string one_planner;
   if (o.trajectory_id > 0) {
-    db::Statement st = db.prepare("SELECT problem_id, planner, status FROM trajectories WHERE id = ?1");
+    db::Statement st =
+        db.prepare("SELECT problem_id, planner, status FROM trajectories WHERE id = ?1");
     st.bind(1, o.trajectory_id);
-    if (!st.step()) throw Error(scene_db_path + ": no trajectory " + std::to_string(o.trajectory_id));
+    if (!st.step())
+      throw Error(scene_db_path + ": no trajectory " + std::to_string(o.trajectory_id));
     problem_id = st.columnInt64(0);
     one_planner = st.columnText(1) + " (" + st.columnText(2) + ")";
     one_trajectory = storedWaypoints(db, o.trajectory_id, scene_db_path);
-    if (!one_trajectory) throw Error(scene_db_path + ": trajectory " + std::to_string(o.trajectory_id) + " has no waypoints");
+    if (!one_trajectory)
+      throw Error(scene_db_path + ": trajectory " + std::to_string(o.trajectory_id) +
+                  " has no waypoints");
   }
   std::optional<db::Database> results_db;
   std::vector<TaskRow> rows;
@@ -323,15 +348,19 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
   } else if (robot_id) {
     robot = generator::loadStoredRobot(db, *robot_id);
   }
-  if (problem && !robot) throw Error(scene_db_path + ": no robot stored for problem " + std::to_string(problem_id) + "; give --urdf");
+  if (problem && !robot)
+    throw Error(scene_db_path + ": no robot stored for problem " + std::to_string(problem_id) +
+                "; give --urdf");
   if (problem && robot->dof() != problem->start.size()) {
-    throw Error("--urdf " + o.urdf + ": robot has " + std::to_string(robot->dof()) + " joints but problem " +
-                std::to_string(problem_id) + " has " + std::to_string(problem->start.size()));
+    throw Error("--urdf " + o.urdf + ": robot has " + std::to_string(robot->dof()) +
+                " joints but problem " + std::to_string(problem_id) + " has " +
+                std::to_string(problem->start.size()));
   }
 
-  json data{{"format", "fmp-view/1"}, {"code_version", codeVersion()}, {"db", scene_db_path}, {"scene_id", scene_id},
-            {"family", scene.family}, {"notes", json::array()}};
-  const TriangleMesh surface = scene.mesh.faces.empty() ? generator::obstaclesMesh(scene.obstacles) : scene.mesh;
+  json data{{"format", "fmp-view/1"}, {"code_version", codeVersion()}, {"db", scene_db_path},
+            {"scene_id", scene_id},   {"family", scene.family},        {"notes", json::array()}};
+  const TriangleMesh surface =
+      scene.mesh.faces.empty() ? generator::obstaclesMesh(scene.obstacles) : scene.mesh;
   data["scene"] = meshJson(surface);
   data["scene"]["obstacles"] = scene.obstacles.size();
   if (o.points && !scene.points.empty()) {
@@ -352,7 +381,8 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
       if (!robot->links()[l].collision.empty()) drawing->links.push_back(static_cast<int>(l));
     }
     data["robot"] = drawing->toJson();
-    if (!problem) data["start"] = motionJson(*drawing, {robot->neutralConfiguration()}, o.frame_step_rad);
+    if (!problem)
+      data["start"] = motionJson(*drawing, {robot->neutralConfiguration()}, o.frame_step_rad);
   }
   if (problem) {
     data["problem_id"] = problem_id;
@@ -373,29 +403,36 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
     addMotion(one_planner, pathOf(*one_trajectory), {{"trajectory_id", o.trajectory_id}});
   } else if (o.problem_id > 0) {
     db::Statement st = db.prepare(
-        "SELECT id, planner, status FROM trajectories WHERE problem_id = ?1 AND waypoints IS NOT NULL ORDER BY id");
+        "SELECT id, planner, status FROM trajectories WHERE problem_id = ?1 AND waypoints IS NOT "
+        "NULL ORDER BY id");
     st.bind(1, problem_id);
     int stored = 0;
     while (st.step()) {
       if (++stored > kMaxProblemPaths) continue;
       const int64_t id = st.columnInt64(0);
-      addMotion(st.columnText(1) + " (" + st.columnText(2) + ")", pathOf(*storedWaypoints(db, id, scene_db_path)), {{"trajectory_id", id}});
+      addMotion(st.columnText(1) + " (" + st.columnText(2) + ")",
+                pathOf(*storedWaypoints(db, id, scene_db_path)), {{"trajectory_id", id}});
     }
     if (stored > kMaxProblemPaths) {
-      note("problem " + std::to_string(problem_id) + " has " + std::to_string(stored) + " stored trajectories; the first " +
-           std::to_string(kMaxProblemPaths) + " by id are shown (--trajectory ID shows any one)");
+      note("problem " + std::to_string(problem_id) + " has " + std::to_string(stored) +
+           " stored trajectories; the first " + std::to_string(kMaxProblemPaths) +
+           " by id are shown (--trajectory ID shows any one)");
     }
-    if (sum.motions == 0) note("problem " + std::to_string(problem_id) + " has no stored trajectory: start and goal only");
+    if (sum.motions == 0)
+      note("problem " + std::to_string(problem_id) +
+           " has no stored trajectory: start and goal only");
   } else if (o.task > 0) {
     if (!o.planners.empty()) {
       std::vector<TaskRow> kept;
       for (TaskRow& r : rows) {
-        if (std::find(o.planners.begin(), o.planners.end(), r.planner) != o.planners.end()) kept.push_back(std::move(r));
+        if (std::find(o.planners.begin(), o.planners.end(), r.planner) != o.planners.end())
+          kept.push_back(std::move(r));
       }
       if (kept.empty()) {
         std::string have;
         for (const TaskRow& r : rows) have += (have.empty() ? "" : ", ") + r.planner;
-        throw Error(results_path + ": task " + std::to_string(o.task) + " has no row of the planners asked for (it has " + have + ")");
+        throw Error(results_path + ": task " + std::to_string(o.task) +
+                    " has no row of the planners asked for (it has " + have + ")");
       }
       rows = std::move(kept);
     }
@@ -403,12 +440,21 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
     std::map<std::string, int> seen;
     for (const TaskRow& r : rows) ++seen[r.planner];
     for (const TaskRow& r : rows) {
-      const std::string label = seen[r.planner] > 1 ? r.planner + " (eval run " + std::to_string(r.eval_run_id) + ")" : r.planner;
-      json info{{"eval_run_id", r.eval_run_id}, {"status", r.status}, {"success", r.success}, {"time_s", r.time_s}};
-      data["task"]["planners"].push_back({{"label", label}, {"status", r.status}, {"success", r.success}, {"time_s", r.time_s},
+      const std::string label =
+          seen[r.planner] > 1 ? r.planner + " (eval run " + std::to_string(r.eval_run_id) + ")"
+                              : r.planner;
+      json info{{"eval_run_id", r.eval_run_id},
+                {"status", r.status},
+                {"success", r.success},
+                {"time_s", r.time_s}};
+      data["task"]["planners"].push_back({{"label", label},
+                                          {"status", r.status},
+                                          {"success", r.success},
+                                          {"time_s", r.time_s},
                                           {"path", r.trajectory_id.has_value()}});
       if (!r.trajectory_id) continue;
-      const std::optional<Eigen::MatrixXd> q = storedWaypoints(*results_db, *r.trajectory_id, results_path);
+      const std::optional<Eigen::MatrixXd> q =
+          storedWaypoints(*results_db, *r.trajectory_id, results_path);
       if (!q) continue;
       info["trajectory_id"] = *r.trajectory_id;
       addMotion(label, pathOf(*q), info);
@@ -417,7 +463,8 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
     // The fan: the first policy run with N >= 2, its candidates drawn again from its settings.
     const TaskRow* fan = nullptr;
     for (const TaskRow& r : rows) {
-      if (r.settings.value("kind", std::string()) == "fmp" && r.settings.value("candidates", 1) >= 2) {
+      if (r.settings.value("kind", std::string()) == "fmp" &&
+          r.settings.value("candidates", 1) >= 2) {
         fan = &r;
         break;
       }
@@ -427,14 +474,16 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
       std::string model_path = o.model.empty() ? model.value("path", std::string()) : o.model;
       bool ok = true;
       if (model_path.empty() || !std::filesystem::exists(model_path)) {
-        note("no candidate fan: the model of eval run " + std::to_string(fan->eval_run_id) + " ('" + model_path +
-             "') is not here; give --model");
+        note("no candidate fan: the model of eval run " + std::to_string(fan->eval_run_id) + " ('" +
+             model_path + "') is not here; give --model");
         ok = false;
       } else if (o.model.empty()) {
-        const std::string hash = policy::readModelMetadata(model_path).value("file_hash", std::string());
+        const std::string hash =
+            policy::readModelMetadata(model_path).value("file_hash", std::string());
         if (hash != model.value("file_hash", hash)) {
-          note("no candidate fan: " + model_path + " has changed since eval run " + std::to_string(fan->eval_run_id) +
-               " (file " + hash + ", the run's " + model.value("file_hash", std::string()) + "); give --model to draw with it anyway");
+          note("no candidate fan: " + model_path + " has changed since eval run " +
+               std::to_string(fan->eval_run_id) + " (file " + hash + ", the run's " +
+               model.value("file_hash", std::string()) + "); give --model to draw with it anyway");
           ok = false;
         }
       }
@@ -453,10 +502,13 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         // The run's matrix-product thread count: OpenBLAS sums in another order with another count,
         // and 128 roll-out steps turn that into different candidates.
         const json& rs = fan->run_settings;
-        policy::setTorchThreads(torchThreadsFor(rs.value("torch_threads", 0), rs.value("/machine/hardware_threads"_json_pointer, 1),
-                                                rs.value("workers", 1)));
-        if (const std::string device = fan->settings.value("device", std::string("cpu")); device != "cpu") {
-          note("eval run " + std::to_string(fan->eval_run_id) + " sampled on " + device + "; the fan is drawn on the CPU, so it may differ");
+        policy::setTorchThreads(torchThreadsFor(
+            rs.value("torch_threads", 0), rs.value("/machine/hardware_threads"_json_pointer, 1),
+            rs.value("workers", 1)));
+        if (const std::string device = fan->settings.value("device", std::string("cpu"));
+            device != "cpu") {
+          note("eval run " + std::to_string(fan->eval_run_id) + " sampled on " + device +
+               "; the fan is drawn on the CPU, so it may differ");
         }
         std::unique_ptr<Planner> planner = plannerOf(spec, fan->settings, model_path, resources);
         Task task;
@@ -467,7 +519,8 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         task.goal = problem->goal;
         task.goal_pose = problem->goal_pose;
         task.scene_points = &scene.points;
-        task.seed = deriveSeed(fan->settings.value("seed", uint64_t{0}), {static_cast<uint64_t>(o.task)});
+        task.seed =
+            deriveSeed(fan->settings.value("seed", uint64_t{0}), {static_cast<uint64_t>(o.task)});
         const std::vector<JointPath> candidates = planner->drawnCandidates(task, world);
 
         const BestOfNSettings rule = bestOfNOf(fan->settings);
@@ -488,45 +541,70 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
           int first_collision = -1;
           std::vector<Eigen::VectorXd> waypoints;
           for (size_t t = 1; t <= last && first_collision < 0; ++t) {
-            if (!withinLimits(*robot, c[t])) first_collision = static_cast<int>(t);
-            else waypoints.push_back(c[t]);
+            if (!withinLimits(*robot, c[t]))
+              first_collision = static_cast<int>(t);
+            else
+              waypoints.push_back(c[t]);
           }
           const BatchResult b = judge.checkBatch(waypoints, batch);
-          if (b.first_flagged >= 0 && (first_collision < 0 || b.first_flagged + 1 < first_collision)) first_collision = b.first_flagged + 1;
-          const char* verdict = goal_wp < 0 ? "goal_missed" : first_collision >= 0 ? "collision" : "valid";
+          if (b.first_flagged >= 0 &&
+              (first_collision < 0 || b.first_flagged + 1 < first_collision))
+            first_collision = b.first_flagged + 1;
+          const char* verdict = goal_wp < 0            ? "goal_missed"
+                                : first_collision >= 0 ? "collision"
+                                                       : "valid";
           valid += goal_wp >= 0 && first_collision < 0;
           colliding += goal_wp >= 0 && first_collision >= 0;
           missed += goal_wp < 0;
-          items.push_back({{"verdict", verdict}, {"goal_waypoint", goal_wp}, {"first_collision", first_collision},
+          items.push_back({{"verdict", verdict},
+                           {"goal_waypoint", goal_wp},
+                           {"first_collision", first_collision},
                            {"tip", packed(tipTrace(*robot, c))}});
         }
         // Is this the fan the run chose from? Its chosen candidate is the stored path's prefix.
         json matches = nullptr;
         const TaskRow& fr = *fan;
-        const bool repaired = fr.details.contains("repair") && fr.details["repair"].value("repaired", false);
+        const bool repaired =
+            fr.details.contains("repair") && fr.details["repair"].value("repaired", false);
         if (repaired) {
-          note("the stored path is the optimiser's repair of candidate " + fr.details["repair"].value("candidate", json(-1)).dump() +
+          note("the stored path is the optimiser's repair of candidate " +
+               fr.details["repair"].value("candidate", json(-1)).dump() +
                ", so it cannot tell whether this fan is the run's");
-        } else if (chosen >= 0 && chosen < static_cast<int>(candidates.size()) && fr.trajectory_id) {
-          if (const std::optional<Eigen::MatrixXd> q = storedWaypoints(*results_db, *fr.trajectory_id, results_path)) {
-            // The stored path is the chosen candidate up to its goal waypoint (then goal completion).
+        } else if (chosen >= 0 && chosen < static_cast<int>(candidates.size()) &&
+                   fr.trajectory_id) {
+          if (const std::optional<Eigen::MatrixXd> q =
+                  storedWaypoints(*results_db, *fr.trajectory_id, results_path)) {
+            // The stored path is the chosen candidate up to its goal waypoint (then goal
+            // completion).
             const JointPath& c = candidates[static_cast<size_t>(chosen)];
             const int goal_wp = items[static_cast<size_t>(chosen)]["goal_waypoint"].get<int>();
             const size_t n = goal_wp >= 0 ? static_cast<size_t>(goal_wp) + 1 : c.size();
             bool same = static_cast<size_t>(q->rows()) >= n;
-            for (size_t t = 0; t < n && same; ++t) same = (q->row(static_cast<Eigen::Index>(t)).transpose() - c[t]).cwiseAbs().maxCoeff() < 1e-9;
+            for (size_t t = 0; t < n && same; ++t)
+              same =
+                  (q->row(static_cast<Eigen::Index>(t)).transpose() - c[t]).cwiseAbs().maxCoeff() <
+                  1e-9;
             matches = same;
           }
         }
         sum.chosen_matches = matches;
         sum.candidates = static_cast<int>(candidates.size());
         sum.fan_planner = fan->planner;
-        data["fan"] = {{"planner", fan->planner}, {"eval_run_id", fan->eval_run_id}, {"model", model_path},
-                       {"chosen", chosen}, {"chosen_matches", matches}, {"safety_distance_m", batch.clearance_m}, {"valid", valid}, {"collision", colliding},
-                       {"goal_missed", missed}, {"candidates", std::move(items)}};
+        data["fan"] = {{"planner", fan->planner},
+                       {"eval_run_id", fan->eval_run_id},
+                       {"model", model_path},
+                       {"chosen", chosen},
+                       {"chosen_matches", matches},
+                       {"safety_distance_m", batch.clearance_m},
+                       {"valid", valid},
+                       {"collision", colliding},
+                       {"goal_missed", missed},
+                       {"candidates", std::move(items)}};
         if (matches == json(false)) {
-          note("the re-drawn candidates differ from the run's (its chosen candidate is not the stored path): the fan is "
-               "the model's, not necessarily the one the run selected from");
+          note(
+              "the re-drawn candidates differ from the run's (its chosen candidate is not the "
+              "stored path): the fan is "
+              "the model's, not necessarily the one the run selected from");
         }
       }
     } else if (o.fans) {
@@ -537,11 +615,15 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
 }
 
 ViewSummary writeView(const ViewOptions& options) {
-  const std::filesystem::path assets = options.assets_dir.empty() ? viewerAssetsDir() : options.assets_dir;
+  const std::filesystem::path assets =
+      options.assets_dir.empty() ? viewerAssetsDir() : options.assets_dir;
   const std::filesystem::path three = assets / "node_modules" / "three" / "build" / "three.min.js";
-  for (const std::filesystem::path& f : {assets / "index.html", assets / "view.js", assets / "loader.js", three}) {
+  for (const std::filesystem::path& f :
+       {assets / "index.html", assets / "view.js", assets / "loader.js", three}) {
     if (!std::filesystem::exists(f)) {
-      throw Error(f.string() + ": missing; the viewer needs it (scripts/setup.sh installs three.js with npm ci in viewer/)");
+      throw Error(f.string() +
+                  ": missing; the viewer needs it (scripts/setup.sh installs three.js with npm ci "
+                  "in viewer/)");
     }
   }
   ViewSummary summary;
@@ -555,11 +637,14 @@ ViewSummary writeView(const ViewOptions& options) {
     f << "window.FMP_VIEW = " << data.dump() << ";\n";
     if (!f) throw Error((out / "data.js").string() + ": cannot write");
   }
-  for (const std::filesystem::path& f : {assets / "index.html", assets / "view.js", assets / "loader.js", three}) {
-    std::filesystem::copy_file(f, out / f.filename(), std::filesystem::copy_options::overwrite_existing, ec);
+  for (const std::filesystem::path& f :
+       {assets / "index.html", assets / "view.js", assets / "loader.js", three}) {
+    std::filesystem::copy_file(f, out / f.filename(),
+                               std::filesystem::copy_options::overwrite_existing, ec);
     if (ec) throw Error((out / f.filename()).string() + ": cannot write: " + ec.message());
   }
-  for (const char* name : {"index.html", "data.js", "view.js", "loader.js", "three.min.js"}) summary.bytes += std::filesystem::file_size(out / name);
+  for (const char* name : {"index.html", "data.js", "view.js", "loader.js", "three.min.js"})
+    summary.bytes += std::filesystem::file_size(out / name);
   summary.index_path = (out / "index.html").string();
   return summary;
 }

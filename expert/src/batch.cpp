@@ -7,10 +7,10 @@
 #include <memory>
 
 #include "fmp/core/error.h"
-#include "fmp/core/shutdown.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/job_runner.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
@@ -31,13 +31,23 @@ uint64_t problemSeed(uint64_t run_seed, int64_t problem_id) {
 
 /// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
 nlohmann::json resultToJson(const ExpertResult& r) {
-  return {{"status", static_cast<int>(r.status)}, {"detail", r.detail}, {"path", jointPathToJson(r.path)},
-          {"seed_raw", jointPathToJson(r.seed_raw)}, {"seed_simplified", jointPathToJson(r.seed_simplified)},
-          {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
-          {"optimizer_evaluations", r.optimizer_evaluations}, {"optimizer_configurations", r.optimizer_configurations},
-          {"waypoints", r.waypoints}, {"plan_s", r.plan_s},
-          {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s}, {"verify_s", r.verify_s},
-          {"total_s", r.total_s}, {"min_clearance_m", r.min_clearance_m}, {"screen_rejected", r.screen_rejected},
+  return {{"status", static_cast<int>(r.status)},
+          {"detail", r.detail},
+          {"path", jointPathToJson(r.path)},
+          {"seed_raw", jointPathToJson(r.seed_raw)},
+          {"seed_simplified", jointPathToJson(r.seed_simplified)},
+          {"attempts", r.attempts},
+          {"ipopt_iterations", r.ipopt_iterations},
+          {"optimizer_evaluations", r.optimizer_evaluations},
+          {"optimizer_configurations", r.optimizer_configurations},
+          {"waypoints", r.waypoints},
+          {"plan_s", r.plan_s},
+          {"simplify_s", r.simplify_s},
+          {"optimize_s", r.optimize_s},
+          {"verify_s", r.verify_s},
+          {"total_s", r.total_s},
+          {"min_clearance_m", r.min_clearance_m},
+          {"screen_rejected", r.screen_rejected},
           {"source", r.source}};
 }
 
@@ -76,8 +86,11 @@ void singleThreadedBlas() {
 nlohmann::json pathStats(const JointPath& raw, double max_step) {
   if (raw.empty()) return nullptr;
   const JointPath p = interpolateToMaxStep(raw, max_step);
-  return {{"vertices", raw.size()}, {"waypoints", p.size()}, {"length_rad", pathLength(p)},
-          {"smoothness", pathSmoothness(p)}, {"jerk", pathJerk(p)}};
+  return {{"vertices", raw.size()},
+          {"waypoints", p.size()},
+          {"length_rad", pathLength(p)},
+          {"smoothness", pathSmoothness(p)},
+          {"jerk", pathJerk(p)}};
 }
 
 }  // namespace
@@ -86,8 +99,10 @@ double BatchSettings::hardDeadline() const {
   return hardDeadlineOrDefault(hard_deadline_s, expert.problem_timeout_s);
 }
 
-BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robot, const BatchProgress& progress) {
-  if (settings.workers < 1) throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
+BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robot,
+                           const BatchProgress& progress) {
+  if (settings.workers < 1)
+    throw Error("--workers must be >= 1, got " + std::to_string(settings.workers));
   singleThreadedBlas();
   seedOmpl(settings.expert.run_seed);
   db::Database db = db::Database::open(settings.db_path);
@@ -98,15 +113,17 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   std::vector<PendingProblem> pending;
   {
     db::Statement st = db.prepare(
-        "SELECT p.id, p.scene_id, p.start, p.start_shape, p.goal, p.goal_shape, r.urdf_hash FROM problems p "
+        "SELECT p.id, p.scene_id, p.start, p.start_shape, p.goal, p.goal_shape, r.urdf_hash FROM "
+        "problems p "
         "JOIN robots r ON r.id = p.robot_id WHERE NOT EXISTS (SELECT 1 FROM trajectories t WHERE "
-        "t.problem_id = p.id AND t.planner = 'expert' AND t.config_hash = ?1) ORDER BY p.scene_id, p.id");
+        "t.problem_id = p.id AND t.planner = 'expert' AND t.config_hash = ?1) ORDER BY p.scene_id, "
+        "p.id");
     st.bind(1, config_hash);
     while (st.step()) {
       if (st.columnText(6) != urdf_hash) {
         throw Error(settings.db_path + ": problem " + std::to_string(st.columnInt64(0)) +
-                    " was made for another robot URDF (hash " + st.columnText(6) + ", loaded " + robot.source() +
-                    " has " + urdf_hash + ")");
+                    " was made for another robot URDF (hash " + st.columnText(6) + ", loaded " +
+                    robot.source() + " has " + urdf_hash + ")");
       }
       pending.push_back({st.columnInt64(0), st.columnInt64(1),
                          db::decodeF64Vector(st.columnBlob(2), st.columnText(3), "problems.start"),
@@ -123,11 +140,14 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   run_settings["hard_deadline_s"] = settings.hardDeadline();
   run_settings["config_hash"] = config_hash;
   run_settings["robot"] = robot.name();
-  report.run_id = db::beginRun(db, {"expert", static_cast<int64_t>(settings.expert.run_seed & 0x7FFFFFFFFFFFFFFFULL), run_settings.dump(), ""});
+  report.run_id = db::beginRun(
+      db, {"expert", static_cast<int64_t>(settings.expert.run_seed & 0x7FFFFFFFFFFFFFFFULL),
+           run_settings.dump(), ""});
 
   std::map<int64_t, std::vector<Obstacle>> scenes;
   for (const PendingProblem& p : pending) {
-    if (!scenes.count(p.scene_id)) scenes[p.scene_id] = generator::loadScene(db, p.scene_id).obstacles;
+    if (!scenes.count(p.scene_id))
+      scenes[p.scene_id] = generator::loadScene(db, p.scene_id).obstacles;
   }
 
   // Workers solve; this process writes. Each worker builds its own worlds (in its own process
@@ -136,10 +156,12 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   CollisionWorld prototype(robot);
   // The sphere model is fitted (or read) once; workers clone it.
   std::unique_ptr<CollisionChecker> screen_prototype;
-  if (settings.expert.checker != CheckerKind::Bullet) screen_prototype = makeChecker(settings.expert.checker, robot);
+  if (settings.expert.checker != CheckerKind::Bullet)
+    screen_prototype = makeChecker(settings.expert.checker, robot);
   const WorkerFactory make_worker = [&](int) -> JobFunction {
     std::shared_ptr<CollisionWorld> world = prototype.clone();
-    std::shared_ptr<CollisionChecker> screen = screen_prototype ? screen_prototype->cloneChecker() : nullptr;
+    std::shared_ptr<CollisionChecker> screen =
+        screen_prototype ? screen_prototype->cloneChecker() : nullptr;
     auto loaded_scene = std::make_shared<int64_t>(-1);
     return [&, world, screen, loaded_scene](size_t i) {
       const PendingProblem& p = pending[i];
@@ -149,8 +171,9 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
         *loaded_scene = p.scene_id;
       }
       const uint64_t seed = problemSeed(settings.expert.run_seed, p.id);
-      return resultToJson(screen ? solveExpert(*world, *screen, p.start, p.goal, settings.expert, seed)
-                                 : solveExpert(*world, p.start, p.goal, settings.expert, seed));
+      return resultToJson(screen
+                              ? solveExpert(*world, *screen, p.start, p.goal, settings.expert, seed)
+                              : solveExpert(*world, p.start, p.goal, settings.expert, seed));
     };
   };
   JobRunnerOptions options;
@@ -159,7 +182,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   options.hard_deadline_s = settings.hardDeadline();
 
   db::Statement insert = db.prepare(
-      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, time_s, "
+      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, "
+      "time_s, "
       "length_rad, smoothness, jerk, solver_stats_json, seed, config_hash, attempts) "
       "VALUES (?1, ?2, 'expert', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   int successes = 0;
@@ -174,16 +198,24 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
       r.status = ExpertStatus::Error;
       r.detail = outcome.failure;
     }
-    nlohmann::json stats{{"detail", r.detail}, {"attempts", r.attempts}, {"ipopt_iterations", r.ipopt_iterations},
-                         {"optimizer_evaluations", r.optimizer_evaluations},
-                         {"optimizer_configurations", r.optimizer_configurations}, {"waypoints", r.waypoints},
-                         {"plan_s", r.plan_s}, {"simplify_s", r.simplify_s}, {"optimize_s", r.optimize_s},
-                         {"verify_s", r.verify_s}, {"min_clearance_m", r.min_clearance_m},
-                         {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
-                         {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
-                         {"straight_line_rad", (p.goal - p.start).norm()},
-                         {"checker", checkerKindName(settings.expert.checker)}, {"screen_rejected", r.screen_rejected},
-                         {"source", r.source}};
+    nlohmann::json stats{
+        {"detail", r.detail},
+        {"attempts", r.attempts},
+        {"ipopt_iterations", r.ipopt_iterations},
+        {"optimizer_evaluations", r.optimizer_evaluations},
+        {"optimizer_configurations", r.optimizer_configurations},
+        {"waypoints", r.waypoints},
+        {"plan_s", r.plan_s},
+        {"simplify_s", r.simplify_s},
+        {"optimize_s", r.optimize_s},
+        {"verify_s", r.verify_s},
+        {"min_clearance_m", r.min_clearance_m},
+        {"seed_raw", pathStats(r.seed_raw, settings.expert.optimizer.max_step_rad)},
+        {"seed_simplified", pathStats(r.seed_simplified, settings.expert.optimizer.max_step_rad)},
+        {"straight_line_rad", (p.goal - p.start).norm()},
+        {"checker", checkerKindName(settings.expert.checker)},
+        {"screen_rejected", r.screen_rejected},
+        {"source", r.source}};
     db::Transaction tx(db);
     insert.reset();
     insert.bind(1, report.run_id);
@@ -191,7 +223,8 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
     insert.bind(3, std::string(expertStatusName(r.status)));
     if (r.status == ExpertStatus::Success) {
       Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
-      for (size_t t = 0; t < r.path.size(); ++t) w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
+      for (size_t t = 0; t < r.path.size(); ++t)
+        w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
       db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
       insert.bind(7, pathLength(r.path));
       insert.bind(8, pathSmoothness(r.path));

@@ -13,12 +13,18 @@ namespace fmp::expert {
 
 const char* expertStatusName(ExpertStatus status) {
   switch (status) {
-    case ExpertStatus::Success: return "success";
-    case ExpertStatus::SeedFailed: return "seed_failed";
-    case ExpertStatus::OptimizerFailed: return "optimizer_failed";
-    case ExpertStatus::VerificationFailed: return "verification_failed";
-    case ExpertStatus::Timeout: return "timeout";
-    case ExpertStatus::Error: return "error";
+    case ExpertStatus::Success:
+      return "success";
+    case ExpertStatus::SeedFailed:
+      return "seed_failed";
+    case ExpertStatus::OptimizerFailed:
+      return "optimizer_failed";
+    case ExpertStatus::VerificationFailed:
+      return "verification_failed";
+    case ExpertStatus::Timeout:
+      return "timeout";
+    case ExpertStatus::Error:
+      return "error";
   }
   return "unknown";
 }
@@ -66,13 +72,16 @@ void forEachField(Settings& s, Field&& field) {
 
 nlohmann::json ExpertSettings::toJson() const {
   nlohmann::json j = nlohmann::json::object();
-  forEachField(*this, [&](const char* path, const auto& value) { j[nlohmann::json::json_pointer(path)] = value; });
+  forEachField(*this, [&](const char* path, const auto& value) {
+    j[nlohmann::json::json_pointer(path)] = value;
+  });
   j["checker"] = checkerKindName(checker);
   return j;
 }
 
 ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
-  if (!j.is_object()) throw Error("expert settings JSON: expected an object, got " + std::string(j.type_name()));
+  if (!j.is_object())
+    throw Error("expert settings JSON: expected an object, got " + std::string(j.type_name()));
   ExpertSettings s;
   // A field the JSON lacks keeps its default (files written before the field existed load).
   forEachField(s, [&](const char* path, auto& value) {
@@ -81,12 +90,13 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
     try {
       value = j.at(pointer).get<std::decay_t<decltype(value)>>();
     } catch (const nlohmann::json::exception&) {
-      throw Error("expert settings JSON: " + std::string(path) + ": expected " + nlohmann::json(value).type_name() +
-                  ", got " + j.at(pointer).dump());
+      throw Error("expert settings JSON: " + std::string(path) + ": expected " +
+                  nlohmann::json(value).type_name() + ", got " + j.at(pointer).dump());
     }
   });
   if (j.contains("checker")) {
-    if (!j["checker"].is_string()) throw Error("expert settings JSON: /checker: expected a string, got " + j["checker"].dump());
+    if (!j["checker"].is_string())
+      throw Error("expert settings JSON: /checker: expected a string, got " + j["checker"].dump());
     s.checker = parseCheckerKind(j["checker"].get<std::string>(), "expert settings JSON: /checker");
   }
   return s;
@@ -94,8 +104,9 @@ ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
 
 std::string ExpertSettings::configHash() const { return contentHash(toJson().dump()); }
 
-Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, const Eigen::VectorXd& start,
-                              const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad) {
+Verification verifyTrajectory(CollisionChecker& world, const JointPath& path,
+                              const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                              double max_step_rad, double resolution_rad) {
   Verification v;
   const RobotModel& robot = world.robot();
   if (path.size() < 2) {
@@ -112,8 +123,10 @@ Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, co
   }
   for (size_t t = 0; t < path.size(); ++t) {
     for (int j = 0; j < robot.dof(); ++j) {
-      if (!std::isfinite(path[t][j]) || path[t][j] < robot.lowerLimits()[j] - 1e-9 || path[t][j] > robot.upperLimits()[j] + 1e-9) {
-        v.reason = "waypoint " + std::to_string(t) + " outside the limits of joint " + std::to_string(j);
+      if (!std::isfinite(path[t][j]) || path[t][j] < robot.lowerLimits()[j] - 1e-9 ||
+          path[t][j] > robot.upperLimits()[j] + 1e-9) {
+        v.reason =
+            "waypoint " + std::to_string(t) + " outside the limits of joint " + std::to_string(j);
         return v;
       }
     }
@@ -139,23 +152,29 @@ Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, co
   return v;
 }
 
-ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
-                         const ExpertSettings& settings, uint64_t problem_seed) {
+ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start,
+                         const Eigen::VectorXd& goal, const ExpertSettings& settings,
+                         uint64_t problem_seed) {
   return solveExpert(world, world, start, goal, settings, problem_seed);
 }
 
-ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const Eigen::VectorXd& start,
-                         const Eigen::VectorXd& goal, const ExpertSettings& settings, uint64_t problem_seed) {
+ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
+                         const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                         const ExpertSettings& settings, uint64_t problem_seed) {
   const bool screened = static_cast<CollisionChecker*>(&judge) != &world;
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   ExpertResult result;
   // The screen rejects most bad candidates cheaply; only what it passes goes to Bullet.
   auto verify = [&](const JointPath& path) {
     const auto tv = std::chrono::steady_clock::now();
-    Verification v = verifyTrajectory(world, path, start, goal, settings.optimizer.max_step_rad, settings.verify_resolution_rad);
+    Verification v = verifyTrajectory(world, path, start, goal, settings.optimizer.max_step_rad,
+                                      settings.verify_resolution_rad);
     if (v.ok && screened) {
-      v = verifyTrajectory(judge, path, start, goal, settings.optimizer.max_step_rad, settings.verify_resolution_rad);
+      v = verifyTrajectory(judge, path, start, goal, settings.optimizer.max_step_rad,
+                           settings.verify_resolution_rad);
       if (!v.ok) {
         ++result.screen_rejected;
         v.reason = "Bullet rejected what the screen passed: " + v.reason;
@@ -169,9 +188,12 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
   };
   // Every accepted path, whatever its source, meets the step bound, the S and J bounds and the
   // dense verification. Returns why a path is refused, "" when it is accepted (and stored).
-  auto accept = [&](const JointPath& path, const std::string& source, const std::string& detail) -> std::string {
-    if (maxStep(path) > settings.optimizer.max_step_rad + 1e-9) return "a step exceeds the per-step bound";
-    if (pathSmoothness(path) > settings.fallback_max_smoothness) return "smoothness above the bound";
+  auto accept = [&](const JointPath& path, const std::string& source,
+                    const std::string& detail) -> std::string {
+    if (maxStep(path) > settings.optimizer.max_step_rad + 1e-9)
+      return "a step exceeds the per-step bound";
+    if (pathSmoothness(path) > settings.fallback_max_smoothness)
+      return "smoothness above the bound";
     if (pathJerk(path) > settings.fallback_max_jerk) return "jerk above the bound";
     const Verification v = verify(path);
     if (!v.ok) return v.reason;
@@ -191,18 +213,21 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
       const JointPath base = resampleKeepingVertices(seed, static_cast<int>(opt->path.size()));
       for (double alpha : {0.75, 0.5, 0.25}) {
         JointPath blend(base.size());
-        for (size_t t = 0; t < base.size(); ++t) blend[t] = alpha * opt->path[t] + (1.0 - alpha) * base[t];
+        for (size_t t = 0; t < base.size(); ++t)
+          blend[t] = alpha * opt->path[t] + (1.0 - alpha) * base[t];
         blend.front() = base.front();
         blend.back() = base.back();
         if (accept(blend, "blend_" + std::to_string(static_cast<int>(alpha * 100)),
-                   "blend of optimised path and seed (" + why + ")").empty()) {
+                   "blend of optimised path and seed (" + why + ")")
+                .empty()) {
           return true;
         }
       }
     }
     // The seed alone at half the spacing (a polyline's corners weigh a quarter in S at half steps).
     const int k = waypointCount(seed, settings.optimizer);
-    const JointPath seed_path = resampleKeepingVertices(seed, std::min(settings.optimizer.waypoints, 2 * k - 1));
+    const JointPath seed_path =
+        resampleKeepingVertices(seed, std::min(settings.optimizer.waypoints, 2 * k - 1));
     return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
   result.status = ExpertStatus::SeedFailed;
@@ -221,8 +246,9 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
     result.plan_s += plan.plan_time_s;
     result.simplify_s += plan.simplify_time_s;
     if (plan.status != PlanStatus::Solved) {
-      result.status = plan.status == PlanStatus::Timeout && elapsed() >= settings.problem_timeout_s ? ExpertStatus::Timeout
-                                                                                                    : ExpertStatus::SeedFailed;
+      result.status = plan.status == PlanStatus::Timeout && elapsed() >= settings.problem_timeout_s
+                          ? ExpertStatus::Timeout
+                          : ExpertStatus::SeedFailed;
       result.detail = std::string("OMPL: ") + planStatusName(plan.status);
       if (plan.status == PlanStatus::InvalidStart || plan.status == PlanStatus::InvalidGoal) break;
       continue;
@@ -239,19 +265,21 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world, const E
     result.waypoints = opt.waypoints;
     // An iterate cut short by the iteration or time limit is still a candidate: the
     // independent verification below decides whether it is a valid trajectory.
-    if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed || opt.path.empty()) {
+    if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed ||
+        opt.path.empty()) {
       result.status = ExpertStatus::OptimizerFailed;
       result.detail = "Ipopt: " + opt.ipopt_status;
       if (fallBack(plan.simplified, nullptr, result.detail)) break;
       continue;
     }
-    const std::string source = converged(opt)                           ? "optimizer"
+    const std::string source = converged(opt)                          ? "optimizer"
                                : opt.status == OptimizeStatus::Stalled ? "optimizer_stalled"
                                : opt.best_feasible                     ? "optimizer_best_feasible"
                                                                        : "optimizer_last_iterate";
     const std::string refused = accept(opt.path, source, "Ipopt: " + opt.ipopt_status);
     if (refused.empty()) break;
-    result.status = converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
+    result.status =
+        converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
     result.detail = refused + " (Ipopt: " + opt.ipopt_status + ")";
     if (fallBack(plan.simplified, &opt, "Ipopt: " + opt.ipopt_status + "; " + refused)) break;
   }

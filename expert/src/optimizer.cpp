@@ -4,13 +4,12 @@
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <type_traits>
 #include <mutex>
+#include <type_traits>
 
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
@@ -20,13 +19,20 @@ namespace fmp::expert {
 
 const char* optimizeStatusName(OptimizeStatus status) {
   switch (status) {
-    case OptimizeStatus::Converged: return "converged";
-    case OptimizeStatus::Acceptable: return "acceptable";
-    case OptimizeStatus::IterationLimit: return "iteration_limit";
-    case OptimizeStatus::TimeLimit: return "time_limit";
-    case OptimizeStatus::Stalled: return "stalled";
-    case OptimizeStatus::Infeasible: return "infeasible";
-    case OptimizeStatus::Failed: return "failed";
+    case OptimizeStatus::Converged:
+      return "converged";
+    case OptimizeStatus::Acceptable:
+      return "acceptable";
+    case OptimizeStatus::IterationLimit:
+      return "iteration_limit";
+    case OptimizeStatus::TimeLimit:
+      return "time_limit";
+    case OptimizeStatus::Stalled:
+      return "stalled";
+    case OptimizeStatus::Infeasible:
+      return "infeasible";
+    case OptimizeStatus::Failed:
+      return "failed";
   }
   return "unknown";
 }
@@ -48,8 +54,14 @@ using Ipopt::Number;
 class ClearanceRows {
  public:
   /// `checker` flags the sub-samples within the cap (batched) and gives their witnesses.
-  ClearanceRows(CollisionChecker& checker, int waypoints, int substeps, double cap, double softmin_m)
-      : checker_(checker), robot_(checker.robot()), k_(waypoints), n_(substeps), cap_(cap), tau_(softmin_m) {
+  ClearanceRows(CollisionChecker& checker, int waypoints, int substeps, double cap,
+                double softmin_m)
+      : checker_(checker),
+        robot_(checker.robot()),
+        k_(waypoints),
+        n_(substeps),
+        cap_(cap),
+        tau_(softmin_m) {
     slot_.assign(robot_.links().size(), -1);
     for (int body : robot_.bodies()) {
       if (robot_.ancestorJoints(body).empty()) continue;  // fixed to the base: no row can move it
@@ -74,10 +86,12 @@ class ClearanceRows {
     columns_.resize(static_cast<size_t>(samples));
     for (int s = 0; s + 1 < k_; ++s) {
       const Eigen::VectorXd a = q.row(s).transpose(), b = q.row(s + 1).transpose();
-      for (int i = 0; i < n_; ++i) columns_[static_cast<size_t>(s * n_ + i)] = i == 0 ? a : segmentPoint(a, b, i, n_);
+      for (int i = 0; i < n_; ++i)
+        columns_[static_cast<size_t>(s * n_ + i)] = i == 0 ? a : segmentPoint(a, b, i, n_);
     }
     columns_.back() = q.row(k_ - 1).transpose();
-    for (Eigen::VectorXd& c : columns_) c = c.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
+    for (Eigen::VectorXd& c : columns_)
+      c = c.cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
     // Screen: only sub-samples within the cap of the scene (or in self collision) need witnesses;
     // waypoints and segment midpoints always get them (self proximity is not screened).
     BatchOptions screen;
@@ -92,17 +106,21 @@ class ClearanceRows {
       const bool always = i == 0 || i == n_ || 2 * i == n_;
       if (!always && !near.flagged[static_cast<size_t>(c)]) continue;
       ++configurations_;
-      const std::vector<Proximity> pairs = checker_.nearPairs(columns_[static_cast<size_t>(c)], cap_, true);
+      const std::vector<Proximity> pairs =
+          checker_.nearPairs(columns_[static_cast<size_t>(c)], cap_, true);
       if (pairs.empty()) continue;
       const KinematicsData& kin = checker_.kinematics();
       for (const Proximity& p : pairs) {
         const int slot = p.link >= 0 ? slot_[static_cast<size_t>(p.link)] : -1;
         const int other_slot = p.other_link >= 0 ? slot_[static_cast<size_t>(p.other_link)] : -1;
         if (slot < 0 && other_slot < 0) continue;
-        Eigen::VectorXd g = pointJacobianBase(robot_, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
+        Eigen::VectorXd g =
+            pointJacobianBase(robot_, kin, p.link, p.point_on_link_base).transpose() *
+            p.normal_base;
         if (p.other_link >= 0) {
           // The other body moves too: d grows when it moves against the normal.
-          g -= pointJacobianBase(robot_, kin, p.other_link, p.point_on_other_base).transpose() * p.normal_base;
+          g -= pointJacobianBase(robot_, kin, p.other_link, p.point_on_other_base).transpose() *
+               p.normal_base;
         }
         const size_t offset = gradients_.size();
         gradients_.insert(gradients_.end(), g.data(), g.data() + dof);
@@ -111,7 +129,8 @@ class ClearanceRows {
         for (int sl : {slot, other_slot}) {
           if (sl < 0) continue;
           terms_[static_cast<size_t>(row(s, sl))].push_back({p.distance_m, u, offset});
-          if (i == 0 && s > 0) terms_[static_cast<size_t>(row(s - 1, sl))].push_back({p.distance_m, 1.0, offset});
+          if (i == 0 && s > 0)
+            terms_[static_cast<size_t>(row(s - 1, sl))].push_back({p.distance_m, 1.0, offset});
         }
       }
     }
@@ -168,29 +187,41 @@ class TrajectoryNlp : public Ipopt::TNLP {
   /// `lower` holds each clearance row's bound: d_safe, or the initial guess's value where that is
   /// already below (the checker's model may be more pessimistic than the judge that passed the
   /// seed; such a row may not get worse).
-  TrajectoryNlp(ClearanceRows& rows, const RobotModel& robot, const JointPath& init, std::vector<double> lower,
-                const OptimizerSettings& s)
-      : rows_(rows), robot_(robot), settings_(s), dof_(robot_.dof()), k_(static_cast<int>(init.size())), init_(init),
-        lower_(std::move(lower)), best_(init) {
+  TrajectoryNlp(ClearanceRows& rows, const RobotModel& robot, const JointPath& init,
+                std::vector<double> lower, const OptimizerSettings& s)
+      : rows_(rows),
+        robot_(robot),
+        settings_(s),
+        dof_(robot_.dof()),
+        k_(static_cast<int>(init.size())),
+        init_(init),
+        lower_(std::move(lower)),
+        best_(init) {
     // M = D1ᵀD1 + w D2ᵀD2 over all K waypoints (per joint); f = Σ_j q_jᵀ M q_j.
     m_ = Eigen::MatrixXd::Zero(k_, k_);
     for (int t = 0; t + 1 < k_; ++t) {
-      m_(t, t) += 1; m_(t + 1, t + 1) += 1; m_(t, t + 1) -= 1; m_(t + 1, t) -= 1;
+      m_(t, t) += 1;
+      m_(t + 1, t + 1) += 1;
+      m_(t, t + 1) -= 1;
+      m_(t + 1, t) -= 1;
     }
     const double w = s.acceleration_weight;
     for (int t = 1; t + 1 < k_; ++t) {
       const int idx[3] = {t - 1, t, t + 1};
       const double c[3] = {1, -2, 1};
-      for (int a = 0; a < 3; ++a) for (int b = 0; b < 3; ++b) m_(idx[a], idx[b]) += w * c[a] * c[b];
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) m_(idx[a], idx[b]) += w * c[a] * c[b];
     }
   }
 
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h,
+                    IndexStyleEnum& style) override {
     n = (k_ - 2) * dof_;
     m = (k_ - 1) * dof_ + rows_.rows();
     // Step rows touch 1–2 free waypoints; a clearance row touches its segment's free ends.
     nnz_jac = 2 * (k_ - 3) * dof_ + 2 * dof_;
-    for (int r = 0; r < rows_.rows(); ++r) nnz_jac += dof_ * static_cast<Index>(freeEnds(rows_.segmentOf(r)).size());
+    for (int r = 0; r < rows_.rows(); ++r)
+      nnz_jac += dof_ * static_cast<Index>(freeEnds(rows_.segmentOf(r)).size());
     // Lower triangle of the banded Hessian: per joint, bandwidth 2 over interior waypoints.
     const int interior = k_ - 2;
     nnz_h = dof_ * (interior + std::max(0, interior - 1) + std::max(0, interior - 2));
@@ -198,7 +229,8 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l,
+                       Number* g_u) override {
     // Joint limits, within a corridor around the initial guess: a linearised clearance row
     // cannot see an obstacle it would cross in one long step, so the iterate stays in the seed's
     // neighbourhood (the seed is collision-free; the optimiser smooths and shortens it there).
@@ -220,7 +252,8 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool, Number*) override {
+  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool,
+                          Number*) override {
     if (!init_x) return false;
     for (Index i = 0; i < n; ++i) x[i] = init_[static_cast<size_t>(i / dof_ + 1)][i % dof_];
     return true;
@@ -258,8 +291,9 @@ class TrajectoryNlp : public Ipopt::TNLP {
   /// Stops Ipopt past the deadline, or when it stalls (OptimizerSettings::stall_window): a
   /// feasible point better than the initial guess is held, and its objective is within
   /// stall_gap of the least objective of the last stall_window iterates, feasible or not.
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index, Number objective, Number, Number, Number, Number,
-                             Number, Number, Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index, Number objective, Number, Number,
+                             Number, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
     if (std::chrono::steady_clock::now() >= deadline_) return false;
     if (mode != Ipopt::RegularMode || settings_.stall_window <= 0) return true;
     recent_.push_back(objective);
@@ -271,18 +305,31 @@ class TrajectoryNlp : public Ipopt::TNLP {
   }
   bool stalled() const { return stalled_; }
 
-  bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols, Number* values) override {
+  bool eval_jac_g(Index, const Number* x, bool new_x, Index, Index, Index* rows, Index* cols,
+                  Number* values) override {
     if (values == nullptr) {
       Index e = 0, c = 0;
       for (int t = 0; t + 1 < k_; ++t) {
         for (int j = 0; j < dof_; ++j, ++c) {
-          if (t >= 1) { rows[e] = c; cols[e] = var(t, j); ++e; }
-          if (t + 1 <= k_ - 2) { rows[e] = c; cols[e] = var(t + 1, j); ++e; }
+          if (t >= 1) {
+            rows[e] = c;
+            cols[e] = var(t, j);
+            ++e;
+          }
+          if (t + 1 <= k_ - 2) {
+            rows[e] = c;
+            cols[e] = var(t + 1, j);
+            ++e;
+          }
         }
       }
       for (int r = 0; r < rows_.rows(); ++r, ++c) {
         for (int t : freeEnds(rows_.segmentOf(r))) {
-          for (int j = 0; j < dof_; ++j) { rows[e] = c; cols[e] = var(t, j); ++e; }
+          for (int j = 0; j < dof_; ++j) {
+            rows[e] = c;
+            cols[e] = var(t, j);
+            ++e;
+          }
         }
       }
       return true;
@@ -305,8 +352,8 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_h(Index, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index, Index* rows,
-              Index* cols, Number* values) override {
+  bool eval_h(Index, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index,
+              Index* rows, Index* cols, Number* values) override {
     Index e = 0;
     for (int j = 0; j < dof_; ++j) {
       for (int t = 1; t <= k_ - 2; ++t) {
@@ -324,13 +371,16 @@ class TrajectoryNlp : public Ipopt::TNLP {
     return true;
   }
 
-  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*, const Number*, Index,
-                         const Number*, const Number*, Number obj, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  void finalize_solution(Ipopt::SolverReturn status, Index n, const Number* x, const Number*,
+                         const Number*, Index, const Number*, const Number*, Number obj,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     const bool converged = status == Ipopt::SUCCESS || status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
     best_ = init_;
     if (!converged && !best_feasible_x_.empty()) {
       // Cut short: the best feasible point Ipopt evaluated beats its last iterate.
-      for (Index i = 0; i < n; ++i) best_[static_cast<size_t>(i / dof_ + 1)][i % dof_] = best_feasible_x_[static_cast<size_t>(i)];
+      for (Index i = 0; i < n; ++i)
+        best_[static_cast<size_t>(i / dof_ + 1)][i % dof_] =
+            best_feasible_x_[static_cast<size_t>(i)];
       objective_ = best_feasible_f_;
       returned_best_feasible_ = true;
       return;
@@ -435,13 +485,15 @@ JointPath resampleKeepingVertices(const JointPath& path, int count) {
   std::vector<double> length(segments);
   double total = 0;
   // Length is the largest joint's travel, the measure of the per-step bound.
-  for (size_t i = 0; i < segments; ++i) total += length[i] = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
+  for (size_t i = 0; i < segments; ++i)
+    total += length[i] = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
   const int spare = count - 1 - static_cast<int>(segments);
   std::vector<int> steps(segments, 1);
   std::vector<std::pair<double, size_t>> remainder;
   int given = 0;
   for (size_t i = 0; i < segments; ++i) {
-    const double share = total > 0 ? spare * length[i] / total : static_cast<double>(spare) / static_cast<double>(segments);
+    const double share = total > 0 ? spare * length[i] / total
+                                   : static_cast<double>(spare) / static_cast<double>(segments);
     const int whole = static_cast<int>(std::floor(share));
     steps[i] += whole;
     given += whole;
@@ -452,7 +504,10 @@ JointPath resampleKeepingVertices(const JointPath& path, int count) {
   JointPath out{path.front()};
   for (size_t i = 0; i < segments; ++i) {
     for (int k = 1; k <= steps[i]; ++k) {
-      out.push_back(k == steps[i] ? path[i + 1] : Eigen::VectorXd(path[i] + (path[i + 1] - path[i]) * (static_cast<double>(k) / steps[i])));
+      out.push_back(k == steps[i]
+                        ? path[i + 1]
+                        : Eigen::VectorXd(path[i] + (path[i + 1] - path[i]) *
+                                                        (static_cast<double>(k) / steps[i])));
     }
   }
   return out;
@@ -463,34 +518,57 @@ namespace {
 OptimizeStatus mapStatus(Ipopt::ApplicationReturnStatus s, bool stalled) {
   if (stalled) return OptimizeStatus::Stalled;
   switch (s) {
-    case Ipopt::Solve_Succeeded: return OptimizeStatus::Converged;
-    case Ipopt::Solved_To_Acceptable_Level: return OptimizeStatus::Acceptable;
-    case Ipopt::Maximum_Iterations_Exceeded: return OptimizeStatus::IterationLimit;
-    case Ipopt::Maximum_CpuTime_Exceeded: return OptimizeStatus::TimeLimit;
-    case Ipopt::User_Requested_Stop: return OptimizeStatus::TimeLimit;  // the wall-clock deadline
-    case Ipopt::Infeasible_Problem_Detected: return OptimizeStatus::Infeasible;
-    default: return OptimizeStatus::Failed;
+    case Ipopt::Solve_Succeeded:
+      return OptimizeStatus::Converged;
+    case Ipopt::Solved_To_Acceptable_Level:
+      return OptimizeStatus::Acceptable;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return OptimizeStatus::IterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return OptimizeStatus::TimeLimit;
+    case Ipopt::User_Requested_Stop:
+      return OptimizeStatus::TimeLimit;  // the wall-clock deadline
+    case Ipopt::Infeasible_Problem_Detected:
+      return OptimizeStatus::Infeasible;
+    default:
+      return OptimizeStatus::Failed;
   }
 }
 
 std::string statusText(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    default: return "Ipopt_Status_" + std::to_string(static_cast<int>(s));
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition:
+      return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option:
+      return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    default:
+      return "Ipopt_Status_" + std::to_string(static_cast<int>(s));
   }
 }
 
@@ -500,23 +578,34 @@ int waypointCount(const JointPath& path, const OptimizerSettings& settings) {
   if (settings.waypoint_spacing_rad <= 0) return settings.waypoints;
   // The largest joint's travel, vertex to vertex, at the given spacing (K − 1 steps).
   double travel = 0;
-  for (size_t i = 0; i + 1 < path.size(); ++i) travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
+  for (size_t i = 0; i + 1 < path.size(); ++i)
+    travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
   const int k = static_cast<int>(std::ceil(travel / settings.waypoint_spacing_rad - 1e-9)) + 1;
   return std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
 }
 
-OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial, const OptimizerSettings& settings) {
-  if (settings.waypoints < 3) throw Error("optimizer: waypoints must be >= 3, got " + std::to_string(settings.waypoints));
-  if (settings.min_waypoints < 3) throw Error("optimizer: min_waypoints must be >= 3, got " + std::to_string(settings.min_waypoints));
+OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial,
+                                  const OptimizerSettings& settings) {
+  if (settings.waypoints < 3)
+    throw Error("optimizer: waypoints must be >= 3, got " + std::to_string(settings.waypoints));
+  if (settings.min_waypoints < 3)
+    throw Error("optimizer: min_waypoints must be >= 3, got " +
+                std::to_string(settings.min_waypoints));
   if (settings.check_resolution_rad <= 0) {
-    throw Error("optimizer: check_resolution_rad must be > 0, got " + std::to_string(settings.check_resolution_rad));
+    throw Error("optimizer: check_resolution_rad must be > 0, got " +
+                std::to_string(settings.check_resolution_rad));
   }
   if (settings.acceptable_iterations < 1) {
-    throw Error("optimizer: acceptable_iterations must be >= 1, got " + std::to_string(settings.acceptable_iterations));
+    throw Error("optimizer: acceptable_iterations must be >= 1, got " +
+                std::to_string(settings.acceptable_iterations));
   }
-  if (settings.stall_window < 0) throw Error("optimizer: stall_window must be >= 0, got " + std::to_string(settings.stall_window));
-  if (!(settings.stall_gap >= 0)) throw Error("optimizer: stall_gap must be >= 0, got " + std::to_string(settings.stall_gap));
-  if (settings.softmin_m <= 0) throw Error("optimizer: softmin_m must be > 0, got " + std::to_string(settings.softmin_m));
+  if (settings.stall_window < 0)
+    throw Error("optimizer: stall_window must be >= 0, got " +
+                std::to_string(settings.stall_window));
+  if (!(settings.stall_gap >= 0))
+    throw Error("optimizer: stall_gap must be >= 0, got " + std::to_string(settings.stall_gap));
+  if (settings.softmin_m <= 0)
+    throw Error("optimizer: softmin_m must be > 0, got " + std::to_string(settings.softmin_m));
   if (initial.size() < 2) throw Error("optimizer: the initial path needs a start and a goal");
   const auto t0 = std::chrono::steady_clock::now();
   OptimizeResult out;
@@ -528,10 +617,12 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   // features and Ipopt then oscillates (measured: 100 iterations without convergence on the
   // wall test, against 14 with the sphere rows).
   CollisionChecker* rows_checker = &world;
-  if (auto* screened = dynamic_cast<ScreenedChecker*>(&world); screened && screened->spheresCoverScene()) {
+  if (auto* screened = dynamic_cast<ScreenedChecker*>(&world);
+      screened && screened->spheresCoverScene()) {
     rows_checker = &screened->spheres();
   }
-  const int substeps = std::max(1, static_cast<int>(std::ceil(settings.max_step_rad / settings.check_resolution_rad - 1e-9)));
+  const int substeps = std::max(
+      1, static_cast<int>(std::ceil(settings.max_step_rad / settings.check_resolution_rad - 1e-9)));
   const double cap = settings.safety_distance_m + settings.active_distance_m;
   ClearanceRows rows(*rows_checker, out.waypoints, substeps, cap, settings.softmin_m);
   out.clearance_rows = rows.rows();
@@ -546,7 +637,9 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   std::vector<double> lower(rows.values().size());
   out.initial_min_clearance_m = cap;
   for (size_t r = 0; r < lower.size(); ++r) {
-    lower[r] = settings.keep_initial_clearance ? std::min(settings.safety_distance_m, rows.values()[r]) : settings.safety_distance_m;
+    lower[r] = settings.keep_initial_clearance
+                   ? std::min(settings.safety_distance_m, rows.values()[r])
+                   : settings.safety_distance_m;
     out.initial_min_clearance_m = std::min(out.initial_min_clearance_m, rows.values()[r]);
     if (rows.values()[r] < settings.safety_distance_m) ++out.initial_violations;
   }
@@ -575,9 +668,11 @@ OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& init
   setOption(a, "warm_start_init_point", std::string("no"));
   // No options file: Ipopt would otherwise read ./ipopt.opt, and a stray file in the working
   // directory would change every solve without a trace in the recorded settings.
-  if (app->Initialize("") != Ipopt::Solve_Succeeded) throw Error("optimizer: Ipopt failed to initialise");
+  if (app->Initialize("") != Ipopt::Solve_Succeeded)
+    throw Error("optimizer: Ipopt failed to initialise");
 
-  Ipopt::SmartPtr<TrajectoryNlp> nlp = new TrajectoryNlp(rows, world.robot(), path, std::move(lower), settings);
+  Ipopt::SmartPtr<TrajectoryNlp> nlp =
+      new TrajectoryNlp(rows, world.robot(), path, std::move(lower), settings);
   Ipopt::ApplicationReturnStatus status;
   {
     // Debian's sequential MUMPS keeps Fortran module state: concurrent factorisations crash,

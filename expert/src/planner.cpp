@@ -1,7 +1,6 @@
-// OMPL planning: joint space, checker state validity and motion validation, seeded sampler, shortcutting.
+// OMPL planning: joint space, checker state validity and motion validation, seeded sampler,
+// shortcutting.
 #include "fmp/expert/planner.h"
-
-#include <spdlog/spdlog.h>
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/SpaceInformation.h>
@@ -21,6 +20,7 @@
 #include <ompl/geometric/planners/sbl/SBL.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -35,23 +35,29 @@ namespace og = ompl::geometric;
 
 const char* planStatusName(PlanStatus status) {
   switch (status) {
-    case PlanStatus::Solved: return "solved";
-    case PlanStatus::Timeout: return "timeout";
-    case PlanStatus::InvalidStart: return "invalid_start";
-    case PlanStatus::InvalidGoal: return "invalid_goal";
+    case PlanStatus::Solved:
+      return "solved";
+    case PlanStatus::Timeout:
+      return "timeout";
+    case PlanStatus::InvalidStart:
+      return "invalid_start";
+    case PlanStatus::InvalidGoal:
+      return "invalid_goal";
   }
   return "unknown";
 }
 
 std::vector<std::string> availablePlanners() {
-  return {"rrtc", "rrt", "rrtstar", "informedrrtstar", "bitstar", "prm", "kpiece", "lbkpiece", "est", "sbl"};
+  return {"rrtc",     "rrt", "rrtstar", "informedrrtstar", "bitstar", "prm", "kpiece",
+          "lbkpiece", "est", "sbl"};
 }
 
 void seedOmpl(uint64_t seed) {
   static std::once_flag once;
   std::call_once(once, [seed] {
     // OMPL's console follows fmp's level: -q (errors only) silences its warnings too.
-    ompl::msg::setLogLevel(spdlog::get_level() >= spdlog::level::err ? ompl::msg::LOG_ERROR : ompl::msg::LOG_WARN);
+    ompl::msg::setLogLevel(spdlog::get_level() >= spdlog::level::err ? ompl::msg::LOG_ERROR
+                                                                     : ompl::msg::LOG_WARN);
     ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(mixSeed(seed) & 0x7FFFFFFF));
   });
 }
@@ -84,14 +90,16 @@ class SeededSampler : public ob::StateSampler {
     auto* s = state->as<ob::RealVectorStateSpace::StateType>();
     const auto* m = mean->as<ob::RealVectorStateSpace::StateType>();
     std::normal_distribution<double> normal(0.0, stdDev);
-    for (size_t i = 0; i < bounds.low.size(); ++i) s->values[i] = std::clamp(m->values[i] + normal(rng_), bounds.low[i], bounds.high[i]);
+    for (size_t i = 0; i < bounds.low.size(); ++i)
+      s->values[i] = std::clamp(m->values[i] + normal(rng_), bounds.low[i], bounds.high[i]);
   }
 
  private:
   Rng rng_;
 };
 
-ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPtr& si, double range) {
+ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPtr& si,
+                           double range) {
   ob::PlannerPtr p;
   if (name == "rrtc") {
     auto r = std::make_shared<og::RRTConnect>(si);
@@ -143,8 +151,12 @@ Eigen::VectorXd toEigen(const ob::State* state, int dof) {
 /// discrete validator.
 class CheckerMotionValidator : public ob::MotionValidator {
  public:
-  CheckerMotionValidator(const ob::SpaceInformationPtr& si, CollisionChecker& checker, double resolution_rad)
-      : ob::MotionValidator(si), checker_(checker), resolution_rad_(resolution_rad), dof_(checker.robot().dof()) {}
+  CheckerMotionValidator(const ob::SpaceInformationPtr& si, CollisionChecker& checker,
+                         double resolution_rad)
+      : ob::MotionValidator(si),
+        checker_(checker),
+        resolution_rad_(resolution_rad),
+        dof_(checker.robot().dof()) {}
 
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     if (checker_.segmentFree(toEigen(s1, dof_), toEigen(s2, dof_), resolution_rad_)) {
@@ -157,13 +169,15 @@ class CheckerMotionValidator : public ob::MotionValidator {
 
   /// The planners that ask for the last valid state (KPIECE, SBL, ...) get it from a forward
   /// scan at the same resolution.
-  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last_valid) const override {
     const Eigen::VectorXd a = toEigen(s1, dof_), b = toEigen(s2, dof_);
     const int n = segmentSteps(a, b, resolution_rad_);
     for (int i = 1; i <= n; ++i) {
       if (checker_.inCollision(segmentPoint(a, b, i, n))) {
         last_valid.second = static_cast<double>(i - 1) / n;
-        if (last_valid.first != nullptr) si_->getStateSpace()->interpolate(s1, s2, last_valid.second, last_valid.first);
+        if (last_valid.first != nullptr)
+          si_->getStateSpace()->interpolate(s1, s2, last_valid.second, last_valid.first);
         ++invalid_;
         return false;
       }
@@ -184,8 +198,8 @@ namespace {
 
 /// True when every configuration of a -> b at `resolution_rad` (a excluded) keeps `clearance_m`
 /// from the scene and is free of self collision.
-bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad,
-                  double clearance_m) {
+bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                  double resolution_rad, double clearance_m) {
   if (clearance_m <= 0) return world.segmentFree(a, b, resolution_rad);
   const int n = segmentSteps(a, b, resolution_rad);
   std::vector<Eigen::VectorXd> qs;
@@ -197,8 +211,9 @@ bool segmentClear(CollisionChecker& world, const Eigen::VectorXd& a, const Eigen
 
 }  // namespace
 
-JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations, double resolution_rad, uint64_t seed,
-                       double clearance_m, const Deadline& deadline) {
+JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int iterations,
+                       double resolution_rad, uint64_t seed, double clearance_m,
+                       const Deadline& deadline) {
   if (path.size() < 3 || iterations <= 0) return path;
   JointPath p = path;
   Rng rng(seed);
@@ -224,8 +239,8 @@ JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int itera
   return p;
 }
 
-PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
-                    const PlannerSettings& settings) {
+PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
+                    const Eigen::VectorXd& goal, const PlannerSettings& settings) {
   const RobotModel& robot = world.robot();
   const int dof = robot.dof();
   robot.checkConfiguration(start, 1e-6);
@@ -247,14 +262,17 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   }
   space->setBounds(bounds);
   const uint64_t seed = settings.seed;
-  space->setStateSamplerAllocator([seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  space->setStateSamplerAllocator(
+      [seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
   og::SimpleSetup setup(space);
-  setup.setStateValidityChecker([&world, dof](const ob::State* s) { return !world.inCollision(toEigen(s, dof)); });
+  setup.setStateValidityChecker(
+      [&world, dof](const ob::State* s) { return !world.inCollision(toEigen(s, dof)); });
   // OMPL's resolution is a fraction of the space's maximum extent, not radians (kept for the
   // planners that interpolate states themselves; motions go to the checker's segment test).
-  setup.getSpaceInformation()->setStateValidityCheckingResolution(settings.motion_resolution_rad / space->getMaximumExtent());
-  setup.getSpaceInformation()->setMotionValidator(
-      std::make_shared<CheckerMotionValidator>(setup.getSpaceInformation(), world, settings.motion_resolution_rad));
+  setup.getSpaceInformation()->setStateValidityCheckingResolution(settings.motion_resolution_rad /
+                                                                  space->getMaximumExtent());
+  setup.getSpaceInformation()->setMotionValidator(std::make_shared<CheckerMotionValidator>(
+      setup.getSpaceInformation(), world, settings.motion_resolution_rad));
   ob::ScopedState<> s(space), g(space);
   for (int i = 0; i < dof; ++i) {
     s[static_cast<unsigned>(i)] = start[i];
@@ -266,7 +284,8 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
   const auto t0 = std::chrono::steady_clock::now();
   const bool capped = settings.deadline.remainingS() < settings.time_limit_s;
   const double time_limit_s = std::min(settings.time_limit_s, settings.deadline.remainingS());
-  const ob::PlannerStatus status = time_limit_s > 0 ? setup.solve(time_limit_s) : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
+  const ob::PlannerStatus status =
+      time_limit_s > 0 ? setup.solve(time_limit_s) : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
   result.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Stopped by the task's deadline rather than by its own time limit: a timeout, even when an
   // anytime planner (BIT*) holds a path by then. Otherwise whether such a task counts as solved
@@ -277,11 +296,14 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const
     return result;
   }
   const og::PathGeometric& path = setup.getSolutionPath();
-  for (unsigned i = 0; i < static_cast<unsigned>(path.getStateCount()); ++i) result.raw.push_back(toEigen(path.getState(i), dof));
+  for (unsigned i = 0; i < static_cast<unsigned>(path.getStateCount()); ++i)
+    result.raw.push_back(toEigen(path.getState(i), dof));
   const auto t1 = std::chrono::steady_clock::now();
-  result.simplified = shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad,
-                                   mixSeed(seed ^ 0x5C0DE), settings.shortcut_clearance_m, settings.deadline);
-  result.simplify_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  result.simplified =
+      shortcutPath(world, result.raw, settings.shortcut_iterations, settings.motion_resolution_rad,
+                   mixSeed(seed ^ 0x5C0DE), settings.shortcut_clearance_m, settings.deadline);
+  result.simplify_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   result.status = PlanStatus::Solved;
   return result;
 }

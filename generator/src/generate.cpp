@@ -14,8 +14,8 @@
 #include "fmp/core/rng.h"
 #include "fmp/core/shutdown.h"
 #include "fmp/core/sphere_checker.h"
-#include "fmp/db/provenance.h"
 #include "fmp/core/tessellate.h"
+#include "fmp/db/provenance.h"
 #include "fmp/generator/objects.h"
 
 namespace fmp::generator {
@@ -31,8 +31,8 @@ Eigen::Isometry3d poseXyzYaw(double x, double y, double z, double yaw) {
 }
 
 struct PlacedObject {
-  std::string id;       ///< spec id (copies share it)
-  std::string name;     ///< id_k
+  std::string id;    ///< spec id (copies share it)
+  std::string name;  ///< id_k
   std::string kind;
   ObjectGeometry geometry;
   Eigen::Isometry3d world_T_object;
@@ -43,7 +43,8 @@ struct PlacedObject {
 std::vector<Obstacle> worldParts(const ObjectGeometry& g, const Eigen::Isometry3d& world_T_object,
                                  const std::string& name) {
   std::vector<Obstacle> out;
-  for (const Obstacle& p : g.parts) out.push_back({name + "/" + p.name, p.shape, world_T_object * p.base_T_shape});
+  for (const Obstacle& p : g.parts)
+    out.push_back({name + "/" + p.name, p.shape, world_T_object * p.base_T_shape});
   return out;
 }
 
@@ -61,19 +62,23 @@ const Surface* pickSurface(const PlacedObject& object, const std::string& name, 
   return matches[static_cast<size_t>(rng() % matches.size())];
 }
 
-std::map<std::string, double> sampleParams(const ObjectSpec& o, Rng& rng, const std::string& where) {
+std::map<std::string, double> sampleParams(const ObjectSpec& o, Rng& rng,
+                                           const std::string& where) {
   const auto kind = objectKinds().find(o.kind);
-  if (kind == objectKinds().end()) throw Error(where + "/kind: unknown object kind '" + o.kind + "'");
+  if (kind == objectKinds().end())
+    throw Error(where + "/kind: unknown object kind '" + o.kind + "'");
   std::map<std::string, double> params = kind->second;
   for (const auto& [k, d] : o.params) {
-    if (!params.count(k)) throw Error(where + "/params/" + k + ": unknown parameter of a " + o.kind);
+    if (!params.count(k))
+      throw Error(where + "/params/" + k + ": unknown parameter of a " + o.kind);
     params[k] = d.sample(rng);
   }
   if (o.kind == "dresser") {
     const int rows = static_cast<int>(std::lround(params["rows"]));
     const auto pull = o.params.find("pull_out");
     for (int r = 0; r < rows; ++r) {
-      params["pull_out_" + std::to_string(r)] = pull != o.params.end() ? pull->second.sample(rng) : params["pull_out"];
+      params["pull_out_" + std::to_string(r)] =
+          pull != o.params.end() ? pull->second.sample(rng) : params["pull_out"];
     }
   }
   return params;
@@ -81,7 +86,8 @@ std::map<std::string, double> sampleParams(const ObjectSpec& o, Rng& rng, const 
 
 }  // namespace
 
-Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base, Rng& rng) {
+Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base,
+                             Rng& rng) {
   const TargetSpec& spec = *region.spec;
   Eigen::Matrix3d r;
   if (spec.orientation == "horizontal_in") {
@@ -95,7 +101,8 @@ Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& 
     r.col(1) = z.cross(r.col(0));
   } else {
     const double yaw = (uniform01(rng) * 2 - 1) * M_PI;
-    r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+    r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
   }
   double tilt = spec.tilt_deg.sample(rng) * kDeg;
   if (spec.orientation == "free" && tilt == 0.0) tilt = M_PI;  // any orientation
@@ -115,8 +122,9 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
   AssembledScene out;
   Rejections& rejections = out.rejections;
   const double ground = spec.ground_z.sample(rng);
-  const Eigen::Isometry3d world_T_base = poseXyzYaw(spec.base_x.sample(rng), spec.base_y.sample(rng),
-                                                    spec.base_z.sample(rng), spec.base_yaw_deg.sample(rng) * kDeg);
+  const Eigen::Isometry3d world_T_base =
+      poseXyzYaw(spec.base_x.sample(rng), spec.base_y.sample(rng), spec.base_z.sample(rng),
+                 spec.base_yaw_deg.sample(rng) * kDeg);
   const Eigen::Vector3d base_axis = world_T_base.translation();
   const Obstacle keep_out{"robot_base_volume", Cylinder{settings.base_clearance_m, 4.0},
                           poseXyzYaw(base_axis.x(), base_axis.y(), base_axis.z(), 0.0)};
@@ -128,7 +136,9 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
     const std::string where = spec.path + ": /objects/" + std::to_string(oi);
     const int copies = std::max(0, o.count.sampleInt(rng));
     for (int copy = 0; copy < copies; ++copy) {
-      const std::string name = copies > 1 || o.count.kind() != Distribution::Kind::Constant ? o.id + "_" + std::to_string(copy) : o.id;
+      const std::string name = copies > 1 || o.count.kind() != Distribution::Kind::Constant
+                                   ? o.id + "_" + std::to_string(copy)
+                                   : o.id;
       bool done = false;
       for (int attempt = 0; attempt < settings.placement_tries && !done; ++attempt) {
         PlacedObject obj;
@@ -142,9 +152,11 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
         std::vector<const PlacedObject*> ignore;
         double lift = 0.0;
         if (rel == "from_base" || rel == "within_reach") {
-          const double dist = rel == "from_base" ? pl.distance.sample(rng)
-                                                 : pl.min_distance.sample(rng) +
-                                                       uniform01(rng) * (pl.max_distance.sample(rng) - pl.min_distance.sample(rng));
+          const double dist =
+              rel == "from_base"
+                  ? pl.distance.sample(rng)
+                  : pl.min_distance.sample(rng) + uniform01(rng) * (pl.max_distance.sample(rng) -
+                                                                    pl.min_distance.sample(rng));
           const double bearing = pl.bearing_deg.sample(rng) * kDeg;
           const double z = pl.has_z ? pl.z.sample(rng) : ground;
           obj.world_T_object = poseXyzYaw(dist * std::cos(bearing), dist * std::sin(bearing), z,
@@ -152,12 +164,15 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
         } else if (rel == "on" || rel == "inside") {
           const PlacedObject* support = nullptr;
           std::vector<const PlacedObject*> candidates;
-          for (const PlacedObject& p : placed) if (p.id == pl.other) candidates.push_back(&p);
-          if (candidates.empty()) throw Error(where + "/place: no placed object with id '" + pl.other + "'");
+          for (const PlacedObject& p : placed)
+            if (p.id == pl.other) candidates.push_back(&p);
+          if (candidates.empty())
+            throw Error(where + "/place: no placed object with id '" + pl.other + "'");
           support = candidates[static_cast<size_t>(rng() % candidates.size())];
           const Surface* surface = pickSurface(*support, pl.surface, rng);
           if (surface == nullptr) {
-            throw Error(where + "/place/surface: a " + support->kind + " has no surface '" + pl.surface + "'");
+            throw Error(where + "/place/surface: a " + support->kind + " has no surface '" +
+                        pl.surface + "'");
           }
           const double margin = pl.margin.sample(rng);
           const double yaw = pl.yaw_deg.sample(rng) * kDeg;
@@ -177,17 +192,22 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
             continue;
           }
           const double x = (uniform01(rng) * 2 - 1) * free_x, y = (uniform01(rng) * 2 - 1) * free_y;
-          obj.world_T_object = support->world_T_object * surface->object_T_surface * poseXyzYaw(x, y, 0, yaw);
+          obj.world_T_object =
+              support->world_T_object * surface->object_T_surface * poseXyzYaw(x, y, 0, yaw);
           ignore.push_back(support);
           lift = 5e-4;  // resting contact is not interpenetration
         } else if (rel == "against_wall") {
           const PlacedObject* wall = nullptr;
-          for (const PlacedObject& p : placed) if (p.id == pl.other) wall = &p;
-          if (wall == nullptr) throw Error(where + "/place/wall: no placed object with id '" + pl.other + "'");
+          for (const PlacedObject& p : placed)
+            if (p.id == pl.other) wall = &p;
+          if (wall == nullptr)
+            throw Error(where + "/place/wall: no placed object with id '" + pl.other + "'");
           const double depth_back = obj.geometry.max_corner.x();
           const double wall_front = wall->geometry.min_corner.x();
           const double z = pl.has_z ? pl.z.sample(rng) : ground;
-          Eigen::Isometry3d pose = wall->world_T_object * poseXyzYaw(wall_front - pl.gap.sample(rng) - depth_back - 1e-3, pl.offset.sample(rng), 0, 0);
+          Eigen::Isometry3d pose =
+              wall->world_T_object * poseXyzYaw(wall_front - pl.gap.sample(rng) - depth_back - 1e-3,
+                                                pl.offset.sample(rng), 0, 0);
           pose.translation().z() = z;
           obj.world_T_object = pose;
           ignore.push_back(wall);
@@ -225,9 +245,12 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
       if (!done) {
         std::string counts;
         for (const auto& [reason, n] : rejections) {
-          if (reason.rfind("placement:" + o.id + ":", 0) == 0) counts += (counts.empty() ? "" : ", ") + reason.substr(11 + o.id.size()) + " " + std::to_string(n);
+          if (reason.rfind("placement:" + o.id + ":", 0) == 0)
+            counts += (counts.empty() ? "" : ", ") + reason.substr(11 + o.id.size()) + " " +
+                      std::to_string(n);
         }
-        throw PlacementError(where + ": object '" + o.id + "' could not be placed in " + std::to_string(settings.placement_tries) +
+        throw PlacementError(where + ": object '" + o.id + "' could not be placed in " +
+                             std::to_string(settings.placement_tries) +
                              " tries (rejections: " + (counts.empty() ? "none" : counts) + ")");
       }
     }
@@ -240,17 +263,24 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
   scene.world_T_base = world_T_base;
   int unions = 0, concatenated = 0;
   for (const PlacedObject& obj : placed) {
-    for (const Obstacle& part : obj.world_parts) scene.obstacles.push_back({part.name, part.shape, base_T_world * part.base_T_shape});
+    for (const Obstacle& part : obj.world_parts)
+      scene.obstacles.push_back({part.name, part.shape, base_T_world * part.base_T_shape});
     std::string how;
     const TriangleMesh mesh = objectMesh(obj.geometry, &how);
     if (static_cast<int>(mesh.faces.size()) > settings.max_triangles_per_object) {
-      throw Error(spec.path + ": object '" + obj.name + "' (" + obj.kind + ") has " + std::to_string(mesh.faces.size()) +
-                  " triangles, more than the " + std::to_string(settings.max_triangles_per_object) + " allowed per object");
+      throw Error(spec.path + ": object '" + obj.name + "' (" + obj.kind + ") has " +
+                  std::to_string(mesh.faces.size()) + " triangles, more than the " +
+                  std::to_string(settings.max_triangles_per_object) + " allowed per object");
     }
     (how == "concatenated" ? concatenated : unions) += 1;
     appendTransformed(scene.mesh, mesh, base_T_world * obj.world_T_object);
-    nlohmann::json meta{{"id", obj.id}, {"name", obj.name}, {"kind", obj.kind}, {"pose", poseToJson(base_T_world * obj.world_T_object)},
-                        {"parts", obj.geometry.parts.size()}, {"triangles", mesh.faces.size()}, {"mesh", how}};
+    nlohmann::json meta{{"id", obj.id},
+                        {"name", obj.name},
+                        {"kind", obj.kind},
+                        {"pose", poseToJson(base_T_world * obj.world_T_object)},
+                        {"parts", obj.geometry.parts.size()},
+                        {"triangles", mesh.faces.size()},
+                        {"mesh", how}};
     for (const auto& [k, v] : obj.params) meta["params"][k] = v;
     objects_meta.push_back(meta);
   }
@@ -269,23 +299,34 @@ AssembledScene assembleScene(const Spec& spec, uint64_t seed, const SceneSetting
         region.headroom_m = s.headroom_m;
         region.into_base = (base_T_world * obj.world_T_object).linear().col(0);
         out.targets.push_back(region);
-        targets_meta.push_back({{"id", t.id}, {"object", obj.name}, {"surface", s.name}, {"pose", poseToJson(region.base_T_surface)},
-                                {"size", {s.size_m.x(), s.size_m.y()}}, {"headroom", std::min(s.headroom_m, 10.0)}});
+        targets_meta.push_back({{"id", t.id},
+                                {"object", obj.name},
+                                {"surface", s.name},
+                                {"pose", poseToJson(region.base_T_surface)},
+                                {"size", {s.size_m.x(), s.size_m.y()}},
+                                {"headroom", std::min(s.headroom_m, 10.0)}});
       }
     }
   }
-  if (out.targets.empty()) throw Error(spec.path + ": no target region exists in the scene (check /targets object and surface names)");
+  if (out.targets.empty())
+    throw Error(spec.path +
+                ": no target region exists in the scene (check /targets object and surface names)");
   // Point cloud.
   if (settings.cloud == "camera") {
-    scene.points = renderDepthPoints(scene.mesh, settings.camera, settings.points, mixSeed(seed ^ 0xC0FFEE));
+    scene.points =
+        renderDepthPoints(scene.mesh, settings.camera, settings.points, mixSeed(seed ^ 0xC0FFEE));
   } else if (settings.cloud == "surface") {
     scene.points = sampleSurface(scene.mesh, settings.points, mixSeed(seed ^ 0xC0FFEE));
   } else {
     throw Error("point cloud mode '" + settings.cloud + "': expected surface or camera");
   }
-  scene.metadata = {{"objects", objects_meta}, {"targets", targets_meta}, {"ground_z", ground},
-                    {"mesh_unions", unions}, {"mesh_concatenated", concatenated},
-                    {"triangles", scene.mesh.faces.size()}, {"primitives", scene.obstacles.size()},
+  scene.metadata = {{"objects", objects_meta},
+                    {"targets", targets_meta},
+                    {"ground_z", ground},
+                    {"mesh_unions", unions},
+                    {"mesh_concatenated", concatenated},
+                    {"triangles", scene.mesh.faces.size()},
+                    {"primitives", scene.obstacles.size()},
                     {"point_cloud", settings.cloud}};
   return out;
 }
@@ -294,11 +335,13 @@ namespace {
 
 /// "" when q is free with clearance (scene) and has no self collision; otherwise why not
 /// ("self" or "scene:<link>").
-std::string collisionReason(CollisionWorld& world, CollisionChecker* screen, const Eigen::VectorXd& q, double clearance) {
+std::string collisionReason(CollisionWorld& world, CollisionChecker* screen,
+                            const Eigen::VectorXd& q, double clearance) {
   if (screen != nullptr) {
     BatchOptions free_with_clearance;
     free_with_clearance.clearance_m = std::max(clearance, 1e-6);
-    if (screen->checkBatch({q}, free_with_clearance).flagged_count == 0) return "";  // conservative: Bullet agrees
+    if (screen->checkBatch({q}, free_with_clearance).flagged_count == 0)
+      return "";  // conservative: Bullet agrees
   }
   if (world.inSelfCollision(q)) return "self";
   const SignedDistance d = world.sceneDistance(q, std::max(clearance, 1e-6));
@@ -306,7 +349,8 @@ std::string collisionReason(CollisionWorld& world, CollisionChecker* screen, con
   return "scene:" + world.robot().links()[static_cast<size_t>(d.nearest.link)].name;
 }
 
-bool configurationFree(CollisionWorld& world, CollisionChecker* screen, const Eigen::VectorXd& q, double clearance) {
+bool configurationFree(CollisionWorld& world, CollisionChecker* screen, const Eigen::VectorXd& q,
+                       double clearance) {
   return collisionReason(world, screen, q, clearance).empty();
 }
 
@@ -317,8 +361,9 @@ struct Goal {
 };
 
 /// One goal in a weighted-random target region, or none (reason counted).
-std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
-                               CollisionWorld& world, CollisionChecker* screen, Rng& rng, Rejections& rejections,
+std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene,
+                               const RobotModel& robot, CollisionWorld& world,
+                               CollisionChecker* screen, Rng& rng, Rejections& rejections,
                                const std::string& exclude) {
   std::vector<const TargetRegion*> regions;
   double total = 0;
@@ -343,7 +388,9 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, co
     ++rejections["goal:" + region->id + ":region_too_small"];
     return std::nullopt;
   }
-  const Eigen::Vector3d point = region->base_T_surface * Eigen::Vector3d((uniform01(rng) * 2 - 1) * hx, (uniform01(rng) * 2 - 1) * hy, height);
+  const Eigen::Vector3d point =
+      region->base_T_surface *
+      Eigen::Vector3d((uniform01(rng) * 2 - 1) * hx, (uniform01(rng) * 2 - 1) * hy, height);
   const Eigen::Isometry3d pose = targetPose(*region, point, rng);
   IkSettings ik;
   ik.restarts = spec.problems.ik_attempts;
@@ -356,7 +403,8 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, co
     ++rejections["goal:" + region->id + ":ik_failed"];
     return std::nullopt;
   }
-  if (const std::string why = collisionReason(world, screen, result.q, spec.problems.clearance_m); !why.empty()) {
+  if (const std::string why = collisionReason(world, screen, result.q, spec.problems.clearance_m);
+      !why.empty()) {
     ++rejections["goal:" + region->id + ":in_collision:" + why];
     return std::nullopt;
   }
@@ -365,9 +413,10 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene, co
 
 }  // namespace
 
-std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene, const RobotModel& robot,
-                                    CollisionWorld& world, uint64_t seed, const ProblemSettings& settings,
-                                    Rejections& rejections, CollisionChecker* screen) {
+std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene,
+                                    const RobotModel& robot, CollisionWorld& world, uint64_t seed,
+                                    const ProblemSettings& settings, Rejections& rejections,
+                                    CollisionChecker* screen) {
   Rng rng(seed);
   world.setObstacles(scene.scene.obstacles);
   if (screen != nullptr) screen->setObstacles(scene.scene.obstacles);
@@ -379,8 +428,10 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
   const bool neutral_free = configurationFree(world, screen, neutral, spec.problems.clearance_m);
   std::vector<Problem> problems;
   const int budget = settings.count * settings.tries_per_problem;
-  for (int attempt = 0; attempt < budget && static_cast<int>(problems.size()) < settings.count; ++attempt) {
-    const std::optional<Goal> goal = sampleGoal(spec, scene, robot, world, screen, rng, rejections, "");
+  for (int attempt = 0; attempt < budget && static_cast<int>(problems.size()) < settings.count;
+       ++attempt) {
+    const std::optional<Goal> goal =
+        sampleGoal(spec, scene, robot, world, screen, rng, rejections, "");
     if (!goal) continue;
     const double total = spec.problems.start_neutral + spec.problems.start_target;
     const bool from_neutral = uniform01(rng) * total < spec.problems.start_neutral;
@@ -393,7 +444,8 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start = neutral;
       p.start_kind = "neutral";
     } else {
-      const std::optional<Goal> start = sampleGoal(spec, scene, robot, world, screen, rng, rejections, goal->target);
+      const std::optional<Goal> start =
+          sampleGoal(spec, scene, robot, world, screen, rng, rejections, goal->target);
       if (!start) {
         ++rejections["start:target:failed"];
         continue;
@@ -402,7 +454,8 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start_kind = "target:" + start->target;
     }
     const bool trivial = !spec.problems.keep_trivial &&
-                         ((screen != nullptr && screen->segmentFree(p.start, goal->q, settings.check_resolution_rad)) ||
+                         ((screen != nullptr &&
+                           screen->segmentFree(p.start, goal->q, settings.check_resolution_rad)) ||
                           world.segmentFree(p.start, goal->q, settings.check_resolution_rad));
     if (trivial) {
       ++rejections["problem:trivial"];
@@ -428,7 +481,9 @@ int64_t ensureSpec(db::Database& db, const Spec& spec, int64_t run_id, const std
     find.bind(1, hash);
     if (find.step()) return find.columnInt64(0);
   }
-  db::Statement st = db.prepare("INSERT INTO specs (run_id, name, family, split, json, hash) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  db::Statement st = db.prepare(
+      "INSERT INTO specs (run_id, name, family, split, json, hash) VALUES (?1, ?2, ?3, ?4, ?5, "
+      "?6)");
   st.bind(1, run_id);
   st.bind(2, spec.name);
   st.bind(3, spec.name);
@@ -441,49 +496,65 @@ int64_t ensureSpec(db::Database& db, const Spec& spec, int64_t run_id, const std
 
 }  // namespace
 
-GenerateReport generateShard(const GenerateSettings& settings, const RobotModel& robot, const Progress& progress) {
+GenerateReport generateShard(const GenerateSettings& settings, const RobotModel& robot,
+                             const Progress& progress) {
   const Spec spec = loadSpec(settings.spec_path);
   if (settings.split != "train" && settings.split != "val" && settings.split != "heldout") {
     throw Error("--split " + settings.split + ": expected train, val or heldout");
   }
   if (spec.split == "heldout" && settings.split != "heldout") {
-    throw Error(settings.spec_path + ": '" + spec.name + "' is a held-out family; generating " + settings.split +
-                " data from it is refused (held-out specs only make evaluation suites: --split heldout)");
+    throw Error(
+        settings.spec_path + ": '" + spec.name + "' is a held-out family; generating " +
+        settings.split +
+        " data from it is refused (held-out specs only make evaluation suites: --split heldout)");
   }
   if (spec.split != "heldout" && settings.split == "heldout") {
-    throw Error(settings.spec_path + ": '" + spec.name + "' is a training family; held-out data must come from scenes/heldout/");
+    throw Error(settings.spec_path + ": '" + spec.name +
+                "' is a training family; held-out data must come from scenes/heldout/");
   }
   if (settings.scenes < 0 || settings.problems_per_scene < 1) {
     throw Error("--scenes must be >= 0 and --problems-per-scene >= 1");
   }
   const std::string spec_text = spec.json.dump();
-  nlohmann::json job{{"spec", settings.spec_path}, {"spec_name", spec.name}, {"spec_hash", contentHash(spec_text)},
-                     {"scenes", settings.scenes}, {"problems_per_scene", settings.problems_per_scene},
-                     {"seed", settings.seed}, {"split", settings.split}, {"points", settings.scene.points},
-                     {"cloud", settings.scene.cloud}, {"placement_tries", settings.scene.placement_tries},
+  nlohmann::json job{{"spec", settings.spec_path},
+                     {"spec_name", spec.name},
+                     {"spec_hash", contentHash(spec_text)},
+                     {"scenes", settings.scenes},
+                     {"problems_per_scene", settings.problems_per_scene},
+                     {"seed", settings.seed},
+                     {"split", settings.split},
+                     {"points", settings.scene.points},
+                     {"cloud", settings.scene.cloud},
+                     {"placement_tries", settings.scene.placement_tries},
                      {"tries_per_problem", settings.problems.tries_per_problem},
-                     {"robot", robot.name()}, {"urdf_hash", contentHash(robot.urdfText())}};
+                     {"robot", robot.name()},
+                     {"urdf_hash", contentHash(robot.urdfText())}};
   db::Database db = db::Database::open(settings.out);
   // A resumed job must use the same settings as the rows already there.
   {
     db::Statement prior = db.prepare(
-        "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, '$.spec_hash') = ?1 "
+        "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, "
+        "'$.spec_hash') = ?1 "
         "AND json_extract(settings_json, '$.seed') = ?2 ORDER BY id DESC LIMIT 1");
     prior.bind(1, job["spec_hash"].get<std::string>());
     prior.bind(2, static_cast<int64_t>(settings.seed));
     if (prior.step()) {
       const nlohmann::json old = nlohmann::json::parse(prior.columnText(0));
-      for (const char* key : {"problems_per_scene", "split", "points", "cloud", "urdf_hash", "placement_tries", "tries_per_problem"}) {
+      for (const char* key : {"problems_per_scene", "split", "points", "cloud", "urdf_hash",
+                              "placement_tries", "tries_per_problem"}) {
         if (old.value(key, nlohmann::json()) != job[key]) {
-          throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " + std::to_string(settings.seed) +
-                      " made with " + key + " = " + old.value(key, nlohmann::json()).dump() + "; this run asks for " +
+          throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " +
+                      std::to_string(settings.seed) + " made with " + key + " = " +
+                      old.value(key, nlohmann::json()).dump() + "; this run asks for " +
                       job[key].dump() + " (use another --out or the same settings)");
         }
       }
     }
   }
   GenerateReport report;
-  report.run_id = db::beginRun(db, {"generate", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), job.dump(), ""});
+  report.run_id = db::beginRun(
+      db,
+      {"generate", static_cast<int64_t>(settings.seed & 0x7FFFFFFFFFFFFFFFULL), job.dump(), ""});
   const auto start = std::chrono::steady_clock::now();
   try {
     int64_t spec_id = 0, robot_id = 0;
@@ -497,9 +568,11 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
     SphereChecker screen(robot);
     const uint64_t family_key = std::stoull(contentHash(spec.name), nullptr, 16);
     for (int i = 0; i < settings.scenes; ++i) {
-      const uint64_t scene_seed = deriveSeed(settings.seed, {family_key, static_cast<uint64_t>(i)}) & 0x7FFFFFFFFFFFFFFFULL;
+      const uint64_t scene_seed =
+          deriveSeed(settings.seed, {family_key, static_cast<uint64_t>(i)}) & 0x7FFFFFFFFFFFFFFFULL;
       {
-        db::Statement exists = db.prepare("SELECT count(*) FROM scenes WHERE spec_id = ?1 AND seed = ?2 AND scene_index = ?3");
+        db::Statement exists = db.prepare(
+            "SELECT count(*) FROM scenes WHERE spec_id = ?1 AND seed = ?2 AND scene_index = ?3");
         exists.bind(1, spec_id);
         exists.bind(2, static_cast<int64_t>(scene_seed));
         exists.bind(3, static_cast<int64_t>(i));
@@ -515,7 +588,8 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       Rejections rejections;
       std::string placement_failure;
       for (int retry = 0; retry <= settings.scene_retries && problems.empty(); ++retry) {
-        const uint64_t s = retry == 0 ? scene_seed : deriveSeed(scene_seed, {static_cast<uint64_t>(retry)});
+        const uint64_t s =
+            retry == 0 ? scene_seed : deriveSeed(scene_seed, {static_cast<uint64_t>(retry)});
         try {
           assembled = assembleScene(spec, s, settings.scene);
         } catch (const PlacementError& e) {
@@ -527,22 +601,29 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
         for (const auto& [k, v] : assembled.rejections) rejections[k] += v;
         ProblemSettings ps = settings.problems;
         ps.count = settings.problems_per_scene;
-        problems = sampleProblems(spec, assembled, robot, world, deriveSeed(s, {0x9B0B1E5ULL}), ps, rejections, &screen);
+        problems = sampleProblems(spec, assembled, robot, world, deriveSeed(s, {0x9B0B1E5ULL}), ps,
+                                  rejections, &screen);
         if (problems.empty()) ++rejections["scene:no_problem_found"];
       }
       for (const auto& [k, v] : rejections) report.rejections[k] += v;
       if (problems.empty()) {
         std::string counts;
-        for (const auto& [k, v] : rejections) counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(v);
-        const std::string why = settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
-                                std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts + ")" +
-                                (placement_failure.empty() ? "" : "; last placement failure: " + placement_failure);
+        for (const auto& [k, v] : rejections)
+          counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(v);
+        const std::string why =
+            settings.spec_path + ": scene " + std::to_string(i) + ": no valid problem in " +
+            std::to_string(settings.scene_retries + 1) + " scene samples (rejections: " + counts +
+            ")" +
+            (placement_failure.empty() ? "" : "; last placement failure: " + placement_failure);
         ++report.scenes_barren;
         const int yielded = report.scenes_written + report.scenes_skipped;
-        if (!settings.skip_barren_scenes || (report.scenes_barren >= kBarrenScenesTolerated && report.scenes_barren > yielded) ||
+        if (!settings.skip_barren_scenes ||
+            (report.scenes_barren >= kBarrenScenesTolerated && report.scenes_barren > yielded) ||
             (i + 1 == settings.scenes && yielded == 0)) {
-          throw Error(why + "; " + std::to_string(report.scenes_barren) + " of " + std::to_string(report.scenes_barren + yielded) +
-                      " scenes so far had none (the spec's targets or objects leave no valid start/goal)");
+          throw Error(
+              why + "; " + std::to_string(report.scenes_barren) + " of " +
+              std::to_string(report.scenes_barren + yielded) +
+              " scenes so far had none (the spec's targets or objects leave no valid start/goal)");
         }
         spdlog::warn("{}; skipped", why);
         if (progress) progress(i + 1, settings.scenes, report.problems_written);
@@ -551,7 +632,8 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       assembled.scene.metadata["rejections"] = rejections;
       assembled.scene.metadata["problems_found"] = problems.size();
       db::Transaction tx(db);
-      const int64_t scene_id = insertScene(db, report.run_id, spec_id, static_cast<int64_t>(scene_seed), i, assembled.scene);
+      const int64_t scene_id = insertScene(db, report.run_id, spec_id,
+                                           static_cast<int64_t>(scene_seed), i, assembled.scene);
       for (Problem& p : problems) {
         p.scene_id = scene_id;
         p.robot_id = robot_id;
@@ -563,7 +645,9 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
       report.problems_written += static_cast<int>(problems.size());
       if (progress) progress(i + 1, settings.scenes, report.problems_written);
       // Between scenes: each one is committed whole or not at all.
-      if (i + 1 < settings.scenes) throwIfShutdown("after scene " + std::to_string(i + 1) + " of " + std::to_string(settings.scenes));
+      if (i + 1 < settings.scenes)
+        throwIfShutdown("after scene " + std::to_string(i + 1) + " of " +
+                        std::to_string(settings.scenes));
     }
   } catch (const Interrupted&) {
     db::endRun(db, report.run_id, "interrupted");

@@ -25,9 +25,11 @@ SurfaceMesh toCgal(const TriangleMesh& mesh) {
   SurfaceMesh out;
   std::vector<SurfaceMesh::Vertex_index> v;
   v.reserve(mesh.vertices.size());
-  for (const Eigen::Vector3d& p : mesh.vertices) v.push_back(out.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z())));
+  for (const Eigen::Vector3d& p : mesh.vertices)
+    v.push_back(out.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z())));
   for (const Eigen::Vector3i& f : mesh.faces) {
-    out.add_face(v[static_cast<size_t>(f[0])], v[static_cast<size_t>(f[1])], v[static_cast<size_t>(f[2])]);
+    out.add_face(v[static_cast<size_t>(f[0])], v[static_cast<size_t>(f[1])],
+                 v[static_cast<size_t>(f[2])]);
   }
   return out;
 }
@@ -50,14 +52,16 @@ TriangleMesh canonical(const TriangleMesh& in) {
     out.vertices.push_back(in.vertices[static_cast<size_t>(order[i])]);
   }
   for (const Eigen::Vector3i& f : in.faces) {
-    Eigen::Vector3i g(remap[static_cast<size_t>(f[0])], remap[static_cast<size_t>(f[1])], remap[static_cast<size_t>(f[2])]);
+    Eigen::Vector3i g(remap[static_cast<size_t>(f[0])], remap[static_cast<size_t>(f[1])],
+                      remap[static_cast<size_t>(f[2])]);
     // Rotate (keeping the orientation) so the smallest index comes first.
     while (g[0] > g[1] || g[0] > g[2]) g = Eigen::Vector3i(g[1], g[2], g[0]);
     out.faces.push_back(g);
   }
-  std::sort(out.faces.begin(), out.faces.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
-    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-  });
+  std::sort(out.faces.begin(), out.faces.end(),
+            [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+              return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+            });
   return out;
 }
 
@@ -68,7 +72,8 @@ TriangleMesh fromCgal(SurfaceMesh mesh) {
   for (SurfaceMesh::Vertex_index v : mesh.vertices()) {
     const Kernel::Point_3& p = mesh.point(v);
     index[v] = static_cast<int>(out.vertices.size());
-    out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
+    out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()),
+                              CGAL::to_double(p.z()));
   }
   for (SurfaceMesh::Face_index f : mesh.faces()) {
     Eigen::Vector3i tri;
@@ -91,7 +96,8 @@ SurfaceMesh placed(const Shape& shape, const Eigen::Isometry3d& pose) {
 }  // namespace
 
 TriangleMesh objectMesh(const ObjectGeometry& object, std::string* report) {
-  const std::vector<Obstacle>& solids = object.mesh_solids.empty() ? object.parts : object.mesh_solids;
+  const std::vector<Obstacle>& solids =
+      object.mesh_solids.empty() ? object.parts : object.mesh_solids;
   std::string how = solids.size() > 1 ? "union" : "single";
   SurfaceMesh result;
   std::vector<SurfaceMesh> loose;  // parts corefinement refused to merge
@@ -142,7 +148,10 @@ TriangleMesh objectMesh(const ObjectGeometry& object, std::string* report) {
       } catch (const std::exception&) {
         ok = false;
       }
-      if (ok) result = std::move(merged); else loose.push_back(std::move(lid));
+      if (ok)
+        result = std::move(merged);
+      else
+        loose.push_back(std::move(lid));
     }
   }
   TriangleMesh out = fromCgal(std::move(result));

@@ -23,10 +23,12 @@ class Builder {
  public:
   explicit Builder(std::string where) : where_(std::move(where)) {}
 
-  void box(const std::string& name, double sx, double sy, double sz, const Eigen::Isometry3d& pose) {
+  void box(const std::string& name, double sx, double sy, double sz,
+           const Eigen::Isometry3d& pose) {
     if (!(sx > 0 && sy > 0 && sz > 0)) {
-      throw Error(where_ + ": part '" + name + "' has a non-positive size (" + std::to_string(sx) + " x " +
-                  std::to_string(sy) + " x " + std::to_string(sz) + " m); the parameters do not fit together");
+      throw Error(where_ + ": part '" + name + "' has a non-positive size (" + std::to_string(sx) +
+                  " x " + std::to_string(sy) + " x " + std::to_string(sz) +
+                  " m); the parameters do not fit together");
     }
     geometry_.parts.push_back({name, Box{Eigen::Vector3d(sx, sy, sz)}, pose});
   }
@@ -57,11 +59,14 @@ ObjectGeometry Builder::finish() {
     Eigen::Vector3d half;
     if (const auto* b = std::get_if<Box>(&p.shape)) {
       half = b->size_m / 2;
-    }
-    else if (const auto* c = std::get_if<Cylinder>(&p.shape)) half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2);
-    else if (const auto* s = std::get_if<Sphere>(&p.shape)) half = Eigen::Vector3d::Constant(s->radius_m);
-    else if (const auto* c = std::get_if<Capsule>(&p.shape)) half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2 + c->radius_m);
-    else half = Eigen::Vector3d::Zero();
+    } else if (const auto* c = std::get_if<Cylinder>(&p.shape))
+      half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2);
+    else if (const auto* s = std::get_if<Sphere>(&p.shape))
+      half = Eigen::Vector3d::Constant(s->radius_m);
+    else if (const auto* c = std::get_if<Capsule>(&p.shape))
+      half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2 + c->radius_m);
+    else
+      half = Eigen::Vector3d::Zero();
     const Eigen::Vector3d extent = p.base_T_shape.linear().cwiseAbs() * half;
     lo = lo.cwiseMin(p.base_T_shape.translation() - extent);
     hi = hi.cwiseMax(p.base_T_shape.translation() + extent);
@@ -72,8 +77,8 @@ ObjectGeometry Builder::finish() {
 }
 
 /// An open box (floor + four walls) of outer size d x w x h, its floor at z0, centred at (cx, 0).
-void openBox(Builder& b, const std::string& prefix, double cx, double z0, double d, double w, double h,
-             double t, bool surface_floor) {
+void openBox(Builder& b, const std::string& prefix, double cx, double z0, double d, double w,
+             double h, double t, bool surface_floor) {
   b.box(prefix + "floor", d, w, t, at(cx, 0, z0 + t / 2));
   b.box(prefix + "front", t, w, h, at(cx - d / 2 + t / 2, 0, z0 + h / 2));
   b.box(prefix + "back", t, w, h, at(cx + d / 2 - t / 2, 0, z0 + h / 2));
@@ -100,17 +105,55 @@ const std::map<std::string, std::map<std::string, double>>& objectKinds() {
       {"cylinder", {{"radius", kRequired}, {"height", kRequired}}},
       {"sphere", {{"radius", kRequired}}},
       {"capsule", {{"radius", kRequired}, {"length", kRequired}}},
-      {"table", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"top_thickness", 0.04}, {"leg_width", 0.05}}},
-      {"shelf", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"levels", 3}, {"board_thickness", 0.02},
-                 {"dividers", 0}, {"back", 1}, {"sides", 1}}},
-      {"bin", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"wall_thickness", 0.01}, {"lid", 0}}},
-      {"cubby", {{"rows", kRequired}, {"cols", kRequired}, {"cell_width", kRequired}, {"cell_height", kRequired},
-                 {"depth", kRequired}, {"thickness", 0.015}}},
-      {"cabinet", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"thickness", 0.02}, {"levels", 2},
-                   {"door_angle_deg", 90}, {"door_side", 0}}},
-      {"drawer", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"thickness", 0.015}, {"pull_out", 0.2}}},
-      {"dresser", {{"width", kRequired}, {"depth", kRequired}, {"height", kRequired}, {"rows", 3}, {"thickness", 0.015},
-                   {"pull_out", 0.2}}},
+      {"table",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"top_thickness", 0.04},
+        {"leg_width", 0.05}}},
+      {"shelf",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"levels", 3},
+        {"board_thickness", 0.02},
+        {"dividers", 0},
+        {"back", 1},
+        {"sides", 1}}},
+      {"bin",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"wall_thickness", 0.01},
+        {"lid", 0}}},
+      {"cubby",
+       {{"rows", kRequired},
+        {"cols", kRequired},
+        {"cell_width", kRequired},
+        {"cell_height", kRequired},
+        {"depth", kRequired},
+        {"thickness", 0.015}}},
+      {"cabinet",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"thickness", 0.02},
+        {"levels", 2},
+        {"door_angle_deg", 90},
+        {"door_side", 0}}},
+      {"drawer",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"thickness", 0.015},
+        {"pull_out", 0.2}}},
+      {"dresser",
+       {{"width", kRequired},
+        {"depth", kRequired},
+        {"height", kRequired},
+        {"rows", 3},
+        {"thickness", 0.015},
+        {"pull_out", 0.2}}},
       {"wall", {{"width", kRequired}, {"height", kRequired}, {"thickness", 0.05}}},
   };
   return kKinds;
@@ -122,7 +165,8 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
   if (kinds == objectKinds().end()) throw Error(where + ": unknown object kind '" + kind + "'");
   auto p = [&](const char* name) {
     auto it = params.find(name);
-    if (it == params.end() || std::isnan(it->second)) throw Error(where + "/params/" + name + ": required for a " + kind);
+    if (it == params.end() || std::isnan(it->second))
+      throw Error(where + "/params/" + name + ": required for a " + kind);
     return it->second;
   };
   Builder b(where);
@@ -141,7 +185,8 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
     const double r = p("radius"), l = p("length");
     b.part("capsule", Capsule{r, l}, at(0, 0, r + l / 2));
   } else if (kind == "table") {
-    const double w = p("width"), d = p("depth"), h = p("height"), t = p("top_thickness"), lw = p("leg_width");
+    const double w = p("width"), d = p("depth"), h = p("height"), t = p("top_thickness"),
+                 lw = p("leg_width");
     b.box("top", d, w, t, at(0, 0, h - t / 2));
     for (int sx : {-1, 1}) {
       for (int sy : {-1, 1}) {
@@ -180,7 +225,10 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
     b.surface("top", 0, 0, h, d, w);
   } else if (kind == "bin") {
     const double w = p("width"), d = p("depth"), h = p("height"), t = p("wall_thickness");
-    if (2 * t >= std::min(w, d) || t >= h) throw Error(where + "/params/wall_thickness: " + std::to_string(t) + " m does not fit a " + std::to_string(d) + " x " + std::to_string(w) + " x " + std::to_string(h) + " m bin");
+    if (2 * t >= std::min(w, d) || t >= h)
+      throw Error(where + "/params/wall_thickness: " + std::to_string(t) + " m does not fit a " +
+                  std::to_string(d) + " x " + std::to_string(w) + " x " + std::to_string(h) +
+                  " m bin");
     openBox(b, "", 0, 0, d, w, h, t, true);
     // Mesh: the outer block minus the cavity (CGAL corefinement difference); a lid adds a slab.
     b.meshSolid(d, w, h, at(0, 0, h / 2));
@@ -190,16 +238,19 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
       b.surface("top", 0, 0, h + t, d, w);
     }
   } else if (kind == "cubby") {
-    const int rows = static_cast<int>(std::lround(p("rows"))), cols = static_cast<int>(std::lround(p("cols")));
+    const int rows = static_cast<int>(std::lround(p("rows"))),
+              cols = static_cast<int>(std::lround(p("cols")));
     const double cw = p("cell_width"), ch = p("cell_height"), d = p("depth"), t = p("thickness");
     if (rows < 1 || cols < 1) throw Error(where + "/params: rows and cols must be >= 1");
     const double w = cols * cw + (cols + 1) * t, h = rows * ch + (rows + 1) * t;
     for (int r = 0; r <= rows; ++r) b.box("board", d, w, t, at(0, 0, r * (ch + t) + t / 2));
-    for (int c = 0; c <= cols; ++c) b.box("upright", d, t, h - 2 * t, at(0, -w / 2 + t / 2 + c * (cw + t), h / 2));
+    for (int c = 0; c <= cols; ++c)
+      b.box("upright", d, t, h - 2 * t, at(0, -w / 2 + t / 2 + c * (cw + t), h / 2));
     b.box("back", t, w, h, at(d / 2 + t / 2, 0, h / 2));
     for (int r = 0; r < rows; ++r) {
       for (int c = 0; c < cols; ++c) {
-        b.surface("level:" + std::to_string(r), 0, -w / 2 + t + cw / 2 + c * (cw + t), r * (ch + t) + t, d, cw, ch);
+        b.surface("level:" + std::to_string(r), 0, -w / 2 + t + cw / 2 + c * (cw + t),
+                  r * (ch + t) + t, d, cw, ch);
       }
     }
     b.surface("top", 0, 0, h, d, w);
@@ -219,7 +270,8 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
     // Closed, the door spans the front; it swings outwards (towards -x) about its hinge.
     const Eigen::Vector2d hinge(-d / 2, side * w / 2);
     const double yaw = -side * angle;
-    const Eigen::Vector2d centre = hinge + Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(-t / 2, -side * w / 2);
+    const Eigen::Vector2d centre =
+        hinge + Eigen::Rotation2Dd(yaw) * Eigen::Vector2d(-t / 2, -side * w / 2);
     b.box("door", t, w, h, at(centre.x(), centre.y(), h / 2, yaw));
   } else if (kind == "drawer" || kind == "dresser") {
     const double w = p("width"), d = p("depth"), h = p("height"), t = p("thickness");
@@ -231,12 +283,16 @@ ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, 
     for (int r = 0; r < rows; ++r) {
       const double z0 = t + r * (slot + t);
       if (r > 0) b.box("separator", d - t, w - 2 * t, t, at(-t / 2, 0, z0 - t / 2));
-      const double pull = params.count("pull_out_" + std::to_string(r)) ? params.at("pull_out_" + std::to_string(r)) : p("pull_out");
+      const double pull = params.count("pull_out_" + std::to_string(r))
+                              ? params.at("pull_out_" + std::to_string(r))
+                              : p("pull_out");
       const double dd = d - t - gap, dw = w - 2 * t - 2 * gap, dh = slot - gap;
       const double cx = -t / 2 - gap / 2 - pull;
       openBox(b, "drawer_" + std::to_string(r) + "_", cx, z0, dd, dw, dh, t, false);
       // Reachable only when pulled out far enough to put a tool in.
-      if (pull > 0.08) b.surface("floor", cx - dd / 2 + std::min(pull, dd) / 2 + t / 2, 0, z0 + t, std::min(pull, dd) - t, dw - 2 * t, dh - t);
+      if (pull > 0.08)
+        b.surface("floor", cx - dd / 2 + std::min(pull, dd) / 2 + t / 2, 0, z0 + t,
+                  std::min(pull, dd) - t, dw - 2 * t, dh - t);
     }
   } else if (kind == "wall") {
     const double w = p("width"), h = p("height"), t = p("thickness");

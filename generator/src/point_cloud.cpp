@@ -14,7 +14,9 @@ namespace fmp::generator {
 TriangleMesh obstaclesMesh(const std::vector<Obstacle>& obstacles, int segments) {
   TriangleMesh out;
   for (const Obstacle& o : obstacles) {
-    if (!o.attached()) appendTransformed(out, tessellate(o.shape, segments), o.base_T_shape);  // held bodies move with the robot
+    if (!o.attached())
+      appendTransformed(out, tessellate(o.shape, segments),
+                        o.base_T_shape);  // held bodies move with the robot
   }
   return out;
 }
@@ -26,7 +28,9 @@ std::vector<Eigen::Vector3f> sampleSurface(const TriangleMesh& mesh, int count, 
   double total = 0.0;
   for (const Eigen::Vector3i& f : mesh.faces) {
     const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a).cross(mesh.vertices[static_cast<size_t>(f[2])] - a).norm();
+    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a)
+                       .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
+                       .norm();
     cumulative.push_back(total);
   }
   if (!(total > 0)) throw Error("point cloud: the scene mesh has zero area");
@@ -35,8 +39,10 @@ std::vector<Eigen::Vector3f> sampleSurface(const TriangleMesh& mesh, int count, 
   points.reserve(static_cast<size_t>(std::max(count, 0)));
   for (int i = 0; i < count; ++i) {
     const double pick = uniform01(rng) * total;
-    const size_t t = std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin()),
-                              cumulative.size() - 1);
+    const size_t t =
+        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) -
+                                     cumulative.begin()),
+                 cumulative.size() - 1);
     const Eigen::Vector3i& f = mesh.faces[t];
     double u = uniform01(rng), v = uniform01(rng);
     if (u + v > 1) {
@@ -44,7 +50,8 @@ std::vector<Eigen::Vector3f> sampleSurface(const TriangleMesh& mesh, int count, 
       v = 1 - v;
     }
     const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    const Eigen::Vector3d p = a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) + v * (mesh.vertices[static_cast<size_t>(f[2])] - a);
+    const Eigen::Vector3d p = a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) +
+                              v * (mesh.vertices[static_cast<size_t>(f[2])] - a);
     points.push_back(p.cast<float>());
   }
   return points;
@@ -66,7 +73,8 @@ Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
 
 std::vector<Eigen::Vector3f> renderDepthPoints(const TriangleMesh& mesh, const DepthCamera& camera,
                                                int count, uint64_t seed) {
-  if (camera.width < 1 || camera.height < 1) throw Error("depth camera: width and height must be >= 1");
+  if (camera.width < 1 || camera.height < 1)
+    throw Error("depth camera: width and height must be >= 1");
   const RayCaster caster(mesh);
   const double fx = (camera.width / 2.0) / std::tan(camera.horizontal_fov_deg * M_PI / 360.0);
   Rng rng(seed);
@@ -75,7 +83,8 @@ std::vector<Eigen::Vector3f> renderDepthPoints(const TriangleMesh& mesh, const D
   const Eigen::Vector3d eye = camera.base_T_camera.translation();
   for (int v = 0; v < camera.height; ++v) {
     for (int u = 0; u < camera.width; ++u) {
-      const Eigen::Vector3d ray_cam((u + 0.5 - camera.width / 2.0) / fx, (v + 0.5 - camera.height / 2.0) / fx, 1.0);
+      const Eigen::Vector3d ray_cam((u + 0.5 - camera.width / 2.0) / fx,
+                                    (v + 0.5 - camera.height / 2.0) / fx, 1.0);
       const Eigen::Vector3d dir = (camera.base_T_camera.linear() * ray_cam).normalized();
       const std::optional<double> d = caster.cast(eye, dir, camera.max_range_m);
       if (!d) continue;

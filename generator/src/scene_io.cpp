@@ -1,16 +1,16 @@
 // Scene export through assimp and import of MoveIt YAML scenes/requests and mesh files.
 #include "fmp/generator/scene_io.h"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/material.h>
 #include <assimp/scene.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <assimp/Exporter.hpp>
 #include <cctype>
-#include <cstdio>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -50,7 +50,8 @@ struct ExportPart {
 };
 
 aiVector3D toAi(const Eigen::Vector3d& v) {
-  return aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()), static_cast<ai_real>(v.z()));
+  return aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()),
+                    static_cast<ai_real>(v.z()));
 }
 
 /// Triangles are written per corner (3 vertices per face) with the face normal, so that every
@@ -120,10 +121,14 @@ aiMaterial* material(const ExportPart& part) {
 
 const char* exporterId(ExportFormat format) {
   switch (format) {
-    case ExportFormat::Gltf: return "gltf2";
-    case ExportFormat::Glb: return "glb2";
-    case ExportFormat::Obj: return "obj";
-    case ExportFormat::Ply: return "ply";
+    case ExportFormat::Gltf:
+      return "gltf2";
+    case ExportFormat::Glb:
+      return "glb2";
+    case ExportFormat::Obj:
+      return "obj";
+    case ExportFormat::Ply:
+      return "ply";
   }
   return "gltf2";
 }
@@ -143,7 +148,8 @@ struct Field {
   // yaml-cpp's missing entries are "zombie" nodes that throw on most calls; absent entries
   // become valid nodes of type Undefined instead.
   Field child(const std::string& key) const {
-    return {file, path.empty() ? key : path + "/" + key, node.IsMap() ? valid(node[key]) : undefined()};
+    return {file, path.empty() ? key : path + "/" + key,
+            node.IsMap() ? valid(node[key]) : undefined()};
   }
   Field item(size_t i) const {
     return {file, path + "/" + std::to_string(i), node.IsSequence() ? valid(node[i]) : undefined()};
@@ -152,7 +158,8 @@ struct Field {
 
   [[noreturn]] void fail(const std::string& message) const {
     std::string where = *file;
-    if (node.IsDefined() && node.Mark().line >= 0) where += ":" + std::to_string(node.Mark().line + 1);
+    if (node.IsDefined() && node.Mark().line >= 0)
+      where += ":" + std::to_string(node.Mark().line + 1);
     throw Error(where + ": " + (path.empty() ? std::string("(top level)") : path) + ": " + message);
   }
 };
@@ -255,7 +262,8 @@ Shape primitive(const Field& f) {
   if (!f.node.IsMap()) f.fail("expected a primitive {type, dimensions}, got " + describe(f.node));
   const Field type_field = f.child("type");
   if (!type_field.present() || !type_field.node.IsScalar()) {
-    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " + describe(type_field.node));
+    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " +
+                    describe(type_field.node));
   }
   const std::string type = lower(type_field.node.Scalar());
   std::string kind;
@@ -269,11 +277,14 @@ Shape primitive(const Field& f) {
     type_field.fail("cone primitives are not supported (fmp has no cone shape; use a mesh), got " +
                     describe(type_field.node));
   } else {
-    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " + describe(type_field.node));
+    type_field.fail("expected box, sphere or cylinder (or 1, 2, 3), got " +
+                    describe(type_field.node));
   }
   const Field dims = f.child("dimensions");
   const size_t expected = kind == "box" ? 3 : kind == "sphere" ? 1 : 2;
-  const char* layout = kind == "box" ? "[x, y, z]" : kind == "sphere" ? "[radius]" : "[height, radius]";
+  const char* layout = kind == "box"      ? "[x, y, z]"
+                       : kind == "sphere" ? "[radius]"
+                                          : "[height, radius]";
   if (!dims.node.IsSequence() || dims.node.size() != expected) {
     dims.fail("expected " + std::to_string(expected) + (expected == 1 ? " number " : " numbers ") +
               layout + " for a " + kind + ", got " +
@@ -283,7 +294,9 @@ Shape primitive(const Field& f) {
   std::vector<double> d;
   for (size_t k = 0; k < expected; ++k) {
     d.push_back(number(dims.item(k)));
-    if (!(d.back() > 0)) dims.fail("expected positive sizes " + std::string(layout) + " in metres, got " + describe(dims.node));
+    if (!(d.back() > 0))
+      dims.fail("expected positive sizes " + std::string(layout) + " in metres, got " +
+                describe(dims.node));
   }
   if (kind == "box") return Box{Eigen::Vector3d(d[0], d[1], d[2])};
   if (kind == "sphere") return Sphere{d[0]};
@@ -339,7 +352,8 @@ class JointCollector {
   void add(const Field& name_field, double value) {
     const std::string name = text(name_field);
     if (known_.count(name) == 0) {
-      name_field.fail("unknown joint '" + name + "' (robot '" + robot_.name() + "' has no such joint)");
+      name_field.fail("unknown joint '" + name + "' (robot '" + robot_.name() +
+                      "' has no such joint)");
     }
     const auto it = std::find(names_.begin(), names_.end(), name);
     if (it == names_.end()) return;  // a URDF joint outside the planning chain
@@ -396,12 +410,16 @@ std::string fileHash(const std::string& path) {
 }
 
 nlohmann::json optionsJson(const ImportOptions& options) {
-  return {{"family", options.family}, {"split", options.split}, {"points", options.points},
+  return {{"family", options.family},
+          {"split", options.split},
+          {"points", options.points},
           {"seed", options.seed}};
 }
 
 nlohmann::json robotJson(const RobotModel& robot) {
-  return {{"name", robot.name()}, {"urdf", robot.source()}, {"urdf_hash", contentHash(robot.urdfText())}};
+  return {{"name", robot.name()},
+          {"urdf", robot.source()},
+          {"urdf_hash", contentHash(robot.urdfText())}};
 }
 
 }  // namespace
@@ -419,10 +437,14 @@ ExportFormat exportFormatFromName(const std::string& name) {
 
 const char* exportFormatName(ExportFormat format) {
   switch (format) {
-    case ExportFormat::Gltf: return "gltf";
-    case ExportFormat::Glb: return "glb";
-    case ExportFormat::Obj: return "obj";
-    case ExportFormat::Ply: return "ply";
+    case ExportFormat::Gltf:
+      return "gltf";
+    case ExportFormat::Glb:
+      return "glb";
+    case ExportFormat::Obj:
+      return "obj";
+    case ExportFormat::Ply:
+      return "ply";
   }
   return "gltf";
 }
@@ -433,7 +455,9 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
     throw Error(path + ": exporting the robot needs both a robot model and a configuration");
   }
   std::vector<ExportPart> parts;
-  ExportPart surface{"scene", scene.mesh.faces.empty() ? obstaclesMesh(scene.obstacles) : scene.mesh, {},
+  ExportPart surface{"scene",
+                     scene.mesh.faces.empty() ? obstaclesMesh(scene.obstacles) : scene.mesh,
+                     {},
                      aiColor4D(0.7f, 0.7f, 0.7f, 1.0f)};
   if (!surface.mesh.faces.empty()) parts.push_back(std::move(surface));
   if (with_points && !scene.points.empty()) {
@@ -453,7 +477,8 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
       }
     }
     if (body.mesh.faces.empty()) {
-      spdlog::warn("{}: robot '{}' has no collision geometry; no robot node written", path, robot->name());
+      spdlog::warn("{}: robot '{}' has no collision geometry; no robot node written", path,
+                   robot->name());
     } else {
       parts.push_back(std::move(body));
     }
@@ -481,8 +506,8 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
   }
   if (format == ExportFormat::Gltf || format == ExportFormat::Glb) {
     // glTF is +Y up: (x, y, z)_base -> (x, z, -y)_gltf.
-    out->mRootNode->mTransformation = aiMatrix4x4(1, 0, 0, 0,  //
-                                                  0, 0, 1, 0,  //
+    out->mRootNode->mTransformation = aiMatrix4x4(1, 0, 0, 0,   //
+                                                  0, 0, 1, 0,   //
                                                   0, -1, 0, 0,  //
                                                   0, 0, 0, 1);
   }
@@ -499,9 +524,11 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
 
 /// The shapes of a moveit_msgs/CollisionObject: its primitives and meshes, each placed with the
 /// object pose times its own pose, named "<id>" or "<id>/<k>".
-static std::vector<Obstacle> objectShapes(const Field& object, const std::string& id, const std::string& yaml_path) {
+static std::vector<Obstacle> objectShapes(const Field& object, const std::string& id,
+                                          const std::string& yaml_path) {
   const Field object_pose = object.child("pose");
-  const Eigen::Isometry3d world_T_object = object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d world_T_object =
+      object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
   std::vector<Obstacle> shapes;
   auto addShapes = [&](const char* list_key, const char* poses_key, bool is_mesh) {
     const Field list = object.child(list_key);
@@ -509,39 +536,46 @@ static std::vector<Obstacle> objectShapes(const Field& object, const std::string
     const size_t n = sequenceSize(list);
     const size_t np = sequenceSize(poses);
     if (poses.present() && np != n) {
-      poses.fail("expected " + std::to_string(n) + " poses (one per entry of " + list_key + "), got " + std::to_string(np));
+      poses.fail("expected " + std::to_string(n) + " poses (one per entry of " + list_key +
+                 "), got " + std::to_string(np));
     }
     for (size_t k = 0; k < n; ++k) {
       Obstacle o;
       o.shape = is_mesh ? meshShape(list.item(k), yaml_path + ": " + id) : primitive(list.item(k));
-      o.base_T_shape = world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
+      o.base_T_shape =
+          world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
       shapes.push_back(std::move(o));
     }
   };
   addShapes("primitives", "primitive_poses", false);
   addShapes("meshes", "mesh_poses", true);
   if (object.child("planes").present() && sequenceSize(object.child("planes")) > 0) {
-    object.child("planes").fail("object '" + id + "': planes (infinite half-spaces) cannot be imported");
+    object.child("planes").fail("object '" + id +
+                                "': planes (infinite half-spaces) cannot be imported");
   }
   if (shapes.empty()) object.fail("object '" + id + "' has no primitives or meshes");
-  for (size_t k = 0; k < shapes.size(); ++k) shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
+  for (size_t k = 0; k < shapes.size(); ++k)
+    shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
   return shapes;
 }
 
 ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame) {
   const Field root{&yaml_path, "", loadYaml(yaml_path)};
-  if (!root.node.IsMap()) root.fail("expected a moveit_msgs/PlanningScene mapping, got " + describe(root.node));
+  if (!root.node.IsMap())
+    root.fail("expected a moveit_msgs/PlanningScene mapping, got " + describe(root.node));
   ImportedScene out;
   const Field name = root.child("name");
   if (name.present()) out.name = text(name);
   const Field world = root.child("world");
-  if (world.present() && !world.node.IsMap()) world.fail("expected a mapping, got " + describe(world.node));
+  if (world.present() && !world.node.IsMap())
+    world.fail("expected a mapping, got " + describe(world.node));
   const Field objects = world.child("collision_objects");
   const size_t count = sequenceSize(objects);
   std::set<std::string> ids;
   for (size_t i = 0; i < count; ++i) {
     const Field object = objects.item(i);
-    if (!object.node.IsMap()) object.fail("expected a collision object, got " + describe(object.node));
+    if (!object.node.IsMap())
+      object.fail("expected a collision object, got " + describe(object.node));
     const Field id_field = object.child("id");
     const std::string id = id_field.present() ? text(id_field) : "object_" + std::to_string(i);
     if (!ids.insert(id).second) id_field.fail("object id '" + id + "' is used twice");
@@ -549,9 +583,10 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
     const Field frame_field = object.child("header").child("frame_id");
     const std::string frame = frame_field.present() ? text(frame_field) : "";
     if (!acceptedFrame(frame, base_frame)) {
-      frame_field.fail("object '" + id + "' is in frame '" + frame + "'; expected 'world'" +
-                       (base_frame.empty() ? std::string() : " or the robot base frame '" + base_frame + "'") +
-                       " (there is no TF tree to resolve other frames)");
+      frame_field.fail(
+          "object '" + id + "' is in frame '" + frame + "'; expected 'world'" +
+          (base_frame.empty() ? std::string() : " or the robot base frame '" + base_frame + "'") +
+          " (there is no TF tree to resolve other frames)");
     }
     if (!frame.empty() && out.frame.empty()) out.frame = frame;
 
@@ -574,18 +609,21 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
     if (!a.node.IsMap()) a.fail("expected an attached collision object, got " + describe(a.node));
     const std::string link = text(a.child("link_name"));
     const Field object = a.child("object");
-    if (!object.node.IsMap()) object.fail("expected a collision object, got " + describe(object.node));
+    if (!object.node.IsMap())
+      object.fail("expected a collision object, got " + describe(object.node));
     const Field id_field = object.child("id");
     const std::string id = id_field.present() ? text(id_field) : "attached_" + std::to_string(i);
     if (!ids.insert(id).second) id_field.fail("object id '" + id + "' is used twice");
     const Field frame_field = object.child("header").child("frame_id");
     if (frame_field.present() && !text(frame_field).empty() && text(frame_field) != link) {
-      frame_field.fail("held object '" + id + "' is given in frame '" + text(frame_field) + "'; expected its link '" + link +
+      frame_field.fail("held object '" + id + "' is given in frame '" + text(frame_field) +
+                       "'; expected its link '" + link +
                        "' (there is no TF tree to resolve other frames)");
     }
     std::vector<std::string> touch;
     const Field touch_links = a.child("touch_links");
-    for (size_t k = 0; k < sequenceSize(touch_links); ++k) touch.push_back(text(touch_links.item(k)));
+    for (size_t k = 0; k < sequenceSize(touch_links); ++k)
+      touch.push_back(text(touch_links.item(k)));
     for (Obstacle& o : objectShapes(object, id, yaml_path)) {
       o.attached_link = link;
       o.allowed_links = touch;
@@ -596,7 +634,8 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
 
   const Field acm = root.child("allowed_collision_matrix");
   if (acm.present()) {
-    if (!acm.node.IsMap()) acm.fail("expected {entry_names, entry_values, ...}, got " + describe(acm.node));
+    if (!acm.node.IsMap())
+      acm.fail("expected {entry_names, entry_values, ...}, got " + describe(acm.node));
     auto boolean = [](const Field& f) {
       if (!f.node.IsScalar()) f.fail("expected true or false, got " + describe(f.node));
       const std::string v = lower(f.node.Scalar());
@@ -608,23 +647,28 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
     const Field values = acm.child("entry_values");
     const size_t n = sequenceSize(names);
     if (sequenceSize(values) != n) {
-      values.fail("expected " + std::to_string(n) + " rows (one per entry name), got " + std::to_string(sequenceSize(values)));
+      values.fail("expected " + std::to_string(n) + " rows (one per entry name), got " +
+                  std::to_string(sequenceSize(values)));
     }
     for (size_t a = 0; a < n; ++a) {
       const Field row = values.item(a).child("enabled");
-      if (sequenceSize(row) != n) row.fail("expected " + std::to_string(n) + " values, got " + describe(row.node));
+      if (sequenceSize(row) != n)
+        row.fail("expected " + std::to_string(n) + " values, got " + describe(row.node));
       for (size_t b = a + 1; b < n; ++b) {
-        if (boolean(row.item(b))) out.allowed_pairs.emplace_back(text(names.item(a)), text(names.item(b)));
+        if (boolean(row.item(b)))
+          out.allowed_pairs.emplace_back(text(names.item(a)), text(names.item(b)));
       }
     }
     const Field default_names = acm.child("default_entry_names");
     const Field default_values = acm.child("default_entry_values");
     if (sequenceSize(default_values) != sequenceSize(default_names)) {
-      default_values.fail("expected " + std::to_string(sequenceSize(default_names)) + " values (one per default entry name), got " +
+      default_values.fail("expected " + std::to_string(sequenceSize(default_names)) +
+                          " values (one per default entry name), got " +
                           std::to_string(sequenceSize(default_values)));
     }
     for (size_t k = 0; k < sequenceSize(default_names); ++k) {
-      if (boolean(default_values.item(k))) out.allowed_everywhere.push_back(text(default_names.item(k)));
+      if (boolean(default_values.item(k)))
+        out.allowed_everywhere.push_back(text(default_names.item(k)));
     }
   }
   return out;
@@ -636,8 +680,10 @@ std::vector<std::string> allowMoveItContacts(ImportedScene& scene, const RobotMo
   for (size_t i = 0; i < scene.obstacles.size(); ++i) {
     const std::string& name = scene.obstacles[i].name;
     const size_t slash = name.rfind('/');
-    const bool part = slash != std::string::npos &&
-                      std::all_of(name.begin() + static_cast<long>(slash) + 1, name.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+    const bool part =
+        slash != std::string::npos &&
+        std::all_of(name.begin() + static_cast<long>(slash) + 1, name.end(),
+                    [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
     objects[part ? name.substr(0, slash) : name].push_back(i);
     if (part) objects[name].push_back(i);
   }
@@ -671,23 +717,33 @@ std::vector<std::string> allowMoveItContacts(ImportedScene& scene, const RobotMo
 }
 
 /// The tip pose a position + orientation constraint pair asks for.
-static Eigen::Isometry3d poseGoal(const Field& positions, const Field& orientations, const RobotModel& robot, const Eigen::VectorXd& start) {
-  if (sequenceSize(positions) != 1) positions.fail("a pose goal needs exactly one position constraint, got " + describe(positions.node));
+static Eigen::Isometry3d poseGoal(const Field& positions, const Field& orientations,
+                                  const RobotModel& robot, const Eigen::VectorXd& start) {
+  if (sequenceSize(positions) != 1)
+    positions.fail("a pose goal needs exactly one position constraint, got " +
+                   describe(positions.node));
   if (sequenceSize(orientations) != 1) {
-    orientations.fail("a pose goal needs exactly one orientation constraint, got " + describe(orientations.node));
+    orientations.fail("a pose goal needs exactly one orientation constraint, got " +
+                      describe(orientations.node));
   }
   const Field pc = positions.item(0);
   const Field oc = orientations.item(0);
   const std::string link = text(pc.child("link_name"));
   if (text(oc.child("link_name")) != link) {
-    oc.child("link_name").fail("expected the position constraint's link '" + link + "', got " + describe(oc.child("link_name").node));
+    oc.child("link_name")
+        .fail("expected the position constraint's link '" + link + "', got " +
+              describe(oc.child("link_name").node));
   }
   const int link_index = robot.findLink(link);
-  if (link_index < 0) pc.child("link_name").fail("unknown link '" + link + "' (robot '" + robot.name() + "' has no such link)");
+  if (link_index < 0)
+    pc.child("link_name")
+        .fail("unknown link '" + link + "' (robot '" + robot.name() + "' has no such link)");
   const int tip = robot.tipLink();
-  if (robot.links()[static_cast<size_t>(link_index)].body != robot.links()[static_cast<size_t>(tip)].body) {
-    pc.child("link_name").fail("link '" + link + "' does not move with the tip '" + linkName(robot, tip) +
-                               "' (pose goals are solved for the tip)");
+  if (robot.links()[static_cast<size_t>(link_index)].body !=
+      robot.links()[static_cast<size_t>(tip)].body) {
+    pc.child("link_name")
+        .fail("link '" + link + "' does not move with the tip '" + linkName(robot, tip) +
+              "' (pose goals are solved for the tip)");
   }
   for (const Field& c : {pc, oc}) {
     const Field frame = c.child("header").child("frame_id");
@@ -696,30 +752,37 @@ static Eigen::Isometry3d poseGoal(const Field& positions, const Field& orientati
     }
   }
   const Field region_poses = pc.child("constraint_region").child("primitive_poses");
-  if (sequenceSize(region_poses) == 0) region_poses.fail("expected the target region's pose, got " + describe(region_poses.node));
+  if (sequenceSize(region_poses) == 0)
+    region_poses.fail("expected the target region's pose, got " + describe(region_poses.node));
   const Eigen::Vector3d target = pose(region_poses.item(0)).translation();
   const Field offset_field = pc.child("target_point_offset");
-  const Eigen::Vector3d offset = offset_field.present() ? point3(offset_field) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d offset =
+      offset_field.present() ? point3(offset_field) : Eigen::Vector3d::Zero();
   Eigen::Isometry3d link_pose = Eigen::Isometry3d::Identity();
   link_pose.linear() = orientation(oc.child("orientation"));
   link_pose.translation() = target - link_pose.linear() * offset;
   // The tip pose, through the rigid link -> tip transform (any configuration shows it).
   KinematicsData data(robot);
   forwardKinematics(robot, data, start);
-  const Eigen::Isometry3d link_T_tip = data.base_T_link[static_cast<size_t>(link_index)].inverse() * data.base_T_link[static_cast<size_t>(tip)];
+  const Eigen::Isometry3d link_T_tip = data.base_T_link[static_cast<size_t>(link_index)].inverse() *
+                                       data.base_T_link[static_cast<size_t>(tip)];
   return link_pose * link_T_tip;
 }
 
-static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
-                                             const Eigen::VectorXd& seed, const std::string& source, int attempt);
+static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot,
+                                             const Eigen::Isometry3d& tip_goal,
+                                             const Eigen::VectorXd& seed, const std::string& source,
+                                             int attempt);
 
 ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel& robot) {
   const Field root{&yaml_path, "", loadYaml(yaml_path)};
-  if (!root.node.IsMap()) root.fail("expected a moveit_msgs/MotionPlanRequest mapping, got " + describe(root.node));
+  if (!root.node.IsMap())
+    root.fail("expected a moveit_msgs/MotionPlanRequest mapping, got " + describe(root.node));
   ImportedRequest out;
 
   const Field joint_state = root.child("start_state").child("joint_state");
-  if (!joint_state.node.IsMap()) joint_state.fail("expected {name, position}, got " + describe(joint_state.node));
+  if (!joint_state.node.IsMap())
+    joint_state.fail("expected {name, position}, got " + describe(joint_state.node));
   const Field names = joint_state.child("name");
   const Field positions = joint_state.child("position");
   const size_t n = sequenceSize(names);
@@ -732,9 +795,11 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   out.start = start.finish(names);
 
   const Field goals = root.child("goal_constraints");
-  if (sequenceSize(goals) == 0) goals.fail("expected at least one constraint set, got " + describe(goals.node));
+  if (sequenceSize(goals) == 0)
+    goals.fail("expected at least one constraint set, got " + describe(goals.node));
   if (goals.node.size() > 1) {
-    spdlog::warn("{}: goal_constraints: {} sets given, only the first is imported", yaml_path, goals.node.size());
+    spdlog::warn("{}: goal_constraints: {} sets given, only the first is imported", yaml_path,
+                 goals.node.size());
   }
   const Field goal = goals.item(0);
   if (sequenceSize(goal.child("visibility_constraints")) > 0) {
@@ -754,7 +819,9 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
       spdlog::warn("{}: {}/{}: ignored beside joint constraints", yaml_path, goal.path, other);
     }
   }
-  if (nc == 0) constraints.fail("expected joint constraints, or position and orientation constraints, got nothing");
+  if (nc == 0)
+    constraints.fail(
+        "expected joint constraints, or position and orientation constraints, got nothing");
   JointCollector target(robot, yaml_path, "goal_constraints/0");
   for (size_t i = 0; i < nc; ++i) {
     const Field c = constraints.item(i);
@@ -765,15 +832,19 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   return out;
 }
 
-static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
-                                             const Eigen::VectorXd& seed, const std::string& source, int attempt) {
+static Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot,
+                                             const Eigen::Isometry3d& tip_goal,
+                                             const Eigen::VectorXd& seed, const std::string& source,
+                                             int attempt) {
   Rng rng(deriveSeed(0x1c0ffee, {static_cast<uint64_t>(attempt)}));
   IkSettings s;
   s.restarts = 40;
-  const IkResult ik = solveIk(robot, tip_goal, attempt == 0 ? seed : robot.randomConfiguration(rng), rng, s);
+  const IkResult ik =
+      solveIk(robot, tip_goal, attempt == 0 ? seed : robot.randomConfiguration(rng), rng, s);
   if (ik.status != IkStatus::Solved) {
     throw Error(source + ": goal_constraints/0: no IK solution reaches the goal pose (best " +
-                std::to_string(ik.position_error_m * 100) + " cm, " + std::to_string(ik.rotation_error_rad) + " rad off)");
+                std::to_string(ik.position_error_m * 100) + " cm, " +
+                std::to_string(ik.rotation_error_rad) + " rad off)");
   }
   return ik.q;
 }
@@ -791,24 +862,29 @@ struct PreparedMoveIt {
 std::string collidingPairs(CollisionWorld& world, const Eigen::VectorXd& q, const char* which) {
   const RobotModel& robot = world.robot();
   std::string out;
-  auto add = [&](const std::string& text) { out += (out.empty() ? std::string(which) + ": " : std::string("; ")) + text; };
+  auto add = [&](const std::string& text) {
+    out += (out.empty() ? std::string(which) + ": " : std::string("; ")) + text;
+  };
   for (const Proximity& p : world.nearPairs(q, 0.0, false)) {
     if (p.distance_m > 0) continue;
     std::ostringstream s;
     s.precision(2);
-    s << std::fixed << "link '" << linkName(robot, p.link) << "' with object '" << world.obstacle(p.obstacle).name << "' ("
-      << -p.distance_m * 100 << " cm deep)";
+    s << std::fixed << "link '" << linkName(robot, p.link) << "' with object '"
+      << world.obstacle(p.obstacle).name << "' (" << -p.distance_m * 100 << " cm deep)";
     add(s.str());
   }
   for (const auto& [a, b] : world.selfCollidingPairs(q, false)) {
-    add("link '" + linkName(robot, a) + "' with link '" + linkName(robot, b) + "' (self collision)");
+    add("link '" + linkName(robot, a) + "' with link '" + linkName(robot, b) +
+        "' (self collision)");
   }
   return out;
 }
 
-/// `scene_hash` / `request_hash`: the files' hashes when the caller has them already ("" = hash here).
-PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& request_yaml, const RobotModel& robot,
-                             const ImportOptions& options, CollisionWorld* world, std::string scene_hash = "",
+/// `scene_hash` / `request_hash`: the files' hashes when the caller has them already ("" = hash
+/// here).
+PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& request_yaml,
+                             const RobotModel& robot, const ImportOptions& options,
+                             CollisionWorld* world, std::string scene_hash = "",
                              std::string request_hash = "") {
   const std::string base_frame = linkName(robot, robot.baseLink());
   ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
@@ -817,13 +893,14 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
     if (!o.attached()) continue;
     ++held;
     if (robot.findLink(o.attached_link) < 0) {
-      throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "' is held by link '" +
-                  o.attached_link + "', which robot '" + robot.name() + "' does not have");
+      throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name +
+                  "' is held by link '" + o.attached_link + "', which robot '" + robot.name() +
+                  "' does not have");
     }
     for (const std::string& link : o.allowed_links) {
       if (robot.findLink(link) < 0) {
-        throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name + "': touch link '" + link +
-                    "' is not a link of robot '" + robot.name() + "'");
+        throw Error(scene_yaml + ": robot_state/attached_collision_objects: object '" + o.name +
+                    "': touch link '" + link + "' is not a link of robot '" + robot.name() + "'");
       }
     }
   }
@@ -834,7 +911,8 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   if (!unknown.empty()) {
     std::string list;
     for (const std::string& u : unknown) list += (list.empty() ? "'" : ", '") + u + "'";
-    spdlog::debug("{}: allowed_collision_matrix: {} neither a robot link nor an object; ignored", scene_yaml, list);
+    spdlog::debug("{}: allowed_collision_matrix: {} neither a robot link nor an object; ignored",
+                  scene_yaml, list);
   }
   std::optional<ImportedRequest> request;
   if (!request_yaml.empty()) request = readMoveItRequest(request_yaml, robot);
@@ -845,9 +923,11 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   scene.obstacles = imported.obstacles;
   scene.mesh = obstaclesMesh(scene.obstacles);
   scene.points = sampleSurface(scene.mesh, options.points, options.seed);
-  nlohmann::json source{{"kind", "moveit"}, {"scene_yaml", scene_yaml},
+  nlohmann::json source{{"kind", "moveit"},
+                        {"scene_yaml", scene_yaml},
                         {"scene_hash", scene_hash.empty() ? fileHash(scene_yaml) : scene_hash},
-                        {"scene_name", imported.name}, {"frame", imported.frame}};
+                        {"scene_name", imported.name},
+                        {"frame", imported.frame}};
   if (request) {
     source["request_yaml"] = request_yaml;
     source["request_hash"] = request_hash.empty() ? fileHash(request_yaml) : request_hash;
@@ -868,15 +948,19 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
     // A pose goal: the first of a fixed sequence of IK solutions that is collision-free.
     for (int attempt = 1; attempt <= 20 && world->inCollision(request->goal); ++attempt) {
       try {
-        request->goal = poseGoalConfiguration(robot, *request->goal_pose, request->start, request_yaml, attempt);
+        request->goal = poseGoalConfiguration(robot, *request->goal_pose, request->start,
+                                              request_yaml, attempt);
       } catch (const Error&) {
       }
     }
   }
   const bool goal_hit = world->inCollision(request->goal);
   if (start_hit) out.collision = collidingPairs(*world, request->start, "start");
-  if (goal_hit) out.collision += (out.collision.empty() ? "" : "; ") + collidingPairs(*world, request->goal, "goal");
-  scene.metadata["request"] = {{"start_in_collision", start_hit}, {"goal_in_collision", goal_hit},
+  if (goal_hit)
+    out.collision +=
+        (out.collision.empty() ? "" : "; ") + collidingPairs(*world, request->goal, "goal");
+  scene.metadata["request"] = {{"start_in_collision", start_hit},
+                               {"goal_in_collision", goal_hit},
                                {"link_meshes", linkMeshModeName(robot.linkMeshMode())}};
   if (!out.collision.empty()) scene.metadata["request"]["collision"] = out.collision;
   KinematicsData data(robot);
@@ -896,10 +980,10 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
 }
 
 /// Writes a prepared scene (and problem) under `run_id`; returns the scene id.
-int64_t writeMoveIt(db::Database& db, int64_t run_id, const RobotModel& robot, const ImportOptions& options,
-                    PreparedMoveIt& prepared) {
-  const int64_t scene_id = insertScene(db, run_id, std::nullopt, static_cast<int64_t>(options.seed), std::nullopt,
-                                       prepared.scene);
+int64_t writeMoveIt(db::Database& db, int64_t run_id, const RobotModel& robot,
+                    const ImportOptions& options, PreparedMoveIt& prepared) {
+  const int64_t scene_id = insertScene(db, run_id, std::nullopt, static_cast<int64_t>(options.seed),
+                                       std::nullopt, prepared.scene);
   if (prepared.problem) {
     prepared.problem->scene_id = scene_id;
     prepared.problem->robot_id = ensureRobot(db, robot, run_id);
@@ -908,20 +992,30 @@ int64_t writeMoveIt(db::Database& db, int64_t run_id, const RobotModel& robot, c
   return scene_id;
 }
 
-nlohmann::json importSettings(const std::string& what, const RobotModel& robot, const ImportOptions& options) {
-  return {{"source", "moveit"}, {"input", what}, {"robot", robotJson(robot)}, {"options", optionsJson(options)}};
+nlohmann::json importSettings(const std::string& what, const RobotModel& robot,
+                              const ImportOptions& options) {
+  return {{"source", "moveit"},
+          {"input", what},
+          {"robot", robotJson(robot)},
+          {"options", optionsJson(options)}};
 }
 
 bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
 
 /// "scene0007.yaml" -> "0007"; "" for any other name.
 std::string pairNumber(const std::string& file, const std::string& prefix) {
-  if (!startsWith(file, prefix) || file.size() <= prefix.size() + 5 || file.substr(file.size() - 5) != ".yaml") return "";
+  if (!startsWith(file, prefix) || file.size() <= prefix.size() + 5 ||
+      file.substr(file.size() - 5) != ".yaml")
+    return "";
   const std::string n = file.substr(prefix.size(), file.size() - prefix.size() - 5);
-  return std::all_of(n.begin(), n.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }) ? n : "";
+  return std::all_of(n.begin(), n.end(),
+                     [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })
+             ? n
+             : "";
 }
 
-void collectPairs(const std::filesystem::path& folder, const std::string& family, std::vector<MoveItPair>& out) {
+void collectPairs(const std::filesystem::path& folder, const std::string& family,
+                  std::vector<MoveItPair>& out) {
   std::vector<std::string> numbers;
   for (const auto& entry : std::filesystem::directory_iterator(folder)) {
     if (!entry.is_regular_file()) continue;
@@ -930,9 +1024,11 @@ void collectPairs(const std::filesystem::path& folder, const std::string& family
   }
   std::sort(numbers.begin(), numbers.end());
   for (const std::string& n : numbers) {
-    MoveItPair p{family, n, (folder / ("scene" + n + ".yaml")).string(), (folder / ("request" + n + ".yaml")).string()};
+    MoveItPair p{family, n, (folder / ("scene" + n + ".yaml")).string(),
+                 (folder / ("request" + n + ".yaml")).string()};
     if (!std::filesystem::is_regular_file(p.request_yaml)) {
-      throw Error(p.scene_yaml + ": no request" + n + ".yaml beside it (each sceneNNNN.yaml needs its requestNNNN.yaml)");
+      throw Error(p.scene_yaml + ": no request" + n +
+                  ".yaml beside it (each sceneNNNN.yaml needs its requestNNNN.yaml)");
     }
     out.push_back(std::move(p));
   }
@@ -940,11 +1036,13 @@ void collectPairs(const std::filesystem::path& folder, const std::string& family
 
 }  // namespace
 
-int64_t importMoveIt(db::Database& db, const std::string& scene_yaml, const std::string& request_yaml,
-                     const RobotModel& robot, const ImportOptions& options) {
+int64_t importMoveIt(db::Database& db, const std::string& scene_yaml,
+                     const std::string& request_yaml, const RobotModel& robot,
+                     const ImportOptions& options) {
   checkOptions(options);
   PreparedMoveIt prepared = prepareMoveIt(scene_yaml, request_yaml, robot, options, nullptr);
-  if (!prepared.collision.empty()) spdlog::warn("{}: in collision: {}", request_yaml, prepared.collision);
+  if (!prepared.collision.empty())
+    spdlog::warn("{}: in collision: {}", request_yaml, prepared.collision);
   nlohmann::json settings = importSettings(scene_yaml, robot, options);
   settings["scene_yaml"] = scene_yaml;
   settings["request_yaml"] = request_yaml;
@@ -965,7 +1063,9 @@ std::vector<MoveItPair> findMoveItPairs(const std::string& dir, const std::strin
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw Error(dir + ": not a folder");
   std::vector<MoveItPair> out;
-  collectPairs(dir, flat_family.empty() ? fs::path(dir).lexically_normal().filename().string() : flat_family, out);
+  collectPairs(
+      dir, flat_family.empty() ? fs::path(dir).lexically_normal().filename().string() : flat_family,
+      out);
   if (out.empty()) {
     std::vector<fs::path> families;
     for (const auto& entry : fs::directory_iterator(dir)) {
@@ -975,16 +1075,20 @@ std::vector<MoveItPair> findMoveItPairs(const std::string& dir, const std::strin
     for (const fs::path& f : families) collectPairs(f, f.filename().string(), out);
   }
   if (out.empty()) {
-    throw Error(dir + ": no sceneNNNN.yaml / requestNNNN.yaml pairs, neither in it nor in its family folders");
+    throw Error(
+        dir +
+        ": no sceneNNNN.yaml / requestNNNN.yaml pairs, neither in it nor in its family folders");
   }
   return out;
 }
 
 MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const RobotModel& robot,
-                                const MoveItSetOptions& options, const std::function<void(int, int)>& progress) {
+                                const MoveItSetOptions& options,
+                                const std::function<void(int, int)>& progress) {
   checkOptions(options.import);
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<MoveItPair> pairs = findMoveItPairs(dir, options.family_given ? options.import.family : "");
+  const std::vector<MoveItPair> pairs =
+      findMoveItPairs(dir, options.family_given ? options.import.family : "");
   MoveItSetReport report;
   report.pairs = static_cast<int>(pairs.size());
 
@@ -992,7 +1096,8 @@ MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const 
   std::set<std::string> done;
   {
     db::Statement st = db.prepare(
-        "SELECT family, json_extract(metadata_json, '$.source.scene_hash'), json_extract(metadata_json, '$.source.request_hash') "
+        "SELECT family, json_extract(metadata_json, '$.source.scene_hash'), "
+        "json_extract(metadata_json, '$.source.request_hash') "
         "FROM scenes WHERE json_extract(metadata_json, '$.source.kind') = 'moveit'");
     while (st.step()) {
       if (st.columnIsNull(1) || st.columnIsNull(2)) continue;
@@ -1015,17 +1120,20 @@ MoveItSetReport importMoveItSet(db::Database& db, const std::string& dir, const 
     ImportOptions o = options.import;
     o.family = pair.family;
     try {
-      const std::string scene_hash = fileHash(pair.scene_yaml), request_hash = fileHash(pair.request_yaml);
+      const std::string scene_hash = fileHash(pair.scene_yaml),
+                        request_hash = fileHash(pair.request_yaml);
       if (done.count(pair.family + "|" + scene_hash + "|" + request_hash)) {
         ++report.already;
       } else {
-        PreparedMoveIt prepared = prepareMoveIt(pair.scene_yaml, pair.request_yaml, robot, o, &world, scene_hash, request_hash);
+        PreparedMoveIt prepared = prepareMoveIt(pair.scene_yaml, pair.request_yaml, robot, o,
+                                                &world, scene_hash, request_hash);
         prepared.scene.metadata["source"]["number"] = pair.number;
         const bool invalid = !prepared.collision.empty();
         if (invalid) {
           ++report.invalid;
           const bool skip = options.invalid == InvalidProblems::Skip;
-          report.messages.push_back(pair.request_yaml + ": in collision (" + (skip ? "skipped" : "kept") + "): " + prepared.collision);
+          report.messages.push_back(pair.request_yaml + ": in collision (" +
+                                    (skip ? "skipped" : "kept") + "): " + prepared.collision);
           if (skip) ++report.invalid_skipped;
         }
         if (!invalid || options.invalid == InvalidProblems::Keep) {
@@ -1051,25 +1159,26 @@ namespace {
 void emitPose(YAML::Emitter& out, const Eigen::Isometry3d& t) {
   const Eigen::Quaterniond q(t.linear());
   out << YAML::BeginMap;
-  out << YAML::Key << "position" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value
-      << t.translation().x() << YAML::Key << "y" << YAML::Value << t.translation().y() << YAML::Key << "z" << YAML::Value
-      << t.translation().z() << YAML::EndMap;
-  out << YAML::Key << "orientation" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << q.x()
-      << YAML::Key << "y" << YAML::Value << q.y() << YAML::Key << "z" << YAML::Value << q.z() << YAML::Key << "w"
-      << YAML::Value << q.w() << YAML::EndMap;
+  out << YAML::Key << "position" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "x"
+      << YAML::Value << t.translation().x() << YAML::Key << "y" << YAML::Value
+      << t.translation().y() << YAML::Key << "z" << YAML::Value << t.translation().z()
+      << YAML::EndMap;
+  out << YAML::Key << "orientation" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+      << "x" << YAML::Value << q.x() << YAML::Key << "y" << YAML::Value << q.y() << YAML::Key << "z"
+      << YAML::Value << q.z() << YAML::Key << "w" << YAML::Value << q.w() << YAML::EndMap;
   out << YAML::EndMap;
 }
 
 void emitMesh(YAML::Emitter& out, const TriangleMesh& m) {
   out << YAML::BeginMap << YAML::Key << "vertices" << YAML::Value << YAML::BeginSeq;
   for (const Eigen::Vector3d& v : m.vertices) {
-    out << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << v.x() << YAML::Key << "y" << YAML::Value << v.y()
-        << YAML::Key << "z" << YAML::Value << v.z() << YAML::EndMap;
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "x" << YAML::Value << v.x() << YAML::Key
+        << "y" << YAML::Value << v.y() << YAML::Key << "z" << YAML::Value << v.z() << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::Key << "triangles" << YAML::Value << YAML::BeginSeq;
   for (const Eigen::Vector3i& f : m.faces) {
-    out << YAML::Flow << YAML::BeginMap << YAML::Key << "vertex_indices" << YAML::Value << YAML::Flow << YAML::BeginSeq << f[0]
-        << f[1] << f[2] << YAML::EndSeq << YAML::EndMap;
+    out << YAML::Flow << YAML::BeginMap << YAML::Key << "vertex_indices" << YAML::Value
+        << YAML::Flow << YAML::BeginSeq << f[0] << f[1] << f[2] << YAML::EndSeq << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
 }
@@ -1088,31 +1197,38 @@ void writeText(const std::string& path, const std::string& header, const YAML::E
 
 }  // namespace
 
-ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot, const std::string& out_dir) {
+ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot,
+                            const std::string& out_dir) {
   const Problem problem = loadProblem(db, problem_id);
   const Scene scene = loadScene(db, problem.scene_id);
   robot.checkConfiguration(problem.start);
   robot.checkConfiguration(problem.goal);
   if (scene.obstacles.empty()) {
-    throw Error(db.path() + ": problem " + std::to_string(problem_id) + ": scene " + std::to_string(problem.scene_id) +
+    throw Error(db.path() + ": problem " + std::to_string(problem_id) + ": scene " +
+                std::to_string(problem.scene_id) +
                 " has no obstacles to export (a scene given only as a mesh or point cloud)");
   }
   std::filesystem::create_directories(out_dir);
   char number[32];
   std::snprintf(number, sizeof number, "%04lld", static_cast<long long>(problem_id));
-  ExportedMoveIt files{(std::filesystem::path(out_dir) / ("scene" + std::string(number) + ".yaml")).string(),
-                       (std::filesystem::path(out_dir) / ("request" + std::string(number) + ".yaml")).string()};
+  ExportedMoveIt files{
+      (std::filesystem::path(out_dir) / ("scene" + std::string(number) + ".yaml")).string(),
+      (std::filesystem::path(out_dir) / ("request" + std::string(number) + ".yaml")).string()};
   const std::string base = linkName(robot, robot.baseLink());
-  const std::string header = "# written by fmp export moveit from " + db.path() + ", problem " + std::to_string(problem_id) +
-                             " (family " + problem.family + ")\n";
+  const std::string header = "# written by fmp export moveit from " + db.path() + ", problem " +
+                             std::to_string(problem_id) + " (family " + problem.family + ")\n";
 
   YAML::Emitter sc;
   sc.SetDoublePrecision(17);
-  sc << YAML::BeginMap << YAML::Key << "name" << YAML::Value << ("fmp_problem_" + std::string(number));
-  sc << YAML::Key << "robot_model_name" << YAML::Value << robot.name() << YAML::Key << "is_diff" << YAML::Value << true;
-  sc << YAML::Key << "world" << YAML::Value << YAML::BeginMap << YAML::Key << "collision_objects" << YAML::Value << YAML::BeginSeq;
+  sc << YAML::BeginMap << YAML::Key << "name" << YAML::Value
+     << ("fmp_problem_" + std::string(number));
+  sc << YAML::Key << "robot_model_name" << YAML::Value << robot.name() << YAML::Key << "is_diff"
+     << YAML::Value << true;
+  sc << YAML::Key << "world" << YAML::Value << YAML::BeginMap << YAML::Key << "collision_objects"
+     << YAML::Value << YAML::BeginSeq;
   std::set<std::string> ids;
-  std::vector<std::pair<std::string, std::string>> allowed_pairs;  // (link, object id) of the matrix
+  std::vector<std::pair<std::string, std::string>>
+      allowed_pairs;  // (link, object id) of the matrix
   auto emitObject = [&](const Obstacle& o, size_t i, const std::string& frame) {
     // MoveIt object ids are unique; generated scenes repeat part names ("table/leg").
     std::string id = o.name.empty() ? "object_" + std::to_string(i) : o.name;
@@ -1124,24 +1240,28 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
       for (const std::string& link : o.allowed_links) allowed_pairs.emplace_back(link, id);
     }
     sc << YAML::BeginMap << YAML::Key << "id" << YAML::Value << id;
-    sc << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << frame
-       << YAML::EndMap;
+    sc << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "frame_id" << YAML::Value << frame << YAML::EndMap;
     sc << YAML::Key << "pose" << YAML::Value;
     emitPose(sc, o.base_T_shape);
-    const bool primitive = std::holds_alternative<Box>(o.shape) || std::holds_alternative<Sphere>(o.shape) ||
+    const bool primitive = std::holds_alternative<Box>(o.shape) ||
+                           std::holds_alternative<Sphere>(o.shape) ||
                            std::holds_alternative<Cylinder>(o.shape);
     if (primitive) {
-      sc << YAML::Key << "primitives" << YAML::Value << YAML::BeginSeq << YAML::Flow << YAML::BeginMap;
+      sc << YAML::Key << "primitives" << YAML::Value << YAML::BeginSeq << YAML::Flow
+         << YAML::BeginMap;
       if (const auto* b = std::get_if<Box>(&o.shape)) {
-        sc << YAML::Key << "type" << YAML::Value << "box" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
-           << YAML::BeginSeq << b->size_m.x() << b->size_m.y() << b->size_m.z() << YAML::EndSeq;
+        sc << YAML::Key << "type" << YAML::Value << "box" << YAML::Key << "dimensions"
+           << YAML::Value << YAML::Flow << YAML::BeginSeq << b->size_m.x() << b->size_m.y()
+           << b->size_m.z() << YAML::EndSeq;
       } else if (const auto* p = std::get_if<Sphere>(&o.shape)) {
-        sc << YAML::Key << "type" << YAML::Value << "sphere" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
-           << YAML::BeginSeq << p->radius_m << YAML::EndSeq;
+        sc << YAML::Key << "type" << YAML::Value << "sphere" << YAML::Key << "dimensions"
+           << YAML::Value << YAML::Flow << YAML::BeginSeq << p->radius_m << YAML::EndSeq;
       } else {
         const auto& c = std::get<Cylinder>(o.shape);
-        sc << YAML::Key << "type" << YAML::Value << "cylinder" << YAML::Key << "dimensions" << YAML::Value << YAML::Flow
-           << YAML::BeginSeq << c.length_m << c.radius_m << YAML::EndSeq;  // [height, radius]
+        sc << YAML::Key << "type" << YAML::Value << "cylinder" << YAML::Key << "dimensions"
+           << YAML::Value << YAML::Flow << YAML::BeginSeq << c.length_m << c.radius_m
+           << YAML::EndSeq;  // [height, radius]
       }
       sc << YAML::EndMap << YAML::EndSeq;
       sc << YAML::Key << "primitive_poses" << YAML::Value << YAML::BeginSeq;
@@ -1167,13 +1287,15 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
     const Obstacle& o = scene.obstacles[i];
     if (!o.attached()) continue;
     if (!any_held) {
-      sc << YAML::Key << "robot_state" << YAML::Value << YAML::BeginMap << YAML::Key << "attached_collision_objects" << YAML::Value
-         << YAML::BeginSeq;
+      sc << YAML::Key << "robot_state" << YAML::Value << YAML::BeginMap << YAML::Key
+         << "attached_collision_objects" << YAML::Value << YAML::BeginSeq;
       any_held = true;
     }
-    sc << YAML::BeginMap << YAML::Key << "link_name" << YAML::Value << o.attached_link << YAML::Key << "object" << YAML::Value;
+    sc << YAML::BeginMap << YAML::Key << "link_name" << YAML::Value << o.attached_link << YAML::Key
+       << "object" << YAML::Value;
     emitObject(o, i, o.attached_link);
-    sc << YAML::Key << "touch_links" << YAML::Value << YAML::Flow << o.allowed_links << YAML::EndMap;
+    sc << YAML::Key << "touch_links" << YAML::Value << YAML::Flow << o.allowed_links
+       << YAML::EndMap;
   }
   if (any_held) sc << YAML::EndSeq << YAML::EndMap;
   if (!allowed_pairs.empty()) {
@@ -1183,15 +1305,19 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
         if (std::find(names.begin(), names.end(), *n) == names.end()) names.push_back(*n);
       }
     }
-    sc << YAML::Key << "allowed_collision_matrix" << YAML::Value << YAML::BeginMap << YAML::Key << "entry_names" << YAML::Value
-       << YAML::Flow << names << YAML::Key << "entry_values" << YAML::Value << YAML::BeginSeq;
+    sc << YAML::Key << "allowed_collision_matrix" << YAML::Value << YAML::BeginMap << YAML::Key
+       << "entry_names" << YAML::Value << YAML::Flow << names << YAML::Key << "entry_values"
+       << YAML::Value << YAML::BeginSeq;
     for (const std::string& a : names) {
       std::vector<bool> row;
       for (const std::string& b : names) {
-        row.push_back(std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(a, b)) != allowed_pairs.end() ||
-                      std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(b, a)) != allowed_pairs.end());
+        row.push_back(std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(a, b)) !=
+                          allowed_pairs.end() ||
+                      std::find(allowed_pairs.begin(), allowed_pairs.end(), std::make_pair(b, a)) !=
+                          allowed_pairs.end());
       }
-      sc << YAML::Flow << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value << YAML::Flow << row << YAML::EndMap;
+      sc << YAML::Flow << YAML::BeginMap << YAML::Key << "enabled" << YAML::Value << YAML::Flow
+         << row << YAML::EndMap;
     }
     sc << YAML::EndSeq << YAML::EndMap;
   }
@@ -1202,35 +1328,40 @@ ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotMod
   YAML::Emitter rq;
   rq.SetDoublePrecision(17);
   rq << YAML::BeginMap << YAML::Key << "group_name" << YAML::Value << "manipulator";
-  rq << YAML::Key << "start_state" << YAML::Value << YAML::BeginMap << YAML::Key << "joint_state" << YAML::Value << YAML::BeginMap;
-  rq << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "frame_id" << YAML::Value << base
-     << YAML::EndMap;
+  rq << YAML::Key << "start_state" << YAML::Value << YAML::BeginMap << YAML::Key << "joint_state"
+     << YAML::Value << YAML::BeginMap;
+  rq << YAML::Key << "header" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+     << "frame_id" << YAML::Value << base << YAML::EndMap;
   rq << YAML::Key << "name" << YAML::Value << YAML::Flow << names;
   rq << YAML::Key << "position" << YAML::Value << YAML::Flow
      << std::vector<double>(problem.start.data(), problem.start.data() + problem.start.size());
   rq << YAML::EndMap << YAML::EndMap;
-  rq << YAML::Key << "goal_constraints" << YAML::Value << YAML::BeginSeq << YAML::BeginMap << YAML::Key << "name" << YAML::Value
-     << "goal" << YAML::Key << "joint_constraints" << YAML::Value << YAML::BeginSeq;
+  rq << YAML::Key << "goal_constraints" << YAML::Value << YAML::BeginSeq << YAML::BeginMap
+     << YAML::Key << "name" << YAML::Value << "goal" << YAML::Key << "joint_constraints"
+     << YAML::Value << YAML::BeginSeq;
   for (size_t j = 0; j < names.size(); ++j) {
-    rq << YAML::Flow << YAML::BeginMap << YAML::Key << "joint_name" << YAML::Value << names[j] << YAML::Key << "position"
-       << YAML::Value << problem.goal[static_cast<Eigen::Index>(j)] << YAML::Key << "tolerance_above" << YAML::Value << 0.001
-       << YAML::Key << "tolerance_below" << YAML::Value << 0.001 << YAML::Key << "weight" << YAML::Value << 1.0 << YAML::EndMap;
+    rq << YAML::Flow << YAML::BeginMap << YAML::Key << "joint_name" << YAML::Value << names[j]
+       << YAML::Key << "position" << YAML::Value << problem.goal[static_cast<Eigen::Index>(j)]
+       << YAML::Key << "tolerance_above" << YAML::Value << 0.001 << YAML::Key << "tolerance_below"
+       << YAML::Value << 0.001 << YAML::Key << "weight" << YAML::Value << 1.0 << YAML::EndMap;
   }
   rq << YAML::EndSeq << YAML::EndMap << YAML::EndSeq << YAML::EndMap;
   writeText(files.request_yaml, header, rq);
   return files;
 }
 
-int64_t importMesh(db::Database& db, const std::string& mesh_path, const Eigen::Isometry3d& base_T_mesh,
-                   const Eigen::Vector3d& scale, const RobotModel* robot, const ImportOptions& options) {
+int64_t importMesh(db::Database& db, const std::string& mesh_path,
+                   const Eigen::Isometry3d& base_T_mesh, const Eigen::Vector3d& scale,
+                   const RobotModel* robot, const ImportOptions& options) {
   checkOptions(options);
   if (!(scale.array() > 0).all() || !scale.allFinite()) {
-    throw Error(mesh_path + ": scale: expected positive factors, got " + std::to_string(scale.x()) + ", " +
-                std::to_string(scale.y()) + ", " + std::to_string(scale.z()));
+    throw Error(mesh_path + ": scale: expected positive factors, got " + std::to_string(scale.x()) +
+                ", " + std::to_string(scale.y()) + ", " + std::to_string(scale.z()));
   }
   Obstacle obstacle;
   obstacle.name = std::filesystem::path(mesh_path).stem().string();
-  obstacle.shape = Mesh{std::make_shared<const TriangleMesh>(loadMesh(mesh_path, scale)), mesh_path};
+  obstacle.shape =
+      Mesh{std::make_shared<const TriangleMesh>(loadMesh(mesh_path, scale)), mesh_path};
   obstacle.base_T_shape = base_T_mesh;
 
   Scene scene;
@@ -1238,19 +1369,26 @@ int64_t importMesh(db::Database& db, const std::string& mesh_path, const Eigen::
   scene.obstacles = {obstacle};
   scene.mesh = obstaclesMesh(scene.obstacles);
   scene.points = sampleSurface(scene.mesh, options.points, options.seed);
-  scene.metadata["source"] = {{"kind", "mesh"}, {"mesh", mesh_path}, {"mesh_hash", fileHash(mesh_path)},
+  scene.metadata["source"] = {{"kind", "mesh"},
+                              {"mesh", mesh_path},
+                              {"mesh_hash", fileHash(mesh_path)},
                               {"base_T_mesh", poseToJson(base_T_mesh)},
                               {"scale", {scale.x(), scale.y(), scale.z()}}};
   if (robot != nullptr) {
     CollisionWorld world(*robot);
     world.setObstacles(scene.obstacles);
     const bool hit = world.inSceneCollision(robot->neutralConfiguration());
-    if (hit) spdlog::warn("{}: the mesh collides with robot '{}' at its neutral configuration", mesh_path, robot->name());
+    if (hit)
+      spdlog::warn("{}: the mesh collides with robot '{}' at its neutral configuration", mesh_path,
+                   robot->name());
     scene.metadata["neutral_in_collision"] = hit;
   }
 
-  nlohmann::json settings{{"source", "mesh"}, {"mesh", mesh_path}, {"base_T_mesh", poseToJson(base_T_mesh)},
-                          {"scale", {scale.x(), scale.y(), scale.z()}}, {"options", optionsJson(options)}};
+  nlohmann::json settings{{"source", "mesh"},
+                          {"mesh", mesh_path},
+                          {"base_T_mesh", poseToJson(base_T_mesh)},
+                          {"scale", {scale.x(), scale.y(), scale.z()}},
+                          {"options", optionsJson(options)}};
   if (robot != nullptr) settings["robot"] = robotJson(*robot);
   db::Transaction transaction(db);
   db::RunInfo info;

@@ -21,11 +21,13 @@ nlohmann::json poseToJson(const Eigen::Isometry3d& pose) {
 namespace {
 
 double number(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key) || !j[key].is_number()) throw Error(where + "/" + key + ": expected a number");
+  if (!j.contains(key) || !j[key].is_number())
+    throw Error(where + "/" + key + ": expected a number");
   return j[key].get<double>();
 }
 
-std::vector<double> numbers(const nlohmann::json& j, const char* key, size_t n, const std::string& where) {
+std::vector<double> numbers(const nlohmann::json& j, const char* key, size_t n,
+                            const std::string& where) {
   if (!j.contains(key) || !j[key].is_array() || j[key].size() != n) {
     throw Error(where + "/" + key + ": expected an array of " + std::to_string(n) + " numbers");
   }
@@ -53,7 +55,8 @@ Eigen::Isometry3d poseFromJson(const nlohmann::json& json, const std::string& wh
 nlohmann::json obstaclesToJson(const std::vector<Obstacle>& obstacles) {
   nlohmann::json out = nlohmann::json::array();
   for (const Obstacle& o : obstacles) {
-    nlohmann::json j{{"name", o.name}, {"kind", shapeKind(o.shape)}, {"pose", poseToJson(o.base_T_shape)}};
+    nlohmann::json j{
+        {"name", o.name}, {"kind", shapeKind(o.shape)}, {"pose", poseToJson(o.base_T_shape)}};
     if (const auto* b = std::get_if<Box>(&o.shape)) {
       j["size"] = {b->size_m.x(), b->size_m.y(), b->size_m.z()};
     } else if (const auto* c = std::get_if<Cylinder>(&o.shape)) {
@@ -101,17 +104,24 @@ std::vector<Obstacle> obstaclesFromJson(const nlohmann::json& json, const std::s
       o.shape = Capsule{number(j, "radius", at), number(j, "length", at)};
     } else if (kind == "mesh") {
       auto mesh = std::make_shared<TriangleMesh>();
-      if (!j.contains("vertices") || !j.contains("faces")) throw Error(at + ": mesh needs vertices and faces");
-      for (const auto& v : j["vertices"]) mesh->vertices.emplace_back(v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>());
-      for (const auto& f : j["faces"]) mesh->faces.emplace_back(f.at(0).get<int>(), f.at(1).get<int>(), f.at(2).get<int>());
+      if (!j.contains("vertices") || !j.contains("faces"))
+        throw Error(at + ": mesh needs vertices and faces");
+      for (const auto& v : j["vertices"])
+        mesh->vertices.emplace_back(v.at(0).get<double>(), v.at(1).get<double>(),
+                                    v.at(2).get<double>());
+      for (const auto& f : j["faces"])
+        mesh->faces.emplace_back(f.at(0).get<int>(), f.at(1).get<int>(), f.at(2).get<int>());
       o.shape = Mesh{mesh, j.value("source", std::string())};
     } else {
-      throw Error(at + "/kind: expected box, cylinder, sphere, capsule or mesh, got '" + kind + "'");
+      throw Error(at + "/kind: expected box, cylinder, sphere, capsule or mesh, got '" + kind +
+                  "'");
     }
     if (j.contains("allowed_links")) {
-      if (!j["allowed_links"].is_array()) throw Error(at + "/allowed_links: expected an array of link names");
+      if (!j["allowed_links"].is_array())
+        throw Error(at + "/allowed_links: expected an array of link names");
       for (const auto& l : j["allowed_links"]) {
-        if (!l.is_string()) throw Error(at + "/allowed_links: expected link names, got " + l.dump());
+        if (!l.is_string())
+          throw Error(at + "/allowed_links: expected link names, got " + l.dump());
         o.allowed_links.push_back(l.get<std::string>());
       }
     }
@@ -132,7 +142,10 @@ int64_t insertScene(db::Database& db, int64_t run_id, std::optional<int64_t> spe
       "points_shape, scene_index, metadata_json) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
   st.bind(1, run_id);
-  if (spec_id) st.bind(2, *spec_id); else st.bindNull(2);
+  if (spec_id)
+    st.bind(2, *spec_id);
+  else
+    st.bindNull(2);
   st.bind(3, scene.family);
   st.bind(4, seed);
   db::bindArray(st, 5, 6, db::encodePose(scene.world_T_base));
@@ -144,14 +157,21 @@ int64_t insertScene(db::Database& db, int64_t run_id, std::optional<int64_t> spe
     db::bindArray(st, 8, 9, db::encodeF32Points(vertices));
     db::bindArray(st, 10, 11, db::encodeI32Faces(scene.mesh.faces));
   } else {
-    st.bindNull(8); st.bindNull(9); st.bindNull(10); st.bindNull(11);
+    st.bindNull(8);
+    st.bindNull(9);
+    st.bindNull(10);
+    st.bindNull(11);
   }
   if (!scene.points.empty()) {
     db::bindArray(st, 12, 13, db::encodeF32Points(scene.points));
   } else {
-    st.bindNull(12); st.bindNull(13);
+    st.bindNull(12);
+    st.bindNull(13);
   }
-  if (scene_index) st.bind(14, *scene_index); else st.bindNull(14);
+  if (scene_index)
+    st.bind(14, *scene_index);
+  else
+    st.bindNull(14);
   st.bind(15, scene.metadata.dump());
   st.run();
   return db.lastInsertId();
@@ -168,14 +188,17 @@ Scene loadScene(db::Database& db, int64_t id) {
   Scene scene;
   scene.family = st.columnText(0);
   scene.world_T_base = db::decodePose(st.columnBlob(1), st.columnText(2), "scenes.base_pose");
-  scene.obstacles = obstaclesFromJson(nlohmann::json::parse(st.columnText(3)), where + "/obstacles_json");
+  scene.obstacles =
+      obstaclesFromJson(nlohmann::json::parse(st.columnText(3)), where + "/obstacles_json");
   if (!st.columnIsNull(4)) {
-    for (const Eigen::Vector3f& v : db::decodeF32Points(st.columnBlob(4), st.columnText(5), "scenes.mesh_vertices")) {
+    for (const Eigen::Vector3f& v :
+         db::decodeF32Points(st.columnBlob(4), st.columnText(5), "scenes.mesh_vertices")) {
       scene.mesh.vertices.push_back(v.cast<double>());
     }
     scene.mesh.faces = db::decodeI32Faces(st.columnBlob(6), st.columnText(7), "scenes.mesh_faces");
   }
-  if (!st.columnIsNull(8)) scene.points = db::decodeF32Points(st.columnBlob(8), st.columnText(9), "scenes.points");
+  if (!st.columnIsNull(8))
+    scene.points = db::decodeF32Points(st.columnBlob(8), st.columnText(9), "scenes.points");
   scene.metadata = nlohmann::json::parse(st.columnText(10));
   return scene;
 }
@@ -199,7 +222,10 @@ int64_t insertProblem(db::Database& db, int64_t run_id, const Problem& p) {
   db::bindArray(st, 9, 10, db::encodeF64Vector(p.goal));
   db::bindArray(st, 11, 12, db::encodePose(p.goal_pose));
   st.bind(13, p.target_region);
-  if (p.problem_index) st.bind(14, *p.problem_index); else st.bindNull(14);
+  if (p.problem_index)
+    st.bind(14, *p.problem_index);
+  else
+    st.bindNull(14);
   st.bind(15, p.start_kind);
   st.run();
   return db.lastInsertId();
@@ -208,7 +234,8 @@ int64_t insertProblem(db::Database& db, int64_t run_id, const Problem& p) {
 Problem loadProblem(db::Database& db, int64_t id) {
   db::Statement st = db.prepare(
       "SELECT scene_id, robot_id, family, split, seed, start, start_shape, goal, goal_shape, "
-      "goal_pose, goal_pose_shape, target_region, problem_index, start_kind FROM problems WHERE id = ?1");
+      "goal_pose, goal_pose_shape, target_region, problem_index, start_kind FROM problems WHERE id "
+      "= ?1");
   st.bind(1, id);
   if (!st.step()) throw Error(db.path() + ": no problem with id " + std::to_string(id));
   Problem p;
@@ -243,7 +270,9 @@ nlohmann::json meshFiles(const RobotModel& robot) {
   for (const LinkMeshInfo& m : robot.linkMeshes()) {
     if (!seen.insert(m.file).second) continue;
     const std::string bytes = readWholeFile(m.file);
-    out.push_back({{"link", m.link}, {"path", std::filesystem::absolute(m.file).string()}, {"hash", contentHash(bytes)}});
+    out.push_back({{"link", m.link},
+                   {"path", std::filesystem::absolute(m.file).string()},
+                   {"hash", contentHash(bytes)}});
   }
   return out;
 }
@@ -270,21 +299,26 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
   config["held_joints"] = nlohmann::json::object();
   for (const auto& [name, value] : robot.heldJointValues()) config["held_joints"][name] = value;
   nlohmann::json pairs = nlohmann::json::array();
-  for (const DisabledPair& p : robot.disabledPairs()) pairs.push_back({{"a", p.link_a}, {"b", p.link_b}, {"reason", p.reason}});
+  for (const DisabledPair& p : robot.disabledPairs())
+    pairs.push_back({{"a", p.link_a}, {"b", p.link_b}, {"reason", p.reason}});
   config["disabled_collision_pairs"] = pairs;
-  config["lower"] = std::vector<double>(robot.lowerLimits().data(), robot.lowerLimits().data() + robot.dof());
-  config["upper"] = std::vector<double>(robot.upperLimits().data(), robot.upperLimits().data() + robot.dof());
+  config["lower"] =
+      std::vector<double>(robot.lowerLimits().data(), robot.lowerLimits().data() + robot.dof());
+  config["upper"] =
+      std::vector<double>(robot.upperLimits().data(), robot.upperLimits().data() + robot.dof());
   config["link_meshes"] = linkMeshModeName(robot.linkMeshMode());
   {
     db::Statement find = db.prepare(
-        "SELECT id, urdf_text IS NULL FROM robots WHERE urdf_hash = ?1 AND base_link = ?2 AND tip_link = ?3 LIMIT 1");
+        "SELECT id, urdf_text IS NULL FROM robots WHERE urdf_hash = ?1 AND base_link = ?2 AND "
+        "tip_link = ?3 LIMIT 1");
     find.bind(1, hash);
     find.bind(2, base);
     find.bind(3, tip);
     if (find.step()) {
       const int64_t id = find.columnInt64(0);
       if (find.columnInt64(1) != 0) {  // a row written before robots carried their URDF: fill it in
-        db::Statement fill = db.prepare("UPDATE robots SET urdf_text = ?2, config_text = ?3, meshes_json = ?4 WHERE id = ?1");
+        db::Statement fill = db.prepare(
+            "UPDATE robots SET urdf_text = ?2, config_text = ?3, meshes_json = ?4 WHERE id = ?1");
         fill.bind(1, id);
         fill.bind(2, robot.urdfText());
         fill.bind(3, configText(robot, config));
@@ -296,7 +330,8 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
   }
   db::Statement st = db.prepare(
       "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, base_link, "
-      "tip_link, config_json, urdf_text, config_text, meshes_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+      "tip_link, config_json, urdf_text, config_text, meshes_json) VALUES (?1, ?2, ?3, ?4, ?5, ?6, "
+      "?7, ?8, ?9, ?10, ?11, ?12)");
   st.bind(1, run_id);
   st.bind(2, robot.name());
   st.bind(3, std::filesystem::absolute(robot.source()).string());
@@ -315,7 +350,8 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id) {
 
 RobotModel loadStoredRobot(db::Database& db, int64_t robot_id, LinkMeshMode link_meshes) {
   db::Statement st = db.prepare(
-      "SELECT name, urdf_path, urdf_hash, base_link, tip_link, config_json, urdf_text, config_text, meshes_json "
+      "SELECT name, urdf_path, urdf_hash, base_link, tip_link, config_json, urdf_text, "
+      "config_text, meshes_json "
       "FROM robots WHERE id = ?1");
   st.bind(1, robot_id);
   const std::string where = db.path() + ": robots row " + std::to_string(robot_id);
@@ -328,35 +364,43 @@ RobotModel loadStoredRobot(db::Database& db, int64_t robot_id, LinkMeshMode link
   options.tip_link = st.columnText(4);
   if (st.columnIsNull(6)) {
     // Written before robots carried their URDF: the recorded file, if it is still the same.
-    if (!std::filesystem::is_regular_file(urdf_path) || contentHash(readWholeFile(urdf_path)) != urdf_hash) {
-      throw Error(where + " ('" + st.columnText(0) + "') was stored without its URDF (an older fmp), and " + urdf_path +
-                  (std::filesystem::is_regular_file(urdf_path) ? " has changed since" : " is gone") +
-                  ": give the robot with --urdf");
+    if (!std::filesystem::is_regular_file(urdf_path) ||
+        contentHash(readWholeFile(urdf_path)) != urdf_hash) {
+      throw Error(
+          where + " ('" + st.columnText(0) + "') was stored without its URDF (an older fmp), and " +
+          urdf_path +
+          (std::filesystem::is_regular_file(urdf_path) ? " has changed since" : " is gone") +
+          ": give the robot with --urdf");
     }
     return RobotModel::fromUrdfFile(urdf_path, options);
   }
   const std::string urdf_text = st.columnText(6);
   options.config_text = st.columnIsNull(7) ? "" : st.columnText(7);
-  const nlohmann::json meshes = st.columnIsNull(8) ? nlohmann::json::array() : nlohmann::json::parse(st.columnText(8));
+  const nlohmann::json meshes =
+      st.columnIsNull(8) ? nlohmann::json::array() : nlohmann::json::parse(st.columnText(8));
   // Mesh files are found where they were found before, and must be unchanged.
   for (const auto& m : meshes) {
     const std::string path = m.at("path").get<std::string>();
     if (!std::filesystem::is_regular_file(path)) {
       throw Error(where + ": mesh " + path + " of link '" + m.value("link", "") +
-                  "' is missing (moved or deleted since the robot was stored); put it back or give the robot with --urdf");
+                  "' is missing (moved or deleted since the robot was stored); put it back or give "
+                  "the robot with --urdf");
     }
     const std::string now = contentHash(readWholeFile(path));
     if (now != m.at("hash").get<std::string>()) {
-      throw Error(where + ": mesh " + path + " of link '" + m.value("link", "") + "' has changed since the robot was stored (hash " +
+      throw Error(where + ": mesh " + path + " of link '" + m.value("link", "") +
+                  "' has changed since the robot was stored (hash " +
                   m.at("hash").get<std::string>() + ", now " + now + ")");
     }
   }
-  return RobotModel::fromUrdfString(urdf_text, urdf_path, std::filesystem::path(urdf_path).parent_path().string(), options);
+  return RobotModel::fromUrdfString(
+      urdf_text, urdf_path, std::filesystem::path(urdf_path).parent_path().string(), options);
 }
 
 std::optional<int64_t> soleRobotId(db::Database& db, std::optional<int64_t> suite_id) {
   db::Statement st = db.prepare(
-      suite_id ? "SELECT DISTINCT p.robot_id FROM suite_problems sp JOIN problems p ON p.id = sp.problem_id "
+      suite_id ? "SELECT DISTINCT p.robot_id FROM suite_problems sp JOIN problems p ON p.id = "
+                 "sp.problem_id "
                  "WHERE sp.suite_id = ?1 AND p.robot_id IS NOT NULL ORDER BY 1"
                : "SELECT DISTINCT robot_id FROM problems WHERE robot_id IS NOT NULL ORDER BY 1");
   if (suite_id) st.bind(1, *suite_id);
@@ -366,7 +410,8 @@ std::optional<int64_t> soleRobotId(db::Database& db, std::optional<int64_t> suit
   if (ids.size() > 1) {
     std::string list;
     for (int64_t id : ids) list += (list.empty() ? "" : ", ") + std::to_string(id);
-    throw Error(db.path() + ": problems of several robots (robots rows " + list + "): give the one to use with --urdf");
+    throw Error(db.path() + ": problems of several robots (robots rows " + list +
+                "): give the one to use with --urdf");
   }
   return ids.front();
 }

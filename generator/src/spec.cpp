@@ -29,7 +29,8 @@ Distribution Distribution::uniform(double lo, double hi) {
 Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& where) {
   if (j.is_number()) return constant(j.get<double>());
   if (!j.is_object() || j.size() != 1) {
-    throw Error(where + ": expected a number or one of {uniform, normal, choice, int}, got " + j.dump());
+    throw Error(where + ": expected a number or one of {uniform, normal, choice, int}, got " +
+                j.dump());
   }
   Distribution d;
   const auto first = j.begin();  // items() proxies would dangle here
@@ -41,7 +42,8 @@ Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& 
     }
     d.lo_ = value[0].get<double>();
     d.hi_ = value[1].get<double>();
-    if (d.lo_ > d.hi_) throw Error(where + "/" + name + ": lo " + value[0].dump() + " > hi " + value[1].dump());
+    if (d.lo_ > d.hi_)
+      throw Error(where + "/" + name + ": lo " + value[0].dump() + " > hi " + value[1].dump());
   };
   if (key == "uniform") {
     d.kind_ = Kind::Uniform;
@@ -52,7 +54,8 @@ Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& 
   } else if (key == "normal") {
     d.kind_ = Kind::Normal;
     for (const char* k : {"mean", "std", "min", "max"}) {
-      if (!value.contains(k) || !value[k].is_number()) throw Error(where + "/normal/" + k + ": expected a number");
+      if (!value.contains(k) || !value[k].is_number())
+        throw Error(where + "/normal/" + k + ": expected a number");
     }
     d.mean_ = value["mean"].get<double>();
     d.std_ = value["std"].get<double>();
@@ -61,7 +64,8 @@ Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& 
     if (d.std_ < 0 || d.lo_ > d.hi_) throw Error(where + "/normal: needs std >= 0 and min <= max");
   } else if (key == "choice") {
     d.kind_ = Kind::Choice;
-    if (!value.is_array() || value.empty()) throw Error(where + "/choice: expected a non-empty array");
+    if (!value.is_array() || value.empty())
+      throw Error(where + "/choice: expected a non-empty array");
     for (const auto& v : value) {
       if (!v.is_number()) throw Error(where + "/choice: expected numbers, got " + v.dump());
       d.choices_.push_back(v.get<double>());
@@ -69,15 +73,18 @@ Distribution Distribution::fromJson(const nlohmann::json& j, const std::string& 
     d.lo_ = *std::min_element(d.choices_.begin(), d.choices_.end());
     d.hi_ = *std::max_element(d.choices_.begin(), d.choices_.end());
   } else {
-    throw Error(where + ": unknown distribution '" + key + "' (expected uniform, normal, choice or int)");
+    throw Error(where + ": unknown distribution '" + key +
+                "' (expected uniform, normal, choice or int)");
   }
   return d;
 }
 
 double Distribution::sample(Rng& rng) const {
   switch (kind_) {
-    case Kind::Constant: return lo_;
-    case Kind::Uniform: return lo_ + uniform01(rng) * (hi_ - lo_);
+    case Kind::Constant:
+      return lo_;
+    case Kind::Uniform:
+      return lo_ + uniform01(rng) * (hi_ - lo_);
     case Kind::Int: {
       const double span = std::floor(hi_) - std::ceil(lo_) + 1;
       return std::ceil(lo_) + std::min(std::floor(uniform01(rng) * span), span - 1);
@@ -89,7 +96,9 @@ double Distribution::sample(Rng& rng) const {
       return std::clamp(mean_ + std_ * n, lo_, hi_);
     }
     case Kind::Choice:
-      return choices_[std::min(static_cast<size_t>(uniform01(rng) * static_cast<double>(choices_.size())), choices_.size() - 1)];
+      return choices_[std::min(
+          static_cast<size_t>(uniform01(rng) * static_cast<double>(choices_.size())),
+          choices_.size() - 1)];
   }
   return lo_;
 }
@@ -100,7 +109,8 @@ double Distribution::maxValue() const { return hi_; }
 
 namespace {
 
-Distribution numberOr(const nlohmann::json& j, const char* key, Distribution fallback, const std::string& where) {
+Distribution numberOr(const nlohmann::json& j, const char* key, Distribution fallback,
+                      const std::string& where) {
   if (!j.contains(key)) return fallback;
   return Distribution::fromJson(j[key], where + "/" + key);
 }
@@ -142,7 +152,8 @@ Spec parseSpec(const nlohmann::json& json, const std::string& path) {
     obj.kind = stringOr(o, "kind", "");
     obj.count = numberOr(o, "count", Distribution::constant(1), where);
     if (o.contains("params")) {
-      for (const auto& [k, v] : o["params"].items()) obj.params[k] = Distribution::fromJson(v, where + "/params/" + k);
+      for (const auto& [k, v] : o["params"].items())
+        obj.params[k] = Distribution::fromJson(v, where + "/params/" + k);
     }
     if (!o.contains("place")) throw Error(where + "/place: required");
     const auto& p = o["place"];
@@ -154,11 +165,19 @@ Spec parseSpec(const nlohmann::json& json, const std::string& path) {
     pl.distance = numberOr(p, "distance", Distribution::constant(0.6), pw);
     pl.min_distance = numberOr(p, "min_distance", Distribution::constant(0.3), pw);
     pl.max_distance = numberOr(p, "max_distance", Distribution::constant(0.8), pw);
-    pl.bearing_deg = numberOr(p, "bearing_deg", pl.relation == "within_reach" ? Distribution::uniform(-180, 180) : Distribution::constant(0), pw);
-    pl.yaw_deg = numberOr(p, "yaw_deg", (pl.relation == "on" || pl.relation == "inside") ? Distribution::uniform(-180, 180) : Distribution::constant(0), pw);
+    pl.bearing_deg = numberOr(p, "bearing_deg",
+                              pl.relation == "within_reach" ? Distribution::uniform(-180, 180)
+                                                            : Distribution::constant(0),
+                              pw);
+    pl.yaw_deg =
+        numberOr(p, "yaw_deg",
+                 (pl.relation == "on" || pl.relation == "inside") ? Distribution::uniform(-180, 180)
+                                                                  : Distribution::constant(0),
+                 pw);
     pl.has_z = p.contains("z");
     pl.z = numberOr(p, "z", Distribution::constant(0), pw);
-    pl.margin = numberOr(p, "margin", Distribution::constant(pl.relation == "inside" ? 0.01 : 0.02), pw);
+    pl.margin =
+        numberOr(p, "margin", Distribution::constant(pl.relation == "inside" ? 0.01 : 0.02), pw);
     pl.offset = numberOr(p, "offset", Distribution::constant(0), pw);
     pl.gap = numberOr(p, "gap", Distribution::constant(0), pw);
     spec.objects.push_back(std::move(obj));
@@ -186,7 +205,8 @@ Spec parseSpec(const nlohmann::json& json, const std::string& path) {
     if (p.contains("start")) {
       mix.start_neutral = p["start"].value("neutral", 0.0);
       mix.start_target = p["start"].value("target", 0.0);
-      if (!(mix.start_neutral + mix.start_target > 0)) throw Error(at + "/problems/start: weights must not all be 0");
+      if (!(mix.start_neutral + mix.start_target > 0))
+        throw Error(at + "/problems/start: weights must not all be 0");
     }
     if (p.contains("neutral_q")) mix.neutral_q = p["neutral_q"].get<std::vector<double>>();
     mix.keep_trivial = p.value("keep_trivial", false);

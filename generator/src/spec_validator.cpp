@@ -48,8 +48,12 @@ std::string escapeToken(const std::string& key) {
   return out;
 }
 
-std::string childPointer(const std::string& ptr, const std::string& key) { return ptr + "/" + escapeToken(key); }
-std::string childPointer(const std::string& ptr, size_t index) { return ptr + "/" + std::to_string(index); }
+std::string childPointer(const std::string& ptr, const std::string& key) {
+  return ptr + "/" + escapeToken(key);
+}
+std::string childPointer(const std::string& ptr, size_t index) {
+  return ptr + "/" + std::to_string(index);
+}
 
 /// A value as JSON text, shortened so a message stays on one readable line.
 std::string shown(const json& value) {
@@ -139,7 +143,8 @@ size_t editDistance(const std::string& a, const std::string& b) {
 }
 
 /// The candidate closest to `word` when it is plausibly a typo of it.
-std::optional<std::string> closest(const std::string& word, const std::vector<std::string>& candidates) {
+std::optional<std::string> closest(const std::string& word,
+                                   const std::vector<std::string>& candidates) {
   std::optional<std::string> best;
   size_t best_distance = std::numeric_limits<size_t>::max();
   for (const std::string& c : candidates) {
@@ -149,7 +154,8 @@ std::optional<std::string> closest(const std::string& word, const std::vector<st
       best = c;
     }
   }
-  if (best && best_distance <= std::max<size_t>(1, std::min(word.size(), best->size()) / 3)) return best;
+  if (best && best_distance <= std::max<size_t>(1, std::min(word.size(), best->size()) / 3))
+    return best;
   return std::nullopt;
 }
 
@@ -186,8 +192,9 @@ void sortProblems(std::vector<SpecProblem>& problems) {
   for (SpecProblem& p : problems) {
     if (seen.insert({p.pointer, p.message}).second) unique.push_back(std::move(p));
   }
-  std::stable_sort(unique.begin(), unique.end(),
-                   [](const SpecProblem& x, const SpecProblem& y) { return pointerLess(x.pointer, y.pointer); });
+  std::stable_sort(unique.begin(), unique.end(), [](const SpecProblem& x, const SpecProblem& y) {
+    return pointerLess(x.pointer, y.pointer);
+  });
   problems = std::move(unique);
 }
 
@@ -196,9 +203,10 @@ void sortProblems(std::vector<SpecProblem>& problems) {
 
 const std::set<std::string>& supportedKeywords() {
   static const std::set<std::string> k = {
-      "type", "enum", "const", "properties", "required", "additionalProperties", "items", "prefixItems",
-      "minItems", "maxItems", "minimum", "maximum", "exclusiveMinimum", "exclusiveMaximum", "minLength",
-      "maxLength", "pattern", "$ref", "allOf", "anyOf", "oneOf", "if", "then", "else",
+      "type", "enum", "const", "properties", "required", "additionalProperties", "items",
+      "prefixItems", "minItems", "maxItems", "minimum", "maximum", "exclusiveMinimum",
+      "exclusiveMaximum", "minLength", "maxLength", "pattern", "$ref", "allOf", "anyOf", "oneOf",
+      "if", "then", "else",
       // annotations
       "$schema", "$id", "$defs", "$comment", "title", "description", "default", "examples"};
   return k;
@@ -206,17 +214,19 @@ const std::set<std::string>& supportedKeywords() {
 
 class Walker {
  public:
-  Walker(const json& root, const std::map<std::string, std::regex>& patterns) : root_(root), patterns_(patterns) {}
+  Walker(const json& root, const std::map<std::string, std::regex>& patterns)
+      : root_(root), patterns_(patterns) {}
 
-  void check(const json& s, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) const {
+  void check(const json& s, const json& v, const std::string& ptr,
+             std::vector<SpecProblem>& out) const {
     if (s.is_boolean()) {
       if (!s.get<bool>()) out.push_back({ptr, "no value is allowed here"});
       return;
     }
     if (s.contains("$ref")) check(resolve(s["$ref"].get<std::string>()), v, ptr, out);
     const std::vector<std::string> types = schemaTypes(s);
-    if (!types.empty() &&
-        std::none_of(types.begin(), types.end(), [&](const std::string& t) { return typeMatches(t, v); })) {
+    if (!types.empty() && std::none_of(types.begin(), types.end(),
+                                       [&](const std::string& t) { return typeMatches(t, v); })) {
       out.push_back({ptr, "expected " + typePhrase(s) + ", got " + shown(v)});
       return;
     }
@@ -256,7 +266,9 @@ class Walker {
   /// Follows top-level $refs so the alternatives' own keywords can be inspected.
   const json& deref(const json& s) const {
     const json* node = &s;
-    for (int depth = 0; depth < 16 && node->is_object() && node->contains("$ref") && !node->contains("type"); ++depth) {
+    for (int depth = 0;
+         depth < 16 && node->is_object() && node->contains("$ref") && !node->contains("type");
+         ++depth) {
       node = &resolve((*node)["$ref"].get<std::string>());
     }
     return *node;
@@ -269,9 +281,11 @@ class Walker {
     if (s.contains("const")) return shown(s["const"]);
     if (s.contains("enum")) return "one of " + enumList(s["enum"]);
     const std::vector<std::string> types = schemaTypes(s);
-    if (types.size() == 1 && types[0] == "object" && s.contains("required") && !s["required"].empty()) {
+    if (types.size() == 1 && types[0] == "object" && s.contains("required") &&
+        !s["required"].empty()) {
       std::string keys;
-      for (const json& k : s["required"]) keys += (keys.empty() ? "" : ", ") + json(k).dump() + ": ...";
+      for (const json& k : s["required"])
+        keys += (keys.empty() ? "" : ", ") + json(k).dump() + ": ...";
       return "{" + keys + "}";
     }
     if (!types.empty()) return typePhrase(s);
@@ -292,7 +306,8 @@ class Walker {
     return joined(items, ", ");
   }
 
-  void checkEnum(const json& values, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) const {
+  void checkEnum(const json& values, const json& v, const std::string& ptr,
+                 std::vector<SpecProblem>& out) const {
     if (std::find(values.begin(), values.end(), v) != values.end()) return;
     std::string message = "expected one of " + enumList(values) + ", got " + shown(v);
     if (v.is_string()) {
@@ -300,12 +315,14 @@ class Walker {
       for (const json& e : values) {
         if (e.is_string()) names.push_back(e.get<std::string>());
       }
-      if (auto guess = closest(v.get<std::string>(), names)) message += " (did you mean " + json(*guess).dump() + "?)";
+      if (auto guess = closest(v.get<std::string>(), names))
+        message += " (did you mean " + json(*guess).dump() + "?)";
     }
     out.push_back({ptr, message});
   }
 
-  static void checkNumber(const json& s, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) {
+  static void checkNumber(const json& s, const json& v, const std::string& ptr,
+                          std::vector<SpecProblem>& out) {
     const double x = v.get<double>();
     bool ok = true;
     if (s.contains("minimum") && x < s["minimum"].get<double>()) ok = false;
@@ -318,17 +335,19 @@ class Walker {
     out.push_back({ptr, "expected " + noun + rangeText(s) + ", got " + shown(v)});
   }
 
-  void checkString(const json& s, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) const {
+  void checkString(const json& s, const json& v, const std::string& ptr,
+                   std::vector<SpecProblem>& out) const {
     const std::string& text = v.get_ref<const std::string&>();
     if (s.contains("minLength") && text.size() < s["minLength"].get<size_t>()) {
       const size_t n = s["minLength"].get<size_t>();
       out.push_back({ptr, n == 1 ? "expected a non-empty string"
-                                 : "expected a string of at least " + std::to_string(n) + " characters, got " + shown(v)});
+                                 : "expected a string of at least " + std::to_string(n) +
+                                       " characters, got " + shown(v)});
       return;
     }
     if (s.contains("maxLength") && text.size() > s["maxLength"].get<size_t>()) {
-      out.push_back({ptr, "expected a string of at most " + s["maxLength"].dump() + " characters, got " +
-                              std::to_string(text.size())});
+      out.push_back({ptr, "expected a string of at most " + s["maxLength"].dump() +
+                              " characters, got " + std::to_string(text.size())});
       return;
     }
     if (s.contains("pattern")) {
@@ -339,7 +358,8 @@ class Walker {
     }
   }
 
-  void checkObject(const json& s, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) const {
+  void checkObject(const json& s, const json& v, const std::string& ptr,
+                   std::vector<SpecProblem>& out) const {
     if (s.contains("required")) {
       for (const json& key : s["required"]) {
         const std::string& k = key.get_ref<const std::string&>();
@@ -358,8 +378,10 @@ class Walker {
             for (const auto& [name, unused] : properties->items()) allowed.push_back(name);
           }
           std::string message = "unknown key";
-          if (auto guess = closest(key, allowed)) message += " (did you mean " + json(*guess).dump() + "?)";
-          message += allowed.empty() ? "; no keys are allowed here" : "; allowed: " + joined(allowed, ", ");
+          if (auto guess = closest(key, allowed))
+            message += " (did you mean " + json(*guess).dump() + "?)";
+          message += allowed.empty() ? "; no keys are allowed here"
+                                     : "; allowed: " + joined(allowed, ", ");
           out.push_back({childPointer(ptr, key), message});
         } else {
           check(extra, value, childPointer(ptr, key), out);
@@ -368,7 +390,8 @@ class Walker {
     }
   }
 
-  void checkArray(const json& s, const json& v, const std::string& ptr, std::vector<SpecProblem>& out) const {
+  void checkArray(const json& s, const json& v, const std::string& ptr,
+                  std::vector<SpecProblem>& out) const {
     const size_t n = v.size();
     const auto items = [](size_t k) { return std::to_string(k) + (k == 1 ? " item" : " items"); };
     const bool has_min = s.contains("minItems"), has_max = s.contains("maxItems");
@@ -383,7 +406,8 @@ class Walker {
     size_t first = 0;
     if (s.contains("prefixItems")) {
       const json& prefix = s["prefixItems"];
-      for (; first < prefix.size() && first < n; ++first) check(prefix[first], v[first], childPointer(ptr, first), out);
+      for (; first < prefix.size() && first < n; ++first)
+        check(prefix[first], v[first], childPointer(ptr, first), out);
       first = prefix.size();
     }
     if (s.contains("items")) {
@@ -401,7 +425,8 @@ class Walker {
     int score = 2;
     const std::vector<std::string> types = schemaTypes(s);
     if (!types.empty()) {
-      if (std::any_of(types.begin(), types.end(), [&](const std::string& t) { return typeMatches(t, v); })) {
+      if (std::any_of(types.begin(), types.end(),
+                      [&](const std::string& t) { return typeMatches(t, v); })) {
         score = 2;
       } else if (v.is_number() && std::find(types.begin(), types.end(), "integer") != types.end()) {
         score = 1;
@@ -413,7 +438,9 @@ class Walker {
     if (s.contains("required") && !s["required"].empty()) {
       has_required = true;
       const json& req = s["required"];
-      if (std::all_of(req.begin(), req.end(), [&](const json& k) { return v.contains(k.get<std::string>()); })) score += 2;
+      if (std::all_of(req.begin(), req.end(),
+                      [&](const json& k) { return v.contains(k.get<std::string>()); }))
+        score += 2;
     }
     if (s.contains("properties")) {
       bool any = false, all = true;
@@ -427,8 +454,8 @@ class Walker {
     return score;
   }
 
-  void checkAlternatives(const json& branches, bool exactly_one, const json& v, const std::string& ptr,
-                         std::vector<SpecProblem>& out) const {
+  void checkAlternatives(const json& branches, bool exactly_one, const json& v,
+                         const std::string& ptr, std::vector<SpecProblem>& out) const {
     std::vector<std::vector<SpecProblem>> results(branches.size());
     size_t matched = 0;
     for (size_t i = 0; i < branches.size(); ++i) {
@@ -468,7 +495,8 @@ class Walker {
       }
       std::string message = "expected " + joined(parts, " or ") + ", got " + shown(v);
       if (v.is_object() && v.size() == 1) {
-        if (auto guess = closest(v.begin().key(), keys)) message += " (did you mean " + json(*guess).dump() + "?)";
+        if (auto guess = closest(v.begin().key(), keys))
+          message += " (did you mean " + json(*guess).dump() + "?)";
       }
       out.push_back({ptr, message});
       return;
@@ -480,26 +508,32 @@ class Walker {
   const std::map<std::string, std::regex>& patterns_;
 };
 
-void checkSchemaNode(const json& root, const json& s, const std::string& ptr, std::map<std::string, std::regex>& patterns) {
+void checkSchemaNode(const json& root, const json& s, const std::string& ptr,
+                     std::map<std::string, std::regex>& patterns) {
   if (s.is_boolean()) return;
-  if (!s.is_object()) throw Error("JSON Schema: " + ptr + ": expected a schema object or boolean, got " + shown(s));
+  if (!s.is_object())
+    throw Error("JSON Schema: " + ptr + ": expected a schema object or boolean, got " + shown(s));
   for (const auto& [key, value] : s.items()) {
-    if (!supportedKeywords().count(key)) throw Error("JSON Schema: " + ptr + ": unsupported keyword '" + key + "'");
+    if (!supportedKeywords().count(key))
+      throw Error("JSON Schema: " + ptr + ": unsupported keyword '" + key + "'");
   }
   if (s.contains("$ref")) {
     const json& ref = s["$ref"];
     if (!ref.is_string() || ref.get<std::string>().rfind('#', 0) != 0) {
-      throw Error("JSON Schema: " + ptr + "/$ref: only local references '#/...' are supported, got " + shown(ref));
+      throw Error("JSON Schema: " + ptr +
+                  "/$ref: only local references '#/...' are supported, got " + shown(ref));
     }
     const json::json_pointer target(ref.get<std::string>().substr(1));
-    if (!root.contains(target)) throw Error("JSON Schema: " + ptr + "/$ref: " + ref.get<std::string>() + " does not resolve");
+    if (!root.contains(target))
+      throw Error("JSON Schema: " + ptr + "/$ref: " + ref.get<std::string>() + " does not resolve");
   }
   if (s.contains("pattern")) {
     const std::string pattern = s["pattern"].get<std::string>();
     try {
       patterns.emplace(pattern, std::regex(pattern, std::regex::ECMAScript));
     } catch (const std::regex_error& e) {
-      throw Error("JSON Schema: " + ptr + "/pattern: invalid regular expression " + pattern + ": " + e.what());
+      throw Error("JSON Schema: " + ptr + "/pattern: invalid regular expression " + pattern + ": " +
+                  e.what());
     }
   }
   for (const char* map_key : {"properties", "$defs"}) {
@@ -553,10 +587,18 @@ namespace {
 const std::map<std::string, std::vector<std::string>>& kindSurfaces() {
   // scenes/README.md, "Surfaces an object offers". A bin offers "top" only with its lid.
   static const std::map<std::string, std::vector<std::string>> table = {
-      {"box", {"top"}},           {"cylinder", {}},         {"sphere", {}},
-      {"capsule", {}},            {"table", {"top"}},       {"shelf", {"top", "level"}},
-      {"bin", {"top", "floor"}},  {"cubby", {"top", "level"}}, {"cabinet", {"top", "level"}},
-      {"drawer", {"top", "floor"}}, {"dresser", {"top", "floor"}}, {"wall", {"top"}}};
+      {"box", {"top"}},
+      {"cylinder", {}},
+      {"sphere", {}},
+      {"capsule", {}},
+      {"table", {"top"}},
+      {"shelf", {"top", "level"}},
+      {"bin", {"top", "floor"}},
+      {"cubby", {"top", "level"}},
+      {"cabinet", {"top", "level"}},
+      {"drawer", {"top", "floor"}},
+      {"dresser", {"top", "floor"}},
+      {"wall", {"top"}}};
   return table;
 }
 
@@ -566,8 +608,8 @@ std::optional<std::pair<double, double>> valueRange(const json& v) {
   if (!v.is_object() || v.size() != 1) return std::nullopt;
   const std::string key = v.begin().key();
   const json& value = v.begin().value();
-  if ((key == "uniform" || key == "int") && value.is_array() && value.size() == 2 && value[0].is_number() &&
-      value[1].is_number()) {
+  if ((key == "uniform" || key == "int") && value.is_array() && value.size() == 2 &&
+      value[0].is_number() && value[1].is_number()) {
     return std::make_pair(value[0].get<double>(), value[1].get<double>());
   }
   if (key == "normal" && value.is_object() && value.contains("min") && value.contains("max") &&
@@ -578,13 +620,15 @@ std::optional<std::pair<double, double>> valueRange(const json& v) {
       std::all_of(value.begin(), value.end(), [](const json& e) { return e.is_number(); })) {
     std::vector<double> values;
     for (const json& e : value) values.push_back(e.get<double>());
-    return std::make_pair(*std::min_element(values.begin(), values.end()), *std::max_element(values.begin(), values.end()));
+    return std::make_pair(*std::min_element(values.begin(), values.end()),
+                          *std::max_element(values.begin(), values.end()));
   }
   return std::nullopt;
 }
 
 std::string numberText(double x) {
-  if (std::isfinite(x) && std::floor(x) == x && std::fabs(x) < 1e15) return std::to_string(static_cast<long long>(x));
+  if (std::isfinite(x) && std::floor(x) == x && std::fabs(x) < 1e15)
+    return std::to_string(static_cast<long long>(x));
   return json(x).dump();
 }
 
@@ -606,8 +650,9 @@ void checkDistributions(const json& v, const std::string& ptr, std::vector<SpecP
     const json& n = v["normal"];
     if (n.contains("min") && n.contains("max") && n["min"].is_number() && n["max"].is_number() &&
         n["min"].get<double>() > n["max"].get<double>()) {
-      out.push_back({childPointer(ptr, "normal"),
-                     "expected min <= max, got min " + shown(n["min"]) + " and max " + shown(n["max"])});
+      out.push_back(
+          {childPointer(ptr, "normal"),
+           "expected min <= max, got min " + shown(n["min"]) + " and max " + shown(n["max"])});
     }
   }
   for (const auto& [key, value] : v.items()) checkDistributions(value, childPointer(ptr, key), out);
@@ -635,14 +680,16 @@ std::string surfaceList(const std::string& kind) {
 }
 
 /// Checks that `surface` exists on `object`; `defaulted` when the spec left it to the default.
-void checkSurface(const ObjectInfo& object, const std::string& surface, bool defaulted, const std::string& ptr,
-                  std::vector<SpecProblem>& out) {
+void checkSurface(const ObjectInfo& object, const std::string& surface, bool defaulted,
+                  const std::string& ptr, std::vector<SpecProblem>& out) {
   if (!kindSurfaces().count(object.kind)) return;  // the schema reports the kind
   std::string base = surface;
   std::optional<long> level;
   if (surface.rfind("level:", 0) == 0) {
     const std::string digits = surface.substr(6);
-    if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) return;
+    if (digits.empty() || digits.size() > 6 ||
+        digits.find_first_not_of("0123456789") != std::string::npos)
+      return;
     base = "level";
     level = std::stol(digits);
   }
@@ -650,42 +697,48 @@ void checkSurface(const ObjectInfo& object, const std::string& surface, bool def
   const std::vector<std::string> offered = surfacesOfKind(object.kind);
   const std::string name = singleQuoted(object.id) + " (" + object.kind + ")";
   if (std::find(offered.begin(), offered.end(), base) == offered.end()) {
-    out.push_back({ptr, name + " has no surface " + singleQuoted(surface) + (defaulted ? " (the default)" : "") + "; a " +
-                            object.kind + (offered.empty() ? " offers none" : " offers: " + surfaceList(object.kind))});
+    out.push_back(
+        {ptr, name + " has no surface " + singleQuoted(surface) +
+                  (defaulted ? " (the default)" : "") + "; a " + object.kind +
+                  (offered.empty() ? " offers none" : " offers: " + surfaceList(object.kind))});
     return;
   }
   if (object.kind == "bin" && base == "top") {
-    const auto lid = object.params.contains("lid") ? valueRange(object.params["lid"]) : std::make_pair(0.0, 0.0);
+    const auto lid =
+        object.params.contains("lid") ? valueRange(object.params["lid"]) : std::make_pair(0.0, 0.0);
     if (lid && lid->second < 1) {
-      out.push_back({ptr, name + " has no surface 'top'" + std::string(defaulted ? " (the default)" : "") +
+      out.push_back({ptr, name + " has no surface 'top'" +
+                              std::string(defaulted ? " (the default)" : "") +
                               ": its lid is 0 (set \"lid\": 1, or use 'floor')"});
     } else if (lid && lid->first < 1) {
-      out.push_back({ptr, name + " may have no surface 'top': lid is " + shown(object.params["lid"]) +
-                              " (make it 1, or use 'floor')"});
+      out.push_back({ptr, name + " may have no surface 'top': lid is " +
+                              shown(object.params["lid"]) + " (make it 1, or use 'floor')"});
     }
   }
   if (level) {
     const std::string key = object.kind == "cubby" ? "rows" : "levels";
     const double fallback = object.kind == "cabinet" ? 2 : 3;
-    const auto levels =
-        object.params.contains(key) ? valueRange(object.params[key]) : std::make_pair(fallback, fallback);
+    const auto levels = object.params.contains(key) ? valueRange(object.params[key])
+                                                    : std::make_pair(fallback, fallback);
     if (!levels) return;
     const double k = static_cast<double>(*level);
     if (k >= levels->second) {
       const long n = std::lround(levels->second);
       out.push_back({ptr, "level " + std::to_string(*level) + " does not exist: " + name + " has " +
-                              (levels->first == levels->second ? "" : "at most ") + std::to_string(n) + " " + key +
-                              " (levels 0 to " + std::to_string(n - 1) + ")"});
+                              (levels->first == levels->second ? "" : "at most ") +
+                              std::to_string(n) + " " + key + " (levels 0 to " +
+                              std::to_string(n - 1) + ")"});
     } else if (k >= levels->first) {
-      out.push_back({ptr, "level " + std::to_string(*level) + " may not exist: " + name + " has as few as " +
-                              numberText(levels->first) + " " + key + " (" + key + " is " +
-                              shown(object.params[key]) + ")"});
+      out.push_back({ptr, "level " + std::to_string(*level) + " may not exist: " + name +
+                              " has as few as " + numberText(levels->first) + " " + key + " (" +
+                              key + " is " + shown(object.params[key]) + ")"});
     }
   }
 }
 
 std::string stringAt(const json& o, const char* key) {
-  return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>() : std::string();
+  return o.is_object() && o.contains(key) && o[key].is_string() ? o[key].get<std::string>()
+                                                                : std::string();
 }
 
 void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
@@ -693,7 +746,8 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
   std::vector<ObjectInfo> objects;
   std::map<std::string, size_t> first;  // id -> index of its first definition
   const json empty_array = json::array();
-  const json& object_list = spec.contains("objects") && spec["objects"].is_array() ? spec["objects"] : empty_array;
+  const json& object_list =
+      spec.contains("objects") && spec["objects"].is_array() ? spec["objects"] : empty_array;
   for (size_t i = 0; i < object_list.size(); ++i) {
     const json& o = object_list[i];
     ObjectInfo info;
@@ -704,7 +758,8 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
       const auto [it, inserted] = first.emplace(info.id, i);
       if (!inserted) {
         out.push_back({childPointer(childPointer("/objects", i), "id"),
-                       "duplicate id " + singleQuoted(info.id) + " (first used by /objects/" + std::to_string(it->second) + ")"});
+                       "duplicate id " + singleQuoted(info.id) + " (first used by /objects/" +
+                           std::to_string(it->second) + ")"});
       }
     }
     objects.push_back(std::move(info));
@@ -725,11 +780,14 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
     const std::string ptr = childPointer(childPointer("/objects", i), "place");
     const std::string relation = stringAt(place, "relation");
     if (relation == "within_reach") {
-      const auto lo = place.contains("min_distance") ? valueRange(place["min_distance"]) : std::make_pair(0.3, 0.3);
-      const auto hi = place.contains("max_distance") ? valueRange(place["max_distance"]) : std::make_pair(0.8, 0.8);
+      const auto lo = place.contains("min_distance") ? valueRange(place["min_distance"])
+                                                     : std::make_pair(0.3, 0.3);
+      const auto hi = place.contains("max_distance") ? valueRange(place["max_distance"])
+                                                     : std::make_pair(0.8, 0.8);
       if (lo && hi && lo->second > hi->first) {
-        out.push_back({ptr + "/min_distance", "expected min_distance <= max_distance, got " + numberText(lo->second) +
-                                                  " > " + numberText(hi->first)});
+        out.push_back({ptr + "/min_distance", "expected min_distance <= max_distance, got " +
+                                                  numberText(lo->second) + " > " +
+                                                  numberText(hi->first)});
       }
       continue;
     }
@@ -746,7 +804,8 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
       const std::vector<std::string> earlier = idsBefore(i);
       out.push_back({ref_ptr, "no object with id " + singleQuoted(other) +
                                   (earlier.empty() ? " (no objects are defined before this one)"
-                                                   : " defined before this one (earlier objects: " + joined(earlier, ", ") + ")")});
+                                                   : " defined before this one (earlier objects: " +
+                                                         joined(earlier, ", ") + ")")});
       continue;
     }
     const size_t j = found->second;
@@ -755,22 +814,27 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
       continue;
     }
     if (j > i) {
-      out.push_back({ref_ptr, "object " + singleQuoted(other) + " is defined later (/objects/" + std::to_string(j) +
+      out.push_back({ref_ptr, "object " + singleQuoted(other) + " is defined later (/objects/" +
+                                  std::to_string(j) +
                                   "); objects are placed in order, so move it before this one"});
       continue;
     }
     if (relation == "against_wall") {
       if (!objects[j].kind.empty() && objects[j].kind != "wall") {
-        out.push_back({ref_ptr, singleQuoted(other) + " is a " + objects[j].kind + ", expected an object of kind wall"});
+        out.push_back({ref_ptr, singleQuoted(other) + " is a " + objects[j].kind +
+                                    ", expected an object of kind wall"});
       }
       continue;
     }
     const bool defaulted = !place.contains("surface");
-    const std::string surface = defaulted ? (relation == "on" ? "top" : "floor") : stringAt(place, "surface");
-    if (!surface.empty()) checkSurface(objects[j], surface, defaulted, defaulted ? ref_ptr : ptr + "/surface", out);
+    const std::string surface =
+        defaulted ? (relation == "on" ? "top" : "floor") : stringAt(place, "surface");
+    if (!surface.empty())
+      checkSurface(objects[j], surface, defaulted, defaulted ? ref_ptr : ptr + "/surface", out);
   }
 
-  const json& targets = spec.contains("targets") && spec["targets"].is_array() ? spec["targets"] : empty_array;
+  const json& targets =
+      spec.contains("targets") && spec["targets"].is_array() ? spec["targets"] : empty_array;
   std::map<std::string, size_t> target_ids;
   bool all_zero = !targets.empty();
   for (size_t i = 0; i < targets.size(); ++i) {
@@ -780,11 +844,13 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
     if (!id.empty()) {
       const auto [it, inserted] = target_ids.emplace(id, i);
       if (!inserted) {
-        out.push_back({ptr + "/id", "duplicate target id " + singleQuoted(id) + " (first used by /targets/" +
-                                        std::to_string(it->second) + ")"});
+        out.push_back({ptr + "/id", "duplicate target id " + singleQuoted(id) +
+                                        " (first used by /targets/" + std::to_string(it->second) +
+                                        ")"});
       }
     }
-    const bool zero = t.is_object() && t.contains("weight") && t["weight"].is_number() && t["weight"].get<double>() == 0;
+    const bool zero = t.is_object() && t.contains("weight") && t["weight"].is_number() &&
+                      t["weight"].get<double>() == 0;
     all_zero = all_zero && zero;
     const std::string object = stringAt(t, "object");
     if (object.empty()) continue;
@@ -798,19 +864,23 @@ void checkReferences(const json& spec, std::vector<SpecProblem>& out) {
     const bool defaulted = !t.contains("surface");
     const std::string surface = defaulted ? "top" : stringAt(t, "surface");
     if (!surface.empty()) {
-      checkSurface(objects[found->second], surface, defaulted, defaulted ? ptr + "/object" : ptr + "/surface", out);
+      checkSurface(objects[found->second], surface, defaulted,
+                   defaulted ? ptr + "/object" : ptr + "/surface", out);
     }
   }
-  if (all_zero) out.push_back({"/targets", "all target weights are 0; at least one must be positive"});
+  if (all_zero)
+    out.push_back({"/targets", "all target weights are 0; at least one must be positive"});
 
-  if (spec.contains("problems") && spec["problems"].is_object() && spec["problems"].contains("start")) {
+  if (spec.contains("problems") && spec["problems"].is_object() &&
+      spec["problems"].contains("start")) {
     const json& start = spec["problems"]["start"];
     if (start.is_object()) {
       const auto weight = [&](const char* k) {
         return start.contains(k) && start[k].is_number() ? start[k].get<double>() : 0.0;
       };
       if (weight("neutral") + weight("target") <= 0) {
-        out.push_back({"/problems/start", "the start weights are all 0; at least one must be positive"});
+        out.push_back(
+            {"/problems/start", "the start weights are all 0; at least one must be positive"});
       }
     }
   }
@@ -858,7 +928,8 @@ ParsedText parseTracked(const std::string& text) {
         if (!f.keys.insert(f.key).second) {
           std::string ptr;
           for (const std::string& s : path) ptr = childPointer(ptr, s);
-          result.problems.push_back({childPointer(ptr, f.key), "duplicate key (only the last value would be kept)"});
+          result.problems.push_back(
+              {childPointer(ptr, f.key), "duplicate key (only the last value would be kept)"});
         }
         break;
       }
@@ -876,9 +947,11 @@ ParsedText parseTracked(const std::string& text) {
     const std::string what = e.what();
     std::smatch m;
     if (std::regex_search(what, m, where)) {
-      result.problems.push_back({"", "invalid JSON at line " + m[1].str() + ", column " + m[2].str() + ": " + m[3].str()});
+      result.problems.push_back({"", "invalid JSON at line " + m[1].str() + ", column " +
+                                         m[2].str() + ": " + m[3].str()});
     } else {
-      result.problems.push_back({"", "invalid JSON at byte " + std::to_string(e.byte) + ": " + what});
+      result.problems.push_back(
+          {"", "invalid JSON at byte " + std::to_string(e.byte) + ": " + what});
     }
   }
   return result;
@@ -926,7 +999,8 @@ nlohmann::json loadValidSpec(const std::string& path) {
   const std::vector<SpecProblem> problems = readSpec(path, doc);
   if (!problems.empty()) {
     std::string message;
-    for (const SpecProblem& p : problems) message += (message.empty() ? "" : "\n") + formatProblem(path, p);
+    for (const SpecProblem& p : problems)
+      message += (message.empty() ? "" : "\n") + formatProblem(path, p);
     throw Error(message);
   }
   return doc;
@@ -947,7 +1021,8 @@ std::string afterColon(const std::string& text) {
 /// "a length in metres, > 0 and <= 5" from a property's $ref'd value class.
 std::string valueClass(const ordered_json& defs, const ordered_json& property) {
   if (property.contains("$ref")) {
-    const std::string name = property["$ref"].get<std::string>().substr(std::string("#/$defs/").size());
+    const std::string name =
+        property["$ref"].get<std::string>().substr(std::string("#/$defs/").size());
     if (name == "id") return "an object id";
     if (name == "surface") return "a surface name";
     // The first alternative is the constant: "a number in (0, 5]" or "an integer in [1, 8]".
@@ -964,7 +1039,8 @@ std::string valueClass(const ordered_json& defs, const ordered_json& property) {
   if (property.contains("type")) {
     const std::string t = property["type"].get<std::string>();
     std::string out = typeNoun(t);
-    if (t == "number" || t == "integer") out += rangeText(json::parse(property.dump())) + ", a constant";
+    if (t == "number" || t == "integer")
+      out += rangeText(json::parse(property.dump())) + ", a constant";
     return out;
   }
   return "a value";
@@ -1008,12 +1084,13 @@ std::string renderExample(const std::string& path, size_t number) {
                 std::to_string(problems.size()) + " problem(s))");
   }
   if (doc.value("split", "") != "train") {
-    throw Error(path + ": /split: a held-out spec cannot be an example (held-out families stay unseen)");
+    throw Error(path +
+                ": /split: a held-out spec cannot be an example (held-out families stay unseen)");
   }
   std::string text = readText(path, "the example spec");
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-  return "Example " + std::to_string(number) + " (family `" + doc["name"].get<std::string>() + "`):\n\n```json\n" +
-         text + "\n```\n";
+  return "Example " + std::to_string(number) + " (family `" + doc["name"].get<std::string>() +
+         "`):\n\n```json\n" + text + "\n```\n";
 }
 
 }  // namespace
@@ -1022,22 +1099,28 @@ std::string specVocabulary() {
   const ordered_json schema = ordered_json::parse(embedded::specSchemaText());
   const ordered_json& defs = schema["$defs"];
   std::ostringstream out;
-  out << "**Numbers.** Wherever a number is expected (except weights and the `problems` fields, which are "
-         "constants) write a constant or a distribution, sampled per scene (per copy for objects with `count`):\n"
-         "`0.4` | `{\"uniform\": [lo, hi]}` | `{\"normal\": {\"mean\": m, \"std\": s, \"min\": a, \"max\": b}}` "
+  out << "**Numbers.** Wherever a number is expected (except weights and the `problems` fields, "
+         "which are "
+         "constants) write a constant or a distribution, sampled per scene (per copy for objects "
+         "with `count`):\n"
+         "`0.4` | `{\"uniform\": [lo, hi]}` | `{\"normal\": {\"mean\": m, \"std\": s, \"min\": a, "
+         "\"max\": b}}` "
          "(clamped to [a, b]) | `{\"choice\": [v1, v2, ...]}` | `{\"int\": [lo, hi]}` (inclusive). "
-         "Integer fields take a constant integer, `int` or `choice` of integers. lo <= hi, min <= max, std >= 0.\n\n";
-  out << "**Object kinds** (`kind`, then its `params`; unknown params are errors). Local frame: origin at the "
+         "Integer fields take a constant integer, `int` or `choice` of integers. lo <= hi, min <= "
+         "max, std >= 0.\n\n";
+  out << "**Object kinds** (`kind`, then its `params`; unknown params are errors). Local frame: "
+         "origin at the "
          "centre of the footprint on the bottom face, z up, front (open side) towards local -x.\n";
   for (const auto& kind : defs["object"]["properties"]["kind"]["enum"]) {
     const std::string k = kind.get<std::string>();
     const ordered_json& params = defs["params_" + k];
     const std::string surfaces = surfaceList(k);
-    out << "- `" << k << "`: " << afterColon(params.value("description", "")) << " Surfaces: "
-        << (surfaces.empty() ? "none" : surfaces) << ".\n";
+    out << "- `" << k << "`: " << afterColon(params.value("description", ""))
+        << " Surfaces: " << (surfaces.empty() ? "none" : surfaces) << ".\n";
     listProperties(out, defs, params, "  ");
   }
-  out << "\n**Object keys**: `id` (required, unique), `kind` (required), `count` [1] (copies, named id_0, id_1, ...), "
+  out << "\n**Object keys**: `id` (required, unique), `kind` (required), `count` [1] (copies, "
+         "named id_0, id_1, ...), "
          "`params` (required), `place` (required).\n";
   out << "\n**Placements** (`place`; `relation` decides the other keys):\n";
   for (const auto& relation : defs["placement"]["properties"]["relation"]["enum"]) {
@@ -1046,8 +1129,10 @@ std::string specVocabulary() {
     out << "- `\"relation\": \"" << r << "\"`: " << afterColon(p.value("description", "")) << "\n";
     listProperties(out, defs, p, "  ", {"relation"});
   }
-  out << "\n**Surfaces**: `top`, `level` (a random storage level), `level:K` (level K, 0 = lowest; K below the "
-         "object's levels, rows for a cubby), `floor` (inner floor of a bin or of a pulled-out drawer). "
+  out << "\n**Surfaces**: `top`, `level` (a random storage level), `level:K` (level K, 0 = lowest; "
+         "K below the "
+         "object's levels, rows for a cubby), `floor` (inner floor of a bin or of a pulled-out "
+         "drawer). "
          "Which kinds offer which are listed with the kinds above.\n";
   out << "\n**Targets** (regions where goal poses of the tool point are sampled):\n";
   listProperties(out, defs, defs["target"], "");
@@ -1057,7 +1142,8 @@ std::string specVocabulary() {
 }
 
 RobotReach estimateReach(const RobotModel& robot, int samples, uint64_t seed) {
-  if (samples < 1) throw Error("estimateReach: samples must be >= 1, got " + std::to_string(samples));
+  if (samples < 1)
+    throw Error("estimateReach: samples must be >= 1, got " + std::to_string(samples));
   Rng rng(seed);
   KinematicsData data(robot);
   RobotReach reach;
@@ -1074,7 +1160,9 @@ RobotReach estimateReach(const RobotModel& robot, int samples, uint64_t seed) {
   return reach;
 }
 
-std::string defaultPromptTemplatePath() { return std::string(FMP_SCENES_DIR) + "/prompts/new_family.md"; }
+std::string defaultPromptTemplatePath() {
+  return std::string(FMP_SCENES_DIR) + "/prompts/new_family.md";
+}
 
 std::vector<std::string> defaultPromptExamples() {
   return {std::string(FMP_SCENES_DIR) + "/specs/tabletop_clutter.json",
@@ -1099,8 +1187,10 @@ std::string renderSpecPrompt(const std::string& template_text, const std::string
       {"base_clear_m", "0.20"},
       {"vocabulary", specVocabulary()},
       {"schema", std::string(embedded::specSchemaText())},
-      {"hint", inputs.hint.empty() ? "(none: choose a realistic manipulation workspace that the examples do not cover)"
-                                   : inputs.hint}};
+      {"hint",
+       inputs.hint.empty()
+           ? "(none: choose a realistic manipulation workspace that the examples do not cover)"
+           : inputs.hint}};
   std::string all_examples;
   for (size_t i = 0; i < inputs.examples.size(); ++i) {
     const std::string block = renderExample(inputs.examples[i], i + 1);
@@ -1121,7 +1211,8 @@ std::string renderSpecPrompt(const std::string& template_text, const std::string
     const size_t open = template_text.find("{{", pos);
     if (open == std::string::npos) break;
     const size_t close = template_text.find("}}", open + 2);
-    if (close == std::string::npos) throw Error(template_name + ": unterminated placeholder at byte " + std::to_string(open));
+    if (close == std::string::npos)
+      throw Error(template_name + ": unterminated placeholder at byte " + std::to_string(open));
     const std::string name = template_text.substr(open + 2, close - open - 2);
     const auto it = values.find(name);
     if (it == values.end()) {

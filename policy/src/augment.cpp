@@ -9,24 +9,30 @@
 namespace fmp::policy {
 
 YawSymmetry yawSymmetry(const RobotModel& robot) {
-  const std::string where = "--augment yaw: robot '" + robot.name() + "' (" + robot.source() + "): ";
+  const std::string where =
+      "--augment yaw: robot '" + robot.name() + "' (" + robot.source() + "): ";
   if (robot.dof() == 0) throw Error(where + "no planning joints");
   const int ji = robot.chainJoints().front();
   const Joint& j = robot.joints()[static_cast<size_t>(ji)];
   const std::string name = "first planning joint '" + j.name + "'";
   if (j.type != JointType::Revolute && j.type != JointType::Continuous)
-    throw Error(where + name + " is " + jointTypeName(j.type) + ", not revolute: a scene rotation has no joint to absorb it");
+    throw Error(where + name + " is " + jointTypeName(j.type) +
+                ", not revolute: a scene rotation has no joint to absorb it");
   for (int a : robot.ancestorJoints(j.parent_link)) {
     if (robot.joints()[static_cast<size_t>(a)].chain_index >= 0)
-      throw Error(where + name + " is moved by planning joint '" + robot.joints()[static_cast<size_t>(a)].name + "'");
+      throw Error(where + name + " is moved by planning joint '" +
+                  robot.joints()[static_cast<size_t>(a)].name + "'");
   }
   KinematicsData kd(robot);
   forwardKinematicsUnchecked(robot, kd, robot.neutralConfiguration());
-  const Eigen::Isometry3d frame = kd.base_T_link[static_cast<size_t>(j.parent_link)] * j.parent_T_joint;
+  const Eigen::Isometry3d frame =
+      kd.base_T_link[static_cast<size_t>(j.parent_link)] * j.parent_T_joint;
   const Eigen::Vector3d axis = frame.linear() * j.axis.normalized();
   if (std::abs(std::abs(axis.z()) - 1.0) > 1e-9) {
-    throw Error(where + name + " turns about (" + std::to_string(axis.x()) + ", " + std::to_string(axis.y()) + ", " +
-                std::to_string(axis.z()) + ") in the base frame, not the base z axis: rotating the scene about z is not exact");
+    throw Error(
+        where + name + " turns about (" + std::to_string(axis.x()) + ", " +
+        std::to_string(axis.y()) + ", " + std::to_string(axis.z()) +
+        ") in the base frame, not the base z axis: rotating the scene about z is not exact");
   }
   const Eigen::Vector3d at = frame.translation();
   if (std::hypot(at.x(), at.y()) > 1e-9) {
@@ -39,7 +45,8 @@ YawSymmetry yawSymmetry(const RobotModel& robot) {
   y.lower = j.type == JointType::Continuous ? -1e9 : j.lower;
   y.upper = j.type == JointType::Continuous ? 1e9 : j.upper;
   if (y.upper - y.lower < 2 * M_PI - 1e-9) {
-    throw Error(where + name + " spans [" + std::to_string(j.lower) + ", " + std::to_string(j.upper) +
+    throw Error(where + name + " spans [" + std::to_string(j.lower) + ", " +
+                std::to_string(j.upper) +
                 "], less than 2π: most rotations would take a trajectory out of the limits");
   }
   return y;

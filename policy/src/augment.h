@@ -11,9 +11,9 @@ namespace fmp::policy {
 
 /// The robot's first planning joint when it is a yaw about the base z axis.
 struct YawSymmetry {
-  int q_index{0};      ///< position of the joint in q
-  double sign{1.0};    ///< +1 when the joint turns about +z, -1 about -z
-  double lower{0.0};   ///< the joint's limits
+  int q_index{0};     ///< position of the joint in q
+  double sign{1.0};   ///< +1 when the joint turns about +z, -1 about -z
+  double lower{0.0};  ///< the joint's limits
   double upper{0.0};
 };
 

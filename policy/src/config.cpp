@@ -8,12 +8,36 @@
 
 namespace fmp::policy {
 
-#define FMP_MODEL_FIELDS(X)                                                                       \
-  X(dof) X(chunk) X(rollout) X(d_model) X(heads) X(layers) X(ff) X(robot_points)                 \
-  X(robot_sa1_centers) X(robot_sa1_k) X(robot_sa1_radius) X(robot_tokens) X(robot_sa2_k)          \
-  X(robot_sa2_radius) X(scene_points) X(scene_sa1_centers) X(scene_sa1_k) X(scene_sa1_radius)     \
-  X(scene_tokens) X(scene_sa2_k) X(scene_sa2_radius) X(head_hidden) X(head_layers) X(time_embed)   \
-  X(gmm_components) X(diffusion_steps) X(unet_channels)
+// clang-format off
+#define FMP_MODEL_FIELDS(X) \
+  X(dof) \
+  X(chunk) \
+  X(rollout) \
+  X(d_model) \
+  X(heads) \
+  X(layers) \
+  X(ff) \
+  X(robot_points) \
+  X(robot_sa1_centers) \
+  X(robot_sa1_k) \
+  X(robot_sa1_radius) \
+  X(robot_tokens) \
+  X(robot_sa2_k) \
+  X(robot_sa2_radius) \
+  X(scene_points) \
+  X(scene_sa1_centers) \
+  X(scene_sa1_k) \
+  X(scene_sa1_radius) \
+  X(scene_tokens) \
+  X(scene_sa2_k) \
+  X(scene_sa2_radius) \
+  X(head_hidden) \
+  X(head_layers) \
+  X(time_embed) \
+  X(gmm_components) \
+  X(diffusion_steps) \
+  X(unet_channels)
+// clang-format on
 
 /// The head's string fields (a model file older than them reads as flow / mlp).
 #define FMP_MODEL_TEXT_FIELDS(X) X(head) X(head_arch)
@@ -25,8 +49,9 @@ nlohmann::json ModelConfig::toJson() const {
   FMP_MODEL_TEXT_FIELDS(FMP_TO)
 #undef FMP_TO
   j["why"] = {{"chunk", "H increments per policy call"},
-              {"rollout", "T = training trajectories' steps rounded up to a multiple of H, so one "
-                          "rollout covers a whole expert trajectory (T/H policy calls)"}};
+              {"rollout",
+               "T = training trajectories' steps rounded up to a multiple of H, so one "
+               "rollout covers a whole expert trajectory (T/H policy calls)"}};
   return j;
 }
 
@@ -34,24 +59,27 @@ ModelConfig ModelConfig::fromJson(const nlohmann::json& j, const std::string& wh
   if (!j.is_object()) throw Error(where + ": model config must be a JSON object");
   ModelConfig c;
   std::set<std::string> known{"why"};
-#define FMP_FROM(f)                                                                               \
-  known.insert(#f);                                                                               \
-  if (j.contains(#f)) {                                                                           \
-    if (!j[#f].is_number()) throw Error(where + ": model." #f " must be a number, got " + j[#f].dump()); \
-    j[#f].get_to(c.f);                                                                            \
+#define FMP_FROM(f)                                                                \
+  known.insert(#f);                                                                \
+  if (j.contains(#f)) {                                                            \
+    if (!j[#f].is_number())                                                        \
+      throw Error(where + ": model." #f " must be a number, got " + j[#f].dump()); \
+    j[#f].get_to(c.f);                                                             \
   }
   FMP_MODEL_FIELDS(FMP_FROM)
 #undef FMP_FROM
-#define FMP_FROM_TEXT(f)                                                                          \
-  known.insert(#f);                                                                               \
-  if (j.contains(#f)) {                                                                           \
-    if (!j[#f].is_string()) throw Error(where + ": model." #f " must be a string, got " + j[#f].dump()); \
-    j[#f].get_to(c.f);                                                                            \
+#define FMP_FROM_TEXT(f)                                                           \
+  known.insert(#f);                                                                \
+  if (j.contains(#f)) {                                                            \
+    if (!j[#f].is_string())                                                        \
+      throw Error(where + ": model." #f " must be a string, got " + j[#f].dump()); \
+    j[#f].get_to(c.f);                                                             \
   }
   FMP_MODEL_TEXT_FIELDS(FMP_FROM_TEXT)
 #undef FMP_FROM_TEXT
   for (const auto& item : j.items())
-    if (!known.count(item.key())) throw Error(where + ": unknown model config key '" + item.key() + "'");
+    if (!known.count(item.key()))
+      throw Error(where + ": unknown model config key '" + item.key() + "'");
   c.validate();
   return c;
 }
@@ -81,34 +109,67 @@ bool oneOf(const std::string& value, const std::vector<std::string>& names) {
 }  // namespace
 
 void ModelConfig::validate() const {
-  if (!oneOf(head, headNames())) throw Error("model config: head '" + head + "' is not one of " + joined(headNames()));
+  if (!oneOf(head, headNames()))
+    throw Error("model config: head '" + head + "' is not one of " + joined(headNames()));
   if (!oneOf(head_arch, headArchNames()))
-    throw Error("model config: head_arch '" + head_arch + "' is not one of " + joined(headArchNames()));
+    throw Error("model config: head_arch '" + head_arch + "' is not one of " +
+                joined(headArchNames()));
   if ((head == "gmm" || head == "regression") && head_arch != "mlp")
-    throw Error("model config: the " + head + " head has an MLP only (head_arch " + head_arch + " is for flow and diffusion)");
-  if (gmm_components < 1) throw Error("model config: the gmm head needs gmm_components K >= 1, got " + std::to_string(gmm_components));
-  if (diffusion_steps < 1) throw Error("model config: the diffusion head needs diffusion_steps >= 1, got " + std::to_string(diffusion_steps));
+    throw Error("model config: the " + head + " head has an MLP only (head_arch " + head_arch +
+                " is for flow and diffusion)");
+  if (gmm_components < 1)
+    throw Error("model config: the gmm head needs gmm_components K >= 1, got " +
+                std::to_string(gmm_components));
+  if (diffusion_steps < 1)
+    throw Error("model config: the diffusion head needs diffusion_steps >= 1, got " +
+                std::to_string(diffusion_steps));
   auto positive = [](const char* name, double v) {
-    if (!(v > 0)) throw Error(std::string("model config: ") + name + " must be > 0, got " + std::to_string(v));
+    if (!(v > 0))
+      throw Error(std::string("model config: ") + name + " must be > 0, got " + std::to_string(v));
   };
 #define FMP_POS(f) positive(#f, static_cast<double>(f));
   FMP_MODEL_FIELDS(FMP_POS)
 #undef FMP_POS
-  if (d_model % heads != 0) throw Error("model config: d_model (" + std::to_string(d_model) + ") must be a multiple of heads (" + std::to_string(heads) + ")");
-  if (time_embed % 2 != 0) throw Error("model config: time_embed must be even, got " + std::to_string(time_embed));
-  if (rollout % chunk != 0) throw Error("model config: rollout T (" + std::to_string(rollout) + ") must be a multiple of chunk H (" + std::to_string(chunk) + ")");
-  if (scene_sa1_centers > scene_points || scene_tokens > scene_sa1_centers) throw Error("model config: need scene_tokens <= scene_sa1_centers <= scene_points");
-  if (head_arch == "unet" && unet_channels % 8 != 0) throw Error("model config: unet_channels must be a multiple of 8 (GroupNorm of 8 groups), got " + std::to_string(unet_channels));
-  if (head_arch == "unet" && chunk % 2 != 0) throw Error("model config: the unet head halves the chunk, so chunk H must be even, got " + std::to_string(chunk));
-  if (robot_sa1_centers > robot_points || robot_tokens > robot_sa1_centers) throw Error("model config: need robot_tokens <= robot_sa1_centers <= robot_points");
+  if (d_model % heads != 0)
+    throw Error("model config: d_model (" + std::to_string(d_model) +
+                ") must be a multiple of heads (" + std::to_string(heads) + ")");
+  if (time_embed % 2 != 0)
+    throw Error("model config: time_embed must be even, got " + std::to_string(time_embed));
+  if (rollout % chunk != 0)
+    throw Error("model config: rollout T (" + std::to_string(rollout) +
+                ") must be a multiple of chunk H (" + std::to_string(chunk) + ")");
+  if (scene_sa1_centers > scene_points || scene_tokens > scene_sa1_centers)
+    throw Error("model config: need scene_tokens <= scene_sa1_centers <= scene_points");
+  if (head_arch == "unet" && unet_channels % 8 != 0)
+    throw Error(
+        "model config: unet_channels must be a multiple of 8 (GroupNorm of 8 groups), got " +
+        std::to_string(unet_channels));
+  if (head_arch == "unet" && chunk % 2 != 0)
+    throw Error("model config: the unet head halves the chunk, so chunk H must be even, got " +
+                std::to_string(chunk));
+  if (robot_sa1_centers > robot_points || robot_tokens > robot_sa1_centers)
+    throw Error("model config: need robot_tokens <= robot_sa1_centers <= robot_points");
 }
 
 nlohmann::json TrainSettings::toJson() const {
-  return {{"steps", steps}, {"batch", batch}, {"scenes_per_batch", scenes_per_batch}, {"lr", lr},
-          {"weight_decay", weight_decay}, {"warmup_fraction", warmup_fraction}, {"min_lr_ratio", min_lr_ratio},
-          {"grad_clip", grad_clip}, {"ema", ema}, {"eval_every", eval_every}, {"val_samples", val_samples},
-          {"val_fraction", val_fraction}, {"max_trajectories", max_trajectories}, {"seed", seed},
-          {"augment", augment}, {"optimizer", "AdamW"}, {"schedule", "linear warm-up + cosine"}, {"auto_rollout", auto_rollout},
+  return {{"steps", steps},
+          {"batch", batch},
+          {"scenes_per_batch", scenes_per_batch},
+          {"lr", lr},
+          {"weight_decay", weight_decay},
+          {"warmup_fraction", warmup_fraction},
+          {"min_lr_ratio", min_lr_ratio},
+          {"grad_clip", grad_clip},
+          {"ema", ema},
+          {"eval_every", eval_every},
+          {"val_samples", val_samples},
+          {"val_fraction", val_fraction},
+          {"max_trajectories", max_trajectories},
+          {"seed", seed},
+          {"augment", augment},
+          {"optimizer", "AdamW"},
+          {"schedule", "linear warm-up + cosine"},
+          {"auto_rollout", auto_rollout},
           {"model", model.toJson()}};
 }
 

@@ -18,10 +18,13 @@ namespace fmp::policy {
 
 namespace {
 
-nlohmann::json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+nlohmann::json vec(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 
 Eigen::VectorXd vecFrom(const nlohmann::json& j, const std::string& where, const char* key) {
-  if (!j.contains(key) || !j[key].is_array()) throw Error(where + ": normalization." + key + " is missing or not an array");
+  if (!j.contains(key) || !j[key].is_array())
+    throw Error(where + ": normalization." + key + " is missing or not an array");
   const std::vector<double> v = j[key].get<std::vector<double>>();
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
@@ -29,8 +32,11 @@ Eigen::VectorXd vecFrom(const nlohmann::json& j, const std::string& where, const
 }  // namespace
 
 nlohmann::json Normalization::toJson() const {
-  return {{"q_mean", vec(q_mean)}, {"q_std", vec(q_std)}, {"dq_mean", vec(dq_mean)},
-          {"dq_std", vec(dq_std)}, {"max_step_rad", max_step_rad}};
+  return {{"q_mean", vec(q_mean)},
+          {"q_std", vec(q_std)},
+          {"dq_mean", vec(dq_mean)},
+          {"dq_std", vec(dq_std)},
+          {"max_step_rad", max_step_rad}};
 }
 
 Normalization Normalization::fromJson(const nlohmann::json& j, const std::string& where) {
@@ -44,9 +50,11 @@ Normalization Normalization::fromJson(const nlohmann::json& j, const std::string
 }
 
 Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
-  db::Database db = db::Database::open(s.db_path);  // read-write: migrates an older schema (train writes a models row anyway)
+  db::Database db = db::Database::open(
+      s.db_path);  // read-write: migrates an older schema (train writes a models row anyway)
   db::Statement st = db.prepare(
-      "SELECT t.id, t.problem_id, t.waypoints, t.waypoints_shape, p.scene_id, p.goal, p.goal_shape, p.split "
+      "SELECT t.id, t.problem_id, t.waypoints, t.waypoints_shape, p.scene_id, p.goal, "
+      "p.goal_shape, p.split "
       "FROM trajectories t JOIN problems p ON p.id = t.problem_id "
       "WHERE t.planner = 'expert' AND t.status = 'success' AND t.waypoints IS NOT NULL "
       "AND p.split IN ('train', 'val') ORDER BY t.id");
@@ -67,12 +75,17 @@ Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
     r.traj.goal = db::decodeF64Vector(st.columnBlob(5), st.columnText(6), "problems.goal");
     r.split = st.columnText(7);
     if (r.traj.q.cols() != config.dof || r.traj.q.rows() < 2)
-      throw Error(s.db_path + ": trajectory " + std::to_string(r.traj.id) + " has shape [" + std::to_string(r.traj.q.rows()) + "," + std::to_string(r.traj.q.cols()) + "], expected [K>=2," + std::to_string(config.dof) + "]");
+      throw Error(s.db_path + ": trajectory " + std::to_string(r.traj.id) + " has shape [" +
+                  std::to_string(r.traj.q.rows()) + "," + std::to_string(r.traj.q.cols()) +
+                  "], expected [K>=2," + std::to_string(config.dof) + "]");
     hash_input += std::to_string(r.traj.id) + ":" + std::to_string(r.traj.problem_id) + ":";
     hash_input.append(reinterpret_cast<const char*>(wp.data()), wp.size());
     rows.push_back(std::move(r));
   }
-  if (rows.empty()) throw Error(s.db_path + ": no successful expert trajectories of split train/val to train on (run `fmp expert` first)");
+  if (rows.empty())
+    throw Error(s.db_path +
+                ": no successful expert trajectories of split train/val to train on (run `fmp "
+                "expert` first)");
 
   // Split by scene.
   std::set<int64_t> val_scenes, all_scenes;
@@ -84,9 +97,12 @@ Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
   if (val_scenes.empty() && all_scenes.size() > 1 && s.val_fraction > 0) {
     split_rule = "seeded " + std::to_string(s.val_fraction) + " of the scenes";
     std::vector<std::pair<uint64_t, int64_t>> keyed;
-    for (int64_t id : all_scenes) keyed.push_back({deriveSeed(s.seed, {static_cast<uint64_t>(id), 0x5A1ULL}), id});
+    for (int64_t id : all_scenes)
+      keyed.push_back({deriveSeed(s.seed, {static_cast<uint64_t>(id), 0x5A1ULL}), id});
     std::sort(keyed.begin(), keyed.end());
-    const size_t n_val = std::max<size_t>(1, static_cast<size_t>(std::lround(s.val_fraction * static_cast<double>(all_scenes.size()))));
+    const size_t n_val = std::max<size_t>(
+        1,
+        static_cast<size_t>(std::lround(s.val_fraction * static_cast<double>(all_scenes.size()))));
     for (size_t i = 0; i < n_val && i + 1 < keyed.size(); ++i) val_scenes.insert(keyed[i].second);
   } else if (val_scenes.empty()) {
     split_rule = "none (one scene: validation uses the training scene)";
@@ -99,10 +115,13 @@ Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
     auto it = scene_index.find(id);
     if (it != scene_index.end()) return it->second;
     sc.bind(1, id);
-    if (!sc.step() || sc.columnIsNull(0)) throw Error(s.db_path + ": scene " + std::to_string(id) + " has no point cloud");
+    if (!sc.step() || sc.columnIsNull(0))
+      throw Error(s.db_path + ": scene " + std::to_string(id) + " has no point cloud");
     SceneCloud cloud;
     cloud.scene_id = id;
-    cloud.points = resamplePoints(db::decodeF32Points(sc.columnBlob(0), sc.columnText(1), "scenes.points"), config.scene_points);
+    cloud.points =
+        resamplePoints(db::decodeF32Points(sc.columnBlob(0), sc.columnText(1), "scenes.points"),
+                       config.scene_points);
     cloud.grouping = sceneGrouping(cloud.points, config);
     sc.reset();
     d.scenes.push_back(std::move(cloud));
@@ -121,14 +140,23 @@ Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
       ++train_trajs;
     }
   }
-  if (d.train.empty()) throw Error(s.db_path + ": every trajectory is in a validation scene; nothing left to train on");
-  if (d.val.empty()) d.val = d.train;  // one scene only: validation reuses it (stated in provenance)
+  if (d.train.empty())
+    throw Error(s.db_path +
+                ": every trajectory is in a validation scene; nothing left to train on");
+  if (d.val.empty())
+    d.val = d.train;  // one scene only: validation reuses it (stated in provenance)
   d.hash = contentHash(hash_input);
   std::vector<int64_t> vs(val_scenes.begin(), val_scenes.end());
-  d.provenance = {{"db", s.db_path}, {"trajectories", rows.size()}, {"train_trajectories", d.train.size()},
-                  {"val_trajectories", d.val.size()}, {"scenes", d.scenes.size()}, {"val_scene_ids", vs},
-                  {"split_rule", split_rule}, {"max_steps", d.max_steps}};
-  spdlog::info("dataset {}: {} train / {} val trajectories from {} scenes (split: {})", s.db_path, d.train.size(), d.val.size(), d.scenes.size(), split_rule);
+  d.provenance = {{"db", s.db_path},
+                  {"trajectories", rows.size()},
+                  {"train_trajectories", d.train.size()},
+                  {"val_trajectories", d.val.size()},
+                  {"scenes", d.scenes.size()},
+                  {"val_scene_ids", vs},
+                  {"split_rule", split_rule},
+                  {"max_steps", d.max_steps}};
+  spdlog::info("dataset {}: {} train / {} val trajectories from {} scenes (split: {})", s.db_path,
+               d.train.size(), d.val.size(), d.scenes.size(), split_rule);
   return d;
 }
 

@@ -22,8 +22,8 @@ struct SceneCloud {
 struct Trajectory {
   int64_t id{0};
   int64_t problem_id{0};
-  int scene{0};          ///< index into Dataset::scenes
-  Eigen::MatrixXd q;     ///< waypoints x dof
+  int scene{0};       ///< index into Dataset::scenes
+  Eigen::MatrixXd q;  ///< waypoints x dof
   Eigen::VectorXd goal;
 };
 
@@ -40,9 +40,9 @@ struct Normalization {
 struct Dataset {
   std::vector<SceneCloud> scenes;
   std::vector<Trajectory> train, val;
-  int max_steps{0};                ///< longest trajectory, in steps (waypoints - 1)
-  std::string hash;                ///< identifies the trajectory rows used
-  nlohmann::json provenance;       ///< db path, counts, split rule, scene ids
+  int max_steps{0};           ///< longest trajectory, in steps (waypoints - 1)
+  std::string hash;           ///< identifies the trajectory rows used
+  nlohmann::json provenance;  ///< db path, counts, split rule, scene ids
 };
 
 /// Reads successful `expert` trajectories. Validation = problems with split `val` when there

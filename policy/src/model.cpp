@@ -2,8 +2,8 @@
 #include "model.h"
 
 #include <ATen/Parallel.h>
-#include <Eigen/Core>
 
+#include <Eigen/Core>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -31,7 +31,8 @@ namespace {
 torch::Tensor gatherGroups(const torch::Tensor& x, const torch::Tensor& groups) {
   // Shared [K,k]: index_select the flattened indices, then view [B,K,k,C].
   if (groups.dim() == 2) {
-    return x.index_select(1, groups.reshape({-1})).view({x.size(0), groups.size(0), groups.size(1), x.size(2)});
+    return x.index_select(1, groups.reshape({-1}))
+        .view({x.size(0), groups.size(0), groups.size(1), x.size(2)});
   }
   return gatherRows(x, groups);
 }
@@ -41,7 +42,8 @@ nn::Sequential mlp(int in, const std::vector<int>& widths, bool last_activation)
   int prev = in;
   for (size_t i = 0; i < widths.size(); ++i) {
     s->push_back(nn::Linear(prev, widths[i]));
-    if (i + 1 < widths.size() || last_activation) s->push_back(nn::ReLU(nn::ReLUOptions().inplace(true)));
+    if (i + 1 < widths.size() || last_activation)
+      s->push_back(nn::ReLU(nn::ReLUOptions().inplace(true)));
     prev = widths[i];
   }
   return s;
@@ -58,14 +60,14 @@ std::pair<torch::Tensor, torch::Tensor> SetAbstractionImpl::forward(const torch:
                                                                     const torch::Tensor& features,
                                                                     const torch::Tensor& centres,
                                                                     const torch::Tensor& groups) {
-  const torch::Tensor centre_xyz = gatherRows(points, centres);                 // [B,K,3]
+  const torch::Tensor centre_xyz = gatherRows(points, centres);  // [B,K,3]
   torch::Tensor rel = (gatherGroups(points, groups) - centre_xyz.unsqueeze(2)) * (1.0 / radius);
   if (features.defined()) rel = torch::cat({rel, gatherGroups(features, groups)}, -1);
   return {centre_xyz, std::get<0>(mlp->forward(rel).max(2))};
 }
 
-CloudEncoderImpl::CloudEncoderImpl(const std::vector<int>& w1, const std::vector<int>& w2, double r1,
-                                   double r2, int d_model) {
+CloudEncoderImpl::CloudEncoderImpl(const std::vector<int>& w1, const std::vector<int>& w2,
+                                   double r1, double r2, int d_model) {
   sa1 = register_module("sa1", SetAbstraction(0, w1, r1));
   sa2 = register_module("sa2", SetAbstraction(w1.back(), w2, r2));
   proj = register_module("proj", nn::Linear(w2.back(), d_model));
@@ -92,7 +94,8 @@ void attentionForward(const float* q, const float* k, const float* v, float* o, 
                       int64_t lq, int64_t lk, int64_t dh, float scale) {
   at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
-      ConstMatMap Q(q + b * lq * dh, lq, dh), K(k + b * lk * dh, lk, dh), V(v + b * lk * dh, lk, dh);
+      ConstMatMap Q(q + b * lq * dh, lq, dh), K(k + b * lk * dh, lk, dh),
+          V(v + b * lk * dh, lk, dh);
       MatMap P(p + b * lq * lk, lq, lk), O(o + b * lq * dh, lq, dh);
       P.noalias() = Q * K.transpose();
       P *= scale;
@@ -115,8 +118,9 @@ struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
     const torch::Tensor q = q_in.contiguous(), k = k_in.contiguous(), v = v_in.contiguous();
     const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
     torch::Tensor o = torch::empty_like(q), p = torch::empty({n, lq, lk}, q.options());
-    attentionForward(q.data_ptr<float>(), k.data_ptr<float>(), v.data_ptr<float>(), o.data_ptr<float>(),
-                     p.data_ptr<float>(), n, lq, lk, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+    attentionForward(q.data_ptr<float>(), k.data_ptr<float>(), v.data_ptr<float>(),
+                     o.data_ptr<float>(), p.data_ptr<float>(), n, lq, lk, dh,
+                     static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
     ctx->save_for_backward({q, k, v, p});
     return o;
   }
@@ -129,14 +133,17 @@ struct AttentionFunction : torch::autograd::Function<AttentionFunction> {
     const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
     const float scale = static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh)));
     torch::Tensor gq = torch::empty_like(q), gk = torch::empty_like(k), gv = torch::empty_like(v);
-    const float *qp = q.data_ptr<float>(), *kp = k.data_ptr<float>(), *vp = v.data_ptr<float>(), *pp = p.data_ptr<float>(), *gop = go.data_ptr<float>();
+    const float *qp = q.data_ptr<float>(), *kp = k.data_ptr<float>(), *vp = v.data_ptr<float>(),
+                *pp = p.data_ptr<float>(), *gop = go.data_ptr<float>();
     float *gqp = gq.data_ptr<float>(), *gkp = gk.data_ptr<float>(), *gvp = gv.data_ptr<float>();
     at::parallel_for(0, n, 8, [&](int64_t b0, int64_t b1) {
       RowMat dp(lq, lk);
       for (int64_t b = b0; b < b1; ++b) {
-        ConstMatMap Q(qp + b * lq * dh, lq, dh), K(kp + b * lk * dh, lk, dh), V(vp + b * lk * dh, lk, dh);
+        ConstMatMap Q(qp + b * lq * dh, lq, dh), K(kp + b * lk * dh, lk, dh),
+            V(vp + b * lk * dh, lk, dh);
         ConstMatMap P(pp + b * lq * lk, lq, lk), dO(gop + b * lq * dh, lq, dh);
-        MatMap dQ(gqp + b * lq * dh, lq, dh), dK(gkp + b * lk * dh, lk, dh), dV(gvp + b * lk * dh, lk, dh);
+        MatMap dQ(gqp + b * lq * dh, lq, dh), dK(gkp + b * lk * dh, lk, dh),
+            dV(gvp + b * lk * dh, lk, dh);
         dV.noalias() = P.transpose() * dO;
         dp.noalias() = dO * V.transpose();
         // dS = P o (dP - rowsum(dP o P)), then through the scale.
@@ -157,13 +164,15 @@ torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const to
     const double scale = 1.0 / std::sqrt(static_cast<double>(q.size(-1)));
     return torch::matmul(torch::softmax(torch::matmul(q, k.transpose(-2, -1)) * scale, -1), v);
   }
-  if (torch::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad()))
+  if (torch::GradMode::is_enabled() &&
+      (q.requires_grad() || k.requires_grad() || v.requires_grad()))
     return AttentionFunction::apply(q, k, v);
   const torch::Tensor qc = q.contiguous(), kc = k.contiguous(), vc = v.contiguous();
   const int64_t n = q.size(0), lq = q.size(1), lk = k.size(1), dh = q.size(2);
   torch::Tensor o = torch::empty_like(qc), p = torch::empty({n, lq, lk}, qc.options());
-  attentionForward(qc.data_ptr<float>(), kc.data_ptr<float>(), vc.data_ptr<float>(), o.data_ptr<float>(),
-                   p.data_ptr<float>(), n, lq, lk, dh, static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
+  attentionForward(qc.data_ptr<float>(), kc.data_ptr<float>(), vc.data_ptr<float>(),
+                   o.data_ptr<float>(), p.data_ptr<float>(), n, lq, lk, dh,
+                   static_cast<float>(1.0 / std::sqrt(static_cast<double>(dh))));
   return o;
 }
 
@@ -178,24 +187,35 @@ EncoderBlockImpl::EncoderBlockImpl(int d, int h, int ff) : heads(h) {
 
 torch::Tensor EncoderBlockImpl::forward(const torch::Tensor& x) {
   const int64_t b = x.size(0), l = x.size(1), d = x.size(2), dh = d / heads;
-  const torch::Tensor parts = qkv->forward(ln1->forward(x)).view({b, l, 3, heads, dh}).permute({2, 0, 3, 1, 4});
+  const torch::Tensor parts =
+      qkv->forward(ln1->forward(x)).view({b, l, 3, heads, dh}).permute({2, 0, 3, 1, 4});
   const torch::Tensor q = parts[0], k = parts[1], v = parts[2];  // [B,heads,L,dh]
-  const torch::Tensor o = attention(q.reshape({b * heads, l, dh}), k.reshape({b * heads, l, dh}), v.reshape({b * heads, l, dh}))
-                              .view({b, heads, l, dh}).transpose(1, 2).reshape({b, l, d});
+  const torch::Tensor o = attention(q.reshape({b * heads, l, dh}), k.reshape({b * heads, l, dh}),
+                                    v.reshape({b * heads, l, dh}))
+                              .view({b, heads, l, dh})
+                              .transpose(1, 2)
+                              .reshape({b, l, d});
   const torch::Tensor y = x + out->forward(o);
   return y + ff2->forward(torch::gelu(ff1->forward(ln2->forward(y)), "tanh"));
 }
 
 FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c), head(headOf(c)), arch(headArchOf(c)) {
   const int d = c.d_model;
-  q_embed = register_module("q_embed", nn::Sequential(nn::Linear(c.dof, d), nn::SiLU(), nn::Linear(d, d)));
-  robot_encoder = register_module("robot_encoder", CloudEncoder(std::vector<int>{32, 64}, std::vector<int>{128}, c.robot_sa1_radius, c.robot_sa2_radius, d));
-  scene_encoder = register_module("scene_encoder", CloudEncoder(std::vector<int>{64, 64, 128}, std::vector<int>{256, 512}, c.scene_sa1_radius, c.scene_sa2_radius, d));
+  q_embed = register_module("q_embed",
+                            nn::Sequential(nn::Linear(c.dof, d), nn::SiLU(), nn::Linear(d, d)));
+  robot_encoder =
+      register_module("robot_encoder", CloudEncoder(std::vector<int>{32, 64}, std::vector<int>{128},
+                                                    c.robot_sa1_radius, c.robot_sa2_radius, d));
+  scene_encoder = register_module(
+      "scene_encoder", CloudEncoder(std::vector<int>{64, 64, 128}, std::vector<int>{256, 512},
+                                    c.scene_sa1_radius, c.scene_sa2_radius, d));
   token_type = register_parameter("token_type", torch::randn({4, d}) * 0.02);
   blocks = register_module("blocks", nn::ModuleList());
   for (int i = 0; i < c.layers; ++i) blocks->push_back(EncoderBlock(d, c.heads, c.ff));
   final_ln = register_module("final_ln", nn::LayerNorm(nn::LayerNormOptions({d})));
-  if (iterativeHead(head)) time_mlp = register_module("time_mlp", nn::Sequential(nn::Linear(c.time_embed, d), nn::SiLU(), nn::Linear(d, d)));
+  if (iterativeHead(head))
+    time_mlp = register_module(
+        "time_mlp", nn::Sequential(nn::Linear(c.time_embed, d), nn::SiLU(), nn::Linear(d, d)));
   if (head == Head::Diffusion) schedule = std::make_unique<DiffusionSchedule>(c.diffusion_steps);
   if (arch != HeadArch::Mlp) {
     chunk_net = register_module("chunk_net", makeChunkNet(c));
@@ -204,7 +224,8 @@ FlowNetImpl::FlowNetImpl(const ModelConfig& c) : config(c), head(headOf(c)), arc
   const int hd = c.chunk * c.dof;
   const int64_t outputs = head == Head::Gmm ? gmmOutputs(c.gmm_components, hd) : hd;
   if (iterativeHead(head)) {
-    head_x = register_module("head_x", nn::Linear(nn::LinearOptions(hd, c.head_hidden).bias(false)));
+    head_x =
+        register_module("head_x", nn::Linear(nn::LinearOptions(hd, c.head_hidden).bias(false)));
     head_t = register_module("head_t", nn::Linear(nn::LinearOptions(d, c.head_hidden).bias(false)));
   }
   head_c = register_module("head_c", nn::Linear(3 * d, c.head_hidden));
@@ -221,11 +242,13 @@ torch::Tensor FlowNetImpl::encodeScene(const torch::Tensor& points, const CloudI
   return scene_encoder->forward(points, i.c1, i.g1, i.c2, i.g2) + token_type[3];
 }
 
-Encoded FlowNetImpl::encode(const torch::Tensor& q, const torch::Tensor& goal, const torch::Tensor& robot_points,
-                            const CloudIndex& ri, const torch::Tensor& scene_tokens) {
+Encoded FlowNetImpl::encode(const torch::Tensor& q, const torch::Tensor& goal,
+                            const torch::Tensor& robot_points, const CloudIndex& ri,
+                            const torch::Tensor& scene_tokens) {
   const torch::Tensor hq = (q_embed->forward(q) + token_type[0]).unsqueeze(1);
   const torch::Tensor hg = (q_embed->forward(goal) + token_type[1]).unsqueeze(1);
-  const torch::Tensor hr = robot_encoder->forward(robot_points, ri.c1, ri.g1, ri.c2, ri.g2) + token_type[2];
+  const torch::Tensor hr =
+      robot_encoder->forward(robot_points, ri.c1, ri.g1, ri.c2, ri.g2) + token_type[2];
   torch::Tensor x = torch::cat({hq, hg, hr, scene_tokens.expand({q.size(0), -1, -1})}, 1);
   for (const auto& block : *blocks) x = block->as<EncoderBlock>()->forward(x);
   x = final_ln->forward(x);
@@ -237,7 +260,8 @@ HeadState FlowNetImpl::prepareHead(const Encoded& e) {
   return {head_c->forward(e.cond), {}};
 }
 
-torch::Tensor FlowNetImpl::denoise(const torch::Tensor& x, const torch::Tensor& tau, const HeadState& s) {
+torch::Tensor FlowNetImpl::denoise(const torch::Tensor& x, const torch::Tensor& tau,
+                                   const HeadState& s) {
   if (!iterativeHead(head)) throw Error("model: the " + config.head + " head does not denoise");
   const torch::Tensor temb = time_mlp->forward(timeFeatures(tau, config.time_embed));
   if (chunk_net) return chunk_net->forward(x, temb, s);
@@ -245,19 +269,24 @@ torch::Tensor FlowNetImpl::denoise(const torch::Tensor& x, const torch::Tensor& 
 }
 
 torch::Tensor FlowNetImpl::predict(const HeadState& s) {
-  if (iterativeHead(head)) throw Error("model: the " + config.head + " head samples from noise; it predicts nothing directly");
+  if (iterativeHead(head))
+    throw Error("model: the " + config.head +
+                " head samples from noise; it predicts nothing directly");
   return head_rest->forward(s.cond);
 }
 
-torch::Tensor FlowNetImpl::loss(const Encoded& e, const torch::Tensor& x0, const torch::Tensor& mask,
-                                const torch::Tensor& tau, const torch::Tensor& eps) {
+torch::Tensor FlowNetImpl::loss(const Encoded& e, const torch::Tensor& x0,
+                                const torch::Tensor& mask, const torch::Tensor& tau,
+                                const torch::Tensor& eps) {
   const HeadState s = prepareHead(e);
   switch (head) {
     case Head::Flow:
       return flowMatchingLoss(denoise(flowInterpolate(x0, eps, tau), tau, s), x0, eps, mask);
     case Head::Diffusion: {
       const torch::Tensor t = diffusionStepOf(tau, *schedule);
-      return maskedSquaredError(denoise(diffusionNoised(x0, eps, t, *schedule), diffusionTau(t, *schedule), s), eps, mask);
+      return maskedSquaredError(
+          denoise(diffusionNoised(x0, eps, t, *schedule), diffusionTau(t, *schedule), s), eps,
+          mask);
     }
     case Head::Gmm:
       return gmmLoss(predict(s), x0, mask, config.gmm_components);
@@ -267,22 +296,24 @@ torch::Tensor FlowNetImpl::loss(const Encoded& e, const torch::Tensor& x0, const
   throw Error("model: unknown head");
 }
 
-torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps, const torch::Tensor& tau) {
+torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps,
+                              const torch::Tensor& tau) {
   std::vector<int64_t> shape(static_cast<size_t>(x0.dim()), 1);
   shape[0] = tau.size(0);
   const torch::Tensor t = tau.view(shape);
   return (1 - t) * x0 + t * eps;
 }
 
-torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
-                               const torch::Tensor& mask) {
+torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0,
+                               const torch::Tensor& eps, const torch::Tensor& mask) {
   return maskedSquaredError(v, eps - x0, mask);
 }
 
-torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
-                          torch::Tensor x, int steps,
-                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after,
-                          const std::function<bool()>& stop) {
+torch::Tensor eulerSample(
+    const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
+    torch::Tensor x, int steps,
+    const std::function<torch::Tensor(const torch::Tensor&, int)>& after,
+    const std::function<bool()>& stop) {
   const double dt = 1.0 / steps;
   for (int k = 0; k < steps; ++k) {
     if (stop && stop()) return torch::Tensor();
@@ -299,12 +330,14 @@ int64_t parameterCount(const torch::nn::Module& module) {
   return n;
 }
 
-CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene, const torch::Device& device) {
+CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene,
+                   const torch::Device& device) {
   const auto opts = torch::TensorOptions().dtype(torch::kInt64);
   auto make = [&](const std::vector<int64_t>& v, std::vector<int64_t> shape) {
     return torch::from_blob(const_cast<int64_t*>(v.data()), shape, opts).clone().to(device);
   };
-  const int64_t k1 = scene ? c.scene_sa1_k : c.robot_sa1_k, k2 = scene ? c.scene_sa2_k : c.robot_sa2_k;
+  const int64_t k1 = scene ? c.scene_sa1_k : c.robot_sa1_k,
+                k2 = scene ? c.scene_sa2_k : c.robot_sa2_k;
   CloudIndex i;
   i.c1 = make(g.sa1_centres, {static_cast<int64_t>(g.sa1_centres.size())});
   i.g1 = make(g.sa1_groups, {static_cast<int64_t>(g.sa1_centres.size()), k1});
@@ -342,7 +375,8 @@ void saveModelFile(const std::string& path, FlowNet& net, const nlohmann::json& 
   try {
     archive.save_to(tmp);
   } catch (const c10::Error& e) {
-    throw Error(path + ": cannot write the model file (" + std::string(e.what_without_backtrace()) + ")");
+    throw Error(path + ": cannot write the model file (" + std::string(e.what_without_backtrace()) +
+                ")");
   }
   std::filesystem::rename(tmp, path);
 }
@@ -389,7 +423,8 @@ ModelFile openModelFile(const std::string& path) {
   } catch (const std::exception& e) {
     throw Error(path + ": not a model file written by `fmp train` (" + torchMessage(e) + ")");
   }
-  if (!has_metadata) throw Error(path + ": model file has no metadata (not written by `fmp train`)");
+  if (!has_metadata)
+    throw Error(path + ": model file has no metadata (not written by `fmp train`)");
   try {
     file.metadata = nlohmann::json::parse(value.toStringRef());
   } catch (const nlohmann::json::exception& e) {
@@ -401,7 +436,8 @@ ModelFile openModelFile(const std::string& path) {
 void loadModelParameters(ModelFile& file, FlowNet& net) {
   torch::serialize::InputArchive params;
   try {
-    if (!file.archive.try_read("net", params)) throw Error(file.path + ": model file has no parameters");
+    if (!file.archive.try_read("net", params))
+      throw Error(file.path + ": model file has no parameters");
     net->load(params);
   } catch (const Error&) {
     throw;
@@ -412,7 +448,9 @@ void loadModelParameters(ModelFile& file, FlowNet& net) {
 
 torch::Tensor vectorTensor(const Eigen::VectorXd& v, const torch::Device& device) {
   std::vector<float> f(v.data(), v.data() + v.size());
-  return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32).clone().to(device);
+  return torch::from_blob(f.data(), {static_cast<int64_t>(f.size())}, torch::kFloat32)
+      .clone()
+      .to(device);
 }
 
 NormalizationTensors::NormalizationTensors(const Normalization& n, const torch::Device& device)
@@ -424,7 +462,10 @@ NormalizationTensors::NormalizationTensors(const Normalization& n, const torch::
 torch::Device parseDevice(const std::string& device) {
   if (device == "cpu") return torch::kCPU;
   if (device == "cuda") {
-    if (!torch::cuda::is_available()) throw Error("--device cuda: this LibTorch build has no usable CUDA device (Debian's libtorch is CPU-only); use --device cpu");
+    if (!torch::cuda::is_available())
+      throw Error(
+          "--device cuda: this LibTorch build has no usable CUDA device (Debian's libtorch is "
+          "CPU-only); use --device cpu");
     return torch::kCUDA;
   }
   throw Error("--device: unknown device '" + device + "' (expected cpu or cuda)");

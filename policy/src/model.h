@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "data.h"
-#include "heads.h"
 #include "fmp/policy/train.h"
+#include "heads.h"
 #include "point_sets.h"
 
 namespace fmp::policy {
@@ -41,15 +41,15 @@ struct CloudEncoderImpl : torch::nn::Module {
   CloudEncoderImpl(const std::vector<int>& sa1, const std::vector<int>& sa2, double r1, double r2,
                    int d_model);
   /// -> tokens [B, K2, d_model]
-  torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& c1, const torch::Tensor& g1,
-                        const torch::Tensor& c2, const torch::Tensor& g2);
+  torch::Tensor forward(const torch::Tensor& points, const torch::Tensor& c1,
+                        const torch::Tensor& g1, const torch::Tensor& c2, const torch::Tensor& g2);
   SetAbstraction sa1{nullptr}, sa2{nullptr};
   torch::nn::Linear proj{nullptr}, pos{nullptr};
 };
 TORCH_MODULE(CloudEncoder);
 
-/// softmax(q k^T / sqrt(dh)) v over [n, lq, dh] queries and [n, lk, dh] keys and values (CPU float32: Eigen kernels with an
-/// exact hand-written backward; elsewhere plain matmuls).
+/// softmax(q k^T / sqrt(dh)) v over [n, lq, dh] queries and [n, lk, dh] keys and values (CPU
+/// float32: Eigen kernels with an exact hand-written backward; elsewhere plain matmuls).
 torch::Tensor attention(const torch::Tensor& q, const torch::Tensor& k, const torch::Tensor& v);
 
 /// Pre-norm transformer encoder block.
@@ -80,8 +80,9 @@ struct FlowNetImpl : torch::nn::Module {
   torch::Tensor encodeScene(const torch::Tensor& points, const CloudIndex& index);
   /// Observation -> encoder tokens and condition: normalised q_t and q_goal [B, dof], robot
   /// cloud [B, Nr, 3] (with the shared robot index), scene tokens [B, Kw, d].
-  Encoded encode(const torch::Tensor& q, const torch::Tensor& goal, const torch::Tensor& robot_points,
-                 const CloudIndex& robot_index, const torch::Tensor& scene_tokens);
+  Encoded encode(const torch::Tensor& q, const torch::Tensor& goal,
+                 const torch::Tensor& robot_points, const CloudIndex& robot_index,
+                 const torch::Tensor& scene_tokens);
   /// What the head computes once per policy call and every sampling step reuses (the MLP: the
   /// condition's share of its first layer).
   HeadState prepareHead(const Encoded& encoded);
@@ -107,7 +108,7 @@ struct FlowNetImpl : torch::nn::Module {
   // The MLP head (FMP's): head_x and head_t only for flow and diffusion.
   torch::nn::Linear head_x{nullptr}, head_t{nullptr}, head_c{nullptr};
   torch::nn::Sequential head_rest{nullptr};
-  std::shared_ptr<ChunkNet> chunk_net;  ///< unet, transformer, dit
+  std::shared_ptr<ChunkNet> chunk_net;          ///< unet, transformer, dit
   std::unique_ptr<DiffusionSchedule> schedule;  ///< diffusion
 };
 TORCH_MODULE(FlowNet);
@@ -115,7 +116,8 @@ TORCH_MODULE(FlowNet);
 int64_t parameterCount(const torch::nn::Module& module);
 
 /// Index tensors of a Grouping (int64, on `device`): shared shapes [K], [K,k].
-CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene, const torch::Device& device);
+CloudIndex toIndex(const Grouping& g, const ModelConfig& c, bool scene,
+                   const torch::Device& device);
 /// Stacks per-cloud indices into batched ones [S,K], [S,K,k].
 CloudIndex stackIndex(const std::vector<const CloudIndex*>& parts);
 
@@ -151,10 +153,11 @@ struct NormalizationTensors {
 
 /// Flow matching (paper Eq. 3-5): the point x^tau = (1 - tau) x0 + tau eps on the straight path
 /// from data (tau = 0) to noise (tau = 1); tau is [B] and broadcasts over x's other dims.
-torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps, const torch::Tensor& tau);
+torch::Tensor flowInterpolate(const torch::Tensor& x0, const torch::Tensor& eps,
+                              const torch::Tensor& tau);
 /// || v - (eps - x0) ||^2 averaged over the entries where mask is 1 (padding is not learned).
-torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0, const torch::Tensor& eps,
-                               const torch::Tensor& mask);
+torch::Tensor flowMatchingLoss(const torch::Tensor& v, const torch::Tensor& x0,
+                               const torch::Tensor& eps, const torch::Tensor& mask);
 /// What a Torch failure says, without its C++ backtrace (at most 300 characters). Torch throws
 /// c10::Error and also torch::jit::ErrorReport, which is not one (a corrupted archive: found by
 /// fuzz/model_fuzz), so callers catch std::exception.
@@ -164,10 +167,11 @@ std::string torchMessage(const std::exception& e);
 /// equal steps (Eq. 6); v gets tau as a [1] tensor. `after`, when set, maps x after step k
 /// (0-based) to the x the next step starts from (cost guidance). `stop`, when set, is asked
 /// before each step; true ends the integration with an undefined tensor (a caller's deadline).
-torch::Tensor eulerSample(const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
-                          torch::Tensor x, int steps,
-                          const std::function<torch::Tensor(const torch::Tensor&, int)>& after = nullptr,
-                          const std::function<bool()>& stop = nullptr);
+torch::Tensor eulerSample(
+    const std::function<torch::Tensor(const torch::Tensor&, const torch::Tensor&)>& v,
+    torch::Tensor x, int steps,
+    const std::function<torch::Tensor(const torch::Tensor&, int)>& after = nullptr,
+    const std::function<bool()>& stop = nullptr);
 
 /// Stops glibc from unmapping freed tensor memory (page faults dominated sampling otherwise).
 void keepAllocatorMemory();

@@ -17,7 +17,9 @@
 namespace fmp::policy {
 
 std::vector<int64_t> farthestPointSample(const float* points, int n, int count) {
-  if (count > n || count <= 0) throw Error("farthest point sampling: asked for " + std::to_string(count) + " of " + std::to_string(n) + " points");
+  if (count > n || count <= 0)
+    throw Error("farthest point sampling: asked for " + std::to_string(count) + " of " +
+                std::to_string(n) + " points");
   std::vector<int64_t> out;
   out.reserve(static_cast<size_t>(count));
   std::vector<float> dist(static_cast<size_t>(n), std::numeric_limits<float>::max());
@@ -113,7 +115,9 @@ std::vector<int> apportion(const std::vector<double>& weights, int total, int mi
   const int nb = static_cast<int>(weights.size());
   std::vector<int> out(static_cast<size_t>(nb), minimum);
   int left = total - minimum * nb;
-  if (left < 0) throw Error("robot cloud: " + std::to_string(total) + " is fewer than " + std::to_string(minimum) + " per body for " + std::to_string(nb) + " bodies");
+  if (left < 0)
+    throw Error("robot cloud: " + std::to_string(total) + " is fewer than " +
+                std::to_string(minimum) + " per body for " + std::to_string(nb) + " bodies");
   const double sum = std::accumulate(weights.begin(), weights.end(), 0.0);
   std::vector<std::pair<double, int>> remainders;
   int given = 0;
@@ -124,14 +128,18 @@ std::vector<int> apportion(const std::vector<double>& weights, int total, int mi
     given += whole;
     remainders.push_back({share - whole, b});
   }
-  std::sort(remainders.begin(), remainders.end(), [](auto a, auto b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-  for (int i = 0; i < left - given; ++i) out[static_cast<size_t>(remainders[static_cast<size_t>(i) % remainders.size()].second)] += 1;
+  std::sort(remainders.begin(), remainders.end(), [](auto a, auto b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  for (int i = 0; i < left - given; ++i)
+    out[static_cast<size_t>(remainders[static_cast<size_t>(i) % remainders.size()].second)] += 1;
   return out;
 }
 
 }  // namespace
 
-RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t seed) : robot_(&robot) {
+RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t seed)
+    : robot_(&robot) {
   // One mesh per body (fixed-joint links folded into their body's frame).
   std::map<int, TriangleMesh> meshes;
   KinematicsData kd(robot);
@@ -139,10 +147,14 @@ RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t s
   for (size_t l = 0; l < robot.links().size(); ++l) {
     const Link& link = robot.links()[l];
     if (link.collision.empty() || link.body < 0) continue;
-    const Eigen::Isometry3d body_T_link = kd.base_T_link[static_cast<size_t>(link.body)].inverse() * kd.base_T_link[l];
-    for (const PlacedShape& s : link.collision) appendTransformed(meshes[link.body], tessellate(s.shape, 16), body_T_link * s.parent_T_shape);
+    const Eigen::Isometry3d body_T_link =
+        kd.base_T_link[static_cast<size_t>(link.body)].inverse() * kd.base_T_link[l];
+    for (const PlacedShape& s : link.collision)
+      appendTransformed(meshes[link.body], tessellate(s.shape, 16), body_T_link * s.parent_T_shape);
   }
-  if (meshes.empty()) throw Error(robot.source() + ": the robot has no collision geometry to sample a point cloud from");
+  if (meshes.empty())
+    throw Error(robot.source() +
+                ": the robot has no collision geometry to sample a point cloud from");
   std::vector<int> bodies;
   std::vector<double> areas;
   for (const auto& [body, mesh] : meshes) {
@@ -153,8 +165,11 @@ RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t s
   const std::vector<int> n_sa1 = apportion(areas, c.robot_sa1_centers, 1);
   const std::vector<int> n_sa2 = apportion(areas, c.robot_tokens, 1);
   for (size_t b = 0; b < bodies.size(); ++b) {
-    if (n_sa1[b] > n_points[b] || n_sa2[b] > n_sa1[b]) throw Error("robot cloud: too few points or SA1 centres for body " + robot.links()[static_cast<size_t>(bodies[b])].name);
-    const std::vector<Eigen::Vector3f> pts = generator::sampleSurface(meshes[bodies[b]], n_points[b], deriveSeed(seed, {static_cast<uint64_t>(b)}));
+    if (n_sa1[b] > n_points[b] || n_sa2[b] > n_sa1[b])
+      throw Error("robot cloud: too few points or SA1 centres for body " +
+                  robot.links()[static_cast<size_t>(bodies[b])].name);
+    const std::vector<Eigen::Vector3f> pts = generator::sampleSurface(
+        meshes[bodies[b]], n_points[b], deriveSeed(seed, {static_cast<uint64_t>(b)}));
     std::vector<float> flat(pts.size() * 3);
     for (size_t i = 0; i < pts.size(); ++i)
       for (int d = 0; d < 3; ++d) flat[3 * i + static_cast<size_t>(d)] = pts[i][d];
@@ -162,10 +177,14 @@ RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t s
     const int64_t sa1_offset = static_cast<int64_t>(grouping_.sa1_centres.size());
     const std::vector<int64_t> c1 = farthestPointSample(flat.data(), n_points[b], n_sa1[b]);
     const std::vector<float> centres = gatherPoints(flat, c1);
-    const std::vector<int64_t> g1 = ballQuery(flat.data(), n_points[b], centres.data(), n_sa1[b], static_cast<float>(c.robot_sa1_radius), c.robot_sa1_k);
+    const std::vector<int64_t> g1 =
+        ballQuery(flat.data(), n_points[b], centres.data(), n_sa1[b],
+                  static_cast<float>(c.robot_sa1_radius), c.robot_sa1_k);
     const std::vector<int64_t> c2 = farthestPointSample(centres.data(), n_sa1[b], n_sa2[b]);
     const std::vector<float> centres2 = gatherPoints(centres, c2);
-    const std::vector<int64_t> g2 = ballQuery(centres.data(), n_sa1[b], centres2.data(), n_sa2[b], static_cast<float>(c.robot_sa2_radius), c.robot_sa2_k);
+    const std::vector<int64_t> g2 =
+        ballQuery(centres.data(), n_sa1[b], centres2.data(), n_sa2[b],
+                  static_cast<float>(c.robot_sa2_radius), c.robot_sa2_k);
     for (int64_t i : c1) grouping_.sa1_centres.push_back(i + point_offset);
     for (int64_t i : g1) grouping_.sa1_groups.push_back(i + point_offset);
     for (int64_t i : c2) grouping_.sa2_centres.push_back(i + sa1_offset);
@@ -177,10 +196,12 @@ RobotCloud::RobotCloud(const RobotModel& robot, const ModelConfig& c, uint64_t s
 
 void RobotCloud::pointsAt(const Eigen::VectorXd& q, float* out) const {
   thread_local std::unique_ptr<KinematicsData> kd;
-  if (!kd || kd->base_T_link.size() != robot_->links().size()) kd = std::make_unique<KinematicsData>(*robot_);
+  if (!kd || kd->base_T_link.size() != robot_->links().size())
+    kd = std::make_unique<KinematicsData>(*robot_);
   forwardKinematicsUnchecked(*robot_, *kd, q);
   for (size_t i = 0; i < local_.size(); ++i) {
-    const Eigen::Vector3d p = kd->base_T_link[static_cast<size_t>(link_[i])] * local_[i].cast<double>();
+    const Eigen::Vector3d p =
+        kd->base_T_link[static_cast<size_t>(link_[i])] * local_[i].cast<double>();
     out[3 * i] = static_cast<float>(p.x());
     out[3 * i + 1] = static_cast<float>(p.y());
     out[3 * i + 2] = static_cast<float>(p.z());

@@ -2,11 +2,11 @@
 #include "fmp/policy/policy.h"
 
 #include <ATen/CPUGeneratorImpl.h>
-#include <spdlog/spdlog.h>
-
 #include <dlfcn.h>
 #include <malloc.h>
+#include <spdlog/spdlog.h>
 #include <stdlib.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,7 +18,6 @@
 #include "fmp/core/hash.h"
 #include "fmp/core/rng.h"
 #include "model.h"
-#include <torch/csrc/autograd/profiler_legacy.h>
 
 namespace fmp::policy {
 
@@ -48,14 +47,18 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
     ModelFile file = openModelFile(model_path);
     impl->metadata = std::move(file.metadata);
     impl->metadata["file_hash"] = file.hash;
-    if (impl->metadata.value("format", "") != "fmp-flow-policy-1") throw Error(model_path + ": unknown model format '" + impl->metadata.value("format", "") + "'");
+    if (impl->metadata.value("format", "") != "fmp-flow-policy-1")
+      throw Error(model_path + ": unknown model format '" + impl->metadata.value("format", "") +
+                  "'");
     impl->config = ModelConfig::fromJson(impl->metadata.at("config"), model_path);
     impl->norm = Normalization::fromJson(impl->metadata.at("normalization"), model_path);
     if (impl->config.dof != robot.dof())
-      throw Error(model_path + ": the model was trained for " + std::to_string(impl->config.dof) + " joints, the robot " + robot.source() + " has " + std::to_string(robot.dof()));
+      throw Error(model_path + ": the model was trained for " + std::to_string(impl->config.dof) +
+                  " joints, the robot " + robot.source() + " has " + std::to_string(robot.dof()));
     const auto& r = impl->metadata.at("robot");
     if (r.value("joints", nlohmann::json::array()) != nlohmann::json(robot.chainJointNames()))
-      spdlog::warn("{}: trained on robot '{}' with joints {}, using '{}'", model_path, r.value("name", ""), r.value("joints", nlohmann::json()).dump(), robot.name());
+      spdlog::warn("{}: trained on robot '{}' with joints {}, using '{}'", model_path,
+                   r.value("name", ""), r.value("joints", nlohmann::json()).dump(), robot.name());
     impl->net = FlowNet(impl->config);
     loadModelParameters(file, impl->net);
   } catch (const nlohmann::json::exception& e) {
@@ -78,16 +81,21 @@ std::unique_ptr<FlowPolicy> FlowPolicy::load(const std::string& model_path, cons
 namespace {
 
 /// A chunk x (N x H·dof, normalised) as increments in radians: N x H x dof doubles on the CPU.
-torch::Tensor incrementsOf(const torch::Tensor& x, int64_t n, int64_t h, int dof, const NormalizationTensors& norm) {
-  return (x.view({n, h, dof}) * norm.dq_std + norm.dq_mean).to(torch::kCPU).to(torch::kFloat64).contiguous();
+torch::Tensor incrementsOf(const torch::Tensor& x, int64_t n, int64_t h, int dof,
+                           const NormalizationTensors& norm) {
+  return (x.view({n, h, dof}) * norm.dq_std + norm.dq_mean)
+      .to(torch::kCPU)
+      .to(torch::kFloat64)
+      .contiguous();
 }
 
 /// One guidance step on a chunk x (N x H·dof, normalised increments): the first `apply`
 /// increments of each candidate move along −λ ∂C/∂Δq (a reversed cumulative sum of ∂C/∂q over
 /// the waypoints they reach from `q_from`) or, in waypoint space, so that each waypoint moves
 /// along −λ ∂C/∂q_t; held to ±max_step, and back normalised.
-torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, int apply, const SampleGuidance& g,
-                         const NormalizationTensors& norm, double max_step) {
+torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, int apply,
+                         const SampleGuidance& g, const NormalizationTensors& norm,
+                         double max_step) {
   const int64_t n = x.size(0);
   const int dof = static_cast<int>(q_from.cols());
   const int64_t h = x.size(1) / dof;
@@ -120,7 +128,8 @@ torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, 
       }
     }
   }
-  const torch::Tensor back = torch::from_blob(dq.data(), {n, h, dof}, torch::kFloat64).to(torch::kFloat32).to(x.device());
+  const torch::Tensor back =
+      torch::from_blob(dq.data(), {n, h, dof}, torch::kFloat64).to(torch::kFloat32).to(x.device());
   return ((back - norm.dq_mean) / norm.dq_std).view({n, h * dof});
 }
 
@@ -134,12 +143,16 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   const int dof = c.dof, h = c.chunk, n = s.candidates, nr = m.cloud->size();
   if (n <= 0) throw Error("sample: candidates must be > 0, got " + std::to_string(n));
   const Head head = m.net->head;
-  if (head == Head::Flow && s.flow_steps <= 0) throw Error("sample: flow steps must be > 0, got " + std::to_string(s.flow_steps));
+  if (head == Head::Flow && s.flow_steps <= 0)
+    throw Error("sample: flow steps must be > 0, got " + std::to_string(s.flow_steps));
   const int denoise_steps = s.denoise_steps > 0 ? s.denoise_steps : c.diffusion_steps;
   if (head == Head::Diffusion && (s.denoise_steps < 0 || denoise_steps > c.diffusion_steps))
-    throw Error("sample: denoising steps must be 1.." + std::to_string(c.diffusion_steps) + " (the model's DDPM steps; fewer use DDIM), got " +
+    throw Error("sample: denoising steps must be 1.." + std::to_string(c.diffusion_steps) +
+                " (the model's DDPM steps; fewer use DDIM), got " +
                 std::to_string(s.denoise_steps));
-  if (s.guidance.active() && head != Head::Flow) throw Error("sample: cost guidance steers the flow head's Euler steps; this model has a " + c.head + " head");
+  if (s.guidance.active() && head != Head::Flow)
+    throw Error("sample: cost guidance steers the flow head's Euler steps; this model has a " +
+                c.head + " head");
   if (query.start.size() != dof || query.goal.size() != dof)
     throw Error("sample: start/goal must have " + std::to_string(dof) + " joints");
   const int rollout = s.rollout_steps > 0 ? s.rollout_steps : c.rollout;
@@ -148,24 +161,31 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
   torch::InferenceMode guard;
   // FMP_TORCH_PROFILE=trace.json writes a chrome://tracing profile of this call.
   std::unique_ptr<torch::autograd::profiler::RecordProfile> profile;
-  if (const char* path = std::getenv("FMP_TORCH_PROFILE")) profile = std::make_unique<torch::autograd::profiler::RecordProfile>(std::string(path));
+  if (const char* path = std::getenv("FMP_TORCH_PROFILE"))
+    profile = std::make_unique<torch::autograd::profiler::RecordProfile>(std::string(path));
   Candidates out;
   // Scene: grouping and tokens once per problem.
   std::vector<float> scene = resamplePoints(query.scene_points, c.scene_points);
   const Grouping sg = sceneGrouping(scene, c);
   const CloudIndex si = toIndex(sg, c, true, m.device);
-  const torch::Tensor scene_pts = torch::from_blob(scene.data(), {1, c.scene_points, 3}, torch::kFloat32).clone().to(m.device);
-  const torch::Tensor scene_tokens = m.net->encodeScene(scene_pts, {si.c1.unsqueeze(0), si.g1.unsqueeze(0), si.c2.unsqueeze(0), si.g2.unsqueeze(0)});
+  const torch::Tensor scene_pts =
+      torch::from_blob(scene.data(), {1, c.scene_points, 3}, torch::kFloat32).clone().to(m.device);
+  const torch::Tensor scene_tokens = m.net->encodeScene(
+      scene_pts, {si.c1.unsqueeze(0), si.g1.unsqueeze(0), si.c2.unsqueeze(0), si.g2.unsqueeze(0)});
   const auto t1 = Clock::now();
 
-  const torch::Tensor goal = ((vectorTensor(query.goal, m.device) - m.norm_t.q_mean) / m.norm_t.q_std).unsqueeze(0).expand({n, dof});
+  const torch::Tensor goal =
+      ((vectorTensor(query.goal, m.device) - m.norm_t.q_mean) / m.norm_t.q_std)
+          .unsqueeze(0)
+          .expand({n, dof});
   Eigen::MatrixXd q_cur = query.start.transpose().replicate(n, 1);  // N x dof
   out.paths.assign(static_cast<size_t>(n), JointPath{});
   for (int i = 0; i < n; ++i) {
     out.paths[static_cast<size_t>(i)].reserve(static_cast<size_t>(rollout + 1));
     out.paths[static_cast<size_t>(i)].push_back(query.start);
   }
-  std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3), qf(static_cast<size_t>(n * dof));
+  std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3),
+      qf(static_cast<size_t>(n * dof));
   const std::function<bool()> stop = [&s] { return s.deadline.passed(); };
   for (int call = 0; call < calls; ++call) {
     // Between calls too: the robot clouds and the condition of N candidates are one block each.
@@ -177,13 +197,19 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     for (int i = 0; i < n; ++i) {
       const Eigen::VectorXd qi = q_cur.row(i).transpose();
       m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
-      for (int j = 0; j < dof; ++j) qf[static_cast<size_t>(i * dof + j)] = static_cast<float>(qi[j]);
+      for (int j = 0; j < dof; ++j)
+        qf[static_cast<size_t>(i * dof + j)] = static_cast<float>(qi[j]);
     }
-    const torch::Tensor q = (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) / m.norm_t.q_std;
-    const torch::Tensor robot_pts = torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
-    const HeadState state = m.net->prepareHead(m.net->encode(q, goal, robot_pts, m.robot_index, scene_tokens));
+    const torch::Tensor q =
+        (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) /
+        m.norm_t.q_std;
+    const torch::Tensor robot_pts =
+        torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
+    const HeadState state =
+        m.net->prepareHead(m.net->encode(q, goal, robot_pts, m.robot_index, scene_tokens));
     // Independent noise per candidate and per call.
-    auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
+    auto gen =
+        at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
     const int apply = std::min(h, rollout - call * h);
     const std::function<bool()>& stop_if = s.deadline.set() ? stop : nullptr;
     torch::Tensor x;
@@ -195,7 +221,9 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
       torch::Tensor noise = torch::randn({n, h * dof}, gen);
       if (s.noise_scale != 1.0) noise.mul_(s.noise_scale);
       noise = noise.to(m.device);
-      const auto net_at = [&](const torch::Tensor& xt, const torch::Tensor& tau) { return m.net->denoise(xt, tau, state); };
+      const auto net_at = [&](const torch::Tensor& xt, const torch::Tensor& tau) {
+        return m.net->denoise(xt, tau, state);
+      };
       if (head == Head::Diffusion) {
         x = diffusionSample(net_at, noise, *m.net->schedule, denoise_steps, gen, stop_if);
       } else {
@@ -204,7 +232,8 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
           guide = [&](const torch::Tensor& xk, int k) {
             if (k < s.flow_steps - s.guidance.steps) return xk;
             const auto tg = Clock::now();
-            const torch::Tensor next = guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
+            const torch::Tensor next =
+                guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
             out.times.guidance_s += std::chrono::duration<double>(Clock::now() - tg).count();
             return next;
           };
@@ -261,7 +290,8 @@ void setTorchThreads(int threads) {
   // and the matrix products get the threads.
   torch::set_num_threads(1);
   using SetThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set(threads);
 }
 
 void keepAllocatorMemory() {

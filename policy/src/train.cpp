@@ -1,4 +1,6 @@
 // Flow-matching training of the Flow Motion Policy (paper Alg. 1), resumable and deterministic.
+#include "fmp/policy/train.h"
+
 #include <ATen/CPUGeneratorImpl.h>
 #include <spdlog/spdlog.h>
 
@@ -9,15 +11,14 @@
 
 #include "augment.h"
 #include "data.h"
-#include "fmp/core/shutdown.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/core/version.h"
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
 #include "fmp/policy/policy.h"
-#include "fmp/policy/train.h"
 #include "model.h"
 
 namespace fmp::policy {
@@ -36,8 +37,8 @@ std::string formatEta(double seconds) {
 /// One batch of training (or validation) samples as tensors on the device.
 struct Batch {
   torch::Tensor q, goal, robot_points, x0, mask, scene_of;  // scene_of: [B] index into `scenes`
-  std::vector<int> scenes;                                   // dataset scene indices
-  std::vector<double> scene_yaw;                             // rotation of each scene about z (empty: none)
+  std::vector<int> scenes;                                  // dataset scene indices
+  std::vector<double> scene_yaw;  // rotation of each scene about z (empty: none)
 };
 
 struct SampleRef {
@@ -57,16 +58,20 @@ class Trainer {
                   const std::vector<int>& scene_of_ref, const std::vector<double>& shift = {});
   /// Draws each of the batch's `scenes` scenes' rotation (returned) and every sample's base-joint
   /// shift (see augment.h).
-  std::vector<double> drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of, size_t scenes,
+  std::vector<double> drawYaw(Rng& rng, const std::vector<SampleRef>& refs,
+                              const std::vector<int>& scene_of, size_t scenes,
                               std::vector<double>& shift) const;
   void augmentNormalization();
-  torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps);
-  torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes, const std::vector<double>& yaw = {});
+  torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau,
+                     const torch::Tensor& eps);
+  torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes,
+                            const std::vector<double>& yaw = {});
   double validationLoss(FlowNet& net);
   double learningRate(int step) const;
   void saveCheckpoint(int step, const nlohmann::json& curve, double elapsed);
   /// What the model file says about itself (config, normalisation, data, training so far).
-  nlohmann::json modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s, double data_share) const;
+  nlohmann::json modelMeta(int step, const nlohmann::json& curve, double wall_s,
+                           double samples_per_s, double data_share) const;
 
   TrainSettings s_;
   const RobotModel& robot_;
@@ -83,7 +88,8 @@ class Trainer {
   std::vector<int> train_scenes_;
   std::vector<SampleRef> val_refs_;
   std::optional<YawSymmetry> yaw_;
-  std::vector<std::pair<double, double>> yaw_span_;  // per training trajectory: [min, max] of the yaw joint
+  std::vector<std::pair<double, double>>
+      yaw_span_;  // per training trajectory: [min, max] of the yaw joint
   FlowNet net_{nullptr}, ema_{nullptr};
   std::unique_ptr<torch::optim::AdamW> optim_;
   int64_t run_id_{0};
@@ -98,10 +104,13 @@ double Trainer::learningRate(int step) const {
   return lo + (s_.lr - lo) * 0.5 * (1.0 + std::cos(M_PI * std::min(1.0, progress)));
 }
 
-Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
-                         const std::vector<int>& scene_of_ref, const std::vector<double>& shift) {
-  const int b = static_cast<int>(refs.size()), dof = config_.dof, h = config_.chunk, nr = cloud_->size();
-  std::vector<float> q(static_cast<size_t>(b * dof)), goal(q.size()), pts(static_cast<size_t>(b) * static_cast<size_t>(nr) * 3);
+Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs,
+                         const std::vector<SampleRef>& refs, const std::vector<int>& scene_of_ref,
+                         const std::vector<double>& shift) {
+  const int b = static_cast<int>(refs.size()), dof = config_.dof, h = config_.chunk,
+            nr = cloud_->size();
+  std::vector<float> q(static_cast<size_t>(b * dof)), goal(q.size()),
+      pts(static_cast<size_t>(b) * static_cast<size_t>(nr) * 3);
   std::vector<float> x0(static_cast<size_t>(b * h * dof)), mask(static_cast<size_t>(b * h));
   std::vector<int64_t> scene_of(static_cast<size_t>(b));
   Batch out;
@@ -119,7 +128,8 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
       goal[static_cast<size_t>(i * dof + j)] = static_cast<float>(gt[j]);
     }
     cloud_->pointsAt(qt, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
-    targetChunk(tr, t, h, x0.data() + static_cast<size_t>(i * h * dof), mask.data() + static_cast<size_t>(i * h));
+    targetChunk(tr, t, h, x0.data() + static_cast<size_t>(i * h * dof),
+                mask.data() + static_cast<size_t>(i * h));
     scene_of[static_cast<size_t>(i)] = scene_of_ref[static_cast<size_t>(i)];
   }
   auto f32 = [&](std::vector<float>& v, std::vector<int64_t> shape) {
@@ -134,12 +144,14 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs, const std:
   return out;
 }
 
-std::vector<double> Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs, const std::vector<int>& scene_of,
-                                     size_t scenes, std::vector<double>& shift) const {
+std::vector<double> Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs,
+                                     const std::vector<int>& scene_of, size_t scenes,
+                                     std::vector<double>& shift) const {
   std::vector<double> yaw(scenes, 0.0);
   shift.assign(refs.size(), 0.0);
   for (size_t k = 0; k < scenes; ++k) {
-    // A rotation every sample of the scene can take (a shift within limits); a few tries, then none.
+    // A rotation every sample of the scene can take (a shift within limits); a few tries, then
+    // none.
     for (int attempt = 0; attempt < 8; ++attempt) {
       const double theta = M_PI * (2.0 * uniform01(rng) - 1.0);
       bool fits = true;
@@ -148,7 +160,10 @@ std::vector<double> Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& ref
         if (scene_of[i] != static_cast<int>(k)) continue;
         const auto& span = yaw_span_[static_cast<size_t>(refs[i].traj)];
         const std::optional<double> d = yawShift(*yaw_, theta, span.first, span.second);
-        if (d) shifts.push_back({i, *d}); else fits = false;
+        if (d)
+          shifts.push_back({i, *d});
+        else
+          fits = false;
       }
       if (!fits) continue;
       for (const auto& [i, d] : shifts) shift[i] = d;
@@ -168,7 +183,8 @@ void Trainer::augmentNormalization() {
     const Trajectory& t = data_.train[i];
     for (int k = 0; k < 8; ++k) {
       const double theta = -M_PI + 2 * M_PI * (k + 0.5) / 8;
-      const std::optional<double> d = yawShift(*yaw_, theta, yaw_span_[i].first, yaw_span_[i].second);
+      const std::optional<double> d =
+          yawShift(*yaw_, theta, yaw_span_[i].first, yaw_span_[i].second);
       const double shift = d ? *d : 0.0;
       for (Eigen::Index r = 0; r < t.q.rows(); ++r) {
         const double v = t.q(r, qi) + shift;
@@ -179,10 +195,12 @@ void Trainer::augmentNormalization() {
     }
   }
   norm_.q_mean[qi] = sum / n;
-  norm_.q_std[qi] = std::max(1e-2, std::sqrt(std::max(0.0, sum2 / n - norm_.q_mean[qi] * norm_.q_mean[qi])));
+  norm_.q_std[qi] =
+      std::max(1e-2, std::sqrt(std::max(0.0, sum2 / n - norm_.q_mean[qi] * norm_.q_mean[qi])));
 }
 
-torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes, const std::vector<double>& yaw) {
+torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
+                                   const std::vector<double>& yaw) {
   std::vector<torch::Tensor> pts;
   std::vector<const CloudIndex*> idx;
   for (size_t k = 0; k < scenes.size(); ++k) {
@@ -192,7 +210,9 @@ torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
       // Distances are unchanged, so the scene's precomputed grouping stays valid.
       std::vector<float> turned = data_.scenes[static_cast<size_t>(sc)].points;
       rotateAboutZ(turned.data(), config_.scene_points, yaw[k]);
-      p = torch::from_blob(turned.data(), {config_.scene_points, 3}, torch::kFloat32).clone().to(device_);
+      p = torch::from_blob(turned.data(), {config_.scene_points, 3}, torch::kFloat32)
+              .clone()
+              .to(device_);
     }
     pts.push_back(p);
     idx.push_back(&scene_index_[static_cast<size_t>(sc)]);
@@ -200,10 +220,12 @@ torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
   return net->encodeScene(torch::stack(pts), stackIndex(idx));
 }
 
-torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& tau, const torch::Tensor& eps) {
+torch::Tensor Trainer::loss(FlowNet& net, const Batch& b, const torch::Tensor& tau,
+                            const torch::Tensor& eps) {
   // Each scene of the batch is encoded once and shared by its samples.
   const torch::Tensor tokens = sceneTokens(net, b.scenes, b.scene_yaw).index_select(0, b.scene_of);
-  return net->loss(net->encode(b.q, b.goal, b.robot_points, robot_index_, tokens), b.x0, b.mask, tau, eps);
+  return net->loss(net->encode(b.q, b.goal, b.robot_points, robot_index_, tokens), b.x0, b.mask,
+                   tau, eps);
 }
 
 double Trainer::validationLoss(FlowNet& net) {
@@ -217,7 +239,8 @@ double Trainer::validationLoss(FlowNet& net) {
   for (const Trajectory& t : data_.val) trajs.push_back(&t);
   for (size_t start = 0; start < val_refs_.size(); start += bs) {
     const size_t end = std::min(val_refs_.size(), start + bs);
-    std::vector<SampleRef> refs(val_refs_.begin() + static_cast<long>(start), val_refs_.begin() + static_cast<long>(end));
+    std::vector<SampleRef> refs(val_refs_.begin() + static_cast<long>(start),
+                                val_refs_.begin() + static_cast<long>(end));
     std::vector<int> scenes, scene_of;
     for (const SampleRef& r : refs) {
       const int sc = data_.val[static_cast<size_t>(r.traj)].scene;
@@ -243,7 +266,10 @@ double Trainer::validationLoss(FlowNet& net) {
 
 void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elapsed) {
   torch::serialize::OutputArchive archive, net_ar, ema_ar, opt_ar;
-  const nlohmann::json meta = {{"settings", s_.toJson()}, {"step", step}, {"curve", curve}, {"elapsed_s", elapsed},
+  const nlohmann::json meta = {{"settings", s_.toJson()},
+                               {"step", step},
+                               {"curve", curve},
+                               {"elapsed_s", elapsed},
                                {"dataset_hash", data_.hash}};
   archive.write("checkpoint", c10::IValue(meta.dump()));
   net_->save(net_ar);
@@ -259,8 +285,8 @@ void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elaps
   std::filesystem::rename(path + ".tmp", path);
 }
 
-nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double wall_s, double samples_per_s,
-                                  double data_share) const {
+nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double wall_s,
+                                  double samples_per_s, double data_share) const {
   // Parameters (EMA when enabled) + everything needed to use and trace the model.
   nlohmann::json meta;
   meta["format"] = "fmp-flow-policy-1";
@@ -270,17 +296,26 @@ nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double 
   meta["train_settings"] = s_.toJson();
   meta["dataset_hash"] = data_.hash;
   meta["dataset"] = data_.provenance;
-  meta["robot"] = {{"name", robot_.name()}, {"urdf", robot_.source()}, {"urdf_hash", contentHash(robot_.urdfText())},
-                   {"dof", robot_.dof()}, {"joints", robot_.chainJointNames()}};
-  meta["stats"] = {{"parameters", n_params_}, {"steps", step}, {"curve", curve}, {"wall_s", wall_s},
-                   {"samples_per_s", samples_per_s}, {"data_share", data_share}, {"weights", ema_ ? "ema" : "last"}};
+  meta["robot"] = {{"name", robot_.name()},
+                   {"urdf", robot_.source()},
+                   {"urdf_hash", contentHash(robot_.urdfText())},
+                   {"dof", robot_.dof()},
+                   {"joints", robot_.chainJointNames()}};
+  meta["stats"] = {{"parameters", n_params_},
+                   {"steps", step},
+                   {"curve", curve},
+                   {"wall_s", wall_s},
+                   {"samples_per_s", samples_per_s},
+                   {"data_share", data_share},
+                   {"weights", ema_ ? "ema" : "last"}};
   meta["code_version"] = codeVersion();
   meta["created_at"] = db::utcNow();
   return meta;
 }
 
 TrainResult Trainer::run() {
-  if (s_.steps <= 0 || s_.batch <= 0 || s_.scenes_per_batch <= 0) throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
+  if (s_.steps <= 0 || s_.batch <= 0 || s_.scenes_per_batch <= 0)
+    throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
   setTorchThreads(s_.threads);
   keepAllocatorMemory();
   config_ = s_.model;
@@ -291,7 +326,8 @@ TrainResult Trainer::run() {
     probe.validate();
   }
   data_ = loadDataset(s_, config_);
-  if (s_.auto_rollout) config_.rollout = ((data_.max_steps + config_.chunk - 1) / config_.chunk) * config_.chunk;
+  if (s_.auto_rollout)
+    config_.rollout = ((data_.max_steps + config_.chunk - 1) / config_.chunk) * config_.chunk;
   config_.validate();
   s_.model = config_;
   norm_ = computeNormalization(data_.train);
@@ -299,10 +335,12 @@ TrainResult Trainer::run() {
     yaw_ = yawSymmetry(robot_);
     for (const Trajectory& t : data_.train) {
       const auto col = t.q.col(yaw_->q_index);
-      yaw_span_.push_back({std::min(col.minCoeff(), t.goal[yaw_->q_index]), std::max(col.maxCoeff(), t.goal[yaw_->q_index])});
+      yaw_span_.push_back({std::min(col.minCoeff(), t.goal[yaw_->q_index]),
+                           std::max(col.maxCoeff(), t.goal[yaw_->q_index])});
     }
     augmentNormalization();
-    spdlog::info("augmentation: yaw about the base z axis (joint {} shifted, q_std {:.3f})", yaw_->q_index, norm_.q_std[yaw_->q_index]);
+    spdlog::info("augmentation: yaw about the base z axis (joint {} shifted, q_std {:.3f})",
+                 yaw_->q_index, norm_.q_std[yaw_->q_index]);
   } else if (s_.augment != "none") {
     throw Error("fmp train: --augment must be none or yaw, got '" + s_.augment + "'");
   }
@@ -311,21 +349,26 @@ TrainResult Trainer::run() {
   net_ = FlowNet(config_);
   net_->to(device_);
   n_params_ = parameterCount(*net_);
-  spdlog::info("policy: {} parameters ({} head, {} network; H={}, T={}, d={}, layers={}, tokens 2+{}+{})", n_params_,
-               config_.head, config_.head_arch, config_.chunk, config_.rollout, config_.d_model, config_.layers,
-               config_.robot_tokens, config_.scene_tokens);
+  spdlog::info(
+      "policy: {} parameters ({} head, {} network; H={}, T={}, d={}, layers={}, tokens 2+{}+{})",
+      n_params_, config_.head, config_.head_arch, config_.chunk, config_.rollout, config_.d_model,
+      config_.layers, config_.robot_tokens, config_.scene_tokens);
   if (s_.ema > 0) {
     ema_ = FlowNet(config_);
     ema_->to(device_);
     copyParameters(*net_, *ema_);
   }
-  optim_ = std::make_unique<torch::optim::AdamW>(net_->parameters(), torch::optim::AdamWOptions(s_.lr).weight_decay(s_.weight_decay));
+  optim_ = std::make_unique<torch::optim::AdamW>(
+      net_->parameters(), torch::optim::AdamWOptions(s_.lr).weight_decay(s_.weight_decay));
 
   cloud_ = std::make_unique<RobotCloud>(robot_, config_);
   robot_index_ = toIndex(cloud_->grouping(), config_, false, device_);
   for (SceneCloud& sc : data_.scenes) {
     scene_index_.push_back(toIndex(sc.grouping, config_, true, device_));
-    scene_points_.push_back(torch::from_blob(sc.points.data(), {config_.scene_points, 3}, torch::kFloat32).clone().to(device_));
+    scene_points_.push_back(
+        torch::from_blob(sc.points.data(), {config_.scene_points, 3}, torch::kFloat32)
+            .clone()
+            .to(device_));
   }
   norm_t_ = NormalizationTensors(norm_, device_);
 
@@ -333,7 +376,9 @@ TrainResult Trainer::run() {
   train_by_scene_.assign(data_.scenes.size(), {});
   int64_t n_train_samples = 0;
   for (size_t i = 0; i < data_.train.size(); ++i) {
-    for (int t = 0; t + 1 < data_.train[i].q.rows(); ++t) train_by_scene_[static_cast<size_t>(data_.train[i].scene)].push_back({static_cast<int>(i), t});
+    for (int t = 0; t + 1 < data_.train[i].q.rows(); ++t)
+      train_by_scene_[static_cast<size_t>(data_.train[i].scene)].push_back(
+          {static_cast<int>(i), t});
     n_train_samples += data_.train[i].q.rows() - 1;
   }
   for (size_t sc = 0; sc < train_by_scene_.size(); ++sc)
@@ -344,12 +389,14 @@ TrainResult Trainer::run() {
       for (int t = 0; t + 1 < data_.val[i].q.rows(); ++t) all.push_back({static_cast<int>(i), t});
     Rng rng(deriveSeed(s_.seed, {0x7A1ULL}));
     std::shuffle(all.begin(), all.end(), rng);
-    if (static_cast<int>(all.size()) > s_.val_samples) all.resize(static_cast<size_t>(s_.val_samples));
+    if (static_cast<int>(all.size()) > s_.val_samples)
+      all.resize(static_cast<size_t>(s_.val_samples));
     val_refs_ = all;
   }
   const int epoch_steps = static_cast<int>(std::max<int64_t>(1, n_train_samples / s_.batch));
   const int eval_every = s_.eval_every > 0 ? s_.eval_every : epoch_steps;
-  spdlog::info("{} training samples ({} steps per epoch, validation every {} steps on {} samples)", n_train_samples, epoch_steps, eval_every, val_refs_.size());
+  spdlog::info("{} training samples ({} steps per epoch, validation every {} steps on {} samples)",
+               n_train_samples, epoch_steps, eval_every, val_refs_.size());
 
   // Resume.
   int step = 0;
@@ -363,8 +410,14 @@ TrainResult Trainer::run() {
     archive.read("checkpoint", meta_v);
     const nlohmann::json meta = nlohmann::json::parse(meta_v.toStringRef());
     if (meta["settings"] != s_.toJson())
-      throw Error(ckpt + ": checkpoint was made with other settings or data; delete it or pass --no-resume (checkpoint: " + meta["settings"].dump() + ")");
-    if (meta["dataset_hash"] != data_.hash) throw Error(ckpt + ": checkpoint was made on other training rows (dataset hash differs); delete it or pass --no-resume");
+      throw Error(ckpt +
+                  ": checkpoint was made with other settings or data; delete it or pass "
+                  "--no-resume (checkpoint: " +
+                  meta["settings"].dump() + ")");
+    if (meta["dataset_hash"] != data_.hash)
+      throw Error(ckpt +
+                  ": checkpoint was made on other training rows (dataset hash differs); delete it "
+                  "or pass --no-resume");
     archive.read("net", net_ar);
     net_->load(net_ar);
     if (ema_) {
@@ -385,7 +438,8 @@ TrainResult Trainer::run() {
   info.kind = "train";
   info.seed = static_cast<int64_t>(s_.seed);
   info.settings_json = s_.toJson().dump();
-  info.note = "fmp train --out " + s_.out_path + (step > 0 ? " (resumed at step " + std::to_string(step) + ")" : "");
+  info.note = "fmp train --out " + s_.out_path +
+              (step > 0 ? " (resumed at step " + std::to_string(step) + ")" : "");
   run_id_ = db::beginRun(db, info);
 
   TrainResult result;
@@ -394,8 +448,10 @@ TrainResult Trainer::run() {
   const auto t0 = Clock::now();
   double window_loss = 0.0;
   int window_steps = 0, steps_this_run = 0;
-  double data_s = 0.0, probe_s = 0.0;  // batch assembly (sampling, FK of the robot cloud, tensors); probes
-  const int per_scene_target = std::max(1, s_.batch / std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size())));
+  double data_s = 0.0,
+         probe_s = 0.0;  // batch assembly (sampling, FK of the robot cloud, tensors); probes
+  const int per_scene_target = std::max(
+      1, s_.batch / std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size())));
   std::vector<const Trajectory*> trajs;
   for (const Trajectory& t : data_.train) trajs.push_back(&t);
   try {
@@ -414,7 +470,8 @@ TrainResult Trainer::run() {
       std::vector<int> scene_of;
       for (int k = 0; k < n_sc; ++k) {
         const auto& samples = train_by_scene_[static_cast<size_t>(scenes[static_cast<size_t>(k)])];
-        const int count = k + 1 == n_sc ? s_.batch - static_cast<int>(refs.size()) : per_scene_target;
+        const int count =
+            k + 1 == n_sc ? s_.batch - static_cast<int>(refs.size()) : per_scene_target;
         for (int i = 0; i < count; ++i) {
           refs.push_back(samples[static_cast<size_t>(rng() % samples.size())]);
           scene_of.push_back(k);
@@ -431,12 +488,15 @@ TrainResult Trainer::run() {
       b.scenes = scenes;
       b.scene_yaw = std::move(scene_yaw);
       data_s += std::chrono::duration<double>(Clock::now() - data_t0).count();
-      auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(
+          deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
       const torch::Tensor tau = torch::rand({s_.batch}, gen).to(device_);
-      const torch::Tensor eps = torch::randn({s_.batch, config_.chunk * config_.dof}, gen).to(device_);
+      const torch::Tensor eps =
+          torch::randn({s_.batch, config_.chunk * config_.dof}, gen).to(device_);
 
       const double lr = learningRate(step);
-      for (auto& group : optim_->param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+      for (auto& group : optim_->param_groups())
+        static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
       optim_->zero_grad();
       const torch::Tensor l = loss(net_, b, tau, eps);
       l.backward();
@@ -449,7 +509,9 @@ TrainResult Trainer::run() {
         for (size_t i = 0; i < src.size(); ++i) dst[i].mul_(s_.ema).add_(src[i], 1.0 - s_.ema);
       }
       const double lv = l.item<double>();
-      if (!std::isfinite(lv)) throw Error("fmp train: loss became " + std::to_string(lv) + " at step " + std::to_string(step) + " (lower --lr?)");
+      if (!std::isfinite(lv))
+        throw Error("fmp train: loss became " + std::to_string(lv) + " at step " +
+                    std::to_string(step) + " (lower --lr?)");
       result.step_losses.push_back(lv);
       window_loss += lv;
       ++window_steps;
@@ -458,20 +520,26 @@ TrainResult Trainer::run() {
       const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
       if (step % s_.log_every == 0 || step == s_.steps) {
         const double rate = steps_this_run * s_.batch / std::max(elapsed - probe_s, 1e-9);
-        spdlog::info("step {}/{}  loss {:.4f}  lr {:.2e}  {:.0f} samples/s (data {:.0f} %)  ETA {}", step, s_.steps,
-                     window_loss / window_steps, lr, rate, 100.0 * data_s / std::max(elapsed - probe_s, 1e-9),
+        spdlog::info("step {}/{}  loss {:.4f}  lr {:.2e}  {:.0f} samples/s (data {:.0f} %)  ETA {}",
+                     step, s_.steps, window_loss / window_steps, lr, rate,
+                     100.0 * data_s / std::max(elapsed - probe_s, 1e-9),
                      formatEta((s_.steps - step) * s_.batch / std::max(rate, 1e-9)));
       }
-      const bool probe_now = s_.probe && s_.probe_every > 0 && (step % s_.probe_every == 0 || step == s_.steps);
+      const bool probe_now =
+          s_.probe && s_.probe_every > 0 && (step % s_.probe_every == 0 || step == s_.steps);
       if (step % eval_every == 0 || step == s_.steps || probe_now) {
         const double val = validationLoss(ema_ ? ema_ : net_);
-        curve.push_back({{"step", step}, {"train_loss", window_loss / window_steps}, {"val_loss", val}, {"lr", lr},
+        curve.push_back({{"step", step},
+                         {"train_loss", window_loss / window_steps},
+                         {"val_loss", val},
+                         {"lr", lr},
                          {"elapsed_s", elapsed_before + elapsed}});
         spdlog::info("step {}/{}  validation loss {:.4f}", step, s_.steps, val);
         if (probe_now) {
           const std::string file = s_.out_path + ".probe.pt";
           const auto p0 = Clock::now();
-          saveModelFile(file, ema_ ? ema_ : net_, modelMeta(step, curve, elapsed_before + elapsed, 0.0, 0.0));
+          saveModelFile(file, ema_ ? ema_ : net_,
+                        modelMeta(step, curve, elapsed_before + elapsed, 0.0, 0.0));
           curve.back()["probe"] = s_.probe(file, step);
           if (ema_) {
             // The raw weights too, so one run shows what the EMA buys.
@@ -480,7 +548,8 @@ TrainResult Trainer::run() {
           }
           std::filesystem::remove(file);
           probe_s += std::chrono::duration<double>(Clock::now() - p0).count();
-          spdlog::info("step {}/{}  probe {} ({:.0f} s)", step, s_.steps, curve.back()["probe"].dump(),
+          spdlog::info("step {}/{}  probe {} ({:.0f} s)", step, s_.steps,
+                       curve.back()["probe"].dump(),
                        std::chrono::duration<double>(Clock::now() - p0).count());
         }
         window_loss = 0.0;
@@ -488,8 +557,11 @@ TrainResult Trainer::run() {
       }
       // A shutdown signal stops training like --stop-after: a checkpoint at this step, the run
       // interrupted, and the same command continues from here.
-      const bool stopping = (shutdownSignal() != 0 || (s_.stop_after > 0 && steps_this_run >= s_.stop_after)) && step < s_.steps;
-      if (step % s_.checkpoint_every == 0 || step == s_.steps || stopping) saveCheckpoint(step, curve, elapsed_before + elapsed);
+      const bool stopping =
+          (shutdownSignal() != 0 || (s_.stop_after > 0 && steps_this_run >= s_.stop_after)) &&
+          step < s_.steps;
+      if (step % s_.checkpoint_every == 0 || step == s_.steps || stopping)
+        saveCheckpoint(step, curve, elapsed_before + elapsed);
       if (stopping) break;
     }
   } catch (...) {
@@ -508,18 +580,22 @@ TrainResult Trainer::run() {
   }
   if (step < s_.steps) {
     db::endRun(db, run_id_, "interrupted");
-    spdlog::info("stopped at step {}/{}; run the same command again to continue from {}", step, s_.steps, ckpt);
-    throwIfShutdown("at training step " + std::to_string(step) + " of " + std::to_string(s_.steps) + " (checkpoint " + ckpt + ")");
+    spdlog::info("stopped at step {}/{}; run the same command again to continue from {}", step,
+                 s_.steps, ckpt);
+    throwIfShutdown("at training step " + std::to_string(step) + " of " + std::to_string(s_.steps) +
+                    " (checkpoint " + ckpt + ")");
     return result;
   }
 
-  const nlohmann::json meta = modelMeta(step, curve, elapsed_before + elapsed, result.samples_per_s, result.data_share);
+  const nlohmann::json meta =
+      modelMeta(step, curve, elapsed_before + elapsed, result.samples_per_s, result.data_share);
   saveModelFile(s_.out_path, ema_ ? ema_ : net_, meta);
   const std::string hash = modelFileHash(s_.out_path);
   {
     db::Transaction tx(db);
     db::Statement ins = db.prepare(
-        "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, stats_json, dataset_hash) "
+        "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, "
+        "stats_json, dataset_hash) "
         "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
     ins.bind(1, run_id_);
     ins.bind(2, meta["name"].get<std::string>());
@@ -535,7 +611,8 @@ TrainResult Trainer::run() {
   }
   db::endRun(db, run_id_, "done");
   result.finished = true;
-  spdlog::info("wrote {} (model id {} in {}; {:.0f} samples/s)", s_.out_path, result.model_id, s_.db_path, result.samples_per_s);
+  spdlog::info("wrote {} (model id {} in {}; {:.0f} samples/s)", s_.out_path, result.model_id,
+               s_.db_path, result.samples_per_s);
   return result;
 }
 
@@ -553,8 +630,8 @@ TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) 
   }
 }
 
-void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot, const std::string& path,
-                         uint64_t seed, double step_std) {
+void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot,
+                         const std::string& path, uint64_t seed, double step_std) {
   ModelConfig config = config_in;
   config.dof = robot.dof();
   config.validate();
@@ -572,7 +649,10 @@ void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot, 
   meta["config"] = config.toJson();
   meta["normalization"] = n.toJson();
   meta["dataset_hash"] = "none";
-  meta["robot"] = {{"name", robot.name()}, {"urdf", robot.source()}, {"dof", robot.dof()}, {"joints", robot.chainJointNames()}};
+  meta["robot"] = {{"name", robot.name()},
+                   {"urdf", robot.source()},
+                   {"dof", robot.dof()},
+                   {"joints", robot.chainJointNames()}};
   meta["stats"] = {{"parameters", parameterCount(*net)}, {"steps", 0}};
   meta["code_version"] = codeVersion();
   saveModelFile(path, net, meta);

@@ -1,6 +1,5 @@
 // Collision world against analytic answers: distances, witness points, penetration, self collision.
 #include "fmp/core/collision_world.h"
-#include "fmp/core/sphere_checker.h"
 
 #include <gtest/gtest.h>
 
@@ -9,6 +8,7 @@
 
 #include "fmp/core/error.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/sphere_checker.h"
 #include "test_paths.h"
 
 namespace fmp {
@@ -51,7 +51,7 @@ TEST_F(SliderSphere, PenetrationDepthIsNegative) {
   dut_.addObstacle(box("wall", Eigen::Vector3d(0.4, 0.4, 0.4), at(1.0, 0, 0)));
   const SignedDistance shallow = dut_.sceneDistance(q(0.75), 1.0);  // sphere spans 0.65..0.85
   EXPECT_NEAR(shallow.distance_m, -0.05, 1e-9);
-  EXPECT_NEAR(shallow.nearest.normal_base.x(), -1.0, 1e-9);  // push the sphere back out
+  EXPECT_NEAR(shallow.nearest.normal_base.x(), -1.0, 1e-9);     // push the sphere back out
   const SignedDistance deep = dut_.sceneDistance(q(0.9), 1.0);  // centre inside, 0.1 from the face
   EXPECT_NEAR(deep.distance_m, -0.2, 1e-9);
   EXPECT_TRUE(dut_.inSceneCollision(q(0.75)));
@@ -90,7 +90,8 @@ TEST_F(SliderSphere, OtherPrimitivesAndMeshes) {
   dut_.clearObstacles();
   // A cube as a concave triangle mesh behaves like the box for a sphere outside it.
   auto mesh = std::make_shared<TriangleMesh>();
-  for (int i = 0; i < 8; ++i) mesh->vertices.emplace_back(i & 1 ? 0.2 : -0.2, i & 2 ? 0.2 : -0.2, i & 4 ? 0.2 : -0.2);
+  for (int i = 0; i < 8; ++i)
+    mesh->vertices.emplace_back(i & 1 ? 0.2 : -0.2, i & 2 ? 0.2 : -0.2, i & 4 ? 0.2 : -0.2);
   const int f[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                         {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   for (const auto& t : f) mesh->faces.emplace_back(t[0], t[1], t[2]);
@@ -112,9 +113,10 @@ TEST_F(SliderSphere, RotatedArmBoxAgainstObstacle) {
 }
 
 TEST_F(SliderSphere, NearPairsListEveryObstacleWithinTheThreshold) {
-  dut_.addObstacle(box("wall", Eigen::Vector3d(0.4, 0.4, 0.4), at(1.0, 0, 0)));   // 0.7 from the sphere at s = 0
-  dut_.addObstacle(Obstacle{"ball", Sphere{0.1}, at(-0.5, 0, 0)});              // 0.3 from it
-  dut_.addObstacle(Obstacle{"far", Sphere{0.1}, at(0, 5, 0)});                  // beyond
+  dut_.addObstacle(
+      box("wall", Eigen::Vector3d(0.4, 0.4, 0.4), at(1.0, 0, 0)));  // 0.7 from the sphere at s = 0
+  dut_.addObstacle(Obstacle{"ball", Sphere{0.1}, at(-0.5, 0, 0)});  // 0.3 from it
+  dut_.addObstacle(Obstacle{"far", Sphere{0.1}, at(0, 5, 0)});      // beyond
   const std::vector<Proximity> pairs = dut_.nearPairs(q(0.0), 1.0, false);
   std::map<int, double> carriage;  // obstacle -> distance of the sphere link
   for (const Proximity& p : pairs) {
@@ -137,7 +139,9 @@ TEST_F(SliderSphere, DegenerateObstacleIsNamed) {
     dut_.addObstacle(box("flat", Eigen::Vector3d(0.4, 0.0, 0.4), at(0, 0, 0)));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("obstacle 'flat' (box): box size must be > 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("obstacle 'flat' (box): box size must be > 0"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -177,7 +181,8 @@ TEST_F(Ur5eCollision, KnownFreeConfiguration) {
 
 TEST_F(Ur5eCollision, AnAllowedLinkMayTouchItsObstacleAndNoOtherLinkMay) {
   // A mount plate through the base cylinder (z 0 ... 9 cm), well below the shoulder.
-  Obstacle plate{"mount", Box{Eigen::Vector3d(0.3, 0.3, 0.02)}, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.02))};
+  Obstacle plate{"mount", Box{Eigen::Vector3d(0.3, 0.3, 0.02)},
+                 Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.02))};
   dut_.setObstacles({plate});
   EXPECT_TRUE(dut_.inCollision(home()));
   plate.allowed_links = {"base_link"};
@@ -194,7 +199,8 @@ TEST_F(Ur5eCollision, AnAllowedLinkMayTouchItsObstacleAndNoOtherLinkMay) {
     dut_.setObstacles({plate});
     FAIL() << "an unknown allowed link was taken";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "obstacle 'mount': allowed link 'no_such_link' is not a link of robot 'ur5e'");
+    EXPECT_STREQ(e.what(),
+                 "obstacle 'mount': allowed link 'no_such_link' is not a link of robot 'ur5e'");
   }
 }
 
@@ -202,9 +208,12 @@ TEST_F(Ur5eCollision, AHeldBodyMovesWithItsLinkMeetsTheSceneAndTheRestOfTheRobot
   KinematicsData kin(robot_);
   forwardKinematics(robot_, kin, home());
   const Eigen::Isometry3d tool = kin.base_T_link[static_cast<size_t>(robot_.linkIndex("tool0"))];
-  // A 4 cm cube 12 cm out along tool z: beyond the tool volume (6 cm), so only a held body reaches it.
-  const Obstacle target{"target", Box{Eigen::Vector3d(0.04, 0.04, 0.04)}, tool * Eigen::Translation3d(0, 0, 0.12)};
-  Obstacle held{"held", Box{Eigen::Vector3d(0.05, 0.05, 0.05)}, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.1))};
+  // A 4 cm cube 12 cm out along tool z: beyond the tool volume (6 cm), so only a held body reaches
+  // it.
+  const Obstacle target{"target", Box{Eigen::Vector3d(0.04, 0.04, 0.04)},
+                        tool * Eigen::Translation3d(0, 0, 0.12)};
+  Obstacle held{"held", Box{Eigen::Vector3d(0.05, 0.05, 0.05)},
+                Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.1))};
   held.attached_link = "tool0";
   dut_.setObstacles({target});
   EXPECT_FALSE(dut_.inCollision(home()));
@@ -232,9 +241,11 @@ TEST_F(Ur5eCollision, AHeldBodyMovesWithItsLinkMeetsTheSceneAndTheRestOfTheRobot
   dut_.setObstacles({bar});
   const bool self = dut_.inSelfCollision(home());
   std::vector<std::string> touching;
-  for (const auto& [a, b] : dut_.selfCollidingPairs(home(), false)) touching.push_back(robot_.links()[static_cast<size_t>(b)].name);
+  for (const auto& [a, b] : dut_.selfCollidingPairs(home(), false))
+    touching.push_back(robot_.links()[static_cast<size_t>(b)].name);
   EXPECT_TRUE(self);
-  bar.allowed_links = {"wrist_1_link", "wrist_2_link", "forearm_link", "upper_arm_link", "shoulder_link", "base_link"};
+  bar.allowed_links = {"wrist_1_link",   "wrist_2_link",  "forearm_link",
+                       "upper_arm_link", "shoulder_link", "base_link"};
   dut_.setObstacles({bar});
   EXPECT_FALSE(dut_.inSelfCollision(home()));
   dut_.clearObstacles();
@@ -282,7 +293,8 @@ TEST_F(Ur5eCollision, DistanceGradientMatchesFiniteDifference) {
   q << 0.3, -1.2, 1.0, -1.3, -1.5, 0.2;
   const SignedDistance d = dut_.sceneDistance(q, 1.0);
   ASSERT_FALSE(d.beyond_threshold);
-  const Eigen::MatrixXd jac = pointJacobianBase(robot_, dut_.kinematics(), d.nearest.link, d.nearest.point_on_link_base);
+  const Eigen::MatrixXd jac =
+      pointJacobianBase(robot_, dut_.kinematics(), d.nearest.link, d.nearest.point_on_link_base);
   const Eigen::VectorXd grad = jac.transpose() * d.nearest.normal_base;
   for (int i = 0; i < 6; ++i) {
     Eigen::VectorXd qh = q;
@@ -296,7 +308,8 @@ TEST_F(Ur5eCollision, ClonesAgreeAcrossThreads) {
   Rng rng(11);
   std::vector<Obstacle> scene;
   for (int i = 0; i < 20; ++i) {
-    const double x = uniform01(rng) * 1.6 - 0.8, y = uniform01(rng) * 1.6 - 0.8, z = uniform01(rng) * 1.0;
+    const double x = uniform01(rng) * 1.6 - 0.8, y = uniform01(rng) * 1.6 - 0.8,
+                 z = uniform01(rng) * 1.0;
     if (std::hypot(x, y) < 0.2) continue;
     scene.push_back(box("b" + std::to_string(i), Eigen::Vector3d(0.1, 0.15, 0.2), at(x, y, z)));
   }

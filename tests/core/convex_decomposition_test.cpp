@@ -65,10 +65,12 @@ TEST(ConvexDecomposition, ABoxBetweenTheFingersIsFreeWithPiecesAndCollidesWithTh
   EXPECT_EQ(info.link, "gripper");
   EXPECT_TRUE(info.decomposed);
   EXPECT_GE(info.pieces, 3);  // palm and two fingers at least
-  EXPECT_EQ(with_pieces.links()[static_cast<size_t>(with_pieces.linkIndex("gripper"))].collision.size(),
-            static_cast<size_t>(info.pieces));
+  EXPECT_EQ(
+      with_pieces.links()[static_cast<size_t>(with_pieces.linkIndex("gripper"))].collision.size(),
+      static_cast<size_t>(info.pieces));
   EXPECT_FALSE(with_hull.linkMeshes()[0].decomposed);
-  EXPECT_EQ(with_hull.links()[static_cast<size_t>(with_hull.linkIndex("gripper"))].collision.size(), 1u);
+  EXPECT_EQ(with_hull.links()[static_cast<size_t>(with_hull.linkIndex("gripper"))].collision.size(),
+            1u);
 
   // A 2 cm cube in the middle of the 6 cm gap, 3 cm above the palm.
   const Obstacle cube{"cube", Box{Eigen::Vector3d(0.02, 0.02, 0.02)},
@@ -99,23 +101,28 @@ TEST(ConvexDecomposition, PiecesAreComputedOnceThenReadFromTheCacheUnchanged) {
   EXPECT_TRUE(second.from_cache);
   EXPECT_EQ(first.key, second.key);
   ASSERT_EQ(first.pieces.size(), second.pieces.size());
-  for (size_t k = 0; k < first.pieces.size(); ++k) EXPECT_EQ(first.pieces[k].vertices, second.pieces[k].vertices);
+  for (size_t k = 0; k < first.pieces.size(); ++k)
+    EXPECT_EQ(first.pieces[k].vertices, second.pieces[k].vertices);
   EXPECT_TRUE(fs::is_regular_file(fs::path(s.cache_dir) / "convex" / (first.key + ".json")));
   // Deterministic: without the cache, the same pieces again.
   fs::remove_all(s.cache_dir);
   const ConvexDecomposition again = decomposeConvex(u, "u", s);
   EXPECT_FALSE(again.from_cache);
   ASSERT_EQ(again.pieces.size(), first.pieces.size());
-  for (size_t k = 0; k < first.pieces.size(); ++k) EXPECT_EQ(again.pieces[k].vertices, first.pieces[k].vertices);
+  for (size_t k = 0; k < first.pieces.size(); ++k)
+    EXPECT_EQ(again.pieces[k].vertices, first.pieces[k].vertices);
   // Every piece is convex: its own hull has its volume.
-  for (const TriangleMesh& p : first.pieces) EXPECT_NEAR(meshVolume(convexHull(p)), meshVolume(p), 1e-3 * meshVolume(p));  // the hull computer rounds
+  for (const TriangleMesh& p : first.pieces)
+    EXPECT_NEAR(meshVolume(convexHull(p)), meshVolume(p),
+                1e-3 * meshVolume(p));  // the hull computer rounds
 }
 
 TEST(ConvexDecomposition, ANearlyConvexMeshKeepsItsHull) {
   TempDir dir;
   ConvexDecompositionSettings s;
   s.cache_dir = (dir.path() / "cache").string();
-  const ConvexDecomposition d = decomposeConvex(test::noisyMesh(Box{Eigen::Vector3d(0.1, 0.05, 0.05)}, 3, 0.0005), "box", s);
+  const ConvexDecomposition d =
+      decomposeConvex(test::noisyMesh(Box{Eigen::Vector3d(0.1, 0.05, 0.05)}, 3, 0.0005), "box", s);
   EXPECT_FALSE(d.decomposed);
   EXPECT_EQ(d.pieces.size(), 1u);
   EXPECT_THROW(linkMeshModeFromName("convex"), Error);

@@ -22,7 +22,9 @@ TEST(Ik, RecoversPosesOfRandomConfigurations) {
     ++solved;
     forwardKinematics(robot, data, r.q);  // throws if outside the limits
     EXPECT_LT((endEffectorPose(robot, data).translation() - target.translation()).norm(), 1e-4);
-    EXPECT_LT(Eigen::AngleAxisd(endEffectorPose(robot, data).linear().transpose() * target.linear()).angle(), 1e-3);
+    EXPECT_LT(Eigen::AngleAxisd(endEffectorPose(robot, data).linear().transpose() * target.linear())
+                  .angle(),
+              1e-3);
   }
   EXPECT_GE(solved, 48);
 }

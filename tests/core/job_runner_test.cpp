@@ -30,7 +30,8 @@ WorkerFactory factory(Behaviour b) {
       if (j == b.killed) ::raise(SIGKILL);
       if (j == b.hang) std::this_thread::sleep_for(std::chrono::seconds(60));
       if (j == b.bad) throw Error("job " + std::to_string(j) + " is bad on purpose");
-      return nlohmann::json{{"job", job}, {"third", static_cast<double>(job) / 3.0}, {"pid", ::getpid()}};
+      return nlohmann::json{
+          {"job", job}, {"third", static_cast<double>(job) / 3.0}, {"pid", ::getpid()}};
     };
   };
 }
@@ -112,8 +113,11 @@ TEST_P(JobRunnerTest, ZeroWorkersIsRefused) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Isolation, JobRunnerTest, ::testing::Values(WorkerIsolation::Processes, WorkerIsolation::Threads),
-                         [](const auto& info) { return std::string(workerIsolationName(info.param)); });
+INSTANTIATE_TEST_SUITE_P(Isolation, JobRunnerTest,
+                         ::testing::Values(WorkerIsolation::Processes, WorkerIsolation::Threads),
+                         [](const auto& info) {
+                           return std::string(workerIsolationName(info.param));
+                         });
 
 TEST(JobRunnerProcesses, ACrashedWorkerCostsOneJobAndIsReplaced) {
   Behaviour b;
@@ -169,7 +173,8 @@ TEST(JobRunnerProcesses, AHungWorkerIsKilledAtTheHardDeadline) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));  // not the 60 s sleep
   ASSERT_EQ(seen.size(), 6u);
   EXPECT_FALSE(seen[1].ok);
-  EXPECT_EQ(seen[1].failure, "worker process killed: no answer 0.5 s after it took the job (hard deadline)");
+  EXPECT_EQ(seen[1].failure,
+            "worker process killed: no answer 0.5 s after it took the job (hard deadline)");
   EXPECT_TRUE(seen[1].deadline);
   EXPECT_FALSE(seen[0].deadline);
   int ok = 0;
@@ -180,12 +185,14 @@ TEST(JobRunnerProcesses, AHungWorkerIsKilledAtTheHardDeadline) {
 
 TEST(JobRunnerIsolation, NamesParseAndBadOnesAreRefused) {
   EXPECT_EQ(parseWorkerIsolation("threads"), WorkerIsolation::Threads);
-  EXPECT_EQ(parseWorkerIsolation(workerIsolationName(WorkerIsolation::Processes)), WorkerIsolation::Processes);
+  EXPECT_EQ(parseWorkerIsolation(workerIsolationName(WorkerIsolation::Processes)),
+            WorkerIsolation::Processes);
   try {
     parseWorkerIsolation("fork", "settings.json: /isolation");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "settings.json: /isolation: expected 'processes' or 'threads', got 'fork'");
+    EXPECT_STREQ(e.what(),
+                 "settings.json: /isolation: expected 'processes' or 'threads', got 'fork'");
   }
 }
 

@@ -17,8 +17,8 @@ Eigen::Isometry3d dhFlange(const Eigen::VectorXd& q) {
   const double alpha[6] = {M_PI / 2, 0, 0, M_PI / 2, -M_PI / 2, 0};
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   for (int i = 0; i < 6; ++i) {
-    t = t * Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(a[i], 0, d[i]) *
-        Eigen::AngleAxisd(alpha[i], Eigen::Vector3d::UnitX());
+    t = t * Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()) *
+        Eigen::Translation3d(a[i], 0, d[i]) * Eigen::AngleAxisd(alpha[i], Eigen::Vector3d::UnitX());
   }
   return t;
 }
@@ -47,7 +47,8 @@ TEST_F(Ur5eKinematics, MatchesDhProductAtRandomConfigurations) {
     const Eigen::Isometry3d expected = dhFlange(q);
     const Eigen::Isometry3d& got = data.base_T_link[static_cast<size_t>(dut_.linkIndex("flange"))];
     EXPECT_LT((got.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-12) << "sample " << k;
-    EXPECT_LT((endEffectorPose(dut_, data).matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((endEffectorPose(dut_, data).matrix() - expected.matrix()).cwiseAbs().maxCoeff(),
+              1e-12);
   }
 }
 
@@ -78,8 +79,10 @@ TEST_F(Ur5eKinematics, JacobianMatchesFiniteDifferences) {
       Eigen::VectorXd qh = q;
       qh[i] += h;
       forwardKinematics(dut_, moved, qh);
-      const Eigen::Vector3d v = (moved.base_T_link[link] * point - data.base_T_link[link] * point) / h;
-      const Eigen::AngleAxisd w(data.base_T_link[link].linear().transpose() * moved.base_T_link[link].linear());
+      const Eigen::Vector3d v =
+          (moved.base_T_link[link] * point - data.base_T_link[link] * point) / h;
+      const Eigen::AngleAxisd w(data.base_T_link[link].linear().transpose() *
+                                moved.base_T_link[link].linear());
       const Eigen::Vector3d omega = data.base_T_link[link].linear() * (w.axis() * w.angle() / h);
       EXPECT_LT((jac.col(i).head<3>() - v).norm(), 1e-5) << "joint " << i;
       EXPECT_LT((jac.col(i).tail<3>() - omega).norm(), 1e-5) << "joint " << i;
@@ -122,7 +125,8 @@ TEST(TreeKinematics, HeldAndMimicJointsMoveTheGripper) {
   RobotLoadOptions options;
   options.tip_link = "tcp";
   options.held_joint_values["finger_left_joint"] = 0.03;
-  const RobotModel dut = RobotModel::fromUrdfFile(test::robotFixture("arm_with_gripper.urdf"), options);
+  const RobotModel dut =
+      RobotModel::fromUrdfFile(test::robotFixture("arm_with_gripper.urdf"), options);
   ASSERT_EQ(dut.dof(), 3);  // rail, j1, j2
   KinematicsData data(dut);
   forwardKinematics(dut, data, Eigen::Vector3d(0.5, 0, 0));
@@ -137,7 +141,8 @@ TEST(TreeKinematics, HeldAndMimicJointsMoveTheGripper) {
   RobotLoadOptions from_arm = options;
   from_arm.base_link = "arm_base";  // the rail is now above the base: held
   from_arm.held_joint_values["rail"] = 0.5;
-  const RobotModel arm = RobotModel::fromUrdfFile(test::robotFixture("arm_with_gripper.urdf"), from_arm);
+  const RobotModel arm =
+      RobotModel::fromUrdfFile(test::robotFixture("arm_with_gripper.urdf"), from_arm);
   KinematicsData arm_data(arm);
   forwardKinematics(arm, arm_data, Eigen::Vector2d(M_PI / 2, 0));
   EXPECT_NEAR(endEffectorPose(arm, arm_data).translation().y(), 1.03, 1e-12);

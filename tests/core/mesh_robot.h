@@ -1,4 +1,5 @@
-// Mesh robots written through assimp, for the sphere-model tests, benchmarks and the MoveIt-format figures.
+// Mesh robots written through assimp, for the sphere-model tests, benchmarks and the MoveIt-format
+// figures.
 #pragma once
 
 #include <filesystem>
@@ -20,7 +21,8 @@ inline TriangleMesh noisyMesh(const Shape& shape, uint64_t seed, double noise_m 
   TriangleMesh m = tessellate(shape, 24);
   Rng rng(seed);
   for (Eigen::Vector3d& v : m.vertices) {
-    v += noise_m * Eigen::Vector3d(uniform01(rng) - 0.5, uniform01(rng) - 0.5, uniform01(rng) - 0.5);
+    v +=
+        noise_m * Eigen::Vector3d(uniform01(rng) - 0.5, uniform01(rng) - 0.5, uniform01(rng) - 0.5);
   }
   return m;
 }
@@ -32,7 +34,7 @@ inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, dou
                                double base_m = 0.02, double finger_m = 0.015) {
   const double w = width_m / 2, t = finger_m, b = base_m, h = height_m;
   // The U outline in (x, z), counter-clockwise, with the points where the fingers meet the palm.
-  const std::vector<Eigen::Vector2d> p = {{-w, 0}, {w, 0},  {w, b},      {w, h},  {w - t, h},
+  const std::vector<Eigen::Vector2d> p = {{-w, 0},    {w, 0},      {w, b},      {w, h},  {w - t, h},
                                           {w - t, b}, {-w + t, b}, {-w + t, h}, {-w, h}, {-w, b}};
   const std::vector<Eigen::Vector3i> caps = {{0, 1, 2}, {0, 2, 5}, {0, 5, 6}, {0, 6, 9},
                                              {5, 2, 3}, {5, 3, 4}, {9, 6, 7}, {9, 7, 8}};
@@ -58,7 +60,8 @@ inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, dou
 /// gripper (palm and two fingers, STL meshes) on tool0; its self-collision pairs are found by
 /// the sampling pass and stored in `ur5e_mesh_gripper.fmp.json`. Returns the URDF path.
 /// With `one_piece_gripper`, the gripper is instead a single concave U-shaped STL (palm and
-/// fingers in one mesh, fingers along tool z, mounted beyond tool0's 6 cm tool volume, the gap centred 11 cm out), as many vendors ship it.
+/// fingers in one mesh, fingers along tool z, mounted beyond tool0's 6 cm tool volume, the gap
+/// centred 11 cm out), as many vendors ship it.
 inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int self_samples = 4000,
                                         bool one_piece_gripper = false) {
   std::filesystem::create_directories(dir);
@@ -74,18 +77,24 @@ inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int se
   for (auto it = begin; it != std::sregex_iterator(); ++it, ++k) {
     const std::smatch& m = *it;
     const std::string file = "part_" + std::to_string(k) + ".stl";
-    saveMesh(noisyMesh(Cylinder{std::stod(m[1].str()), std::stod(m[2].str())}, static_cast<uint64_t>(k)), (dir / file).string(), "stlb");
-    out += urdf.substr(last, static_cast<size_t>(m.position(0)) - last) + "<mesh filename=\"" + file + "\"/>";
+    saveMesh(
+        noisyMesh(Cylinder{std::stod(m[1].str()), std::stod(m[2].str())}, static_cast<uint64_t>(k)),
+        (dir / file).string(), "stlb");
+    out += urdf.substr(last, static_cast<size_t>(m.position(0)) - last) + "<mesh filename=\"" +
+           file + "\"/>";
     last = static_cast<size_t>(m.position(0) + m.length(0));
   }
   out += urdf.substr(last);
-  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.09, 0.04, 0.05)}, 101), (dir / "palm.stl").string(), "stlb");
-  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.014, 0.02, 0.055)}, 102, 0.001), (dir / "finger.stl").string(), "stlb");
+  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.09, 0.04, 0.05)}, 101), (dir / "palm.stl").string(),
+           "stlb");
+  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.014, 0.02, 0.055)}, 102, 0.001),
+           (dir / "finger.stl").string(), "stlb");
   saveMesh(uShapeMesh(), (dir / "u_gripper.stl").string(), "stlb");
   const std::string gripper = one_piece_gripper ? std::string(R"(
   <link name="gripper_palm"><collision><geometry><mesh filename="u_gripper.stl"/></geometry></collision></link>
   <joint name="tool0_palm" type="fixed"><parent link="tool0"/><child link="gripper_palm"/><origin xyz="0 0 0.06"/></joint>
-</robot>)") : std::string(R"(
+</robot>)")
+                                                : std::string(R"(
   <link name="gripper_palm"><collision><origin xyz="0 0 0.025"/><geometry><mesh filename="palm.stl"/></geometry></collision></link>
   <link name="finger_left"><collision><origin xyz="0 0 0.0275"/><geometry><mesh filename="finger.stl"/></geometry></collision></link>
   <link name="finger_right"><collision><origin xyz="0 0 0.0275"/><geometry><mesh filename="finger.stl"/></geometry></collision></link>
@@ -94,7 +103,8 @@ inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int se
   <joint name="palm_right" type="fixed"><parent link="gripper_palm"/><child link="finger_right"/><origin xyz="-0.03 0 0.05"/></joint>
 </robot>)");
   out = std::regex_replace(out, std::regex(R"(</robot>\s*$)"), gripper);
-  out = std::regex_replace(out, std::regex(R"re(<robot name="[^"]*")re"), "<robot name=\"ur5e_mesh_gripper\"");
+  out = std::regex_replace(out, std::regex(R"re(<robot name="[^"]*")re"),
+                           "<robot name=\"ur5e_mesh_gripper\"");
   const std::string path = (dir / "ur5e_mesh_gripper.urdf").string();
   std::ofstream(path) << out;
   RobotModel robot = RobotModel::fromUrdfFile(path);

@@ -1,4 +1,5 @@
-// Sphere model and checker: coverage, determinism, config errors, known distances, gradients, lanes.
+// Sphere model and checker: coverage, determinism, config errors, known distances, gradients,
+// lanes.
 #include "fmp/core/sphere_checker.h"
 
 #include <gtest/gtest.h>
@@ -32,9 +33,11 @@ Eigen::Isometry3d at(double x, double y, double z) {
 std::string writeMeshRobot(const std::filesystem::path& dir) {
   Rng rng(5);
   TriangleMesh shoulder = tessellate(Cylinder{0.06, 0.2}, 20);
-  for (Eigen::Vector3d& v : shoulder.vertices) v += 0.004 * Eigen::Vector3d(uniform01(rng) - 0.5, uniform01(rng) - 0.5, uniform01(rng) - 0.5);
+  for (Eigen::Vector3d& v : shoulder.vertices)
+    v += 0.004 * Eigen::Vector3d(uniform01(rng) - 0.5, uniform01(rng) - 0.5, uniform01(rng) - 0.5);
   saveMesh(shoulder, (dir / "shoulder.stl").string(), "stlb");
-  saveMesh(tessellate(Box{Eigen::Vector3d(0.35, 0.08, 0.06)}), (dir / "upper.stl").string(), "stlb");
+  saveMesh(tessellate(Box{Eigen::Vector3d(0.35, 0.08, 0.06)}), (dir / "upper.stl").string(),
+           "stlb");
   TriangleMesh fore = tessellate(Capsule{0.04, 0.25}, 16);
   for (Eigen::Vector3d& v : fore.vertices) v.x() *= 1.0 + 0.5 * (v.z() + 0.2);  // tapered
   saveMesh(fore, (dir / "fore.stl").string(), "stlb");
@@ -59,7 +62,8 @@ std::string writeMeshRobot(const std::filesystem::path& dir) {
 void expectCovered(const RobotModel& robot, const std::vector<CollisionSphere>& spheres) {
   for (const BodySphereFit& fit : measureSphereFit(robot, spheres, 20000, 11)) {
     EXPECT_GT(fit.spheres, 0) << fit.name;
-    EXPECT_LE(fit.covering_error_m, 1e-12) << fit.name << ": a surface sample lies outside every sphere";
+    EXPECT_LE(fit.covering_error_m, 1e-12)
+        << fit.name << ": a surface sample lies outside every sphere";
   }
 }
 
@@ -80,10 +84,12 @@ TEST(SphereModel, MeshRobotSurfaceSamplesLieInsideTheSpheres) {
   const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
   const SphereFitReport report = fitSphereModel(robot);
   expectCovered(robot, report.spheres);
-  const RobotModel ur5e_mesh = RobotModel::fromUrdfFile(test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh", 500));
+  const RobotModel ur5e_mesh =
+      RobotModel::fromUrdfFile(test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh", 500));
   expectCovered(ur5e_mesh, fitSphereModel(ur5e_mesh).spheres);
   bool mesh_tolerance = false;
-  for (const BodySphereFit& b : report.bodies) mesh_tolerance = mesh_tolerance || b.covering_tolerance_m > 0;
+  for (const BodySphereFit& b : report.bodies)
+    mesh_tolerance = mesh_tolerance || b.covering_tolerance_m > 0;
   EXPECT_TRUE(mesh_tolerance);
   // A tight budget still covers.
   SphereFitSettings few;
@@ -94,7 +100,8 @@ TEST(SphereModel, MeshRobotSurfaceSamplesLieInsideTheSpheres) {
 TEST(SphereModel, FittingIsDeterministic) {
   test::ScratchDir dir;
   const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
-  const std::vector<CollisionSphere> a = fitSphereModel(robot).spheres, b = fitSphereModel(robot).spheres;
+  const std::vector<CollisionSphere> a = fitSphereModel(robot).spheres,
+                                     b = fitSphereModel(robot).spheres;
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].body, b[i].body);
@@ -116,10 +123,12 @@ TEST(SphereModel, ConfigRoundTripAndBadSphereFiles) {
   ASSERT_EQ(loaded.collisionSpheres().size(), report.spheres.size());
   std::multiset<double> want, got;
   for (const CollisionSphere& s : report.spheres) want.insert(s.radius_m + s.center_body.sum());
-  for (const CollisionSphere& s : loaded.collisionSpheres()) got.insert(s.radius_m + s.center_body.sum());
+  for (const CollisionSphere& s : loaded.collisionSpheres())
+    got.insert(s.radius_m + s.center_body.sum());
   EXPECT_EQ(want, got);
 
-  auto rejects = [&](const std::function<void(nlohmann::json&)>& damage, const std::vector<std::string>& words) {
+  auto rejects = [&](const std::function<void(nlohmann::json&)>& damage,
+                     const std::vector<std::string>& words) {
     nlohmann::json j = nlohmann::json::parse(std::ifstream(config));
     damage(j);
     const std::string bad = (dir.path() / "bad.fmp.json").string();
@@ -130,17 +139,27 @@ TEST(SphereModel, ConfigRoundTripAndBadSphereFiles) {
       RobotModel::fromUrdfFile(urdf, options);
       ADD_FAILURE() << "accepted " << j["collision_spheres"]["bodies"].dump().substr(0, 80);
     } catch (const Error& e) {
-      for (const std::string& w : words) EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what();
+      for (const std::string& w : words)
+        EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what();
     }
   };
   rejects([](nlohmann::json& j) { j["collision_spheres"]["bodies"]["forearm_link"][0][3] = -0.02; },
           {"bad.fmp.json", "forearm_link", "radius", "-0.02"});
-  rejects([](nlohmann::json& j) { j["collision_spheres"]["bodies"]["elbow_pad"] = {{0, 0, 0, 0.1}}; },
-          {"bad.fmp.json", "unknown body 'elbow_pad'"});
-  rejects([](nlohmann::json& j) { j["collision_spheres"]["bodies"]["tool0"] = {{0, 0, 0, 0.1}}; },
-          {"bad.fmp.json", "tool0", "fixed to body"});
-  rejects([](nlohmann::json& j) { j["collision_spheres"]["bodies"]["wrist_1_link"][0] = {0, 0, 0.1}; },
-          {"bad.fmp.json", "wrist_1_link/0", "expected [x, y, z, radius]"});
+  rejects(
+      [](nlohmann::json& j) {
+        j["collision_spheres"]["bodies"]["elbow_pad"] = {{0, 0, 0, 0.1}};
+      },
+      {"bad.fmp.json", "unknown body 'elbow_pad'"});
+  rejects(
+      [](nlohmann::json& j) {
+        j["collision_spheres"]["bodies"]["tool0"] = {{0, 0, 0, 0.1}};
+      },
+      {"bad.fmp.json", "tool0", "fixed to body"});
+  rejects(
+      [](nlohmann::json& j) {
+        j["collision_spheres"]["bodies"]["wrist_1_link"][0] = {0, 0, 0.1};
+      },
+      {"bad.fmp.json", "wrist_1_link/0", "expected [x, y, z, radius]"});
 }
 
 // slider_sphere.urdf: a sphere (r = 0.1) at (q0, 0, 0) — its sphere model is itself, so
@@ -153,7 +172,8 @@ class SliderSpheres : public ::testing::Test {
 };
 
 TEST_F(SliderSpheres, KnownDistancesToEveryPrimitive) {
-  dut_.setObstacles({{"wall", Box{Eigen::Vector3d(0.4, 0.4, 0.4)}, at(1.0, 0, 0)}});  // face at x = 0.8
+  dut_.setObstacles(
+      {{"wall", Box{Eigen::Vector3d(0.4, 0.4, 0.4)}, at(1.0, 0, 0)}});  // face at x = 0.8
   for (double s : {0.0, 0.3, 0.6}) {
     const SignedDistance d = dut_.sceneDistance(q(s), 10.0);
     ASSERT_FALSE(d.beyond_threshold);
@@ -163,12 +183,14 @@ TEST_F(SliderSpheres, KnownDistancesToEveryPrimitive) {
     EXPECT_NEAR(d.nearest.normal_base.x(), -1.0, 1e-9);
     EXPECT_EQ(robot_.links()[d.nearest.link].name, "carriage");
   }
-  EXPECT_NEAR(dut_.sceneDistance(q(0.9), 1.0).distance_m, -0.2, 1e-9);  // centre 0.1 inside the face
+  EXPECT_NEAR(dut_.sceneDistance(q(0.9), 1.0).distance_m, -0.2,
+              1e-9);  // centre 0.1 inside the face
   EXPECT_FALSE(dut_.inCollision(q(0.6999)));
   EXPECT_TRUE(dut_.inCollision(q(0.7001)));
 
   Eigen::Isometry3d lying = at(0, 0.5, 0);
-  lying.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();  // axis along y
+  lying.linear() =
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();  // axis along y
   dut_.setObstacles({{"post", Cylinder{0.05, 0.4}, at(0.5, 0, 0)},
                      {"ball", Sphere{0.2}, at(-1.0, 0, 0)},
                      {"bar", Capsule{0.05, 0.6}, lying}});
@@ -178,9 +200,9 @@ TEST_F(SliderSpheres, KnownDistancesToEveryPrimitive) {
     }
     return 10.0;
   };
-  EXPECT_NEAR(pairDistance(0.2, 0), 0.5 - 0.05 - 0.2 - 0.1, 1e-9);   // post side
-  EXPECT_NEAR(pairDistance(-0.5, 1), 0.5 - 0.2 - 0.1, 1e-9);         // ball
-  EXPECT_NEAR(pairDistance(0.0, 2), 0.2 - 0.05 - 0.1, 1e-9);         // bar: its end at y = 0.2
+  EXPECT_NEAR(pairDistance(0.2, 0), 0.5 - 0.05 - 0.2 - 0.1, 1e-9);  // post side
+  EXPECT_NEAR(pairDistance(-0.5, 1), 0.5 - 0.2 - 0.1, 1e-9);        // ball
+  EXPECT_NEAR(pairDistance(0.0, 2), 0.2 - 0.05 - 0.1, 1e-9);        // bar: its end at y = 0.2
   EXPECT_TRUE(dut_.inCollision(q(0.36)));
   EXPECT_FALSE(dut_.inCollision(q(0.34)));
 }
@@ -192,7 +214,9 @@ TEST_F(SliderSpheres, MeshObstacleMatchesTheAnalyticBox) {
   analytic.setObstacles({{"wall", Box{Eigen::Vector3d(0.4, 0.4, 0.4)}, at(1.0, 0.1, 0)}});
   dut_.setObstacles({{"wall", mesh, at(1.0, 0.1, 0)}});
   for (double s = -0.5; s < 0.8; s += 0.0137) {
-    EXPECT_NEAR(dut_.sceneDistance(q(s), 10.0).distance_m, analytic.sceneDistance(q(s), 10.0).distance_m, 1e-9) << s;
+    EXPECT_NEAR(dut_.sceneDistance(q(s), 10.0).distance_m,
+                analytic.sceneDistance(q(s), 10.0).distance_m, 1e-9)
+        << s;
     EXPECT_EQ(dut_.inCollision(q(s)), analytic.inCollision(q(s))) << s;
   }
 }
@@ -201,7 +225,8 @@ TEST(SphereChecker, GradientsMatchCentralDifferences) {
   const RobotModel robot = RobotModel::fromUrdfFile(test::ur5eUrdf());
   SphereChecker dut(robot);
   Eigen::Isometry3d tilted = at(0.45, 0.1, 0.35);
-  tilted.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  tilted.linear() =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   dut.setObstacles({{"box", Box{Eigen::Vector3d(0.3, 0.5, 0.04)}, tilted},
                     {"post", Cylinder{0.05, 0.8}, at(-0.4, 0.3, 0.4)},
                     {"ball", Sphere{0.1}, at(0.1, -0.5, 0.5)}});
@@ -213,11 +238,15 @@ TEST(SphereChecker, GradientsMatchCentralDifferences) {
     const std::vector<Proximity> near = dut.nearPairs(q, 0.3, true);
     const KinematicsData kin = dut.kinematics();
     for (const Proximity& p : near) {
-      Eigen::VectorXd grad = pointJacobianBase(robot, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
-      if (p.other_link >= 0) grad -= pointJacobianBase(robot, kin, p.other_link, p.point_on_other_base).transpose() * p.normal_base;
+      Eigen::VectorXd grad =
+          pointJacobianBase(robot, kin, p.link, p.point_on_link_base).transpose() * p.normal_base;
+      if (p.other_link >= 0)
+        grad -= pointJacobianBase(robot, kin, p.other_link, p.point_on_other_base).transpose() *
+                p.normal_base;
       auto distance = [&](const Eigen::VectorXd& x) {
         for (const Proximity& o : dut.nearPairs(x, 1.0, true)) {
-          if (o.link == p.link && o.obstacle == p.obstacle && o.other_link == p.other_link) return o.distance_m;
+          if (o.link == p.link && o.obstacle == p.obstacle && o.other_link == p.other_link)
+            return o.distance_m;
         }
         return 1.0;
       };
@@ -257,7 +286,9 @@ TEST(SphereChecker, SelfNearPairsAreTheBruteForceSpherePairsWithinTheThreshold) 
         const int a = spheres[i].body, b = spheres[j].body;
         if (a >= b || robot.collisionDisabled(a, b)) continue;
         const double d = (kin.base_T_link[static_cast<size_t>(a)] * spheres[i].center_body -
-                          kin.base_T_link[static_cast<size_t>(b)] * spheres[j].center_body).norm() - spheres[i].radius_m - spheres[j].radius_m;
+                          kin.base_T_link[static_cast<size_t>(b)] * spheres[j].center_body)
+                             .norm() -
+                         spheres[i].radius_m - spheres[j].radius_m;
         if (d >= threshold) continue;
         auto it = expect.find({a, b});
         if (it == expect.end() || d < it->second) expect[{a, b}] = d;
@@ -289,19 +320,25 @@ TEST(SphereChecker, CoarseToFineOrderVisitsEveryIndexOnceEndFirst) {
 
 TEST(SphereChecker, BatchedLanesEqualTheScalarPathAndBulletNeverSeesAFalseFree) {
   test::ScratchDir dir;
-  for (const std::string& urdf : {test::ur5eUrdf(), writeMeshRobot(dir.path()), test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh")}) {
+  for (const std::string& urdf : {test::ur5eUrdf(), writeMeshRobot(dir.path()),
+                                  test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh")}) {
     const RobotModel robot = RobotModel::fromUrdfFile(urdf);
     SphereChecker dut(robot);
     CollisionWorld bullet(robot);
     Rng rng(9);
     std::vector<Obstacle> scene;
     for (int i = 0; i < 12; ++i) {
-      Eigen::Isometry3d pose = at(uniform01(rng) * 1.4 - 0.7, uniform01(rng) * 1.4 - 0.7, uniform01(rng) * 0.9);
-      pose.linear() = Eigen::AngleAxisd(uniform01(rng) * 3, Eigen::Vector3d(uniform01(rng), uniform01(rng), 1).normalized())
-                          .toRotationMatrix();
+      Eigen::Isometry3d pose =
+          at(uniform01(rng) * 1.4 - 0.7, uniform01(rng) * 1.4 - 0.7, uniform01(rng) * 0.9);
+      pose.linear() =
+          Eigen::AngleAxisd(uniform01(rng) * 3,
+                            Eigen::Vector3d(uniform01(rng), uniform01(rng), 1).normalized())
+              .toRotationMatrix();
       if (pose.translation().head<2>().norm() < 0.2) continue;
-      const Shape shapes[] = {Box{Eigen::Vector3d(0.3, 0.2, 0.02)}, Cylinder{0.03, 0.3}, Sphere{0.06}, Capsule{0.04, 0.2},
-                              Mesh{std::make_shared<const TriangleMesh>(tessellate(Cylinder{0.05, 0.2}, 12)), "m"}};
+      const Shape shapes[] = {
+          Box{Eigen::Vector3d(0.3, 0.2, 0.02)}, Cylinder{0.03, 0.3}, Sphere{0.06},
+          Capsule{0.04, 0.2},
+          Mesh{std::make_shared<const TriangleMesh>(tessellate(Cylinder{0.05, 0.2}, 12)), "m"}};
       scene.push_back({"o" + std::to_string(i), shapes[i % 5], pose});
     }
     dut.setObstacles(scene);
@@ -325,7 +362,8 @@ TEST(SphereChecker, BatchedLanesEqualTheScalarPathAndBulletNeverSeesAFalseFree) 
     }
     EXPECT_EQ(false_free, 0) << urdf;
     EXPECT_GT(bullet_hits, n / 20) << "the scene should collide sometimes";
-    EXPECT_LT(flagged - bullet_hits, n / 10) << urdf << ": false collisions " << flagged - bullet_hits;
+    EXPECT_LT(flagged - bullet_hits, n / 10)
+        << urdf << ": false collisions " << flagged - bullet_hits;
   }
 }
 
@@ -336,9 +374,12 @@ TEST(ScreenedChecker, AnswersExactlyAsBulletDoes) {
   Rng rng(17);
   std::vector<Obstacle> scene;
   for (int i = 0; i < 10; ++i) {
-    const Eigen::Isometry3d pose = at(uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 0.8);
+    const Eigen::Isometry3d pose =
+        at(uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 1.2 - 0.6, uniform01(rng) * 0.8);
     if (pose.translation().head<2>().norm() < 0.2) continue;
-    scene.push_back({"o" + std::to_string(i), i % 2 ? Shape{Box{Eigen::Vector3d(0.3, 0.05, 0.3)}} : Shape{Cylinder{0.04, 0.5}}, pose});
+    scene.push_back(
+        {"o" + std::to_string(i),
+         i % 2 ? Shape{Box{Eigen::Vector3d(0.3, 0.05, 0.3)}} : Shape{Cylinder{0.04, 0.5}}, pose});
   }
   dut.setObstacles(scene);
   bullet.setObstacles(scene);
@@ -371,8 +412,10 @@ TEST(ScreenedChecker, AnswersExactlyAsBulletDoes) {
     EXPECT_EQ(dut.nearPairs(q, 0.05, true).size(), bullet.nearPairs(q, 0.05, true).size()) << i;
   }
   EXPECT_GT(dut.screenStats().distance_queries_to_bullet, 0);
-  EXPECT_LT(dut.screenStats().distance_queries_to_bullet, 400) << "the spheres should settle the clear configurations";
-  EXPECT_GT(dut.screenStats().cleared, 0) << "the screen should raise (and Bullet clear) some false collisions";
+  EXPECT_LT(dut.screenStats().distance_queries_to_bullet, 400)
+      << "the spheres should settle the clear configurations";
+  EXPECT_GT(dut.screenStats().cleared, 0)
+      << "the screen should raise (and Bullet clear) some false collisions";
   EXPECT_LT(dut.screenStats().flagged, dut.screenStats().configurations);
 }
 

@@ -289,8 +289,9 @@ TEST(DatabaseTest, NewerSchemaVersionIsRejected) {
   const std::string path = dir.file("future.db");
   { Database::open(path); }
   rawExec(path, "PRAGMA user_version = 99;");
-  const std::string expected =
-      path + ": schema version 99 is newer than this fmp build supports (" + std::to_string(kSchemaVersion) + "); upgrade fmp";
+  const std::string expected = path +
+                               ": schema version 99 is newer than this fmp build supports (" +
+                               std::to_string(kSchemaVersion) + "); upgrade fmp";
   EXPECT_EQ(errorMessage([&] { Database::open(path); }), expected);
   EXPECT_EQ(errorMessage([&] { Database::open(path, OpenMode::ReadOnly); }), expected);
   EXPECT_EQ(rawQueryInt(path, "PRAGMA user_version"), 99);
@@ -329,7 +330,8 @@ TEST(DatabaseTest, ReadOnlyNeedsAnExistingCurrentFmpFile) {
   const std::string old = dir.file("old.db");
   rawExec(old, "PRAGMA application_id = 1179471921; CREATE TABLE runs (id INTEGER);");
   const std::string message = errorMessage([&] { Database::open(old, OpenMode::ReadOnly); });
-  EXPECT_TRUE(hasSubstr(message, old + ": schema version 0 is older than this fmp build's (" + std::to_string(kSchemaVersion) + ")"));
+  EXPECT_TRUE(hasSubstr(message, old + ": schema version 0 is older than this fmp build's (" +
+                                     std::to_string(kSchemaVersion) + ")"));
   EXPECT_TRUE(hasSubstr(message, "fmp db init"));
 }
 

@@ -122,7 +122,9 @@ TEST(InspectTest, QueryOnReadOnlyHandleWorksAndSqlErrorsAreReported) {
 
 // Arrays as the schema stores them: a float64 [2,3] matrix, a float32 vector, int32 faces.
 void fillArrays(Database& db) {
-  db.exec("CREATE TABLE arrays (id INTEGER, m BLOB, m_shape TEXT, p BLOB, p_shape TEXT, mesh_faces BLOB, mesh_faces_shape TEXT)");
+  db.exec(
+      "CREATE TABLE arrays (id INTEGER, m BLOB, m_shape TEXT, p BLOB, p_shape TEXT, mesh_faces "
+      "BLOB, mesh_faces_shape TEXT)");
   Statement insert = db.prepare("INSERT INTO arrays VALUES (1, ?1, ?2, ?3, ?4, ?5, ?6)");
   Eigen::MatrixXd m(2, 3);
   m << 1, 2, 3, 4, 5, -0.5;
@@ -137,13 +139,21 @@ TEST(InspectTest, ArrayFunctionsDecodeKnownArrays) {
   Database db = Database::open(dir.file("a.db"));
   fillArrays(db);
   int64_t rows = -1;
-  EXPECT_EQ(query(db, "SELECT fmp_array(m, m_shape) AS m, fmp_array(p, p_shape) AS p, fmp_array(mesh_faces, mesh_faces_shape, 'int32') AS f FROM arrays",
+  EXPECT_EQ(query(db,
+                  "SELECT fmp_array(m, m_shape) AS m, fmp_array(p, p_shape) AS p, "
+                  "fmp_array(mesh_faces, mesh_faces_shape, 'int32') AS f FROM arrays",
                   QueryFormat::Csv, &rows),
             "m,p,f\n\"[[1.0,2.0,3.0],[4.0,5.0,-0.5]]\",\"[0.25,-1.0]\",\"[[0,1,2],[2,1,3]]\"\n");
-  EXPECT_EQ(query(db, "SELECT fmp_at(m, m_shape, 1, 2), fmp_at(m, m_shape, 4), fmp_at(p, p_shape, 1) FROM arrays", QueryFormat::Csv, &rows),
-            "\"fmp_at(m, m_shape, 1, 2)\",\"fmp_at(m, m_shape, 4)\",\"fmp_at(p, p_shape, 1)\"\n-0.5,5.0,-1.0\n");
+  EXPECT_EQ(query(db,
+                  "SELECT fmp_at(m, m_shape, 1, 2), fmp_at(m, m_shape, 4), fmp_at(p, p_shape, 1) "
+                  "FROM arrays",
+                  QueryFormat::Csv, &rows),
+            "\"fmp_at(m, m_shape, 1, 2)\",\"fmp_at(m, m_shape, 4)\",\"fmp_at(p, p_shape, "
+            "1)\"\n-0.5,5.0,-1.0\n");
   // JSON that SQLite's own functions read.
-  EXPECT_EQ(query(db, "SELECT json_extract(fmp_array(m, m_shape), '$[1][0]') AS v FROM arrays", QueryFormat::Csv, &rows), "v\n4.0\n");
+  EXPECT_EQ(query(db, "SELECT json_extract(fmp_array(m, m_shape), '$[1][0]') AS v FROM arrays",
+                  QueryFormat::Csv, &rows),
+            "v\n4.0\n");
 }
 
 TEST(InspectTest, ArrayFunctionErrorsNameTheProblem) {
@@ -151,12 +161,32 @@ TEST(InspectTest, ArrayFunctionErrorsNameTheProblem) {
   Database db = Database::open(dir.file("a.db"));
   fillArrays(db);
   int64_t rows = -1;
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_array(m, '[4,4]') FROM arrays", QueryFormat::Csv, &rows); }), "fmp_array: blob has 48 bytes, which is neither 4 nor 8 bytes for each of the 16 elements of shape [4,4]"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_array(m, m_shape, 'float16') FROM arrays", QueryFormat::Csv, &rows); }), "fmp_array: unknown dtype 'float16'"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_array(m, 'x') FROM arrays", QueryFormat::Csv, &rows); }), "shape must be a JSON array of non-negative integers, got 'x'"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT fmp_at(m, m_shape, 2, 0) FROM arrays", QueryFormat::Csv, &rows); }), "fmp_at: index [2][0] is outside shape [2,3]"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          query(db, "SELECT fmp_array(m, '[4,4]') FROM arrays", QueryFormat::Csv,
+                                &rows);
+                        }),
+                        "fmp_array: blob has 48 bytes, which is neither 4 nor 8 bytes for each of "
+                        "the 16 elements of shape [4,4]"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          query(db, "SELECT fmp_array(m, m_shape, 'float16') FROM arrays",
+                                QueryFormat::Csv, &rows);
+                        }),
+                        "fmp_array: unknown dtype 'float16'"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          query(db, "SELECT fmp_array(m, 'x') FROM arrays", QueryFormat::Csv,
+                                &rows);
+                        }),
+                        "shape must be a JSON array of non-negative integers, got 'x'"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          query(db, "SELECT fmp_at(m, m_shape, 2, 0) FROM arrays", QueryFormat::Csv,
+                                &rows);
+                        }),
+                        "fmp_at: index [2][0] is outside shape [2,3]"));
   // The message names the result row and the column that calls the function.
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { query(db, "SELECT id, fmp_array(m, '[4,4]') FROM arrays", QueryFormat::Table, &rows); }),
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          query(db, "SELECT id, fmp_array(m, '[4,4]') FROM arrays",
+                                QueryFormat::Table, &rows);
+                        }),
                         "(at result row 1, column 'fmp_array(m, '[4,4]')')"));
 }
 
@@ -165,20 +195,27 @@ TEST(InspectTest, QueriesShowArraysBesideTheirShapesUnlessRaw) {
   Database db = Database::open(dir.file("a.db"));
   fillArrays(db);
   std::ostringstream json, raw, markdown;
-  runQuery(db, "SELECT id, m, m_shape, mesh_faces, mesh_faces_shape FROM arrays", QueryFormat::Json, json);
-  EXPECT_EQ(json.str(), "[\n{\"id\":1,\"m\":[[1.0,2.0,3.0],[4.0,5.0,-0.5]],\"m_shape\":\"[2,3]\",\"mesh_faces\":[[0,1,2],[2,1,3]],"
-                        "\"mesh_faces_shape\":\"[2,3]\"}\n]\n");
+  runQuery(db, "SELECT id, m, m_shape, mesh_faces, mesh_faces_shape FROM arrays", QueryFormat::Json,
+           json);
+  EXPECT_EQ(json.str(),
+            "[\n{\"id\":1,\"m\":[[1.0,2.0,3.0],[4.0,5.0,-0.5]],\"m_shape\":\"[2,3]\",\"mesh_"
+            "faces\":[[0,1,2],[2,1,3]],"
+            "\"mesh_faces_shape\":\"[2,3]\"}\n]\n");
   runQuery(db, "SELECT id, m, m_shape FROM arrays", QueryFormat::Json, raw, /*raw_blobs=*/true);
   EXPECT_EQ(raw.str(), "[\n{\"id\":1,\"m\":{\"blob_bytes\":48},\"m_shape\":\"[2,3]\"}\n]\n");
   runQuery(db, "SELECT id, p, p_shape, 'a|b' AS t FROM arrays", QueryFormat::Markdown, markdown);
-  EXPECT_EQ(markdown.str(), "| id | p | p_shape | t |\n|---|---|---|---|\n| 1 | [0.25,-1.0] | [2] | a\\|b |\n");
+  EXPECT_EQ(markdown.str(),
+            "| id | p | p_shape | t |\n|---|---|---|---|\n| 1 | [0.25,-1.0] | [2] | a\\|b |\n");
   // A shape that does not fit names the column and the row.
   EXPECT_TRUE(hasSubstr(errorMessage([&] {
-                std::ostringstream out;
-                runQuery(db, "SELECT m, '[5]' AS m_shape FROM arrays", QueryFormat::Table, out);
-              }), "column 'm', row 1: blob has 48 bytes"));
+                          std::ostringstream out;
+                          runQuery(db, "SELECT m, '[5]' AS m_shape FROM arrays", QueryFormat::Table,
+                                   out);
+                        }),
+                        "column 'm', row 1: blob has 48 bytes"));
   EXPECT_EQ(parseQueryFormat("markdown"), QueryFormat::Markdown);
-  EXPECT_TRUE(hasSubstr(errorMessage([] { parseQueryFormat("xml"); }), "--format xml: expected table, csv, json or markdown"));
+  EXPECT_TRUE(hasSubstr(errorMessage([] { parseQueryFormat("xml"); }),
+                        "--format xml: expected table, csv, json or markdown"));
 }
 
 TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
@@ -199,9 +236,9 @@ TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
   EXPECT_EQ(info.page_size, 4096);
   std::vector<std::string> names;
   for (const auto& table : info.tables) names.push_back(table.table);
-  EXPECT_EQ(names, (std::vector<std::string>{"diversity_results", "eval_results", "eval_runs", "models",
-                                             "problems", "robots", "runs", "scenes", "specs",
-                                             "suite_problems", "suites", "trajectories"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"diversity_results", "eval_results", "eval_runs",
+                                             "models", "problems", "robots", "runs", "scenes",
+                                             "specs", "suite_problems", "suites", "trajectories"}));
   const auto rowsOf = [&](const std::string& name) {
     for (const auto& table : info.tables) {
       if (table.table == name) return table.rows;
@@ -214,7 +251,8 @@ TEST(InspectTest, DescribeListsSchemaJournalAndTableCounts) {
 
   std::ostringstream out;
   printInfo(info, out);
-  EXPECT_TRUE(hasSubstr(out.str(), "schema_version: " + std::to_string(kSchemaVersion) + "\njournal_mode: wal\n"));
+  EXPECT_TRUE(hasSubstr(
+      out.str(), "schema_version: " + std::to_string(kSchemaVersion) + "\njournal_mode: wal\n"));
   EXPECT_TRUE(hasSubstr(out.str(), "  runs               2\n"));
 }
 

@@ -24,11 +24,11 @@ using test::queryText;
 
 // What a test shard holds, so expectations can be summed.
 struct ShardSpec {
-  int tag = 1;                         // makes rows of different shards distinguishable
-  int scenes = 2;                      // each with 2 problems and one trajectory per problem
+  int tag = 1;     // makes rows of different shards distinguishable
+  int scenes = 2;  // each with 2 problems and one trajectory per problem
   std::string spec_hash = "fnv1a64:spec-a";
-  bool second_robot = false;           // also a robot with another URDF (not de-duplicated)
-  bool leave_running = false;          // the run stays 'running' (a killed job)
+  bool second_robot = false;   // also a robot with another URDF (not de-duplicated)
+  bool leave_running = false;  // the run stays 'running' (a killed job)
 };
 
 // Inserts a run distinguishable from other shards' (generate runs of different jobs differ in
@@ -168,14 +168,17 @@ TEST_F(MergeTest, CopiesEveryRowAndRemapsEveryForeignKey) {
   EXPECT_EQ(problemFingerprints(out), expected);
 
   // Provenance: data rows name the copied run of their shard, which keeps its fields.
-  EXPECT_EQ(queryText(out, "SELECT r.note FROM scenes s JOIN runs r ON r.id = s.run_id "
-                           "WHERE json_extract(s.obstacles_json, '$[0]') = 2 LIMIT 1"),
+  EXPECT_EQ(queryText(out,
+                      "SELECT r.note FROM scenes s JOIN runs r ON r.id = s.run_id "
+                      "WHERE json_extract(s.obstacles_json, '$[0]') = 2 LIMIT 1"),
             "merged from " + b + " run 1; job 2");
-  EXPECT_EQ(queryInt(out, "SELECT count(*) FROM trajectories t JOIN problems p "
-                          "ON p.id = t.problem_id WHERE t.run_id <> p.run_id"),
+  EXPECT_EQ(queryInt(out,
+                     "SELECT count(*) FROM trajectories t JOIN problems p "
+                     "ON p.id = t.problem_id WHERE t.run_id <> p.run_id"),
             0);
-  EXPECT_EQ(queryText(out, "SELECT started_at FROM runs WHERE note LIKE 'merged from %a.db run 1%'"),
-            "2024-01-02T00:00:00.000Z");
+  EXPECT_EQ(
+      queryText(out, "SELECT started_at FROM runs WHERE note LIKE 'merged from %a.db run 1%'"),
+      "2024-01-02T00:00:00.000Z");
   EXPECT_EQ(queryText(out, "SELECT status FROM runs WHERE note LIKE 'merged from %a.db run 1%'"),
             "done");
 
@@ -261,8 +264,8 @@ TEST_F(MergeTest, IncompleteShardIsSkippedUnlessIncluded) {
   // the rows merged above, so it is refused.
   {
     Database shard = Database::open(killed);
-    db::Statement finish = shard.prepare(
-        "UPDATE runs SET status = 'done', ended_at = '2024-03-01T00:00:00.000Z'");
+    db::Statement finish =
+        shard.prepare("UPDATE runs SET status = 'done', ended_at = '2024-03-01T00:00:00.000Z'");
     finish.run();
   }
   const MergeReport changed = mergeShards(out_path, {killed}, options);
@@ -305,8 +308,8 @@ TEST_F(MergeTest, OlderSchemaShardAsksForMigration) {
     for (const Migration& step : migrations()) {
       if (step.version <= 2) sql += step.sql;
     }
-    sql += "PRAGMA user_version = 2; PRAGMA application_id = " + std::to_string(kApplicationId) +
-           ";";
+    sql +=
+        "PRAGMA user_version = 2; PRAGMA application_id = " + std::to_string(kApplicationId) + ";";
     EXPECT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
   }
@@ -374,13 +377,16 @@ TEST_F(MergeTest, EvaluationRowsAreRemappedToo) {
   EXPECT_TRUE(check(out).ok);
   // The result still names the problem with seed 1010 (shard a, scene 1, problem 0) and its
   // trajectory, and the run of its model.
-  EXPECT_EQ(queryInt(out, "SELECT p.seed FROM eval_results e JOIN problems p ON p.id = e.problem_id"),
+  EXPECT_EQ(
+      queryInt(out, "SELECT p.seed FROM eval_results e JOIN problems p ON p.id = e.problem_id"),
+      1010);
+  EXPECT_EQ(queryInt(out,
+                     "SELECT t.seed FROM eval_results e JOIN trajectories t "
+                     "ON t.id = e.trajectory_id"),
             1010);
-  EXPECT_EQ(queryInt(out, "SELECT t.seed FROM eval_results e JOIN trajectories t "
-                          "ON t.id = e.trajectory_id"),
-            1010);
-  EXPECT_EQ(queryInt(out, "SELECT count(*) FROM eval_runs e JOIN models m ON m.id = e.model_id "
-                          "WHERE m.run_id = e.run_id AND m.dataset_hash = 'fnv1a64:d'"),
+  EXPECT_EQ(queryInt(out,
+                     "SELECT count(*) FROM eval_runs e JOIN models m ON m.id = e.model_id "
+                     "WHERE m.run_id = e.run_id AND m.dataset_hash = 'fnv1a64:d'"),
             1);
 }
 

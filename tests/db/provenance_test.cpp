@@ -2,7 +2,6 @@
 #include "fmp/db/provenance.h"
 
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -118,7 +117,8 @@ TEST(ProvenanceTest, StaleRunsOfDeadProcessesAreEndedAndLiveOnesAreLeft) {
   const int64_t dead = beginRun(db, {"expert", 2, "{}", "batch"});
   db.exec("UPDATE runs SET pid = " + std::to_string(child) + " WHERE id = " + std::to_string(dead));
   const int64_t elsewhere = beginRun(db, {"eval", 3, "{}", ""});
-  db.exec("UPDATE runs SET pid = " + std::to_string(child) + ", host = 'another-node' WHERE id = " + std::to_string(elsewhere));
+  db.exec("UPDATE runs SET pid = " + std::to_string(child) +
+          ", host = 'another-node' WHERE id = " + std::to_string(elsewhere));
   const int64_t done = beginRun(db, {"train", 4, "{}", ""});
   endRun(db, done, "done");
 
@@ -133,16 +133,18 @@ TEST(ProvenanceTest, StaleRunsOfDeadProcessesAreEndedAndLiveOnesAreLeft) {
   EXPECT_EQ(after[0].status, "running");      // this process: alive
   EXPECT_EQ(after[1].status, "interrupted");  // its process is gone
   EXPECT_FALSE(after[1].ended_at.empty());
-  EXPECT_EQ(after[1].note, "batch; ended by fmp db runs --end-stale: process " + std::to_string(child) + " on " + hostName() + " is gone");
-  EXPECT_EQ(after[2].status, "running");      // another host: nothing here can tell
+  EXPECT_EQ(after[1].note, "batch; ended by fmp db runs --end-stale: process " +
+                               std::to_string(child) + " on " + hostName() + " is gone");
+  EXPECT_EQ(after[2].status, "running");  // another host: nothing here can tell
   EXPECT_EQ(after[3].status, "done");
-  EXPECT_TRUE(endStaleRuns(db).empty());      // once
+  EXPECT_TRUE(endStaleRuns(db).empty());  // once
   // Under the file's lock nothing writes it: every run still 'running' ends, any host.
   EXPECT_EQ(endRunningRuns(db, "requeued").size(), 2u);
   const std::vector<RunRow> ended = listRuns(db);
   EXPECT_EQ(ended[0].status, "interrupted");
   EXPECT_EQ(ended[2].status, "interrupted");
-  EXPECT_EQ(ended[2].note.substr(ended[2].note.size() - 44), "ended by fmp db runs --end-running: requeued");
+  EXPECT_EQ(ended[2].note.substr(ended[2].note.size() - 44),
+            "ended by fmp db runs --end-running: requeued");
   EXPECT_EQ(ended[3].status, "done");
   EXPECT_TRUE(endRunningRuns(db, "again").empty());
   (void)live;

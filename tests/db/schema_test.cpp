@@ -34,9 +34,9 @@ const std::set<std::string> kV1Tables = {"runs",   "robots",    "specs",
                                          "scenes", "problems",  "trajectories",
                                          "models", "eval_runs", "eval_results"};
 // Tables after every migration (v4 adds the evaluator's suites and diversity study).
-const std::set<std::string> kAllTables = {"runs",         "robots",         "specs",          "scenes",
-                                          "problems",     "trajectories",   "models",         "eval_runs",
-                                          "eval_results", "suites",         "suite_problems", "diversity_results"};
+const std::set<std::string> kAllTables = {
+    "runs",   "robots",    "specs",        "scenes", "problems",       "trajectories",
+    "models", "eval_runs", "eval_results", "suites", "suite_problems", "diversity_results"};
 
 TEST(SchemaTest, MigrationsAreNumberedWithoutGapsUpToTheSchemaVersion) {
   ASSERT_FALSE(migrations().empty());
@@ -139,11 +139,11 @@ TEST(SchemaTest, VersionOneFileIsMigratedKeepingItsRows) {
   {
     sqlite3* raw = nullptr;
     ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
-    const std::string sql = std::string(migrations()[0].sql) +
-                            "PRAGMA user_version = 1; PRAGMA application_id = " +
-                            std::to_string(kApplicationId) +
-                            "; INSERT INTO runs (kind, code_version, settings_json, started_at) "
-                            "VALUES ('generate', 'old', '{}', 't');";
+    const std::string sql =
+        std::string(migrations()[0].sql) +
+        "PRAGMA user_version = 1; PRAGMA application_id = " + std::to_string(kApplicationId) +
+        "; INSERT INTO runs (kind, code_version, settings_json, started_at) "
+        "VALUES ('generate', 'old', '{}', 't');";
     ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
   }
@@ -151,11 +151,13 @@ TEST(SchemaTest, VersionOneFileIsMigratedKeepingItsRows) {
   EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
   EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM runs WHERE code_version = 'old'"), 1);
   // v2 columns exist after the migration.
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('scenes') WHERE name IN "
-                          "('scene_index', 'metadata_json')"),
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT count(*) FROM pragma_table_info('scenes') WHERE name IN "
+                     "('scene_index', 'metadata_json')"),
             2);
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('problems') WHERE name IN "
-                          "('problem_index', 'start_kind')"),
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT count(*) FROM pragma_table_info('problems') WHERE name IN "
+                     "('problem_index', 'start_kind')"),
             2);
 }
 
@@ -171,16 +173,23 @@ TEST(SchemaTest, VersionThreeFileGainsSuitesAndTheyAreImmutable) {
       if (m.version <= 3) sql += m.sql;
     }
     sql += "PRAGMA user_version = 3; PRAGMA application_id = " + std::to_string(kApplicationId) +
-           "; INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', 'v3', '{}', 't');"
-           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES (1, 'h', 'rrtc', '{}', 't');";
+           "; INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', "
+           "'v3', '{}', 't');"
+           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES "
+           "(1, 'h', 'rrtc', '{}', 't');";
     ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
     sqlite3_close(raw);
   }
   Database dut = Database::open(path);
   EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
   EXPECT_EQ(namesOf(dut, "table"), kAllTables);
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM eval_runs WHERE planner = 'rrtc' AND suite_id IS NULL AND config_hash IS NULL"), 1);
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM pragma_table_info('eval_results') WHERE name = 'run_id'"), 1);
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT count(*) FROM eval_runs WHERE planner = 'rrtc' AND suite_id IS NULL "
+                     "AND config_hash IS NULL"),
+            1);
+  EXPECT_EQ(
+      queryInt(dut, "SELECT count(*) FROM pragma_table_info('eval_results') WHERE name = 'run_id'"),
+      1);
 
   const int64_t run = test::insertRun(dut);
   const int64_t robot = test::insertRobot(dut, run);
@@ -188,27 +197,38 @@ TEST(SchemaTest, VersionThreeFileGainsSuitesAndTheyAreImmutable) {
   const int64_t member = test::insertProblem(dut, run, scene, robot);
   const int64_t other_scene = test::insertScene(dut, run);
   const int64_t outsider = test::insertProblem(dut, run, other_scene, robot);
-  dut.exec("INSERT INTO suites (run_id, name, hash, problem_count, families_json, settings_json) VALUES (" +
-           std::to_string(run) + ", 's', 'fnv1a64:0', 1, '{}', '{}')");
+  dut.exec(
+      "INSERT INTO suites (run_id, name, hash, problem_count, families_json, settings_json) VALUES "
+      "(" +
+      std::to_string(run) + ", 's', 'fnv1a64:0', 1, '{}', '{}')");
   const int64_t suite = dut.lastInsertId();
-  dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" + std::to_string(suite) + ", " +
-           std::to_string(member) + ", 0)");
+  dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" +
+           std::to_string(suite) + ", " + std::to_string(member) + ", 0)");
   const std::string id = std::to_string(member);
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE problems SET seed = 9 WHERE id = " + id); }),
-                        "problem belongs to a suite, which is immutable"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("DELETE FROM problems WHERE id = " + id); }), "immutable"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE scenes SET family = 'x' WHERE id = " + std::to_string(scene)); }),
-                        "scene belongs to a suite"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("DELETE FROM suite_problems"); }), "immutable"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("UPDATE suites SET hash = 'x'"); }), "immutable"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { dut.exec("UPDATE problems SET seed = 9 WHERE id = " + id); }),
+                "problem belongs to a suite, which is immutable"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { dut.exec("DELETE FROM problems WHERE id = " + id); }),
+                        "immutable"));
   EXPECT_TRUE(hasSubstr(errorMessage([&] {
-                          dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" +
-                                   std::to_string(suite) + ", " + std::to_string(outsider) + ", 1)");
+                          dut.exec("UPDATE scenes SET family = 'x' WHERE id = " +
+                                   std::to_string(scene));
                         }),
-                        "suite is complete"));
+                        "scene belongs to a suite"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { dut.exec("DELETE FROM suite_problems"); }), "immutable"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { dut.exec("UPDATE suites SET hash = 'x'"); }), "immutable"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] {
+                  dut.exec("INSERT INTO suite_problems (suite_id, problem_id, position) VALUES (" +
+                           std::to_string(suite) + ", " + std::to_string(outsider) + ", 1)");
+                }),
+                "suite is complete"));
   // Rows outside every suite stay editable.
   EXPECT_NO_THROW(dut.exec("UPDATE problems SET seed = 9 WHERE id = " + std::to_string(outsider)));
-  EXPECT_NO_THROW(dut.exec("UPDATE scenes SET family = 'box' WHERE id = " + std::to_string(other_scene)));
+  EXPECT_NO_THROW(
+      dut.exec("UPDATE scenes SET family = 'box' WHERE id = " + std::to_string(other_scene)));
 }
 
 /// Every row of `table` as text, in rowid order, over the given columns (the old file's).
@@ -220,14 +240,17 @@ std::string tableText(sqlite3* raw, const std::string& table, const std::string&
   size_t start = 0;
   while (start <= columns.size()) {
     const size_t comma = columns.find(',', start);
-    const std::string c = columns.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string c =
+        columns.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     joined += (joined.empty() ? "" : " || ',' || ") + std::string("quote(") + c + ")";
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
   const std::string q = "SELECT " + joined + " FROM " + table + " ORDER BY rowid";
-  EXPECT_EQ(sqlite3_prepare_v2(raw, q.c_str(), -1, &st, nullptr), SQLITE_OK) << q << ": " << sqlite3_errmsg(raw);
-  while (sqlite3_step(st) == SQLITE_ROW) text += std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) + "\n";
+  EXPECT_EQ(sqlite3_prepare_v2(raw, q.c_str(), -1, &st, nullptr), SQLITE_OK)
+      << q << ": " << sqlite3_errmsg(raw);
+  while (sqlite3_step(st) == SQLITE_ROW)
+    text += std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))) + "\n";
   sqlite3_finalize(st);
   return text;
 }
@@ -237,7 +260,9 @@ std::string columnsOf(sqlite3* raw, const std::string& table) {
   sqlite3_stmt* st = nullptr;
   const std::string q = "SELECT name FROM pragma_table_info('" + table + "') ORDER BY cid";
   EXPECT_EQ(sqlite3_prepare_v2(raw, q.c_str(), -1, &st, nullptr), SQLITE_OK);
-  while (sqlite3_step(st) == SQLITE_ROW) columns += (columns.empty() ? "" : ",") + std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)));
+  while (sqlite3_step(st) == SQLITE_ROW)
+    columns += (columns.empty() ? "" : ",") +
+               std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)));
   sqlite3_finalize(st);
   return columns;
 }
@@ -255,27 +280,42 @@ TEST(SchemaTest, VersionFourResultsFileKeepsEveryRowAndGainsTheViews) {
     for (const Migration& m : migrations()) {
       if (m.version <= 4) sql += m.sql;
     }
-    sql += "PRAGMA user_version = 4; PRAGMA application_id = " + std::to_string(kApplicationId) + ";"
-           "INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', 'v4', '{}', 't');"
-           "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, base_link, tip_link) "
+    sql += "PRAGMA user_version = 4; PRAGMA application_id = " + std::to_string(kApplicationId) +
+           ";"
+           "INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('eval', 'v4', "
+           "'{}', 't');"
+           "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, "
+           "base_link, tip_link) "
            "  VALUES (1, 'arm', 'arm.urdf', 'sha256:00', 2, '[\"j1\",\"j2\"]', 'base', 'tip');"
-           "INSERT INTO scenes (run_id, family, seed, base_pose) VALUES (1, 'shelf', 1, zeroblob(128));"
-           "INSERT INTO problems (run_id, scene_id, robot_id, family, split, start, start_shape, goal, goal_shape, goal_pose) "
-           "  VALUES (1, 1, 1, 'shelf', 'heldout', x'00000000000000000000000000000040', '[2]', zeroblob(16), '[2]', zeroblob(128)),"
-           "         (1, 1, 1, 'shelf', 'heldout', zeroblob(16), '[2]', zeroblob(16), '[2]', zeroblob(128));"
-           "INSERT INTO trajectories (run_id, problem_id, planner, status, time_s, length_rad, smoothness, jerk, solver_stats_json, attempts) "
-           "  VALUES (1, 1, 'expert', 'success', 0.5, 2.0, 0.001, 0.002, '{\"source\":\"optimizer\",\"plan_s\":0.1}', 1);"
-           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES (1, 'h', 'fmp-100', '{\"candidates\":100,\"model\":{\"name\":\"m\"}}', 't');"
-           "INSERT INTO eval_results (eval_run_id, problem_id, status, time_s, success_5cm, success_1cm, length_rad, smoothness, jerk) "
-           "  VALUES (1, 1, 'success', 0.2, 1, 1, 3.0, 0.01, 0.02), (1, 2, 'collision', 0.4, 0, 0, 5.0, 0.03, 0.04);";
-    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(raw);
-    for (const std::string& t : kAllTables) before[t] = columnsOf(raw, t) + "\n" + tableText(raw, t, columnsOf(raw, t));
+           "INSERT INTO scenes (run_id, family, seed, base_pose) VALUES (1, 'shelf', 1, "
+           "zeroblob(128));"
+           "INSERT INTO problems (run_id, scene_id, robot_id, family, split, start, start_shape, "
+           "goal, goal_shape, goal_pose) "
+           "  VALUES (1, 1, 1, 'shelf', 'heldout', x'00000000000000000000000000000040', '[2]', "
+           "zeroblob(16), '[2]', zeroblob(128)),"
+           "         (1, 1, 1, 'shelf', 'heldout', zeroblob(16), '[2]', zeroblob(16), '[2]', "
+           "zeroblob(128));"
+           "INSERT INTO trajectories (run_id, problem_id, planner, status, time_s, length_rad, "
+           "smoothness, jerk, solver_stats_json, attempts) "
+           "  VALUES (1, 1, 'expert', 'success', 0.5, 2.0, 0.001, 0.002, "
+           "'{\"source\":\"optimizer\",\"plan_s\":0.1}', 1);"
+           "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES "
+           "(1, 'h', 'fmp-100', '{\"candidates\":100,\"model\":{\"name\":\"m\"}}', 't');"
+           "INSERT INTO eval_results (eval_run_id, problem_id, status, time_s, success_5cm, "
+           "success_1cm, length_rad, smoothness, jerk) "
+           "  VALUES (1, 1, 'success', 0.2, 1, 1, 3.0, 0.01, 0.02), (1, 2, 'collision', 0.4, 0, 0, "
+           "5.0, 0.03, 0.04);";
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sqlite3_errmsg(raw);
+    for (const std::string& t : kAllTables)
+      before[t] = columnsOf(raw, t) + "\n" + tableText(raw, t, columnsOf(raw, t));
     sqlite3_close(raw);
   }
   {
     Database dut = Database::open(path);
     EXPECT_EQ(dut.schemaVersion(), kSchemaVersion);
-    EXPECT_EQ(namesOf(dut, "view"), (std::set<std::string>{"v_dataset", "v_expert", "v_results", "v_table1"}));
+    EXPECT_EQ(namesOf(dut, "view"),
+              (std::set<std::string>{"v_dataset", "v_expert", "v_results", "v_table1"}));
   }
   {
     sqlite3* raw = nullptr;
@@ -288,9 +328,14 @@ TEST(SchemaTest, VersionFourResultsFileKeepsEveryRowAndGainsTheViews) {
   }
   Database dut = Database::open(path, OpenMode::ReadOnly);
   // One row per task, with the run's planner, N and model.
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_results WHERE planner = 'fmp-100' AND n = 100 AND model = 'm' AND family = 'shelf'"), 2);
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT count(*) FROM v_results WHERE planner = 'fmp-100' AND n = 100 AND "
+                     "model = 'm' AND family = 'shelf'"),
+            2);
   // Table I: SR over both tasks, C, S and J over the success only, T over both.
-  Statement t1 = dut.prepare("SELECT tasks, sr_pct, t_n, t_mean, t_std, c_n, c_mean, c_std FROM v_table1 WHERE family = 'all'");
+  Statement t1 = dut.prepare(
+      "SELECT tasks, sr_pct, t_n, t_mean, t_std, c_n, c_mean, c_std FROM v_table1 WHERE family = "
+      "'all'");
   ASSERT_TRUE(t1.step());
   EXPECT_EQ(t1.columnInt64(0), 2);
   EXPECT_DOUBLE_EQ(t1.columnDouble(1), 50.0);
@@ -303,8 +348,14 @@ TEST(SchemaTest, VersionFourResultsFileKeepsEveryRowAndGainsTheViews) {
   EXPECT_FALSE(t1.step());
   EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_table1"), 2);  // shelf and all
   // The expert's problem, and the dataset counts.
-  EXPECT_EQ(queryInt(dut, "SELECT count(*) FROM v_expert WHERE problem_id = 1 AND source = 'optimizer' AND attempts = 1 AND s = 0.001"), 1);
-  EXPECT_EQ(queryInt(dut, "SELECT scenes * 100 + problems * 10 + trajectories FROM v_dataset WHERE family = 'shelf' AND split = 'heldout'"), 121);
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT count(*) FROM v_expert WHERE problem_id = 1 AND source = 'optimizer' "
+                     "AND attempts = 1 AND s = 0.001"),
+            1);
+  EXPECT_EQ(queryInt(dut,
+                     "SELECT scenes * 100 + problems * 10 + trajectories FROM v_dataset WHERE "
+                     "family = 'shelf' AND split = 'heldout'"),
+            121);
   // fmp_array on the migrated rows: start of problem 1 is (0, 2).
   Statement a = dut.prepare("SELECT fmp_array(start, start_shape) FROM problems WHERE id = 1");
   ASSERT_TRUE(a.step());

@@ -17,7 +17,8 @@ using test::hasSubstr;
 
 // A trajectory of `problem` with `rows` waypoints; metrics as given (nullopt stores NULL).
 void insertTrajectory(Database& db, int64_t run, int64_t problem, const std::string& status,
-                      std::optional<double> length, int rows, const std::string& planner = "rrtc+ipopt") {
+                      std::optional<double> length, int rows,
+                      const std::string& planner = "rrtc+ipopt") {
   Statement insert = db.prepare(
       "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, "
       "time_s, length_rad, smoothness, jerk) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)");
@@ -108,7 +109,8 @@ TEST_F(StatsTest, CountsByFamilySplitPlannerAndStatus) {
   EXPECT_EQ(dut.problems, 5);
   EXPECT_EQ(dut.trajectories, 7);
   EXPECT_EQ(dut.scenes_by_family, (std::map<std::string, int64_t>{{"shelf1", 1}, {"tabletop", 2}}));
-  EXPECT_EQ(dut.problems_by_family, (std::map<std::string, int64_t>{{"shelf1", 2}, {"tabletop", 3}}));
+  EXPECT_EQ(dut.problems_by_family,
+            (std::map<std::string, int64_t>{{"shelf1", 2}, {"tabletop", 3}}));
   EXPECT_EQ(dut.problems_by_split, (std::map<std::string, int64_t>{{"train", 4}, {"val", 1}}));
   EXPECT_EQ(dut.trajectories_by_family,
             (std::map<std::string, int64_t>{{"shelf1", 2}, {"tabletop", 5}}));

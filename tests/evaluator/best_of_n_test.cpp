@@ -39,7 +39,8 @@ class BestOfNTest : public ::testing::Test {
     valid_ = valid;
     // δ_safe below the valid path's clearance so its cost is 0.
     double clearance = 1.0;
-    for (const Eigen::VectorXd& q : valid_) clearance = std::min(clearance, world_.sceneDistance(q, 0.1).distance_m);
+    for (const Eigen::VectorXd& q : valid_)
+      clearance = std::min(clearance, world_.sceneDistance(q, 0.1).distance_m);
     ASSERT_GT(clearance, 1e-4);
     settings_.safety_distance_m = std::min(0.01, clearance / 2);
   }
@@ -68,7 +69,8 @@ TEST_F(BestOfNTest, FirstValidPicksTheValidCandidateAfterCheckingThree) {
   EXPECT_EQ(r.checks[1].cost, -1);
   EXPECT_EQ(r.checks[1].configurations_checked, 0);
   EXPECT_EQ(r.checks[2].cost, 0);
-  EXPECT_EQ(r.configurations_checked, r.checks[0].configurations_checked + r.checks[2].configurations_checked);
+  EXPECT_EQ(r.configurations_checked,
+            r.checks[0].configurations_checked + r.checks[2].configurations_checked);
   // The returned path ends at the first waypoint that reaches the goal.
   ASSERT_EQ(static_cast<int>(r.path.size()), r.checks[2].goal_waypoint + 1);
   const PathMetrics m = measurePath(world_, r.path, goal_pose_, MetricSettings{});
@@ -102,7 +104,8 @@ TEST_F(BestOfNTest, MinCostCountsEveryCostlyWaypoint) {
   int expected = 0;
   const size_t g = static_cast<size_t>(r.checks[0].goal_waypoint);
   for (size_t t = 1; t <= g; ++t) {
-    if (world_.sceneDistance(through_[t], settings_.safety_distance_m).distance_m < settings_.safety_distance_m ||
+    if (world_.sceneDistance(through_[t], settings_.safety_distance_m).distance_m <
+            settings_.safety_distance_m ||
         world_.inSelfCollision(through_[t])) {
       ++expected;
     }
@@ -111,7 +114,8 @@ TEST_F(BestOfNTest, MinCostCountsEveryCostlyWaypoint) {
   EXPECT_EQ(r.checks[0].cost, expected);
   EXPECT_TRUE(r.checks[0].cost_exact);
   EXPECT_EQ(r.checks[1].cost, 0);  // free, but it misses the goal
-  EXPECT_EQ(r.checks[0].configurations_checked, static_cast<int>(g));  // waypoints 1..g, no early exit
+  EXPECT_EQ(r.checks[0].configurations_checked,
+            static_cast<int>(g));  // waypoints 1..g, no early exit
 }
 
 TEST_F(BestOfNTest, WithoutAValidCandidateTheGoalReachingOneIsReturnedUnsatisfied) {
@@ -131,14 +135,16 @@ TEST_F(BestOfNTest, WithoutAValidCandidateTheGoalReachingOneIsReturnedUnsatisfie
 
 TEST_F(BestOfNTest, APassedDeadlineStopsBeforeTheNextCandidate) {
   // Already passed: nothing is examined, nothing is chosen.
-  const BestOfNResult none = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_, settings_, Deadline::after(0.0));
+  const BestOfNResult none = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_,
+                                           settings_, Deadline::after(0.0));
   EXPECT_TRUE(none.stopped_at_deadline);
   EXPECT_EQ(none.candidates_checked, 0);
   EXPECT_EQ(none.chosen, -1);
   EXPECT_FALSE(none.satisfied);
   EXPECT_TRUE(none.path.empty());
   // Far away: the same choice as without one.
-  const BestOfNResult all = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_, settings_, Deadline::after(3600.0));
+  const BestOfNResult all = selectBestOfN(world_, {through_, misses_, valid_}, goal_pose_,
+                                          settings_, Deadline::after(3600.0));
   EXPECT_FALSE(all.stopped_at_deadline);
   EXPECT_EQ(all.chosen, 2);
   EXPECT_TRUE(all.satisfied);
@@ -172,7 +178,8 @@ TEST_F(BestOfNTest, DiversityOfKnownOffsetsAndCounts) {
   EXPECT_EQ(r.joint_rad.n, 1);
   EXPECT_NEAR(r.joint_rad.mean, 0.3, 1e-12);
   EXPECT_NEAR(r.joint_rad.std, 0.0, 1e-12);
-  const DiversityResult three = measureDiversity(world_, {valid_, through_, misses_}, goal_pose_, settings_);
+  const DiversityResult three =
+      measureDiversity(world_, {valid_, through_, misses_}, goal_pose_, settings_);
   EXPECT_EQ(three.joint_rad.n, 3);
   EXPECT_EQ(three.goal_reaching, 2);
   EXPECT_EQ(three.collision_free, 2);  // valid and misses

@@ -23,7 +23,8 @@ int64_t count(db::Database& db, const std::string& sql) {
 /// Straight joint-space line start -> goal; `throw_on` problem ids throw; `sleep_ms` per task.
 class LinePlanner : public Planner {
  public:
-  LinePlanner(std::set<int64_t> throw_on, int sleep_ms) : throw_on_(std::move(throw_on)), sleep_ms_(sleep_ms) {}
+  LinePlanner(std::set<int64_t> throw_on, int sleep_ms)
+      : throw_on_(std::move(throw_on)), sleep_ms_(sleep_ms) {}
   PlannerOutput plan(const Task& task, TaskWorld&) override {
     if (sleep_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
     if (throw_on_.count(task.problem_id)) throw Error("planner crashed on purpose");
@@ -68,12 +69,15 @@ PlannerSpec spec(const std::string& kind) {
   return s;
 }
 
-/// Sleeps `seconds` on one problem (a planner that ignores every budget); a straight line elsewhere.
+/// Sleeps `seconds` on one problem (a planner that ignores every budget); a straight line
+/// elsewhere.
 class SleepyPlanner : public LinePlanner {
  public:
-  SleepyPlanner(int64_t sleep_on, double seconds) : LinePlanner({}, 0), sleep_on_(sleep_on), seconds_(seconds) {}
+  SleepyPlanner(int64_t sleep_on, double seconds)
+      : LinePlanner({}, 0), sleep_on_(sleep_on), seconds_(seconds) {}
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
-    if (task.problem_id == sleep_on_) std::this_thread::sleep_for(std::chrono::duration<double>(seconds_));
+    if (task.problem_id == sleep_on_)
+      std::this_thread::sleep_for(std::chrono::duration<double>(seconds_));
     return LinePlanner::plan(task, world);
   }
 
@@ -85,9 +89,11 @@ class SleepyPlanner : public LinePlanner {
 /// "line", "crashy" (throws on the first task), "none" (never finds a path), "slow" (50 ms),
 /// "segv" (crashes its process on the first task), "sleepy" (sleeps 20 s on the first task).
 PlannerFactory testFactory(int64_t crash_problem) {
-  return [crash_problem](const PlannerSpec& s, const PlannerConfig&, WorkerResources&) -> std::unique_ptr<Planner> {
+  return [crash_problem](const PlannerSpec& s, const PlannerConfig&,
+                         WorkerResources&) -> std::unique_ptr<Planner> {
     if (s.kind == "line") return std::make_unique<LinePlanner>(std::set<int64_t>{}, 0);
-    if (s.kind == "crashy") return std::make_unique<LinePlanner>(std::set<int64_t>{crash_problem}, 0);
+    if (s.kind == "crashy")
+      return std::make_unique<LinePlanner>(std::set<int64_t>{crash_problem}, 0);
     if (s.kind == "slow") return std::make_unique<LinePlanner>(std::set<int64_t>{}, 50);
     if (s.kind == "none") return std::make_unique<NoPathPlanner>();
     if (s.kind == "segv") return std::make_unique<SegfaultPlanner>(crash_problem);
@@ -123,23 +129,36 @@ TEST_F(EvaluateTest, StatusesAreRecordedAndACrashingTaskDoesNotStopTheRun) {
   // The results file is self-contained: suite, problems, scenes copied; every foreign key resolves.
   EXPECT_TRUE(db::check(db).ok);
   EXPECT_EQ(count(db, "SELECT count(*) FROM suites WHERE hash = '" + suite_.hash + "'"), 1);
-  const std::string line = std::to_string(r.runs[0].eval_run_id), crashy = std::to_string(r.runs[1].eval_run_id),
+  const std::string line = std::to_string(r.runs[0].eval_run_id),
+                    crashy = std::to_string(r.runs[1].eval_run_id),
                     none = std::to_string(r.runs[2].eval_run_id);
   // The straight line succeeds in the empty tabletop scene and hits the wall in the box scene.
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results r JOIN problems p ON p.id = r.problem_id WHERE eval_run_id = " + line +
-                          " AND p.family = 'tabletop' AND status = 'success' AND success_5cm = 1 AND success_1cm = 1"),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM eval_results r JOIN problems p ON p.id = r.problem_id "
+                  "WHERE eval_run_id = " +
+                      line +
+                      " AND p.family = 'tabletop' AND status = 'success' AND success_5cm = 1 AND "
+                      "success_1cm = 1"),
             2);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results r JOIN problems p ON p.id = r.problem_id WHERE eval_run_id = " + line +
-                          " AND p.family = 'box' AND status = 'collision' AND success_5cm = 0"),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM eval_results r JOIN problems p ON p.id = r.problem_id "
+                  "WHERE eval_run_id = " +
+                      line + " AND p.family = 'box' AND status = 'collision' AND success_5cm = 0"),
             2);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + crashy), 4);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + crashy +
-                          " AND status = 'error' AND json_extract(details_json, '$.error') = 'planner crashed on purpose'"),
+                          " AND status = 'error' AND json_extract(details_json, '$.error') = "
+                          "'planner crashed on purpose'"),
             1);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + none + " AND status = 'no_path' AND length_rad IS NULL"), 4);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE eval_run_id = " + none +
+                          " AND status = 'no_path' AND length_rad IS NULL"),
+            4);
   // Metrics and provenance on the successful rows.
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'success' AND time_s >= 0 AND length_rad > 2.0 "
-                      "AND trajectory_id IS NOT NULL AND run_id = " + std::to_string(r.run_id)),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM eval_results WHERE status = 'success' AND time_s >= 0 AND "
+                  "length_rad > 2.0 "
+                  "AND trajectory_id IS NOT NULL AND run_id = " +
+                      std::to_string(r.run_id)),
             3);  // 2 line + 1 crashy (its other tabletop task)
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_runs WHERE ended_at IS NOT NULL"), 3);
@@ -150,11 +169,15 @@ TEST_F(EvaluateTest, AWorkerProcessThatCrashesCostsOneErrorRow) {
   const EvalReport r = runEvaluation(settings_, test::ur5e(), testFactory(first_problem_));
   EXPECT_EQ(r.runs[0].processed, 4);
   db::Database db = db::Database::open(results_path_);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " + std::to_string(first_problem_) +
-                          // signal 11; signal 6 or exit code 1 where AddressSanitizer catches the fault
-                          " AND json_extract(details_json, '$.error') IN ('worker process died (signal 11 (Segmentation fault))', "
-                          "'worker process died (signal 6 (Aborted))', 'worker process died (exit code 1)')"),
-            1);
+  EXPECT_EQ(
+      count(db,
+            "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " +
+                std::to_string(first_problem_) +
+                // signal 11; signal 6 or exit code 1 where AddressSanitizer catches the fault
+                " AND json_extract(details_json, '$.error') IN ('worker process died (signal 11 "
+                "(Segmentation fault))', "
+                "'worker process died (signal 6 (Aborted))', 'worker process died (exit code 1)')"),
+      1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status != 'error'"), 3);
   EXPECT_EQ(count(db, "SELECT count(*) FROM runs WHERE kind = 'eval' AND status = 'done'"), 1);
 }
@@ -170,18 +193,23 @@ TEST_F(EvaluateTest, ATaskPastItsTimeoutIsStoppedAtTheDeadlineAndRecordedTimeout
   EXPECT_LT(wall, 15.0);  // the planner sleeps 20 s: it was stopped, not waited for
   EXPECT_EQ(r.runs[0].processed, 4);
   db::Database db = db::Database::open(results_path_);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status = 'timeout' AND time_s = 1.5 AND problem_id = " +
-                          std::to_string(first_problem_) + " AND json_extract(details_json, '$.error') LIKE '%hard deadline%'"),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM eval_results WHERE status = 'timeout' AND time_s = 1.5 AND "
+                  "problem_id = " +
+                      std::to_string(first_problem_) +
+                      " AND json_extract(details_json, '$.error') LIKE '%hard deadline%'"),
             1);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status IN ('success', 'collision')"), 3);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results WHERE status IN ('success', 'collision')"),
+            3);
   // A timeout is final: a resumed run has nothing left.
   EXPECT_EQ(runEvaluation(settings_, test::ur5e(), testFactory(first_problem_)).runs[0].pending, 0);
 }
 
 TEST_F(EvaluateTest, ACrashedTaskRunsAgainOnceThenOnlyWithRetryErrors) {
   settings_.planners = {spec("segv")};
-  const std::string crashed = "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " +
-                              std::to_string(first_problem_) + " AND json_extract(details_json, '$.error_attempts') = ";
+  const std::string crashed =
+      "SELECT count(*) FROM eval_results WHERE status = 'error' AND problem_id = " +
+      std::to_string(first_problem_) + " AND json_extract(details_json, '$.error_attempts') = ";
   EXPECT_EQ(runEvaluation(settings_, test::ur5e(), testFactory(first_problem_)).runs[0].pending, 4);
   {
     db::Database db = db::Database::open(results_path_);
@@ -219,8 +247,10 @@ TEST_F(EvaluateTest, ThreadsAndProcessesWriteTheSameRows) {
   threads.isolation = WorkerIsolation::Threads;
   runEvaluation(threads, test::ur5e(), testFactory(0));
   const std::string rows =
-      "SELECT group_concat(planner || ':' || r.problem_id || ':' || status || ':' || ifnull(printf('%.17g', length_rad), '-') || ':' || "
-      "ifnull(printf('%.17g', min_clearance_m), '-'), ';') FROM (SELECT * FROM eval_results ORDER BY eval_run_id, problem_id) r "
+      "SELECT group_concat(planner || ':' || r.problem_id || ':' || status || ':' || "
+      "ifnull(printf('%.17g', length_rad), '-') || ':' || "
+      "ifnull(printf('%.17g', min_clearance_m), '-'), ';') FROM (SELECT * FROM eval_results ORDER "
+      "BY eval_run_id, problem_id) r "
       "JOIN eval_runs e ON e.id = r.eval_run_id";
   db::Database a = db::Database::open(results_path_), b = db::Database::open(threads_path);
   db::Statement sa = a.prepare(rows), sb = b.prepare(rows);
@@ -287,7 +317,9 @@ TEST_F(EvaluateTest, KilledEvaluationContinuesWithoutDuplicates) {
   runEvaluation(settings_, test::ur5e(), testFactory(0));
   db::Database db = db::Database::open(results_path_);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results"), 8);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM (SELECT DISTINCT eval_run_id, problem_id FROM eval_results)"), 8);
+  EXPECT_EQ(
+      count(db, "SELECT count(*) FROM (SELECT DISTINCT eval_run_id, problem_id FROM eval_results)"),
+      8);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_runs"), 2);
 }
 
@@ -297,20 +329,25 @@ TEST_F(EvaluateTest, DiversityStudyStoresOneRowPerQuery) {
   settings_.planners = {p};
   settings_.diversity_queries = 2;
   settings_.diversity_only = true;
-  const PlannerFactory f = [](const PlannerSpec&, const PlannerConfig&, WorkerResources&) -> std::unique_ptr<Planner> {
+  const PlannerFactory f = [](const PlannerSpec&, const PlannerConfig&,
+                              WorkerResources&) -> std::unique_ptr<Planner> {
     return std::make_unique<LinePlanner>(std::set<int64_t>{}, 0);
   };
   const EvalReport r = runEvaluation(settings_, test::ur5e(), f);
   ASSERT_EQ(r.runs.size(), 1u);
   EXPECT_TRUE(r.runs[0].diversity);
   db::Database db = db::Database::open(results_path_);
-  // One query per family (round robin): the empty tabletop (all 3 free) and the wall box (none free).
+  // One query per family (round robin): the empty tabletop (all 3 free) and the wall box (none
+  // free).
   EXPECT_EQ(count(db, "SELECT count(*) FROM diversity_results"), 2);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM diversity_results d JOIN problems p ON p.id = d.problem_id "
-                      "WHERE p.family = 'tabletop' AND candidates = 3 AND goal_reaching = 2 AND collision_free = 3 AND both_ok = 2"),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM diversity_results d JOIN problems p ON p.id = d.problem_id "
+                  "WHERE p.family = 'tabletop' AND candidates = 3 AND goal_reaching = 2 AND "
+                  "collision_free = 3 AND both_ok = 2"),
             1);
-  EXPECT_EQ(count(db, "SELECT count(*) FROM diversity_results d JOIN problems p ON p.id = d.problem_id "
-                      "WHERE p.family = 'box' AND both_ok = 0"),
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM diversity_results d JOIN problems p ON p.id = d.problem_id "
+                  "WHERE p.family = 'box' AND both_ok = 0"),
             1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM eval_results"), 0);
 }
@@ -327,7 +364,8 @@ TEST_F(EvaluateTest, SuiteOfAnotherRobotOrModifiedSuiteIsRefused) {
     runEvaluation(settings_, test::ur5e(), testFactory(0));
     FAIL() << "a modified suite was evaluated";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("was modified after it was made"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("was modified after it was made"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -17,7 +17,8 @@
 namespace fmp::evaluator::test {
 
 inline const RobotModel& ur5e() {
-  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return robot;
 }
 
@@ -61,7 +62,8 @@ struct TempDir {
 
 /// A file with two scenes (`tabletop`: empty, `box`: the wall), `per_family` start/goal problems
 /// each (the wall fixture's, the goal's pan varied a little per problem), and a suite of them.
-inline SuiteInfo makeSyntheticSuite(const std::string& path, int per_family = 2, const std::string& name = "tiny") {
+inline SuiteInfo makeSyntheticSuite(const std::string& path, int per_family = 2,
+                                    const std::string& name = "tiny") {
   {
     db::Database db = db::Database::open(path);
     const int64_t run = db::beginRun(db, {"import", std::nullopt, "{}", "test fixture"});
@@ -70,8 +72,10 @@ inline SuiteInfo makeSyntheticSuite(const std::string& path, int per_family = 2,
       generator::Scene scene;
       scene.family = family;
       if (family == "box") scene.obstacles = wallScene();
-      for (int i = 0; i < 32; ++i) scene.points.emplace_back(0.01f * static_cast<float>(i), 0.5f, 0.2f);
-      const int64_t scene_id = generator::insertScene(db, run, std::nullopt, 7, std::nullopt, scene);
+      for (int i = 0; i < 32; ++i)
+        scene.points.emplace_back(0.01f * static_cast<float>(i), 0.5f, 0.2f);
+      const int64_t scene_id =
+          generator::insertScene(db, run, std::nullopt, 7, std::nullopt, scene);
       for (int k = 0; k < per_family; ++k) {
         generator::Problem p;
         p.scene_id = scene_id;

@@ -1,14 +1,14 @@
 // Beyond best-of-N: the guidance cost's gradient, and optimiser repair of a colliding candidate.
 #include "fmp/evaluator/guidance.h"
-#include "fmp/evaluator/planners.h"
-#include "fmp/core/error.h"
 
 #include <gtest/gtest.h>
 
 #include <functional>
 
 #include "fixtures.h"
+#include "fmp/core/error.h"
 #include "fmp/core/sphere_checker.h"
+#include "fmp/evaluator/planners.h"
 #include "fmp/expert/expert.h"
 
 namespace fmp::evaluator {
@@ -46,7 +46,9 @@ TEST(ClearanceCost, GradientMatchesFiniteDifferences) {
       Eigen::MatrixXd plus = q.row(r), minus = q.row(r);
       plus(0, j) += h;
       minus(0, j) -= h;
-      const double fd = (clearanceCost(screen, plus, safety, true, nullptr) - clearanceCost(screen, minus, safety, true, nullptr)) / (2 * h);
+      const double fd = (clearanceCost(screen, plus, safety, true, nullptr) -
+                         clearanceCost(screen, minus, safety, true, nullptr)) /
+                        (2 * h);
       EXPECT_NEAR(grad(r, j), fd, 1e-4 + 1e-3 * std::abs(fd)) << "row " << r << " joint " << j;
       ++compared;
     }
@@ -68,8 +70,10 @@ TEST(ClearanceCost, AStepAgainstTheGradientGainsClearance) {
   EXPECT_LT(clearanceCost(screen, moved, 0.05, false, nullptr), before);
   double least_before = 1, least_after = 1;
   for (Eigen::Index r = 0; r < q.rows(); ++r) {
-    least_before = std::min(least_before, screen.spheres().sceneDistance(q.row(r).transpose(), 0.1).distance_m);
-    least_after = std::min(least_after, screen.spheres().sceneDistance(moved.row(r).transpose(), 0.1).distance_m);
+    least_before = std::min(least_before,
+                            screen.spheres().sceneDistance(q.row(r).transpose(), 0.1).distance_m);
+    least_after = std::min(
+        least_after, screen.spheres().sceneDistance(moved.row(r).transpose(), 0.1).distance_m);
   }
   EXPECT_GT(least_after, least_before);
 }
@@ -87,8 +91,9 @@ TEST(RepairCandidates, ACollidingCandidateBecomesAVerifiedPath) {
   BestOfNSettings selection;
   RepairSettings settings;
   settings.budget_s = 30;  // generous: the outcome must not depend on the build's speed
-  const RepairOutcome r = repairCandidates(judge, screen, {misses, through}, test::tipPose(goal()), goal(), selection,
-                                           settings, expert::OptimizerSettings{}, 0.12);
+  const RepairOutcome r =
+      repairCandidates(judge, screen, {misses, through}, test::tipPose(goal()), goal(), selection,
+                       settings, expert::OptimizerSettings{}, 0.12);
   EXPECT_EQ(r.eligible, 1);  // `misses` never reaches the goal
   ASSERT_TRUE(r.repaired) << r.detail;
   EXPECT_EQ(r.candidate, 1);
@@ -96,8 +101,9 @@ TEST(RepairCandidates, ACollidingCandidateBecomesAVerifiedPath) {
   EXPECT_TRUE(expert::verifyTrajectory(judge, r.path, start(), goal(), 0.12, 0.01).ok);
   EXPECT_EQ(r.path.back(), goal());
   // Nothing reaches the goal: nothing to repair, and it says so.
-  const RepairOutcome none = repairCandidates(judge, screen, {misses}, test::tipPose(goal()), goal(), selection, settings,
-                                              expert::OptimizerSettings{}, 0.12);
+  const RepairOutcome none =
+      repairCandidates(judge, screen, {misses}, test::tipPose(goal()), goal(), selection, settings,
+                       expert::OptimizerSettings{}, 0.12);
   EXPECT_FALSE(none.repaired);
   EXPECT_EQ(none.detail, "no candidate reaches the goal");
 }
@@ -129,7 +135,9 @@ TEST(PlannerSpec, GuideAndOptSuffixesParseLabelAndEnterTheSettings) {
     parsePlannerSpec("fmp-100+opt+guide");
     FAIL() << "a suffix out of order was taken";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "--planner fmp-100+opt+guide: unknown suffix '+opt+guide' (fmp-N takes +guide, +opt or +guide+opt)");
+    EXPECT_STREQ(e.what(),
+                 "--planner fmp-100+opt+guide: unknown suffix '+opt+guide' (fmp-N takes +guide, "
+                 "+opt or +guide+opt)");
   }
 }
 
@@ -162,12 +170,16 @@ TEST(PlannerSpec, AblationFamiliesParseLabelAndMustMatchTheModelsHead) {
     return std::string("no error");
   };
   EXPECT_EQ(message([&] { checkModelHead(dmp, "gmm", "m.pt"); }),
-            "--planner dmp-100 samples a diffusion head, but m.pt has a gmm head (use gmm-N with this model)");
+            "--planner dmp-100 samples a diffusion head, but m.pt has a gmm head (use gmm-N with "
+            "this model)");
   EXPECT_EQ(message([] { parsePlannerSpec("det-10"); }),
-            "--planner det-10: the regression head is deterministic, so its N candidates would be one path N times and best-of-N "
+            "--planner det-10: the regression head is deterministic, so its N candidates would be "
+            "one path N times and best-of-N "
             "has nothing to choose (use det-1)");
-  EXPECT_EQ(message([] { parsePlannerSpec("gmm-10+guide"); }), "--planner gmm-10+guide: +guide steers the flow head's Euler steps (fmp-N+guide only)");
-  EXPECT_EQ(message([] { parsePlannerSpec("dmp-x"); }), "--planner dmp-x: expected dmp-N with N a positive integer (e.g. dmp-1, dmp-100)");
+  EXPECT_EQ(message([] { parsePlannerSpec("gmm-10+guide"); }),
+            "--planner gmm-10+guide: +guide steers the flow head's Euler steps (fmp-N+guide only)");
+  EXPECT_EQ(message([] { parsePlannerSpec("dmp-x"); }),
+            "--planner dmp-x: expected dmp-N with N a positive integer (e.g. dmp-1, dmp-100)");
 }
 
 TEST(PlannerSpec, NoiseScaleEntersTheLabelAndTheSettings) {

@@ -36,7 +36,8 @@ TEST(MetricsTest, StraightFreePathHasItsLengthNoSmoothnessCostAndReachesTheGoal)
   EXPECT_TRUE(m.successStrict());
   EXPECT_NEAR(m.length_rad, (b - a).norm(), 1e-9);
   // 2.4 rad on joint 0 at 0.12 rad per step: 20 equal steps, 21 waypoints, no curvature.
-  EXPECT_TRUE(m.waypoints == 21 || m.waypoints == 22) << m.waypoints;  // 2.4 / 0.12 rounds either way
+  EXPECT_TRUE(m.waypoints == 21 || m.waypoints == 22)
+      << m.waypoints;  // 2.4 / 0.12 rounds either way
   EXPECT_NEAR(m.smoothness, 0.0, 1e-12);
   EXPECT_NEAR(m.jerk, 0.0, 1e-12);
   EXPECT_NEAR(m.min_clearance_m, s.clearance_cap_m, 1e-12);  // nothing in the scene
@@ -88,7 +89,8 @@ TEST(MetricsTest, CollisionAndLimitViolationsAreFound) {
   out[1] = 7.0;  // beyond the ±2π limit
   m = measurePath(world, {start(), out}, tipPose(goal()), s);
   EXPECT_FALSE(m.within_limits);
-  EXPECT_NE(m.failure.find("joint 1 outside its limits at waypoint 1"), std::string::npos) << m.failure;
+  EXPECT_NE(m.failure.find("joint 1 outside its limits at waypoint 1"), std::string::npos)
+      << m.failure;
 }
 
 TEST(MetricsTest, SummaryIsMeanAndPopulationStd) {
@@ -151,7 +153,9 @@ TEST(MetricsTest, SelfClearanceAndPathSanityHaveKnownValues) {
   const Eigen::VectorXd q = test::start();
   // One configuration held: the self clearance is Bullet's self distance there.
   const PathMetrics held = measurePath(world, {q, q}, test::tipPose(q), s);
-  EXPECT_NEAR(held.min_self_clearance_m, std::min(s.clearance_cap_m, world.selfDistance(q, s.clearance_cap_m).distance_m), 1e-12);
+  EXPECT_NEAR(held.min_self_clearance_m,
+              std::min(s.clearance_cap_m, world.selfDistance(q, s.clearance_cap_m).distance_m),
+              1e-12);
   // Steps 0.1 (joint 1), then 0.3 (joint 2) and 0.05 (joint 0): the largest is 0.3.
   Eigen::VectorXd q1 = q, q2 = q;
   q1[1] += 0.1;
@@ -164,7 +168,8 @@ TEST(MetricsTest, SelfClearanceAndPathSanityHaveKnownValues) {
   EXPECT_NEAR(m.max_step_rad, 0.3, 1e-12);
   EXPECT_EQ(m.path_waypoints, 3);
   EXPECT_NEAR(m.goal_joint_distance_rad, 0.4, 1e-12);
-  EXPECT_TRUE(std::isnan(measurePath(world, {q, q1}, test::tipPose(q1), s).goal_joint_distance_rad));
+  EXPECT_TRUE(
+      std::isnan(measurePath(world, {q, q1}, test::tipPose(q1), s).goal_joint_distance_rad));
 }
 
 }  // namespace

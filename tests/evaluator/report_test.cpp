@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <fstream>
 #include <sstream>
 
@@ -57,9 +56,11 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
   direct.kind = "direct";
   detour.kind = "detour";
   s.planners = {direct, detour};
-  runEvaluation(s, test::ur5e(), [](const PlannerSpec& p, const PlannerConfig&, WorkerResources&) -> std::unique_ptr<Planner> {
-    return std::make_unique<FixedPlanner>(p.kind == "detour");
-  });
+  runEvaluation(
+      s, test::ur5e(),
+      [](const PlannerSpec& p, const PlannerConfig&, WorkerResources&) -> std::unique_ptr<Planner> {
+        return std::make_unique<FixedPlanner>(p.kind == "detour");
+      });
   ReportSettings rs;
   rs.results_path = results;
   rs.out_dir = dir.file("report");
@@ -67,7 +68,8 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
   const std::string md = readFile(r.markdown_path);
   EXPECT_NE(md.find("Suite `tiny`"), std::string::npos);
   EXPECT_NE(md.find("### C (rad) ↓"), std::string::npos);
-  // Both succeed on the empty tabletop scene and fail on the wall: SR ties at 100 / 0, bold on both.
+  // Both succeed on the empty tabletop scene and fail on the wall: SR ties at 100 / 0, bold on
+  // both.
   EXPECT_NE(md.find("| tabletop | **100.0**% | **100.0**% |"), std::string::npos) << md;
   // The direct line is shorter: its C is the bold one (2.4 rad on joint 0 for the first problem).
   const size_t c_block = md.find("### C (rad)");
@@ -76,7 +78,7 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
   // Columns are ordered by label: detour, direct.
   EXPECT_NE(md.find("| family | detour | direct |", c_block), std::string::npos);
   EXPECT_EQ(row.find("| tabletop | **"), std::string::npos) << row;
-  EXPECT_NE(row.find("| **"), std::string::npos) << row;  // the direct (second) cell
+  EXPECT_NE(row.find("| **"), std::string::npos) << row;         // the direct (second) cell
   EXPECT_EQ(std::count(row.begin(), row.end(), '*'), 4) << row;  // exactly one bold cell
   // The SQL printed under a block reproduces its numbers.
   const size_t sql_at = md.find("```sql\n", c_block) + 7;
@@ -88,12 +90,14 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
   // v_table1 holds exactly the numbers the report prints.
   std::string unbolded = row;
   unbolded.erase(std::remove(unbolded.begin(), unbolded.end(), '*'), unbolded.end());
-  db::Statement cells = db.prepare("SELECT printf('%.2f ± %.2f', c_mean, c_std), printf('%.1f%%', sr_pct) FROM v_table1 "
-                                   "WHERE family = 'tabletop' ORDER BY planner");
+  db::Statement cells = db.prepare(
+      "SELECT printf('%.2f ± %.2f', c_mean, c_std), printf('%.1f%%', sr_pct) FROM v_table1 "
+      "WHERE family = 'tabletop' ORDER BY planner");
   int seen = 0;
   while (cells.step()) {
     ++seen;
-    EXPECT_NE(unbolded.find(" " + cells.columnText(0) + " |"), std::string::npos) << unbolded << " lacks " << cells.columnText(0);
+    EXPECT_NE(unbolded.find(" " + cells.columnText(0) + " |"), std::string::npos)
+        << unbolded << " lacks " << cells.columnText(0);
     EXPECT_EQ(cells.columnText(1), "100.0%");
   }
   EXPECT_EQ(seen, 2);

@@ -49,7 +49,8 @@ TEST(SuiteTest, HashIsStableAcrossFilesAndIdsAndChangesWithContent) {
     EXPECT_EQ(again.hash, a.hash);
     // Same name, other content: refused.
     s.per_family = 1;
-    EXPECT_NE(messageOf([&] { makeSuite(s, test::ur5e()); }).find("a suite is immutable once made"), std::string::npos);
+    EXPECT_NE(messageOf([&] { makeSuite(s, test::ur5e()); }).find("a suite is immutable once made"),
+              std::string::npos);
   }
 }
 
@@ -63,15 +64,24 @@ TEST(SuiteTest, SuiteRowsCannotBeChangedAndTamperingIsDetected) {
   EXPECT_EQ(tasks[0].family, "tabletop");  // Table I order
   EXPECT_EQ(tasks[3].family, "box");
   const std::string id = std::to_string(tasks[0].problem_id);
-  EXPECT_NE(messageOf([&] { db.exec("UPDATE problems SET goal = start WHERE id = " + id); }).find("immutable"), std::string::npos);
-  EXPECT_NE(messageOf([&] { db.exec("DELETE FROM suite_problems WHERE suite_id = " + std::to_string(s.id)); }).find("immutable"),
+  EXPECT_NE(messageOf([&] {
+              db.exec("UPDATE problems SET goal = start WHERE id = " + id);
+            }).find("immutable"),
+            std::string::npos);
+  EXPECT_NE(messageOf([&] {
+              db.exec("DELETE FROM suite_problems WHERE suite_id = " + std::to_string(s.id));
+            }).find("immutable"),
             std::string::npos);
   EXPECT_NO_THROW(verifySuite(db, findSuite(db, "tiny")));
   // Someone drops the guard and edits a member: the recorded hash no longer matches.
   db.exec("DROP TRIGGER suite_problem_rows_immutable_update");
   db.exec("UPDATE problems SET goal = start, goal_shape = start_shape WHERE id = " + id);
-  EXPECT_NE(messageOf([&] { verifySuite(db, findSuite(db, s.hash)); }).find("was modified after it was made"), std::string::npos);
-  EXPECT_NE(messageOf([&] { findSuite(db, "nope"); }).find("no suite named 'nope'"), std::string::npos);
+  EXPECT_NE(messageOf([&] {
+              verifySuite(db, findSuite(db, s.hash));
+            }).find("was modified after it was made"),
+            std::string::npos);
+  EXPECT_NE(messageOf([&] { findSuite(db, "nope"); }).find("no suite named 'nope'"),
+            std::string::npos);
 }
 
 TEST(SuiteTest, GeneratedHeldoutSuiteIsDeterministic) {

@@ -1,9 +1,5 @@
 // The expert: OMPL seeds, Ipopt optimisation, independent verification, and resumable batches.
-#include "fmp/expert/batch.h"
-
 #include <gtest/gtest.h>
-
-#include "fmp/core/sphere_checker.h"
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -13,14 +9,17 @@
 #include <thread>
 
 #include "fmp/core/error.h"
+#include "fmp/core/sphere_checker.h"
 #include "fmp/db/database.h"
+#include "fmp/expert/batch.h"
 #include "fmp/generator/generate.h"
 
 namespace fmp::expert {
 namespace {
 
 const RobotModel& ur5e() {
-  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return robot;
 }
 
@@ -59,7 +58,8 @@ TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
   const PlanResult r = planPath(world_, start_, goal_, s);
   ASSERT_EQ(r.status, PlanStatus::Solved);
   EXPECT_LE(pathLength(r.simplified), pathLength(r.raw) + 1e-9);
-  for (size_t t = 1; t < r.simplified.size(); ++t) EXPECT_TRUE(world_.segmentFree(r.simplified[t - 1], r.simplified[t], 0.01));
+  for (size_t t = 1; t < r.simplified.size(); ++t)
+    EXPECT_TRUE(world_.segmentFree(r.simplified[t - 1], r.simplified[t], 0.01));
   // Same seed, same path.
   const PlanResult again = planPath(world_, start_, goal_, s);
   ASSERT_EQ(again.raw.size(), r.raw.size());
@@ -68,7 +68,8 @@ TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
   Eigen::Isometry3d inside = Eigen::Isometry3d::Identity();
   inside.translation() = Eigen::Vector3d(0, 0, 0.4);
   world_.addObstacle({"pillar", Box{Eigen::Vector3d(0.3, 0.3, 0.3)}, inside});
-  EXPECT_EQ(planPath(world_, q6(0, -1.57, 0, -1.57, 0, 0), goal_, s).status, PlanStatus::InvalidStart);
+  EXPECT_EQ(planPath(world_, q6(0, -1.57, 0, -1.57, 0, 0), goal_, s).status,
+            PlanStatus::InvalidStart);
 }
 
 TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
@@ -100,7 +101,8 @@ TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
 }
 
 /// Least Bullet and sphere-model scene distance over every point the verifier visits (0.01 rad).
-std::pair<double, double> leastAlongPath(CollisionWorld& bullet, SphereChecker& spheres, const JointPath& path) {
+std::pair<double, double> leastAlongPath(CollisionWorld& bullet, SphereChecker& spheres,
+                                         const JointPath& path) {
   double b = 1.0, s = 1.0;
   for (size_t t = 1; t < path.size(); ++t) {
     const int n = segmentSteps(path[t - 1], path[t], 0.01);
@@ -136,7 +138,8 @@ TEST_F(ExpertFixture, ConvergedClearanceRowsHoldAlongEverySegmentAtTheVerifierRe
     const PlanResult plan = planPath(screen, start_, goal_, ps);
     ASSERT_EQ(plan.status, PlanStatus::Solved);
     const OptimizeResult r = optimizeTrajectory(screen, plan.simplified, os);
-    ASSERT_TRUE(r.status == OptimizeStatus::Converged || r.status == OptimizeStatus::Acceptable) << r.ipopt_status;
+    ASSERT_TRUE(r.status == OptimizeStatus::Converged || r.status == OptimizeStatus::Acceptable)
+        << r.ipopt_status;
     EXPECT_LT(r.iterations, 60);
     EXPECT_EQ(r.clearance_rows, (r.waypoints - 1) * moving);
     const auto [bullet, spheres] = leastAlongPath(world_, screen.spheres(), r.path);
@@ -173,7 +176,8 @@ TEST_F(ExpertFixture, TheStallRuleStopsIpoptAtItsBestFeasiblePoint) {
   os.acceptable_iterations = 5;
   os.stall_window = 0;
   const OptimizeResult full = optimizeTrajectory(screen, plan.simplified, os);
-  ASSERT_TRUE(full.status == OptimizeStatus::Converged || full.status == OptimizeStatus::Acceptable) << full.ipopt_status;
+  ASSERT_TRUE(full.status == OptimizeStatus::Converged || full.status == OptimizeStatus::Acceptable)
+      << full.ipopt_status;
   ASSERT_GT(full.iterations, 4);
   // Any gap: the rule fires at the first iterate past the window once a feasible point better
   // than the initial guess is held, and that point is the result.
@@ -224,7 +228,8 @@ TEST(ExpertSettingsJson, EveryFieldRoundTripsAndAMissingOneKeepsItsDefault) {
   EXPECT_NE(other.configHash(), dut.configHash());
   nlohmann::json old = j;
   old["optimizer"].erase("softmin_m");
-  EXPECT_EQ(ExpertSettings::fromJson(old).optimizer.softmin_m, ExpertSettings().optimizer.softmin_m);
+  EXPECT_EQ(ExpertSettings::fromJson(old).optimizer.softmin_m,
+            ExpertSettings().optimizer.softmin_m);
   EXPECT_EQ(ExpertSettings::fromJson(old).optimizer.waypoints, 96);
   // A value of the wrong type is refused with its path.
   nlohmann::json bad = j;
@@ -233,17 +238,20 @@ TEST(ExpertSettingsJson, EveryFieldRoundTripsAndAMissingOneKeepsItsDefault) {
     ExpertSettings::fromJson(bad);
     FAIL() << "a string was taken for /optimizer/waypoints";
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "expert settings JSON: /optimizer/waypoints: expected number, got \"many\"");
+    EXPECT_STREQ(e.what(),
+                 "expert settings JSON: /optimizer/waypoints: expected number, got \"many\"");
   }
   EXPECT_THROW(ExpertSettings::fromJson(nlohmann::json::array()), Error);
 }
 
 TEST(WaypointCount, FollowsTheLargestJointTravelWithinItsBounds) {
   OptimizerSettings s;  // 0.08 rad spacing, K in [8, 128]
-  const JointPath pan = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0.1), Eigen::Vector2d(2.4, 0.1)};
+  const JointPath pan = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0.1),
+                         Eigen::Vector2d(2.4, 0.1)};
   EXPECT_EQ(waypointCount(pan, s), 31);  // 2.4 rad / 0.08 + 1
   EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0.1, 0)}, s), 8);
-  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 9.0)}, s), 114);  // 112.5 -> 113 steps
+  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 9.0)}, s),
+            114);  // 112.5 -> 113 steps
   EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 12.0)}, s), 128);
   s.waypoint_spacing_rad = 0;
   EXPECT_EQ(waypointCount(pan, s), 128);
@@ -266,11 +274,15 @@ TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsCons
   const ExpertResult r = solveExpert(world_, screen, start_, goal_, s, 7);
   ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
   // The seed itself, or a blend of it with the optimiser's invalid iterate.
-  EXPECT_TRUE(r.source == "seed" || r.source.rfind("blend_", 0) == 0) << r.source << ": " << r.detail;
-  EXPECT_TRUE(r.detail.find("seed fallback") != std::string::npos || r.detail.find("blend of") != std::string::npos) << r.detail;
+  EXPECT_TRUE(r.source == "seed" || r.source.rfind("blend_", 0) == 0)
+      << r.source << ": " << r.detail;
+  EXPECT_TRUE(r.detail.find("seed fallback") != std::string::npos ||
+              r.detail.find("blend of") != std::string::npos)
+      << r.detail;
   // A blend has the optimiser's K; the seed alone is stored at half its spacing.
   const int k = waypointCount(r.seed_simplified, s.optimizer);
-  ASSERT_EQ(static_cast<int>(r.path.size()), r.source == "seed" ? std::min(s.optimizer.waypoints, 2 * k - 1) : k);
+  ASSERT_EQ(static_cast<int>(r.path.size()),
+            r.source == "seed" ? std::min(s.optimizer.waypoints, 2 * k - 1) : k);
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
   EXPECT_LE(pathSmoothness(r.path), s.fallback_max_smoothness);
   EXPECT_LE(pathJerk(r.path), s.fallback_max_jerk);
@@ -287,14 +299,17 @@ TEST_F(ExpertFixture, VerificationRejectsBadTrajectories) {
   EXPECT_NE(v.reason.find("collision"), std::string::npos) << v.reason;
   world_.clearObstacles();
   EXPECT_TRUE(verifyTrajectory(world_, straight, start_, goal_, 0.12, 0.01).ok);
-  EXPECT_EQ(verifyTrajectory(world_, straight, start_, goal_, 0.01, 0.01).reason, "step 1 exceeds the per-step bound");
+  EXPECT_EQ(verifyTrajectory(world_, straight, start_, goal_, 0.01, 0.01).reason,
+            "step 1 exceeds the per-step bound");
   JointPath moved = straight;
   moved.back()[0] += 1e-6;
-  EXPECT_EQ(verifyTrajectory(world_, moved, start_, goal_, 0.12, 0.01).reason, "last waypoint differs from the goal");
+  EXPECT_EQ(verifyTrajectory(world_, moved, start_, goal_, 0.12, 0.01).reason,
+            "last waypoint differs from the goal");
 }
 
 TEST(PathMetrics, KnownValues) {
-  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(3, 0), Eigen::Vector2d(6, 0)};
+  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(3, 0),
+                       Eigen::Vector2d(6, 0)};
   EXPECT_DOUBLE_EQ(pathLength(p), 6.0);
   EXPECT_DOUBLE_EQ(pathSmoothness(p), 1.0);  // second differences 1, 1
   EXPECT_DOUBLE_EQ(pathJerk(p), 0.0);
@@ -306,7 +321,8 @@ TEST(PathMetrics, KnownValues) {
 }
 
 TEST(ResampleKeepingVertices, KeepsEveryVertexAndSharesStepsByLength) {
-  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 3), Eigen::Vector2d(1, 3.5)};
+  const JointPath p = {Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), Eigen::Vector2d(1, 3),
+                       Eigen::Vector2d(1, 3.5)};
   // 9 steps over lengths 1, 3, 0.5: one each, the other 6 as 1.33, 4, 0.67 -> 2, 5, 2.
   const JointPath r = expert::resampleKeepingVertices(p, 10);
   ASSERT_EQ(r.size(), 10u);
@@ -324,7 +340,8 @@ class TempShard {
  public:
   TempShard() {
     std::random_device rd;
-    dir_ = std::filesystem::temp_directory_path() / ("fmp_expert_" + std::to_string(rd()) + std::to_string(rd()));
+    dir_ = std::filesystem::temp_directory_path() /
+           ("fmp_expert_" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(dir_);
     generator::GenerateSettings g;
     g.spec_path = std::string(FMP_TEST_DATA_DIR) + "/specs/mini_table.json";
@@ -365,7 +382,10 @@ TEST(ExpertBatch, FillsEveryProblemOnceAndResumes) {
   EXPECT_EQ(count(s.db_path, "SELECT count(DISTINCT problem_id) FROM trajectories"), 8);
   EXPECT_EQ(runExpertBatch(s, ur5e()).pending, 0);
   EXPECT_GE(count(s.db_path, "SELECT count(*) FROM trajectories WHERE status = 'success'"), 6);
-  EXPECT_EQ(count(s.db_path, "SELECT count(*) FROM trajectories WHERE status = 'success' AND waypoints IS NULL"), 0);
+  EXPECT_EQ(
+      count(s.db_path,
+            "SELECT count(*) FROM trajectories WHERE status = 'success' AND waypoints IS NULL"),
+      0);
   // Other settings make a separate set of rows.
   s.expert.optimizer.waypoints = 32;
   s.limit = 1;
@@ -390,16 +410,20 @@ TEST(ExpertBatch, WorkerProcessesAndThreadsStoreTheSameTrajectories) {
   EXPECT_EQ(a.processed, 8);
   EXPECT_EQ(b.processed, 8);
   const std::string rows =
-      "SELECT group_concat(problem_id || ':' || status || ':' || ifnull(hex(waypoints), '-') || ':' || "
-      "json_extract(solver_stats_json, '$.source'), ';') FROM (SELECT * FROM trajectories ORDER BY problem_id)";
+      "SELECT group_concat(problem_id || ':' || status || ':' || ifnull(hex(waypoints), '-') || "
+      "':' || "
+      "json_extract(solver_stats_json, '$.source'), ';') FROM (SELECT * FROM trajectories ORDER BY "
+      "problem_id)";
   db::Database da = db::Database::open(processes.path(), db::OpenMode::ReadOnly);
   db::Database dt = db::Database::open(threads.path(), db::OpenMode::ReadOnly);
   db::Statement sa = da.prepare(rows), st = dt.prepare(rows);
   ASSERT_TRUE(sa.step() && st.step());
   EXPECT_EQ(sa.columnText(0), st.columnText(0));
-  EXPECT_GE(count(processes.path(), "SELECT count(*) FROM trajectories WHERE status = 'success'"), 6);
-  EXPECT_EQ(count(processes.path(), "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'done' AND "
-                                    "json_extract(settings_json, '$.isolation') = 'processes'"),
+  EXPECT_GE(count(processes.path(), "SELECT count(*) FROM trajectories WHERE status = 'success'"),
+            6);
+  EXPECT_EQ(count(processes.path(),
+                  "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'done' AND "
+                  "json_extract(settings_json, '$.isolation') = 'processes'"),
             1);
 }
 
@@ -430,7 +454,9 @@ TEST(ExpertBatch, KilledJobLosesNoRowsAndDuplicatesNone) {
   EXPECT_EQ(resumed.pending, problems - before);
   EXPECT_EQ(count(shard.path(), "SELECT count(*) FROM trajectories"), problems);
   EXPECT_EQ(count(shard.path(), "SELECT count(DISTINCT problem_id) FROM trajectories"), problems);
-  EXPECT_EQ(count(shard.path(), "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'running'"), 1);  // the killed one
+  EXPECT_EQ(
+      count(shard.path(), "SELECT count(*) FROM runs WHERE kind = 'expert' AND status = 'running'"),
+      1);  // the killed one
 }
 
 }  // namespace

@@ -3,8 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include "fmp/core/sphere_checker.h"
-
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -12,6 +10,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/mesh_io.h"
+#include "fmp/core/sphere_checker.h"
 #include "fmp/db/database.h"
 #include "fmp/generator/scene_store.h"
 
@@ -21,7 +20,8 @@ namespace {
 const std::string kSpec = std::string(FMP_TEST_DATA_DIR) + "/specs/mini_table.json";
 
 const RobotModel& ur5e() {
-  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return robot;
 }
 
@@ -29,7 +29,8 @@ class TempDir {
  public:
   TempDir() {
     std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("fmp_gen_" + std::to_string(rd()) + std::to_string(rd()));
+    path_ = std::filesystem::temp_directory_path() /
+            ("fmp_gen_" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() { std::filesystem::remove_all(path_); }
@@ -82,7 +83,9 @@ TEST(AssembleScene, ImpossiblePlacementNamesTheObjectAndCounts) {
     FAIL();
   } catch (const Error& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("big.json: /objects/1: object 'block' could not be placed in 20 tries"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("big.json: /objects/1: object 'block' could not be placed in 20 tries"),
+              std::string::npos)
+        << msg;
     EXPECT_NE(msg.find("too_large_for_surface 20"), std::string::npos) << msg;
   }
 }
@@ -113,9 +116,14 @@ TEST(GenerateShard, APlacementFailureTriesTheNextSubSeedAndNamesItWhenAllFail) {
     FAIL();
   } catch (const Error& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("scene 0: no valid problem in 3 scene samples (rejections: "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("scene 0: no valid problem in 3 scene samples (rejections: "),
+              std::string::npos)
+        << msg;
     EXPECT_NE(msg.find("scene:placement_failed 3"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("last placement failure: " + path + ": /objects/1: object 'block' could not be placed in 10 tries"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("last placement failure: " + path +
+                       ": /objects/1: object 'block' could not be placed in 10 tries"),
+              std::string::npos)
+        << msg;
   }
 }
 
@@ -169,7 +177,8 @@ TEST(AssembleScene, TriangleBoundIsEnforced) {
     assembleScene(loadSpec(kSpec), 1, settings);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("object 'table' (table) has"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("object 'table' (table) has"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -182,12 +191,14 @@ TEST(SampleProblems, GoalsReachTheirPosesWithoutCollision) {
   Rejections rejections;
   ProblemSettings ps;
   ps.count = 4;
-  const std::vector<Problem> problems = sampleProblems(spec, scene, ur5e(), world, 9, ps, rejections);
+  const std::vector<Problem> problems =
+      sampleProblems(spec, scene, ur5e(), world, 9, ps, rejections);
   ASSERT_EQ(problems.size(), 4u);
   KinematicsData data(ur5e());
   for (const Problem& p : problems) {
     forwardKinematics(ur5e(), data, p.goal);
-    EXPECT_LT((endEffectorPose(ur5e(), data).translation() - p.goal_pose.translation()).norm(), 1e-3);
+    EXPECT_LT((endEffectorPose(ur5e(), data).translation() - p.goal_pose.translation()).norm(),
+              1e-3);
     EXPECT_NEAR(endEffectorPose(ur5e(), data).linear().col(2).z(), -1.0, 1e-3);  // top-down
     EXPECT_FALSE(world.inCollision(p.goal));
     EXPECT_FALSE(world.inCollision(p.start));
@@ -199,7 +210,8 @@ TEST(SampleProblems, GoalsReachTheirPosesWithoutCollision) {
 TEST(SampleProblems, TheSphereScreenChangesNothingButSpeed) {
   // The screen is conservative: what it calls free Bullet calls free, and all else goes to
   // Bullet, so the problems must be the same, value for value. A shelf family has near misses.
-  for (const std::string& path : {kSpec, std::string(FMP_SOURCE_DIR) + "/scenes/specs/shelf_wide.json"}) {
+  for (const std::string& path :
+       {kSpec, std::string(FMP_SOURCE_DIR) + "/scenes/specs/shelf_wide.json"}) {
     const Spec spec = loadSpec(path);
     SceneSettings settings;
     settings.points = 64;
@@ -209,8 +221,10 @@ TEST(SampleProblems, TheSphereScreenChangesNothingButSpeed) {
     ProblemSettings ps;
     ps.count = 6;
     Rejections plain_rejections, screened_rejections;
-    const std::vector<Problem> plain = sampleProblems(spec, scene, ur5e(), world, 21, ps, plain_rejections);
-    const std::vector<Problem> screened = sampleProblems(spec, scene, ur5e(), world, 21, ps, screened_rejections, &screen);
+    const std::vector<Problem> plain =
+        sampleProblems(spec, scene, ur5e(), world, 21, ps, plain_rejections);
+    const std::vector<Problem> screened =
+        sampleProblems(spec, scene, ur5e(), world, 21, ps, screened_rejections, &screen);
     ASSERT_EQ(plain.size(), screened.size()) << path;
     ASSERT_GT(plain.size(), 0u) << path;
     for (size_t i = 0; i < plain.size(); ++i) {
@@ -257,7 +271,8 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   // processes running the same command give identical bytes). Same vertices, same face count,
   // same area and volume.
   {
-    db::Statement ma = a.prepare("SELECT id FROM scenes ORDER BY scene_index"), mb = b.prepare("SELECT id FROM scenes ORDER BY scene_index");
+    db::Statement ma = a.prepare("SELECT id FROM scenes ORDER BY scene_index"),
+                  mb = b.prepare("SELECT id FROM scenes ORDER BY scene_index");
     while (ma.step()) {
       ASSERT_TRUE(mb.step());
       const Scene sa = loadScene(a, ma.columnInt64(0)), sb = loadScene(b, mb.columnInt64(0));
@@ -267,13 +282,16 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
       EXPECT_NEAR(enclosedVolume(sa.mesh), enclosedVolume(sb.mesh), 1e-9);
     }
   }
-  for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_vertices) FROM scenes ORDER BY scene_index",
-                          "SELECT hex(start), hex(goal), hex(goal_pose), target_region FROM problems ORDER BY scene_id, problem_index"}) {
+  for (const char* sql : {"SELECT seed, obstacles_json, hex(points), hex(mesh_vertices) FROM "
+                          "scenes ORDER BY scene_index",
+                          "SELECT hex(start), hex(goal), hex(goal_pose), target_region FROM "
+                          "problems ORDER BY scene_id, problem_index"}) {
     db::Statement sa = a.prepare(sql), sb = b.prepare(sql);
     int rows = 0;
     while (sa.step()) {
       ASSERT_TRUE(sb.step());
-      for (int c = 0; c < sa.columnCount(); ++c) EXPECT_EQ(sa.columnText(c), sb.columnText(c)) << sql << " column " << c;
+      for (int c = 0; c < sa.columnCount(); ++c)
+        EXPECT_EQ(sa.columnText(c), sb.columnText(c)) << sql << " column " << c;
       ++rows;
     }
     EXPECT_FALSE(sb.step());
@@ -300,7 +318,10 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
     generateShard(refused, ur5e());
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("is a held-out family; generating train data from it is refused"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "is a held-out family; generating train data from it is refused"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -308,7 +329,8 @@ TEST(GenerateShard, EveryShippedFamilyYieldsProblems) {
   TempDir dir;
   int families = 0;
   for (const char* folder : {"specs", "heldout"}) {
-    for (const auto& entry : std::filesystem::directory_iterator(std::string(FMP_SOURCE_DIR) + "/scenes/" + folder)) {
+    for (const auto& entry :
+         std::filesystem::directory_iterator(std::string(FMP_SOURCE_DIR) + "/scenes/" + folder)) {
       if (entry.path().extension() != ".json") continue;
       GenerateSettings s;
       s.spec_path = entry.path().string();

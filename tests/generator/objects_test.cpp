@@ -9,7 +9,8 @@
 namespace fmp::generator {
 namespace {
 
-std::map<std::string, double> withDefaults(const std::string& kind, std::map<std::string, double> given) {
+std::map<std::string, double> withDefaults(const std::string& kind,
+                                           std::map<std::string, double> given) {
   std::map<std::string, double> params = objectKinds().at(kind);
   for (const auto& [k, v] : given) params[k] = v;
   return params;
@@ -22,7 +23,8 @@ int surfacesNamed(const ObjectGeometry& g, const std::string& prefix) {
 }
 
 TEST(Objects, TableMeshIsTheClosedUnionOfTopAndLegs) {
-  const ObjectGeometry dut = buildObject("table", withDefaults("table", {{"width", 1.0}, {"depth", 0.6}, {"height", 0.7}}), "t");
+  const ObjectGeometry dut = buildObject(
+      "table", withDefaults("table", {{"width", 1.0}, {"depth", 0.6}, {"height", 0.7}}), "t");
   ASSERT_EQ(dut.parts.size(), 5u);
   std::string how;
   const TriangleMesh mesh = objectMesh(dut, &how);
@@ -36,7 +38,11 @@ TEST(Objects, TableMeshIsTheClosedUnionOfTopAndLegs) {
 }
 
 TEST(Objects, BinMeshIsOuterBoxMinusCavity) {
-  const ObjectGeometry dut = buildObject("bin", withDefaults("bin", {{"width", 0.3}, {"depth", 0.4}, {"height", 0.2}, {"wall_thickness", 0.02}}), "b");
+  const ObjectGeometry dut = buildObject(
+      "bin",
+      withDefaults("bin",
+                   {{"width", 0.3}, {"depth", 0.4}, {"height", 0.2}, {"wall_thickness", 0.02}}),
+      "b");
   EXPECT_EQ(dut.parts.size(), 5u);  // floor and four walls for Bullet
   std::string how;
   const TriangleMesh mesh = objectMesh(dut, &how);
@@ -48,7 +54,12 @@ TEST(Objects, BinMeshIsOuterBoxMinusCavity) {
 }
 
 TEST(Objects, ShelfHasOneSurfacePerCell) {
-  const ObjectGeometry dut = buildObject("shelf", withDefaults("shelf", {{"width", 0.9}, {"depth", 0.35}, {"height", 1.2}, {"levels", 4}, {"dividers", 2}}), "s");
+  const ObjectGeometry dut = buildObject(
+      "shelf",
+      withDefaults(
+          "shelf",
+          {{"width", 0.9}, {"depth", 0.35}, {"height", 1.2}, {"levels", 4}, {"dividers", 2}}),
+      "s");
   EXPECT_EQ(surfacesNamed(dut, "level:"), 12);  // 4 levels x 3 cells
   EXPECT_EQ(surfacesNamed(dut, "level:3"), 3);
   for (const Surface& s : dut.surfaces) {
@@ -60,7 +71,11 @@ TEST(Objects, ShelfHasOneSurfacePerCell) {
 }
 
 TEST(Objects, CabinetDoorSwingsOutwards) {
-  const ObjectGeometry dut = buildObject("cabinet", withDefaults("cabinet", {{"width", 0.6}, {"depth", 0.4}, {"height", 0.8}, {"door_angle_deg", 90}}), "c");
+  const ObjectGeometry dut = buildObject(
+      "cabinet",
+      withDefaults("cabinet",
+                   {{"width", 0.6}, {"depth", 0.4}, {"height", 0.8}, {"door_angle_deg", 90}}),
+      "c");
   const Obstacle& door = dut.parts.back();
   ASSERT_EQ(door.name, "door");
   // Open at 90 degrees, the door stands in front of the cabinet (x < -depth/2) at its +y side.
@@ -69,7 +84,8 @@ TEST(Objects, CabinetDoorSwingsOutwards) {
 }
 
 TEST(Objects, DresserOffersOnlyOpenDrawers) {
-  auto params = withDefaults("dresser", {{"width", 0.8}, {"depth", 0.45}, {"height", 0.9}, {"rows", 3}});
+  auto params =
+      withDefaults("dresser", {{"width", 0.8}, {"depth", 0.45}, {"height", 0.9}, {"rows", 3}});
   params["pull_out_0"] = 0.0;
   params["pull_out_1"] = 0.25;
   params["pull_out_2"] = 0.05;
@@ -79,10 +95,16 @@ TEST(Objects, DresserOffersOnlyOpenDrawers) {
 
 TEST(Objects, BadParametersAreNamed) {
   try {
-    buildObject("bin", withDefaults("bin", {{"width", 0.1}, {"depth", 0.1}, {"height", 0.1}, {"wall_thickness", 0.06}}), "spec.json: /objects/1");
+    buildObject(
+        "bin",
+        withDefaults("bin",
+                     {{"width", 0.1}, {"depth", 0.1}, {"height", 0.1}, {"wall_thickness", 0.06}}),
+        "spec.json: /objects/1");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("spec.json: /objects/1/params/wall_thickness"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("spec.json: /objects/1/params/wall_thickness"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(buildObject("table", {{"width", 1.0}}, "x"), Error);
   EXPECT_THROW(buildObject("hovercraft", {}, "x"), Error);

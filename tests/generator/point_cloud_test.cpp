@@ -23,7 +23,8 @@ TEST(PointCloud, SurfaceSamplesLieOnTheSurfaceInProportionToArea) {
   int on_ends = 0;
   for (const Eigen::Vector3f& p : points) {
     const Eigen::Vector3f a = p.cwiseAbs();
-    const bool on_surface = std::abs(a.x() - 1) < 1e-6 || std::abs(a.y() - 0.5f) < 1e-6 || std::abs(a.z() - 0.5f) < 1e-6;
+    const bool on_surface = std::abs(a.x() - 1) < 1e-6 || std::abs(a.y() - 0.5f) < 1e-6 ||
+                            std::abs(a.z() - 0.5f) < 1e-6;
     EXPECT_TRUE(on_surface) << p.transpose();
     EXPECT_LE(a.x(), 1.0f + 1e-6f);
     on_ends += std::abs(a.x() - 1) < 1e-6;
@@ -36,7 +37,8 @@ TEST(PointCloud, SurfaceSamplesLieOnTheSurfaceInProportionToArea) {
 
 TEST(PointCloud, DepthCameraSeesOnlyTheVisibleFace) {
   // A cube centred at x = 2 seen from the origin along +x: only its x = 1.5 face is visible.
-  const TriangleMesh mesh = obstaclesMesh({box(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, 0, 0))});
+  const TriangleMesh mesh =
+      obstaclesMesh({box(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, 0, 0))});
   DepthCamera camera;
   camera.base_T_camera = lookAt(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0));
   camera.width = 64;
@@ -53,11 +55,14 @@ TEST(PointCloud, DepthCameraSeesOnlyTheVisibleFace) {
 }
 
 TEST(PointCloud, TessellatedPrimitivesAreClosedWithTheRightExtent) {
-  for (const Shape& shape : {Shape{Sphere{0.3}}, Shape{Capsule{0.1, 0.4}}, Shape{Cylinder{0.2, 0.5}}}) {
+  for (const Shape& shape :
+       {Shape{Sphere{0.3}}, Shape{Capsule{0.1, 0.4}}, Shape{Cylinder{0.2, 0.5}}}) {
     const TriangleMesh m = tessellate(shape, 24);
     double zmax = -1;
     for (const Eigen::Vector3d& v : m.vertices) zmax = std::max(zmax, v.z());
-    const double expected = std::holds_alternative<Sphere>(shape) ? 0.3 : std::holds_alternative<Capsule>(shape) ? 0.3 : 0.25;
+    const double expected = std::holds_alternative<Sphere>(shape)    ? 0.3
+                            : std::holds_alternative<Capsule>(shape) ? 0.3
+                                                                     : 0.25;
     EXPECT_NEAR(zmax, expected, 1e-12) << shapeKind(shape);
     // Every edge used exactly twice (closed, consistently oriented) — count directed edges.
     std::map<std::pair<int, int>, int> edges;

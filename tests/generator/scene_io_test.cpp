@@ -1,12 +1,12 @@
 // Tests of scene export (glTF/OBJ/PLY read back with assimp) and MoveIt / mesh import.
 #include "fmp/generator/scene_io.h"
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <array>
+#include <assimp/Importer.hpp>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -76,11 +76,14 @@ int64_t count(db::Database& db, const std::string& table) {
 
 void expectPose(const Eigen::Isometry3d& actual, const Eigen::Vector3d& t, const Eigen::Matrix3d& r,
                 const std::string& what) {
-  EXPECT_LT((actual.translation() - t).norm(), 1e-9) << what << " translation " << actual.translation().transpose();
+  EXPECT_LT((actual.translation() - t).norm(), 1e-9)
+      << what << " translation " << actual.translation().transpose();
   EXPECT_LT((actual.linear() - r).norm(), 1e-9) << what << " rotation\n" << actual.linear();
 }
 
-Eigen::Matrix3d rot(double angle, const Eigen::Vector3d& axis) { return Eigen::AngleAxisd(angle, axis).toRotationMatrix(); }
+Eigen::Matrix3d rot(double angle, const Eigen::Vector3d& axis) {
+  return Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+}
 
 struct Bounds {
   Eigen::Vector3d min{Eigen::Vector3d::Constant(1e300)};
@@ -106,7 +109,8 @@ Bounds bounds(const aiMesh& mesh, const aiMatrix4x4& transform = aiMatrix4x4()) 
   return b;
 }
 
-/// Triangle corners with distinct (position, face normal) in float, as the glTF exporter keeps them.
+/// Triangle corners with distinct (position, face normal) in float, as the glTF exporter keeps
+/// them.
 size_t distinctCorners(const TriangleMesh& mesh) {
   std::set<std::array<float, 6>> corners;
   for (const Eigen::Vector3i& f : mesh.faces) {
@@ -177,11 +181,14 @@ TEST(ReadMoveItSceneTest, BrokenFixturesNameFileFieldAndValue) {
     std::vector<std::string> parts;
   };
   const Case cases[] = {
-      {"broken_type.yaml", {"world/collision_objects/0/primitives/0/type", "'pyramid'", "box, sphere or cylinder"}},
+      {"broken_type.yaml",
+       {"world/collision_objects/0/primitives/0/type", "'pyramid'", "box, sphere or cylinder"}},
       {"broken_cone.yaml", {"world/collision_objects/0/primitives/0/type", "cone", "'4'"}},
       {"broken_dimensions.yaml",
-       {"world/collision_objects/0/primitives/0/dimensions", "expected 3 numbers", "for a box, got 2"}},
-      {"broken_frame.yaml", {"world/collision_objects/0/header/frame_id", "'shelf'", "'camera_link'", "'base_link'"}},
+       {"world/collision_objects/0/primitives/0/dimensions", "expected 3 numbers",
+        "for a box, got 2"}},
+      {"broken_frame.yaml",
+       {"world/collision_objects/0/header/frame_id", "'shelf'", "'camera_link'", "'base_link'"}},
   };
   for (const Case& c : cases) {
     const std::string path = kData + c.file;
@@ -192,7 +199,8 @@ TEST(ReadMoveItSceneTest, BrokenFixturesNameFileFieldAndValue) {
 }
 
 TEST(ReadMoveItSceneTest, MissingFileIsAnError) {
-  EXPECT_TRUE(hasSubstr(errorMessage([] { readMoveItScene(kData + "nope.yaml"); }), "nope.yaml: file not found"));
+  EXPECT_TRUE(hasSubstr(errorMessage([] { readMoveItScene(kData + "nope.yaml"); }),
+                        "nope.yaml: file not found"));
 }
 
 // ------------------------------------------------------------------------------------------
@@ -226,16 +234,17 @@ TEST(ReadMoveItRequestTest, UnknownAndMissingJointsAreErrors) {
 TEST(ReadMoveItRequestTest, OutOfLimitValuesAreRejected) {
   TempDir dir;
   const std::string path = dir.file("far.yaml");
-  std::ofstream(path) << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, "
-                         "elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
-                         "    position: [0, 0, 4.0, 0, 0, 0]\n"
-                         "goal_constraints:\n  - joint_constraints:\n"
-                         "      - {joint_name: shoulder_pan_joint, position: 0}\n"
-                         "      - {joint_name: shoulder_lift_joint, position: 0}\n"
-                         "      - {joint_name: elbow_joint, position: 0}\n"
-                         "      - {joint_name: wrist_1_joint, position: 0}\n"
-                         "      - {joint_name: wrist_2_joint, position: 0}\n"
-                         "      - {joint_name: wrist_3_joint, position: 0}\n";
+  std::ofstream(path)
+      << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, "
+         "elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
+         "    position: [0, 0, 4.0, 0, 0, 0]\n"
+         "goal_constraints:\n  - joint_constraints:\n"
+         "      - {joint_name: shoulder_pan_joint, position: 0}\n"
+         "      - {joint_name: shoulder_lift_joint, position: 0}\n"
+         "      - {joint_name: elbow_joint, position: 0}\n"
+         "      - {joint_name: wrist_1_joint, position: 0}\n"
+         "      - {joint_name: wrist_2_joint, position: 0}\n"
+         "      - {joint_name: wrist_3_joint, position: 0}\n";
   const RobotModel robot = RobotModel::fromUrdfFile(ur5eUrdf());
   const std::string message = errorMessage([&] { readMoveItRequest(path, robot); });
   EXPECT_TRUE(hasSubstr(message, path + ": start_state"));
@@ -252,13 +261,15 @@ TEST(ImportMoveItTest, WritesOneRunSceneProblemAndRobot) {
   ImportOptions options;
   options.points = 500;
   const std::string scene_yaml = kData + "tabletop_scene.yaml";
-  const int64_t scene_id = importMoveIt(db, scene_yaml, kData + "ur5e_request.yaml", robot, options);
+  const int64_t scene_id =
+      importMoveIt(db, scene_yaml, kData + "ur5e_request.yaml", robot, options);
 
   EXPECT_EQ(count(db, "runs"), 1);
   EXPECT_EQ(count(db, "scenes"), 1);
   EXPECT_EQ(count(db, "problems"), 1);
   EXPECT_EQ(count(db, "robots"), 1);
-  db::Statement run = db.prepare("SELECT kind, status, settings_json, ended_at IS NOT NULL FROM runs");
+  db::Statement run =
+      db.prepare("SELECT kind, status, settings_json, ended_at IS NOT NULL FROM runs");
   ASSERT_TRUE(run.step());
   EXPECT_EQ(run.columnText(0), "import");
   EXPECT_EQ(run.columnText(1), "done");
@@ -270,7 +281,8 @@ TEST(ImportMoveItTest, WritesOneRunSceneProblemAndRobot) {
   EXPECT_EQ(scene.family, "imported");
   ASSERT_EQ(scene.obstacles.size(), 4u);
   EXPECT_EQ(scene.points.size(), 500u);
-  EXPECT_EQ(scene.mesh.faces.size(), obstaclesMesh(readMoveItScene(scene_yaml, "base_link").obstacles).faces.size());
+  EXPECT_EQ(scene.mesh.faces.size(),
+            obstaclesMesh(readMoveItScene(scene_yaml, "base_link").obstacles).faces.size());
   EXPECT_EQ(scene.metadata["source"]["scene_yaml"], scene_yaml);
 
   db::Statement pid = db.prepare("SELECT id FROM problems");
@@ -302,7 +314,8 @@ TEST(ImportMoveItTest, FailingImportWritesNothing) {
     importMoveIt(db, kData + "tabletop_scene.yaml", "", robot, options);
   });
   EXPECT_TRUE(hasSubstr(bad_split, "split: expected train, val or heldout, got 'test'"));
-  for (const char* table : {"runs", "scenes", "problems", "robots"}) EXPECT_EQ(count(db, table), 0) << table;
+  for (const char* table : {"runs", "scenes", "problems", "robots"})
+    EXPECT_EQ(count(db, table), 0) << table;
 }
 
 TEST(ImportMoveItTest, SameSeedGivesSamePoints) {
@@ -383,10 +396,13 @@ TEST(ImportMoveItSetTest, FamiliesFromFoldersInvalidKeptRejectedNamedAndASecondC
   ASSERT_EQ(r.messages.size(), 2u);
   EXPECT_TRUE(hasSubstr(r.messages[0], "shelf/request0002.yaml")) << r.messages[0];
   EXPECT_TRUE(hasSubstr(r.messages[0], "gripper_finger_joint")) << r.messages[0];
-  EXPECT_TRUE(hasSubstr(r.messages[1], "table/request0002.yaml: in collision (kept): start: link '")) << r.messages[1];
+  EXPECT_TRUE(
+      hasSubstr(r.messages[1], "table/request0002.yaml: in collision (kept): start: link '"))
+      << r.messages[1];
   EXPECT_TRUE(hasSubstr(r.messages[1], "with object 'cage'")) << r.messages[1];
   db::Statement families = db.prepare(
-      "SELECT p.family, count(*), sum(json_extract(s.metadata_json, '$.request.goal_in_collision')) FROM problems p "
+      "SELECT p.family, count(*), sum(json_extract(s.metadata_json, "
+      "'$.request.goal_in_collision')) FROM problems p "
       "JOIN scenes s ON s.id = p.scene_id GROUP BY p.family ORDER BY p.family");
   ASSERT_TRUE(families.step());
   EXPECT_EQ(families.columnText(0), "shelf");
@@ -421,9 +437,10 @@ TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToT
   // Killed after the second pair: two rows stay, the rerun adds exactly the missing one.
   options.invalid = InvalidProblems::Keep;
   db::Database db = db::Database::open(dir.file("resume.db"));
-  EXPECT_THROW(importMoveItSet(db, set, robot, options, [](int done, int) {
-                 if (done == 2) throw std::runtime_error("killed");
-               }),
+  EXPECT_THROW(importMoveItSet(db, set, robot, options,
+                               [](int done, int) {
+                                 if (done == 2) throw std::runtime_error("killed");
+                               }),
                std::runtime_error);
   EXPECT_EQ(count(db, "problems"), 1);  // shelf/0001 imported, shelf/0002 rejected
   const MoveItSetReport resumed = importMoveItSet(db, set, robot, options);
@@ -437,7 +454,8 @@ TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToT
   ASSERT_EQ(flat.size(), 2u);
   EXPECT_EQ(flat[0].family, "table");
   EXPECT_EQ(findMoveItPairs(set + "/table", "bench")[1].family, "bench");
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(dir.file("set.db-missing"), ""); }), "not a folder"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(dir.file("set.db-missing"), ""); }),
+                        "not a folder"));
   std::filesystem::remove(set + "/table/request0002.yaml");
   EXPECT_TRUE(hasSubstr(errorMessage([&] { findMoveItPairs(set, ""); }),
                         "table/scene0002.yaml: no request0002.yaml beside it"));
@@ -445,21 +463,26 @@ TEST(ImportMoveItSetTest, SkipLeavesInvalidProblemsOutAndAKilledImportResumesToT
 
 /// A MotionPlanRequest whose goal is the tip pose `goal` (position + orientation constraints
 /// on `link`, `offset` in the link frame), starting where ur5e_request.yaml starts.
-std::string poseRequest(const Eigen::Isometry3d& goal, const std::string& link, const Eigen::Vector3d& offset,
-                        const std::string& orientation_link) {
+std::string poseRequest(const Eigen::Isometry3d& goal, const std::string& link,
+                        const Eigen::Vector3d& offset, const std::string& orientation_link) {
   const Eigen::Vector3d target = goal * offset;
   const Eigen::Quaterniond q(goal.linear());
   std::ostringstream s;
   s.precision(17);
-  s << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
+  s << "start_state:\n  joint_state:\n    name: [shoulder_pan_joint, shoulder_lift_joint, "
+       "elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]\n"
     << "    position: [0.1, -1.2, 1.3, -1.5, -1.5707963267948966, 0.25]\n"
-    << "goal_constraints:\n  - name: pose_goal\n    position_constraints:\n      - link_name: " << link
-    << "\n        target_point_offset: {x: " << offset.x() << ", y: " << offset.y() << ", z: " << offset.z() << "}\n"
+    << "goal_constraints:\n  - name: pose_goal\n    position_constraints:\n      - link_name: "
+    << link << "\n        target_point_offset: {x: " << offset.x() << ", y: " << offset.y()
+    << ", z: " << offset.z() << "}\n"
     << "        constraint_region:\n          primitives: [{type: sphere, dimensions: [0.001]}]\n"
-    << "          primitive_poses: [{position: {x: " << target.x() << ", y: " << target.y() << ", z: " << target.z() << "}}]\n"
-    << "    orientation_constraints:\n      - link_name: " << orientation_link << "\n        orientation: {x: " << q.x()
-    << ", y: " << q.y() << ", z: " << q.z() << ", w: " << q.w() << "}\n"
-    << "        absolute_x_axis_tolerance: 0.01\n        absolute_y_axis_tolerance: 0.01\n        absolute_z_axis_tolerance: 0.01\n";
+    << "          primitive_poses: [{position: {x: " << target.x() << ", y: " << target.y()
+    << ", z: " << target.z() << "}}]\n"
+    << "    orientation_constraints:\n      - link_name: " << orientation_link
+    << "\n        orientation: {x: " << q.x() << ", y: " << q.y() << ", z: " << q.z()
+    << ", w: " << q.w() << "}\n"
+    << "        absolute_x_axis_tolerance: 0.01\n        absolute_y_axis_tolerance: 0.01\n        "
+       "absolute_z_axis_tolerance: 0.01\n";
   return s.str();
 }
 
@@ -484,14 +507,18 @@ TEST(ImportMoveItTest, APoseGoalIsSolvedByIkAndItsPoseIsTheProblemsGoalPose) {
   options.points = 64;
   importMoveIt(db, kData + "tabletop_scene.yaml", dir.file("pose.yaml"), robot, options);
   const Problem p = loadProblem(db, 1);
-  EXPECT_LT((p.goal_pose.matrix() - goal.matrix()).cwiseAbs().maxCoeff(), 1e-9);  // SR is measured against the asked pose
+  EXPECT_LT((p.goal_pose.matrix() - goal.matrix()).cwiseAbs().maxCoeff(),
+            1e-9);  // SR is measured against the asked pose
   EXPECT_EQ(loadScene(db, 1).metadata["request"]["goal"], "pose");
 
-  std::ofstream(dir.file("mixed.yaml")) << poseRequest(goal, tip, Eigen::Vector3d::Zero(), "forearm_link");
+  std::ofstream(dir.file("mixed.yaml"))
+      << poseRequest(goal, tip, Eigen::Vector3d::Zero(), "forearm_link");
   EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItRequest(dir.file("mixed.yaml"), robot); }),
-                        "goal_constraints/0/orientation_constraints/0/link_name: expected the position constraint's link '" + tip +
-                            "', got 'forearm_link'"));
-  std::ofstream(dir.file("base.yaml")) << poseRequest(goal, "forearm_link", Eigen::Vector3d::Zero(), "forearm_link");
+                        "goal_constraints/0/orientation_constraints/0/link_name: expected the "
+                        "position constraint's link '" +
+                            tip + "', got 'forearm_link'"));
+  std::ofstream(dir.file("base.yaml"))
+      << poseRequest(goal, "forearm_link", Eigen::Vector3d::Zero(), "forearm_link");
   EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItRequest(dir.file("base.yaml"), robot); }),
                         "link 'forearm_link' does not move with the tip"));
 }
@@ -527,7 +554,8 @@ world:
   EXPECT_TRUE(plain.metadata["request"]["start_in_collision"].get<bool>());
   EXPECT_FALSE(allowed.metadata["request"]["start_in_collision"].get<bool>());
   ASSERT_EQ(allowed.obstacles.size(), 1u);
-  EXPECT_EQ(allowed.obstacles[0].allowed_links, std::vector<std::string>{"base_link"});  // stored with the scene
+  EXPECT_EQ(allowed.obstacles[0].allowed_links,
+            std::vector<std::string>{"base_link"});  // stored with the scene
   EXPECT_TRUE(plain.obstacles[0].allowed_links.empty());
 
   const ImportedScene read = readMoveItScene(dir.file("acm.yaml"), "base_link");
@@ -535,10 +563,12 @@ world:
   ImportedScene copy = read;
   EXPECT_EQ(allowMoveItContacts(copy, robot), std::vector<std::string>{"ghost"});
 
-  std::ofstream(dir.file("bad.yaml")) << plate << "allowed_collision_matrix:\n  entry_names: [base_link, mount]\n"
-                                      << "  entry_values:\n    - enabled: [false, true]\n    - enabled: [true]\n";
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { readMoveItScene(dir.file("bad.yaml"), "base_link"); }),
-                        "allowed_collision_matrix/entry_values/1/enabled: expected 2 values, got [true]"));
+  std::ofstream(dir.file("bad.yaml"))
+      << plate << "allowed_collision_matrix:\n  entry_names: [base_link, mount]\n"
+      << "  entry_values:\n    - enabled: [false, true]\n    - enabled: [true]\n";
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { readMoveItScene(dir.file("bad.yaml"), "base_link"); }),
+                "allowed_collision_matrix/entry_values/1/enabled: expected 2 values, got [true]"));
 }
 
 TEST(ImportMoveItTest, AHeldObjectIsStoredOnItsLinkAndRoundTrips) {
@@ -587,7 +617,10 @@ allowed_collision_matrix:
   EXPECT_EQ(again.obstacles[0].allowed_links, std::vector<std::string>{"base_link"});
   EXPECT_EQ(again.obstacles[1].attached_link, "tool0");
   EXPECT_EQ(again.obstacles[1].allowed_links, std::vector<std::string>{"wrist_3_link"});
-  EXPECT_LT((again.obstacles[1].base_T_shape.matrix() - scene.obstacles[1].base_T_shape.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((again.obstacles[1].base_T_shape.matrix() - scene.obstacles[1].base_T_shape.matrix())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
 
   std::ofstream(dir.file("bad_link.yaml")) << R"(world:
   collision_objects:
@@ -598,8 +631,11 @@ robot_state:
     - link_name: gripper
       object: {id: can, primitives: [{type: sphere, dimensions: [0.03]}]}
 )";
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { importMoveIt(db, dir.file("bad_link.yaml"), kData + "ur5e_request.yaml", robot, options); }),
-                        "object 'can' is held by link 'gripper', which robot 'ur5e' does not have"));
+  EXPECT_TRUE(hasSubstr(
+      errorMessage([&] {
+        importMoveIt(db, dir.file("bad_link.yaml"), kData + "ur5e_request.yaml", robot, options);
+      }),
+      "object 'can' is held by link 'gripper', which robot 'ur5e' does not have"));
 }
 
 TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {
@@ -624,8 +660,10 @@ TEST(ExportMoveItTest, AnExportedProblemImportsBackToTheSameProblem) {
     const Obstacle& b = again.obstacles[i];
     EXPECT_EQ(b.name, a.name);
     EXPECT_EQ(shapeKind(b.shape), shapeKind(a.shape)) << a.name;
-    EXPECT_LT((b.base_T_shape.matrix() - a.base_T_shape.matrix()).cwiseAbs().maxCoeff(), 1e-12) << a.name;
-    if (const auto* box = std::get_if<Box>(&a.shape)) EXPECT_EQ(std::get<Box>(b.shape).size_m, box->size_m);
+    EXPECT_LT((b.base_T_shape.matrix() - a.base_T_shape.matrix()).cwiseAbs().maxCoeff(), 1e-12)
+        << a.name;
+    if (const auto* box = std::get_if<Box>(&a.shape))
+      EXPECT_EQ(std::get<Box>(b.shape).size_m, box->size_m);
     if (const auto* cyl = std::get_if<Cylinder>(&a.shape)) {
       EXPECT_EQ(std::get<Cylinder>(b.shape).radius_m, cyl->radius_m);
       EXPECT_EQ(std::get<Cylinder>(b.shape).length_m, cyl->length_m);
@@ -659,7 +697,8 @@ TEST(ImportMeshTest, StlBecomesOneConcaveMeshObstacleWithPoseAndScale) {
   ImportOptions options;
   options.points = 100;
   options.split = "val";
-  const int64_t id = importMesh(db, stl, base_T_mesh, Eigen::Vector3d(1.0, 2.0, 0.5), &robot, options);
+  const int64_t id =
+      importMesh(db, stl, base_T_mesh, Eigen::Vector3d(1.0, 2.0, 0.5), &robot, options);
 
   EXPECT_EQ(count(db, "runs"), 1);
   EXPECT_EQ(count(db, "scenes"), 1);
@@ -745,7 +784,8 @@ TEST_F(ExportSceneTest, NodeFormatsCarrySceneMeshPointsAndRobot) {
     EXPECT_EQ(mesh.mNumFaces, faces);
     // Written per triangle corner with the face normal; the glTF exporter then joins corners
     // with the same position and normal.
-    EXPECT_EQ(mesh.mNumVertices, format == ExportFormat::Obj ? 3 * faces : distinctCorners(scene_.mesh));
+    EXPECT_EQ(mesh.mNumVertices,
+              format == ExportFormat::Obj ? 3 * faces : distinctCorners(scene_.mesh));
     const Bounds b = bounds(mesh);
     EXPECT_LT((b.min - expected.min).norm(), 1e-5);
     EXPECT_LT((b.max - expected.max).norm(), 1e-5);
@@ -760,7 +800,8 @@ TEST_F(ExportSceneTest, NodeFormatsCarrySceneMeshPointsAndRobot) {
     forwardKinematics(robot_, data, q_);
     const Eigen::Vector3d tool = endEffectorPose(robot_, data).translation();
     const Bounds rb = bounds(body);
-    EXPECT_TRUE(((tool.array() > rb.min.array() - 0.05) && (tool.array() < rb.max.array() + 0.05)).all())
+    EXPECT_TRUE(
+        ((tool.array() > rb.min.array() - 0.05) && (tool.array() < rb.max.array() + 0.05)).all())
         << tool.transpose() << " outside " << rb.min.transpose() << " .. " << rb.max.transpose();
   }
 }
@@ -807,8 +848,9 @@ TEST_F(ExportSceneTest, PlyIsOneVertexListWithEveryPart) {
 }
 
 TEST_F(ExportSceneTest, EmptySceneAndMissingDirectoryAreErrors) {
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { exportScene(Scene{}, dir_.file("e.obj"), ExportFormat::Obj); }),
-                        "no obstacles, mesh or points"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] { exportScene(Scene{}, dir_.file("e.obj"), ExportFormat::Obj); }),
+                "no obstacles, mesh or points"));
   const std::string bad = dir_.file("missing/x.ply");
   EXPECT_TRUE(hasSubstr(errorMessage([&] { exportScene(scene_, bad, ExportFormat::Ply); }), bad));
 }

@@ -15,7 +15,9 @@
 namespace fmp::generator {
 
 // Readable gtest output for problem lists.
-void PrintTo(const SpecProblem& p, std::ostream* os) { *os << "{" << p.pointer << ": " << p.message << "}"; }
+void PrintTo(const SpecProblem& p, std::ostream* os) {
+  *os << "{" << p.pointer << ": " << p.message << "}";
+}
 
 namespace {
 
@@ -60,7 +62,8 @@ std::string describe(const std::vector<SpecProblem>& problems) {
 }
 
 TEST(SpecValidatorTest, MinimalSpecIsValid) {
-  EXPECT_EQ(validateSpec(minimalSpec()), std::vector<SpecProblem>{}) << describe(validateSpec(minimalSpec()));
+  EXPECT_EQ(validateSpec(minimalSpec()), std::vector<SpecProblem>{})
+      << describe(validateSpec(minimalSpec()));
 }
 
 TEST(SpecValidatorTest, EveryShippedSpecValidates) {
@@ -75,12 +78,14 @@ TEST(SpecValidatorTest, EveryShippedSpecValidates) {
       const json spec = loadValidSpec(file.string());
       EXPECT_EQ(spec["split"], split) << file;
       EXPECT_EQ(spec["name"], file.stem().string()) << file;
-      EXPECT_TRUE(names.insert(spec["name"].get<std::string>()).second) << "duplicate family " << spec["name"];
+      EXPECT_TRUE(names.insert(spec["name"].get<std::string>()).second)
+          << "duplicate family " << spec["name"];
     }
   }
   std::set<std::string> heldout_names;
   for (const fs::path& file : heldout) heldout_names.insert(file.stem().string());
-  EXPECT_EQ(heldout_names, (std::set<std::string>{"tabletop", "box", "bins", "shelf1", "shelf2", "shelf3"}));
+  EXPECT_EQ(heldout_names,
+            (std::set<std::string>{"tabletop", "box", "bins", "shelf1", "shelf2", "shelf3"}));
 }
 
 TEST(SpecValidatorTest, BadSpecListsEveryProblemSortedByPointer) {
@@ -89,26 +94,34 @@ TEST(SpecValidatorTest, BadSpecListsEveryProblemSortedByPointer) {
       {"/name", "expected a string matching ^[a-z0-9_]+$, got \"Bad Spec\""},
       {"/objects/0/colour", "unknown key; allowed: count, id, kind, params, place"},
       {"/objects/0/params/depth/uniform", "expected lo <= hi, got [0.8,0.6]"},
-      {"/objects/0/params/levels", "unknown key; allowed: depth, height, leg_width, top_thickness, width"},
+      {"/objects/0/params/levels",
+       "unknown key; allowed: depth, height, leg_width, top_thickness, width"},
       {"/objects/0/place/bearing_deg", "expected a number in [-360, 360], got 400"},
       {"/objects/1/params/dividers", "expected an integer in [0, 8], got 2.5"},
       {"/objects/1/params/levels", "expected an integer in [1, 8], got 12"},
       {"/objects/2/params/height",
-       "expected a number in (0, 5] or {\"uniform\": ...} or {\"normal\": ...} or {\"choice\": ...} or "
+       "expected a number in (0, 5] or {\"uniform\": ...} or {\"normal\": ...} or {\"choice\": "
+       "...} or "
        "{\"int\": ...}, got {\"unifrom\":[0.08,0.12]} (did you mean \"uniform\"?)"},
-      {"/objects/2/place/support", "no object with id 'tabel' defined before this one (earlier objects: table, shelf)"},
+      {"/objects/2/place/support",
+       "no object with id 'tabel' defined before this one (earlier objects: table, shelf)"},
       {"/objects/3/id", "duplicate id 'mug' (first used by /objects/2)"},
       {"/objects/3/kind",
-       "expected one of \"box\", \"cylinder\", \"sphere\", \"capsule\", \"table\", \"shelf\", \"bin\", \"cubby\", "
+       "expected one of \"box\", \"cylinder\", \"sphere\", \"capsule\", \"table\", \"shelf\", "
+       "\"bin\", \"cubby\", "
        "\"cabinet\", \"drawer\", \"dresser\", \"wall\", got \"boxx\" (did you mean \"box\"?)"},
-      {"/objects/3/place/container", "'table' (table) has no surface 'floor' (the default); a table offers: top"},
+      {"/objects/3/place/container",
+       "'table' (table) has no surface 'floor' (the default); a table offers: top"},
       {"/split", "expected one of \"train\", \"heldout\", got \"training\""},
-      {"/targets/0/orientation", "expected one of \"top_down\", \"horizontal_in\", \"free\", got \"sideways\""},
+      {"/targets/0/orientation",
+       "expected one of \"top_down\", \"horizontal_in\", \"free\", got \"sideways\""},
       {"/targets/1/object", "no object with id 'tabel' (objects: table, shelf, mug)"},
       {"/targets/3/height", "expected a number in [0, 5], got -0.1"},
-      {"/targets/3/object", "'mug' (cylinder) has no surface 'top' (the default); a cylinder offers none"},
+      {"/targets/3/object",
+       "'mug' (cylinder) has no surface 'top' (the default); a cylinder offers none"},
   };
-  const std::vector<SpecProblem> dut = validateSpecFile(std::string(FMP_TEST_DATA_DIR) + "/specs/bad_spec.json");
+  const std::vector<SpecProblem> dut =
+      validateSpecFile(std::string(FMP_TEST_DATA_DIR) + "/specs/bad_spec.json");
   EXPECT_EQ(dut, expected) << describe(dut);
 }
 
@@ -117,7 +130,9 @@ TEST(SpecValidatorTest, UnknownKeyIsAnError) {
   spec["objects"][1]["params"]["colour"] = "red";
   spec["extra"] = 1;
   const std::vector<SpecProblem> expected = {
-      {"/extra", "unknown key; allowed: description, ground_z, name, objects, problems, robot_base, split, targets"},
+      {"/extra",
+       "unknown key; allowed: description, ground_z, name, objects, problems, robot_base, split, "
+       "targets"},
       {"/objects/1/params/colour", "unknown key; allowed: height, radius"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
@@ -126,15 +141,16 @@ TEST(SpecValidatorTest, MissingParamIsReportedAtItsPointer) {
   json spec = minimalSpec();
   spec["objects"][0]["params"].erase("depth");
   spec["objects"][0]["params"]["heigth"] = 0.7;
-  const std::vector<SpecProblem> expected = {
-      {"/objects/0/params/depth", "required key is missing"},
-      {"/objects/0/params/heigth",
-       "unknown key (did you mean \"height\"?); allowed: depth, height, leg_width, top_thickness, width"}};
+  const std::vector<SpecProblem> expected = {{"/objects/0/params/depth", "required key is missing"},
+                                             {"/objects/0/params/heigth",
+                                              "unknown key (did you mean \"height\"?); allowed: "
+                                              "depth, height, leg_width, top_thickness, width"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
 
 TEST(SpecValidatorTest, MalformedJsonGivesLineAndColumn) {
-  const std::string path = writeTemp("malformed.json", "{\n  \"name\": \"x\",\n  \"split\" \"train\"\n}\n");
+  const std::string path =
+      writeTemp("malformed.json", "{\n  \"name\": \"x\",\n  \"split\" \"train\"\n}\n");
   const std::vector<SpecProblem> dut = validateSpecFile(path);
   ASSERT_EQ(dut.size(), 1u);
   EXPECT_EQ(dut[0].pointer, "");
@@ -144,20 +160,25 @@ TEST(SpecValidatorTest, MalformedJsonGivesLineAndColumn) {
 }
 
 TEST(SpecValidatorTest, MissingFileIsAProblem) {
-  const std::vector<SpecProblem> dut = validateSpecFile(kSource + "/scenes/specs/no_such_family.json");
+  const std::vector<SpecProblem> dut =
+      validateSpecFile(kSource + "/scenes/specs/no_such_family.json");
   EXPECT_EQ(dut, (std::vector<SpecProblem>{{"", "cannot open the file"}}));
 }
 
 TEST(SpecValidatorTest, DuplicateKeyIsReported) {
-  const std::string path = writeTemp("duplicate.json", minimalSpec().dump().insert(1, "\"split\": \"heldout\", "));
+  const std::string path =
+      writeTemp("duplicate.json", minimalSpec().dump().insert(1, "\"split\": \"heldout\", "));
   const std::vector<SpecProblem> dut = validateSpecFile(path);
-  EXPECT_EQ(dut, (std::vector<SpecProblem>{{"/split", "duplicate key (only the last value would be kept)"}}));
+  EXPECT_EQ(
+      dut,
+      (std::vector<SpecProblem>{{"/split", "duplicate key (only the last value would be kept)"}}));
 }
 
 TEST(SpecValidatorTest, UnknownTargetObjectListsTheIds) {
   json spec = minimalSpec();
   spec["targets"].push_back({{"id", "other"}, {"object", "tabel"}});
-  const std::vector<SpecProblem> expected = {{"/targets/1/object", "no object with id 'tabel' (objects: table, mug)"}};
+  const std::vector<SpecProblem> expected = {
+      {"/targets/1/object", "no object with id 'tabel' (objects: table, mug)"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
 
@@ -166,14 +187,16 @@ TEST(SpecValidatorTest, PlacementMustReferToAnEarlierObject) {
   std::swap(spec["objects"][0], spec["objects"][1]);
   const std::vector<SpecProblem> expected = {
       {"/objects/0/place/support",
-       "object 'table' is defined later (/objects/1); objects are placed in order, so move it before this one"}};
+       "object 'table' is defined later (/objects/1); objects are placed in order, so move it "
+       "before this one"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
 
 TEST(SpecValidatorTest, UniformWithLoAboveHiIsReported) {
   json spec = minimalSpec();
   spec["objects"][0]["params"]["width"] = {{"uniform", {1.2, 0.9}}};
-  spec["objects"][0]["params"]["height"] = {{"normal", {{"mean", 0.7}, {"std", -0.1}, {"min", 0.8}, {"max", 0.6}}}};
+  spec["objects"][0]["params"]["height"] = {
+      {"normal", {{"mean", 0.7}, {"std", -0.1}, {"min", 0.8}, {"max", 0.6}}}};
   spec["objects"][1]["count"] = {{"int", {3, 1}}};
   const std::vector<SpecProblem> expected = {
       {"/objects/0/params/height/normal", "expected min <= max, got min 0.8 and max 0.6"},
@@ -190,7 +213,8 @@ TEST(SpecValidatorTest, IntegerFieldsRejectRealDistributions) {
   ASSERT_EQ(dut.size(), 1u) << describe(dut);
   EXPECT_EQ(dut[0].pointer, "/objects/1/count");
   EXPECT_EQ(dut[0].message,
-            "expected an integer in [0, 50] or {\"int\": ...} or {\"choice\": ...}, got {\"uniform\":[1,3]}");
+            "expected an integer in [0, 50] or {\"int\": ...} or {\"choice\": ...}, got "
+            "{\"uniform\":[1,3]}");
 }
 
 TEST(SpecValidatorTest, SurfacesAndLevelsFollowTheKind) {
@@ -208,10 +232,13 @@ TEST(SpecValidatorTest, SurfacesAndLevelsFollowTheKind) {
       {"id": "e", "object": "bin", "surface": "floor"},
       {"id": "f", "object": "table", "surface": "floor"}])");
   const std::vector<SpecProblem> expected = {
-      {"/targets/0/surface", "level 5 does not exist: 'shelf' (shelf) has at most 5 levels (levels 0 to 4)"},
+      {"/targets/0/surface",
+       "level 5 does not exist: 'shelf' (shelf) has at most 5 levels (levels 0 to 4)"},
       {"/targets/1/surface",
        "level 3 may not exist: 'shelf' (shelf) has as few as 3 levels (levels is {\"int\":[3,5]})"},
-      {"/targets/3/object", "'bin' (bin) has no surface 'top' (the default): its lid is 0 (set \"lid\": 1, or use 'floor')"},
+      {"/targets/3/object",
+       "'bin' (bin) has no surface 'top' (the default): its lid is 0 (set \"lid\": 1, or use "
+       "'floor')"},
       {"/targets/5/surface", "'table' (table) has no surface 'floor'; a table offers: top"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
@@ -229,7 +256,8 @@ TEST(SpecValidatorTest, PlacementKeysDependOnTheRelation) {
   spec["objects"][0]["place"] = {{"relation", "from_base"}, {"distance", 0.6}, {"support", "x"}};
   const std::vector<SpecProblem> expected = {
       {"/objects/0/place/bearing_deg", "required key is missing"},
-      {"/objects/0/place/support", "unknown key; allowed: bearing_deg, distance, relation, yaw_deg, z"}};
+      {"/objects/0/place/support",
+       "unknown key; allowed: bearing_deg, distance, relation, yaw_deg, z"}};
   EXPECT_EQ(validateSpec(spec), expected) << describe(validateSpec(spec));
 }
 
@@ -241,9 +269,10 @@ TEST(SpecValidatorTest, LoadValidSpecThrowsWithPathPointerAndMessage) {
     loadValidSpec(path);
     FAIL() << "expected fmp::Error";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), path +
-                                         ": /objects/0/params/height: expected a number in (0, 5] or {\"uniform\": "
-                                         "...} or {\"normal\": ...} or {\"choice\": ...} or {\"int\": ...}, got \"tall\"");
+    EXPECT_EQ(std::string(e.what()),
+              path +
+                  ": /objects/0/params/height: expected a number in (0, 5] or {\"uniform\": "
+                  "...} or {\"normal\": ...} or {\"choice\": ...} or {\"int\": ...}, got \"tall\"");
   }
 }
 
@@ -260,16 +289,16 @@ TEST(SchemaValidatorTest, SupportsTheGenericKeywords) {
     "$defs": {"x": {"if": {"type": "number"}, "then": {"minimum": 1}, "else": {"type": "string"}}}
   })"));
   const json doc = json::parse(R"({"pair": ["", 4, true, 1], "n": 10, "s": "b", "x": 0.5})");
-  const std::vector<SpecProblem> expected = {
-      {"/n", "expected an integer in (0, 10), got 10"},
-      {"/pair", "expected at most 3 items, got 4"},
-      {"/pair/0", "expected a non-empty string"},
-      {"/pair/1", "expected 3, got 4"},
-      {"/pair/3", "expected a boolean, got 1"},
-      {"/s", "expected a string matching ^a, got \"b\""},
-      {"/x", "expected a number >= 1, got 0.5"}};
+  const std::vector<SpecProblem> expected = {{"/n", "expected an integer in (0, 10), got 10"},
+                                             {"/pair", "expected at most 3 items, got 4"},
+                                             {"/pair/0", "expected a non-empty string"},
+                                             {"/pair/1", "expected 3, got 4"},
+                                             {"/pair/3", "expected a boolean, got 1"},
+                                             {"/s", "expected a string matching ^a, got \"b\""},
+                                             {"/x", "expected a number >= 1, got 0.5"}};
   EXPECT_EQ(dut.validate(doc), expected) << describe(dut.validate(doc));
-  EXPECT_TRUE(dut.validate(json::parse(R"({"pair": ["a", 3], "n": 1, "s": null, "x": "ok"})")).empty());
+  EXPECT_TRUE(
+      dut.validate(json::parse(R"({"pair": ["a", 3], "n": 1, "s": null, "x": "ok"})")).empty());
 }
 
 TEST(SchemaValidatorTest, RejectsUnsupportedSchemas) {
@@ -300,10 +329,12 @@ TEST(SpecPromptTest, FillsEveryPlaceholderAndRefusesHeldOutExamples) {
   inputs.hint = "a kitchen counter";
   inputs.examples = {kSource + "/scenes/specs/bins_pair.json"};
   const std::string dut = renderSpecPrompt(
-      "{{robot_name}} {{reach_m}} {{z_range_m}} {{target_r_max_m}} {{target_z_min_m}} {{target_z_max_m}} {{hint}}\n"
+      "{{robot_name}} {{reach_m}} {{z_range_m}} {{target_r_max_m}} {{target_z_min_m}} "
+      "{{target_z_max_m}} {{hint}}\n"
       "{{example_1}}",
       "t.md", inputs);
-  EXPECT_EQ(dut.substr(0, dut.find('\n')), "arm 0.96 -0.79 to 1.12 0.80 -0.20 0.90 a kitchen counter");
+  EXPECT_EQ(dut.substr(0, dut.find('\n')),
+            "arm 0.96 -0.79 to 1.12 0.80 -0.20 0.90 a kitchen counter");
   EXPECT_NE(dut.find("Example 1 (family `bins_pair`)"), std::string::npos);
   EXPECT_THROW(renderSpecPrompt("{{nope}}", "t.md", inputs), Error);
   EXPECT_THROW(renderSpecPrompt("{{example_2}}", "t.md", inputs), Error);

@@ -1,4 +1,5 @@
-// The sphere tier against Bullet in generated scenes of several families: no false frees, lanes = scalar.
+// The sphere tier against Bullet in generated scenes of several families: no false frees, lanes =
+// scalar.
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -12,19 +13,23 @@ namespace fmp {
 namespace {
 
 TEST(SphereAgreement, NoFalseFreeOnAHundredThousandConfigurationsInGeneratedScenes) {
-  const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  ASSERT_FALSE(robot.collisionSpheres().empty()) << "robots/ur5e/ur5e.fmp.json should carry the fitted spheres";
+  const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  ASSERT_FALSE(robot.collisionSpheres().empty())
+      << "robots/ur5e/ur5e.fmp.json should carry the fitted spheres";
   SphereChecker dut(robot);
   CollisionWorld bullet(robot);
-  const std::vector<std::string> specs = {"heldout/shelf1", "heldout/tabletop", "heldout/bins", "specs/cabinet_open_door",
-                                          "specs/cubby_grid"};
+  const std::vector<std::string> specs = {"heldout/shelf1", "heldout/tabletop", "heldout/bins",
+                                          "specs/cabinet_open_door", "specs/cubby_grid"};
   int total = 0, false_free = 0, false_collision = 0, bullet_hits = 0;
   for (const std::string& name : specs) {
-    const generator::Spec spec = generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/" + name + ".json");
+    const generator::Spec spec =
+        generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/" + name + ".json");
     generator::SceneSettings settings;
     settings.points = 64;
     for (uint64_t seed = 1; seed <= 2; ++seed) {
-      const std::vector<Obstacle> obstacles = generator::assembleScene(spec, seed, settings).scene.obstacles;
+      const std::vector<Obstacle> obstacles =
+          generator::assembleScene(spec, seed, settings).scene.obstacles;
       dut.setObstacles(obstacles);
       bullet.setObstacles(obstacles);
       Rng rng(deriveSeed(seed, {static_cast<uint64_t>(total)}));
@@ -44,12 +49,14 @@ TEST(SphereAgreement, NoFalseFreeOnAHundredThousandConfigurationsInGeneratedScen
       }
       false_collision += family_false;
       total += n;
-      std::cout << name << " seed " << seed << ": " << obstacles.size() << " obstacles, false collisions "
-                << 100.0 * family_false / n << " % of configurations\n";
+      std::cout << name << " seed " << seed << ": " << obstacles.size()
+                << " obstacles, false collisions " << 100.0 * family_false / n
+                << " % of configurations\n";
     }
   }
-  std::cout << total << " configurations: Bullet collisions " << bullet_hits << ", false free " << false_free
-            << ", false collisions " << false_collision << " (" << 100.0 * false_collision / total << " %)\n";
+  std::cout << total << " configurations: Bullet collisions " << bullet_hits << ", false free "
+            << false_free << ", false collisions " << false_collision << " ("
+            << 100.0 * false_collision / total << " %)\n";
   EXPECT_GE(total, 100000);
   EXPECT_EQ(false_free, 0);
   EXPECT_GT(bullet_hits, total / 20);

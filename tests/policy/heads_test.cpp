@@ -1,16 +1,16 @@
 // The ablation heads: each formulation on the toy bimodal target (diffusion and the mixture keep
 // both modes, regression collapses to the mean), parameter counts against a hand formula, the
 // cross-attention kernel, a model file round trip per head and architecture, and the refusals.
-#include <gtest/gtest.h>
+#include "heads.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <gtest/gtest.h>
 
 #include <iostream>
 
 #include "db/fixtures.h"
 #include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
-#include "heads.h"
 #include "model.h"
 
 namespace fmp::policy {
@@ -21,7 +21,8 @@ using db::test::hasSubstr;
 using db::test::TempDir;
 
 const RobotModel& ur5e() {
-  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return robot;
 }
 
@@ -39,12 +40,16 @@ struct ModeShares {
 ModeShares sharesOf(const torch::Tensor& x) {
   const torch::Tensor xs = x.select(1, 0);
   return {(xs < 0).to(torch::kFloat64).mean().item<double>(),
-          (((xs.abs() - 2.0).abs() < 0.6) & (x.select(1, 1).abs() < 0.6)).to(torch::kFloat64).mean().item<double>(),
+          (((xs.abs() - 2.0).abs() < 0.6) & (x.select(1, 1).abs() < 0.6))
+              .to(torch::kFloat64)
+              .mean()
+              .item<double>(),
           (xs.abs() < 1.0).to(torch::kFloat64).mean().item<double>()};
 }
 
 void expectBothModes(const ModeShares& s, const char* what) {
-  std::cout << what << ": left " << s.left << ", near a mode " << s.near_mode << ", in the gap " << s.in_gap << "\n";
+  std::cout << what << ": left " << s.left << ", near a mode " << s.near_mode << ", in the gap "
+            << s.in_gap << "\n";
   EXPECT_GT(s.left, 0.35) << what;
   EXPECT_LT(s.left, 0.65) << what;
   EXPECT_GT(s.near_mode, 0.80) << what;
@@ -54,8 +59,9 @@ void expectBothModes(const ModeShares& s, const char* what) {
 TEST(Heads, DiffusionOnTheToyTargetKeepsBothModesWithDdpmAndDdim) {
   torch::manual_seed(0);
   torch::set_num_threads(1);
-  torch::nn::Sequential net(torch::nn::Linear(2 + 16, 128), torch::nn::SiLU(), torch::nn::Linear(128, 128),
-                            torch::nn::SiLU(), torch::nn::Linear(128, 2));
+  torch::nn::Sequential net(torch::nn::Linear(2 + 16, 128), torch::nn::SiLU(),
+                            torch::nn::Linear(128, 128), torch::nn::SiLU(),
+                            torch::nn::Linear(128, 2));
   const DiffusionSchedule schedule(100);
   auto eps = [&](const torch::Tensor& x, const torch::Tensor& tau) {
     return net->forward(torch::cat({x, timeFeatures(tau, 16).expand({x.size(0), 16})}, -1));
@@ -65,17 +71,26 @@ TEST(Heads, DiffusionOnTheToyTargetKeepsBothModesWithDdpmAndDdim) {
   for (int step = 0; step < 2500; ++step) {
     const torch::Tensor x0 = toyData(256, gen), e = torch::randn({256, 2}, gen);
     const torch::Tensor t = diffusionStepOf(torch::rand({256}, gen), schedule);
-    const torch::Tensor loss = maskedSquaredError(eps(diffusionNoised(x0, e, t, schedule), diffusionTau(t, schedule)), e, torch::ones({256, 2}));
+    const torch::Tensor loss =
+        maskedSquaredError(eps(diffusionNoised(x0, e, t, schedule), diffusionTau(t, schedule)), e,
+                           torch::ones({256, 2}));
     opt.zero_grad();
     loss.backward();
     opt.step();
   }
   torch::NoGradGuard guard;
-  expectBothModes(sharesOf(diffusionSample(eps, torch::randn({2000, 2}, gen), schedule, 100, gen)), "DDPM, 100 steps");
-  expectBothModes(sharesOf(diffusionSample(eps, torch::randn({2000, 2}, gen), schedule, 20, gen)), "DDIM, 20 steps");
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { diffusionSample(eps, torch::zeros({1, 2}), schedule, 0, gen); }),
+  expectBothModes(sharesOf(diffusionSample(eps, torch::randn({2000, 2}, gen), schedule, 100, gen)),
+                  "DDPM, 100 steps");
+  expectBothModes(sharesOf(diffusionSample(eps, torch::randn({2000, 2}, gen), schedule, 20, gen)),
+                  "DDIM, 20 steps");
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          diffusionSample(eps, torch::zeros({1, 2}), schedule, 0, gen);
+                        }),
                         "denoising steps must be 1..100 (the model's DDPM steps), got 0"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { diffusionSample(eps, torch::zeros({1, 2}), schedule, 101, gen); }), "got 101"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          diffusionSample(eps, torch::zeros({1, 2}), schedule, 101, gen);
+                        }),
+                        "got 101"));
 }
 
 TEST(Heads, MixtureOnTheToyTargetKeepsBothModesAndRegressionCollapsesToTheMean) {
@@ -88,7 +103,8 @@ TEST(Heads, MixtureOnTheToyTargetKeepsBothModesAndRegressionCollapsesToTheMean) 
   torch::optim::Adam opt({mixture, chunk}, torch::optim::AdamOptions(2e-2));
   for (int step = 0; step < 1500; ++step) {
     const torch::Tensor x0 = toyData(256, gen), ones = torch::ones({256, 2});
-    const torch::Tensor loss = gmmLoss(mixture.expand({256, -1}), x0, ones, k) + maskedSquaredError(chunk.expand({256, -1}), x0, ones);
+    const torch::Tensor loss = gmmLoss(mixture.expand({256, -1}), x0, ones, k) +
+                               maskedSquaredError(chunk.expand({256, -1}), x0, ones);
     opt.zero_grad();
     loss.backward();
     opt.step();
@@ -104,14 +120,16 @@ TEST(Heads, MixtureOnTheToyTargetKeepsBothModesAndRegressionCollapsesToTheMean) 
   const torch::Tensor x0 = toyData(8, gen), mask = torch::tensor({1.0f, 0.0f}).expand({8, 2});
   torch::Tensor off = x0.clone();
   off.select(1, 1).fill_(100.0);
-  EXPECT_FLOAT_EQ(gmmLoss(mixture.expand({8, -1}), x0, mask, k).item<float>(), gmmLoss(mixture.expand({8, -1}), off, mask, k).item<float>());
+  EXPECT_FLOAT_EQ(gmmLoss(mixture.expand({8, -1}), x0, mask, k).item<float>(),
+                  gmmLoss(mixture.expand({8, -1}), off, mask, k).item<float>());
 }
 
 TEST(Heads, CrossAttentionKernelMatchesTheMatmulReference) {
   torch::manual_seed(4);
   const auto opts = torch::TensorOptions().requires_grad(true);
   // 5 queries over 7 keys: the transformer head's chunk tokens over the encoder's tokens.
-  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 7, 8}, opts), v = torch::randn({6, 7, 8}, opts);
+  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 7, 8}, opts),
+                      v = torch::randn({6, 7, 8}, opts);
   const torch::Tensor w = torch::randn({6, 5, 8});
   const torch::Tensor ours = attention(q, k, v);
   (ours * w).sum().backward();
@@ -119,7 +137,8 @@ TEST(Heads, CrossAttentionKernelMatchesTheMatmulReference) {
   q.grad().zero_();
   k.grad().zero_();
   v.grad().zero_();
-  const torch::Tensor ref = torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
+  const torch::Tensor ref =
+      torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
   (ref * w).sum().backward();
   EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-5));
   EXPECT_TRUE(torch::allclose(gq, q.grad(), 1e-4, 1e-5));
@@ -135,12 +154,14 @@ int64_t conv(int64_t in, int64_t out, int64_t k) { return in * out * k + out; }
 /// (policy/README.md), independently of the modules.
 int64_t expectedParameters(const ModelConfig& c) {
   const int64_t d = c.d_model, dof = c.dof, hd = c.chunk * c.dof, hh = c.head_hidden, ff = c.ff;
-  int64_t n = linear(dof, d) + linear(d, d);                                             // q_embed
-  n += linear(3, 32) + linear(32, 64) + linear(3 + 64, 128) + linear(128, d) + linear(3, d);  // robot encoder
-  n += linear(3, 64) + linear(64, 64) + linear(64, 128) + linear(3 + 128, 256) + linear(256, 512) + linear(512, d) + linear(3, d);
-  n += 4 * d;                                                                            // token types
+  int64_t n = linear(dof, d) + linear(d, d);  // q_embed
+  n += linear(3, 32) + linear(32, 64) + linear(3 + 64, 128) + linear(128, d) +
+       linear(3, d);  // robot encoder
+  n += linear(3, 64) + linear(64, 64) + linear(64, 128) + linear(3 + 128, 256) + linear(256, 512) +
+       linear(512, d) + linear(3, d);
+  n += 4 * d;  // token types
   n += c.layers * (2 * 2 * d + linear(d, 3 * d) + linear(d, d) + linear(d, ff) + linear(ff, d));
-  n += 2 * d;                                                                            // final LayerNorm
+  n += 2 * d;  // final LayerNorm
   const bool iterative = c.head == "flow" || c.head == "diffusion";
   if (iterative) n += linear(c.time_embed, d) + linear(d, d);
   if (c.head_arch == "mlp") {
@@ -151,17 +172,20 @@ int64_t expectedParameters(const ModelConfig& c) {
   if (c.head_arch == "unet") {
     const int64_t c1 = c.unet_channels, c2 = 2 * c1;
     auto film = [&](int64_t in, int64_t out) {
-      return conv(in, out, 3) + conv(out, out, 3) + 4 * out + linear(d, 2 * out) + (in != out ? conv(in, out, 1) : 0);
+      return conv(in, out, 3) + conv(out, out, 3) + 4 * out + linear(d, 2 * out) +
+             (in != out ? conv(in, out, 1) : 0);
     };
-    return n + linear(3 * d, d) + film(dof, c1) + conv(c1, c1, 3) + film(c1, c2) + film(c2, c2) + conv(c2, c2, 4) +
-           film(c2 + c1, c1) + conv(c1, dof, 1);
+    return n + linear(3 * d, d) + film(dof, c1) + conv(c1, c1, 3) + film(c1, c2) + film(c2, c2) +
+           conv(c2, c2, 4) + film(c2 + c1, c1) + conv(c1, dof, 1);
   }
   const int64_t tokens = linear(dof, d) + c.chunk * d;
   if (c.head_arch == "transformer") {
-    const int64_t block = 3 * 2 * d + linear(d, 3 * d) + linear(d, d) + linear(d, d) + linear(d, 2 * d) + linear(d, d) + linear(d, ff) + linear(ff, d);
+    const int64_t block = 3 * 2 * d + linear(d, 3 * d) + linear(d, d) + linear(d, d) +
+                          linear(d, 2 * d) + linear(d, d) + linear(d, ff) + linear(ff, d);
     return n + tokens + c.head_layers * block + 2 * d + linear(d, dof);
   }
-  const int64_t block = linear(d, 3 * d) + linear(d, d) + linear(d, ff) + linear(ff, d) + linear(d, 6 * d);  // dit
+  const int64_t block =
+      linear(d, 3 * d) + linear(d, d) + linear(d, ff) + linear(ff, d) + linear(d, 6 * d);  // dit
   return n + linear(3 * d, d) + tokens + c.head_layers * block + linear(d, 2 * d) + linear(d, dof);
 }
 
@@ -189,7 +213,8 @@ TEST(Heads, ParameterCountsFollowTheFormulaForEveryHeadAndArchitecture) {
   std::cout << "head        arch          parameters\n";
   for (const ModelConfig& c : everyHead(shipped)) {
     const int64_t n = countParameters(c);
-    std::cout << c.head << std::string(12 - c.head.size(), ' ') << c.head_arch << std::string(14 - c.head_arch.size(), ' ') << n << "\n";
+    std::cout << c.head << std::string(12 - c.head.size(), ' ') << c.head_arch
+              << std::string(14 - c.head_arch.size(), ' ') << n << "\n";
     EXPECT_EQ(n, expectedParameters(c)) << c.head << "/" << c.head_arch;
   }
   // The flow/MLP default is FMP's network, unchanged by the other heads.
@@ -220,9 +245,11 @@ TEST(Heads, EveryHeadSavesLoadsAndSamplesTheSameCandidates) {
   TempDir dir;
   const Eigen::VectorXd start = Eigen::VectorXd::Zero(6), goal = Eigen::VectorXd::Constant(6, 0.3);
   std::vector<Eigen::Vector3f> cloud;
-  for (int i = 0; i < 200; ++i) cloud.emplace_back(0.4f + 0.001f * i, -0.2f, 0.1f * static_cast<float>(i % 7));
+  for (int i = 0; i < 200; ++i)
+    cloud.emplace_back(0.4f + 0.001f * i, -0.2f, 0.1f * static_cast<float>(i % 7));
   for (const ModelConfig& c : everyHead(tinyConfig())) {
-    const std::string what = c.head + "/" + c.head_arch, path = dir.file(c.head + "-" + c.head_arch + ".pt");
+    const std::string what = c.head + "/" + c.head_arch,
+                      path = dir.file(c.head + "-" + c.head_arch + ".pt");
     // The file keeps the head: its parameters come back exactly, and the loader needs no flag.
     torch::manual_seed(9);
     FlowNet net(c);
@@ -235,37 +262,48 @@ TEST(Heads, EveryHeadSavesLoadsAndSamplesTheSameCandidates) {
     loadModelParameters(file, loaded);
     const auto a = net->named_parameters(), b = loaded->named_parameters();
     ASSERT_EQ(a.size(), b.size()) << what;
-    for (const auto& p : a) EXPECT_TRUE(torch::equal(p.value(), b[p.key()])) << what << " " << p.key();
+    for (const auto& p : a)
+      EXPECT_TRUE(torch::equal(p.value(), b[p.key()])) << what << " " << p.key();
     // Sampling through FlowPolicy: the same seed gives the same candidates from two loads.
     const std::string policy_path = dir.file("p-" + c.head + "-" + c.head_arch + ".pt");
     writeUntrainedModel(c, ur5e(), policy_path, 3);
-    const auto p1 = FlowPolicy::load(policy_path, ur5e()), p2 = FlowPolicy::load(policy_path, ur5e());
+    const auto p1 = FlowPolicy::load(policy_path, ur5e()),
+               p2 = FlowPolicy::load(policy_path, ur5e());
     EXPECT_EQ(p1->head(), c.head);
     SampleSettings s;
     s.candidates = 4;
     s.flow_steps = 3;
     s.denoise_steps = c.head == "diffusion" ? 5 : 0;  // DDIM on 5 of the 20 steps
-    const Candidates x = p1->sample({start, goal, cloud}, s), y = p2->sample({start, goal, cloud}, s);
+    const Candidates x = p1->sample({start, goal, cloud}, s),
+                     y = p2->sample({start, goal, cloud}, s);
     ASSERT_EQ(x.paths.size(), 4u) << what;
     ASSERT_EQ(x.paths[0].size(), static_cast<size_t>(c.rollout + 1)) << what;
     for (size_t i = 0; i < x.paths.size(); ++i) EXPECT_EQ(x.paths[i], y.paths[i]) << what;
     if (c.head == "regression") {
       // Deterministic: every candidate is the same chunk (up to a batched product's last bits).
       double furthest = 0;
-      for (size_t t = 0; t < x.paths[0].size(); ++t) furthest = std::max(furthest, (x.paths[0][t] - x.paths[3][t]).cwiseAbs().maxCoeff());
+      for (size_t t = 0; t < x.paths[0].size(); ++t)
+        furthest = std::max(furthest, (x.paths[0][t] - x.paths[3][t]).cwiseAbs().maxCoeff());
       EXPECT_LT(furthest, 1e-5) << "regression is deterministic";
     } else {
-      EXPECT_NE(x.paths[0].back(), x.paths[3].back()) << what << ": independent draws per candidate";
+      EXPECT_NE(x.paths[0].back(), x.paths[3].back())
+          << what << ": independent draws per candidate";
     }
     if (c.head == "diffusion") {
       s.denoise_steps = 0;  // DDPM, all 20 steps
       EXPECT_EQ(p1->sample({start, goal, cloud}, s).paths.size(), 4u);
       s.denoise_steps = 21;
-      EXPECT_TRUE(hasSubstr(errorMessage([&] { p1->sample({start, goal, cloud}, s); }), "denoising steps must be 1..20"));
+      EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                              p1->sample({start, goal, cloud}, s);
+                            }),
+                            "denoising steps must be 1..20"));
     }
     if (c.head == "flow") {
       s.flow_steps = 0;
-      EXPECT_TRUE(hasSubstr(errorMessage([&] { p1->sample({start, goal, cloud}, s); }), "flow steps must be > 0, got 0"));
+      EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                              p1->sample({start, goal, cloud}, s);
+                            }),
+                            "flow steps must be > 0, got 0"));
     }
   }
 }
@@ -274,15 +312,24 @@ TEST(Heads, BadHeadSettingsAreRefusedWithTheField) {
   ModelConfig c = tinyConfig();
   c.head = "gmm";
   c.gmm_components = 0;
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { c.validate(); }), "the gmm head needs gmm_components K >= 1, got 0"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { c.validate(); }),
+                        "the gmm head needs gmm_components K >= 1, got 0"));
   c.gmm_components = 2;
   c.head_arch = "unet";
   EXPECT_TRUE(hasSubstr(errorMessage([&] { c.validate(); }), "the gmm head has an MLP only"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { ModelConfig::fromJson({{"head", "vae"}}, "m.json"); }),
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          ModelConfig::fromJson({{"head", "vae"}}, "m.json");
+                        }),
                         "head 'vae' is not one of flow, diffusion, gmm, regression"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { ModelConfig::fromJson({{"head_arch", 3}}, "m.json"); }), "m.json: model.head_arch must be a string"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { ModelConfig::fromJson({{"diffusion_steps", 0}, {"head", "diffusion"}}, "m.json"); }),
-                        "diffusion_steps >= 1, got 0"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          ModelConfig::fromJson({{"head_arch", 3}}, "m.json");
+                        }),
+                        "m.json: model.head_arch must be a string"));
+  EXPECT_TRUE(
+      hasSubstr(errorMessage([&] {
+                  ModelConfig::fromJson({{"diffusion_steps", 0}, {"head", "diffusion"}}, "m.json");
+                }),
+                "diffusion_steps >= 1, got 0"));
   ModelConfig odd = tinyConfig();
   odd.head_arch = "unet";
   odd.chunk = 15;

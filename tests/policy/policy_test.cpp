@@ -1,8 +1,9 @@
 // Policy tests: each can fail — a flow that collapses one mode, a wrong attention gradient, a
 // model that does not fit its data, a reload or resume that changes numbers.
-#include <gtest/gtest.h>
+#include "fmp/policy/policy.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
@@ -13,12 +14,11 @@
 #include "db/fixtures.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/sphere_checker.h"
-#include "fmp/evaluator/guidance.h"
 #include "fmp/db/database.h"
+#include "fmp/evaluator/guidance.h"
 #include "fmp/expert/batch.h"
 #include "fmp/generator/generate.h"
 #include "fmp/generator/scene_store.h"
-#include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
 #include "model.h"
 #include "point_sets.h"
@@ -31,7 +31,8 @@ using db::test::hasSubstr;
 using db::test::TempDir;
 
 const RobotModel& ur5e() {
-  static const RobotModel robot = RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   return robot;
 }
 
@@ -40,8 +41,9 @@ TEST(FlowMatching, ToyBimodalDistributionKeepsBothModes) {
   torch::manual_seed(0);
   torch::set_num_threads(1);
   // v(x, tau): a small MLP on (x, sin/cos features of tau).
-  torch::nn::Sequential net(torch::nn::Linear(2 + 8, 128), torch::nn::SiLU(), torch::nn::Linear(128, 128),
-                            torch::nn::SiLU(), torch::nn::Linear(128, 2));
+  torch::nn::Sequential net(torch::nn::Linear(2 + 8, 128), torch::nn::SiLU(),
+                            torch::nn::Linear(128, 128), torch::nn::SiLU(),
+                            torch::nn::Linear(128, 2));
   auto features = [](const torch::Tensor& tau, int64_t n) {
     const torch::Tensor f = torch::arange(1, 5, torch::kFloat32) * 3.0;
     const torch::Tensor a = tau.view({-1, 1}) * f.view({1, -1});
@@ -57,8 +59,10 @@ TEST(FlowMatching, ToyBimodalDistributionKeepsBothModes) {
     return torch::cat({side, torch::zeros({n, 1})}, -1) + 0.2 * torch::randn({n, 2}, gen);
   };
   for (int step = 0; step < 1500; ++step) {
-    const torch::Tensor x0 = data(256), eps = torch::randn({256, 2}, gen), tau = torch::rand({256}, gen);
-    const torch::Tensor loss = flowMatchingLoss(velocity(flowInterpolate(x0, eps, tau), tau), x0, eps, torch::ones({256, 2}));
+    const torch::Tensor x0 = data(256), eps = torch::randn({256, 2}, gen),
+                        tau = torch::rand({256}, gen);
+    const torch::Tensor loss = flowMatchingLoss(velocity(flowInterpolate(x0, eps, tau), tau), x0,
+                                                eps, torch::ones({256, 2}));
     opt.zero_grad();
     loss.backward();
     opt.step();
@@ -67,7 +71,10 @@ TEST(FlowMatching, ToyBimodalDistributionKeepsBothModes) {
   const torch::Tensor x = eulerSample(velocity, torch::randn({2000, 2}, gen), 50);
   const torch::Tensor xs = x.select(1, 0);
   const double left = (xs < 0).to(torch::kFloat64).mean().item<double>();
-  const double near_mode = (((xs.abs() - 2.0).abs() < 0.6) & (x.select(1, 1).abs() < 0.6)).to(torch::kFloat64).mean().item<double>();
+  const double near_mode = (((xs.abs() - 2.0).abs() < 0.6) & (x.select(1, 1).abs() < 0.6))
+                               .to(torch::kFloat64)
+                               .mean()
+                               .item<double>();
   const double in_gap = (xs.abs() < 1.0).to(torch::kFloat64).mean().item<double>();
   EXPECT_GT(left, 0.35);
   EXPECT_LT(left, 0.65);
@@ -81,7 +88,8 @@ TEST(FlowMatching, LossIgnoresMaskedEntries) {
   v[0][3] = 100.0;  // wrong only where masked
   const torch::Tensor mask = torch::tensor({{1.0f, 1.0f, 1.0f, 0.0f}});
   EXPECT_FLOAT_EQ(flowMatchingLoss(v, x0, eps, mask).item<float>(), 0.0f);
-  EXPECT_FLOAT_EQ(flowMatchingLoss(v, x0, eps, torch::ones({1, 4})).item<float>(), 99.0f * 99.0f / 4.0f);
+  EXPECT_FLOAT_EQ(flowMatchingLoss(v, x0, eps, torch::ones({1, 4})).item<float>(),
+                  99.0f * 99.0f / 4.0f);
   // x^tau at tau = 0.25: 0.75 x0 + 0.25 eps.
   EXPECT_FLOAT_EQ(flowInterpolate(x0, eps, torch::tensor({0.25f}))[0][0].item<float>(), 0.25f);
 }
@@ -89,7 +97,8 @@ TEST(FlowMatching, LossIgnoresMaskedEntries) {
 TEST(FlowNet, AttentionMatchesMatmulReferenceForwardAndBackward) {
   torch::manual_seed(3);
   const auto opts = torch::TensorOptions().requires_grad(true);
-  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 5, 8}, opts), v = torch::randn({6, 5, 8}, opts);
+  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 5, 8}, opts),
+                      v = torch::randn({6, 5, 8}, opts);
   const torch::Tensor w = torch::randn({6, 5, 8});
   const torch::Tensor ours = attention(q, k, v);
   (ours * w).sum().backward();
@@ -97,7 +106,8 @@ TEST(FlowNet, AttentionMatchesMatmulReferenceForwardAndBackward) {
   q.grad().zero_();
   k.grad().zero_();
   v.grad().zero_();
-  const torch::Tensor ref = torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
+  const torch::Tensor ref =
+      torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
   (ref * w).sum().backward();
   EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-5));
   EXPECT_TRUE(torch::allclose(gq, q.grad(), 1e-4, 1e-5));
@@ -140,7 +150,8 @@ TEST(PointSets, RobotCloudMovesWithTheLinksAndKeepsItsGrouping) {
   cloud.pointsAt(q, b.data());
   int moved = 0;
   for (int i = 0; i < c.robot_points; ++i) {
-    const Eigen::Vector3f pa(a[3 * i], a[3 * i + 1], a[3 * i + 2]), pb(b[3 * i], b[3 * i + 1], b[3 * i + 2]);
+    const Eigen::Vector3f pa(a[3 * i], a[3 * i + 1], a[3 * i + 2]),
+        pb(b[3 * i], b[3 * i + 1], b[3 * i + 2]);
     EXPECT_NEAR(pa.head<2>().norm(), pb.head<2>().norm(), 1e-5);
     EXPECT_NEAR(pa.z(), pb.z(), 1e-5);
     if ((pa - pb).norm() > 1e-3) ++moved;
@@ -151,7 +162,9 @@ TEST(PointSets, RobotCloudMovesWithTheLinksAndKeepsItsGrouping) {
   forwardKinematics(ur5e(), kd, q);
   const Eigen::Vector3d tool = endEffectorPose(ur5e(), kd).translation();
   double nearest = 1e9;
-  for (int i = 0; i < c.robot_points; ++i) nearest = std::min(nearest, (Eigen::Vector3d(b[3 * i], b[3 * i + 1], b[3 * i + 2]) - tool).norm());
+  for (int i = 0; i < c.robot_points; ++i)
+    nearest =
+        std::min(nearest, (Eigen::Vector3d(b[3 * i], b[3 * i + 1], b[3 * i + 2]) - tool).norm());
   EXPECT_LT(nearest, 0.05);
 }
 
@@ -219,7 +232,8 @@ TEST_F(PolicyData, DatasetSplitsBySceneAndPadsChunksWithAMask) {
   std::set<int> train_scenes, val_scenes;
   for (const Trajectory& t : d.train) train_scenes.insert(t.scene);
   for (const Trajectory& t : d.val) val_scenes.insert(t.scene);
-  for (int sc : val_scenes) EXPECT_EQ(train_scenes.count(sc), 0u) << "scene " << sc << " in both splits";
+  for (int sc : val_scenes)
+    EXPECT_EQ(train_scenes.count(sc), 0u) << "scene " << sc << " in both splits";
   // The longest trajectory's steps (the expert's K follows each seed's length, at most 128).
   Eigen::Index longest = 0;
   for (const auto* split : {&d.train, &d.val}) {
@@ -254,7 +268,9 @@ TEST_F(PolicyData, OverfitsAHandfulOfTrajectoriesAndRollsOutToTheGoal) {
   const auto policy = FlowPolicy::load(s.out_path, ur5e());
   EXPECT_EQ(policy->rolloutSteps(), 64);
   db::Database db = db::Database::open(db_, db::OpenMode::ReadOnly);
-  db::Statement st = db.prepare("SELECT problem_id FROM trajectories WHERE planner = 'expert' AND status = 'success' ORDER BY id LIMIT 1");
+  db::Statement st = db.prepare(
+      "SELECT problem_id FROM trajectories WHERE planner = 'expert' AND status = 'success' ORDER "
+      "BY id LIMIT 1");
   ASSERT_TRUE(st.step());
   const generator::Problem p = generator::loadProblem(db, st.columnInt64(0));
   const generator::Scene scene = generator::loadScene(db, p.scene_id);
@@ -272,9 +288,11 @@ TEST_F(PolicyData, OverfitsAHandfulOfTrajectoriesAndRollsOutToTheGoal) {
   }
   const double straight = (p.start - p.goal).norm();
   RecordProperty("closest_goal_error_rad", std::to_string(best));
-  std::cout << "overfit: loss " << r.step_losses.front() << " -> " << r.last_train_loss << ", closest approach to the goal " << best
-            << " rad (start-goal " << straight << " rad)\n";
-  EXPECT_LT(best, 0.2) << "start-goal distance " << straight;  // stated tolerance: 0.2 rad (joint norm; 0.10 measured)
+  std::cout << "overfit: loss " << r.step_losses.front() << " -> " << r.last_train_loss
+            << ", closest approach to the goal " << best << " rad (start-goal " << straight
+            << " rad)\n";
+  EXPECT_LT(best, 0.2) << "start-goal distance "
+                       << straight;  // stated tolerance: 0.2 rad (joint norm; 0.10 measured)
 }
 
 TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) {
@@ -298,7 +316,8 @@ TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) 
   joined.insert(joined.end(), second.step_losses.begin(), second.step_losses.end());
   EXPECT_EQ(joined, straight.step_losses);  // exactly: batches and noise depend on (seed, step)
   ASSERT_EQ(second.curve.size(), straight.curve.size());
-  for (size_t i = 0; i < straight.curve.size(); ++i) EXPECT_EQ(second.curve[i]["val_loss"], straight.curve[i]["val_loss"]);
+  for (size_t i = 0; i < straight.curve.size(); ++i)
+    EXPECT_EQ(second.curve[i]["val_loss"], straight.curve[i]["val_loss"]);
 
   // Same file, same seed -> identical candidates; another seed -> different ones.
   db::Database db = db::Database::open(db_, db::OpenMode::ReadOnly);
@@ -335,7 +354,8 @@ TEST_F(PolicyData, SaveLoadGivesIdenticalSamplesAndResumeContinuesTheSameCurve) 
   EXPECT_NE(m1.paths[0].back(), a.paths[0].back());
 
   // The models row: one per finished training, with the file's hash.
-  db::Statement m = db.prepare("SELECT count(*), max(length(file_hash)) FROM models WHERE path = ?");
+  db::Statement m =
+      db.prepare("SELECT count(*), max(length(file_hash)) FROM models WHERE path = ?");
   m.bind(1, s.out_path);
   ASSERT_TRUE(m.step());
   EXPECT_EQ(m.columnInt64(0), 1);
@@ -366,7 +386,8 @@ TEST_F(PolicyData, ClearanceGuidanceMovesCandidatesOutOfAnObstacleAndZeroWeightI
     std::vector<Eigen::VectorXd> rows;
     for (const JointPath& path : c.paths) rows.insert(rows.end(), path.begin() + 1, path.end());
     Eigen::MatrixXd q(static_cast<Eigen::Index>(rows.size()), 6);
-    for (size_t i = 0; i < rows.size(); ++i) q.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+    for (size_t i = 0; i < rows.size(); ++i)
+      q.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
     return evaluator::clearanceCost(screen, q, 0.05, false, nullptr);
   };
   const double before = total(plain);
@@ -390,7 +411,8 @@ TEST_F(PolicyData, ClearanceGuidanceMovesCandidatesOutOfAnObstacleAndZeroWeightI
     ss.guidance.weight = waypoints ? 0.05 : 0.002;
     calls = 0;
     const Candidates guided = policy->sample(query, ss);
-    const int policy_calls = (policy->rolloutSteps() + policy->chunkSize() - 1) / policy->chunkSize();
+    const int policy_calls =
+        (policy->rolloutSteps() + policy->chunkSize() - 1) / policy->chunkSize();
     EXPECT_EQ(calls, 3 * policy_calls);
     EXPECT_GT(guided.times.guidance_s, 0.0);
     // Measured: 0.69 (waypoints, λ 0.05) and 0.29 (increments, λ 0.002) of the plain cost; a
@@ -421,19 +443,26 @@ TEST_F(PolicyData, YawAugmentationIsDeterministicChangesTheBatchesAndProbesLandI
   y.out_path = dir_->file("yaw-b.pt");
   y.probe = nullptr;
   const TrainResult b = trainPolicy(y, ur5e());
-  EXPECT_EQ(a.step_losses, b.step_losses);          // same seed, same rotations
+  EXPECT_EQ(a.step_losses, b.step_losses);            // same seed, same rotations
   EXPECT_NE(a.step_losses[0], plain.step_losses[0]);  // the first batch is turned
   EXPECT_EQ(probed, (std::vector<int>{3, 6}));
   ASSERT_EQ(a.curve.size(), 2u);
   EXPECT_EQ(a.curve[1]["probe"]["fmp-1"], 1.5);
-  EXPECT_EQ(FlowPolicy::load(dir_->file("yaw-a.pt"), ur5e())->metadata().at("train_settings").at("augment"), "yaw");
+  EXPECT_EQ(FlowPolicy::load(dir_->file("yaw-a.pt"), ur5e())
+                ->metadata()
+                .at("train_settings")
+                .at("augment"),
+            "yaw");
   // The base joint's normalisation covers the turned copies: wider than the data's own.
-  const auto norm = [&](const std::string& f) { return FlowPolicy::load(f, ur5e())->metadata().at("normalization").at("q_std")[0].get<double>(); };
+  const auto norm = [&](const std::string& f) {
+    return FlowPolicy::load(f, ur5e())->metadata().at("normalization").at("q_std")[0].get<double>();
+  };
   EXPECT_GT(norm(dir_->file("yaw-a.pt")), norm(s.out_path));
   TrainSettings bad = s;
   bad.augment = "roll";
   bad.out_path = dir_->file("roll.pt");
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(bad, ur5e()); }), "--augment must be none or yaw, got 'roll'"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(bad, ur5e()); }),
+                        "--augment must be none or yaw, got 'roll'"));
 }
 
 TEST_F(PolicyData, ClearErrors) {
@@ -443,27 +472,37 @@ TEST_F(PolicyData, ClearErrors) {
   trainPolicy(s, ur5e());
   TrainSettings changed = s;
   changed.lr = 1e-2;
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(changed, ur5e()); }), "checkpoint was made with other settings"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(changed, ur5e()); }),
+                        "checkpoint was made with other settings"));
   const std::string junk = dir_->file("junk.pt");
   std::ofstream(junk) << "not a model";
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(junk, ur5e()); }), "not a model file written by `fmp train`"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(dir_->file("missing.pt"), ur5e()); }), "no such model file"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(junk, ur5e()); }),
+                        "not a model file written by `fmp train`"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(dir_->file("missing.pt"), ur5e()); }),
+                        "no such model file"));
   // A corrupted archive on which Torch throws torch::jit::ErrorReport, not c10::Error (found by
   // fuzz/model_fuzz): still fmp's one-line error naming the file.
-  const std::string mangled = std::string(FMP_SOURCE_DIR) + "/fuzz/regressions/model/jit_error_report.pt";
+  const std::string mangled =
+      std::string(FMP_SOURCE_DIR) + "/fuzz/regressions/model/jit_error_report.pt";
   const std::string why = errorMessage([&] { readModelMetadata(mangled); });
-  EXPECT_TRUE(hasSubstr(why, mangled + ": not a model file written by `fmp train` (Unknown type name"));
+  EXPECT_TRUE(
+      hasSubstr(why, mangled + ": not a model file written by `fmp train` (Unknown type name"));
   EXPECT_EQ(why.find('\n'), std::string::npos) << why;
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(mangled, ur5e()); }), "not a model file written by `fmp train`"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(mangled, ur5e()); }),
+                        "not a model file written by `fmp train`"));
   const std::string empty = dir_->file("empty.db");
   db::Database::open(empty);
   TrainSettings e = settings("e.pt");
   e.db_path = empty;
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(e, ur5e()); }), "no successful expert trajectories"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(e, ur5e()); }),
+                        "no successful expert trajectories"));
   ModelConfig bad;
   bad.rollout = 60;
   EXPECT_TRUE(hasSubstr(errorMessage([&] { bad.validate(); }), "must be a multiple of chunk H"));
-  EXPECT_TRUE(hasSubstr(errorMessage([&] { ModelConfig::fromJson({{"layer", 3}}, "cfg.json"); }), "cfg.json: unknown model config key 'layer'"));
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          ModelConfig::fromJson({{"layer", 3}}, "cfg.json");
+                        }),
+                        "cfg.json: unknown model config key 'layer'"));
 }
 
 TEST(PolicyConfig, DefaultModelHasAboutOnePointThreeMillionParameters) {

@@ -14,9 +14,9 @@ namespace fmp {
 
 /// The closest pair between one robot body and the other object (an obstacle or another body).
 struct Proximity {
-  int link{-1};        ///< robot body (link index)
-  int obstacle{-1};    ///< obstacle index, -1 for a self pair
-  int other_link{-1};  ///< the other body for self pairs, -1 otherwise
+  int link{-1};            ///< robot body (link index)
+  int obstacle{-1};        ///< obstacle index, -1 for a self pair
+  int other_link{-1};      ///< the other body for self pairs, -1 otherwise
   double distance_m{0.0};  ///< signed: negative is penetration depth
   Eigen::Vector3d point_on_link_base{Eigen::Vector3d::Zero()};   ///< witness on the link
   Eigen::Vector3d point_on_other_base{Eigen::Vector3d::Zero()};  ///< witness on the other
@@ -37,15 +37,15 @@ struct SignedDistance {
 struct BatchOptions {
   /// 0: flag configurations in collision. > 0: flag those with scene clearance below it.
   double clearance_m{0.0};
-  bool include_self{true};     ///< also flag self collision
-  bool stop_at_first{true};    ///< early exit at the first flagged configuration
+  bool include_self{true};   ///< also flag self collision
+  bool stop_at_first{true};  ///< early exit at the first flagged configuration
 };
 
 struct BatchResult {
   std::vector<char> flagged;  ///< one per configuration checked (size = checked)
   int first_flagged{-1};      ///< index of the first flagged configuration, -1 for none
   int flagged_count{0};
-  int checked{0};             ///< configurations evaluated (fewer than given on early exit)
+  int checked{0};  ///< configurations evaluated (fewer than given on early exit)
 };
 
 /// Which checker serves the hot loops (planning, shortcutting, optimiser constraints, screens).
@@ -76,14 +76,17 @@ class CollisionChecker {
   virtual SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) = 0;
   /// Every (body, obstacle) pair and every enabled (body, body) self pair nearer than
   /// `threshold_m`, each with its closest witness pair (self pairs once, `link` < `other_link`).
-  virtual std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) = 0;
+  virtual std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                           bool include_self = true) = 0;
   /// Link poses of the last distance query (what `nearPairs` witnesses refer to).
   virtual const KinematicsData& kinematics() const = 0;
   /// True when every configuration a + (b − a)·i/n, i = 1..n, n = ceil(max_j |b_j − a_j| /
   /// resolution_rad), is free (a is assumed checked). Coarse to fine, early exit.
-  virtual bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) = 0;
+  virtual bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                           double resolution_rad) = 0;
   /// Checks configurations in order; see BatchOptions.
-  virtual BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) = 0;
+  virtual BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                                 const BatchOptions& options = {}) = 0;
 };
 
 /// A checker of the given kind for the robot (the model must outlive it): Bullet's

@@ -46,8 +46,8 @@ class CollisionWorld : public CollisionChecker {
   int addObstacle(const Obstacle& obstacle);
   void setObstacles(const std::vector<Obstacle>& obstacles) override;
   void clearObstacles();
-  int obstacleCount() const;   ///< fixed obstacles (held bodies not counted)
-  int attachedCount() const;   ///< held bodies
+  int obstacleCount() const;  ///< fixed obstacles (held bodies not counted)
+  int attachedCount() const;  ///< held bodies
   const Obstacle& obstacle(int index) const;
 
   /// True when the robot at q touches an obstacle or itself (distance <= 0).
@@ -66,7 +66,8 @@ class CollisionWorld : public CollisionChecker {
   /// Every (body, obstacle) pair and every enabled (body, body) self pair nearer than
   /// `threshold_m`, each with its closest witness pair (self pairs once, `link` < `other_link`).
   /// The optimiser constrains these pairs one by one, which is smoother than the per-body minimum.
-  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) override;
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                   bool include_self = true) override;
   /// Self pairs in contact at q, as (body, body) link indices; `include_disabled` also tests the
   /// disabled non-adjacent pairs (what the self-collision sampling pass needs).
   std::vector<std::pair<int, int>> selfCollidingPairs(const Eigen::VectorXd& q,
@@ -75,7 +76,8 @@ class CollisionWorld : public CollisionChecker {
   /// True when every configuration on the straight joint-space segment a -> b (steps of at most
   /// `resolution_rad` per joint, b included, a assumed checked) is free of scene and self
   /// collision. Checks coarse to fine, so a colliding segment is usually rejected early.
-  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) override;
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                   double resolution_rad) override;
 
   /// Checks configurations in order; see BatchOptions.
   BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations,

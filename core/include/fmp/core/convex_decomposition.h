@@ -45,7 +45,7 @@ struct ConvexDecomposition {
   bool decomposed{false};            ///< false: the hull was kept (nearly convex, or not closed)
   double mesh_volume{0.0};
   double hull_volume{0.0};
-  std::string key;                   ///< content hash of the mesh and settings (the cache key)
+  std::string key;  ///< content hash of the mesh and settings (the cache key)
   bool from_cache{false};
 };
 

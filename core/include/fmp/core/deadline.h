@@ -18,7 +18,8 @@ class Deadline {
   /// `seconds` after `from`; 1e9 s or more (+inf included) never passes.
   static Deadline after(double seconds, Clock::time_point from = Clock::now()) {
     if (!(seconds < 1e9)) return Deadline();
-    return Deadline(from + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
+    return Deadline(
+        from + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
   }
 
   bool set() const { return at_ != Clock::time_point::max(); }

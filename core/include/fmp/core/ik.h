@@ -9,19 +9,19 @@
 namespace fmp {
 
 struct IkSettings {
-  int max_iterations{80};          ///< per attempt
-  int restarts{20};                ///< random initial configurations after the seed
+  int max_iterations{80};  ///< per attempt
+  int restarts{20};        ///< random initial configurations after the seed
   double position_tolerance_m{1e-4};
   double rotation_tolerance_rad{1e-3};
-  double damping{0.05};            ///< lambda of (J Jᵀ + λ² I)⁻¹
-  double max_step_rad{0.4};        ///< per-iteration joint step clamp
+  double damping{0.05};      ///< lambda of (J Jᵀ + λ² I)⁻¹
+  double max_step_rad{0.4};  ///< per-iteration joint step clamp
 };
 
 enum class IkStatus { Solved, NotConverged };
 
 struct IkResult {
   IkStatus status{IkStatus::NotConverged};
-  Eigen::VectorXd q;              ///< best configuration found (within limits)
+  Eigen::VectorXd q;  ///< best configuration found (within limits)
   double position_error_m{0.0};
   double rotation_error_rad{0.0};
   int attempts{0};

@@ -1,4 +1,5 @@
-// One job runner for every batch stage (expert, eval): W workers, one writer, crash-isolated processes.
+// One job runner for every batch stage (expert, eval): W workers, one writer, crash-isolated
+// processes.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,7 +23,8 @@ enum class WorkerIsolation {
 /// "processes" / "threads".
 const char* workerIsolationName(WorkerIsolation isolation);
 /// Parses "processes" / "threads"; throws fmp::Error naming `where` and the value otherwise.
-WorkerIsolation parseWorkerIsolation(const std::string& text, const std::string& where = "--isolation");
+WorkerIsolation parseWorkerIsolation(const std::string& text,
+                                     const std::string& where = "--isolation");
 
 struct JobRunnerOptions {
   int workers{1};
@@ -62,7 +64,8 @@ using JobWriter = std::function<void(size_t job, JobOutcome&& outcome)>;
 /// with the parent. Throws fmp::Error for workers < 1 or a
 /// failing fork/pipe. Processes are forked from this process: call it with no other threads of
 /// your own running, and have the factory build everything a worker mutates.
-void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker, const JobWriter& write);
+void runJobs(size_t jobs, const JobRunnerOptions& options, const WorkerFactory& make_worker,
+             const JobWriter& write);
 
 /// A joint path as a job result: an array of waypoints, each an array of doubles.
 nlohmann::json jointPathToJson(const std::vector<Eigen::VectorXd>& path);

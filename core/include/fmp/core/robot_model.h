@@ -57,7 +57,7 @@ struct DisabledPair {
 
 /// One sphere of the robot's conservative sphere model, rigidly attached to a body.
 struct CollisionSphere {
-  int body{-1};                                       ///< link index of the body (a `bodies()` entry)
+  int body{-1};  ///< link index of the body (a `bodies()` entry)
   Eigen::Vector3d center_body{Eigen::Vector3d::Zero()};  ///< metres, in the body's frame
   double radius_m{0.0};
 };
@@ -87,8 +87,8 @@ struct RobotLoadOptions {
 struct LinkMeshInfo {
   std::string link;
   std::string file;
-  int pieces{1};            ///< convex shapes it collides as
-  bool decomposed{false};   ///< false: its hull
+  int pieces{1};           ///< convex shapes it collides as
+  bool decomposed{false};  ///< false: its hull
   double mesh_volume_m3{0.0};
   double hull_volume_m3{0.0};
 };
@@ -107,17 +107,17 @@ class RobotModel {
                                    const RobotLoadOptions& options = {});
 
   const std::string& name() const { return name_; }
-  const std::string& source() const { return source_; }  ///< URDF path (or given name)
+  const std::string& source() const { return source_; }           ///< URDF path (or given name)
   const std::string& configPath() const { return config_path_; }  ///< "" when none was read
   const std::string& urdfText() const { return urdf_text_; }
   LinkMeshMode linkMeshMode() const { return link_mesh_mode_; }
   /// Every link mesh and how it collides (empty for a robot of primitives).
   const std::vector<LinkMeshInfo>& linkMeshes() const { return link_meshes_; }
 
-  const std::vector<Link>& links() const { return links_; }  ///< parents before children
+  const std::vector<Link>& links() const { return links_; }     ///< parents before children
   const std::vector<Joint>& joints() const { return joints_; }  ///< parents before children
-  int linkIndex(const std::string& name) const;  ///< throws fmp::Error naming the link
-  int findLink(const std::string& name) const;   ///< -1 when absent
+  int linkIndex(const std::string& name) const;   ///< throws fmp::Error naming the link
+  int findLink(const std::string& name) const;    ///< -1 when absent
   int jointIndex(const std::string& name) const;  ///< throws fmp::Error naming the joint
 
   int dof() const { return static_cast<int>(chain_.size()); }
@@ -150,7 +150,8 @@ class RobotModel {
   const std::string& sphereFitJson() const { return sphere_fit_json_; }
   /// Replaces the sphere model. Throws fmp::Error naming the body and value for a sphere on a
   /// link that is not a body, or a radius that is not finite and > 0.
-  void setCollisionSpheres(const std::vector<CollisionSphere>& spheres, const std::string& fit_json = "{}");
+  void setCollisionSpheres(const std::vector<CollisionSphere>& spheres,
+                           const std::string& fit_json = "{}");
   /// Writes the robot config JSON (base, tip, held joints, disabled pairs, spheres) to `path`.
   void saveConfig(const std::string& path, const std::string& provenance_json = "{}") const;
 

@@ -9,9 +9,9 @@
 namespace fmp {
 
 struct SelfCollisionSettings {
-  int samples{20000};           ///< random configurations within the joint limits
-  uint64_t seed{1};             ///< sampling is deterministic given the seed
-  double always_fraction{0.95}; ///< pairs in contact in at least this share: "always"
+  int samples{20000};            ///< random configurations within the joint limits
+  uint64_t seed{1};              ///< sampling is deterministic given the seed
+  double always_fraction{0.95};  ///< pairs in contact in at least this share: "always"
 };
 
 struct SelfCollisionReport {

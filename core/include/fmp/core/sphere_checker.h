@@ -1,4 +1,5 @@
-// The fast collision tier: the robot's sphere model against analytic obstacles, many configurations per call.
+// The fast collision tier: the robot's sphere model against analytic obstacles, many configurations
+// per call.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -64,17 +65,20 @@ class SphereChecker : public CollisionChecker {
   bool inCollision(const Eigen::VectorXd& q) override;
   bool inSelfCollision(const Eigen::VectorXd& q) override;
   SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;
-  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) override;
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                   bool include_self = true) override;
   const KinematicsData& kinematics() const override;
-  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) override;
-  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) override;
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                   double resolution_rad) override;
+  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                         const BatchOptions& options = {}) override;
 
   /// The kernel on its own: flags[i] = 1 when configuration i (column i of `qs`, dof x n) is in
   /// collision (or within `clearance_m` of the scene, when > 0). `lanes` is kLanes (batched) or
   /// 1 (scalar path); with `stop_at_first` it returns after the first block holding a flag, and
   /// the unvisited flags stay 0. Returns how many configurations were evaluated.
-  int flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags, double clearance_m, bool include_self,
-                         bool stop_at_first, int lanes = kLanes);
+  int flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags, double clearance_m,
+                         bool include_self, bool stop_at_first, int lanes = kLanes);
 
   const SphereCheckerStats& stats() const;
   void resetStats();
@@ -94,7 +98,8 @@ struct ScreenStats {
   int64_t configurations{0};  ///< configurations answered
   int64_t flagged{0};         ///< the sphere model flagged them, so Bullet was asked
   int64_t cleared{0};         ///< of those, Bullet found free (the model's false collisions)
-  int64_t distance_queries_to_bullet{0};  ///< distance queries with something near (Bullet answered)
+  int64_t distance_queries_to_bullet{
+      0};  ///< distance queries with something near (Bullet answered)
 };
 
 /// The checker behind `--checker spheres`: the sphere model answers every query it can answer
@@ -121,10 +126,13 @@ class ScreenedChecker : public CollisionChecker {
   bool inCollision(const Eigen::VectorXd& q) override;
   bool inSelfCollision(const Eigen::VectorXd& q) override;
   SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;
-  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m, bool include_self = true) override;
+  std::vector<Proximity> nearPairs(const Eigen::VectorXd& q, double threshold_m,
+                                   bool include_self = true) override;
   const KinematicsData& kinematics() const override;
-  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double resolution_rad) override;
-  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations, const BatchOptions& options = {}) override;
+  bool segmentFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                   double resolution_rad) override;
+  BatchResult checkBatch(const std::vector<Eigen::VectorXd>& configurations,
+                         const BatchOptions& options = {}) override;
 
   SphereChecker& spheres() { return *spheres_; }
   /// False when the scene has held bodies: the sphere model does not cover them, so whoever
@@ -141,7 +149,7 @@ class ScreenedChecker : public CollisionChecker {
 
   std::unique_ptr<SphereChecker> spheres_;
   std::unique_ptr<CollisionWorld> bullet_;
-  KinematicsData kin_;          ///< poses of the last distance query the spheres settled
+  KinematicsData kin_;  ///< poses of the last distance query the spheres settled
   bool kin_from_bullet_{false};
   bool bullet_only_{false};  ///< the scene has held bodies, which the sphere model lacks
   ScreenStats stats_;

@@ -44,7 +44,7 @@ struct SphereFitReport {
   std::vector<CollisionSphere> spheres;  ///< every body's spheres, bodies in model order
   std::vector<BodySphereFit> bodies;     ///< bodies with collision geometry
   SphereFitSettings settings;
-  nlohmann::json toJson() const;         ///< settings + per-body figures (stored as "fit")
+  nlohmann::json toJson() const;  ///< settings + per-body figures (stored as "fit")
 };
 
 /// Fits spheres to every body with collision geometry. Cylinders, capsules, spheres and boxes
@@ -55,13 +55,14 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
 
 /// Measures given spheres against the robot's geometry (what `fitSphereModel` reports, for
 /// spheres read from a config): `samples_per_body` surface samples per body, seeded.
-std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot, const std::vector<CollisionSphere>& spheres,
+std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
+                                            const std::vector<CollisionSphere>& spheres,
                                             int samples_per_body = 20000, uint64_t seed = 7);
 
 /// `samples_per_body` points on the body's collision surface (meshes: on their convex hull), in
 /// the body frame, area-weighted and seeded (for coverage tests and the fit report).
-std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body, int samples_per_body,
-                                               uint64_t seed);
+std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body,
+                                               int samples_per_body, uint64_t seed);
 
 /// The robot's spheres: those stored in its config when present, otherwise a fresh fit with
 /// default settings (deterministic), so every URDF works without a `--write` step.

@@ -12,6 +12,7 @@ namespace fmp {
 TriangleMesh tessellate(const Shape& shape, int segments = 24);
 
 /// Appends `part` moved by `out_T_part` to `out`.
-void appendTransformed(TriangleMesh& out, const TriangleMesh& part, const Eigen::Isometry3d& out_T_part);
+void appendTransformed(TriangleMesh& out, const TriangleMesh& part,
+                       const Eigen::Isometry3d& out_T_part);
 
 }  // namespace fmp

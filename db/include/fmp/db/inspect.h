@@ -34,10 +34,11 @@ void printInfo(const DbInfo& info, std::ostream& out);
 
 /// Output format of runQuery.
 enum class QueryFormat {
-  Table,  ///< header, dashes, rows; columns padded to their widest cell; NULL prints as NULL
-  Csv,    ///< RFC 4180 quoting ("" inside quoted fields), "\n" line ends; NULL is an empty field
-  Json,   ///< an array of objects, one per line; NULL is null
-  Markdown,  ///< a pipe table (header, |---|, rows) that pastes into a paper or an issue; NULL is empty
+  Table,     ///< header, dashes, rows; columns padded to their widest cell; NULL prints as NULL
+  Csv,       ///< RFC 4180 quoting ("" inside quoted fields), "\n" line ends; NULL is an empty field
+  Json,      ///< an array of objects, one per line; NULL is null
+  Markdown,  ///< a pipe table (header, |---|, rows) that pastes into a paper or an issue; NULL is
+             ///< empty
 };
 
 /// "table", "csv", "json" or "markdown"; throws fmp::Error naming the value otherwise.
@@ -50,7 +51,8 @@ QueryFormat parseQueryFormat(const std::string& name);
 /// Reals print with the fewest digits that read back to the same double. Returns the number
 /// of rows. Throws fmp::Error with SQLite's message for bad SQL (and for writes on a read-only
 /// handle), and naming the column and row for an array whose bytes do not fit its shape.
-int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out, bool raw_blobs = false);
+int64_t runQuery(Database& db, const std::string& sql, QueryFormat format, std::ostream& out,
+                 bool raw_blobs = false);
 
 /// Result of check().
 struct CheckReport {

@@ -19,8 +19,8 @@ struct RunInfo {
 };
 
 /// Inserts a `runs` row with status 'running', the code version (fmp::codeVersion()), the host
-/// name, this process's id and the UTC start time; returns its id. Data rows the run writes carry this id.
-/// Throws fmp::Error when `kind` is empty or `settings_json` is not valid JSON.
+/// name, this process's id and the UTC start time; returns its id. Data rows the run writes carry
+/// this id. Throws fmp::Error when `kind` is empty or `settings_json` is not valid JSON.
 int64_t beginRun(Database& db, const RunInfo& info);
 
 /// Sets `status` ("done", "failed" or "interrupted") and the UTC end time of run `run_id`.

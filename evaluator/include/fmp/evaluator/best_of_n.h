@@ -14,8 +14,9 @@
 namespace fmp::evaluator {
 
 enum class Selection {
-  FirstValid,  ///< Alg. 3: the first candidate, in sampling order, that reaches the goal with cost 0
-  MinCost,     ///< Eq. 8: the goal-reaching candidate of least cost (all costs counted, no early exit)
+  FirstValid,  ///< Alg. 3: the first candidate, in sampling order, that reaches the goal with cost
+               ///< 0
+  MinCost,  ///< Eq. 8: the goal-reaching candidate of least cost (all costs counted, no early exit)
 };
 
 /// "first-valid" or "min-cost".
@@ -45,12 +46,12 @@ struct CandidateCheck {
 };
 
 struct BestOfNResult {
-  int chosen{-1};          ///< index of the returned candidate; -1 only for an empty set
-  bool satisfied{false};   ///< the returned candidate reaches the goal with cost 0
-  JointPath path;          ///< the returned candidate, truncated at its goal waypoint
-  int candidates_checked{0};       ///< candidates examined before the choice (incl. the chosen)
+  int chosen{-1};                     ///< index of the returned candidate; -1 only for an empty set
+  bool satisfied{false};              ///< the returned candidate reaches the goal with cost 0
+  JointPath path;                     ///< the returned candidate, truncated at its goal waypoint
+  int candidates_checked{0};          ///< candidates examined before the choice (incl. the chosen)
   int64_t configurations_checked{0};  ///< distance queries over all candidates
-  double check_s{0.0};             ///< wall-clock time of the selection
+  double check_s{0.0};                ///< wall-clock time of the selection
   std::vector<CandidateCheck> checks;  ///< one per candidate examined
   /// The deadline passed before every candidate was examined: the choice is among `checks`
   /// (chosen is -1 and the path empty when none was).

@@ -13,7 +13,8 @@ namespace fmp::evaluator {
 struct DiversityResult {
   int candidates{0};
   /// Mean pairwise per-waypoint distance: for each pair of paths, the mean over their common
-  /// waypoints of ‖q_t^i − q_t^j‖₂ (rad) / of the tip positions' distance (m); mean ± std over pairs.
+  /// waypoints of ‖q_t^i − q_t^j‖₂ (rad) / of the tip positions' distance (m); mean ± std over
+  /// pairs.
   Summary joint_rad;
   Summary ee_m;
   int goal_reaching{0};   ///< candidates whose end effector reaches the goal at some waypoint
@@ -23,6 +24,7 @@ struct DiversityResult {
 
 /// Measures the candidate set in the world's current scene (costs as in best-of-N, all counted).
 DiversityResult measureDiversity(CollisionWorld& world, const std::vector<JointPath>& candidates,
-                                 const Eigen::Isometry3d& goal_pose, const BestOfNSettings& settings);
+                                 const Eigen::Isometry3d& goal_pose,
+                                 const BestOfNSettings& settings);
 
 }  // namespace fmp::evaluator

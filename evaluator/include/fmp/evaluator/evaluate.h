@@ -16,15 +16,15 @@
 namespace fmp::evaluator {
 
 struct EvalSettings {
-  std::string suite_path;    ///< database holding the suite (from fmp suite make)
-  std::string suite;         ///< suite name or hash; "" = the only suite in the file
+  std::string suite_path;  ///< database holding the suite (from fmp suite make)
+  std::string suite;       ///< suite name or hash; "" = the only suite in the file
   /// Results database; the suite's rows are copied into it first (db merge), so it is
   /// self-contained. "" = write into the suite file itself.
   std::string results_path;
   std::vector<PlannerSpec> planners;  ///< one eval run each (sweeps already expanded)
   PlannerConfig planner;
-  MetricSettings metrics;    ///< max_step_rad <= 0: the model's step bound, else 0.12
-  int workers{1};            ///< workers, each with its own collision worlds and planners
+  MetricSettings metrics;  ///< max_step_rad <= 0: the model's step bound, else 0.12
+  int workers{1};          ///< workers, each with its own collision worlds and planners
   /// Processes (default): a worker that crashes or hangs costs its task an `error` row, and
   /// Ipopt (the expert planner) solves in parallel. Threads: one process.
   WorkerIsolation isolation{WorkerIsolation::Processes};
@@ -32,20 +32,21 @@ struct EvalSettings {
   /// recorded as `timeout` (0 = taskDeadline(task_timeout_s): 10 % over it, at least 1 s).
   /// Thread isolation cannot stop a planner; the task is then only labelled after the fact.
   double hard_deadline_s{0.0};
-  uint64_t seed{1};          ///< task seeds derive from (seed, problem id)
+  uint64_t seed{1};  ///< task seeds derive from (seed, problem id)
   /// A task whose planning time exceeds this is recorded as `timeout`; with worker processes it
   /// is stopped at hard_deadline_s.
   double task_timeout_s{60.0};
-  int limit{0};              ///< at most this many pending tasks per planner this call (0 = all)
+  int limit{0};  ///< at most this many pending tasks per planner this call (0 = all)
   /// A task with an `error` row (the planner threw, its worker crashed or hung) runs again on a
   /// later call until it has failed this often; its row is then final unless `retry_errors`.
   int error_attempts{2};
   bool retry_errors{false};  ///< rerun every task whose row is `error`, however often it failed
-  int diversity_queries{0};  ///< also run the diversity study on this many tasks (one per family first)
+  int diversity_queries{
+      0};  ///< also run the diversity study on this many tasks (one per family first)
   bool diversity_only{false};
-  int torch_threads{0};      ///< 0 = hardware threads / workers (at least 1)
-  bool store_paths{true};    ///< store each chosen path as a trajectories row
-  std::string note;          ///< e.g. the command line
+  int torch_threads{0};    ///< 0 = hardware threads / workers (at least 1)
+  bool store_paths{true};  ///< store each chosen path as a trajectories row
+  std::string note;        ///< e.g. the command line
 };
 
 /// The evaluator's default hard deadline for a task timeout: 10 % over it, at least 1 s over.
@@ -59,9 +60,9 @@ struct PlannerRunReport {
   std::string label;
   bool diversity{false};
   int64_t eval_run_id{0};
-  int tasks{0};       ///< tasks in the suite
-  int pending{0};     ///< without a result when this call started (retried error rows included)
-  int retried{0};     ///< of which tasks whose earlier row was `error`
+  int tasks{0};    ///< tasks in the suite
+  int pending{0};  ///< without a result when this call started (retried error rows included)
+  int retried{0};  ///< of which tasks whose earlier row was `error`
   int processed{0};
   std::map<std::string, int> by_status;
   /// Tasks whose path the sphere screen passed and Bullet rejected (0 for a conservative model).
@@ -92,7 +93,8 @@ using EvalProgress = std::function<void(const EvalProgressInfo&)>;
 /// task is recorded as `error` and the run goes on. Throws fmp::Error for a missing or modified
 /// suite, a suite made for another robot, or a model that cannot be loaded.
 EvalReport runEvaluation(const EvalSettings& settings, const RobotModel& robot,
-                         const PlannerFactory& factory = makeBuiltinPlanner, const EvalProgress& progress = nullptr);
+                         const PlannerFactory& factory = makeBuiltinPlanner,
+                         const EvalProgress& progress = nullptr);
 
 /// The machine this process runs on: host, CPU model, hardware threads, OS (for report headers).
 nlohmann::json machineInfo();

@@ -14,7 +14,7 @@ constexpr double kDegree = 0.017453292519943295;
 
 /// A goal region around a goal end-effector pose.
 struct GoalTolerance {
-  double position_m{0.05};          ///< tip position error bound, m
+  double position_m{0.05};           ///< tip position error bound, m
   double angle_rad{15.0 * kDegree};  ///< tip orientation error bound (rotation angle), rad
 };
 
@@ -36,8 +36,8 @@ struct MetricSettings {
   /// The dataset's per-joint step (rad): every path is interpolated to it before C, S, J and
   /// the clearance are computed, so all planners are compared on one step scale.
   double max_step_rad{0.12};
-  double resolution_rad{0.01};   ///< per-joint step of the segment collision check between waypoints
-  double clearance_cap_m{0.1};   ///< clearances are exact up to this distance
+  double resolution_rad{0.01};  ///< per-joint step of the segment collision check between waypoints
+  double clearance_cap_m{0.1};  ///< clearances are exact up to this distance
   double limit_tolerance{1e-6};  ///< joint limits may be exceeded by this much (rad or m)
 };
 
@@ -45,21 +45,23 @@ struct MetricSettings {
 struct PathMetrics {
   bool within_limits{false};
   bool collision_free{false};  ///< no scene or self contact at any waypoint or on any segment
-  std::string failure;         ///< first violation found ("" when valid), e.g. "scene or self collision at waypoint 12"
-  GoalError goal_error;        ///< of the final waypoint
-  bool reaches_goal{false};    ///< within MetricSettings::goal
+  std::string failure;  ///< first violation found ("" when valid), e.g. "scene or self collision at
+                        ///< waypoint 12"
+  GoalError goal_error;      ///< of the final waypoint
+  bool reaches_goal{false};  ///< within MetricSettings::goal
   bool reaches_goal_strict{false};
   double length_rad{0.0}, smoothness{0.0}, jerk{0.0};  ///< on the interpolated path
-  int waypoints{0};            ///< of the interpolated path
+  int waypoints{0};                                    ///< of the interpolated path
   /// Least robot–scene and robot–self signed distances (capped at MetricSettings::clearance_cap_m)
   /// over exactly the configurations the collision check visits: every waypoint and every
   /// segment sample at MetricSettings::resolution_rad. NaN when the path leaves the joint limits.
   double min_clearance_m{0.0};
   double min_self_clearance_m{0.0};
   /// Path sanity, of the path as the planner returned it (before interpolation).
-  double max_step_rad{0.0};        ///< largest per-joint change between consecutive waypoints
-  int path_waypoints{0};           ///< waypoints
-  double goal_joint_distance_rad{0.0};  ///< ‖q_last − q_goal‖₂ (NaN when no goal configuration is given)
+  double max_step_rad{0.0};  ///< largest per-joint change between consecutive waypoints
+  int path_waypoints{0};     ///< waypoints
+  double goal_joint_distance_rad{
+      0.0};  ///< ‖q_last − q_goal‖₂ (NaN when no goal configuration is given)
 
   bool success() const { return within_limits && collision_free && reaches_goal; }
   bool successStrict() const { return success() && reaches_goal_strict; }
@@ -67,8 +69,9 @@ struct PathMetrics {
 
 /// Measures `path` in the world's current scene against the goal pose. Throws fmp::Error for an
 /// empty path or wrong-sized waypoints.
-PathMetrics measurePath(CollisionWorld& world, const JointPath& path, const Eigen::Isometry3d& goal_pose,
-                        const MetricSettings& settings, const Eigen::VectorXd* goal_q = nullptr);
+PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
+                        const Eigen::Isometry3d& goal_pose, const MetricSettings& settings,
+                        const Eigen::VectorXd* goal_q = nullptr);
 
 /// Outcome of one task, as stored in eval_results.status.
 enum class TaskStatus { Success, NoPath, Collision, GoalMissed, Timeout, Error };

@@ -1,4 +1,5 @@
-// The planners the evaluator compares, behind one interface: fmp-N, OMPL (rrtc, bitstar, ...), expert.
+// The planners the evaluator compares, behind one interface: fmp-N, OMPL (rrtc, bitstar, ...),
+// expert.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -31,7 +32,7 @@ struct Task {
   Eigen::VectorXd start;
   Eigen::VectorXd goal;
   Eigen::Isometry3d goal_pose{Eigen::Isometry3d::Identity()};  ///< base_T_tip of the goal
-  const std::vector<Eigen::Vector3f>* scene_points{nullptr};    ///< the scene's point cloud
+  const std::vector<Eigen::Vector3f>* scene_points{nullptr};   ///< the scene's point cloud
   uint64_t seed{0};  ///< derived from (eval seed, problem id); the planner's only randomness
   /// When the task's time is up (its start + the task timeout): the built-in planners look at
   /// it between their steps and return PlanOutcome::Timeout with what they had.
@@ -43,8 +44,8 @@ enum class PlanOutcome { Path, NoPath, Timeout };
 /// What a planner hands back; the evaluator measures the path itself.
 struct PlannerOutput {
   PlanOutcome outcome{PlanOutcome::NoPath};
-  JointPath path;               ///< the chosen path (empty unless outcome is Path)
-  int candidates_checked{0};    ///< best-of-N candidates examined (0 for planners without candidates)
+  JointPath path;             ///< the chosen path (empty unless outcome is Path)
+  int candidates_checked{0};  ///< best-of-N candidates examined (0 for planners without candidates)
   int64_t configurations_checked{0};  ///< collision-world distance queries spent on selection
   nlohmann::json details = nlohmann::json::object();  ///< time split, solver detail, costs
 };
@@ -71,22 +72,27 @@ class Planner {
 
 /// A planner as named on the command line and in eval_runs.planner.
 struct PlannerSpec {
-  std::string kind;    ///< "fmp" (every learned policy), "expert" or an OMPL planner name ("rrtc", "bitstar", ...)
+  std::string kind;  ///< "fmp" (every learned policy), "expert" or an OMPL planner name ("rrtc",
+                     ///< "bitstar", ...)
   /// The learned policy's name, after its model's head: "fmp" (flow), "dmp" (diffusion), "gmm"
   /// (Gaussian mixture) or "det" (regression, N = 1 only).
   std::string family{"fmp"};
   int candidates{1};   ///< N (fmp only)
   int flow_steps{20};  ///< Euler steps (the flow head)
-  int denoise_steps{0};  ///< denoising steps of the diffusion head (0: the model's DDPM steps; fewer: DDIM)
-  double noise_scale{1.0};  ///< fmp only: the initial noise's standard deviation (policy::SampleSettings)
+  int denoise_steps{
+      0};  ///< denoising steps of the diffusion head (0: the model's DDPM steps; fewer: DDIM)
+  double noise_scale{
+      1.0};  ///< fmp only: the initial noise's standard deviation (policy::SampleSettings)
   Selection selection{Selection::FirstValid};  ///< fmp only
-  bool guide{false};   ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
-  bool repair{false};  ///< fmp only: optimiser repair when no candidate is valid (PlannerConfig::repair)
+  bool guide{
+      false};  ///< fmp only: clearance guidance of the last Euler steps (PlannerConfig::guidance)
+  bool repair{
+      false};  ///< fmp only: optimiser repair when no candidate is valid (PlannerConfig::repair)
   /// fmp only: the chosen candidate, truncated where it reaches the goal region (Alg. 2), gets a
   /// final joint-space segment to the goal configuration when Bullet finds that segment free;
   /// false is the paper's protocol (label suffix "@truncated").
   bool goal_completion{true};
-  CheckerKind checker{CheckerKind::Spheres};   ///< hot-loop checker (best-of-N screen, OMPL, expert)
+  CheckerKind checker{CheckerKind::Spheres};  ///< hot-loop checker (best-of-N screen, OMPL, expert)
 
   bool isPolicy() const { return kind == "fmp"; }
   /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "dmp-100@ds10" (10 DDIM steps),
@@ -101,31 +107,36 @@ struct PlannerSpec {
 /// Goal completion: appends to `path` the joint-space segment from its last waypoint to `goal`,
 /// interpolated at `max_step_rad`, when Bullet (`judge`) finds it free at `resolution_rad`.
 /// Returns "joined", "segment_in_collision" (path unchanged) or "at_goal" (nothing to add).
-std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal, double max_step_rad,
-                           double resolution_rad);
+std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal,
+                           double max_step_rad, double resolution_rad);
 
 /// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "dmp-N", "gmm-N" (with
 /// "+opt"), "det-1", "expert" or an OMPL planner name; throws fmp::Error naming the text and
 /// the choices otherwise.
 PlannerSpec parsePlannerSpec(const std::string& text);
 
-/// The model head a policy family needs: fmp -> flow, dmp -> diffusion, gmm -> gmm, det -> regression.
+/// The model head a policy family needs: fmp -> flow, dmp -> diffusion, gmm -> gmm, det ->
+/// regression.
 std::string headOfFamily(const std::string& family);
 /// Throws fmp::Error when the model's head is not the one `spec`'s family needs (naming both
 /// and the family that fits the model).
-void checkModelHead(const PlannerSpec& spec, const std::string& model_head, const std::string& model_path);
+void checkModelHead(const PlannerSpec& spec, const std::string& model_head,
+                    const std::string& model_path);
 
 /// Settings shared by the planners of one evaluation; stored with every eval run.
 struct PlannerConfig {
   BestOfNSettings best_of_n;
-  int rollout_steps{0};           ///< fmp: waypoints after the start; 0 = the model's default
-  std::string model_path;         ///< fmp: the trained model
+  int rollout_steps{0};    ///< fmp: waypoints after the start; 0 = the model's default
+  std::string model_path;  ///< fmp: the trained model
   std::string device{"cpu"};
-  double time_limit_s{5.0};       ///< OMPL planners' time limit (matched to the learned planners' budget)
-  int shortcut_iterations{0};     ///< OMPL: 0 keeps the planner's raw path, as the paper's baselines
+  double time_limit_s{
+      5.0};  ///< OMPL planners' time limit (matched to the learned planners' budget)
+  int shortcut_iterations{0};  ///< OMPL: 0 keeps the planner's raw path, as the paper's baselines
   double motion_resolution_rad{0.01};
-  double max_step_rad{0.12};      ///< classical paths are interpolated to this step before they are returned
-  expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt); its optimizer settings also repair (+opt)
+  double max_step_rad{
+      0.12};  ///< classical paths are interpolated to this step before they are returned
+  expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt); its optimizer
+                                  ///< settings also repair (+opt)
   GuidanceSettings guidance;      ///< fmp-N+guide
   RepairSettings repair;          ///< fmp-N+opt
 };
@@ -144,10 +155,11 @@ struct WorkerResources {
 };
 
 /// Makes a planner for one worker thread.
-using PlannerFactory =
-    std::function<std::unique_ptr<Planner>(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker)>;
+using PlannerFactory = std::function<std::unique_ptr<Planner>(
+    const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker)>;
 
 /// The built-in planners: fmp-N (policy sampling + best-of-N), OMPL planners, expert.
-std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config, WorkerResources& worker);
+std::unique_ptr<Planner> makeBuiltinPlanner(const PlannerSpec& spec, const PlannerConfig& config,
+                                            WorkerResources& worker);
 
 }  // namespace fmp::evaluator

@@ -1,4 +1,5 @@
-// `fmp report`: a Markdown report (paper Table I blocks, diversity, sweeps, plots) from a results db.
+// `fmp report`: a Markdown report (paper Table I blocks, diversity, sweeps, plots) from a results
+// db.
 #pragma once
 
 #include <string>
@@ -9,7 +10,7 @@ namespace fmp::evaluator {
 struct ReportSettings {
   std::string results_path;
   std::string out_dir{"report"};
-  std::string plot_script;       ///< scripts/plot_results.py; "" = no plots
+  std::string plot_script;        ///< scripts/plot_results.py; "" = no plots
   std::string python{"python3"};  ///< interpreter with matplotlib (Debian's python3-matplotlib)
   /// Viewer pages (`fmp view`) of this many tasks, most informative first: the failures of the
   /// planner with the best SR, then the tasks most planners failed. Written under <out_dir>/views/.
@@ -17,10 +18,10 @@ struct ReportSettings {
 };
 
 struct ReportResult {
-  std::string markdown_path;            ///< <out_dir>/report.md
-  std::vector<std::string> plots;       ///< PNG files written
-  std::string plot_message;             ///< why plots are missing, when they are
-  std::vector<std::string> views;       ///< index.html of each viewer page written
+  std::string markdown_path;       ///< <out_dir>/report.md
+  std::vector<std::string> plots;  ///< PNG files written
+  std::string plot_message;        ///< why plots are missing, when they are
+  std::vector<std::string> views;  ///< index.html of each viewer page written
 };
 
 /// Writes `<out_dir>/report.md` (and plots via the script). Every number in it comes from an

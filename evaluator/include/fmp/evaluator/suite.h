@@ -18,11 +18,11 @@ const std::vector<std::string>& heldoutFamilies();
 
 struct SuiteSettings {
   std::string name{"heldout-v1"};
-  std::string out;                      ///< suite database (created if missing)
-  int per_family{100};                  ///< problems per family (exactly this many)
-  uint64_t seed{1};                     ///< generation seed (scene seeds derive from it)
+  std::string out;      ///< suite database (created if missing)
+  int per_family{100};  ///< problems per family (exactly this many)
+  uint64_t seed{1};     ///< generation seed (scene seeds derive from it)
   std::vector<std::string> families = heldoutFamilies();
-  std::string specs_dir;                ///< folder of <family>.json held-out specs
+  std::string specs_dir;  ///< folder of <family>.json held-out specs
   int problems_per_scene{5};
   generator::SceneSettings scene;
   /// Make the suite from problems already in `out` (e.g. imported MoveIt / MotionBenchMaker
@@ -49,7 +49,8 @@ using SuiteProgress = std::function<void(const std::string&, int, int)>;
 /// heldout, resumable, deterministic in `seed`) and records the suite row and its members in
 /// one transaction. A suite of that name that already exists with the same hash is returned
 /// unchanged (`created` false); with another hash it is refused: suites are immutable.
-SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot, const SuiteProgress& progress = nullptr);
+SuiteInfo makeSuite(const SuiteSettings& settings, const RobotModel& robot,
+                    const SuiteProgress& progress = nullptr);
 
 /// Hash of a suite's members as stored now (family, robot URDF hash, start, goal, goal pose,
 /// the scene's base pose, obstacles and point cloud), independent of row ids, so copies of a

@@ -1,4 +1,5 @@
-// Resumable expert batch jobs over a shard: worker processes, one writer, one row per problem, progress.
+// Resumable expert batch jobs over a shard: worker processes, one writer, one row per problem,
+// progress.
 #pragma once
 
 #include <functional>
@@ -14,20 +15,20 @@ namespace fmp::expert {
 struct BatchSettings {
   std::string db_path;
   ExpertSettings expert;
-  int workers{1};   ///< workers, each with its own collision worlds and Ipopt
+  int workers{1};  ///< workers, each with its own collision worlds and Ipopt
   /// Processes (default): one MUMPS and one BLAS thread per worker, solves in parallel, a crash
   /// or hang costs its problem an `error` row. Threads: Ipopt solves take turns (one MUMPS).
   WorkerIsolation isolation{WorkerIsolation::Processes};
   /// A worker process with no answer this long after taking a problem is killed and the problem
   /// stored as `error` (0 = twice the problem budget + 10 s).
   double hard_deadline_s{0.0};
-  int limit{0};     ///< at most this many problems this run (0 = all pending)
+  int limit{0};  ///< at most this many problems this run (0 = all pending)
 
   double hardDeadline() const;
 };
 
 struct BatchReport {
-  int pending{0};      ///< problems without a row for these settings when the run started
+  int pending{0};  ///< problems without a row for these settings when the run started
   int processed{0};
   std::map<std::string, int> by_status;
   std::map<std::string, int> by_source;  ///< successes by ExpertResult::source

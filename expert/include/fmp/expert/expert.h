@@ -20,10 +20,10 @@ struct ExpertSettings {
     return p;
   }();
   OptimizerSettings optimizer;
-  int seed_attempts{3};             ///< OMPL seeds tried when Ipopt fails
-  double problem_timeout_s{10.0};   ///< whole problem budget (planning + optimisation)
+  int seed_attempts{3};            ///< OMPL seeds tried when Ipopt fails
+  double problem_timeout_s{10.0};  ///< whole problem budget (planning + optimisation)
   double verify_resolution_rad{0.01};
-  uint64_t run_seed{1};             ///< per-problem seeds derive from (run_seed, problem id)
+  uint64_t run_seed{1};  ///< per-problem seeds derive from (run_seed, problem id)
   /// Checker of the hot loops (planning, shortcutting, optimiser constraints, the pre-check of
   /// every candidate); the stored trajectory is always verified by Bullet.
   CheckerKind checker{CheckerKind::Spheres};
@@ -43,7 +43,14 @@ struct ExpertSettings {
   std::string configHash() const;
 };
 
-enum class ExpertStatus { Success, SeedFailed, OptimizerFailed, VerificationFailed, Timeout, Error };
+enum class ExpertStatus {
+  Success,
+  SeedFailed,
+  OptimizerFailed,
+  VerificationFailed,
+  Timeout,
+  Error
+};
 
 /// "success", "seed_failed", "optimizer_failed", "verification_failed", "timeout", "error".
 const char* expertStatusName(ExpertStatus status);
@@ -58,20 +65,21 @@ struct Verification {
 /// Dense check independent of the optimiser: endpoints equal start/goal, joint limits, the
 /// per-step bound, and no collision (scene or self) at every waypoint and along every segment
 /// at `resolution_rad`.
-Verification verifyTrajectory(CollisionChecker& world, const JointPath& path, const Eigen::VectorXd& start,
-                              const Eigen::VectorXd& goal, double max_step_rad, double resolution_rad);
+Verification verifyTrajectory(CollisionChecker& world, const JointPath& path,
+                              const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+                              double max_step_rad, double resolution_rad);
 
 struct ExpertResult {
   ExpertStatus status{ExpertStatus::Error};
-  std::string detail;          ///< reason of a failure, Ipopt status, ...
-  JointPath path;              ///< accepted trajectory (empty unless success)
-  JointPath seed_raw;          ///< the OMPL path of the last attempt, as planned
-  JointPath seed_simplified;   ///< after shortcutting
+  std::string detail;         ///< reason of a failure, Ipopt status, ...
+  JointPath path;             ///< accepted trajectory (empty unless success)
+  JointPath seed_raw;         ///< the OMPL path of the last attempt, as planned
+  JointPath seed_simplified;  ///< after shortcutting
   int attempts{0};
   int ipopt_iterations{0};
-  int optimizer_evaluations{0};       ///< clearance-row evaluations, summed over attempts
+  int optimizer_evaluations{0};         ///< clearance-row evaluations, summed over attempts
   int64_t optimizer_configurations{0};  ///< sub-samples that needed witnesses, summed
-  int waypoints{0};                   ///< K of the last optimisation
+  int waypoints{0};                     ///< K of the last optimisation
   double plan_s{0.0}, simplify_s{0.0}, optimize_s{0.0}, verify_s{0.0}, total_s{0.0};
   double min_clearance_m{0.0};
   /// Candidates the screen checker verified as free that Bullet then rejected (0 for a
@@ -79,18 +87,20 @@ struct ExpertResult {
   int screen_rejected{0};
   /// Where an accepted path came from: "optimizer" (converged), "optimizer_stalled" (the best
   /// feasible point when the stall rule stopped Ipopt), "optimizer_best_feasible" or
-  /// "optimizer_last_iterate" (cut short, verified), "blend_75" / "blend_50" / "blend_25" (optimised
-  /// path and seed mixed), "seed" (the fallback); "" otherwise.
+  /// "optimizer_last_iterate" (cut short, verified), "blend_75" / "blend_50" / "blend_25"
+  /// (optimised path and seed mixed), "seed" (the fallback); "" otherwise.
   std::string source;
 };
 
 /// Solves one problem in the current scene with seed `problem_seed`: `screen` serves the hot
 /// loops and pre-verifies each candidate; `judge` (Bullet) verifies it densely before it is
 /// accepted. Both must hold the same scene; `screen` may be `judge` itself.
-ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& screen, const Eigen::VectorXd& start,
-                         const Eigen::VectorXd& goal, const ExpertSettings& settings, uint64_t problem_seed);
-/// Bullet for everything (the `--checker bullet` configuration).
-ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
+ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& screen,
+                         const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
                          const ExpertSettings& settings, uint64_t problem_seed);
+/// Bullet for everything (the `--checker bullet` configuration).
+ExpertResult solveExpert(CollisionWorld& world, const Eigen::VectorXd& start,
+                         const Eigen::VectorXd& goal, const ExpertSettings& settings,
+                         uint64_t problem_seed);
 
 }  // namespace fmp::expert

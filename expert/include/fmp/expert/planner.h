@@ -1,4 +1,5 @@
-// OMPL geometric planners over the robot's joint space; validity and motions from a hot-loop checker.
+// OMPL geometric planners over the robot's joint space; validity and motions from a hot-loop
+// checker.
 #pragma once
 
 #include <cstdint>
@@ -13,16 +14,16 @@
 namespace fmp::expert {
 
 struct PlannerSettings {
-  std::string planner{"rrtc"};        ///< see availablePlanners()
+  std::string planner{"rrtc"};  ///< see availablePlanners()
   double time_limit_s{5.0};
-  double motion_resolution_rad{0.01}; ///< motion validation step (converted to OMPL's fraction)
-  double range_rad{0.0};              ///< planner step size; 0 = OMPL's default
-  int shortcut_iterations{60};        ///< 0 disables shortcutting
+  double motion_resolution_rad{0.01};  ///< motion validation step (converted to OMPL's fraction)
+  double range_rad{0.0};               ///< planner step size; 0 = OMPL's default
+  int shortcut_iterations{60};         ///< 0 disables shortcutting
   /// A shortcut is taken only when every configuration on it keeps this scene clearance (m);
   /// 0: collision-free is enough. The expert keeps a margin above its d_safe, so the seed it
   /// hands the optimiser does not start by violating the clearance constraints.
   double shortcut_clearance_m{0.0};
-  uint64_t seed{1};                   ///< drives the state sampler and the shortcutting
+  uint64_t seed{1};  ///< drives the state sampler and the shortcutting
   /// A caller's wall-clock stop (e.g. the evaluator's task timeout): planning ends at the
   /// earlier of it and time_limit_s, and shortcutting stops there with the path it has. A
   /// planning stopped by the deadline (not by time_limit_s) is a Timeout, even with a path.
@@ -42,7 +43,8 @@ struct PlanResult {
   double simplify_time_s{0.0};
 };
 
-/// "rrtc", "rrt", "rrtstar", "bitstar", "prm", "kpiece", "est", "lbkpiece", "sbl", "informedrrtstar".
+/// "rrtc", "rrt", "rrtstar", "bitstar", "prm", "kpiece", "est", "lbkpiece", "sbl",
+/// "informedrrtstar".
 std::vector<std::string> availablePlanners();
 
 /// Plans in the checker's current scene. States are checked with `inCollision` and motions with
@@ -50,8 +52,8 @@ std::vector<std::string> availablePlanners();
 /// the checker's batched motion check serves OMPL directly. The checker is used (not copied):
 /// give each thread its own clone. OMPL's global RNG seed should be set once per process with
 /// `seedOmpl` before any planner exists; per-problem streams come from `settings.seed`.
-PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal,
-                    const PlannerSettings& settings);
+PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
+                    const Eigen::VectorXd& goal, const PlannerSettings& settings);
 
 /// Seeds OMPL's process-wide RNG; call once, before any OMPL object exists.
 void seedOmpl(uint64_t seed);

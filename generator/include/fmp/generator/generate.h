@@ -32,10 +32,10 @@ using Rejections = std::map<std::string, int>;
 
 struct SceneSettings {
   int points{4096};
-  std::string cloud{"surface"};  ///< "surface" (area-weighted) or "camera" (one depth view)
-  DepthCamera camera;            ///< used for "camera"; pose in the robot base frame
-  int placement_tries{200};      ///< per object copy
-  double base_clearance_m{0.2};  ///< radius around the base axis kept free of objects
+  std::string cloud{"surface"};         ///< "surface" (area-weighted) or "camera" (one depth view)
+  DepthCamera camera;                   ///< used for "camera"; pose in the robot base frame
+  int placement_tries{200};             ///< per object copy
+  double base_clearance_m{0.2};         ///< radius around the base axis kept free of objects
   int max_triangles_per_object{20000};  ///< bound on each object's mesh
 };
 
@@ -74,7 +74,8 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
                                     CollisionChecker* screen = nullptr);
 
 /// The tool pose a target orientation rule gives at `point_base`.
-Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base, Rng& rng);
+Eigen::Isometry3d targetPose(const TargetRegion& region, const Eigen::Vector3d& point_base,
+                             Rng& rng);
 
 struct GenerateSettings {
   std::string spec_path;

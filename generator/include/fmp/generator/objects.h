@@ -22,7 +22,7 @@ struct Surface {
 /// An object's geometry in its own frame (origin at the footprint centre on its bottom face,
 /// z up, front towards −x).
 struct ObjectGeometry {
-  std::vector<Obstacle> parts;      ///< collision primitives, poses in the object frame
+  std::vector<Obstacle> parts;  ///< collision primitives, poses in the object frame
   /// Solids whose union makes the mesh, when they differ from `parts` (an open box is an outer
   /// box minus a cavity); empty: the parts themselves.
   std::vector<Obstacle> mesh_solids;

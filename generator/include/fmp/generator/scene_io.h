@@ -44,9 +44,9 @@ void exportScene(const Scene& scene, const std::string& path, ExportFormat forma
 
 /// Obstacles read from a `moveit_msgs/PlanningScene` YAML document.
 struct ImportedScene {
-  std::string name;                ///< top-level `name` ("" when absent)
+  std::string name;                 ///< top-level `name` ("" when absent)
   std::vector<Obstacle> obstacles;  ///< in the robot base frame, one per primitive / mesh
-  std::string frame;               ///< the frame the objects were given in ("world" when none)
+  std::string frame;                ///< the frame the objects were given in ("world" when none)
   /// `allowed_collision_matrix`: the name pairs whose contact is allowed (entry_values true),
   /// and the names allowed to touch anything (default_entry_values true). Names are robot links
   /// or object ids; `allowMoveItContacts` turns the robot–object ones into obstacle entries.
@@ -73,7 +73,8 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
 /// Start and goal configurations (planning-chain order, rad / m) of a MotionPlanRequest.
 struct ImportedRequest {
   Eigen::VectorXd start;
-  Eigen::VectorXd goal;  ///< a joint goal; for a pose goal, an IK solution (prepared imports prefer a free one)
+  Eigen::VectorXd
+      goal;  ///< a joint goal; for a pose goal, an IK solution (prepared imports prefer a free one)
   /// A pose goal (position + orientation constraints): the tip pose it asks for, base frame.
   std::optional<Eigen::Isometry3d> goal_pose;
 };
@@ -107,8 +108,8 @@ int64_t importMoveIt(db::Database& db, const std::string& scene_yaml,
 enum class InvalidProblems { Keep, Skip };
 
 struct MoveItSetOptions {
-  ImportOptions import;          ///< family: used for a flat folder (default: the folder's name)
-  bool family_given{false};      ///< true: `import.family` names every problem's family
+  ImportOptions import;      ///< family: used for a flat folder (default: the folder's name)
+  bool family_given{false};  ///< true: `import.family` names every problem's family
   InvalidProblems invalid{InvalidProblems::Keep};
 };
 
@@ -126,12 +127,12 @@ struct MoveItPair {
 std::vector<MoveItPair> findMoveItPairs(const std::string& dir, const std::string& flat_family);
 
 struct MoveItSetReport {
-  int pairs{0};            ///< found in the folder
-  int imported{0};         ///< written by this call (valid and kept invalid ones)
-  int already{0};          ///< imported by an earlier call (same scene and request bytes)
-  int invalid{0};          ///< start or goal in collision (kept or skipped per the options)
+  int pairs{0};     ///< found in the folder
+  int imported{0};  ///< written by this call (valid and kept invalid ones)
+  int already{0};   ///< imported by an earlier call (same scene and request bytes)
+  int invalid{0};   ///< start or goal in collision (kept or skipped per the options)
   int invalid_skipped{0};
-  int rejected{0};         ///< unreadable: bad YAML, unknown joint, outside the limits
+  int rejected{0};                    ///< unreadable: bad YAML, unknown joint, outside the limits
   std::vector<std::string> messages;  ///< one per invalid or rejected problem
   int64_t run_id{0};
   double seconds{0.0};
@@ -158,7 +159,8 @@ struct ExportedMoveIt {
 /// in the robot base frame, numbers with 17 significant digits; a repeated obstacle name gets
 /// "_<index>" (MoveIt ids are unique). A folder of exports is itself a
 /// set for `importMoveItSet`. Throws fmp::Error naming the problem or the file.
-ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot, const std::string& out_dir);
+ExportedMoveIt exportMoveIt(db::Database& db, int64_t problem_id, const RobotModel& robot,
+                            const std::string& out_dir);
 
 /// Imports a triangle mesh file (anything assimp reads) as one concave `Mesh` obstacle named
 /// after the file: vertices scaled by `scale` (per axis) in the file's frame, then placed with

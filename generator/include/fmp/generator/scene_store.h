@@ -17,9 +17,9 @@ namespace fmp::generator {
 /// One workspace, everything in the robot base frame.
 struct Scene {
   std::string family;
-  std::vector<Obstacle> obstacles;          ///< what Bullet checks (primitives where possible)
-  TriangleMesh mesh;                        ///< the whole scene surface (render, point cloud)
-  std::vector<Eigen::Vector3f> points;      ///< scene point cloud
+  std::vector<Obstacle> obstacles;      ///< what Bullet checks (primitives where possible)
+  TriangleMesh mesh;                    ///< the whole scene surface (render, point cloud)
+  std::vector<Eigen::Vector3f> points;  ///< scene point cloud
   Eigen::Isometry3d world_T_base{Eigen::Isometry3d::Identity()};  ///< where the robot stood
   nlohmann::json metadata = nlohmann::json::object();  ///< objects, targets, rejection counts
 };
@@ -65,10 +65,12 @@ int64_t ensureRobot(db::Database& db, const RobotModel& robot, int64_t run_id);
 /// from the paths where they were found and must have their stored hashes. Throws fmp::Error
 /// naming the row and the file for a missing or changed mesh, and asking for --urdf for a row
 /// an older fmp wrote without its URDF whose file is gone or changed.
-RobotModel loadStoredRobot(db::Database& db, int64_t robot_id, LinkMeshMode link_meshes = LinkMeshMode::Pieces);
+RobotModel loadStoredRobot(db::Database& db, int64_t robot_id,
+                           LinkMeshMode link_meshes = LinkMeshMode::Pieces);
 
 /// The one robot the problems (of suite `suite_id`, else all) were made for; nullopt when none
 /// records one. Throws fmp::Error listing the rows when there are several.
-std::optional<int64_t> soleRobotId(db::Database& db, std::optional<int64_t> suite_id = std::nullopt);
+std::optional<int64_t> soleRobotId(db::Database& db,
+                                   std::optional<int64_t> suite_id = std::nullopt);
 
 }  // namespace fmp::generator

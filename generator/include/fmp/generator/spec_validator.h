@@ -1,4 +1,5 @@
-// Scene-spec validation: a JSON Schema (subset) validator, the spec's semantic checks, the LLM prompt.
+// Scene-spec validation: a JSON Schema (subset) validator, the spec's semantic checks, the LLM
+// prompt.
 #pragma once
 
 #include <cstdint>
@@ -15,7 +16,8 @@ namespace fmp::generator {
 /// One thing wrong with a spec document.
 struct SpecProblem {
   std::string pointer;  ///< JSON pointer of the offending value ("" is the whole document)
-  std::string message;  ///< what was expected and what was found, e.g. "expected an integer in [1, 8], got 12"
+  std::string message;  ///< what was expected and what was found, e.g. "expected an integer in [1,
+                        ///< 8], got 12"
 
   bool operator==(const SpecProblem& other) const {
     return pointer == other.pointer && message == other.message;

@@ -31,8 +31,8 @@ struct PolicyQuery {
 /// the configurations they reach (q_t = q_0 + Σ_{s≤t} Δq_s, so ∂C/∂Δq_s = Σ_{t≥s} ∂C/∂q_t, a
 /// reversed cumulative sum). The increments are then held to the training data's step bound.
 struct SampleGuidance {
-  int steps{0};         ///< k, the last Euler steps guided; 0 = plain FMP
-  double weight{0.0};   ///< λ (rad² per unit of cost gradient); 0 = plain FMP, bit for bit
+  int steps{0};        ///< k, the last Euler steps guided; 0 = plain FMP
+  double weight{0.0};  ///< λ (rad² per unit of cost gradient); 0 = plain FMP, bit for bit
   /// false: steepest descent in the increments (Δq_s −= λ Σ_{t≥s} ∂C/∂q_t; a change of an early
   /// increment moves every later waypoint, so the waypoints move up to H times λ∇). true:
   /// steepest descent in the waypoints (q_t −= λ ∂C/∂q_t, the increments follow as
@@ -45,13 +45,13 @@ struct SampleGuidance {
 };
 
 struct SampleSettings {
-  int candidates{100};     ///< N paths in one batched tensor
-  int flow_steps{20};      ///< flow head: Euler steps from tau = 1 to 0
+  int candidates{100};  ///< N paths in one batched tensor
+  int flow_steps{20};   ///< flow head: Euler steps from tau = 1 to 0
   /// Diffusion head: denoising steps; the model's DDPM steps (0 = those) sample DDPM, fewer
   /// deterministic DDIM on evenly spaced steps.
   int denoise_steps{0};
-  int rollout_steps{0};    ///< T waypoints after the start; 0 = the model's default
-  uint64_t seed{1};        ///< noise seed (independent noise per candidate and per call)
+  int rollout_steps{0};  ///< T waypoints after the start; 0 = the model's default
+  uint64_t seed{1};      ///< noise seed (independent noise per candidate and per call)
   /// Standard deviation of the initial noise x_1 (the sampling temperature; the gmm head: of
   /// its Gaussian draw; the regression head has none). 1 samples the
   /// trained prior; below 1 draws from nearer the flow's modes, trading diversity for
@@ -66,8 +66,9 @@ struct SampleSettings {
 /// Where the time of one sample() call went (seconds).
 struct SampleTimes {
   double scene_encode_s{0.0};  ///< scene point cloud -> tokens, once per problem
-  double rollout_s{0.0};       ///< all policy calls (robot cloud, encoder, flow head steps), guidance included
-  double guidance_s{0.0};      ///< of which the guidance steps (cost gradients and updates)
+  double rollout_s{
+      0.0};  ///< all policy calls (robot cloud, encoder, flow head steps), guidance included
+  double guidance_s{0.0};  ///< of which the guidance steps (cost gradients and updates)
   double total_s{0.0};
 };
 
@@ -91,7 +92,7 @@ class FlowPolicy {
 
   Candidates sample(const PolicyQuery& query, const SampleSettings& settings) const;
 
-  int chunkSize() const;      ///< H
+  int chunkSize() const;  ///< H
   /// The model's head: flow, diffusion, gmm or regression (ModelConfig::head).
   const std::string& head() const;
   int rolloutSteps() const;   ///< default T

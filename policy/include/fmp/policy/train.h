@@ -75,29 +75,29 @@ const std::vector<std::string>& headArchNames();
 /// Everything `fmp train` takes.
 struct TrainSettings {
   std::string db_path;
-  std::string out_path;           ///< model file; the checkpoint is `<out>.ckpt`
-  std::string name;               ///< models.name; default: the file's stem
-  std::string device{"cpu"};      ///< cpu | cuda
+  std::string out_path;       ///< model file; the checkpoint is `<out>.ckpt`
+  std::string name;           ///< models.name; default: the file's stem
+  std::string device{"cpu"};  ///< cpu | cuda
   int steps{2000};
   int batch{64};
-  int scenes_per_batch{4};        ///< a batch draws its samples from this many scenes
+  int scenes_per_batch{4};  ///< a batch draws its samples from this many scenes
   double lr{5e-4};
   double weight_decay{0.01};
-  double warmup_fraction{0.05};   ///< linear warm-up over this share of the steps
-  double min_lr_ratio{0.1};       ///< cosine decays to lr * this
+  double warmup_fraction{0.05};  ///< linear warm-up over this share of the steps
+  double min_lr_ratio{0.1};      ///< cosine decays to lr * this
   double grad_clip{1.0};
-  double ema{0.0};                ///< EMA decay of the weights (0 = off); the file gets EMA weights
-  int eval_every{0};              ///< steps between validation passes; 0 = once per epoch
+  double ema{0.0};    ///< EMA decay of the weights (0 = off); the file gets EMA weights
+  int eval_every{0};  ///< steps between validation passes; 0 = once per epoch
   int checkpoint_every{500};
-  int val_samples{512};           ///< fixed validation samples (fixed tau and noise)
-  double val_fraction{0.1};       ///< scenes held out when the database has no `val` split
-  int max_trajectories{0};        ///< use at most this many training trajectories (0 = all)
+  int val_samples{512};      ///< fixed validation samples (fixed tau and noise)
+  double val_fraction{0.1};  ///< scenes held out when the database has no `val` split
+  int max_trajectories{0};   ///< use at most this many training trajectories (0 = all)
   int log_every{50};
-  int threads{0};                 ///< matrix-product threads (setTorchThreads); 0 = all cores
+  int threads{0};  ///< matrix-product threads (setTorchThreads); 0 = all cores
   uint64_t seed{1};
-  bool resume{true};              ///< continue from `<out>.ckpt` when it exists
-  int stop_after{0};              ///< stop (checkpointed) after this many steps in this run; 0 = never
-  bool auto_rollout{true};        ///< set model.rollout from the data (see ModelConfig::rollout)
+  bool resume{true};        ///< continue from `<out>.ckpt` when it exists
+  int stop_after{0};        ///< stop (checkpointed) after this many steps in this run; 0 = never
+  bool auto_rollout{true};  ///< set model.rollout from the data (see ModelConfig::rollout)
   /// "none", or "yaw": each batch scene turns about the base z axis by a random angle and the
   /// base joint by the same (exact for robots that pass policy::yawSymmetry; refused otherwise).
   std::string augment{"none"};
@@ -116,16 +116,16 @@ struct TrainSettings {
 };
 
 struct TrainResult {
-  int64_t model_id{0};   ///< row in the dataset's `models` table
+  int64_t model_id{0};  ///< row in the dataset's `models` table
   int64_t run_id{0};
   int64_t parameters{0};
   int steps_done{0};     ///< total steps of the model (including resumed ones)
   bool finished{false};  ///< false when stopped early by stop_after
   double last_train_loss{0.0};
   double last_val_loss{0.0};
-  double samples_per_s{0.0};  ///< training samples per second of this call (probes excluded)
-  double data_share{0.0};     ///< share of that time spent assembling batches
-  nlohmann::json curve;  ///< [{step, train_loss, val_loss, lr, elapsed_s}]
+  double samples_per_s{0.0};        ///< training samples per second of this call (probes excluded)
+  double data_share{0.0};           ///< share of that time spent assembling batches
+  nlohmann::json curve;             ///< [{step, train_loss, val_loss, lr, elapsed_s}]
   std::vector<double> step_losses;  ///< loss of every step run in this call
 };
 
@@ -134,8 +134,8 @@ TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot);
 
 /// Writes an untrained model file (seeded random weights, normalisation of increments with
 /// std `step_std`) for `robot`: for timing architectures (bench/policy_bench) without data.
-void writeUntrainedModel(const ModelConfig& config, const RobotModel& robot, const std::string& path,
-                         uint64_t seed = 1, double step_std = 0.03);
+void writeUntrainedModel(const ModelConfig& config, const RobotModel& robot,
+                         const std::string& path, uint64_t seed = 1, double step_std = 0.03);
 
 /// Parameter count of a model with this config (builds it).
 int64_t countParameters(const ModelConfig& config);
