@@ -20,7 +20,7 @@
 #   --parallel      trainings at once, one core each (default: nproc); evaluations run one at a
 #                   time with --parallel workers
 #   --estimate-only print the wall-time estimate and stop
-# Before it starts it times a 4-step training and a 2-task evaluation of each variant and prints
+# Before it starts it times a 12-step training and a 2-task evaluation of each variant and prints
 # the estimated wall time. Resumable: a finished model or evaluation is kept, an interrupted
 # training resumes from its checkpoint, and fmp eval skips the tasks it has.
 set -euo pipefail
@@ -82,7 +82,7 @@ eval_flags() {  # the eval sweep of a variant
 train_flags() { echo "--head ${1%/*} --head-arch ${1#*/} --steps $STEPS --batch $BATCH --seed $SEED --threads 1"; }
 tasks=$("$FMP" -q db query "$SUITE" "SELECT count(*) FROM suite_problems" --format csv | tail -n 1)
 
-# ---- the estimate: a 4-step training and a 2-task evaluation of each variant, timed.
+# ---- the estimate: a 12-step training and a 2-task evaluation of each variant, timed.
 est=$OUT/estimate
 mkdir -p "$est"
 total_train=0 total_eval=0
@@ -91,8 +91,8 @@ for v in "${variants[@]}"; do
   n=$(name "$v")
   t0=$(date +%s.%N)
   # shellcheck disable=SC2046
-  "$FMP" -q train --db "$DB" --out "$est/$n.pt" --no-resume $(train_flags "$v" | sed "s/--steps $STEPS/--steps 4/") "${EXTRA[@]}" \
-    >"$est/$n.train.log" 2>&1 || die "the 4-step training of $v failed (see $est/$n.train.log)"
+  "$FMP" train --db "$DB" --out "$est/$n.pt" --no-resume --log-every 4 $(train_flags "$v" | sed "s/--steps $STEPS/--steps 12/") \
+    "${EXTRA[@]}" >"$est/$n.train.log" 2>&1 || die "the 12-step training of $v failed (see $est/$n.train.log)"
   t1=$(date +%s.%N)
   rm -f "$est/$n.db"
   # shellcheck disable=SC2046
@@ -100,9 +100,15 @@ for v in "${variants[@]}"; do
     $(eval_flags "$v") >"$est/$n.eval.log" 2>&1 || die "the 2-task evaluation of $v failed (see $est/$n.eval.log)"
   t2=$(date +%s.%N)
   runs=$("$FMP" -q db query "$est/$n.db" "SELECT count(*) FROM eval_runs" --format csv | tail -n 1)
-  # Training: start-up (data, grouping) once, then the 4 steps' loop time (the model's wall_s) per 4 steps.
-  loop_s=$("$FMP" -q model info "$est/$n.pt" --json | "$PY" -c 'import json, sys; print(json.load(sys.stdin)["stats"]["wall_s"])')
-  train_s=$(awk -v a="$t0" -v b="$t1" -v w="$loop_s" -v s="$STEPS" 'BEGIN { printf "%.0f", (b - a - w) + w * s / 4 }')
+  # Training: the progress lines give the cumulative rate at steps 4 and 12, so steps 5-12 (past
+  # the first steps' warm-up) give the time of one step; what the probe spent outside its steps
+  # (data, grouping, validation, files) counts once.
+  rates=$(grep -oE 'step (4|12)/12 .* ([0-9.]+) samples/s' "$est/$n.train.log" | grep -oE '[0-9.]+ samples/s' | cut -d' ' -f1 | tr '\n' ' ')
+  read -r r4 r12 <<<"$rates"
+  [[ -n ${r12:-} ]] || die "no training rate in $est/$n.train.log"
+  train_s=$(awk -v a="$t0" -v b="$t1" -v r4="$r4" -v r12="$r12" -v s="$STEPS" -v bs="$BATCH" 'BEGIN {
+    step = (12 * bs / r12 - 4 * bs / r4) / 8; once = (b - a) - 12 * bs / r12; if (once < 0) once = 0
+    printf "%.0f", once + s * step }')
   eval_s=$(awk -v a="$t1" -v b="$t2" -v k="$tasks" 'BEGIN { printf "%.0f", (b - a) * k / 2 }')
   printf '%-24s %12s %12s %14s\n' "$v" "$train_s" "$eval_s" "$runs"
   total_train=$((total_train + train_s)) total_eval=$((total_eval + eval_s))

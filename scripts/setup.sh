@@ -27,6 +27,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
+  clang-format  # .ci/run checks the tree against .clang-format
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
   nodejs chromium python3-pil  # fmp view: three.js from npm, its node and headless-browser tests
 )

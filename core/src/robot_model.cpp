@@ -764,6 +764,14 @@ void RobotModel::saveConfig(const std::string& path, const std::string& provenan
   if (!file) throw Error(path + ": write failed");
 }
 
+int RobotModel::jointOutsideLimits(const Eigen::VectorXd& q, double tolerance) const {
+  for (int j = 0; j < dof(); ++j) {
+    if (!std::isfinite(q[j]) || q[j] < lower_[j] - tolerance || q[j] > upper_[j] + tolerance)
+      return j;
+  }
+  return -1;
+}
+
 void RobotModel::checkConfiguration(const Eigen::VectorXd& q, double tolerance) const {
   if (q.size() != dof()) {
     std::string names;

@@ -28,9 +28,16 @@ std::string formatReal(double value) {
   if (std::isnan(value)) return "nan";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
   char buf[32];
-  for (int precision = 1; precision <= 17; ++precision) {
+  int precision = 1;
+  for (; precision <= 17; ++precision) {
     std::snprintf(buf, sizeof buf, "%.*g", precision, value);
     if (std::strtod(buf, nullptr) == value) break;
+  }
+  // The shortest round trip of 10 is "1e+01": keep every integer digit below 1e15 ("10.0").
+  const double magnitude = std::fabs(value);
+  if (magnitude >= 1.0 && magnitude < 1e15) {
+    const int digits = static_cast<int>(std::floor(std::log10(magnitude))) + 1;
+    if (digits > precision) std::snprintf(buf, sizeof buf, "%.*g", digits, value);
   }
   std::string text = buf;
   if (text.find_first_of(".e") == std::string::npos) text += ".0";

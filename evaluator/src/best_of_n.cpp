@@ -10,12 +10,7 @@
 namespace fmp::evaluator {
 
 bool withinLimits(const RobotModel& robot, const Eigen::VectorXd& q) {
-  for (int j = 0; j < robot.dof(); ++j) {
-    if (!std::isfinite(q[j]) || q[j] < robot.lowerLimits()[j] - 1e-9 ||
-        q[j] > robot.upperLimits()[j] + 1e-9)
-      return false;
-  }
-  return true;
+  return robot.jointOutsideLimits(q) < 0;
 }
 
 const char* selectionName(Selection selection) {

@@ -23,6 +23,7 @@
 #include "fmp/db/database.h"
 #include "fmp/db/merge.h"
 #include "fmp/db/provenance.h"
+#include "fmp/db/rows.h"
 #include "fmp/evaluator/diversity.h"
 #include "fmp/evaluator/suite.h"
 #include "fmp/expert/planner.h"
@@ -182,24 +183,16 @@ int64_t ensureModelRow(db::Database& db, const nlohmann::json& meta, const std::
   if (name.empty()) name = std::filesystem::path(path).stem().string();
   std::string dataset_hash = text("dataset_hash");
   if (dataset_hash.empty()) dataset_hash = "unknown";
-  db::Statement ins = db.prepare(
-      "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, "
-      "stats_json, dataset_hash) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
-  ins.bind(1, run_id);
-  ins.bind(2, name);
-  ins.bind(3, path);
-  if (file_hash.empty()) {
-    ins.bindNull(4);
-  } else {
-    ins.bind(4, file_hash);
-  }
-  ins.bind(5, json("config", "config_json"));
-  ins.bind(6, json("normalization", "normalization_json"));
-  ins.bind(7, json("stats", "stats_json"));
-  ins.bind(8, dataset_hash);
-  ins.run();
-  return db.lastInsertId();
+  db::ModelRow row{run_id,
+                   name,
+                   path,
+                   std::nullopt,
+                   json("config", "config_json"),
+                   json("normalization", "normalization_json"),
+                   json("stats", "stats_json"),
+                   dataset_hash};
+  if (!file_hash.empty()) row.file_hash = file_hash;
+  return db::insertModel(db, row);
 }
 
 /// Task status from what the planner returned and what the path measures.
@@ -381,7 +374,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     db::endRun(db, run_id, "failed");
     throw;
   }
-  if (settings.metrics.max_step_rad <= 0) settings.metrics.max_step_rad = 0.12;
+  if (settings.metrics.max_step_rad <= 0) settings.metrics.max_step_rad = kDefaultMaxStepRad;
   settings.planner.max_step_rad = settings.metrics.max_step_rad;
   if (any_ompl) expert::seedOmpl(settings.seed);
 
@@ -594,11 +587,6 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       "min_self_clearance_m, "
       "max_step_rad, waypoints, goal_distance_rad) "
       "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
-  db::Statement insert_traj = db.prepare(
-      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, "
-      "time_s, length_rad, "
-      "smoothness, jerk, solver_stats_json, seed, config_hash, attempts) VALUES (?1, ?2, ?3, ?4, "
-      "?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, 1)");
   db::Statement insert_div = db.prepare(
       "INSERT INTO diversity_results (eval_run_id, problem_id, run_id, candidates, "
       "joint_diversity_rad, joint_diversity_std, "
@@ -675,22 +663,20 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
           Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
           for (size_t t = 0; t < path.size(); ++t)
             w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
-          insert_traj.reset();
-          insert_traj.clearBindings();
-          insert_traj.bind(1, run_id);
-          insert_traj.bind(2, lt.task.problem_id);
-          insert_traj.bind(3, run.label);
-          insert_traj.bind(4, std::string(taskStatusName(f.status)));
-          db::bindArray(insert_traj, 5, 6, db::encodeF64Matrix(w));
-          insert_traj.bind(7, f.time_s);
-          insert_traj.bind(8, f.metrics.length_rad);
-          insert_traj.bind(9, f.metrics.smoothness);
-          insert_traj.bind(10, f.metrics.jerk);
-          insert_traj.bind(11, nlohmann::json{{"eval_run_id", run.id}}.dump());
-          insert_traj.bind(12, static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL));
-          insert_traj.bind(13, config_hashes[f.job.run]);
-          insert_traj.run();
-          trajectory_id = db.lastInsertId();
+          db::TrajectoryRow row;
+          row.run_id = run_id;
+          row.problem_id = lt.task.problem_id;
+          row.planner = run.label;
+          row.status = taskStatusName(f.status);
+          row.waypoints = w;
+          row.time_s = f.time_s;
+          row.length_rad = f.metrics.length_rad;
+          row.smoothness = f.metrics.smoothness;
+          row.jerk = f.metrics.jerk;
+          row.solver_stats_json = nlohmann::json{{"eval_run_id", run.id}}.dump();
+          row.seed = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
+          row.config_hash = config_hashes[f.job.run];
+          trajectory_id = db::insertTrajectory(db, row);
         }
       }
       insert.reset();

@@ -67,15 +67,10 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
 
   m.within_limits = true;
   for (size_t t = 0; t < path.size() && m.within_limits; ++t) {
-    for (int j = 0; j < robot.dof(); ++j) {
-      const double v = path[t][j];
-      if (!std::isfinite(v) || v < robot.lowerLimits()[j] - settings.limit_tolerance ||
-          v > robot.upperLimits()[j] + settings.limit_tolerance) {
-        m.within_limits = false;
-        m.failure =
-            "joint " + std::to_string(j) + " outside its limits at waypoint " + std::to_string(t);
-        break;
-      }
+    if (const int j = robot.jointOutsideLimits(path[t], settings.limit_tolerance); j >= 0) {
+      m.within_limits = false;
+      m.failure =
+          "joint " + std::to_string(j) + " outside its limits at waypoint " + std::to_string(t);
     }
   }
   if (!m.within_limits) {

@@ -14,6 +14,7 @@
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
+#include "fmp/db/rows.h"
 #include "fmp/generator/scene_store.h"
 
 namespace fmp::expert {
@@ -181,11 +182,6 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
   options.isolation = settings.isolation;
   options.hard_deadline_s = settings.hardDeadline();
 
-  db::Statement insert = db.prepare(
-      "INSERT INTO trajectories (run_id, problem_id, planner, status, waypoints, waypoints_shape, "
-      "time_s, "
-      "length_rad, smoothness, jerk, solver_stats_json, seed, config_hash, attempts) "
-      "VALUES (?1, ?2, 'expert', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   int successes = 0;
   const JobWriter write = [&](size_t i, JobOutcome&& outcome) {
     const PendingProblem& p = pending[i];
@@ -216,33 +212,28 @@ BatchReport runExpertBatch(const BatchSettings& settings, const RobotModel& robo
         {"checker", checkerKindName(settings.expert.checker)},
         {"screen_rejected", r.screen_rejected},
         {"source", r.source}};
-    db::Transaction tx(db);
-    insert.reset();
-    insert.bind(1, report.run_id);
-    insert.bind(2, p.id);
-    insert.bind(3, std::string(expertStatusName(r.status)));
+    db::TrajectoryRow row;
+    row.run_id = report.run_id;
+    row.problem_id = p.id;
+    row.planner = "expert";
+    row.status = expertStatusName(r.status);
     if (r.status == ExpertStatus::Success) {
       Eigen::MatrixXd w(static_cast<Eigen::Index>(r.path.size()), robot.dof());
       for (size_t t = 0; t < r.path.size(); ++t)
         w.row(static_cast<Eigen::Index>(t)) = r.path[t].transpose();
-      db::bindArray(insert, 4, 5, db::encodeF64Matrix(w));
-      insert.bind(7, pathLength(r.path));
-      insert.bind(8, pathSmoothness(r.path));
-      insert.bind(9, pathJerk(r.path));
+      row.waypoints = w;
+      row.length_rad = pathLength(r.path);
+      row.smoothness = pathSmoothness(r.path);
+      row.jerk = pathJerk(r.path);
       ++successes;
-    } else {
-      insert.bindNull(4);
-      insert.bindNull(5);
-      insert.bindNull(7);
-      insert.bindNull(8);
-      insert.bindNull(9);
     }
-    insert.bind(6, r.total_s);
-    insert.bind(10, stats.dump());
-    insert.bind(11, static_cast<int64_t>(seed & 0x7FFFFFFFFFFFFFFFULL));
-    insert.bind(12, config_hash);
-    insert.bind(13, static_cast<int64_t>(r.attempts));
-    insert.run();
+    row.time_s = r.total_s;
+    row.solver_stats_json = stats.dump();
+    row.seed = static_cast<int64_t>(seed & 0x7FFFFFFFFFFFFFFFULL);
+    row.config_hash = config_hash;
+    row.attempts = r.attempts;
+    db::Transaction tx(db);
+    db::insertTrajectory(db, row);
     tx.commit();
     ++report.processed;
     ++report.by_status[expertStatusName(r.status)];

@@ -122,13 +122,10 @@ Verification verifyTrajectory(CollisionChecker& world, const JointPath& path,
     return v;
   }
   for (size_t t = 0; t < path.size(); ++t) {
-    for (int j = 0; j < robot.dof(); ++j) {
-      if (!std::isfinite(path[t][j]) || path[t][j] < robot.lowerLimits()[j] - 1e-9 ||
-          path[t][j] > robot.upperLimits()[j] + 1e-9) {
-        v.reason =
-            "waypoint " + std::to_string(t) + " outside the limits of joint " + std::to_string(j);
-        return v;
-      }
+    if (const int j = robot.jointOutsideLimits(path[t]); j >= 0) {
+      v.reason =
+          "waypoint " + std::to_string(t) + " outside the limits of joint " + std::to_string(j);
+      return v;
     }
     // Ipopt meets linear bounds to its constraint tolerance (1e-4); more is a real violation.
     if (t > 0 && (path[t] - path[t - 1]).cwiseAbs().maxCoeff() > max_step_rad + 1e-4) {

@@ -96,15 +96,22 @@ torch::Tensor diffusionSample(const DenoiseFn& eps_fn, torch::Tensor x, const Di
     return torch::full({1}, static_cast<double>(t) / s.steps, x.options());
   };
   if (steps == s.steps) {
-    // DDPM ancestral sampling: x_{t-1} = (x_t - beta_t / sqrt(1 - abar_t) eps) / sqrt(alpha_t) +
-    // sigma_t z.
+    // DDPM ancestral sampling through the clean chunk (as diffusers with clip_sample): x0 =
+    // (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t), clipped to +-kCleanChunkClip, then the posterior
+    // mean sqrt(abar_{t-1}) beta_t / (1 - abar_t) x0 + sqrt(alpha_t) (1 - abar_{t-1}) /
+    // (1 - abar_t) x_t plus sigma_t z. Unclipped this is the textbook step (x_t - beta_t /
+    // sqrt(1 - abar_t) eps) / sqrt(alpha_t), which at t = T divides eps's error by sqrt(1 -
+    // 0.999): trained models' paths blew up (0 % on the ablation suite; the toy's eps is exact).
     for (int t = s.steps; t >= 1; --t) {
       if (stop && stop()) return torch::Tensor();
       const double ab = s.alpha_bar[static_cast<size_t>(t)],
                    ab_prev = s.alpha_bar[static_cast<size_t>(t - 1)];
       const double beta = s.beta(t);
       const torch::Tensor e = eps_fn(x, tau(t));
-      x = (x - (beta / std::sqrt(1.0 - ab)) * e) / std::sqrt(1.0 - beta);
+      const torch::Tensor x0 =
+          ((x - std::sqrt(1.0 - ab) * e) / std::sqrt(ab)).clamp(-kCleanChunkClip, kCleanChunkClip);
+      x = (std::sqrt(ab_prev) * beta / (1.0 - ab)) * x0 +
+          (std::sqrt(1.0 - beta) * (1.0 - ab_prev) / (1.0 - ab)) * x;
       if (t > 1) {
         const double sigma = std::sqrt(beta * (1.0 - ab_prev) / (1.0 - ab));
         x = x + sigma * torch::randn(x.sizes(), gen).to(x.device());
@@ -126,7 +133,7 @@ torch::Tensor diffusionSample(const DenoiseFn& eps_fn, torch::Tensor x, const Di
     // The clean chunk this step implies, clipped (as diffusers' clip_sample): at t = T the
     // cosine schedule leaves sqrt(alpha_bar) ~ 5e-4, which multiplies any error of eps.
     const torch::Tensor x0 =
-        ((x - std::sqrt(1.0 - ab) * e) / std::sqrt(ab)).clamp(-kDdimClip, kDdimClip);
+        ((x - std::sqrt(1.0 - ab) * e) / std::sqrt(ab)).clamp(-kCleanChunkClip, kCleanChunkClip);
     x = std::sqrt(ab_prev) * x0 + std::sqrt(1.0 - ab_prev) * e;
   }
   return x;

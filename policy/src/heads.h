@@ -49,16 +49,16 @@ torch::Tensor diffusionNoised(const torch::Tensor& x0, const torch::Tensor& eps,
 /// The network's time input for step t: t / T.
 torch::Tensor diffusionTau(const torch::Tensor& t, const DiffusionSchedule& schedule);
 
-/// DDIM clips the clean chunk it predicts at each step to +-this, in units of the training
-/// data's standard deviation (the heads learn normalised increments).
-constexpr double kDdimClip = 5.0;
+/// DDPM and DDIM clip the clean chunk they predict at each step to +-this, in units of the
+/// training data's standard deviation (the heads learn normalised increments).
+constexpr double kCleanChunkClip = 5.0;
 
 /// eps(x, tau) of the denoiser; tau is [1].
 using DenoiseFn = std::function<torch::Tensor(const torch::Tensor& x, const torch::Tensor& tau)>;
 /// Samples from x = x_T: with steps == T, DDPM ancestral sampling (noise z from `gen` each
 /// step); with fewer, deterministic DDIM (eta = 0) on `steps` evenly spaced steps. Throws
 /// fmp::Error when steps is < 1 or > T. `stop` (optional) is asked before each step; true
-/// returns an undefined tensor. DDIM clips its clean-chunk estimate to +-kDdimClip.
+/// returns an undefined tensor. Both clip their clean-chunk estimate to +-kCleanChunkClip.
 torch::Tensor diffusionSample(const DenoiseFn& eps, torch::Tensor x,
                               const DiffusionSchedule& schedule, int steps, at::Generator gen,
                               const std::function<bool()>& stop = nullptr);

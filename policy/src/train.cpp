@@ -18,6 +18,7 @@
 #include "fmp/core/version.h"
 #include "fmp/db/database.h"
 #include "fmp/db/provenance.h"
+#include "fmp/db/rows.h"
 #include "fmp/policy/policy.h"
 #include "model.h"
 
@@ -593,20 +594,9 @@ TrainResult Trainer::run() {
   const std::string hash = modelFileHash(s_.out_path);
   {
     db::Transaction tx(db);
-    db::Statement ins = db.prepare(
-        "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, "
-        "stats_json, dataset_hash) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
-    ins.bind(1, run_id_);
-    ins.bind(2, meta["name"].get<std::string>());
-    ins.bind(3, s_.out_path);
-    ins.bind(4, hash);
-    ins.bind(5, config_.toJson().dump());
-    ins.bind(6, norm_.toJson().dump());
-    ins.bind(7, meta["stats"].dump());
-    ins.bind(8, data_.hash);
-    ins.run();
-    result.model_id = db.lastInsertId();
+    result.model_id = db::insertModel(
+        db, {run_id_, meta["name"].get<std::string>(), s_.out_path, hash, config_.toJson().dump(),
+             norm_.toJson().dump(), meta["stats"].dump(), data_.hash});
     tx.commit();
   }
   db::endRun(db, run_id_, "done");
@@ -642,7 +632,7 @@ void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot,
   n.q_std = Eigen::VectorXd::Ones(config.dof);
   n.dq_mean = Eigen::VectorXd::Zero(config.dof);
   n.dq_std = Eigen::VectorXd::Constant(config.dof, step_std);
-  n.max_step_rad = 0.12;
+  n.max_step_rad = kDefaultMaxStepRad;
   nlohmann::json meta;
   meta["format"] = "fmp-flow-policy-1";
   meta["name"] = "untrained";

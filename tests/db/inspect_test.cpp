@@ -96,6 +96,11 @@ TEST(InspectTest, RealsPrintWithTheFewestDigitsThatRoundTrip) {
   int64_t rows = -1;
   EXPECT_EQ(query(db, "SELECT 0.1, 1.0/3.0, 1e300, 2.0, 9e999", QueryFormat::Csv, &rows),
             "0.1,1.0/3.0,1e300,2.0,9e999\n0.1,0.3333333333333333,1e+300,2.0,inf\n");
+  // Whole numbers keep their digits (the shortest round trip of 10 is "1e+01").
+  EXPECT_EQ(
+      query(db, "SELECT 10.0 AS a, 50.0 AS b, -120.0 AS c, 123456.5 AS d, 1e-7 AS e, 36.7 AS f",
+            QueryFormat::Csv, &rows),
+      "a,b,c,d,e,f\n10.0,50.0,-120.0,123456.5,1e-07,36.7\n");
 }
 
 TEST(InspectTest, QueryOnReadOnlyHandleWorksAndSqlErrorsAreReported) {

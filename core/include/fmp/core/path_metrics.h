@@ -8,6 +8,10 @@ namespace fmp {
 
 using JointPath = std::vector<Eigen::VectorXd>;
 
+/// The dataset's per-joint step (rad): the expert's increment bound between waypoints, and the
+/// step C, S, J and classical planners' paths are interpolated to when no model gives one.
+constexpr double kDefaultMaxStepRad = 0.12;
+
 /// C = Σ_t ‖q_{t+1} − q_t‖₂ (rad).
 double pathLength(const JointPath& path);
 /// S = mean_t ‖q_{t+1} − 2q_t + q_{t−1}‖₂ (rad/step²); 0 for fewer than 3 waypoints.

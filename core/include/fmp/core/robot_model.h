@@ -13,6 +13,10 @@
 
 namespace fmp {
 
+/// How far (rad, or m for prismatic joints) a configuration may pass a joint limit and still be
+/// within it: rounding of interpolated and integrated paths, far below any real violation.
+constexpr double kJointLimitTolerance = 1e-6;
+
 enum class JointType { Revolute, Continuous, Prismatic, Fixed };
 
 /// "revolute", "continuous", "prismatic" or "fixed".
@@ -125,6 +129,9 @@ class RobotModel {
   std::vector<std::string> chainJointNames() const;
   const Eigen::VectorXd& lowerLimits() const { return lower_; }
   const Eigen::VectorXd& upperLimits() const { return upper_; }
+  /// The first joint of q that is not finite or lies outside [lower, upper] by more than
+  /// `tolerance`, or -1: the one limit test of the expert's verifier, best-of-N and the metrics.
+  int jointOutsideLimits(const Eigen::VectorXd& q, double tolerance = kJointLimitTolerance) const;
   int baseLink() const { return base_link_; }
   int tipLink() const { return tip_link_; }
 
@@ -157,7 +164,7 @@ class RobotModel {
 
   /// Throws fmp::Error naming the URDF and joint when q has the wrong size, is not finite, or
   /// lies outside the limits by more than `tolerance`.
-  void checkConfiguration(const Eigen::VectorXd& q, double tolerance = 1e-9) const;
+  void checkConfiguration(const Eigen::VectorXd& q, double tolerance = kJointLimitTolerance) const;
   /// All zeros, moved into the limits where zero is outside them.
   Eigen::VectorXd neutralConfiguration() const;
   /// Uniform sample within the limits (continuous joints in [-pi, pi]).

@@ -35,10 +35,11 @@ struct MetricSettings {
   GoalTolerance strict_goal{0.01, 15.0 * kDegree};  ///< strict SR variant
   /// The dataset's per-joint step (rad): every path is interpolated to it before C, S, J and
   /// the clearance are computed, so all planners are compared on one step scale.
-  double max_step_rad{0.12};
+  double max_step_rad{kDefaultMaxStepRad};
   double resolution_rad{0.01};  ///< per-joint step of the segment collision check between waypoints
   double clearance_cap_m{0.1};  ///< clearances are exact up to this distance
-  double limit_tolerance{1e-6};  ///< joint limits may be exceeded by this much (rad or m)
+  double limit_tolerance{
+      kJointLimitTolerance};  ///< joint limits may be exceeded by this much (rad or m)
 };
 
 /// Everything measured on one returned path.

@@ -133,8 +133,8 @@ struct PlannerConfig {
       5.0};  ///< OMPL planners' time limit (matched to the learned planners' budget)
   int shortcut_iterations{0};  ///< OMPL: 0 keeps the planner's raw path, as the paper's baselines
   double motion_resolution_rad{0.01};
-  double max_step_rad{
-      0.12};  ///< classical paths are interpolated to this step before they are returned
+  double max_step_rad{kDefaultMaxStepRad};  ///< classical paths are interpolated to this step
+                                            ///< before they are returned
   expert::ExpertSettings expert;  ///< the `expert` planner (OMPL seed + Ipopt); its optimizer
                                   ///< settings also repair (+opt)
   GuidanceSettings guidance;      ///< fmp-N+guide

@@ -21,7 +21,7 @@ struct OptimizerSettings {
       0.01};  ///< d_safe: every moving body along every segment, scene and self
   /// Distances are resolved up to d_safe + this; a farther (segment, body) row is inactive.
   double active_distance_m{0.06};
-  double max_step_rad{0.12};  ///< per-joint increment bound between waypoints
+  double max_step_rad{kDefaultMaxStepRad};  ///< per-joint increment bound between waypoints
   /// Each free waypoint stays within this of the initial guess, per joint (0 = joint limits only).
   double corridor_rad{0.3};
   /// Clearance rows sample each segment at this per-joint step (the verifier's), ends included.
