@@ -1,6 +1,6 @@
 // The ablation heads: each formulation on the toy bimodal target (diffusion and the mixture keep
-// both modes, regression collapses to the mean), parameter counts against a hand formula, the
-// cross-attention kernel, a model file round trip per head and architecture, and the refusals.
+// both modes, regression collapses to the mean), parameter counts against a hand formula, a
+// model file round trip per head and architecture, and the refusals.
 #include "heads.h"
 
 #include <ATen/CPUGeneratorImpl.h>
@@ -122,28 +122,6 @@ TEST(Heads, MixtureOnTheToyTargetKeepsBothModesAndRegressionCollapsesToTheMean) 
   off.select(1, 1).fill_(100.0);
   EXPECT_FLOAT_EQ(gmmLoss(mixture.expand({8, -1}), x0, mask, k).item<float>(),
                   gmmLoss(mixture.expand({8, -1}), off, mask, k).item<float>());
-}
-
-TEST(Heads, CrossAttentionKernelMatchesTheMatmulReference) {
-  torch::manual_seed(4);
-  const auto opts = torch::TensorOptions().requires_grad(true);
-  // 5 queries over 7 keys: the transformer head's chunk tokens over the encoder's tokens.
-  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 7, 8}, opts),
-                      v = torch::randn({6, 7, 8}, opts);
-  const torch::Tensor w = torch::randn({6, 5, 8});
-  const torch::Tensor ours = attention(q, k, v);
-  (ours * w).sum().backward();
-  const torch::Tensor gq = q.grad().clone(), gk = k.grad().clone(), gv = v.grad().clone();
-  q.grad().zero_();
-  k.grad().zero_();
-  v.grad().zero_();
-  const torch::Tensor ref =
-      torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
-  (ref * w).sum().backward();
-  EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-5));
-  EXPECT_TRUE(torch::allclose(gq, q.grad(), 1e-4, 1e-5));
-  EXPECT_TRUE(torch::allclose(gk, k.grad(), 1e-4, 1e-5));
-  EXPECT_TRUE(torch::allclose(gv, v.grad(), 1e-4, 1e-5));
 }
 
 // ---------------------------------------------------------------- parameter counts

@@ -97,24 +97,29 @@ TEST(FlowMatching, LossIgnoresMaskedEntries) {
 TEST(FlowNet, AttentionMatchesMatmulReferenceForwardAndBackward) {
   torch::manual_seed(3);
   const auto opts = torch::TensorOptions().requires_grad(true);
-  const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, 5, 8}, opts),
-                      v = torch::randn({6, 5, 8}, opts);
-  const torch::Tensor w = torch::randn({6, 5, 8});
-  const torch::Tensor ours = attention(q, k, v);
-  (ours * w).sum().backward();
-  const torch::Tensor gq = q.grad().clone(), gk = k.grad().clone(), gv = v.grad().clone();
-  q.grad().zero_();
-  k.grad().zero_();
-  v.grad().zero_();
-  const torch::Tensor ref =
-      torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
-  (ref * w).sum().backward();
-  EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-5));
-  EXPECT_TRUE(torch::allclose(gq, q.grad(), 1e-4, 1e-5));
-  EXPECT_TRUE(torch::allclose(gk, k.grad(), 1e-4, 1e-5));
-  EXPECT_TRUE(torch::allclose(gv, v.grad(), 1e-4, 1e-5));
-  torch::NoGradGuard guard;
-  EXPECT_TRUE(torch::allclose(attention(q, k, v), ref, 1e-5, 1e-5));  // the inference path
+  // 5 queries over 5 keys (the encoder's self-attention) and over 7 (the transformer head's
+  // chunk tokens cross-attending to the encoder's tokens).
+  for (const int64_t lk : {5, 7}) {
+    const torch::Tensor q = torch::randn({6, 5, 8}, opts), k = torch::randn({6, lk, 8}, opts),
+                        v = torch::randn({6, lk, 8}, opts);
+    const torch::Tensor w = torch::randn({6, 5, 8});
+    const torch::Tensor ours = attention(q, k, v);
+    (ours * w).sum().backward();
+    const torch::Tensor gq = q.grad().clone(), gk = k.grad().clone(), gv = v.grad().clone();
+    q.grad().zero_();
+    k.grad().zero_();
+    v.grad().zero_();
+    const torch::Tensor ref =
+        torch::matmul(torch::softmax(torch::matmul(q, k.transpose(1, 2)) / std::sqrt(8.0), -1), v);
+    (ref * w).sum().backward();
+    EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-5)) << "lk " << lk;
+    EXPECT_TRUE(torch::allclose(gq, q.grad(), 1e-4, 1e-5)) << "lk " << lk;
+    EXPECT_TRUE(torch::allclose(gk, k.grad(), 1e-4, 1e-5)) << "lk " << lk;
+    EXPECT_TRUE(torch::allclose(gv, v.grad(), 1e-4, 1e-5)) << "lk " << lk;
+    torch::NoGradGuard guard;
+    EXPECT_TRUE(torch::allclose(attention(q, k, v), ref, 1e-5, 1e-5))
+        << "lk " << lk;  // the inference path
+  }
 }
 
 // ---------------------------------------------------------------- point sets
