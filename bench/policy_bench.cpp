@@ -40,15 +40,21 @@ std::vector<Eigen::Vector3f> sceneCloud() {
   return pts;
 }
 
-void BM_PolicySample(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(1));
-  fmp::policy::setTorchThreads(threads);
+/// One query for every benchmark: a base-joint swing of 2.4 rad over the scene cloud.
+fmp::policy::PolicyQuery benchQuery() {
   fmp::policy::PolicyQuery q;
   q.start = Eigen::VectorXd::Zero(6);
   q.start << -1.2, -1.2, 1.6, -1.9, -1.57, 0.0;
   q.goal = q.start;
   q.goal[0] = 1.2;
   q.scene_points = sceneCloud();
+  return q;
+}
+
+void BM_PolicySample(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(1));
+  fmp::policy::setTorchThreads(threads);
+  const fmp::policy::PolicyQuery q = benchQuery();
   fmp::policy::SampleSettings s;
   s.candidates = static_cast<int>(state.range(0));
   s.flow_steps = 20;
@@ -115,12 +121,7 @@ void BM_HeadSample(benchmark::State& state) {
   const size_t i = static_cast<size_t>(state.range(0));
   const Variant& v = variants()[i];
   fmp::policy::setTorchThreads(1);
-  fmp::policy::PolicyQuery q;
-  q.start = Eigen::VectorXd::Zero(6);
-  q.start << -1.2, -1.2, 1.6, -1.9, -1.57, 0.0;
-  q.goal = q.start;
-  q.goal[0] = 1.2;
-  q.scene_points = sceneCloud();
+  const fmp::policy::PolicyQuery q = benchQuery();
   fmp::policy::SampleSettings s;
   s.candidates = static_cast<int>(state.range(1));
   if (std::string(v.head) == "flow") s.flow_steps = v.steps;

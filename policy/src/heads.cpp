@@ -95,6 +95,12 @@ torch::Tensor diffusionSample(const DenoiseFn& eps_fn, torch::Tensor x, const Di
   const auto tau = [&](int t) {
     return torch::full({1}, static_cast<double>(t) / s.steps, x.options());
   };
+  // The clean chunk step t implies, clipped (as diffusers' clip_sample): at t = T the cosine
+  // schedule leaves sqrt(alpha_bar) ~ 5e-4, which multiplies any error of eps.
+  const auto cleanChunk = [](const torch::Tensor& xt, const torch::Tensor& e, double ab) {
+    return ((xt - std::sqrt(1.0 - ab) * e) / std::sqrt(ab))
+        .clamp(-kCleanChunkClip, kCleanChunkClip);
+  };
   if (steps == s.steps) {
     // DDPM ancestral sampling through the clean chunk (as diffusers with clip_sample): x0 =
     // (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t), clipped to +-kCleanChunkClip, then the posterior
@@ -108,8 +114,7 @@ torch::Tensor diffusionSample(const DenoiseFn& eps_fn, torch::Tensor x, const Di
                    ab_prev = s.alpha_bar[static_cast<size_t>(t - 1)];
       const double beta = s.beta(t);
       const torch::Tensor e = eps_fn(x, tau(t));
-      const torch::Tensor x0 =
-          ((x - std::sqrt(1.0 - ab) * e) / std::sqrt(ab)).clamp(-kCleanChunkClip, kCleanChunkClip);
+      const torch::Tensor x0 = cleanChunk(x, e, ab);
       x = (std::sqrt(ab_prev) * beta / (1.0 - ab)) * x0 +
           (std::sqrt(1.0 - beta) * (1.0 - ab_prev) / (1.0 - ab)) * x;
       if (t > 1) {
@@ -130,10 +135,7 @@ torch::Tensor diffusionSample(const DenoiseFn& eps_fn, torch::Tensor x, const Di
     const double ab = s.alpha_bar[static_cast<size_t>(t)],
                  ab_prev = s.alpha_bar[static_cast<size_t>(t_prev)];
     const torch::Tensor e = eps_fn(x, tau(t));
-    // The clean chunk this step implies, clipped (as diffusers' clip_sample): at t = T the
-    // cosine schedule leaves sqrt(alpha_bar) ~ 5e-4, which multiplies any error of eps.
-    const torch::Tensor x0 =
-        ((x - std::sqrt(1.0 - ab) * e) / std::sqrt(ab)).clamp(-kCleanChunkClip, kCleanChunkClip);
+    const torch::Tensor x0 = cleanChunk(x, e, ab);
     x = std::sqrt(ab_prev) * x0 + std::sqrt(1.0 - ab_prev) * e;
   }
   return x;
