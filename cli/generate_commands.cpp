@@ -1,12 +1,15 @@
 // `fmp generate`: one resumable, deterministic shard of scenes and problems from a spec.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
 
 #include "commands.h"
 #include "fmp/core/error.h"
+#include "fmp/core/settings_fields.h"
 #include "fmp/generator/generate.h"
 #include "parse.h"
 
@@ -16,6 +19,18 @@ namespace {
 Eigen::Vector3d parseVector(const std::string& text, const std::string& flag) {
   const std::vector<double> v = parseNumbers(flag, text, 3);
   return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+generator::GenerateSettings readSettingsFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot read generation settings");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(path + ": not valid JSON: " + e.what());
+  }
+  return settings::fromJson<generator::GenerateSettings>(j, path);
 }
 
 }  // namespace
@@ -52,10 +67,35 @@ void addGenerateCommands(CLI::App& app, Action& action) {
   cmd->add_option("--placement-tries", s->scene.placement_tries,
                   "Rejection-sampling tries per object")
       ->capture_default_str();
-  cmd->callback([&action, s, urdf, eye, look] {
-    action = [s, urdf, eye, look] {
-      s->scene.camera.base_T_camera = generator::lookAt(parseVector(*eye, "--camera-eye"),
-                                                        parseVector(*look, "--camera-target"));
+  auto settings_file = std::make_shared<std::string>();
+  cmd->add_option("--settings", *settings_file,
+                  "Generation settings JSON (as a run stores them in runs.settings_json; keys "
+                  "it lacks keep their defaults); the flags given beside it override it")
+      ->check(CLI::ExistingFile);
+  cmd->callback([&action, s, urdf, eye, look, settings_file, cmd] {
+    // A flag given on the command line wins over the settings file: its field (the flag's
+    // name, dashes as underscores) is taken from the parsed flags.
+    std::vector<std::string> given;
+    for (const CLI::Option* o : cmd->get_options())
+      if (o->count() > 0 && o->get_name().rfind("--", 0) == 0) {
+        std::string field = o->get_name().substr(2);
+        std::replace(field.begin(), field.end(), '-', '_');
+        given.push_back("/" + field);
+      }
+    const bool camera_given = cmd->count("--camera-eye") > 0 || cmd->count("--camera-target") > 0;
+    action = [s, urdf, eye, look, settings_file, given, camera_given] {
+      if (!settings_file->empty()) {
+        const nlohmann::json flags = settings::toJson(*s);
+        nlohmann::json merged = settings::toJson(readSettingsFile(*settings_file));
+        for (const std::string& path : given) {
+          const nlohmann::json::json_pointer pointer(path);
+          if (flags.contains(pointer)) merged[pointer] = flags.at(pointer);
+        }
+        settings::readJson(merged, *s, *settings_file);
+      }
+      if (settings_file->empty() || camera_given)
+        s->scene.camera.base_T_camera = generator::lookAt(parseVector(*eye, "--camera-eye"),
+                                                          parseVector(*look, "--camera-target"));
       const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
       ProgressClock clock;
       const generator::GenerateReport r =

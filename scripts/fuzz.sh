@@ -2,22 +2,27 @@
 # Builds the libFuzzer harnesses (fuzz/, clang, ASan + UBSan) in build-fuzz/, seeds each corpus
 # from the shipped files, and runs every harness for --time seconds. An input slower than 1 s,
 # a crash, a leak or a sanitizer report fails the run; its input is kept in build-fuzz/artifacts/.
-# Usage: scripts/fuzz.sh [--time SECONDS] [--jobs N] [--only NAME ...]
+# Usage: scripts/fuzz.sh [--time SECONDS] [--jobs N] [--timeout SECONDS] [--only NAME ...]
 #   NAME: spec moveit urdf model blob db (default: all). The corpora in build-fuzz/corpus/ grow
-#   from run to run; build-fuzz/fuzz-report.txt gets each harness's executions and coverage.
+#   from run to run; build-fuzz/fuzz-report.txt gets each harness's executions, coverage, CPU time
+#   and slowest input. --timeout (default 1) is the per-input limit that counts as a hang; with
+#   more harnesses than cores give it room, and inputs slower than 1 s are still kept
+#   (artifacts/NAME-slow-unit-*) to be timed alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 TIME=60
 JOBS=$(nproc)
+TIMEOUT=1
 ALL=(spec moveit urdf model blob db)
 ONLY=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --time) TIME=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
+    --timeout) TIMEOUT=$2; shift 2 ;;
     --only) shift; while [[ $# -gt 0 && $1 != --* ]]; do ONLY+=("$1"); shift; done ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "fuzz.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -103,8 +108,16 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 run() {
   local n=$1
-  "$B/fuzz/${n}_fuzz" "$B/corpus/$n" -max_total_time="$TIME" -timeout=1 -rss_limit_mb=4096 -print_final_stats=1 \
-    -artifact_prefix="$B/artifacts/$n-" >"$B/$n.log" 2>&1
+  local t0
+  t0=$(date +%s)
+  # The harness's user + system CPU seconds go to NAME.cpu (several harnesses may share a core).
+  local rc=0
+  TIMEFORMAT="%U %S"
+  { time "$B/fuzz/${n}_fuzz" "$B/corpus/$n" -max_total_time="$TIME" -timeout="$TIMEOUT" \
+    -report_slow_units=1 -rss_limit_mb=4096 -print_final_stats=1 \
+    -artifact_prefix="$B/artifacts/$n-" >"$B/$n.log" 2>&1; } 2>"$B/$n.cpu" || rc=$?
+  echo "$(($(date +%s) - t0))" >"$B/$n.wall"
+  return $rc
 }
 pids=() names=()
 status=0
@@ -121,7 +134,10 @@ for i in "${!pids[@]}"; do
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$B/$n.log" | grep -o '[0-9]*$' || echo "?")
   cov=$(grep -o 'cov: [0-9]*' "$B/$n.log" | tail -n 1 | grep -o '[0-9]*' || echo "?")
   ft=$(grep -o 'ft: [0-9]*' "$B/$n.log" | tail -n 1 | grep -o '[0-9]*' || echo "?")
-  line="$n: $verdict, $execs executions in $TIME s, coverage $cov edges, $ft features, corpus $(ls "$B/corpus/$n" | wc -l) inputs"
+  slowest=$(grep -o 'stat::slowest_unit_time_sec: *[0-9]*' "$B/$n.log" | grep -o '[0-9]*$' || echo "?")
+  rss=$(grep -o 'stat::peak_rss_mb: *[0-9]*' "$B/$n.log" | grep -o '[0-9]*$' || echo "?")
+  cpu=$(awk '{printf "%.0f", $1 + $2}' "$B/$n.cpu" 2>/dev/null || echo "?")
+  line="$n: $verdict, $execs executions in $(cat "$B/$n.wall" 2>/dev/null || echo "?") s ($cpu CPU s), coverage $cov edges, $ft features, corpus $(ls "$B/corpus/$n" | wc -l) inputs, slowest input $slowest s, peak RSS $rss MB, $(ls "$B/artifacts/" | grep -c "^$n-slow-unit-" || true) inputs over 1 s"
   echo "$line" | tee -a $B/fuzz-report.txt
   if [[ $verdict != ok ]]; then
     grep -E "ERROR|SUMMARY|Test unit written|timeout after|terminate called|what\(\)" "$B/$n.log" | head -n 8 >&2 || true

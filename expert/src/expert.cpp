@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <type_traits>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/settings_fields.h"
 
 namespace fmp::expert {
 
@@ -29,71 +29,15 @@ const char* expertStatusName(ExpertStatus status) {
   return "unknown";
 }
 
-namespace {
-
-/// The one list of ExpertSettings fields, as JSON pointers: toJson, fromJson and the settings
-/// hash all come from it, so a new field is added here once (the checker, an enum, is written
-/// by name beside it).
-template <class Settings, class Field>
-void forEachField(Settings& s, Field&& field) {
-  field("/planner/name", s.planner.planner);
-  field("/planner/time_limit_s", s.planner.time_limit_s);
-  field("/planner/motion_resolution_rad", s.planner.motion_resolution_rad);
-  field("/planner/range_rad", s.planner.range_rad);
-  field("/planner/shortcut_iterations", s.planner.shortcut_iterations);
-  field("/planner/shortcut_clearance_m", s.planner.shortcut_clearance_m);
-  field("/optimizer/waypoints", s.optimizer.waypoints);
-  field("/optimizer/waypoint_spacing_rad", s.optimizer.waypoint_spacing_rad);
-  field("/optimizer/min_waypoints", s.optimizer.min_waypoints);
-  field("/optimizer/acceleration_weight", s.optimizer.acceleration_weight);
-  field("/optimizer/safety_distance_m", s.optimizer.safety_distance_m);
-  field("/optimizer/active_distance_m", s.optimizer.active_distance_m);
-  field("/optimizer/max_step_rad", s.optimizer.max_step_rad);
-  field("/optimizer/corridor_rad", s.optimizer.corridor_rad);
-  field("/optimizer/check_resolution_rad", s.optimizer.check_resolution_rad);
-  field("/optimizer/softmin_m", s.optimizer.softmin_m);
-  field("/optimizer/keep_initial_clearance", s.optimizer.keep_initial_clearance);
-  field("/optimizer/max_iterations", s.optimizer.max_iterations);
-  field("/optimizer/acceptable_iterations", s.optimizer.acceptable_iterations);
-  field("/optimizer/tolerance", s.optimizer.tolerance);
-  field("/optimizer/stall_window", s.optimizer.stall_window);
-  field("/optimizer/stall_gap", s.optimizer.stall_gap);
-  field("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
-  field("/seed_attempts", s.seed_attempts);
-  field("/problem_timeout_s", s.problem_timeout_s);
-  field("/verify_resolution_rad", s.verify_resolution_rad);
-  field("/run_seed", s.run_seed);
-  field("/seed_fallback", s.seed_fallback);
-  field("/fallback_max_smoothness", s.fallback_max_smoothness);
-  field("/fallback_max_jerk", s.fallback_max_jerk);
-}
-
-}  // namespace
-
 nlohmann::json ExpertSettings::toJson() const {
-  nlohmann::json j = nlohmann::json::object();
-  forEachField(*this, [&](const char* path, const auto& value) {
-    j[nlohmann::json::json_pointer(path)] = value;
-  });
+  nlohmann::json j = settings::toJson(*this);
   j["checker"] = checkerKindName(checker);
   return j;
 }
 
 ExpertSettings ExpertSettings::fromJson(const nlohmann::json& j) {
-  if (!j.is_object())
-    throw Error("expert settings JSON: expected an object, got " + std::string(j.type_name()));
-  ExpertSettings s;
   // A field the JSON lacks keeps its default (files written before the field existed load).
-  forEachField(s, [&](const char* path, auto& value) {
-    const nlohmann::json::json_pointer pointer(path);
-    if (!j.contains(pointer)) return;
-    try {
-      value = j.at(pointer).get<std::decay_t<decltype(value)>>();
-    } catch (const nlohmann::json::exception&) {
-      throw Error("expert settings JSON: " + std::string(path) + ": expected " +
-                  nlohmann::json(value).type_name() + ", got " + j.at(pointer).dump());
-    }
-  });
+  ExpertSettings s = settings::fromJson<ExpertSettings>(j, "expert settings JSON");
   if (j.contains("checker")) {
     if (!j["checker"].is_string())
       throw Error("expert settings JSON: /checker: expected a string, got " + j["checker"].dump());

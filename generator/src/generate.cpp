@@ -6,12 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/ik.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
+#include "fmp/core/settings_fields.h"
 #include "fmp/core/shutdown.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/core/tessellate.h"
@@ -64,21 +66,21 @@ const Surface* pickSurface(const PlacedObject& object, const std::string& name, 
 
 std::map<std::string, double> sampleParams(const ObjectSpec& o, Rng& rng,
                                            const std::string& where) {
-  const auto kind = objectKinds().find(o.kind);
-  if (kind == objectKinds().end())
-    throw Error(where + "/kind: unknown object kind '" + o.kind + "'");
-  std::map<std::string, double> params = kind->second;
+  const KindInfo* kind = findKind(o.kind);
+  if (!kind) throw Error(where + "/kind: unknown object kind '" + o.kind + "'");
+  ObjectParams params = kind->params;
   for (const auto& [k, d] : o.params) {
     if (!params.count(k))
       throw Error(where + "/params/" + k + ": unknown parameter of a " + o.kind);
     params[k] = d.sample(rng);
   }
-  if (o.kind == "dresser") {
+  // A per-row parameter (the dresser's pull_out) is drawn again for each row.
+  if (const std::string& each = kind->per_row_param; !each.empty()) {
     const int rows = static_cast<int>(std::lround(params["rows"]));
-    const auto pull = o.params.find("pull_out");
+    const auto given = o.params.find(each);
     for (int r = 0; r < rows; ++r) {
-      params["pull_out_" + std::to_string(r)] =
-          pull != o.params.end() ? pull->second.sample(rng) : params["pull_out"];
+      params[each + "_" + std::to_string(r)] =
+          given != o.params.end() ? given->second.sample(rng) : params[each];
     }
   }
   return params;
@@ -516,21 +518,18 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
     throw Error("--scenes must be >= 0 and --problems-per-scene >= 1");
   }
   const std::string spec_text = spec.json.dump();
-  nlohmann::json job{{"spec", settings.spec_path},
-                     {"spec_name", spec.name},
-                     {"spec_hash", contentHash(spec_text)},
-                     {"scenes", settings.scenes},
-                     {"problems_per_scene", settings.problems_per_scene},
-                     {"seed", settings.seed},
-                     {"split", settings.split},
-                     {"points", settings.scene.points},
-                     {"cloud", settings.scene.cloud},
-                     {"placement_tries", settings.scene.placement_tries},
-                     {"tries_per_problem", settings.problems.tries_per_problem},
-                     {"robot", robot.name()},
-                     {"urdf_hash", contentHash(robot.urdfText())}};
+  // Every setting of the field list, the settings' hash, and the job around them.
+  nlohmann::json job = fmp::settings::toJson(settings);
+  job["settings_hash"] = fmp::settings::hash(settings);
+  job["spec"] = settings.spec_path;
+  job["spec_name"] = spec.name;
+  job["spec_hash"] = contentHash(spec_text);
+  job["scenes"] = settings.scenes;
+  job["robot"] = robot.name();
+  job["urdf_hash"] = contentHash(robot.urdfText());
   db::Database db = db::Database::open(settings.out);
-  // A resumed job must use the same settings as the rows already there.
+  // A resumed job must use the same robot and settings as the rows already there; a setting its
+  // run did not store (added since) counts as that setting's default.
   {
     db::Statement prior = db.prepare(
         "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, "
@@ -540,15 +539,14 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
     prior.bind(2, static_cast<int64_t>(settings.seed));
     if (prior.step()) {
       const nlohmann::json old = nlohmann::json::parse(prior.columnText(0));
-      for (const char* key : {"problems_per_scene", "split", "points", "cloud", "urdf_hash",
-                              "placement_tries", "tries_per_problem"}) {
-        if (old.value(key, nlohmann::json()) != job[key]) {
-          throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " +
-                      std::to_string(settings.seed) + " made with " + key + " = " +
-                      old.value(key, nlohmann::json()).dump() + "; this run asks for " +
-                      job[key].dump() + " (use another --out or the same settings)");
-        }
-      }
+      std::optional<std::string> differs = fmp::settings::firstDifference(old, settings);
+      if (!differs && old.value("urdf_hash", nlohmann::json()) != job["urdf_hash"])
+        differs = "urdf_hash = " + old.value("urdf_hash", nlohmann::json()).dump() +
+                  "; this run asks for " + job["urdf_hash"].dump();
+      if (differs)
+        throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " +
+                    std::to_string(settings.seed) + " made with " + *differs +
+                    " (use another --out or the same settings)");
     }
   }
   GenerateReport report;

@@ -17,6 +17,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
+#include "fmp/generator/objects.h"
 
 #ifndef FMP_SCENES_DIR
 #define FMP_SCENES_DIR "scenes"
@@ -584,24 +585,6 @@ std::vector<SpecProblem> SchemaValidator::validate(const nlohmann::json& doc) co
 
 namespace {
 
-const std::map<std::string, std::vector<std::string>>& kindSurfaces() {
-  // scenes/README.md, "Surfaces an object offers". A bin offers "top" only with its lid.
-  static const std::map<std::string, std::vector<std::string>> table = {
-      {"box", {"top"}},
-      {"cylinder", {}},
-      {"sphere", {}},
-      {"capsule", {}},
-      {"table", {"top"}},
-      {"shelf", {"top", "level"}},
-      {"bin", {"top", "floor"}},
-      {"cubby", {"top", "level"}},
-      {"cabinet", {"top", "level"}},
-      {"drawer", {"top", "floor"}},
-      {"dresser", {"top", "floor"}},
-      {"wall", {"top"}}};
-  return table;
-}
-
 /// Smallest and largest value a number or distribution can take; nullopt when malformed.
 std::optional<std::pair<double, double>> valueRange(const json& v) {
   if (v.is_number()) return std::make_pair(v.get<double>(), v.get<double>());
@@ -670,8 +653,8 @@ std::string surfaceList(const std::string& kind) {
     if (s == "level") {
       names.push_back("level");
       names.push_back("level:K");
-    } else if (s == "top" && kind == "bin") {
-      names.push_back("top (only with lid 1)");
+    } else if (const KindInfo* info = findKind(kind); s == "top" && !info->top_needs.empty()) {
+      names.push_back("top (only with " + info->top_needs + " 1)");
     } else {
       names.push_back(s);
     }
@@ -682,7 +665,8 @@ std::string surfaceList(const std::string& kind) {
 /// Checks that `surface` exists on `object`; `defaulted` when the spec left it to the default.
 void checkSurface(const ObjectInfo& object, const std::string& surface, bool defaulted,
                   const std::string& ptr, std::vector<SpecProblem>& out) {
-  if (!kindSurfaces().count(object.kind)) return;  // the schema reports the kind
+  const KindInfo* info = findKind(object.kind);
+  if (!info) return;  // the schema reports the kind
   std::string base = surface;
   std::optional<long> level;
   if (surface.rfind("level:", 0) == 0) {
@@ -694,7 +678,7 @@ void checkSurface(const ObjectInfo& object, const std::string& surface, bool def
     level = std::stol(digits);
   }
   if (base != "top" && base != "floor" && base != "level") return;  // the schema reports the name
-  const std::vector<std::string> offered = surfacesOfKind(object.kind);
+  const std::vector<std::string>& offered = info->surfaces;
   const std::string name = singleQuoted(object.id) + " (" + object.kind + ")";
   if (std::find(offered.begin(), offered.end(), base) == offered.end()) {
     out.push_back(
@@ -703,21 +687,22 @@ void checkSurface(const ObjectInfo& object, const std::string& surface, bool def
                   (offered.empty() ? " offers none" : " offers: " + surfaceList(object.kind))});
     return;
   }
-  if (object.kind == "bin" && base == "top") {
-    const auto lid =
-        object.params.contains("lid") ? valueRange(object.params["lid"]) : std::make_pair(0.0, 0.0);
-    if (lid && lid->second < 1) {
+  if (const std::string& flag = info->top_needs; !flag.empty() && base == "top") {
+    const double off = info->params.at(flag);
+    const auto on =
+        object.params.contains(flag) ? valueRange(object.params[flag]) : std::make_pair(off, off);
+    if (on && on->second < 1) {
       out.push_back({ptr, name + " has no surface 'top'" +
-                              std::string(defaulted ? " (the default)" : "") +
-                              ": its lid is 0 (set \"lid\": 1, or use 'floor')"});
-    } else if (lid && lid->first < 1) {
-      out.push_back({ptr, name + " may have no surface 'top': lid is " +
-                              shown(object.params["lid"]) + " (make it 1, or use 'floor')"});
+                              std::string(defaulted ? " (the default)" : "") + ": its " + flag +
+                              " is 0 (set \"" + flag + "\": 1, or use 'floor')"});
+    } else if (on && on->first < 1) {
+      out.push_back({ptr, name + " may have no surface 'top': " + flag + " is " +
+                              shown(object.params[flag]) + " (make it 1, or use 'floor')"});
     }
   }
-  if (level) {
-    const std::string key = object.kind == "cubby" ? "rows" : "levels";
-    const double fallback = object.kind == "cabinet" ? 2 : 3;
+  if (level && !info->level_param.empty()) {
+    const std::string& key = info->level_param;
+    const double fallback = info->params.at(key);  // NaN when required: the schema reports it
     const auto levels = object.params.contains(key) ? valueRange(object.params[key])
                                                     : std::make_pair(fallback, fallback);
     if (!levels) return;
@@ -973,8 +958,8 @@ std::vector<SpecProblem> readSpec(const std::string& path, json& doc) {
 }  // namespace
 
 std::vector<std::string> surfacesOfKind(const std::string& kind) {
-  const auto it = kindSurfaces().find(kind);
-  return it == kindSurfaces().end() ? std::vector<std::string>{} : it->second;
+  const KindInfo* info = findKind(kind);
+  return info ? info->surfaces : std::vector<std::string>{};
 }
 
 std::vector<SpecProblem> validateSpec(const nlohmann::json& spec) {

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "fmp/core/error.h"
+#include "fmp/core/settings_fields.h"
 #include "fmp/policy/train.h"
 
 namespace fmp::policy {
@@ -152,25 +153,30 @@ void ModelConfig::validate() const {
 }
 
 nlohmann::json TrainSettings::toJson() const {
-  return {{"steps", steps},
-          {"batch", batch},
-          {"scenes_per_batch", scenes_per_batch},
-          {"lr", lr},
-          {"weight_decay", weight_decay},
-          {"warmup_fraction", warmup_fraction},
-          {"min_lr_ratio", min_lr_ratio},
-          {"grad_clip", grad_clip},
-          {"ema", ema},
-          {"eval_every", eval_every},
-          {"val_samples", val_samples},
-          {"val_fraction", val_fraction},
-          {"max_trajectories", max_trajectories},
-          {"seed", seed},
-          {"augment", augment},
-          {"optimizer", "AdamW"},
-          {"schedule", "linear warm-up + cosine"},
-          {"auto_rollout", auto_rollout},
-          {"model", model.toJson()}};
+  nlohmann::json j = settings::toJson(*this);
+  j["optimizer"] = "AdamW";
+  j["schedule"] = "linear warm-up + cosine";
+  j["model"] = model.toJson();
+  return j;
+}
+
+TrainSettings TrainSettings::fromJson(const nlohmann::json& j, const std::string& where) {
+  TrainSettings s = settings::fromJson<TrainSettings>(j, where);
+  if (j.contains("model")) s.model = ModelConfig::fromJson(j["model"], where + ": model");
+  return s;
+}
+
+std::optional<std::string> TrainSettings::resumeMismatch(const nlohmann::json& stored) const {
+  if (auto differs = settings::firstDifference(stored, *this)) return differs;
+  // The model config through its own reader, so that a config field added since counts as its
+  // default too.
+  const ModelConfig was = stored.is_object() && stored.contains("model")
+                              ? ModelConfig::fromJson(stored["model"], "checkpoint: model")
+                              : ModelConfig{};
+  if (was.toJson() != model.toJson())
+    return "/model = " + stored.value("model", nlohmann::json()).dump() + "; this run asks for " +
+           model.toJson().dump();
+  return std::nullopt;
 }
 
 }  // namespace fmp::policy

@@ -410,11 +410,9 @@ TrainResult Trainer::run() {
     c10::IValue meta_v;
     archive.read("checkpoint", meta_v);
     const nlohmann::json meta = nlohmann::json::parse(meta_v.toStringRef());
-    if (meta["settings"] != s_.toJson())
-      throw Error(ckpt +
-                  ": checkpoint was made with other settings or data; delete it or pass "
-                  "--no-resume (checkpoint: " +
-                  meta["settings"].dump() + ")");
+    if (const auto differs = s_.resumeMismatch(meta["settings"]))
+      throw Error(ckpt + ": checkpoint was made with other settings or data (" + *differs +
+                  "); delete it or pass --no-resume");
     if (meta["dataset_hash"] != data_.hash)
       throw Error(ckpt +
                   ": checkpoint was made on other training rows (dataset hash differs); delete it "

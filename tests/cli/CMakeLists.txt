@@ -20,3 +20,7 @@ set_tests_properties(cli_query_example PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_ablation
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/ablation_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_ablation PROPERTIES LABELS "unit" TIMEOUT 600)
+add_test(NAME cli_generate_settings
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/generate_settings_test.sh $<TARGET_FILE:fmp>
+                 ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
+set_tests_properties(cli_generate_settings PROPERTIES LABELS "unit" TIMEOUT 300)

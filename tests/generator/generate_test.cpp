@@ -10,6 +10,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/mesh_io.h"
+#include "fmp/core/settings_fields.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/db/database.h"
 #include "fmp/generator/scene_store.h"
@@ -306,6 +307,38 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("problems_per_scene = 2"), std::string::npos) << e.what();
   }
+  // So is a setting that older runs did not check (the base clearance shapes every scene).
+  GenerateSettings wider = s;
+  wider.scene.base_clearance_m = 0.3;
+  try {
+    generateShard(wider, ur5e());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "made with /base_clearance_m = 0.2; this run asks for 0.3 (use another --out"),
+              std::string::npos)
+        << e.what();
+  }
+  // The run stores every setting and their hash; a run written before a setting existed (here:
+  // without the settings added since) resumes as long as this run keeps their defaults.
+  {
+    db::Database db = db::Database::open(s.out);
+    db::Statement st = db.prepare(
+        "SELECT json_extract(settings_json, '$.settings_hash'), "
+        "json_extract(settings_json, '$.base_clearance_m') FROM runs WHERE kind = 'generate' "
+        "ORDER BY id LIMIT 1");
+    ASSERT_TRUE(st.step());
+    EXPECT_EQ(st.columnText(0), fmp::settings::hash(s));
+    EXPECT_EQ(st.columnDouble(1), 0.2);
+    db.exec(
+        "UPDATE runs SET settings_json = json_remove(settings_json, '$.settings_hash', "
+        "'$.camera', '$.base_clearance_m', '$.max_triangles_per_object', '$.scene_retries', "
+        "'$.check_resolution_rad', '$.skip_barren_scenes') WHERE kind = 'generate'");
+  }
+  const GenerateReport old_run = generateShard(s, ur5e());
+  EXPECT_EQ(old_run.scenes_skipped, 3);
+  EXPECT_EQ(old_run.scenes_written, 0);
+  EXPECT_THROW(generateShard(wider, ur5e()), Error);
   // A held-out spec cannot make training data.
   nlohmann::json held = loadSpec(kSpec).json;
   held["split"] = "heldout";

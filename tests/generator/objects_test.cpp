@@ -11,7 +11,7 @@ namespace {
 
 std::map<std::string, double> withDefaults(const std::string& kind,
                                            std::map<std::string, double> given) {
-  std::map<std::string, double> params = objectKinds().at(kind);
+  std::map<std::string, double> params = findKind(kind)->params;
   for (const auto& [k, v] : given) params[k] = v;
   return params;
 }

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -11,6 +13,7 @@
 
 #include "fmp/core/error.h"
 #include "fmp/core/robot_model.h"
+#include "fmp/generator/objects.h"
 
 namespace fmp::generator {
 
@@ -320,6 +323,47 @@ TEST(SpecVocabularyTest, KindsMatchTheSchemaAndTheSurfaceTable) {
   EXPECT_EQ(surfacesOfKind("shelf"), (std::vector<std::string>{"top", "level"}));
   EXPECT_EQ(surfacesOfKind("dresser"), (std::vector<std::string>{"top", "floor"}));
   EXPECT_TRUE(surfacesOfKind("cylinder").empty());
+}
+
+TEST(SpecVocabularyTest, TheKindTableIsTheSchemasVocabulary) {
+  // Every kind of the schema's enum is one KindInfo, in the same order; its params_<kind> entry
+  // has the same parameter names, the same required ones and the same defaults.
+  const json& defs = SchemaValidator::specSchema().schema()["$defs"];
+  const json& kinds = defs["object"]["properties"]["kind"]["enum"];
+  ASSERT_EQ(kinds.size(), kindTable().size());
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    const KindInfo& info = kindTable()[i];
+    EXPECT_EQ(kinds[i].get<std::string>(), info.name);
+    EXPECT_EQ(findKind(info.name), &info);
+    const json& params = defs["params_" + info.name];
+    std::set<std::string> in_schema, required_in_schema, in_table, required_in_table;
+    for (const auto& [name, property] : params["properties"].items()) {
+      in_schema.insert(name);
+      if (!info.params.count(name)) continue;
+      const double d = info.params.at(name);
+      if (std::isnan(d)) {
+        EXPECT_FALSE(property.contains("default")) << info.name << "." << name;
+      } else {
+        ASSERT_TRUE(property.contains("default")) << info.name << "." << name;
+        EXPECT_EQ(property["default"].get<double>(), d) << info.name << "." << name;
+      }
+    }
+    for (const json& name : params.value("required", json::array()))
+      required_in_schema.insert(name.get<std::string>());
+    for (const auto& [name, d] : info.params) {
+      in_table.insert(name);
+      if (std::isnan(d)) required_in_table.insert(name);
+    }
+    EXPECT_EQ(in_table, in_schema) << info.name;
+    EXPECT_EQ(required_in_table, required_in_schema) << info.name;
+    // The table's own fields name parameters the kind has.
+    for (const std::string& p : {info.top_needs, info.level_param, info.per_row_param})
+      if (!p.empty()) EXPECT_TRUE(info.params.count(p)) << info.name << ": " << p;
+    const bool has_levels = std::count(info.surfaces.begin(), info.surfaces.end(), "level") > 0;
+    EXPECT_EQ(has_levels, !info.level_param.empty()) << info.name;
+    EXPECT_TRUE(info.build) << info.name;
+  }
+  EXPECT_EQ(findKind("sofa"), nullptr);
 }
 
 TEST(SpecPromptTest, FillsEveryPlaceholderAndRefusesHeldOutExamples) {

@@ -470,6 +470,41 @@ TEST_F(PolicyData, YawAugmentationIsDeterministicChangesTheBatchesAndProbesLandI
                         "--augment must be none or yaw, got 'roll'"));
 }
 
+TEST(TrainSettingsFields, RoundTripAndTheResumeRule) {
+  TrainSettings s;
+  s.steps = 123;
+  s.lr = 2e-4;
+  s.ema = 0.999;
+  s.augment = "yaw";
+  s.seed = 9;
+  s.model.chunk = 8;
+  s.model.head = "gmm";
+  s.db_path = "d.db";  // not a training setting
+  const nlohmann::json j = s.toJson();
+  EXPECT_EQ(j["optimizer"], "AdamW");
+  EXPECT_FALSE(j.contains("db_path") || j.contains("threads") || j.contains("resume"));
+  const TrainSettings back = TrainSettings::fromJson(j, "train.json");
+  EXPECT_EQ(back.toJson(), j);
+  EXPECT_EQ(back.model.head, "gmm");
+  EXPECT_EQ(back.model.chunk, 8);
+  EXPECT_FALSE(s.resumeMismatch(j));
+  // A checkpoint written before a setting or a model field existed resumes at their defaults.
+  nlohmann::json older = j;
+  older.erase("scenes_per_batch");
+  older["model"].erase("unet_channels");
+  EXPECT_FALSE(s.resumeMismatch(older));
+  TrainSettings more = s;
+  more.scenes_per_batch = 8;
+  EXPECT_EQ(more.resumeMismatch(older).value_or(""), "/scenes_per_batch = 4; this run asks for 8");
+  more = s;
+  more.model.unet_channels = 32;
+  EXPECT_TRUE(more.resumeMismatch(older).value_or("").rfind("/model = ", 0) == 0);
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          TrainSettings::fromJson({{"batch", "big"}}, "train.json");
+                        }),
+                        "train.json: /batch: expected number, got \"big\""));
+}
+
 TEST_F(PolicyData, ClearErrors) {
   TrainSettings s = settings("err.pt");
   s.steps = 4;
@@ -478,7 +513,8 @@ TEST_F(PolicyData, ClearErrors) {
   TrainSettings changed = s;
   changed.lr = 1e-2;
   EXPECT_TRUE(hasSubstr(errorMessage([&] { trainPolicy(changed, ur5e()); }),
-                        "checkpoint was made with other settings"));
+                        "checkpoint was made with other settings or data (/lr = 0.0005; this run "
+                        "asks for 0.01); delete it or pass --no-resume"));
   const std::string junk = dir_->file("junk.pt");
   std::ofstream(junk) << "not a model";
   EXPECT_TRUE(hasSubstr(errorMessage([&] { FlowPolicy::load(junk, ur5e()); }),

@@ -37,6 +37,41 @@ struct ExpertSettings {
   double fallback_max_smoothness{0.01};
   double fallback_max_jerk{0.01};
 
+  /// The one list of the fields (the checker, an enum, is written by name beside it): toJson,
+  /// fromJson and the settings hash walk it (fmp/core/settings_fields.h).
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    visit("/planner/name", s.planner.planner);
+    visit("/planner/time_limit_s", s.planner.time_limit_s);
+    visit("/planner/motion_resolution_rad", s.planner.motion_resolution_rad);
+    visit("/planner/range_rad", s.planner.range_rad);
+    visit("/planner/shortcut_iterations", s.planner.shortcut_iterations);
+    visit("/planner/shortcut_clearance_m", s.planner.shortcut_clearance_m);
+    visit("/optimizer/waypoints", s.optimizer.waypoints);
+    visit("/optimizer/waypoint_spacing_rad", s.optimizer.waypoint_spacing_rad);
+    visit("/optimizer/min_waypoints", s.optimizer.min_waypoints);
+    visit("/optimizer/acceleration_weight", s.optimizer.acceleration_weight);
+    visit("/optimizer/safety_distance_m", s.optimizer.safety_distance_m);
+    visit("/optimizer/active_distance_m", s.optimizer.active_distance_m);
+    visit("/optimizer/max_step_rad", s.optimizer.max_step_rad);
+    visit("/optimizer/corridor_rad", s.optimizer.corridor_rad);
+    visit("/optimizer/check_resolution_rad", s.optimizer.check_resolution_rad);
+    visit("/optimizer/softmin_m", s.optimizer.softmin_m);
+    visit("/optimizer/keep_initial_clearance", s.optimizer.keep_initial_clearance);
+    visit("/optimizer/max_iterations", s.optimizer.max_iterations);
+    visit("/optimizer/acceptable_iterations", s.optimizer.acceptable_iterations);
+    visit("/optimizer/tolerance", s.optimizer.tolerance);
+    visit("/optimizer/stall_window", s.optimizer.stall_window);
+    visit("/optimizer/stall_gap", s.optimizer.stall_gap);
+    visit("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
+    visit("/seed_attempts", s.seed_attempts);
+    visit("/problem_timeout_s", s.problem_timeout_s);
+    visit("/verify_resolution_rad", s.verify_resolution_rad);
+    visit("/run_seed", s.run_seed);
+    visit("/seed_fallback", s.seed_fallback);
+    visit("/fallback_max_smoothness", s.fallback_max_smoothness);
+    visit("/fallback_max_jerk", s.fallback_max_jerk);
+  }
   nlohmann::json toJson() const;
   static ExpertSettings fromJson(const nlohmann::json& json);
   /// Hash of the settings that change results (not of time budgets' wall clock effects).

@@ -30,10 +30,20 @@ struct TargetRegion {
 /// Rejection counts by reason ("placement:<object>:collision", "goal:<target>:ik_failed", ...).
 using Rejections = std::map<std::string, int>;
 
+/// `fmp generate`'s depth camera: at kDefaultCameraEye (m, base frame) looking at
+/// kDefaultCameraTarget.
+inline const Eigen::Vector3d kDefaultCameraEye{1.2, 0.0, 1.0};
+inline const Eigen::Vector3d kDefaultCameraTarget{0.5, 0.0, 0.0};
+
 struct SceneSettings {
   int points{4096};
-  std::string cloud{"surface"};         ///< "surface" (area-weighted) or "camera" (one depth view)
-  DepthCamera camera;                   ///< used for "camera"; pose in the robot base frame
+  std::string cloud{"surface"};  ///< "surface" (area-weighted) or "camera" (one depth view)
+  /// Used for "camera"; pose in the robot base frame.
+  DepthCamera camera = [] {
+    DepthCamera c;
+    c.base_T_camera = lookAt(kDefaultCameraEye, kDefaultCameraTarget);
+    return c;
+  }();
   int placement_tries{200};             ///< per object copy
   double base_clearance_m{0.2};         ///< radius around the base axis kept free of objects
   int max_triangles_per_object{20000};  ///< bound on each object's mesh
@@ -91,6 +101,32 @@ struct GenerateSettings {
   /// false: it ends the job with fmp::Error (how held-out suites were made before, kept so
   /// their documented seeds still make the same suites).
   bool skip_barren_scenes{true};
+
+  /// The one list of the settings that shape the shard's rows: stored with the run
+  /// (runs.settings_json), hashed (settings_hash) and compared on resume
+  /// (fmp/core/settings_fields.h). The spec, robot and output file are the job, not settings;
+  /// `scenes` only says how far the job goes.
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    visit("/problems_per_scene", s.problems_per_scene);
+    visit("/seed", s.seed);
+    visit("/split", s.split);
+    visit("/points", s.scene.points);
+    visit("/cloud", s.scene.cloud);
+    visit("/camera/base_T_camera", s.scene.camera.base_T_camera);
+    visit("/camera/width", s.scene.camera.width);
+    visit("/camera/height", s.scene.camera.height);
+    visit("/camera/horizontal_fov_deg", s.scene.camera.horizontal_fov_deg);
+    visit("/camera/max_range_m", s.scene.camera.max_range_m);
+    visit("/camera/noise_std_m", s.scene.camera.noise_std_m);
+    visit("/placement_tries", s.scene.placement_tries);
+    visit("/base_clearance_m", s.scene.base_clearance_m);
+    visit("/max_triangles_per_object", s.scene.max_triangles_per_object);
+    visit("/tries_per_problem", s.problems.tries_per_problem);
+    visit("/check_resolution_rad", s.problems.check_resolution_rad);
+    visit("/scene_retries", s.scene_retries);
+    visit("/skip_barren_scenes", s.skip_barren_scenes);
+  }
 };
 
 /// How many barren scenes (no valid problem in any of their scene_retries + 1 samples) a shard

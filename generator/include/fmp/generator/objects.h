@@ -32,13 +32,38 @@ struct ObjectGeometry {
   Eigen::Vector3d max_corner{Eigen::Vector3d::Zero()};
 };
 
-/// The object kinds fmp knows, with their parameter names and defaults (NaN = required).
-const std::map<std::string, std::map<std::string, double>>& objectKinds();
+/// An object's parameters by name (a kind's defaults filled in, NaN = required).
+using ObjectParams = std::map<std::string, double>;
+class KindBuilder;
+
+/// One object kind of the spec vocabulary, in one place: the validator, the generator and the
+/// LLM prompt read it, and a test compares it with the schema's `params_<kind>` entries.
+struct KindInfo {
+  std::string name;
+  ObjectParams params;  ///< names and defaults (NaN = required)
+  /// The surfaces it offers (scenes/README.md): "top", "level" (as level:K) and "floor".
+  std::vector<std::string> surfaces;
+  /// A flag the "top" surface needs (the bin's lid); "" when the top is always there.
+  std::string top_needs;
+  /// The parameter that counts its levels, what level:K indexes ("levels", or "rows" for a
+  /// cubby); "" when it has none.
+  std::string level_param;
+  /// A parameter given as a distribution that each row (of `rows`) samples on its own, as
+  /// `<name>_<row>` (the dresser's pull_out); "" when none.
+  std::string per_row_param;
+  /// Adds the kind's parts and surfaces for fully sampled parameters.
+  void (*build)(KindBuilder& b){nullptr};
+};
+
+/// Every kind, in the schema's order.
+const std::vector<KindInfo>& kindTable();
+/// The kind named `name`; nullptr when there is none.
+const KindInfo* findKind(const std::string& name);
 
 /// Builds a kind from fully sampled parameters (defaults already filled). Throws fmp::Error
 /// naming `where` for an unknown kind, a missing or non-positive parameter, or a layout that
 /// does not fit (e.g. walls thicker than the box).
-ObjectGeometry buildObject(const std::string& kind, const std::map<std::string, double>& params,
+ObjectGeometry buildObject(const std::string& kind, const ObjectParams& params,
                            const std::string& where);
 
 /// The surface mesh of an object: CGAL Surface_mesh union of its parts minus its cavities

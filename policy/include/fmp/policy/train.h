@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -110,9 +111,38 @@ struct TrainSettings {
   std::function<nlohmann::json(const std::string& model_file, int step)> probe;
   int probe_every{0};
 
-  /// The settings that define the training result (everything but paths, logging, threads,
-  /// resume and stop_after).
+  /// The one list of the settings that define the training result (everything but paths,
+  /// logging, threads, resume, stop_after and the probe; the model config is its own list):
+  /// toJson, fromJson and the resume check walk it (fmp/core/settings_fields.h).
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    visit("/steps", s.steps);
+    visit("/batch", s.batch);
+    visit("/scenes_per_batch", s.scenes_per_batch);
+    visit("/lr", s.lr);
+    visit("/weight_decay", s.weight_decay);
+    visit("/warmup_fraction", s.warmup_fraction);
+    visit("/min_lr_ratio", s.min_lr_ratio);
+    visit("/grad_clip", s.grad_clip);
+    visit("/ema", s.ema);
+    visit("/eval_every", s.eval_every);
+    visit("/val_samples", s.val_samples);
+    visit("/val_fraction", s.val_fraction);
+    visit("/max_trajectories", s.max_trajectories);
+    visit("/seed", s.seed);
+    visit("/augment", s.augment);
+    visit("/auto_rollout", s.auto_rollout);
+  }
+  /// The listed fields, the model config ("model") and the fixed optimiser and schedule names;
+  /// stored in the model file and its checkpoint.
   nlohmann::json toJson() const;
+  /// Reads what toJson writes; a field it lacks keeps its default. Throws fmp::Error naming
+  /// `where` and the field.
+  static TrainSettings fromJson(const nlohmann::json& json, const std::string& where);
+  /// Why a checkpoint whose stored settings are `stored` cannot be resumed with these settings
+  /// (the first field that differs, a field added since counting as its default); nothing when
+  /// it can.
+  std::optional<std::string> resumeMismatch(const nlohmann::json& stored) const;
 };
 
 struct TrainResult {
