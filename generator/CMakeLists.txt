@@ -19,7 +19,9 @@ fmp_stage_library(generator SOURCES
   src/objects.cpp
   src/spec.cpp
   src/scene_store.cpp
-  src/spec_validator.cpp
+  src/json_schema.cpp
+  src/spec_checks.cpp
+  src/spec_prompt.cpp
   src/scene_io.cpp
   src/point_cloud.cpp
   ${FMP_SPEC_SCHEMA_CPP})
