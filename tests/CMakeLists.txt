@@ -7,6 +7,7 @@ function(fmp_add_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE FMP_TEST_DATA_DIR="${FMP_TEST_DATA_DIR}"
                                              FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # common/fixtures.h
   fmp_apply_common(${name})
   set(labels unit)
   if(ARG_LABELS)

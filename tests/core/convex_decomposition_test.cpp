@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/fixtures.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
 #include "fmp/core/mesh_io.h"
@@ -17,18 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() : path_(fs::temp_directory_path() / ("fmp_convex_" + std::to_string(::getpid()))) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using fmp::test::TempDir;
 
 /// A one-joint robot whose only link is a U-shaped gripper mesh (fingers along +z).
 std::string writeGripperRobot(const fs::path& dir) {

@@ -1,64 +1,18 @@
-// Shared by the db tests: a per-test scratch directory and minimal rows of the pipeline tables.
+// Shared by the db tests: minimal rows of the pipeline tables (and tests/common/fixtures.h).
 #pragma once
 
-#include <gtest/gtest.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <filesystem>
 #include <string>
-#include <system_error>
 
+#include "common/fixtures.h"
 #include "fmp/core/error.h"
 #include "fmp/db/blob.h"
 #include "fmp/db/database.h"
 
 namespace fmp::db::test {
 
-/// Creates <tmp>/fmp-db-<test>-<pid>-<n>/ and deletes it (recursively) on destruction.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = "fmp-db-";
-    name += info != nullptr ? std::string(info->test_suite_name()) + "-" + info->name() : "x";
-    name += "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-    path_ = std::filesystem::temp_directory_path() / name;
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-
-  /// Path of `file` inside the directory.
-  std::string file(const std::string& file) const { return (path_ / file).string(); }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
-
-/// The message of the fmp::Error that `body` throws, or "<no fmp::Error>" if it throws none.
-template <typename Body>
-std::string errorMessage(Body&& body) {
-  try {
-    body();
-  } catch (const fmp::Error& e) {
-    return e.what();
-  }
-  return "<no fmp::Error>";
-}
-
-/// Passes when `text` contains `part`, printing both otherwise.
-inline ::testing::AssertionResult hasSubstr(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
-}
+using fmp::test::errorMessage;
+using fmp::test::hasSubstr;
+using fmp::test::TempDir;
 
 /// Inserts a runs row (kind "test") and returns its id.
 inline int64_t insertRun(Database& db) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "common/fixtures.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/path_metrics.h"
@@ -16,11 +17,8 @@
 
 namespace fmp::evaluator::test {
 
-inline const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::TempDir;
+using fmp::test::ur5e;
 
 inline Eigen::VectorXd q6(double a, double b, double c, double d, double e, double f) {
   Eigen::VectorXd q(6);
@@ -49,16 +47,6 @@ inline JointPath line(const Eigen::VectorXd& a, const Eigen::VectorXd& b, int st
   for (int i = 0; i <= steps; ++i) p.push_back(a + (b - a) * (static_cast<double>(i) / steps));
   return p;
 }
-
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/fmp-eval-test-XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { std::filesystem::remove_all(path); }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
 
 /// A file with two scenes (`tabletop`: empty, `box`: the wall), `per_family` start/goal problems
 /// each (the wall fixture's, the goal's pan varied a little per problem), and a suite of them.

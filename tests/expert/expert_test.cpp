@@ -8,6 +8,7 @@
 #include <random>
 #include <thread>
 
+#include "common/fixtures.h"
 #include "fmp/core/error.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/db/database.h"
@@ -17,11 +18,7 @@
 namespace fmp::expert {
 namespace {
 
-const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::ur5e;
 
 Eigen::VectorXd q6(double a, double b, double c, double d, double e, double f) {
   Eigen::VectorXd q(6);

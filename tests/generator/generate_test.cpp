@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 
+#include "common/fixtures.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/mesh_io.h"
@@ -20,26 +21,9 @@ namespace {
 
 const std::string kSpec = std::string(FMP_TEST_DATA_DIR) + "/specs/mini_table.json";
 
-const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::ur5e;
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() /
-            ("fmp_gen_" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using fmp::test::TempDir;
 
 int64_t count(db::Database& db, const std::string& sql) {
   db::Statement st = db.prepare(sql);

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 
+#include "common/fixtures.h"
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/mesh_io.h"
@@ -30,28 +31,7 @@ const std::string kData = std::string(FMP_TEST_DATA_DIR) + "/moveit/";
 std::string ur5eUrdf() { return std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf"; }
 
 /// A fresh directory under the system temp dir, removed when the object dies.
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("fmp-scene-io-" + std::string(info->name()) + "-" + std::to_string(::getpid()) + "-" +
-             std::to_string(counter++));
-    std::filesystem::remove_all(path_);
-    std::filesystem::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+using fmp::test::TempDir;
 
 template <typename Body>
 std::string errorMessage(Body&& body) {

@@ -16,11 +16,7 @@ namespace {
 using db::test::errorMessage;
 using db::test::hasSubstr;
 
-const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::ur5e;
 
 /// A two-joint arm: the first joint as given, then an elbow about y.
 RobotModel arm(const std::string& first_joint) {

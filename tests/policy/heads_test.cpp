@@ -20,11 +20,7 @@ using db::test::errorMessage;
 using db::test::hasSubstr;
 using db::test::TempDir;
 
-const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::ur5e;
 
 // ---------------------------------------------------------------- the toy target
 // Modes at (-2, 0) and (2, 0), sigma 0.2: the flow toy test's target (policy_test.cpp).

@@ -30,11 +30,7 @@ using db::test::errorMessage;
 using db::test::hasSubstr;
 using db::test::TempDir;
 
-const RobotModel& ur5e() {
-  static const RobotModel robot =
-      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  return robot;
-}
+using fmp::test::ur5e;
 
 // ---------------------------------------------------------------- flow matching on a toy
 TEST(FlowMatching, ToyBimodalDistributionKeepsBothModes) {
