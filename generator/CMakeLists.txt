@@ -22,7 +22,9 @@ fmp_stage_library(generator SOURCES
   src/json_schema.cpp
   src/spec_checks.cpp
   src/spec_prompt.cpp
-  src/scene_io.cpp
+  src/gltf_export.cpp
+  src/moveit_yaml.cpp
+  src/scene_import.cpp
   src/point_cloud.cpp
   ${FMP_SPEC_SCHEMA_CPP})
 target_link_libraries(fmp_generator
