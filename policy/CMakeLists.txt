@@ -3,7 +3,7 @@
 find_package(Torch REQUIRED CONFIG)
 
 # Torch-free parts compile fast; the Torch translation units (model, train, policy) ~45 s each.
-fmp_stage_library(policy SOURCES src/augment.cpp src/config.cpp src/point_sets.cpp src/data.cpp src/model.cpp src/heads.cpp
+fmp_stage_library(policy SOURCES src/augment.cpp src/config.cpp src/point_sets.cpp src/data.cpp src/model.cpp src/model_file.cpp src/heads.cpp
                                  src/train.cpp src/policy.cpp)
 target_link_libraries(fmp_policy PUBLIC fmp::core nlohmann_json::nlohmann_json
                                  PRIVATE fmp::db fmp::generator ${TORCH_LIBRARIES} spdlog::spdlog)
