@@ -64,6 +64,21 @@ int64_t checkedProduct(const std::vector<int64_t>& shape) {
   return product;
 }
 
+// Refuses a shape whose nonzero dimensions span more than a blob can hold at `item` bytes each.
+void checkSpan(const std::vector<int64_t>& shape, int64_t item, const std::string& json,
+               const std::string& column) {
+  int64_t span = item;
+  for (int64_t dim : shape) {
+    if (dim == 0) continue;
+    if (span > kMaxBlobBytes / dim) {
+      throw Error(column + ": shape " + json + " spans more than a blob can hold (its nonzero " +
+                  "dimensions need over " + std::to_string(kMaxBlobBytes) + " bytes" +
+                  (item > 1 ? " at " + std::to_string(item) + " bytes each" : std::string()) + ")");
+    }
+    span *= dim;
+  }
+}
+
 template <typename T>
 Array encodeValues(const T* values, size_t count, std::vector<int64_t> shape) {
   Array array;
@@ -172,9 +187,7 @@ std::vector<int64_t> shapeFromJson(const std::string& json, const std::string& c
       throw fail();
     }
   }
-  if (checkedProduct(shape) < 0) {
-    throw Error(column + ": shape " + json + " has more elements than fit in int64");
-  }
+  checkSpan(shape, 1, json, column);
   return shape;
 }
 
@@ -183,8 +196,9 @@ Array makeArray(DType dtype, std::vector<uint8_t> bytes, const std::string& shap
   Array array;
   array.dtype = dtype;
   array.shape = shapeFromJson(shape_json, column);
-  const int64_t count = array.elementCount();
   const auto item = static_cast<int64_t>(itemSize(dtype));
+  checkSpan(array.shape, item, shape_json, column);
+  const int64_t count = array.elementCount();
   if (count > std::numeric_limits<int64_t>::max() / item ||
       static_cast<uint64_t>(count * item) != bytes.size()) {
     throw Error(column + ": blob has " + std::to_string(bytes.size()) + " bytes but shape " +

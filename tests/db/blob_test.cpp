@@ -140,9 +140,20 @@ TEST(BlobTest, CorruptedShapesAreRejectedNamingTheColumn) {
   EXPECT_TRUE(hasSubstr(errorMessage([&] { shapeFromJson("[4096,3.5]", "scenes.points"); }),
                         "got '[4096,3.5]'"));
   EXPECT_TRUE(hasSubstr(errorMessage([&] { shapeFromJson("{\"n\":3}", "c"); }), "c: shape"));
-  EXPECT_TRUE(
-      hasSubstr(errorMessage([&] { shapeFromJson("[4294967296,4294967296,4294967296]", "c"); }),
-                "more elements than fit in int64"));
+  EXPECT_EQ(errorMessage([&] { shapeFromJson("[4294967296,4294967296,4294967296]", "c"); }),
+            "c: shape [4294967296,4294967296,4294967296] spans more than a blob can hold (its "
+            "nonzero dimensions need over 2147483647 bytes)");
+  // No elements, but a dimension no blob could fill: Eigen's copy walked its 2e16 columns (an
+  // input of fuzz/blob_fuzz that ran past the 10 s limit). An empty trajectory is still fine.
+  EXPECT_EQ(
+      errorMessage([&] { decodeF64Matrix({}, "[0,20222222222222220]", "trajectories.path"); }),
+      "trajectories.path: shape [0,20222222222222220] spans more than a blob can hold (its "
+      "nonzero dimensions need over 2147483647 bytes)");
+  EXPECT_EQ(errorMessage([&] { makeArray(DType::Float64, {}, "[0,268435456]", "c"); }),
+            "c: shape [0,268435456] spans more than a blob can hold (its nonzero dimensions need "
+            "over 2147483647 bytes at 8 bytes each)");
+  EXPECT_EQ(decodeF64Matrix({}, "[0,6]", "trajectories.path").cols(), 6);
+  EXPECT_EQ(makeArray(DType::Int32, {}, "[0,268435456]", "c").elementCount(), 0);
   // Truncated bytes with the right shape text.
   std::vector<uint8_t> truncated = points.bytes;
   truncated.pop_back();

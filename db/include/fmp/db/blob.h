@@ -32,13 +32,19 @@ struct Array {
 
 /// The shape as compact JSON, e.g. "[4096,3]"; this is what `<column>_shape` holds.
 std::string shapeToJson(const std::vector<int64_t>& shape);
+/// The most bytes a SQLite blob holds (SQLITE_MAX_LENGTH's ceiling). A shape whose nonzero
+/// dimensions multiply to more elements than that is refused even when another dimension is 0:
+/// no blob could fill it, and code that walks its dimensions (Eigen's copy loops over the columns
+/// of a 0 x 10^16 matrix) would run for hours (found by fuzz/blob_fuzz).
+constexpr int64_t kMaxBlobBytes = 2147483647;
+
 /// Parses a shape column. Throws fmp::Error naming `column` unless `json` is an array of
-/// non-negative integers whose product fits in int64.
+/// non-negative integers whose nonzero ones multiply to at most kMaxBlobBytes.
 std::vector<int64_t> shapeFromJson(const std::string& json, const std::string& column);
 
 /// Builds an Array from stored bytes and shape JSON, checking that the byte count equals
-/// product(shape) * itemSize(dtype); throws fmp::Error naming `column` (with both counts)
-/// otherwise.
+/// product(shape) * itemSize(dtype) and that the nonzero dimensions span at most kMaxBlobBytes
+/// bytes; throws fmp::Error naming `column` (with both counts) otherwise.
 Array makeArray(DType dtype, std::vector<uint8_t> bytes, const std::string& shape_json,
                 const std::string& column);
 
