@@ -23,7 +23,7 @@ PACKAGES=(
   liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libconsole-bridge-dev libassimp-dev
   libsqlite3-dev sqlite3 nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   libboost-filesystem-dev libboost-serialization-dev libboost-system-dev libboost-program-options-dev
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)

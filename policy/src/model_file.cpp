@@ -7,6 +7,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "model.h"
+#include "zip_check.h"
 
 namespace fmp::policy {
 
@@ -61,6 +62,7 @@ ModelFile openModelFile(const std::string& path) {
   file.path = path;
   const std::string bytes = readBytes(path);
   file.hash = contentHash(bytes);
+  checkZipArchive(bytes, path);  // before Torch: its parsers do not survive every damaged file
   c10::IValue value;
   bool has_metadata = false;
   try {

@@ -11,3 +11,6 @@ target_include_directories(augment_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src
 fmp_add_test(heads_test SOURCES heads_test.cpp LIBS fmp::policy fmp::db ${TORCH_LIBRARIES})
 target_include_directories(heads_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_include_directories(heads_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src ${PROJECT_SOURCE_DIR}/tests)
+# Torch-free: the model file's zip check.
+fmp_add_test(zip_check_test SOURCES zip_check_test.cpp LIBS fmp::policy)
+target_include_directories(zip_check_test PRIVATE ${PROJECT_SOURCE_DIR}/policy/src)

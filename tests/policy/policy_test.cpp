@@ -519,8 +519,10 @@ TEST_F(PolicyData, ClearErrors) {
                         "no such model file"));
   // A corrupted archive on which Torch throws torch::jit::ErrorReport, not c10::Error (found by
   // fuzz/model_fuzz): still fmp's one-line error naming the file.
+  // (The fuzzer's file, its entries re-zipped with valid CRCs so that Torch reads it: the
+  // original now stops at the CRC check, zip_check_test.)
   const std::string mangled =
-      std::string(FMP_SOURCE_DIR) + "/fuzz/regressions/model/jit_error_report.pt";
+      std::string(FMP_SOURCE_DIR) + "/fuzz/regressions/model/jit_error_report_valid_crc.pt";
   const std::string why = errorMessage([&] { readModelMetadata(mangled); });
   EXPECT_TRUE(
       hasSubstr(why, mangled + ": not a model file written by `fmp train` (Unknown type name"));
