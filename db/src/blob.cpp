@@ -273,9 +273,12 @@ Eigen::MatrixXd decodeF64Matrix(const std::vector<uint8_t>& bytes, const std::st
   const Array array = makeArray(DType::Float64, bytes, shape_json, column);
   requireShape(array, {-1, -1}, column);
   const std::vector<double> values = decodeValues<double>(array, column);
+  const auto rows = static_cast<Eigen::Index>(array.shape[0]);
+  const auto cols = static_cast<Eigen::Index>(array.shape[1]);
+  // Empty: no copy, whose loop would still walk every column of a 0 x 10^8 matrix.
+  if (values.empty()) return Eigen::MatrixXd(rows, cols);
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      values.data(), static_cast<Eigen::Index>(array.shape[0]),
-      static_cast<Eigen::Index>(array.shape[1]));
+      values.data(), rows, cols);
 }
 
 Eigen::VectorXd decodeF64Vector(const std::vector<uint8_t>& bytes, const std::string& shape_json,

@@ -153,6 +153,8 @@ TEST(BlobTest, CorruptedShapesAreRejectedNamingTheColumn) {
             "c: shape [0,268435456] spans more than a blob can hold (its nonzero dimensions need "
             "over 2147483647 bytes at 8 bytes each)");
   EXPECT_EQ(decodeF64Matrix({}, "[0,6]", "trajectories.path").cols(), 6);
+  // Within the span, an empty matrix with 2e8 columns costs nothing (its copy took 1-4 s).
+  EXPECT_EQ(decodeF64Matrix({}, "[0,222222220]", "trajectories.path").cols(), 222222220);
   EXPECT_EQ(makeArray(DType::Int32, {}, "[0,268435456]", "c").elementCount(), 0);
   // Truncated bytes with the right shape text.
   std::vector<uint8_t> truncated = points.bytes;
