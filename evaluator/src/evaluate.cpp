@@ -204,6 +204,297 @@ TaskStatus classify(const PlannerOutput& out, const PathMetrics* m) {
   return TaskStatus::GoalMissed;
 }
 
+/// Verifies the suite in its own file and copies it into the results file unless it is there (or
+/// is that file); returns its hash.
+std::string copySuite(const std::string& suite_path, const std::string& suite_name,
+                      const std::string& results_path) {
+  std::string suite_hash;
+  {
+    db::Database suite_db = db::Database::open(suite_path, db::OpenMode::ReadOnly);
+    const SuiteInfo s = findSuite(suite_db, suite_name);
+    verifySuite(suite_db, s);
+    suite_hash = s.hash;
+  }
+  const bool same_file = std::filesystem::exists(results_path) &&
+                         std::filesystem::equivalent(results_path, suite_path);
+  if (!same_file) {
+    bool present = false;
+    if (std::filesystem::exists(results_path)) {
+      db::Database r = db::Database::open(results_path);
+      db::Statement st = r.prepare("SELECT 1 FROM suites WHERE hash = ?1");
+      st.bind(1, suite_hash);
+      present = st.step();
+    }
+    if (!present) {
+      const db::MergeReport m = db::mergeShards(results_path, {suite_path});
+      if (m.shards_merged != 1) {
+        throw Error(results_path + ": could not copy the suite from " + suite_path + ": " +
+                    (m.skipped_reasons.empty() ? std::string("unknown reason")
+                                               : m.skipped_reasons.front()));
+      }
+    }
+  }
+  return suite_hash;
+}
+
+/// The suite's tasks in suite order, each with its seed, and the scenes they use (refused when a
+/// problem was made for another robot).
+void loadTasks(db::Database& db, const SuiteInfo& suite, const RobotModel& robot, uint64_t seed,
+               const std::string& results_path, std::vector<LoadedTask>& tasks,
+               std::map<int64_t, SceneData>& scenes) {
+  const std::string urdf_hash = contentHash(robot.urdfText());
+  {
+    db::Statement rh = db.prepare(
+        "SELECT r.urdf_hash FROM problems p JOIN robots r ON r.id = p.robot_id WHERE p.id = ?1");
+    for (const SuiteTask& st : suiteTasks(db, suite.id)) {
+      rh.reset();
+      rh.bind(1, st.problem_id);
+      if (rh.step() && rh.columnText(0) != urdf_hash) {
+        throw Error(results_path + ": suite problem " + std::to_string(st.problem_id) +
+                    " was made for another robot (URDF hash " + rh.columnText(0) + "; " +
+                    robot.source() + " has " + urdf_hash + ")");
+      }
+      const generator::Problem p = generator::loadProblem(db, st.problem_id);
+      if (!scenes.count(p.scene_id)) {
+        generator::Scene scene = generator::loadScene(db, p.scene_id);
+        scenes[p.scene_id] = {std::move(scene.obstacles), std::move(scene.points)};
+      }
+      LoadedTask t;
+      t.task.problem_id = st.problem_id;
+      t.task.scene_id = p.scene_id;
+      t.task.family = p.family;
+      t.task.start = p.start;
+      t.task.goal = p.goal;
+      t.task.goal_pose = p.goal_pose;
+      t.task.seed = deriveSeed(seed, {static_cast<uint64_t>(st.problem_id)});
+      t.position = st.position;
+      tasks.push_back(std::move(t));
+    }
+  }
+  for (LoadedTask& t : tasks) t.task.scene_points = &scenes.at(t.task.scene_id).points;
+}
+
+/// The tasks of the diversity study: K of them, round-robin over families (suite order within
+/// each), so K = 6 takes one task per family.
+std::vector<size_t> diversityTasks(const std::vector<LoadedTask>& tasks, int k) {
+  std::vector<size_t> diversity_tasks;
+  if (k > 0) {
+    std::map<std::string, std::vector<size_t>> by_family;
+    std::vector<std::string> order;
+    for (size_t i = 0; i < tasks.size(); ++i) {
+      if (!by_family.count(tasks[i].task.family)) order.push_back(tasks[i].task.family);
+      by_family[tasks[i].task.family].push_back(i);
+    }
+    for (size_t round = 0; diversity_tasks.size() < static_cast<size_t>(k); ++round) {
+      bool any = false;
+      for (const std::string& f : order) {
+        if (round < by_family[f].size() && diversity_tasks.size() < static_cast<size_t>(k)) {
+          diversity_tasks.push_back(by_family[f][round]);
+          any = true;
+        }
+      }
+      if (!any) break;
+    }
+  }
+  return diversity_tasks;
+}
+
+/// The eval run of one planner (and study) on the suite: found by (suite, label, settings hash)
+/// or created, with its pending tasks (those without a final row); its report entry goes into
+/// `report`.
+EvalRun openEvalRun(db::Database& db, const SuiteInfo& suite, const PlannerSpec& spec,
+                    bool diversity, const EvalSettings& settings, const nlohmann::json& model_json,
+                    std::optional<int64_t> model_id, int64_t run_id,
+                    const std::vector<int64_t>& problem_ids,
+                    const std::vector<size_t>& diversity_tasks, EvalReport& report) {
+  const size_t task_count = problem_ids.size();
+  EvalRun run;
+  run.spec = spec;
+  run.diversity = diversity;
+  run.label = spec.label();
+  nlohmann::json js = plannerSettingsJson(spec, settings.planner);
+  js["suite_hash"] = suite.hash;
+  js["seed"] = settings.seed;
+  js["metrics"] = metricsJson(settings.metrics);
+  js["study"] = diversity ? "diversity" : "table";
+  if (!diversity) js["task_timeout_s"] = settings.task_timeout_s;
+  if (spec.isPolicy())
+    js["model"] = model_json.is_object()
+                      ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}}
+                      : nlohmann::json(nullptr);
+  const std::string config_hash = "fnv1a64:" + contentHash(js.dump());
+  js["config_hash"] = config_hash;
+  if (spec.isPolicy()) js["model"] = model_json;
+  {
+    db::Statement find = db.prepare(
+        "SELECT id FROM eval_runs WHERE suite_id = ?1 AND planner = ?2 AND config_hash = ?3");
+    find.bind(1, suite.id);
+    find.bind(2, run.label);
+    find.bind(3, config_hash);
+    if (find.step()) {
+      run.id = find.columnInt64(0);
+    } else {
+      db::Transaction tx(db);
+      db::Statement ins = db.prepare(
+          "INSERT INTO eval_runs (run_id, suite_hash, planner, model_id, settings_json, "
+          "started_at, suite_id, config_hash) "
+          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
+      ins.bind(1, run_id);
+      ins.bind(2, suite.hash);
+      ins.bind(3, run.label);
+      if (spec.isPolicy()) {
+        ins.bind(4, model_id);
+      } else {
+        ins.bindNull(4);
+      }
+      ins.bind(5, js.dump());
+      ins.bind(6, db::utcNow());
+      ins.bind(7, suite.id);
+      ins.bind(8, config_hash);
+      ins.run();
+      run.id = db.lastInsertId();
+      tx.commit();
+    }
+  }
+  std::set<int64_t> done;
+  {
+    // An error row is final after error_attempts failures (or never, with retry_errors);
+    // before that its task is pending again and the new row replaces it.
+    db::Statement st = db.prepare(
+        diversity ? "SELECT problem_id, 'done', 0 FROM diversity_results WHERE eval_run_id = ?1"
+                  : "SELECT problem_id, status, coalesce(json_extract(details_json, "
+                    "'$.error_attempts'), 1) "
+                    "FROM eval_results WHERE eval_run_id = ?1");
+    st.bind(1, run.id);
+    while (st.step()) {
+      const int64_t problem = st.columnInt64(0);
+      const int attempts = static_cast<int>(st.columnInt64(2));
+      if (st.columnText(1) == "error" &&
+          (settings.retry_errors || attempts < settings.error_attempts)) {
+        run.retried[problem] = attempts;
+      } else {
+        done.insert(problem);
+      }
+    }
+  }
+  const std::vector<size_t> candidates_idx = [&] {
+    if (diversity) return diversity_tasks;
+    std::vector<size_t> all(task_count);
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    return all;
+  }();
+  for (size_t i : candidates_idx) {
+    if (done.count(problem_ids[i])) continue;
+    if (settings.limit > 0 && static_cast<int>(run.pending.size()) >= settings.limit) break;
+    run.pending.push_back(i);
+  }
+  PlannerRunReport pr;
+  pr.label = run.label;
+  pr.diversity = diversity;
+  pr.eval_run_id = run.id;
+  pr.tasks = static_cast<int>(candidates_idx.size());
+  pr.pending = static_cast<int>(run.pending.size());
+  for (size_t i : run.pending) pr.retried += run.retried.count(problem_ids[i]) ? 1 : 0;
+  report.runs.push_back(pr);
+  return run;
+}
+
+/// Writes one finished task's row (diversity_results or eval_results, and its stored path),
+/// replacing the task's earlier error row; inside the caller's transaction.
+void writeResult(db::Database& db, const Finished& f, const EvalRun& run, const LoadedTask& lt,
+                 int64_t run_id, const std::string& config_hash, bool store_paths,
+                 Eigen::Index dof) {
+  nlohmann::json details = f.output.details;
+  details["position"] = lt.position;
+  details["family"] = lt.task.family;
+  details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
+  if (!f.error.empty()) details["error"] = f.error;
+  const auto earlier = run.retried.find(lt.task.problem_id);
+  if (f.status == TaskStatus::Error)
+    details["error_attempts"] = (earlier != run.retried.end() ? earlier->second : 0) + 1;
+  if (earlier != run.retried.end()) {
+    // The earlier error row is replaced by this attempt's, in the same transaction.
+    db::Statement del = db.prepare(
+        "DELETE FROM eval_results WHERE eval_run_id = ?1 AND problem_id = ?2 AND status = "
+        "'error'");
+    del.bind(1, run.id);
+    del.bind(2, lt.task.problem_id);
+    del.run();
+  }
+  if (run.diversity) {
+    db::DiversityResultRow row;
+    row.eval_run_id = run.id;
+    row.problem_id = lt.task.problem_id;
+    row.run_id = run_id;
+    row.candidates = std::max(1, f.diversity.candidates);
+    if (f.status == TaskStatus::Success) {
+      row.joint_diversity_rad = f.diversity.joint_rad.mean;
+      row.joint_diversity_std = f.diversity.joint_rad.std;
+      row.ee_diversity_m = f.diversity.ee_m.mean;
+      row.ee_diversity_std = f.diversity.ee_m.std;
+    }
+    row.goal_reaching = f.diversity.goal_reaching;
+    row.collision_free = f.diversity.collision_free;
+    row.both_ok = f.diversity.both;
+    row.time_s = f.time_s;
+    row.details_json = details.dump();
+    db::insertDiversityResult(db, row);
+  } else {
+    std::optional<int64_t> trajectory_id;
+    if (f.measured) {
+      details["goal_error_m"] = f.metrics.goal_error.position_m;
+      details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
+      details["waypoints"] = f.metrics.waypoints;
+      if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
+      if (store_paths) {
+        const JointPath& path = f.output.path;
+        Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), dof);
+        for (size_t t = 0; t < path.size(); ++t)
+          w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
+        db::TrajectoryRow row;
+        row.run_id = run_id;
+        row.problem_id = lt.task.problem_id;
+        row.planner = run.label;
+        row.status = taskStatusName(f.status);
+        row.waypoints = w;
+        row.time_s = f.time_s;
+        row.length_rad = f.metrics.length_rad;
+        row.smoothness = f.metrics.smoothness;
+        row.jerk = f.metrics.jerk;
+        row.solver_stats_json = nlohmann::json{{"eval_run_id", run.id}}.dump();
+        row.seed = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
+        row.config_hash = config_hash;
+        trajectory_id = db::insertTrajectory(db, row);
+      }
+    }
+    db::EvalResultRow row;
+    row.eval_run_id = run.id;
+    row.problem_id = lt.task.problem_id;
+    row.trajectory_id = trajectory_id;
+    row.status = taskStatusName(f.status);
+    row.time_s = f.time_s;
+    row.success_5cm = f.status == TaskStatus::Success;
+    row.success_1cm = row.success_5cm && f.metrics.successStrict();
+    auto finite = [](double v) {
+      return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
+    };
+    if (f.measured) {
+      row.length_rad = f.metrics.length_rad;
+      row.smoothness = f.metrics.smoothness;
+      row.jerk = f.metrics.jerk;
+      row.min_clearance_m = finite(f.metrics.min_clearance_m);
+      row.min_self_clearance_m = finite(f.metrics.min_self_clearance_m);
+      row.max_step_rad = f.metrics.max_step_rad;
+      row.waypoints = f.metrics.path_waypoints;
+      row.goal_distance_rad = finite(f.metrics.goal_joint_distance_rad);
+    }
+    row.candidates_checked = f.output.candidates_checked;
+    row.details_json = details.dump();
+    row.run_id = run_id;
+    db::insertEvalResult(db, row);
+  }
+}
+
 }  // namespace
 
 nlohmann::json machineInfo() {
@@ -237,70 +528,16 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   report.results_path = results_path;
 
   // 1. The suite, verified where it was made, then copied into the results file (once).
-  std::string suite_hash;
-  {
-    db::Database suite_db = db::Database::open(settings.suite_path, db::OpenMode::ReadOnly);
-    const SuiteInfo s = findSuite(suite_db, settings.suite);
-    verifySuite(suite_db, s);
-    suite_hash = s.hash;
-  }
-  const bool same_file = std::filesystem::exists(results_path) &&
-                         std::filesystem::equivalent(results_path, settings.suite_path);
-  if (!same_file) {
-    bool present = false;
-    if (std::filesystem::exists(results_path)) {
-      db::Database r = db::Database::open(results_path);
-      db::Statement st = r.prepare("SELECT 1 FROM suites WHERE hash = ?1");
-      st.bind(1, suite_hash);
-      present = st.step();
-    }
-    if (!present) {
-      const db::MergeReport m = db::mergeShards(results_path, {settings.suite_path});
-      if (m.shards_merged != 1) {
-        throw Error(results_path + ": could not copy the suite from " + settings.suite_path + ": " +
-                    (m.skipped_reasons.empty() ? std::string("unknown reason")
-                                               : m.skipped_reasons.front()));
-      }
-    }
-  }
+  const std::string suite_hash = copySuite(settings.suite_path, settings.suite, results_path);
   db::Database db = db::Database::open(results_path);
   const SuiteInfo suite = findSuite(db, suite_hash);
   verifySuite(db, suite);
   report.suite_hash = suite.hash;
 
   // 2. Tasks and scenes.
-  const std::string urdf_hash = contentHash(robot.urdfText());
   std::vector<LoadedTask> tasks;
   std::map<int64_t, SceneData> scenes;
-  {
-    db::Statement rh = db.prepare(
-        "SELECT r.urdf_hash FROM problems p JOIN robots r ON r.id = p.robot_id WHERE p.id = ?1");
-    for (const SuiteTask& st : suiteTasks(db, suite.id)) {
-      rh.reset();
-      rh.bind(1, st.problem_id);
-      if (rh.step() && rh.columnText(0) != urdf_hash) {
-        throw Error(results_path + ": suite problem " + std::to_string(st.problem_id) +
-                    " was made for another robot (URDF hash " + rh.columnText(0) + "; " +
-                    robot.source() + " has " + urdf_hash + ")");
-      }
-      const generator::Problem p = generator::loadProblem(db, st.problem_id);
-      if (!scenes.count(p.scene_id)) {
-        generator::Scene scene = generator::loadScene(db, p.scene_id);
-        scenes[p.scene_id] = {std::move(scene.obstacles), std::move(scene.points)};
-      }
-      LoadedTask t;
-      t.task.problem_id = st.problem_id;
-      t.task.scene_id = p.scene_id;
-      t.task.family = p.family;
-      t.task.start = p.start;
-      t.task.goal = p.goal;
-      t.task.goal_pose = p.goal_pose;
-      t.task.seed = deriveSeed(settings.seed, {static_cast<uint64_t>(st.problem_id)});
-      t.position = st.position;
-      tasks.push_back(std::move(t));
-    }
-  }
-  for (LoadedTask& t : tasks) t.task.scene_points = &scenes.at(t.task.scene_id).points;
+  loadTasks(db, suite, robot, settings.seed, results_path, tasks, scenes);
   report.suite_tasks = static_cast<int>(tasks.size());
 
   // 3. The model (loaded here once to record it; each worker loads its own copy).
@@ -380,125 +617,17 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
 
   // 4. Eval runs: found by (suite, label, settings hash) or created; pending tasks for each.
   std::vector<EvalRun> runs;
-  std::vector<size_t> diversity_tasks;
-  if (settings.diversity_queries > 0) {
-    // Round-robin over families (suite order within each), so K = 6 takes one task per family.
-    std::map<std::string, std::vector<size_t>> by_family;
-    std::vector<std::string> order;
-    for (size_t i = 0; i < tasks.size(); ++i) {
-      if (!by_family.count(tasks[i].task.family)) order.push_back(tasks[i].task.family);
-      by_family[tasks[i].task.family].push_back(i);
-    }
-    for (size_t round = 0; diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries);
-         ++round) {
-      bool any = false;
-      for (const std::string& f : order) {
-        if (round < by_family[f].size() &&
-            diversity_tasks.size() < static_cast<size_t>(settings.diversity_queries)) {
-          diversity_tasks.push_back(by_family[f][round]);
-          any = true;
-        }
-      }
-      if (!any) break;
-    }
-  }
+  const std::vector<size_t> diversity_tasks = diversityTasks(tasks, settings.diversity_queries);
+  std::vector<int64_t> problem_ids;
+  for (const LoadedTask& t : tasks) problem_ids.push_back(t.task.problem_id);
   for (const PlannerSpec& spec : settings.planners) {
     for (int study = 0; study < 2; ++study) {
       const bool diversity = study == 1;
       if (diversity && (settings.diversity_queries <= 0 || !spec.isPolicy() || spec.candidates < 2))
         continue;  // pairs need N >= 2
       if (!diversity && settings.diversity_only) continue;
-      EvalRun run;
-      run.spec = spec;
-      run.diversity = diversity;
-      run.label = spec.label();
-      nlohmann::json js = plannerSettingsJson(spec, settings.planner);
-      js["suite_hash"] = suite.hash;
-      js["seed"] = settings.seed;
-      js["metrics"] = metricsJson(settings.metrics);
-      js["study"] = diversity ? "diversity" : "table";
-      if (!diversity) js["task_timeout_s"] = settings.task_timeout_s;
-      if (spec.isPolicy())
-        js["model"] =
-            model_json.is_object()
-                ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}}
-                : nlohmann::json(nullptr);
-      const std::string config_hash = "fnv1a64:" + contentHash(js.dump());
-      js["config_hash"] = config_hash;
-      if (spec.isPolicy()) js["model"] = model_json;
-      {
-        db::Statement find = db.prepare(
-            "SELECT id FROM eval_runs WHERE suite_id = ?1 AND planner = ?2 AND config_hash = ?3");
-        find.bind(1, suite.id);
-        find.bind(2, run.label);
-        find.bind(3, config_hash);
-        if (find.step()) {
-          run.id = find.columnInt64(0);
-        } else {
-          db::Transaction tx(db);
-          db::Statement ins = db.prepare(
-              "INSERT INTO eval_runs (run_id, suite_hash, planner, model_id, settings_json, "
-              "started_at, suite_id, config_hash) "
-              "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)");
-          ins.bind(1, run_id);
-          ins.bind(2, suite.hash);
-          ins.bind(3, run.label);
-          if (spec.isPolicy()) {
-            ins.bind(4, model_id);
-          } else {
-            ins.bindNull(4);
-          }
-          ins.bind(5, js.dump());
-          ins.bind(6, db::utcNow());
-          ins.bind(7, suite.id);
-          ins.bind(8, config_hash);
-          ins.run();
-          run.id = db.lastInsertId();
-          tx.commit();
-        }
-      }
-      std::set<int64_t> done;
-      {
-        // An error row is final after error_attempts failures (or never, with retry_errors);
-        // before that its task is pending again and the new row replaces it.
-        db::Statement st = db.prepare(
-            diversity ? "SELECT problem_id, 'done', 0 FROM diversity_results WHERE eval_run_id = ?1"
-                      : "SELECT problem_id, status, coalesce(json_extract(details_json, "
-                        "'$.error_attempts'), 1) "
-                        "FROM eval_results WHERE eval_run_id = ?1");
-        st.bind(1, run.id);
-        while (st.step()) {
-          const int64_t problem = st.columnInt64(0);
-          const int attempts = static_cast<int>(st.columnInt64(2));
-          if (st.columnText(1) == "error" &&
-              (settings.retry_errors || attempts < settings.error_attempts)) {
-            run.retried[problem] = attempts;
-          } else {
-            done.insert(problem);
-          }
-        }
-      }
-      const std::vector<size_t> candidates_idx = [&] {
-        if (diversity) return diversity_tasks;
-        std::vector<size_t> all(tasks.size());
-        for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-        return all;
-      }();
-      for (size_t i : candidates_idx) {
-        if (done.count(tasks[i].task.problem_id)) continue;
-        if (settings.limit > 0 && static_cast<int>(run.pending.size()) >= settings.limit) break;
-        run.pending.push_back(i);
-      }
-      PlannerRunReport pr;
-      pr.label = run.label;
-      pr.diversity = diversity;
-      pr.eval_run_id = run.id;
-      pr.tasks = static_cast<int>(candidates_idx.size());
-      pr.pending = static_cast<int>(run.pending.size());
-      for (size_t i : run.pending)
-        pr.retried += run.retried.count(tasks[i].task.problem_id) ? 1 : 0;
-      report.runs.push_back(pr);
-      runs.push_back(std::move(run));
+      runs.push_back(openEvalRun(db, suite, spec, diversity, settings, model_json, model_id, run_id,
+                                 problem_ids, diversity_tasks, report));
     }
   }
   std::vector<Job> jobs;
@@ -580,19 +709,6 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   options.hard_deadline_s = settings.hard_deadline_s > 0 ? settings.hard_deadline_s
                                                          : taskDeadline(settings.task_timeout_s);
 
-  db::Statement insert = db.prepare(
-      "INSERT INTO eval_results (eval_run_id, problem_id, trajectory_id, status, time_s, "
-      "success_5cm, success_1cm, "
-      "length_rad, smoothness, jerk, candidates_checked, min_clearance_m, details_json, run_id, "
-      "min_self_clearance_m, "
-      "max_step_rad, waypoints, goal_distance_rad) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
-  db::Statement insert_div = db.prepare(
-      "INSERT INTO diversity_results (eval_run_id, problem_id, run_id, candidates, "
-      "joint_diversity_rad, joint_diversity_std, "
-      "ee_diversity_m, ee_diversity_std, goal_reaching, collision_free, both_ok, time_s, "
-      "details_json) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
   std::map<size_t, std::string> config_hashes;
   for (size_t r = 0; r < runs.size(); ++r) {
     db::Statement st = db.prepare("SELECT config_hash FROM eval_runs WHERE id = ?1");
@@ -614,98 +730,9 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
     f.job = jobs[i];
     const EvalRun& run = runs[f.job.run];
     const LoadedTask& lt = tasks[f.job.task];
-    nlohmann::json details = f.output.details;
-    details["position"] = lt.position;
-    details["family"] = lt.task.family;
-    details["seed"] = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
-    if (!f.error.empty()) details["error"] = f.error;
-    const auto earlier = run.retried.find(lt.task.problem_id);
-    if (f.status == TaskStatus::Error)
-      details["error_attempts"] = (earlier != run.retried.end() ? earlier->second : 0) + 1;
     db::Transaction tx(db);
-    if (earlier != run.retried.end()) {
-      // The earlier error row is replaced by this attempt's, in the same transaction.
-      db::Statement del = db.prepare(
-          "DELETE FROM eval_results WHERE eval_run_id = ?1 AND problem_id = ?2 AND status = "
-          "'error'");
-      del.bind(1, run.id);
-      del.bind(2, lt.task.problem_id);
-      del.run();
-    }
-    if (run.diversity) {
-      insert_div.reset();
-      insert_div.clearBindings();
-      insert_div.bind(1, run.id);
-      insert_div.bind(2, lt.task.problem_id);
-      insert_div.bind(3, run_id);
-      insert_div.bind(4, std::max(1, f.diversity.candidates));
-      if (f.status == TaskStatus::Success) {
-        insert_div.bind(5, f.diversity.joint_rad.mean);
-        insert_div.bind(6, f.diversity.joint_rad.std);
-        insert_div.bind(7, f.diversity.ee_m.mean);
-        insert_div.bind(8, f.diversity.ee_m.std);
-      }
-      insert_div.bind(9, f.diversity.goal_reaching);
-      insert_div.bind(10, f.diversity.collision_free);
-      insert_div.bind(11, f.diversity.both);
-      insert_div.bind(12, f.time_s);
-      insert_div.bind(13, details.dump());
-      insert_div.run();
-    } else {
-      std::optional<int64_t> trajectory_id;
-      if (f.measured) {
-        details["goal_error_m"] = f.metrics.goal_error.position_m;
-        details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
-        details["waypoints"] = f.metrics.waypoints;
-        if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
-        if (settings.store_paths) {
-          const JointPath& path = f.output.path;
-          Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), robot.dof());
-          for (size_t t = 0; t < path.size(); ++t)
-            w.row(static_cast<Eigen::Index>(t)) = path[t].transpose();
-          db::TrajectoryRow row;
-          row.run_id = run_id;
-          row.problem_id = lt.task.problem_id;
-          row.planner = run.label;
-          row.status = taskStatusName(f.status);
-          row.waypoints = w;
-          row.time_s = f.time_s;
-          row.length_rad = f.metrics.length_rad;
-          row.smoothness = f.metrics.smoothness;
-          row.jerk = f.metrics.jerk;
-          row.solver_stats_json = nlohmann::json{{"eval_run_id", run.id}}.dump();
-          row.seed = static_cast<int64_t>(lt.task.seed & 0x7FFFFFFFFFFFFFFFULL);
-          row.config_hash = config_hashes[f.job.run];
-          trajectory_id = db::insertTrajectory(db, row);
-        }
-      }
-      insert.reset();
-      insert.clearBindings();
-      insert.bind(1, run.id);
-      insert.bind(2, lt.task.problem_id);
-      insert.bind(3, trajectory_id);
-      insert.bind(4, std::string(taskStatusName(f.status)));
-      insert.bind(5, f.time_s);
-      const bool ok = f.status == TaskStatus::Success;
-      insert.bind(6, ok ? 1 : 0);
-      insert.bind(7, ok && f.metrics.successStrict() ? 1 : 0);
-      if (f.measured) {
-        insert.bind(8, f.metrics.length_rad);
-        insert.bind(9, f.metrics.smoothness);
-        insert.bind(10, f.metrics.jerk);
-        if (std::isfinite(f.metrics.min_clearance_m)) insert.bind(12, f.metrics.min_clearance_m);
-        if (std::isfinite(f.metrics.min_self_clearance_m))
-          insert.bind(15, f.metrics.min_self_clearance_m);
-        insert.bind(16, f.metrics.max_step_rad);
-        insert.bind(17, f.metrics.path_waypoints);
-        if (std::isfinite(f.metrics.goal_joint_distance_rad))
-          insert.bind(18, f.metrics.goal_joint_distance_rad);
-      }
-      insert.bind(11, f.output.candidates_checked);
-      insert.bind(13, details.dump());
-      insert.bind(14, run_id);
-      insert.run();
-    }
+    writeResult(db, f, run, lt, run_id, config_hashes[f.job.run], settings.store_paths,
+                robot.dof());
     tx.commit();
     ++done;
     if (f.status == TaskStatus::Success) ++successes;

@@ -83,5 +83,97 @@ TEST(Rows, ModelRowKeepsAMissingFileHashNull) {
             "unknown");
 }
 
+TEST(Rows, EvalAndDiversityResultsLandInTheirColumnsWithNullsForWhatIsAbsent) {
+  TempDir dir;
+  Database db = Database::open(dir.file("e.db"));
+  const int64_t run = test::insertRun(db), robot = test::insertRobot(db, run),
+                scene = test::insertScene(db, run);
+  const int64_t problem = test::insertProblem(db, run, scene, robot);
+  db.exec(
+      "INSERT INTO eval_runs (run_id, suite_hash, planner, settings_json, started_at) VALUES (" +
+      std::to_string(run) + ", 'fnv1a64:00', 'rrtc', '{}', 'now')");
+  const int64_t eval_run = db.lastInsertId();
+  EvalResultRow row;
+  row.eval_run_id = eval_run;
+  row.problem_id = problem;
+  row.status = "success";
+  row.time_s = 0.25;
+  row.success_5cm = true;
+  row.success_1cm = false;
+  row.length_rad = 1.5;
+  row.smoothness = 0.01;
+  row.jerk = 0.002;
+  row.candidates_checked = 7;
+  row.min_clearance_m = 0.03;
+  row.min_self_clearance_m = 0.04;
+  row.max_step_rad = 0.12;
+  row.waypoints = 33;
+  row.goal_distance_rad = 0.001;
+  row.details_json = R"({"family":"bins"})";
+  row.run_id = run;
+  const int64_t id = insertEvalResult(db, row);
+  EXPECT_EQ(test::queryText(
+                db,
+                "SELECT eval_run_id || '|' || problem_id || '|' || coalesce(trajectory_id, 'NULL') "
+                "|| '|' || status || '|' || time_s || '|' || success_5cm || '|' || success_1cm || "
+                "'|' || length_rad || '|' || smoothness || '|' || jerk || '|' || "
+                "candidates_checked || '|' || min_clearance_m || '|' || details_json || '|' || "
+                "run_id || '|' || min_self_clearance_m || '|' || max_step_rad || '|' || waypoints "
+                "|| '|' || goal_distance_rad FROM eval_results WHERE id = " +
+                    std::to_string(id)),
+            std::to_string(eval_run) + "|" + std::to_string(problem) +
+                "|NULL|success|0.25|1|0|1.5|0.01|0.002|7|0.03|{\"family\":\"bins\"}|" +
+                std::to_string(run) + "|0.04|0.12|33|0.001");
+  // A task without a measured path: its metrics are NULL.
+  EvalResultRow failed;
+  const int64_t other = test::insertProblem(db, run, scene, robot);
+  failed.eval_run_id = eval_run;
+  failed.problem_id = other;
+  failed.status = "timeout";
+  failed.run_id = run;
+  const int64_t id2 = insertEvalResult(db, failed);
+  EXPECT_EQ(
+      test::queryInt(db, "SELECT count(*) FROM eval_results WHERE id = " + std::to_string(id2) +
+                             " AND length_rad IS NULL AND smoothness IS NULL AND jerk IS NULL "
+                             "AND min_clearance_m IS NULL AND min_self_clearance_m IS NULL AND "
+                             "max_step_rad IS NULL AND waypoints IS NULL AND goal_distance_rad "
+                             "IS NULL AND trajectory_id IS NULL AND success_5cm = 0"),
+      1);
+
+  DiversityResultRow d;
+  d.eval_run_id = eval_run;
+  d.problem_id = problem;
+  d.run_id = run;
+  d.candidates = 10;
+  d.joint_diversity_rad = 0.5;
+  d.joint_diversity_std = 0.1;
+  d.ee_diversity_m = 0.2;
+  d.ee_diversity_std = 0.05;
+  d.goal_reaching = 9;
+  d.collision_free = 8;
+  d.both_ok = 7;
+  d.time_s = 1.25;
+  const int64_t did = insertDiversityResult(db, d);
+  EXPECT_EQ(test::queryText(db,
+                            "SELECT candidates || '|' || joint_diversity_rad || '|' || "
+                            "joint_diversity_std || '|' || ee_diversity_m || '|' || "
+                            "ee_diversity_std || '|' || goal_reaching || '|' || collision_free || "
+                            "'|' || both_ok || '|' || time_s || '|' || details_json FROM "
+                            "diversity_results WHERE id = " +
+                                std::to_string(did)),
+            "10|0.5|0.1|0.2|0.05|9|8|7|1.25|{}");
+  DiversityResultRow none = d;
+  none.problem_id = other;
+  none.joint_diversity_rad.reset();
+  none.joint_diversity_std.reset();
+  none.ee_diversity_m.reset();
+  none.ee_diversity_std.reset();
+  const int64_t nid = insertDiversityResult(db, none);
+  EXPECT_EQ(test::queryInt(
+                db, "SELECT count(*) FROM diversity_results WHERE id = " + std::to_string(nid) +
+                        " AND joint_diversity_rad IS NULL AND ee_diversity_std IS NULL"),
+            1);
+}
+
 }  // namespace
 }  // namespace fmp::db

@@ -1,5 +1,5 @@
-// Typed inserts of the rows several stages write (trajectories, models): one column list each,
-// so a column added by a migration is bound in one place.
+// Typed inserts of the rows the stages write (trajectories, models, evaluation results): one
+// column list each, so a column added by a migration is bound in one place.
 #pragma once
 
 #include <Eigen/Core>
@@ -43,5 +43,42 @@ struct ModelRow {
 
 /// Inserts `row` and returns its id.
 int64_t insertModel(Database& db, const ModelRow& row);
+
+/// An `eval_results` row: one task of one eval run (fmp eval). The path metrics are NULL when
+/// no path was measured.
+struct EvalResultRow {
+  int64_t eval_run_id{0};
+  int64_t problem_id{0};
+  std::optional<int64_t> trajectory_id;  ///< the stored path (--store-paths), if any
+  std::string status;
+  double time_s{0.0};
+  bool success_5cm{false}, success_1cm{false};
+  std::optional<double> length_rad, smoothness, jerk;
+  int64_t candidates_checked{0};
+  std::optional<double> min_clearance_m, min_self_clearance_m, max_step_rad;
+  std::optional<int64_t> waypoints;
+  std::optional<double> goal_distance_rad;
+  std::string details_json{"{}"};
+  int64_t run_id{0};
+};
+
+/// Inserts `row` and returns its id.
+int64_t insertEvalResult(Database& db, const EvalResultRow& row);
+
+/// A `diversity_results` row: the spread of one task's N candidates (fmp eval --diversity). The
+/// spreads are NULL when the task failed.
+struct DiversityResultRow {
+  int64_t eval_run_id{0};
+  int64_t problem_id{0};
+  int64_t run_id{0};
+  int64_t candidates{1};
+  std::optional<double> joint_diversity_rad, joint_diversity_std, ee_diversity_m, ee_diversity_std;
+  int64_t goal_reaching{0}, collision_free{0}, both_ok{0};
+  double time_s{0.0};
+  std::string details_json{"{}"};
+};
+
+/// Inserts `row` and returns its id.
+int64_t insertDiversityResult(Database& db, const DiversityResultRow& row);
 
 }  // namespace fmp::db
