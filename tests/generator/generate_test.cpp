@@ -220,6 +220,37 @@ TEST(SampleProblems, TheSphereScreenChangesNothingButSpeed) {
   }
 }
 
+TEST(GenerateSettingsFields, EverySettingRoundTripsAndTheJobFieldsAreNotSettings) {
+  GenerateSettings s;
+  s.problems_per_scene = 7;
+  s.seed = 99;
+  s.split = "val";
+  s.scene.points = 512;
+  s.scene.cloud = "camera";
+  s.scene.camera.base_T_camera = lookAt({1.5, 0.2, 1.1}, {0.4, 0.0, 0.1});
+  s.scene.camera.width = 64;
+  s.scene.camera.noise_std_m = 0.002;
+  s.scene.placement_tries = 50;
+  s.scene.base_clearance_m = 0.25;
+  s.scene.max_triangles_per_object = 5000;
+  s.problems.tries_per_problem = 20;
+  s.problems.check_resolution_rad = 0.02;
+  s.scene_retries = 2;
+  s.skip_barren_scenes = false;
+  s.spec_path = "a.json";  // the job, not a setting
+  s.scenes = 12;
+  const nlohmann::json j = fmp::settings::toJson(s);
+  EXPECT_EQ(j.size(), 13u);  // 12 flat fields and the camera object
+  EXPECT_FALSE(j.contains("spec_path") || j.contains("scenes") || j.contains("out"));
+  const auto back = fmp::settings::fromJson<GenerateSettings>(j, "run.json");
+  EXPECT_EQ(fmp::settings::toJson(back), j);
+  EXPECT_EQ(back.scene.camera.base_T_camera.matrix(), s.scene.camera.base_T_camera.matrix());
+  EXPECT_EQ(fmp::settings::hash(back), fmp::settings::hash(s));
+  // The default camera is the one fmp generate's flags default to.
+  EXPECT_EQ(GenerateSettings{}.scene.camera.base_T_camera.matrix(),
+            lookAt(kDefaultCameraEye, kDefaultCameraTarget).matrix());
+}
+
 TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   TempDir dir;
   GenerateSettings s;
