@@ -110,6 +110,7 @@ run() {
   local n=$1
   local t0
   t0=$(date +%s)
+  touch "$B/$n.start"  # the report counts this run's slow inputs: those newer than this file
   # The harness's user + system CPU seconds go to NAME.cpu (several harnesses may share a core).
   local rc=0
   TIMEFORMAT="%U %S"
@@ -137,7 +138,7 @@ for i in "${!pids[@]}"; do
   slowest=$(grep -o 'stat::slowest_unit_time_sec: *[0-9]*' "$B/$n.log" | grep -o '[0-9]*$' || echo "?")
   rss=$(grep -o 'stat::peak_rss_mb: *[0-9]*' "$B/$n.log" | grep -o '[0-9]*$' || echo "?")
   cpu=$(awk '{printf "%.0f", $1 + $2}' "$B/$n.cpu" 2>/dev/null || echo "?")
-  line="$n: $verdict, $execs executions in $(cat "$B/$n.wall" 2>/dev/null || echo "?") s ($cpu CPU s), coverage $cov edges, $ft features, corpus $(ls "$B/corpus/$n" | wc -l) inputs, slowest input $slowest s, peak RSS $rss MB, $(ls "$B/artifacts/" | grep -c "^$n-slow-unit-" || true) inputs over 1 s"
+  line="$n: $verdict, $execs executions in $(cat "$B/$n.wall" 2>/dev/null || echo "?") s ($cpu CPU s), coverage $cov edges, $ft features, corpus $(ls "$B/corpus/$n" | wc -l) inputs, slowest input $slowest s, peak RSS $rss MB, $(find "$B/artifacts" -name "$n-slow-unit-*" -newer "$B/$n.start" | wc -l) inputs over 1 s"
   echo "$line" | tee -a $B/fuzz-report.txt
   if [[ $verdict != ok ]]; then
     grep -E "ERROR|SUMMARY|Test unit written|timeout after|terminate called|what\(\)" "$B/$n.log" | head -n 8 >&2 || true
