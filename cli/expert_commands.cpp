@@ -1,7 +1,6 @@
 // `fmp expert`: fill a shard's problems with verified expert trajectories (resumable).
 #include <spdlog/spdlog.h>
 
-#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -84,15 +83,9 @@ void addExpertCommands(CLI::App& app, Action& action) {
       s->isolation = parseWorkerIsolation(*isolation);
       s->expert.checker = parseCheckerKind(*checker);
       if (!settings_file->empty()) {
-        std::ifstream in(*settings_file);
-        if (!in) throw Error(*settings_file + ": cannot read expert settings");
-        try {
-          const nlohmann::json j = nlohmann::json::parse(in);
-          s->expert = expert::ExpertSettings::fromJson(j);
-          if (checker_given) s->expert.checker = parseCheckerKind(*checker);
-        } catch (const nlohmann::json::parse_error& e) {
-          throw Error(*settings_file + ": not valid JSON: " + e.what());
-        }
+        s->expert =
+            expert::ExpertSettings::fromJson(readJsonFile(*settings_file, "expert settings"));
+        if (checker_given) s->expert.checker = parseCheckerKind(*checker);
       }
       const RobotModel robot = robotFor(*urdf, s->db_path);
       ProgressClock clock;

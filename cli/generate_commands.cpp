@@ -2,7 +2,6 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -22,15 +21,8 @@ Eigen::Vector3d parseVector(const std::string& text, const std::string& flag) {
 }
 
 generator::GenerateSettings readSettingsFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(path + ": cannot read generation settings");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(path + ": not valid JSON: " + e.what());
-  }
-  return settings::fromJson<generator::GenerateSettings>(j, path);
+  return settings::fromJson<generator::GenerateSettings>(readJsonFile(path, "generation settings"),
+                                                         path);
 }
 
 }  // namespace

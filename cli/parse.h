@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -10,6 +12,18 @@
 #include "fmp/core/error.h"
 
 namespace fmp::cli {
+
+/// A JSON file given to a flag; "<path>: cannot read <what>" or "<path>: not valid JSON: ..."
+/// otherwise.
+inline nlohmann::json readJsonFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot read " + what);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw Error(path + ": not valid JSON: " + e.what());
+  }
+}
 
 /// Numbers separated by commas, spaces or brackets. `expected` > 0 demands that many; the
 /// message names `option`, the text and the offending token.

@@ -130,16 +130,8 @@ void addTrain(CLI::App& app, Action& action) {
         s->model.scene_sa1_centers = 128;
       }
       if (!model_file->empty()) {
-        std::ifstream in(*model_file);
-        if (!in) throw Error(*model_file + ": cannot read the model config");
-        nlohmann::json j;
-        try {
-          j = nlohmann::json::parse(in);
-        } catch (const nlohmann::json::parse_error& e) {
-          throw Error(*model_file + ": not valid JSON: " + e.what());
-        }
         nlohmann::json merged = s->model.toJson();
-        merged.update(j);
+        merged.update(readJsonFile(*model_file, "the model config"));
         s->model = policy::ModelConfig::fromJson(merged, *model_file);
       }
       s->resume = !*no_resume;

@@ -197,15 +197,12 @@ Array makeArray(DType dtype, std::vector<uint8_t> bytes, const std::string& shap
   array.dtype = dtype;
   array.shape = shapeFromJson(shape_json, column);
   const auto item = static_cast<int64_t>(itemSize(dtype));
-  checkSpan(array.shape, item, shape_json, column);
+  checkSpan(array.shape, item, shape_json, column);  // so count * item fits in int64
   const int64_t count = array.elementCount();
-  if (count > std::numeric_limits<int64_t>::max() / item ||
-      static_cast<uint64_t>(count * item) != bytes.size()) {
+  if (static_cast<uint64_t>(count * item) != bytes.size()) {
     throw Error(column + ": blob has " + std::to_string(bytes.size()) + " bytes but shape " +
                 shapeToJson(array.shape) + " of " + dtypeName(dtype) + " needs " +
-                (count > std::numeric_limits<int64_t>::max() / item
-                     ? std::string("more than int64 can count")
-                     : std::to_string(count * item)));
+                std::to_string(count * item));
   }
   array.bytes = std::move(bytes);
   return array;

@@ -33,20 +33,8 @@ std::string ur5eUrdf() { return std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e
 /// A fresh directory under the system temp dir, removed when the object dies.
 using fmp::test::TempDir;
 
-template <typename Body>
-std::string errorMessage(Body&& body) {
-  try {
-    body();
-  } catch (const fmp::Error& e) {
-    return e.what();
-  }
-  return "<no fmp::Error>";
-}
-
-::testing::AssertionResult hasSubstr(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << text << "' does not contain '" << part << "'";
-}
+using fmp::test::errorMessage;
+using fmp::test::hasSubstr;
 
 int64_t count(db::Database& db, const std::string& table) {
   db::Statement st = db.prepare("SELECT count(*) FROM " + table);
