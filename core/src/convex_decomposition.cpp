@@ -37,7 +37,7 @@ std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings&
   settings.precision(17);
   settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|"
            << s.max_vertices_per_piece;
-  return contentHash(bytes + settings.str());
+  return hashDigits(contentHash(bytes + settings.str()));  // a file name: digits only
 }
 
 fs::path cacheFolder(const ConvexDecompositionSettings& s) {

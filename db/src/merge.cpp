@@ -197,7 +197,7 @@ std::string shardContentHash(Database& out, const std::vector<TableShape>& shape
             std::to_string(queryInt(out, "SELECT coalesce(max(id), 0) FROM " + shard + "." +
                                              quoteIdentifier(shape.name)));
   }
-  return "fnv1a64:" + contentHash(text);
+  return contentHash(text);
 }
 
 // SELECT expression giving the output value of `column` of a `shape` row aliased `s`.

@@ -367,13 +367,47 @@ LEFT JOIN (SELECT problem_id, count(*) AS verified FROM trajectories WHERE plann
 GROUP BY p.family, p.split;
 )sql";
 
+// v9: every stored hash in the one spelling of fmp::contentHash, "fnv1a64:<16 hex digits>".
+// Before it, URDF, spec, expert-settings, model-file and dataset hashes were stored as the bare
+// digits; exactly those values (16 lowercase hex digits) get the prefix in place, so rows keep
+// matching what this build computes (expert resume, robot and spec de-duplication, the mesh
+// check). Runs' settings records (runs.settings_json, eval_runs.settings_json) stay as written:
+// they record what a run was given, and a shard's merge identity is computed over its runs rows;
+// code that reads a hash from them reads either spelling (fmp::canonicalHash).
+constexpr const char* kSchemaV9 = R"sql(
+UPDATE robots SET urdf_hash = 'fnv1a64:' || urdf_hash
+  WHERE length(urdf_hash) = 16 AND urdf_hash NOT GLOB '*[^0-9a-f]*';
+UPDATE robots SET meshes_json = (
+    SELECT json_group_array(
+             CASE WHEN m.type = 'object' AND json_type(m.value, '$.hash') = 'text'
+                       AND length(json_extract(m.value, '$.hash')) = 16
+                       AND json_extract(m.value, '$.hash') NOT GLOB '*[^0-9a-f]*'
+                  THEN json_set(m.value, '$.hash', 'fnv1a64:' || json_extract(m.value, '$.hash'))
+                  ELSE json(m.value) END)
+    FROM (SELECT key, type, value FROM json_each(robots.meshes_json) ORDER BY key) m)
+  WHERE json_type(meshes_json) = 'array'
+    AND NOT EXISTS (SELECT 1 FROM json_each(robots.meshes_json) WHERE type <> 'object')
+    AND EXISTS (SELECT 1 FROM json_each(robots.meshes_json) e
+                WHERE json_type(e.value, '$.hash') = 'text'
+                  AND length(json_extract(e.value, '$.hash')) = 16
+                  AND json_extract(e.value, '$.hash') NOT GLOB '*[^0-9a-f]*');
+UPDATE specs SET hash = 'fnv1a64:' || hash
+  WHERE length(hash) = 16 AND hash NOT GLOB '*[^0-9a-f]*';
+UPDATE trajectories SET config_hash = 'fnv1a64:' || config_hash
+  WHERE length(config_hash) = 16 AND config_hash NOT GLOB '*[^0-9a-f]*';
+UPDATE models SET file_hash = 'fnv1a64:' || file_hash
+  WHERE length(file_hash) = 16 AND file_hash NOT GLOB '*[^0-9a-f]*';
+UPDATE models SET dataset_hash = 'fnv1a64:' || dataset_hash
+  WHERE length(dataset_hash) = 16 AND dataset_hash NOT GLOB '*[^0-9a-f]*';
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& migrations() {
   // Append new steps here; never edit a step that has shipped (existing files already ran it).
   static const std::vector<Migration> kMigrations = {
-      {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4},
-      {5, kSchemaV5}, {6, kSchemaV6}, {7, kSchemaV7}, {8, kSchemaV8},
+      {1, kSchemaV1}, {2, kSchemaV2}, {3, kSchemaV3}, {4, kSchemaV4}, {5, kSchemaV5},
+      {6, kSchemaV6}, {7, kSchemaV7}, {8, kSchemaV8}, {9, kSchemaV9},
   };
   return kMigrations;
 }

@@ -318,11 +318,14 @@ EvalRun openEvalRun(db::Database& db, const SuiteInfo& suite, const PlannerSpec&
   js["metrics"] = metricsJson(settings.metrics);
   js["study"] = diversity ? "diversity" : "table";
   if (!diversity) js["task_timeout_s"] = settings.task_timeout_s;
+  // The model enters the identity by its file hash's digits (see hashDigits), so an eval run
+  // started before hashes carried their prefix resumes.
   if (spec.isPolicy())
     js["model"] = model_json.is_object()
-                      ? nlohmann::json{{"file_hash", model_json.value("file_hash", std::string())}}
+                      ? nlohmann::json{{"file_hash",
+                                        hashDigits(model_json.value("file_hash", std::string()))}}
                       : nlohmann::json(nullptr);
-  const std::string config_hash = "fnv1a64:" + contentHash(js.dump());
+  const std::string config_hash = contentHash(js.dump());
   js["config_hash"] = config_hash;
   if (spec.isPolicy()) js["model"] = model_json;
   {

@@ -81,14 +81,17 @@ std::string hashProblems(db::Database& db, const std::vector<int64_t>& problem_i
       throw Error(db.path() + ": suite problem " + std::to_string(id) + " is missing");
     std::string row;
     for (int c = 0; c < 11; ++c) {
-      const std::string field =
+      std::string field =
           st.columnType(c) == db::ColumnType::Blob ? blobText(st, c) : st.columnText(c);
+      // The URDF hash and each row's hash enter by their digits (hashDigits), so a suite hashes
+      // as it did when it was made, before those hashes carried their prefix.
+      if (c == 1) field = hashDigits(field);
       // Length-prefixed fields, so no two different rows serialise alike.
       row += std::to_string(field.size()) + ":" + field + ";";
     }
-    text += contentHash(row);
+    text += hashDigits(contentHash(row));
   }
-  return "fnv1a64:" + contentHash(std::to_string(problem_ids.size()) + "|" + text);
+  return contentHash(std::to_string(problem_ids.size()) + "|" + text);
 }
 
 std::string computeSuiteHash(db::Database& db, int64_t suite_id) {

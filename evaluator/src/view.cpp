@@ -12,6 +12,7 @@
 #include "fmp/core/collision_checker.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
+#include "fmp/core/hash.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
 #include "fmp/core/tessellate.h"
@@ -480,7 +481,7 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
       } else if (o.model.empty()) {
         const std::string hash =
             policy::readModelMetadata(model_path).value("file_hash", std::string());
-        if (hash != model.value("file_hash", hash)) {
+        if (hash != canonicalHash(model.value("file_hash", hash))) {  // bare in pre-v9 runs
           note("no candidate fan: " + model_path + " has changed since eval run " +
                std::to_string(fan->eval_run_id) + " (file " + hash + ", the run's " +
                model.value("file_hash", std::string()) + "); give --model to draw with it anyway");

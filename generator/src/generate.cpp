@@ -529,20 +529,24 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
   job["urdf_hash"] = contentHash(robot.urdfText());
   db::Database db = db::Database::open(settings.out);
   // A resumed job must use the same robot and settings as the rows already there; a setting its
-  // run did not store (added since) counts as that setting's default.
+  // run did not store (added since) counts as that setting's default. Runs' settings records are
+  // kept as written, so a run from before schema v9 holds its hashes as bare digits.
   {
     db::Statement prior = db.prepare(
         "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, "
-        "'$.spec_hash') = ?1 "
+        "'$.spec_hash') IN (?1, ?3) "
         "AND json_extract(settings_json, '$.seed') = ?2 ORDER BY id DESC LIMIT 1");
     prior.bind(1, job["spec_hash"].get<std::string>());
     prior.bind(2, static_cast<int64_t>(settings.seed));
+    prior.bind(3, hashDigits(job["spec_hash"].get<std::string>()));
     if (prior.step()) {
       const nlohmann::json old = nlohmann::json::parse(prior.columnText(0));
       std::optional<std::string> differs = fmp::settings::firstDifference(old, settings);
-      if (!differs && old.value("urdf_hash", nlohmann::json()) != job["urdf_hash"])
-        differs = "urdf_hash = " + old.value("urdf_hash", nlohmann::json()).dump() +
-                  "; this run asks for " + job["urdf_hash"].dump();
+      const nlohmann::json old_urdf = old.value("urdf_hash", nlohmann::json());
+      if (!differs &&
+          !(old_urdf.is_string() && canonicalHash(old_urdf.get<std::string>()) == job["urdf_hash"]))
+        differs =
+            "urdf_hash = " + old_urdf.dump() + "; this run asks for " + job["urdf_hash"].dump();
       if (differs)
         throw Error(settings.out + ": already holds scenes of '" + spec.name + "' with seed " +
                     std::to_string(settings.seed) + " made with " + *differs +
@@ -564,7 +568,7 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
     }
     CollisionWorld world(robot);
     SphereChecker screen(robot);
-    const uint64_t family_key = std::stoull(contentHash(spec.name), nullptr, 16);
+    const uint64_t family_key = fnv1a64(spec.name);
     for (int i = 0; i < settings.scenes; ++i) {
       const uint64_t scene_seed =
           deriveSeed(settings.seed, {family_key, static_cast<uint64_t>(i)}) & 0x7FFFFFFFFFFFFFFFULL;

@@ -51,7 +51,7 @@ std::string fileHash(const std::string& path) {
   if (!in) throw Error(path + ": cannot read the file");
   std::ostringstream bytes;
   bytes << in.rdbuf();
-  return "fnv1a64:" + contentHash(bytes.str());
+  return contentHash(bytes.str());
 }
 
 nlohmann::json optionsJson(const ImportOptions& options) {

@@ -39,6 +39,19 @@ std::string readBytes(const std::string& path) {
   return ss.str();
 }
 
+/// The hashes a model file records (dataset, robot URDF) in contentHash's spelling: files written
+/// before it carry bare digits.
+void canonicalizeHashes(nlohmann::json& metadata) {
+  if (!metadata.is_object()) return;
+  if (metadata.contains("dataset_hash") && metadata["dataset_hash"].is_string())
+    metadata["dataset_hash"] = canonicalHash(metadata["dataset_hash"].get<std::string>());
+  if (metadata.contains("robot") && metadata["robot"].is_object()) {
+    nlohmann::json& robot = metadata["robot"];
+    if (robot.contains("urdf_hash") && robot["urdf_hash"].is_string())
+      robot["urdf_hash"] = canonicalHash(robot["urdf_hash"].get<std::string>());
+  }
+}
+
 }  // namespace
 
 std::string torchMessage(const std::exception& e) {
@@ -78,6 +91,7 @@ ModelFile openModelFile(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": model metadata is not valid JSON: " + e.what());
   }
+  canonicalizeHashes(file.metadata);
   return file;
 }
 

@@ -413,7 +413,7 @@ TrainResult Trainer::run() {
     if (const auto differs = s_.resumeMismatch(meta["settings"]))
       throw Error(ckpt + ": checkpoint was made with other settings or data (" + *differs +
                   "); delete it or pass --no-resume");
-    if (meta["dataset_hash"] != data_.hash)
+    if (canonicalHash(meta.value("dataset_hash", std::string())) != data_.hash)
       throw Error(ckpt +
                   ": checkpoint was made on other training rows (dataset hash differs); delete it "
                   "or pass --no-resume");

@@ -362,6 +362,95 @@ TEST(SchemaTest, VersionFourResultsFileKeepsEveryRowAndGainsTheViews) {
   EXPECT_EQ(a.columnText(0), "[0.0,2.0]");
 }
 
+TEST(SchemaTest, VersionNinePrefixesTheBareHashesOfOlderFilesAndNothingElse) {
+  TempDir dir;
+  const std::string path = dir.file("v8.db");
+  const std::string bare = "0123456789abcdef", other = "fedcba9876543210";
+  const std::string run_settings =
+      "{\"spec_hash\":\"" + bare + "\",\"urdf_hash\":\"" + bare + "\"}";
+  {
+    sqlite3* raw = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+    std::string sql;
+    for (const Migration& m : migrations()) {
+      if (m.version <= 8) sql += m.sql;
+    }
+    sql += "PRAGMA user_version = 8; PRAGMA application_id = " + std::to_string(kApplicationId) +
+           ";"
+           "INSERT INTO runs (kind, code_version, settings_json, started_at) VALUES ('generate', "
+           "'v8', '" +
+           run_settings +
+           "', 't');"
+           "INSERT INTO robots (run_id, name, urdf_path, urdf_hash, dof, joint_names_json, "
+           "base_link, tip_link, meshes_json) VALUES "
+           "(1, 'a', 'a.urdf', '" +
+           bare +
+           "', 1, '[\"j\"]', 'b', 't', "
+           "'[{\"link\":\"l1\",\"path\":\"m1.stl\",\"hash\":\"" +
+           bare +
+           "\"},"
+           "{\"link\":\"l2\",\"path\":\"m2.stl\",\"hash\":\"sha256:00\"},"
+           "{\"link\":\"l3\",\"path\":\"m3.stl\",\"hash\":\"" +
+           other +
+           "\"}]'),"
+           "(1, 'b', 'b.urdf', 'fnv1a64:" +
+           other +
+           "', 1, '[\"j\"]', 'b', 't', '[]'),"
+           "(1, 'c', 'c.urdf', 'sha256:00', 1, '[\"j\"]', 'b', 't', NULL);"
+           "INSERT INTO specs (run_id, name, family, split, json, hash) VALUES "
+           "(1, 's', 's', 'train', '{}', '" +
+           bare +
+           "'), (1, 't', 't', 'train', '{}', 'ABCDEF0123456789');"
+           "INSERT INTO scenes (run_id, family, seed, base_pose) VALUES (1, 's', 1, zeroblob(128));"
+           "INSERT INTO problems (run_id, scene_id, robot_id, family, split, start, start_shape, "
+           "goal, goal_shape, goal_pose) VALUES (1, 1, 1, 's', 'train', zeroblob(8), '[1]', "
+           "zeroblob(8), '[1]', zeroblob(128));"
+           "INSERT INTO trajectories (run_id, problem_id, planner, status, config_hash) VALUES "
+           "(1, 1, 'expert', 'failed', '" +
+           bare +
+           "'), (1, 1, 'rrtc', 'failed', NULL),"
+           "(1, 1, 'fmp-10', 'failed', 'fnv1a64:" +
+           other +
+           "');"
+           "INSERT INTO models (run_id, name, path, file_hash, config_json, normalization_json, "
+           "dataset_hash) VALUES (1, 'm', 'm.pt', '" +
+           bare + "', '{}', '{}', '" + other +
+           "'),"
+           "(1, 'n', 'n.pt', NULL, '{}', '{}', 'unknown');";
+    ASSERT_EQ(sqlite3_exec(raw, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sqlite3_errmsg(raw);
+    sqlite3_close(raw);
+  }
+  Database dut = Database::open(path);
+  EXPECT_EQ(dut.schemaVersion(), 9);
+  const auto column = [&](const std::string& sql) {
+    std::string out;
+    Statement st = dut.prepare(sql);
+    while (st.step())
+      out += (st.columnType(0) == ColumnType::Null ? "NULL" : st.columnText(0)) + "|";
+    return out;
+  };
+  const std::string p = "fnv1a64:";
+  EXPECT_EQ(column("SELECT urdf_hash FROM robots ORDER BY id"),
+            p + bare + "|" + p + other + "|sha256:00|");
+  // Each mesh's hash, in order, every other field kept.
+  EXPECT_EQ(column("SELECT meshes_json FROM robots ORDER BY id"),
+            "[{\"link\":\"l1\",\"path\":\"m1.stl\",\"hash\":\"" + p + bare +
+                "\"},{\"link\":\"l2\",\"path\":\"m2.stl\",\"hash\":\"sha256:00\"},"
+                "{\"link\":\"l3\",\"path\":\"m3.stl\",\"hash\":\"" +
+                p + other + "\"}]|[]|NULL|");
+  EXPECT_EQ(column("SELECT hash FROM specs ORDER BY id"), p + bare + "|ABCDEF0123456789|");
+  EXPECT_EQ(column("SELECT config_hash FROM trajectories ORDER BY id"),
+            p + bare + "|NULL|" + p + other + "|");
+  EXPECT_EQ(column("SELECT file_hash || ' ' || dataset_hash FROM models WHERE id = 1"),
+            p + bare + " " + p + other + "|");
+  EXPECT_EQ(
+      column("SELECT coalesce(file_hash, 'NULL') || ' ' || dataset_hash FROM models WHERE id = 2"),
+      "NULL unknown|");
+  // A run's settings record stays as written (it is a record, and merge identity reads it).
+  EXPECT_EQ(column("SELECT settings_json FROM runs"), run_settings + "|");
+}
+
 class SchemaV1Test : public ::testing::Test {
  protected:
   TempDir dir_;

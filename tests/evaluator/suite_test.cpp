@@ -54,6 +54,26 @@ TEST(SuiteTest, HashIsStableAcrossFilesAndIdsAndChangesWithContent) {
   }
 }
 
+TEST(SuiteTest, HashIsTheSameWhetherTheRobotsUrdfHashIsPrefixedOrBare) {
+  // A suite made before schema v9 hashed the bare URDF hash; v9 prefixes the robots rows in
+  // place, and the suite must still verify (and keep its hash, which eval runs are keyed on).
+  test::TempDir dir;
+  const std::string path = dir.file("a.db");
+  const SuiteInfo a = test::makeSyntheticSuite(path);
+  db::Database db = db::Database::open(path);
+  db::Statement prefixed = db.prepare(
+      "SELECT count(*), sum(urdf_hash LIKE 'fnv1a64:%' AND length(urdf_hash) = 24) FROM robots");
+  ASSERT_TRUE(prefixed.step());
+  EXPECT_GT(prefixed.columnInt64(0), 0);
+  EXPECT_EQ(prefixed.columnInt64(1), prefixed.columnInt64(0));
+  EXPECT_NO_THROW(verifySuite(db, a));
+  db.exec("UPDATE robots SET urdf_hash = substr(urdf_hash, 9)");
+  EXPECT_EQ(computeSuiteHash(db, a.id), a.hash);
+  // The URDF hash does count: another robot's hash gives another suite hash.
+  db.exec("UPDATE robots SET urdf_hash = 'fnv1a64:0000000000000000'");
+  EXPECT_NE(computeSuiteHash(db, a.id), a.hash);
+}
+
 TEST(SuiteTest, SuiteRowsCannotBeChangedAndTamperingIsDetected) {
   test::TempDir dir;
   const std::string path = dir.file("s.db");

@@ -349,6 +349,16 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
         "UPDATE runs SET settings_json = json_remove(settings_json, '$.settings_hash', "
         "'$.camera', '$.base_clearance_m', '$.max_triangles_per_object', '$.scene_retries', "
         "'$.check_resolution_rad', '$.skip_barren_scenes') WHERE kind = 'generate'");
+    // Before schema v9 the run recorded its spec and URDF hashes as bare digits.
+    db.exec(
+        "UPDATE runs SET settings_json = json_set(settings_json, '$.spec_hash', "
+        "substr(json_extract(settings_json, '$.spec_hash'), 9), '$.urdf_hash', "
+        "substr(json_extract(settings_json, '$.urdf_hash'), 9)) WHERE kind = 'generate'");
+    db::Statement bare = db.prepare(
+        "SELECT count(*), sum(length(json_extract(settings_json, '$.spec_hash')) = 16) FROM runs "
+        "WHERE kind = 'generate'");
+    ASSERT_TRUE(bare.step());
+    EXPECT_EQ(bare.columnInt64(1), bare.columnInt64(0));
   }
   const GenerateReport old_run = generateShard(s, ur5e());
   EXPECT_EQ(old_run.scenes_skipped, 3);

@@ -85,7 +85,7 @@ S fromJson(const nlohmann::json& j, const std::string& where) {
 /// `fnv1a64:` hash of every listed field (absent ones at their defaults).
 template <class S>
 std::string hash(const S& s) {
-  return "fnv1a64:" + contentHash(toJson(s).dump());
+  return contentHash(toJson(s).dump());
 }
 
 /// The first listed field whose value in `stored` (a field it lacks counting as its default)

@@ -9,7 +9,7 @@ namespace fmp::db {
 class Database;
 
 /// Schema version this build writes and reads (`PRAGMA user_version`).
-constexpr int kSchemaVersion = 8;
+constexpr int kSchemaVersion = 9;
 
 /// `PRAGMA application_id` of every fmp database: "FMP1" in ASCII.
 constexpr int32_t kApplicationId = 0x464D5031;
