@@ -253,285 +253,341 @@ RobotModel RobotModel::fromUrdfFile(const std::string& path, const RobotLoadOpti
   return fromUrdfString(xml, path, fs::path(path).parent_path().string(), opts);
 }
 
-RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string& source,
-                                      const std::string& base_dir,
-                                      const RobotLoadOptions& options) {
+namespace {
+
+/// The URDF parsed by urdfdom after the XML pre-pass; urdfdom's own complaints are quoted.
+urdf::ModelInterfaceSharedPtr parseUrdf(const std::string& xml, const std::string& source) {
   // TinyXML 2.6 once read 6 bytes starting 8 bytes past the text's terminating NUL (fuzz/urdf_fuzz,
   // fuzz/known/urdf/): both parsers get the text followed by zeros, so a short overrun of that
   // kind reads zeros inside the buffer. The text they see is unchanged (it ends at the first NUL).
   std::string padded = xml;
   padded.append(kXmlPadding, '\0');
   prepassXml(padded, source);
-  urdf::ModelInterfaceSharedPtr urdf;
-  {
-    std::lock_guard<std::mutex> lock(consoleMutex());
-    CapturedConsole console;
-    console_bridge::useOutputHandler(&console);
-    urdf = urdf::parseURDF(padded);
-    console_bridge::restorePreviousOutputHandler();
-    if (!urdf) {
-      throw Error(source + ": not a valid URDF" +
-                  (console.text().empty() ? std::string() : ": " + console.text()));
+  std::lock_guard<std::mutex> lock(consoleMutex());
+  CapturedConsole console;
+  console_bridge::useOutputHandler(&console);
+  urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(padded);
+  console_bridge::restorePreviousOutputHandler();
+  if (!urdf) {
+    throw Error(source + ": not a valid URDF" +
+                (console.text().empty() ? std::string() : ": " + console.text()));
+  }
+  return urdf;
+}
+
+/// The robot config JSON (stored text or file), or null when there is none.
+nlohmann::json readRobotConfig(const RobotLoadOptions& options, const std::string& where) {
+  if (options.config_text.empty() && options.config_path.empty()) return nullptr;
+  try {
+    return nlohmann::json::parse(options.config_text.empty()
+                                     ? readFile(options.config_path, "robot config")
+                                     : options.config_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(where + ": not valid JSON: " + e.what());
+  }
+}
+
+/// Links in breadth-first order from the root, so parents come before children.
+std::vector<urdf::LinkConstSharedPtr> linksInOrder(const urdf::ModelInterface& urdf,
+                                                   const std::string& source) {
+  const urdf::LinkConstSharedPtr root = urdf.getRoot();
+  if (!root) throw Error(source + ": no root link");
+  std::vector<urdf::LinkConstSharedPtr> order{root};
+  for (size_t i = 0; i < order.size(); ++i) {
+    for (const urdf::JointSharedPtr& uj : order[i]->child_joints)
+      order.push_back(urdf.getLink(uj->child_link_name));
+  }
+  return order;
+}
+
+/// The joint above link `child` (parent index from `link_index`), its type, axis and limits
+/// checked.
+Joint convertJoint(const urdf::Joint& uj, int child, const std::map<std::string, int>& link_index,
+                   const std::string& source) {
+  Joint joint;
+  joint.name = uj.name;
+  const std::string where = source + ": joint '" + uj.name + "'";
+  switch (uj.type) {
+    case urdf::Joint::REVOLUTE:
+      joint.type = JointType::Revolute;
+      break;
+    case urdf::Joint::CONTINUOUS:
+      joint.type = JointType::Continuous;
+      break;
+    case urdf::Joint::PRISMATIC:
+      joint.type = JointType::Prismatic;
+      break;
+    case urdf::Joint::FIXED:
+      joint.type = JointType::Fixed;
+      break;
+    case urdf::Joint::FLOATING:
+    case urdf::Joint::PLANAR:
+    default:
+      throw Error(where + ": type '" +
+                  std::string(uj.type == urdf::Joint::FLOATING ? "floating"
+                              : uj.type == urdf::Joint::PLANAR ? "planar"
+                                                               : "unknown") +
+                  "' is not supported (use revolute, continuous, prismatic or fixed)");
+  }
+  joint.parent_link = link_index.at(uj.parent_link_name);
+  joint.child_link = child;
+  joint.parent_T_joint = toIsometry(uj.parent_to_joint_origin_transform);
+  if (joint.movable()) {
+    const Eigen::Vector3d axis(uj.axis.x, uj.axis.y, uj.axis.z);
+    if (!(axis.norm() > 1e-12)) throw Error(where + ": <axis> must not be zero");
+    joint.axis = axis.normalized();
+  }
+  if (joint.type == JointType::Revolute || joint.type == JointType::Prismatic) {
+    if (!uj.limits)
+      throw Error(where + ": a " + jointTypeName(joint.type) + " joint needs <limit>");
+    joint.lower = uj.limits->lower;
+    joint.upper = uj.limits->upper;
+    if (!(joint.lower <= joint.upper)) {
+      throw Error(where + ": <limit> lower " + std::to_string(joint.lower) + " > upper " +
+                  std::to_string(joint.upper));
     }
   }
+  if (uj.limits) joint.max_velocity = uj.limits->velocity;
+  return joint;
+}
+
+}  // namespace
+
+/// The steps of fromUrdfString, each filling its part of the model.
+struct RobotModel::Loader {
+  /// Links, their collision shapes (meshes as convex pieces or whole, recorded in link_meshes_)
+  /// and the joint above each, from the links in parent-first order.
+  static void readLinksAndJoints(RobotModel& model,
+                                 const std::vector<urdf::LinkConstSharedPtr>& order,
+                                 const std::string& source, const fs::path& urdf_dir,
+                                 const RobotLoadOptions& options) {
+    std::map<std::string, int> link_index;
+    for (size_t i = 0; i < order.size(); ++i) link_index[order[i]->name] = static_cast<int>(i);
+    model.links_.resize(order.size());
+    for (size_t i = 0; i < order.size(); ++i) {
+      const urdf::Link& ul = *order[i];
+      Link& link = model.links_[i];
+      link.name = ul.name;
+      std::vector<urdf::CollisionSharedPtr> collisions = ul.collision_array;
+      if (collisions.empty() && ul.collision) collisions.push_back(ul.collision);
+      for (size_t c = 0; c < collisions.size(); ++c) {
+        const std::string where =
+            source + ": link '" + ul.name + "' collision " + std::to_string(c);
+        addCollision(model, link, convertCollision(*collisions[c], where, urdf_dir, options), where,
+                     options);
+      }
+      if (i == 0) continue;
+      link.parent_joint = static_cast<int>(model.joints_.size());
+      model.joints_.push_back(
+          convertJoint(*ul.parent_joint, static_cast<int>(i), link_index, source));
+    }
+    // Mimic references (after all joints exist). Joints are in BFS order, so a mimic of a later
+    // joint is evaluated with a two-pass fill (see kinematics.cpp).
+    for (size_t i = 1; i < order.size(); ++i) {
+      const urdf::Joint& uj = *order[i]->parent_joint;
+      if (!uj.mimic) continue;
+      Joint& joint = model.joints_[static_cast<size_t>(model.links_[i].parent_joint)];
+      auto it = std::find_if(model.joints_.begin(), model.joints_.end(),
+                             [&](const Joint& j) { return j.name == uj.mimic->joint_name; });
+      if (it == model.joints_.end()) {
+        throw Error(source + ": joint '" + uj.name + "': <mimic joint='" + uj.mimic->joint_name +
+                    "'> names no joint");
+      }
+      joint.mimic_of = static_cast<int>(it - model.joints_.begin());
+      joint.mimic_multiplier = uj.mimic->multiplier;
+      joint.mimic_offset = uj.mimic->offset;
+    }
+  }
+
+  /// One collision shape of `link`; a mesh becomes its convex pieces in LinkMeshMode::Pieces.
+  static void addCollision(RobotModel& model, Link& link, PlacedShape placed,
+                           const std::string& where, const RobotLoadOptions& options) {
+    const auto* mesh = std::get_if<Mesh>(&placed.shape);
+    if (!mesh) {
+      link.collision.push_back(std::move(placed));
+      return;
+    }
+    LinkMeshInfo info;
+    info.link = link.name;
+    info.file = mesh->source;
+    if (options.link_meshes == LinkMeshMode::Pieces) {
+      const ConvexDecomposition d =
+          decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
+      info.decomposed = d.decomposed;
+      info.pieces = static_cast<int>(d.pieces.size());
+      info.mesh_volume_m3 = d.mesh_volume;
+      info.hull_volume_m3 = d.hull_volume;
+      for (size_t k = 0; k < d.pieces.size(); ++k) {
+        PlacedShape piece;
+        piece.parent_T_shape = placed.parent_T_shape;
+        piece.shape =
+            Mesh{std::make_shared<TriangleMesh>(d.pieces[k]),
+                 d.decomposed ? mesh->source + "#piece" + std::to_string(k) : mesh->source};
+        link.collision.push_back(std::move(piece));
+      }
+    } else {
+      info.mesh_volume_m3 = meshVolume(*mesh->mesh);
+      info.hull_volume_m3 = meshVolume(convexHull(*mesh->mesh));
+      link.collision.push_back(std::move(placed));
+    }
+    model.link_meshes_.push_back(std::move(info));
+  }
+
+  /// Each link's body (fixed joints folded into their parent) and its movable ancestors.
+  static void findBodies(RobotModel& model) {
+    model.ancestors_.resize(model.links_.size());
+    for (size_t i = 0; i < model.links_.size(); ++i) {
+      Link& link = model.links_[i];
+      if (link.parent_joint < 0) {
+        link.body = static_cast<int>(i);
+        continue;
+      }
+      const Joint& pj = model.joints_[static_cast<size_t>(link.parent_joint)];
+      link.body = pj.movable() ? static_cast<int>(i)
+                               : model.links_[static_cast<size_t>(pj.parent_link)].body;
+      model.ancestors_[i] = model.ancestors_[static_cast<size_t>(pj.parent_link)];
+      if (pj.movable()) model.ancestors_[i].push_back(link.parent_joint);
+    }
+    for (size_t i = 0; i < model.links_.size(); ++i) {
+      if (model.links_[i].body == static_cast<int>(i)) model.bodies_.push_back(static_cast<int>(i));
+    }
+  }
+
+  /// Base and tip (named, or the root and the end of the longest movable chain), the chain's
+  /// joints between them and its limits.
+  static void choosePlanningChain(RobotModel& model, const std::string& base_name,
+                                  const std::string& tip_name, const std::string& source) {
+    model.base_link_ = 0;
+    if (!base_name.empty()) {
+      model.base_link_ = model.findLink(base_name);
+      if (model.base_link_ < 0)
+        throw Error(source + ": base link '" + base_name + "' is not a link of robot '" +
+                    model.name_ + "'");
+    }
+    auto isBelow = [&](int link, int ancestor) {
+      for (int l = link; l >= 0;) {
+        if (l == ancestor) return true;
+        const int pj = model.links_[static_cast<size_t>(l)].parent_joint;
+        l = pj < 0 ? -1 : model.joints_[static_cast<size_t>(pj)].parent_link;
+      }
+      return false;
+    };
+    if (!tip_name.empty()) {
+      model.tip_link_ = model.findLink(tip_name);
+      if (model.tip_link_ < 0)
+        throw Error(source + ": tip link '" + tip_name + "' is not a link of robot '" +
+                    model.name_ + "'");
+    } else {
+      size_t best_movable = 0, best_depth = 0;
+      model.tip_link_ = model.base_link_;
+      for (size_t i = 0; i < model.links_.size(); ++i) {
+        if (!isBelow(static_cast<int>(i), model.base_link_)) continue;
+        size_t depth = 0;
+        for (int l = static_cast<int>(i); model.links_[static_cast<size_t>(l)].parent_joint >= 0;
+             l = model
+                     .joints_[static_cast<size_t>(
+                         model.links_[static_cast<size_t>(l)].parent_joint)]
+                     .parent_link) {
+          ++depth;
+        }
+        const size_t movable = model.ancestors_[i].size();
+        if (movable > best_movable || (movable == best_movable && depth > best_depth)) {
+          best_movable = movable;
+          best_depth = depth;
+          model.tip_link_ = static_cast<int>(i);
+        }
+      }
+    }
+    if (!isBelow(model.tip_link_, model.base_link_)) {
+      throw Error(source + ": tip link '" +
+                  model.links_[static_cast<size_t>(model.tip_link_)].name +
+                  "' is not below base link '" +
+                  model.links_[static_cast<size_t>(model.base_link_)].name + "'");
+    }
+    const std::vector<int>& base_ancestors =
+        model.ancestors_[static_cast<size_t>(model.base_link_)];
+    for (int j : model.ancestors_[static_cast<size_t>(model.tip_link_)]) {
+      if (std::find(base_ancestors.begin(), base_ancestors.end(), j) != base_ancestors.end())
+        continue;
+      if (model.joints_[static_cast<size_t>(j)].mimic_of >= 0) continue;  // follows its source
+      model.joints_[static_cast<size_t>(j)].chain_index = static_cast<int>(model.chain_.size());
+      model.chain_.push_back(j);
+    }
+    if (model.chain_.empty()) {
+      throw Error(source + ": no movable joint between base link '" +
+                  model.links_[static_cast<size_t>(model.base_link_)].name + "' and tip link '" +
+                  model.links_[static_cast<size_t>(model.tip_link_)].name + "'");
+    }
+    model.lower_.resize(model.dof());
+    model.upper_.resize(model.dof());
+    for (int i = 0; i < model.dof(); ++i) {
+      const Joint& j = model.joints_[static_cast<size_t>(model.chain_[static_cast<size_t>(i)])];
+      const bool unbounded = j.type == JointType::Continuous;
+      model.lower_[i] = unbounded ? -M_PI : j.lower;
+      model.upper_[i] = unbounded ? M_PI : j.upper;
+    }
+  }
+
+  /// The values of the movable joints outside the chain: 0 (clamped into the limits), then the
+  /// config's held_joints, then the options'.
+  static void holdJoints(RobotModel& model, const nlohmann::json& config,
+                         const RobotLoadOptions& options, const std::string& source,
+                         const std::string& config_where) {
+    std::map<std::string, double> held;
+    if (config.contains("held_joints") && config["held_joints"].is_object()) {
+      for (const auto& [k, v] : config["held_joints"].items()) {
+        if (!v.is_number())
+          throw Error(config_where + ": /held_joints/" + k + ": expected a number");
+        held[k] = v.get<double>();
+      }
+    }
+    for (const auto& [k, v] : options.held_joint_values) held[k] = v;
+    for (Joint& j : model.joints_) {
+      if (j.movable() && j.chain_index < 0) j.held_value = std::clamp(0.0, j.lower, j.upper);
+    }
+    for (const auto& [name, value] : held) {
+      const int idx = model.jointIndex(name);
+      Joint& j = model.joints_[static_cast<size_t>(idx)];
+      if (j.chain_index >= 0) {
+        throw Error(source + ": joint '" + name + "' is in the planning chain; it cannot be held");
+      }
+      if (!j.movable()) throw Error(source + ": joint '" + name + "' is fixed; it cannot be held");
+      if (value < j.lower || value > j.upper) {
+        throw Error(source + ": held value " + std::to_string(value) + " of joint '" + name +
+                    "' is outside its limits [" + std::to_string(j.lower) + ", " +
+                    std::to_string(j.upper) + "]");
+      }
+      j.held_value = value;
+    }
+  }
+};
+
+RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string& source,
+                                      const std::string& base_dir,
+                                      const RobotLoadOptions& options) {
+  const urdf::ModelInterfaceSharedPtr urdf = parseUrdf(xml, source);
   RobotModel model;
   model.name_ = urdf->getName();
   model.source_ = source;
   model.urdf_text_ = xml;
   model.link_mesh_mode_ = options.link_meshes;
-  const fs::path urdf_dir = base_dir.empty() ? fs::current_path() : fs::path(base_dir);
-
-  // Optional robot config: defaults for base/tip and held joints, disabled pairs (read later).
-  nlohmann::json config;
+  // Optional robot config: defaults for base/tip and held joints, disabled pairs (read last).
   const std::string config_where =
       options.config_text.empty() ? options.config_path : source + " (stored robot config)";
-  if (!options.config_text.empty() || !options.config_path.empty()) {
-    try {
-      config = nlohmann::json::parse(options.config_text.empty()
-                                         ? readFile(options.config_path, "robot config")
-                                         : options.config_text);
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(config_where + ": not valid JSON: " + e.what());
-    }
+  const nlohmann::json config = readRobotConfig(options, config_where);
+  if (!options.config_text.empty() || !options.config_path.empty())
     model.config_path_ = options.config_path;
-  }
 
-  // Links and joints in breadth-first order from the root, so parents come before children.
-  const urdf::LinkConstSharedPtr root = urdf->getRoot();
-  if (!root) throw Error(source + ": no root link");
-  std::vector<urdf::LinkConstSharedPtr> order{root};
-  std::map<std::string, int> link_index{{root->name, 0}};
-  for (size_t i = 0; i < order.size(); ++i) {
-    for (const urdf::JointSharedPtr& uj : order[i]->child_joints) {
-      const urdf::LinkConstSharedPtr child = urdf->getLink(uj->child_link_name);
-      link_index[child->name] = static_cast<int>(order.size());
-      order.push_back(child);
-    }
-  }
-  model.links_.resize(order.size());
-  for (size_t i = 0; i < order.size(); ++i) {
-    const urdf::Link& ul = *order[i];
-    Link& link = model.links_[i];
-    link.name = ul.name;
-    std::vector<urdf::CollisionSharedPtr> collisions = ul.collision_array;
-    if (collisions.empty() && ul.collision) collisions.push_back(ul.collision);
-    for (size_t c = 0; c < collisions.size(); ++c) {
-      const std::string where = source + ": link '" + ul.name + "' collision " + std::to_string(c);
-      PlacedShape placed = convertCollision(*collisions[c], where, urdf_dir, options);
-      const auto* mesh = std::get_if<Mesh>(&placed.shape);
-      if (!mesh) {
-        link.collision.push_back(std::move(placed));
-        continue;
-      }
-      LinkMeshInfo info;
-      info.link = ul.name;
-      info.file = mesh->source;
-      if (options.link_meshes == LinkMeshMode::Pieces) {
-        const ConvexDecomposition d =
-            decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
-        info.decomposed = d.decomposed;
-        info.pieces = static_cast<int>(d.pieces.size());
-        info.mesh_volume_m3 = d.mesh_volume;
-        info.hull_volume_m3 = d.hull_volume;
-        for (size_t k = 0; k < d.pieces.size(); ++k) {
-          PlacedShape piece;
-          piece.parent_T_shape = placed.parent_T_shape;
-          piece.shape =
-              Mesh{std::make_shared<TriangleMesh>(d.pieces[k]),
-                   d.decomposed ? mesh->source + "#piece" + std::to_string(k) : mesh->source};
-          link.collision.push_back(std::move(piece));
-        }
-      } else {
-        info.mesh_volume_m3 = meshVolume(*mesh->mesh);
-        info.hull_volume_m3 = meshVolume(convexHull(*mesh->mesh));
-        link.collision.push_back(std::move(placed));
-      }
-      model.link_meshes_.push_back(std::move(info));
-    }
-    if (i == 0) continue;
-    const urdf::Joint& uj = *ul.parent_joint;
-    Joint joint;
-    joint.name = uj.name;
-    const std::string where = source + ": joint '" + uj.name + "'";
-    switch (uj.type) {
-      case urdf::Joint::REVOLUTE:
-        joint.type = JointType::Revolute;
-        break;
-      case urdf::Joint::CONTINUOUS:
-        joint.type = JointType::Continuous;
-        break;
-      case urdf::Joint::PRISMATIC:
-        joint.type = JointType::Prismatic;
-        break;
-      case urdf::Joint::FIXED:
-        joint.type = JointType::Fixed;
-        break;
-      case urdf::Joint::FLOATING:
-      case urdf::Joint::PLANAR:
-      default:
-        throw Error(where + ": type '" +
-                    std::string(uj.type == urdf::Joint::FLOATING ? "floating"
-                                : uj.type == urdf::Joint::PLANAR ? "planar"
-                                                                 : "unknown") +
-                    "' is not supported (use revolute, continuous, prismatic or fixed)");
-    }
-    joint.parent_link = link_index.at(uj.parent_link_name);
-    joint.child_link = static_cast<int>(i);
-    joint.parent_T_joint = toIsometry(uj.parent_to_joint_origin_transform);
-    if (joint.movable()) {
-      const Eigen::Vector3d axis(uj.axis.x, uj.axis.y, uj.axis.z);
-      if (!(axis.norm() > 1e-12)) throw Error(where + ": <axis> must not be zero");
-      joint.axis = axis.normalized();
-    }
-    if (joint.type == JointType::Revolute || joint.type == JointType::Prismatic) {
-      if (!uj.limits)
-        throw Error(where + ": a " + jointTypeName(joint.type) + " joint needs <limit>");
-      joint.lower = uj.limits->lower;
-      joint.upper = uj.limits->upper;
-      if (!(joint.lower <= joint.upper)) {
-        throw Error(where + ": <limit> lower " + std::to_string(joint.lower) + " > upper " +
-                    std::to_string(joint.upper));
-      }
-    }
-    if (uj.limits) joint.max_velocity = uj.limits->velocity;
-    link.parent_joint = static_cast<int>(model.joints_.size());
-    model.joints_.push_back(joint);
-  }
-  // Mimic references (after all joints exist).
-  for (size_t i = 1; i < order.size(); ++i) {
-    const urdf::Joint& uj = *order[i]->parent_joint;
-    if (!uj.mimic) continue;
-    Joint& joint = model.joints_[static_cast<size_t>(model.links_[i].parent_joint)];
-    auto it = std::find_if(model.joints_.begin(), model.joints_.end(),
-                           [&](const Joint& j) { return j.name == uj.mimic->joint_name; });
-    if (it == model.joints_.end()) {
-      throw Error(source + ": joint '" + uj.name + "': <mimic joint='" + uj.mimic->joint_name +
-                  "'> names no joint");
-    }
-    joint.mimic_of = static_cast<int>(it - model.joints_.begin());
-    joint.mimic_multiplier = uj.mimic->multiplier;
-    joint.mimic_offset = uj.mimic->offset;
-  }
-  // Mimic joints must come after their source in evaluation order; joints are in BFS order so
-  // a mimic of a later joint is evaluated with a two-pass fill (see kinematics.cpp).
-
-  // Bodies and ancestors.
-  model.ancestors_.resize(model.links_.size());
-  for (size_t i = 0; i < model.links_.size(); ++i) {
-    Link& link = model.links_[i];
-    if (link.parent_joint < 0) {
-      link.body = static_cast<int>(i);
-      continue;
-    }
-    const Joint& pj = model.joints_[static_cast<size_t>(link.parent_joint)];
-    link.body =
-        pj.movable() ? static_cast<int>(i) : model.links_[static_cast<size_t>(pj.parent_link)].body;
-    model.ancestors_[i] = model.ancestors_[static_cast<size_t>(pj.parent_link)];
-    if (pj.movable()) model.ancestors_[i].push_back(link.parent_joint);
-  }
-  for (size_t i = 0; i < model.links_.size(); ++i) {
-    if (model.links_[i].body == static_cast<int>(i)) model.bodies_.push_back(static_cast<int>(i));
-  }
-
-  // Planning chain.
-  auto configString = [&](const char* key) -> std::string {
+  Loader::readLinksAndJoints(model, linksInOrder(*urdf, source), source,
+                             base_dir.empty() ? fs::current_path() : fs::path(base_dir), options);
+  Loader::findBodies(model);
+  const auto configString = [&](const char* key) -> std::string {
     return config.contains(key) && config[key].is_string() ? config[key].get<std::string>() : "";
   };
-  std::string base_name =
-      !options.base_link.empty() ? options.base_link : configString("base_link");
-  std::string tip_name = !options.tip_link.empty() ? options.tip_link : configString("tip_link");
-  model.base_link_ = 0;
-  if (!base_name.empty()) {
-    model.base_link_ = model.findLink(base_name);
-    if (model.base_link_ < 0)
-      throw Error(source + ": base link '" + base_name + "' is not a link of robot '" +
-                  model.name_ + "'");
-  }
-  auto isBelow = [&](int link, int ancestor) {
-    for (int l = link; l >= 0;) {
-      if (l == ancestor) return true;
-      const int pj = model.links_[static_cast<size_t>(l)].parent_joint;
-      l = pj < 0 ? -1 : model.joints_[static_cast<size_t>(pj)].parent_link;
-    }
-    return false;
-  };
-  if (!tip_name.empty()) {
-    model.tip_link_ = model.findLink(tip_name);
-    if (model.tip_link_ < 0)
-      throw Error(source + ": tip link '" + tip_name + "' is not a link of robot '" + model.name_ +
-                  "'");
-  } else {
-    size_t best_movable = 0, best_depth = 0;
-    model.tip_link_ = model.base_link_;
-    for (size_t i = 0; i < model.links_.size(); ++i) {
-      if (!isBelow(static_cast<int>(i), model.base_link_)) continue;
-      size_t depth = 0;
-      for (int l = static_cast<int>(i); model.links_[static_cast<size_t>(l)].parent_joint >= 0;
-           l = model.joints_[static_cast<size_t>(model.links_[static_cast<size_t>(l)].parent_joint)]
-                   .parent_link) {
-        ++depth;
-      }
-      const size_t movable = model.ancestors_[i].size();
-      if (movable > best_movable || (movable == best_movable && depth > best_depth)) {
-        best_movable = movable;
-        best_depth = depth;
-        model.tip_link_ = static_cast<int>(i);
-      }
-    }
-  }
-  if (!isBelow(model.tip_link_, model.base_link_)) {
-    throw Error(source + ": tip link '" + model.links_[static_cast<size_t>(model.tip_link_)].name +
-                "' is not below base link '" +
-                model.links_[static_cast<size_t>(model.base_link_)].name + "'");
-  }
-  const std::vector<int>& base_ancestors = model.ancestors_[static_cast<size_t>(model.base_link_)];
-  for (int j : model.ancestors_[static_cast<size_t>(model.tip_link_)]) {
-    if (std::find(base_ancestors.begin(), base_ancestors.end(), j) != base_ancestors.end())
-      continue;
-    if (model.joints_[static_cast<size_t>(j)].mimic_of >= 0) continue;  // follows its source
-    model.joints_[static_cast<size_t>(j)].chain_index = static_cast<int>(model.chain_.size());
-    model.chain_.push_back(j);
-  }
-  if (model.chain_.empty()) {
-    throw Error(source + ": no movable joint between base link '" +
-                model.links_[static_cast<size_t>(model.base_link_)].name + "' and tip link '" +
-                model.links_[static_cast<size_t>(model.tip_link_)].name + "'");
-  }
-  model.lower_.resize(model.dof());
-  model.upper_.resize(model.dof());
-  for (int i = 0; i < model.dof(); ++i) {
-    const Joint& j = model.joints_[static_cast<size_t>(model.chain_[static_cast<size_t>(i)])];
-    const bool unbounded = j.type == JointType::Continuous;
-    model.lower_[i] = unbounded ? -M_PI : j.lower;
-    model.upper_[i] = unbounded ? M_PI : j.upper;
-  }
-
-  // Held joints: config defaults, overridden by options.
-  std::map<std::string, double> held;
-  if (config.contains("held_joints") && config["held_joints"].is_object()) {
-    for (const auto& [k, v] : config["held_joints"].items()) {
-      if (!v.is_number()) throw Error(config_where + ": /held_joints/" + k + ": expected a number");
-      held[k] = v.get<double>();
-    }
-  }
-  for (const auto& [k, v] : options.held_joint_values) held[k] = v;
-  for (Joint& j : model.joints_) {
-    if (j.movable() && j.chain_index < 0) j.held_value = std::clamp(0.0, j.lower, j.upper);
-  }
-  for (const auto& [name, value] : held) {
-    const int idx = model.jointIndex(name);
-    Joint& j = model.joints_[static_cast<size_t>(idx)];
-    if (j.chain_index >= 0) {
-      throw Error(source + ": joint '" + name + "' is in the planning chain; it cannot be held");
-    }
-    if (!j.movable()) throw Error(source + ": joint '" + name + "' is fixed; it cannot be held");
-    if (value < j.lower || value > j.upper) {
-      throw Error(source + ": held value " + std::to_string(value) + " of joint '" + name +
-                  "' is outside its limits [" + std::to_string(j.lower) + ", " +
-                  std::to_string(j.upper) + "]");
-    }
-    j.held_value = value;
-  }
+  Loader::choosePlanningChain(
+      model, !options.base_link.empty() ? options.base_link : configString("base_link"),
+      !options.tip_link.empty() ? options.tip_link : configString("tip_link"), source);
+  Loader::holdJoints(model, config, options, source, config_where);
 
   model.disabled_matrix_.assign(model.links_.size(), std::vector<char>(model.links_.size(), 0));
   model.addAdjacentPairs();

@@ -172,6 +172,8 @@ class RobotModel {
   Eigen::VectorXd randomConfiguration(Rng& rng) const;
 
  private:
+  struct Loader;  ///< the steps of fromUrdfString (robot_model.cpp)
+
   void loadConfig(const std::string& path);
   void loadConfigText(const std::string& text, const std::string& where);
   void addAdjacentPairs();
