@@ -24,3 +24,8 @@ add_test(NAME cli_generate_settings
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/generate_settings_test.sh $<TARGET_FILE:fmp>
                  ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
 set_tests_properties(cli_generate_settings PROPERTIES LABELS "unit" TIMEOUT 300)
+
+add_test(NAME cli_upgrade_v8
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/upgrade_test.sh $<TARGET_FILE:fmp>
+                 ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
+set_tests_properties(cli_upgrade_v8 PROPERTIES LABELS "unit" TIMEOUT 300)
