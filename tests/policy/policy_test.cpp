@@ -12,6 +12,7 @@
 
 #include "data.h"
 #include "db/fixtures.h"
+#include "fmp/core/hash.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/db/database.h"
@@ -542,6 +543,20 @@ TEST_F(PolicyData, ClearErrors) {
                           ModelConfig::fromJson({{"layer", 3}}, "cfg.json");
                         }),
                         "cfg.json: unknown model config key 'layer'"));
+}
+
+TEST(ModelFileHashes, AModelWrittenBeforeTheHashPrefixReadsInTheOneSpelling) {
+  // The shipped model was trained before schema v9: its metadata holds bare digits.
+  const std::string path = std::string(FMP_SOURCE_DIR) + "/models/ur5e-fmp.pt";
+  const nlohmann::json meta = readModelMetadata(path);
+  for (const std::string& hash : {meta.at("dataset_hash").get<std::string>(),
+                                  meta.at("robot").at("urdf_hash").get<std::string>(),
+                                  meta.at("file_hash").get<std::string>()}) {
+    EXPECT_EQ(hash.rfind("fnv1a64:", 0), 0u) << hash;
+    EXPECT_EQ(hash.size(), 24u) << hash;
+  }
+  EXPECT_EQ(meta.at("file_hash"), modelFileHash(path));
+  EXPECT_EQ(meta.at("robot").at("urdf_hash"), contentHash(ur5e().urdfText()));
 }
 
 TEST(PolicyConfig, DefaultModelHasAboutOnePointThreeMillionParameters) {
