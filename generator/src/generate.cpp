@@ -523,7 +523,8 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
   job["settings_hash"] = fmp::settings::hash(settings);
   job["spec"] = settings.spec_path;
   job["spec_name"] = spec.name;
-  job["spec_hash"] = contentHash(spec_text);
+  const std::string spec_hash = contentHash(spec_text);
+  job["spec_hash"] = spec_hash;
   job["scenes"] = settings.scenes;
   job["robot"] = robot.name();
   job["urdf_hash"] = contentHash(robot.urdfText());
@@ -536,9 +537,9 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
         "SELECT settings_json FROM runs WHERE kind = 'generate' AND json_extract(settings_json, "
         "'$.spec_hash') IN (?1, ?3) "
         "AND json_extract(settings_json, '$.seed') = ?2 ORDER BY id DESC LIMIT 1");
-    prior.bind(1, job["spec_hash"].get<std::string>());
+    prior.bind(1, spec_hash);
     prior.bind(2, static_cast<int64_t>(settings.seed));
-    prior.bind(3, hashDigits(job["spec_hash"].get<std::string>()));
+    prior.bind(3, hashDigits(spec_hash));
     if (prior.step()) {
       const nlohmann::json old = nlohmann::json::parse(prior.columnText(0));
       std::optional<std::string> differs = fmp::settings::firstDifference(old, settings);
