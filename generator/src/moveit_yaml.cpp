@@ -287,15 +287,301 @@ class JointCollector {
 
 }  // namespace
 
-/// The shapes of a moveit_msgs/CollisionObject: its primitives and meshes, each placed with the
-/// object pose times its own pose, named "<id>" or "<id>/<k>".
-static std::vector<Obstacle> objectShapes(const Field& object, const std::string& id,
-                                          const std::string& yaml_path) {
+// ---------------------------------------------------------------------------------------------
+// PlanningScene
+
+namespace {
+
+/// The keys of each message type as MoveIt, its YAML tools and robowflex write them; any other
+/// key is reported as ignored (one warning line per file), never dropped silently.
+using KeyList = std::initializer_list<const char*>;
+const KeyList kSceneKeys{"name",
+                         "robot_state",
+                         "robot_model_name",
+                         "fixed_frame_transforms",
+                         "allowed_collision_matrix",
+                         "link_padding",
+                         "link_scale",
+                         "object_colors",
+                         "world",
+                         "is_diff"};
+const KeyList kWorldKeys{"collision_objects", "octomap"};
+const KeyList kRobotStateKeys{"joint_state", "multi_dof_joint_state", "attached_collision_objects",
+                              "is_diff"};
+const KeyList kAttachedKeys{"link_name", "object", "touch_links", "detach_posture", "weight"};
+const KeyList kObjectKeys{
+    "header",   "id",         "pose",   "type",        "primitives",     "primitive_poses",
+    "meshes",   "mesh_poses", "planes", "plane_poses", "subframe_names", "subframe_poses",
+    "operation"};
+const KeyList kMeshKeys{"vertices", "triangles", "resource", "dimensions"};
+const KeyList kAcmKeys{"entry_names", "entry_values", "default_entry_names",
+                       "default_entry_values"};
+const KeyList kTransformKeys{"header", "child_frame_id", "transform"};
+
+/// A plane becomes a box this wide and long (m) ...
+constexpr double kPlaneSlabSide_m = 10.0;
+/// ... and this thick (m).
+constexpr double kPlaneSlabThickness_m = 0.01;
+
+std::string withoutLeadingSlash(const std::string& frame) {
+  return !frame.empty() && frame[0] == '/' ? frame.substr(1) : frame;
+}
+
+bool nearIdentity(const Eigen::Isometry3d& t) {
+  return t.translation().norm() < 1e-9 && (t.linear() - Eigen::Matrix3d::Identity()).norm() < 1e-9;
+}
+
+/// What reading one scene file keeps beside the YAML: where relative mesh paths start, where
+/// packages are searched, the fixed frames resolved to world, and the fields it ignored.
+struct SceneContext {
+  const std::string* file;
+  std::string base_frame;
+  std::filesystem::path dir;  ///< the YAML file's folder
+  std::vector<std::string> package_paths;
+  std::map<std::string, Eigen::Isometry3d> world_T_frame;  ///< from fixed_frame_transforms
+  std::map<std::string, std::string> unconnected;          ///< frame -> its transform's field path
+  std::vector<std::pair<std::string, std::string>> ignored;  ///< (field path, why; "" = unknown)
+
+  void ignore(std::string path, std::string why) {
+    ignored.emplace_back(std::move(path), std::move(why));
+  }
+
+  void noteUnknownKeys(const Field& f, KeyList known) {
+    if (!f.node.IsMap()) return;
+    for (const auto& entry : f.node) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : describe(entry.first);
+      const bool is_known =
+          std::any_of(known.begin(), known.end(), [&](const char* k) { return key == k; });
+      if (!is_known) ignore(f.path.empty() ? key : f.path + "/" + key, "");
+    }
+  }
+
+  /// world_T_frame of an object's header frame: world and the base frame are the identity, other
+  /// frames come from fixed_frame_transforms.
+  Eigen::Isometry3d frameToWorld(const Field& frame_field, const std::string& frame,
+                                 const std::string& id) const {
+    if (acceptedFrame(frame, base_frame)) return Eigen::Isometry3d::Identity();
+    const std::string name = withoutLeadingSlash(frame);
+    if (const auto it = world_T_frame.find(name); it != world_T_frame.end()) return it->second;
+    std::string why = " (there is no TF tree to resolve other frames)";
+    if (const auto it = unconnected.find(name); it != unconnected.end()) {
+      why =
+          " (" + it->second + " gives it relative to a frame that no transform connects to world)";
+    }
+    frame_field.fail(
+        "object '" + id + "' is in frame '" + frame + "'; expected 'world'" +
+        (base_frame.empty() ? std::string() : ", the robot base frame '" + base_frame + "'") +
+        " or a child frame of fixed_frame_transforms" + why);
+  }
+};
+
+/// geometry_msgs/Transform {translation, rotation}; absent parts are the identity.
+Eigen::Isometry3d transform(const Field& f) {
+  if (!f.node.IsMap())
+    f.fail("expected a transform {translation, rotation}, got " + describe(f.node));
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  const Field translation = f.child("translation");
+  if (translation.present()) out.translation() = point3(translation);
+  out.linear() = orientation(f.child("rotation"));
+  return out;
+}
+
+/// fixed_frame_transforms (geometry_msgs/TransformStamped, header/frame_id -> child_frame_id;
+/// an absent header is 'world', as robowflex writes it), resolved to world in any order. fmp
+/// takes world to be the robot base frame, so a transform between the two (or any other that
+/// contradicts the frames known) is refused; a chain no transform connects to world is kept
+/// aside and refused only when an object uses it.
+void readFixedFrames(const Field& list, SceneContext& ctx) {
+  struct Edge {
+    Field field;
+    std::string parent, child;
+    Eigen::Isometry3d parent_T_child;
+    bool done{false};
+  };
+  std::vector<Edge> edges;
+  for (size_t i = 0; i < sequenceSize(list); ++i) {
+    const Field f = list.item(i);
+    if (!f.node.IsMap())
+      f.fail("expected a geometry_msgs/TransformStamped, got " + describe(f.node));
+    ctx.noteUnknownKeys(f, kTransformKeys);
+    const Field parent = f.child("header").child("frame_id");
+    const Field child = f.child("child_frame_id");
+    if (!child.present()) child.fail("expected the child frame's name, got nothing");
+    edges.push_back({f, parent.present() ? text(parent) : "world", text(child),
+                     f.child("transform").present() ? transform(f.child("transform"))
+                                                    : Eigen::Isometry3d::Identity()});
+  }
+  auto known = [&](const std::string& frame) -> std::optional<Eigen::Isometry3d> {
+    if (acceptedFrame(frame, ctx.base_frame)) return Eigen::Isometry3d::Identity();
+    const auto it = ctx.world_T_frame.find(withoutLeadingSlash(frame));
+    if (it == ctx.world_T_frame.end()) return std::nullopt;
+    return it->second;
+  };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (Edge& e : edges) {
+      if (e.done) continue;
+      const std::optional<Eigen::Isometry3d> world_T_parent = known(e.parent);
+      const std::optional<Eigen::Isometry3d> world_T_child = known(e.child);
+      if (world_T_parent && world_T_child) {
+        const Eigen::Isometry3d mismatch =
+            world_T_child->inverse() * *world_T_parent * e.parent_T_child;
+        if (mismatch.translation().norm() > 1e-6 ||
+            (mismatch.linear() - Eigen::Matrix3d::Identity()).norm() > 1e-6) {
+          const bool roots =
+              acceptedFrame(e.parent, ctx.base_frame) && acceptedFrame(e.child, ctx.base_frame);
+          e.field.child("transform")
+              .fail("'" + e.parent + "' -> '" + e.child + "' is " +
+                    describe(e.field.child("transform").node) +
+                    (roots ? "; fmp takes world to be the robot base frame, so this transform "
+                             "must be the identity"
+                           : "; it contradicts the transforms before it"));
+        }
+        e.done = true;
+      } else if (world_T_parent) {
+        ctx.world_T_frame[withoutLeadingSlash(e.child)] = *world_T_parent * e.parent_T_child;
+        e.done = changed = true;
+      } else if (world_T_child) {
+        ctx.world_T_frame[withoutLeadingSlash(e.parent)] =
+            *world_T_child * e.parent_T_child.inverse();
+        e.done = changed = true;
+      }
+    }
+  }
+  for (const Edge& e : edges) {
+    if (e.done) continue;
+    ctx.unconnected.emplace(withoutLeadingSlash(e.child), e.field.path);
+    ctx.unconnected.emplace(withoutLeadingSlash(e.parent), e.field.path);
+  }
+}
+
+/// A package://, file:// or plain (absolute, or relative to the YAML file's folder) mesh
+/// path as a file name; "" with `why` set when there is no such file.
+std::string resolveResource(const std::string& uri, const SceneContext& ctx, std::string& why) {
+  namespace fs = std::filesystem;
+  const std::string kPackage = "package://";
+  const std::string kFile = "file://";
+  auto existing = [&](const fs::path& p) {
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) return p.lexically_normal().string();
+    why = "no such file " + p.lexically_normal().string();
+    return std::string();
+  };
+  if (uri.rfind(kFile, 0) == 0) {
+    const fs::path p(uri.substr(kFile.size()));
+    return existing(p.is_absolute() ? p : ctx.dir / p);
+  }
+  if (uri.rfind(kPackage, 0) != 0) {
+    if (const size_t scheme = uri.find("://"); scheme != std::string::npos) {
+      why = "the scheme '" + uri.substr(0, scheme) + "://' is not supported (use package://, " +
+            "file:// or a path)";
+      return "";
+    }
+    const fs::path p(uri);
+    return existing(p.is_absolute() ? p : ctx.dir / p);
+  }
+  const std::string rest = uri.substr(kPackage.size());
+  const size_t slash = rest.find('/');
+  const std::string package = rest.substr(0, slash);
+  const std::string inner = slash == std::string::npos ? "" : rest.substr(slash + 1);
+  std::vector<fs::path> dirs(ctx.package_paths.begin(), ctx.package_paths.end());
+  auto addList = [&](const char* variable, const char* below) {
+    const char* value = std::getenv(variable);
+    if (value == nullptr) return;
+    std::stringstream list(value);
+    for (std::string entry; std::getline(list, entry, ':');) {
+      if (!entry.empty()) dirs.push_back(fs::path(entry) / below);
+    }
+  };
+  addList("ROS_PACKAGE_PATH", "");
+  addList("AMENT_PREFIX_PATH", "share");
+  for (fs::path d = fs::absolute(ctx.dir).lexically_normal();; d = d.parent_path()) {
+    dirs.push_back(d);
+    if (d == d.parent_path()) break;
+  }
+  std::error_code ec;
+  for (const fs::path& d : dirs) {
+    if (const fs::path c = d / package / inner; fs::is_regular_file(c, ec))
+      return c.lexically_normal().string();
+    const fs::path named = d.lexically_normal().filename().empty()
+                               ? d.lexically_normal().parent_path().filename()
+                               : d.lexically_normal().filename();
+    if (const fs::path c = d / inner; named == package && fs::is_regular_file(c, ec))
+      return c.lexically_normal().string();
+  }
+  why = "package '" + package + "' has no file '" + inner +
+        "' in the package paths, ROS_PACKAGE_PATH, AMENT_PREFIX_PATH or the folders above " +
+        *ctx.file;
+  return "";
+}
+
+/// A mesh given by file (robowflex: `resource` and an optional scale `dimensions`).
+Shape resourceMesh(const Field& f, SceneContext& ctx) {
+  const Field resource = f.child("resource");
+  const std::string uri = text(resource);
+  std::string why;
+  const std::string path = uri.empty() ? "" : resolveResource(uri, ctx, why);
+  if (path.empty()) resource.fail("cannot load the mesh " + describe(resource.node) + ": " + why);
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();
+  const Field dims = f.child("dimensions");
+  if (dims.present()) {
+    if (!dims.node.IsSequence() || dims.node.size() != 3)
+      dims.fail("expected a scale [sx, sy, sz], got " + describe(dims.node));
+    for (size_t k = 0; k < 3; ++k) {
+      scale[static_cast<Eigen::Index>(k)] = number(dims.item(k));
+      if (!(scale[static_cast<Eigen::Index>(k)] > 0))
+        dims.fail("expected positive scale factors [sx, sy, sz], got " + describe(dims.node));
+    }
+  }
+  for (const char* inline_key : {"vertices", "triangles"}) {
+    if (f.child(inline_key).present())
+      ctx.ignore(f.path + "/" + inline_key, "the mesh is read from its resource");
+  }
+  TriangleMesh mesh;
+  try {
+    mesh = loadMesh(path, scale);
+  } catch (const Error& e) {
+    resource.fail("cannot load the mesh " + describe(resource.node) + ": " + e.what());
+  }
+  return Mesh{std::make_shared<TriangleMesh>(std::move(mesh)), path};
+}
+
+/// A shape_msgs/Plane ({coef: [a, b, c, d]} or [a, b, c, d]: a x + b y + c z + d = 0, normal
+/// (a, b, c)), in the frame `world_T_plane`, as a box. fmp has no unbounded shapes, and MoveIt
+/// users give floors and walls as planes, so a plane becomes a 10 m x 10 m x 1 cm slab whose
+/// top face lies in the plane, on the side the normal points away from (under a floor whose
+/// normal is +z), centred below the point of the plane nearest the world (robot base) origin:
+/// the plane is exact within 5 m of that point, beyond any arm's reach from its base.
+Obstacle planeSlab(const Field& f, const Eigen::Isometry3d& world_T_plane) {
+  const Field coef = f.node.IsMap() ? f.child("coef") : f;
+  if (!coef.node.IsSequence() || coef.node.size() != 4)
+    coef.fail("expected 4 plane coefficients [a, b, c, d], got " + describe(coef.node));
+  const Eigen::Vector3d n(number(coef.item(0)), number(coef.item(1)), number(coef.item(2)));
+  const double d = number(coef.item(3));
+  if (n.norm() < 1e-12)
+    coef.fail("expected a plane normal (a, b, c) that is not zero, got " + describe(coef.node));
+  const Eigen::Vector3d normal = world_T_plane.linear() * n.normalized();
+  const Eigen::Vector3d on_plane = world_T_plane * (-d / n.squaredNorm() * n);
+  const Eigen::Vector3d nearest = normal.dot(on_plane) * normal;
+  Obstacle o;
+  o.shape = Box{Eigen::Vector3d(kPlaneSlabSide_m, kPlaneSlabSide_m, kPlaneSlabThickness_m)};
+  o.base_T_shape = Eigen::Isometry3d::Identity();
+  o.base_T_shape.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), normal).toRotationMatrix();
+  o.base_T_shape.translation() = nearest - 0.5 * kPlaneSlabThickness_m * normal;
+  return o;
+}
+
+/// The shapes of a moveit_msgs/CollisionObject: its primitives, meshes and planes, each placed
+/// with world_T_frame times the object pose times its own pose, named "<id>" or "<id>/<k>".
+std::vector<Obstacle> objectShapes(const Field& object, const std::string& id,
+                                   const Eigen::Isometry3d& world_T_frame, SceneContext& ctx) {
+  ctx.noteUnknownKeys(object, kObjectKeys);
   const Field object_pose = object.child("pose");
   const Eigen::Isometry3d world_T_object =
-      object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity();
+      world_T_frame * (object_pose.present() ? pose(object_pose) : Eigen::Isometry3d::Identity());
   std::vector<Obstacle> shapes;
-  auto addShapes = [&](const char* list_key, const char* poses_key, bool is_mesh) {
+  auto addShapes = [&](const char* list_key, const char* poses_key, char kind) {
     const Field list = object.child(list_key);
     const Field poses = object.child(poses_key);
     const size_t n = sequenceSize(list);
@@ -305,35 +591,100 @@ static std::vector<Obstacle> objectShapes(const Field& object, const std::string
                  "), got " + std::to_string(np));
     }
     for (size_t k = 0; k < n; ++k) {
-      Obstacle o;
-      o.shape = is_mesh ? meshShape(list.item(k), yaml_path + ": " + id) : primitive(list.item(k));
-      o.base_T_shape =
+      const Field entry = list.item(k);
+      const Eigen::Isometry3d world_T_shape =
           world_T_object * (poses.present() ? pose(poses.item(k)) : Eigen::Isometry3d::Identity());
+      if (kind == 'p') {
+        shapes.push_back(planeSlab(entry, world_T_shape));
+        continue;
+      }
+      Obstacle o;
+      if (kind == 's') {
+        o.shape = primitive(entry);
+      } else {
+        ctx.noteUnknownKeys(entry, kMeshKeys);
+        o.shape = entry.node.IsMap() && entry.child("resource").present()
+                      ? resourceMesh(entry, ctx)
+                      : meshShape(entry, *ctx.file + ": " + id);
+      }
+      o.base_T_shape = world_T_shape;
       shapes.push_back(std::move(o));
     }
   };
-  addShapes("primitives", "primitive_poses", false);
-  addShapes("meshes", "mesh_poses", true);
-  if (object.child("planes").present() && sequenceSize(object.child("planes")) > 0) {
-    object.child("planes").fail("object '" + id +
-                                "': planes (infinite half-spaces) cannot be imported");
-  }
-  if (shapes.empty()) object.fail("object '" + id + "' has no primitives or meshes");
+  addShapes("primitives", "primitive_poses", 's');
+  addShapes("meshes", "mesh_poses", 'm');
+  addShapes("planes", "plane_poses", 'p');
+  if (shapes.empty()) object.fail("object '" + id + "' has no primitives, meshes or planes");
   for (size_t k = 0; k < shapes.size(); ++k)
     shapes[k].name = shapes.size() == 1 ? id : id + "/" + std::to_string(k);
   return shapes;
 }
 
-ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame) {
+/// Names the parts of a scene fmp reads but cannot honour (ctx.ignore), leaving harmless ones
+/// (empty lists, zero padding, unit scale, identity joints) alone.
+void noteUnhonoured(const Field& root, SceneContext& ctx) {
+  const Field padding = root.child("link_padding");
+  for (size_t i = 0; i < sequenceSize(padding); ++i) {
+    const Field p = padding.item(i).child("padding");
+    if (p.present() && number(p) != 0.0) {
+      ctx.ignore("link_padding", "links are not padded");
+      break;
+    }
+  }
+  const Field scale = root.child("link_scale");
+  for (size_t i = 0; i < sequenceSize(scale); ++i) {
+    const Field s = scale.item(i).child("scale");
+    if (s.present() && number(s) != 1.0) {
+      ctx.ignore("link_scale", "links are not scaled");
+      break;
+    }
+  }
+  if (sequenceSize(root.child("object_colors")) > 0)
+    ctx.ignore("object_colors", "colours are not stored");
+  const Field octomap = root.child("world").child("octomap");
+  if (octomap.present()) {
+    const Field data = octomap.child("octomap").child("data");
+    if ((data.node.IsSequence() && data.node.size() > 0) ||
+        (data.node.IsScalar() && !data.node.Scalar().empty())) {
+      ctx.ignore("world/octomap", "octrees are not imported");
+    }
+  }
+  const Field joints = root.child("robot_state").child("multi_dof_joint_state");
+  if (joints.present()) {
+    const Field names = joints.child("joint_names");
+    const Field transforms = joints.child("transforms");
+    bool identity = true;
+    for (size_t i = 0; i < sequenceSize(transforms); ++i)
+      identity = identity && nearIdentity(transform(transforms.item(i)));
+    if (sequenceSize(names) > 0 && !identity) {
+      std::string list;
+      for (size_t i = 0; i < sequenceSize(names); ++i)
+        list += (list.empty() ? "'" : ", '") + text(names.item(i)) + "'";
+      ctx.ignore("robot_state/multi_dof_joint_state",
+                 list + " not at the identity; objects are placed relative to the robot base");
+    }
+  }
+}
+
+}  // namespace
+
+ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame,
+                              const std::vector<std::string>& package_paths) {
   const Field root{&yaml_path, "", loadYaml(yaml_path)};
   if (!root.node.IsMap())
     root.fail("expected a moveit_msgs/PlanningScene mapping, got " + describe(root.node));
+  SceneContext ctx{
+      &yaml_path, base_frame, std::filesystem::path(yaml_path).parent_path(), package_paths, {},
+      {},         {}};
+  ctx.noteUnknownKeys(root, kSceneKeys);
   ImportedScene out;
   const Field name = root.child("name");
   if (name.present()) out.name = text(name);
+  readFixedFrames(root.child("fixed_frame_transforms"), ctx);
   const Field world = root.child("world");
   if (world.present() && !world.node.IsMap())
     world.fail("expected a mapping, got " + describe(world.node));
+  ctx.noteUnknownKeys(world, kWorldKeys);
   const Field objects = world.child("collision_objects");
   const size_t count = sequenceSize(objects);
   std::set<std::string> ids;
@@ -347,12 +698,7 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
 
     const Field frame_field = object.child("header").child("frame_id");
     const std::string frame = frame_field.present() ? text(frame_field) : "";
-    if (!acceptedFrame(frame, base_frame)) {
-      frame_field.fail(
-          "object '" + id + "' is in frame '" + frame + "'; expected 'world'" +
-          (base_frame.empty() ? std::string() : " or the robot base frame '" + base_frame + "'") +
-          " (there is no TF tree to resolve other frames)");
-    }
+    const Eigen::Isometry3d world_T_frame = ctx.frameToWorld(frame_field, frame, id);
     if (!frame.empty() && out.frame.empty()) out.frame = frame;
 
     const Field operation = object.child("operation");
@@ -364,14 +710,18 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
       }
     }
 
-    for (Obstacle& o : objectShapes(object, id, yaml_path)) out.obstacles.push_back(std::move(o));
+    for (Obstacle& o : objectShapes(object, id, world_T_frame, ctx))
+      out.obstacles.push_back(std::move(o));
   }
 
   // Held bodies: robot_state/attached_collision_objects, each in its link's frame.
-  const Field held = root.child("robot_state").child("attached_collision_objects");
+  const Field robot_state = root.child("robot_state");
+  ctx.noteUnknownKeys(robot_state, kRobotStateKeys);
+  const Field held = robot_state.child("attached_collision_objects");
   for (size_t i = 0; i < sequenceSize(held); ++i) {
     const Field a = held.item(i);
     if (!a.node.IsMap()) a.fail("expected an attached collision object, got " + describe(a.node));
+    ctx.noteUnknownKeys(a, kAttachedKeys);
     const std::string link = text(a.child("link_name"));
     const Field object = a.child("object");
     if (!object.node.IsMap())
@@ -389,7 +739,7 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
     const Field touch_links = a.child("touch_links");
     for (size_t k = 0; k < sequenceSize(touch_links); ++k)
       touch.push_back(text(touch_links.item(k)));
-    for (Obstacle& o : objectShapes(object, id, yaml_path)) {
+    for (Obstacle& o : objectShapes(object, id, Eigen::Isometry3d::Identity(), ctx)) {
       o.attached_link = link;
       o.allowed_links = touch;
       out.obstacles.push_back(std::move(o));
@@ -401,6 +751,7 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
   if (acm.present()) {
     if (!acm.node.IsMap())
       acm.fail("expected {entry_names, entry_values, ...}, got " + describe(acm.node));
+    ctx.noteUnknownKeys(acm, kAcmKeys);
     auto boolean = [](const Field& f) {
       if (!f.node.IsScalar()) f.fail("expected true or false, got " + describe(f.node));
       const std::string v = lower(f.node.Scalar());
@@ -416,7 +767,17 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
                   std::to_string(sequenceSize(values)));
     }
     for (size_t a = 0; a < n; ++a) {
-      const Field row = values.item(a).child("enabled");
+      // A row is a moveit_msgs/AllowedCollisionEntry ({enabled: [...]}, as MoveIt's message
+      // YAML and fmp write it) or the plain list of booleans (as robowflex and MotionBenchMaker
+      // write it).
+      Field row = values.item(a);
+      if (row.node.IsMap()) {
+        ctx.noteUnknownKeys(row, {"enabled"});
+        row = row.child("enabled");
+      } else if (!row.node.IsSequence()) {
+        row.fail("expected a row of " + std::to_string(n) +
+                 " booleans ([...] or {enabled: [...]}), got " + describe(row.node));
+      }
       if (sequenceSize(row) != n)
         row.fail("expected " + std::to_string(n) + " values, got " + describe(row.node));
       for (size_t b = a + 1; b < n; ++b) {
@@ -435,6 +796,16 @@ ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& b
       if (boolean(default_values.item(k)))
         out.allowed_everywhere.push_back(text(default_names.item(k)));
     }
+  }
+
+  noteUnhonoured(root, ctx);
+  if (!ctx.ignored.empty()) {
+    std::string line;
+    for (const auto& [path, why] : ctx.ignored) {
+      out.ignored_fields.push_back(path);
+      line += (line.empty() ? "" : ", ") + path + (why.empty() ? "" : " (" + why + ")");
+    }
+    spdlog::warn("{}: ignored fields: {}", yaml_path, line);
   }
   return out;
 }

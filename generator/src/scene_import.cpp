@@ -148,6 +148,7 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
                         {"scene_hash", scene_hash.empty() ? fileHash(scene_yaml) : scene_hash},
                         {"scene_name", imported.name},
                         {"frame", imported.frame}};
+  if (!imported.ignored_fields.empty()) source["ignored_fields"] = imported.ignored_fields;
   if (request) {
     source["request_yaml"] = request_yaml;
     source["request_hash"] = request_hash.empty() ? fileHash(request_yaml) : request_hash;

@@ -52,6 +52,12 @@ struct ImportedScene {
   /// or object ids; `allowMoveItContacts` turns the robot–object ones into obstacle entries.
   std::vector<std::pair<std::string, std::string>> allowed_pairs;
   std::vector<std::string> allowed_everywhere;
+  /// Field paths read but not imported ("foo", "world/collision_objects/0/bar", "link_padding"):
+  /// keys no PlanningScene, World, RobotState, CollisionObject, AttachedCollisionObject, ACM,
+  /// mesh or transform message has, and fields fmp cannot honour (non-zero link_padding,
+  /// non-unit link_scale, object_colors, a non-empty world/octomap, multi_dof_joint_state joints
+  /// away from the identity). `readMoveItScene` also names them in one warning line.
+  std::vector<std::string> ignored_fields;
 };
 
 /// Applies a scene's allowed collision matrix for `robot`: each allowed (robot link, object id)
@@ -60,15 +66,28 @@ struct ImportedScene {
 /// disabled pairs). Returns the names that are neither a link nor an object (ignored).
 std::vector<std::string> allowMoveItContacts(ImportedScene& scene, const RobotModel& robot);
 
-/// Reads `world/collision_objects` of a PlanningScene YAML file. Primitives follow
-/// shape_msgs/SolidPrimitive: BOX [x, y, z], SPHERE [radius], CYLINDER [height, radius]; the type
-/// is a name (box, sphere, cylinder) or its constant (1, 2, 3); cones are rejected. Meshes are
-/// shape_msgs/Mesh (vertices {x, y, z}, triangles {vertex_indices}). A shape's pose is the
-/// object `pose` (identity when absent) times its `primitive_poses` / `mesh_poses` entry.
-/// `header/frame_id` must be empty, "world" or `base_frame` (when given): there is no TF tree,
-/// so all of them are taken to be the robot base frame. An object with several shapes gives
-/// obstacles named "<id>/<k>". Throws fmp::Error naming the file, the field path and the value.
-ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame = "");
+/// Reads `world/collision_objects` of a PlanningScene YAML file as MoveIt, its YAML tools and
+/// robowflex (MotionBenchMaker) write it: keys in any order, flow or block style, points and
+/// quaternions as maps or lists. Primitives follow shape_msgs/SolidPrimitive: BOX [x, y, z],
+/// SPHERE [radius], CYLINDER [height, radius]; the type is a name (box, sphere, cylinder) or its
+/// constant (1, 2, 3); cones are rejected. Meshes are shape_msgs/Mesh (vertices {x, y, z},
+/// triangles {vertex_indices} or [i, j, k]) or a file: `resource` (package://NAME/..., file://
+/// absolute path, or a path relative to the YAML file's folder) scaled by `dimensions`
+/// [sx, sy, sz]; package://NAME is searched in `package_paths`, ROS_PACKAGE_PATH,
+/// AMENT_PREFIX_PATH/share and the folders above the YAML file. A shape_msgs/Plane becomes a
+/// 10 m x 10 m x 1 cm box whose top face is the plane (below it, against the normal), centred
+/// at the plane's point nearest the origin. A shape's pose is the object `pose` (identity when
+/// absent) times its `primitive_poses` / `mesh_poses` / `plane_poses` entry.
+/// `header/frame_id` must be empty, "world", `base_frame` (when given), all taken to be the
+/// robot base frame, or a frame `fixed_frame_transforms` connects to them (a transform between
+/// world and the base frame must be the identity). `allowed_collision_matrix` rows are
+/// `{enabled: [...]}` or plain lists of booleans. `is_diff`, `robot_model_name`,
+/// `robot_state/joint_state`, subframes and object types are accepted and not used; see
+/// `ImportedScene::ignored_fields` for what is named as ignored. An object with several shapes
+/// gives obstacles named "<id>/<k>". Throws fmp::Error naming the file, line, field path and
+/// value.
+ImportedScene readMoveItScene(const std::string& yaml_path, const std::string& base_frame = "",
+                              const std::vector<std::string>& package_paths = {});
 
 /// Start and goal configurations (planning-chain order, rad / m) of a MotionPlanRequest.
 struct ImportedRequest {
