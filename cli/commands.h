@@ -22,7 +22,7 @@ void addRobotCommands(CLI::App& app, Action& action);
 void addDbCommands(CLI::App& app, Action& action);
 /// Adds `fmp spec validate|prompt`.
 void addSpecCommands(CLI::App& app, Action& action);
-/// Adds `fmp scene export` and `fmp import mesh|moveit`.
+/// Adds `fmp scene export`, `fmp export moveit|ompl-benchmark` and `fmp import mesh|moveit`.
 void addSceneCommands(CLI::App& app, Action& action);
 /// Adds `fmp generate`.
 void addGenerateCommands(CLI::App& app, Action& action);

@@ -1,4 +1,5 @@
-// `fmp scene export` and `fmp import mesh|moveit`: scenes out to viewers, MoveIt and meshes in.
+// `fmp scene export`, `fmp export moveit|ompl-benchmark` and `fmp import mesh|moveit`: scenes and
+// results out to other tools, MoveIt and meshes in.
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "fmp/core/log.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/db/database.h"
+#include "fmp/evaluator/ompl_benchmark.h"
 #include "fmp/generator/scene_io.h"
 #include "fmp/generator/scene_store.h"
 #include "parse.h"
@@ -210,6 +212,14 @@ int exportMoveItCommand(const ExportMoveItArgs& args) {
   return 0;
 }
 
+int exportOmplBenchmarkCommand(const evaluator::OmplBenchmarkSettings& settings) {
+  const evaluator::OmplBenchmarkExport e = evaluator::exportOmplBenchmark(settings);
+  std::cout << settings.results_path << " -> " << e.out_path << ": " << e.experiments.size()
+            << " experiment(s), " << e.planner_configs << " planner config(s), " << e.runs
+            << " run(s)\n";
+  return 0;
+}
+
 }  // namespace
 
 void addSceneCommands(CLI::App& app, Action& action) {
@@ -264,6 +274,22 @@ void addSceneCommands(CLI::App& app, Action& action) {
   emc->add_option("--out", em->out, "Output folder (created; NNNN is the problem id)")->required();
   emc->add_option("--urdf", em->urdf, "Robot URDF (default: the robot the database stores)");
   emc->callback([&action, em] { action = [em] { return exportMoveItCommand(*em); }; });
+
+  auto ob = std::make_shared<evaluator::OmplBenchmarkSettings>();
+  CLI::App* obc = export_cmd->add_subcommand(
+      "ompl-benchmark",
+      "Write eval results as an OMPL benchmark database (the SQLite file "
+      "ompl_benchmark_statistics.py writes and Planner Arena reads): one experiment per suite "
+      "family, one planner config per eval run, one run per task");
+  obc->add_option("--results", ob->results_path, "Results file of fmp eval")
+      ->required()
+      ->check(CLI::ExistingFile);
+  obc->add_option("--out", ob->out_path,
+                  "Benchmark database to write (written under a temporary name, then renamed; "
+                  "an existing file is refused unless --force)")
+      ->required();
+  obc->add_flag("--force", ob->overwrite, "Replace an existing --out");
+  obc->callback([&action, ob] { action = [ob] { return exportOmplBenchmarkCommand(*ob); }; });
 
   auto moveit = std::make_shared<ImportArgs>();
   moveit->robot = FMP_DEFAULT_URDF;

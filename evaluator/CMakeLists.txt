@@ -9,6 +9,7 @@ fmp_stage_library(evaluator SOURCES
   src/suite.cpp
   src/evaluate.cpp
   src/report.cpp
+  src/ompl_benchmark.cpp
   src/view.cpp)
 target_link_libraries(fmp_evaluator PUBLIC fmp::core fmp::db fmp::generator fmp::expert fmp::policy
                                            nlohmann_json::nlohmann_json
