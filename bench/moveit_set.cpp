@@ -2,14 +2,16 @@
 // layout: OUT_DIR/<family>/sceneNNNN.yaml (moveit_msgs/PlanningScene) and requestNNNN.yaml
 // (MotionPlanRequest with joint goals), numbered from 0001.
 //
-// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED] [fingers|u]
+// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED] [fingers|u|vendor]
 // OUT_DIR gets robot/ (fmp's UR5e with STL links and a mesh gripper, its self-collision config)
 // and the families cage, shelf and table. With `u`, the gripper is one concave U-shaped mesh and
 // a fourth family, grasp, puts a small can between its fingers at the goal (free for the true
-// mesh, in collision for its convex hull). Goals put the gripper inside the cage, between shelf
-// boards or just above the table; starts are free configurations whose straight joint-space
-// segment to the goal collides (no trivial problems). Everything is checked with Bullet, the
-// gripper as convex pieces. The files are then read with `fmp import moveit --dir`.
+// mesh, in collision for its convex hull). `vendor` is `u` with every mesh file subdivided to at
+// least 40,000 triangles (the same shapes at the size of vendors' meshes). Goals put the gripper
+// inside the cage, between shelf boards or just above the table; starts are free configurations
+// whose straight joint-space segment to the goal collides (no trivial problems). Everything is
+// checked with Bullet, the gripper as convex pieces. The files are then read with `fmp import
+// moveit --dir`.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -132,8 +134,31 @@ std::string pose(const Eigen::Isometry3d& t) {
   return s.str();
 }
 
+/// The allowed collision matrix as MotionBenchMaker's scene files carry it: every robot link,
+/// each row a plain list of booleans (`- [false, true, ...]`), true for the pairs the robot's
+/// config disables; the objects are not in it, so they collide with everything.
+void writeAllowedCollisionMatrix(std::ofstream& out, const fmp::RobotModel& robot) {
+  std::vector<std::string> names;
+  for (const fmp::Link& l : robot.links()) names.push_back(l.name);
+  auto disabled = [&](const std::string& a, const std::string& b) {
+    for (const fmp::DisabledPair& p : robot.disabledPairs()) {
+      if ((p.link_a == a && p.link_b == b) || (p.link_a == b && p.link_b == a)) return true;
+    }
+    return a == b;
+  };
+  out << "allowed_collision_matrix:\n  entry_names:\n";
+  for (const std::string& n : names) out << "    - " << n << "\n";
+  out << "  entry_values:\n";
+  for (const std::string& a : names) {
+    out << "    - [";
+    for (size_t k = 0; k < names.size(); ++k)
+      out << (k ? ", " : "") << (disabled(a, names[k]) ? "true" : "false");
+    out << "]\n";
+  }
+}
+
 void writeScene(const std::string& path, const std::string& name,
-                const std::vector<Obstacle>& obstacles) {
+                const std::vector<Obstacle>& obstacles, const fmp::RobotModel& robot) {
   std::ofstream out(path);
   out.precision(17);
   out << "# moveit_msgs/PlanningScene written by fmp's bench/moveit_set\nname: " << name
@@ -151,6 +176,7 @@ void writeScene(const std::string& path, const std::string& name,
     out << "      primitive_poses:\n        - " << pose(o.base_T_shape)
         << "\n      operation: add\n";
   }
+  writeAllowedCollisionMatrix(out, robot);
 }
 
 void writeRequest(const std::string& path, const fmp::RobotModel& robot,
@@ -177,20 +203,22 @@ void writeRequest(const std::string& path, const fmp::RobotModel& robot,
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1] [fingers|u]\n";
+    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1] [fingers|u|vendor]\n";
     return argc < 2 ? 2 : 0;
   }
   const std::filesystem::path out(argv[1]);
   const int per_family = argc > 2 ? std::atoi(argv[2]) : 10;
   const uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
-  const bool u_gripper = argc > 4 && std::string(argv[4]) == "u";
-  if (argc > 4 && !u_gripper && std::string(argv[4]) != "fingers") {
-    std::cerr << "moveit_set: gripper: expected fingers or u, got '" << argv[4] << "'\n";
+  const std::string gripper = argc > 4 ? argv[4] : "fingers";
+  const bool vendor = gripper == "vendor";
+  const bool u_gripper = gripper == "u" || vendor;
+  if (!u_gripper && gripper != "fingers") {
+    std::cerr << "moveit_set: gripper: expected fingers, u or vendor, got '" << gripper << "'\n";
     return 2;
   }
   std::filesystem::create_directories(out);
   const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(
-      fmp::test::writeUr5eMeshGripper(out / "robot", 4000, u_gripper));
+      fmp::test::writeUr5eMeshGripper(out / "robot", 4000, u_gripper, vendor ? 40000 : 0));
   fmp::CollisionWorld world(robot);
   fmp::KinematicsData kin(robot);
   // The gripper's tool point: between the fingertips (the U gripper's gap centre).
@@ -238,7 +266,7 @@ int main(int argc, char** argv) {
       std::snprintf(number, sizeof number, "%04d", written);
       std::filesystem::create_directories(out / name);
       writeScene((out / name / ("scene" + std::string(number) + ".yaml")).string(),
-                 name + "_" + number, f.obstacles);
+                 name + "_" + number, f.obstacles, robot);
       writeRequest((out / name / ("request" + std::string(number) + ".yaml")).string(), robot,
                    start, goal);
     }

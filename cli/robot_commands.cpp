@@ -1,4 +1,6 @@
 // `fmp robot info|fk|check`: inspect a URDF as fmp sees it.
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
@@ -131,6 +133,20 @@ int robotInfo(const RobotArgs& args) {
     std::cout << "\n";
     for (const PlacedShape& s : l.collision) std::cout << "    " << shapeText(s) << "\n";
   }
+  if (!robot.linkMeshes().empty()) {
+    int pieces = 0;
+    std::cout << "link meshes (" << linkMeshModeName(robot.linkMeshMode()) << "):\n";
+    for (const LinkMeshInfo& m : robot.linkMeshes()) {
+      pieces += m.pieces;
+      std::cout << "  " << std::left << std::setw(22) << m.link << m.triangles << " triangles, "
+                << m.pieces << (m.pieces == 1 ? " piece" : " pieces")
+                << (m.decomposed
+                        ? " (decomposed, gap " + fmt::format("{:.1f}", m.gap_m * 1e3) + " mm)"
+                        : " (its hull)")
+                << "  " << m.file << "\n";
+    }
+    std::cout << "  " << pieces << " convex pieces in all\n";
+  }
   int adjacent = 0;
   for (const DisabledPair& p : robot.disabledPairs()) adjacent += p.reason == "adjacent";
   std::cout << "self-collision: " << adjacent << " adjacent pairs, "
@@ -244,24 +260,21 @@ int robotCheck(const RobotArgs& args, int samples, uint64_t seed, const std::str
 
 struct SphereArgs {
   SphereFitSettings fit;
+  std::string from_urdf;
+  bool allow_uncovered{false};
   std::string write_to;
   bool write_default{false};
   int agreement{10000};
   uint64_t seed{1};
 };
 
-int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
-  RobotModel robot = loadRobot(args);
-  const SphereFitReport report = fitSphereModel(robot, sa.fit);
-  std::cout << robot.name() << ": sphere model, at most " << sa.fit.max_per_body
-            << " per body, radial excess " << sa.fit.radial_excess << ", mesh sample spacing "
-            << sa.fit.mesh_sample_spacing_m << " m\n";
+void printSphereFit(const std::vector<BodySphereFit>& bodies) {
   std::cout << std::left << std::setw(22) << "  body" << std::right << std::setw(8) << "spheres"
             << std::setw(8) << "shapes" << std::setw(16) << "cover err (m)" << std::setw(15)
             << "tolerance (m)" << std::setw(14) << "excess vol" << std::setw(14) << "max r (m)"
             << "\n";
   int total = 0;
-  for (const BodySphereFit& b : report.bodies) {
+  for (const BodySphereFit& b : bodies) {
     total += b.spheres;
     std::cout << "  " << std::left << std::setw(20) << b.name << std::right << std::setw(8)
               << b.spheres << std::setw(8) << b.shapes << std::setw(16) << std::setprecision(3)
@@ -273,10 +286,61 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
       << "  " << total
       << " spheres; covering error is the largest distance by which one of 20000 surface samples "
       << "per body lies outside every sphere (0 = conservative)\n";
+}
+
+int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
+  RobotModel robot = loadRobot(args);
+  std::vector<CollisionSphere> model;
+  nlohmann::json fit;
+  bool uncovered = false;
+  if (!sa.from_urdf.empty()) {
+    const SpherizedUrdf read = readSpherizedUrdf(robot, sa.from_urdf);
+    model = read.spheres;
+    const std::vector<BodySphereFit> bodies = measureSphereFit(robot, model);
+    std::cout << robot.name() << ": sphere model read from " << sa.from_urdf << " ("
+              << read.spheres.size() << " spheres on " << read.links << " links"
+              << (read.ignored_shapes > 0
+                      ? ", " + std::to_string(read.ignored_shapes) + " other shapes skipped"
+                      : std::string())
+              << ")\n";
+    printSphereFit(bodies);
+    const BodySphereFit* worst = nullptr;
+    for (const BodySphereFit& b : bodies)
+      if (!worst || b.covering_error_m > worst->covering_error_m) worst = &b;
+    nlohmann::json measured = nlohmann::json::array();
+    for (const BodySphereFit& b : bodies) {
+      measured.push_back({{"body", b.name},
+                          {"spheres", b.spheres},
+                          {"covering_error_m", b.covering_error_m},
+                          {"excess_volume", b.excess_volume}});
+      if (b.spheres == 0) {
+        std::cout << "  problem: body '" << b.name << "' has collision geometry and no sphere\n";
+        uncovered = true;
+      }
+    }
+    if (worst && worst->covering_error_m > 1e-4) {
+      std::cout << "  not conservative for the robot's collision geometry: worst uncovered "
+                << "distance " << std::setprecision(3) << worst->covering_error_m * 1e3
+                << " mm on body '" << worst->name << "'" << std::defaultfloat << "\n";
+      uncovered = true;
+    }
+    fit = {{"source", "spherized URDF"},
+           {"file", std::filesystem::absolute(sa.from_urdf).string()},
+           {"hash", read.hash},
+           {"bodies", measured}};
+  } else {
+    const SphereFitReport report = fitSphereModel(robot, sa.fit);
+    model = report.spheres;
+    std::cout << robot.name() << ": sphere model, at most " << sa.fit.max_per_body
+              << " per body, radial excess " << sa.fit.radial_excess << ", mesh sample spacing "
+              << sa.fit.mesh_sample_spacing_m << " m\n";
+    printSphereFit(report.bodies);
+    fit = report.toJson();
+  }
   if (sa.agreement > 0) {
     // Self collision against Bullet on random configurations: the model must never call a
     // Bullet collision free.
-    SphereChecker spheres(robot, report.spheres);
+    SphereChecker spheres(robot, model);
     CollisionWorld bullet(robot);
     Rng rng(sa.seed);
     int bullet_hits = 0, sphere_hits = 0, false_free = 0;
@@ -292,8 +356,13 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
               << "\n";
     if (false_free > 0) {
       std::cout << "  problem: the sphere model missed a self collision\n";
-      return 1;
+      uncovered = true;
     }
+  }
+  if (uncovered && !sa.allow_uncovered) {
+    std::cout << "not stored: the screen would call free what Bullet calls a collision "
+              << "(--allow-uncovered stores it anyway; Bullet still judges every stored path)\n";
+    return 1;
   }
   std::string out = sa.write_to;
   if (out.empty() && sa.write_default) {
@@ -302,9 +371,8 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
       out = std::filesystem::path(robot.source()).replace_extension(".fmp.json").string();
   }
   if (!out.empty()) {
-    nlohmann::json fit = report.toJson();
     fit["code_version"] = codeVersion();
-    robot.setCollisionSpheres(report.spheres, fit.dump());
+    robot.setCollisionSpheres(model, fit.dump());
     nlohmann::json prov{{"code_version", codeVersion()}};
     if (!robot.configPath().empty()) {
       std::ifstream in(robot.configPath());
@@ -365,6 +433,13 @@ void addRobotCommands(CLI::App& app, Action& action) {
                                             "Fit the conservative sphere model of the robot (the "
                                             "fast collision tier), report its fit, store it");
   addRobotOptions(spheres, *args);
+  spheres
+      ->add_option("--from-urdf", sa->from_urdf,
+                   "Read the sphere model from a spherized URDF (one <sphere> collision per "
+                   "sphere per link, as VAMP and cuRobo ship) instead of fitting it")
+      ->check(CLI::ExistingFile);
+  spheres->add_flag("--allow-uncovered", sa->allow_uncovered,
+                    "Store a model even if it leaves collision geometry uncovered");
   spheres->add_option("--max-per-body", sa->fit.max_per_body, "Most spheres per body")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

@@ -1,30 +1,34 @@
-// Concave link meshes as convex pieces (HACD), cached on disk by content hash.
+// Concave link meshes as a bounded number of conservative convex pieces (CGAL simplification,
+// HACD, volume-cost merging), cached on disk by content hash.
 #include "fmp/core/convex_decomposition.h"
 
 #include <HACD/hacdHACD.h>
 #include <LinearMath/btConvexHullComputer.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <cstdlib>
+#include <chrono>
 #include <filesystem>
-#include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
+#include "fmp/core/cache.h"
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/log.h"
+#include "fmp/core/rng.h"
+#include "mesh_simplify.h"
 
 namespace fmp {
 namespace fs = std::filesystem;
 namespace {
 
 /// Bumped whenever the decomposition itself changes, so old cache files are not reused.
-constexpr int kAlgorithmVersion = 1;
+constexpr int kAlgorithmVersion = 2;
 
 std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings& s) {
   std::string bytes;
@@ -36,17 +40,9 @@ std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings&
   std::ostringstream settings;
   settings.precision(17);
   settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|"
-           << s.max_vertices_per_piece;
+           << s.max_vertices_per_piece << "|" << s.min_gap_m << "|" << s.max_decomposition_triangles
+           << "|" << s.max_pieces << "|" << s.merge_volume_share;
   return hashDigits(contentHash(bytes + settings.str()));  // a file name: digits only
-}
-
-fs::path cacheFolder(const ConvexDecompositionSettings& s) {
-  if (!s.cache_dir.empty()) return fs::path(s.cache_dir) / "convex";
-  if (const char* d = std::getenv("FMP_CACHE_DIR"); d && *d) return fs::path(d) / "convex";
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "fmp" / "convex";
-  if (const char* d = std::getenv("HOME"); d && *d)
-    return fs::path(d) / ".cache" / "fmp" / "convex";
-  return {};
 }
 
 nlohmann::json toJson(const ConvexDecomposition& d) {
@@ -61,6 +57,12 @@ nlohmann::json toJson(const ConvexDecomposition& d) {
           {"decomposed", d.decomposed},
           {"mesh_volume", d.mesh_volume},
           {"hull_volume", d.hull_volume},
+          {"triangles", d.triangles},
+          {"decomposed_triangles", d.decomposed_triangles},
+          {"gap_m", d.gap_m},
+          {"simplification_error_m", d.simplification_error_m},
+          {"hacd_pieces", d.hacd_pieces},
+          {"seconds", d.seconds},
           {"pieces", pieces}};
 }
 
@@ -70,6 +72,12 @@ bool fromJson(const nlohmann::json& j, const std::string& key, ConvexDecompositi
   d.decomposed = j.at("decomposed").get<bool>();
   d.mesh_volume = j.at("mesh_volume").get<double>();
   d.hull_volume = j.at("hull_volume").get<double>();
+  d.triangles = j.value("triangles", 0);
+  d.decomposed_triangles = j.value("decomposed_triangles", 0);
+  d.gap_m = j.value("gap_m", 0.0);
+  d.simplification_error_m = j.value("simplification_error_m", 0.0);
+  d.hacd_pieces = j.value("hacd_pieces", 0);
+  d.seconds = j.value("seconds", 0.0);
   for (const auto& p : j.at("pieces")) {
     TriangleMesh m;
     for (const auto& v : p.at("vertices"))
@@ -80,22 +88,6 @@ bool fromJson(const nlohmann::json& j, const std::string& key, ConvexDecompositi
     d.pieces.push_back(std::move(m));
   }
   return !d.pieces.empty();
-}
-
-/// Writes through a temporary file and a rename, so a reader never sees half a file.
-void writeCache(const fs::path& file, const ConvexDecomposition& d) {
-  std::error_code ec;
-  fs::create_directories(file.parent_path(), ec);
-  if (ec) return;
-  const fs::path tmp = file.string() + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    if (!out) return;
-    out << toJson(d).dump() << "\n";
-    if (!out) return;
-  }
-  fs::rename(tmp, file, ec);
-  if (ec) fs::remove(tmp, ec);
 }
 
 /// The mesh with coincident vertices merged (STL stores every triangle's corners apart; HACD
@@ -174,6 +166,189 @@ std::vector<TriangleMesh> hacdPieces(const TriangleMesh& mesh, double whole_volu
   return out;
 }
 
+/// About `count` points on the mesh's triangles, area-weighted and seeded.
+std::vector<Eigen::Vector3d> surfaceSamples(const TriangleMesh& mesh, int count, uint64_t seed) {
+  std::vector<double> cumulative;
+  cumulative.reserve(mesh.faces.size());
+  double total = 0.0;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a)
+                       .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
+                       .norm();
+    cumulative.push_back(total);
+  }
+  std::vector<Eigen::Vector3d> out;
+  if (!(total > 0)) return out;
+  Rng rng(seed);
+  out.reserve(static_cast<size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const size_t t =
+        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(),
+                                                      uniform01(rng) * total) -
+                                     cumulative.begin()),
+                 cumulative.size() - 1);
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Eigen::Vector3i& f = mesh.faces[t];
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    out.push_back(a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) +
+                  v * (mesh.vertices[static_cast<size_t>(f[2])] - a));
+  }
+  return out;
+}
+
+/// The deepest gap the hull closes: the largest distance from a point of the hull's surface to
+/// the mesh (m), over seeded samples.
+double gapDepth(const TriangleMesh& hull, const internal::SurfaceDistance& mesh_surface) {
+  double deepest = 0.0;
+  for (const Eigen::Vector3d& p : surfaceSamples(hull, 4000, 0x9a9))
+    deepest = std::max(deepest, mesh_surface.distance(p));
+  return deepest;
+}
+
+TriangleMesh hullOfBoth(const TriangleMesh& a, const TriangleMesh& b) {
+  TriangleMesh both;
+  both.vertices = a.vertices;
+  both.vertices.insert(both.vertices.end(), b.vertices.begin(), b.vertices.end());
+  return convexHull(both);
+}
+
+/// Merges the pair whose hull adds the least volume, while more than `max_pieces` are left or
+/// a merge adds less than `cheap_m3`.
+std::vector<TriangleMesh> mergePieces(std::vector<TriangleMesh> pieces, int max_pieces,
+                                      double cheap_m3) {
+  std::vector<double> volume;
+  for (const TriangleMesh& p : pieces) volume.push_back(meshVolume(p));
+  const size_t n = pieces.size();
+  std::vector<std::vector<double>> cost(n, std::vector<double>(n, 0.0));
+  auto pairCost = [&](size_t i, size_t j) {
+    return meshVolume(hullOfBoth(pieces[i], pieces[j])) - volume[i] - volume[j];
+  };
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) cost[i][j] = pairCost(i, j);
+  std::vector<bool> alive(n, true);
+  size_t left = n;
+  while (left > 1) {
+    size_t bi = 0, bj = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < n; ++i) {
+      if (!alive[i]) continue;
+      for (size_t j = i + 1; j < n; ++j) {
+        if (alive[j] && cost[i][j] < best) {
+          best = cost[i][j];
+          bi = i;
+          bj = j;
+        }
+      }
+    }
+    if (left <= static_cast<size_t>(max_pieces) && !(best < cheap_m3)) break;
+    pieces[bi] = hullOfBoth(pieces[bi], pieces[bj]);
+    volume[bi] = meshVolume(pieces[bi]);
+    alive[bj] = false;
+    --left;
+    for (size_t k = 0; k < n; ++k) {
+      if (!alive[k] || k == bi) continue;
+      (k < bi ? cost[k][bi] : cost[bi][k]) = pairCost(std::min(k, bi), std::max(k, bi));
+    }
+  }
+  std::vector<TriangleMesh> out;
+  for (size_t i = 0; i < n; ++i)
+    if (alive[i]) out.push_back(std::move(pieces[i]));
+  return out;
+}
+
+/// Face planes of a convex piece (outward normal n, offset d: n·x <= d inside).
+std::vector<std::pair<Eigen::Vector3d, double>> facePlanes(const TriangleMesh& piece) {
+  std::vector<std::pair<Eigen::Vector3d, double>> planes;
+  for (const Eigen::Vector3i& f : piece.faces) {
+    const Eigen::Vector3d& a = piece.vertices[static_cast<size_t>(f[0])];
+    const Eigen::Vector3d n = (piece.vertices[static_cast<size_t>(f[1])] - a)
+                                  .cross(piece.vertices[static_cast<size_t>(f[2])] - a);
+    if (n.norm() > 0) planes.emplace_back(n.normalized(), n.normalized().dot(a));
+  }
+  return planes;
+}
+
+/// For each point outside every piece (by more than `tolerance_m`), the piece it is nearest to
+/// by its farthest face plane, and that distance.
+std::vector<std::pair<size_t, double>> outsidePoints(const std::vector<TriangleMesh>& pieces,
+                                                     const std::vector<Eigen::Vector3d>& points,
+                                                     double tolerance_m,
+                                                     std::vector<size_t>* which_points) {
+  std::vector<std::vector<std::pair<Eigen::Vector3d, double>>> planes;
+  std::vector<Eigen::AlignedBox3d> boxes;
+  for (const TriangleMesh& p : pieces) {
+    planes.push_back(facePlanes(p));
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& v : p.vertices) box.extend(v);
+    boxes.push_back(box);
+  }
+  std::vector<std::pair<size_t, double>> out;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& p = points[i];
+    double nearest = std::numeric_limits<double>::infinity();
+    size_t which = 0;
+    for (size_t k = 0; k < pieces.size() && nearest > tolerance_m; ++k) {
+      // A point inside the piece is inside its box: most points are settled by one box.
+      if (nearest < std::numeric_limits<double>::infinity() &&
+          boxes[k].exteriorDistance(p) >= nearest)
+        continue;
+      double outside = -std::numeric_limits<double>::infinity();
+      for (const auto& [n, d] : planes[k]) outside = std::max(outside, n.dot(p) - d);
+      if (outside < nearest) {
+        nearest = outside;
+        which = k;
+      }
+    }
+    if (nearest > tolerance_m) {
+      out.emplace_back(which, nearest);
+      if (which_points) which_points->push_back(i);
+    }
+  }
+  return out;
+}
+
+/// Grows the pieces until every point lies inside one: a point outside all of them joins the
+/// piece it is nearest to, whose hull is recomputed; what the hull computer's rounding then
+/// still leaves out is covered by inflating that piece about its centroid until every face
+/// plane has moved out by the largest residual (the stated bound of the inflation).
+void coverPoints(std::vector<TriangleMesh>& pieces, const std::vector<Eigen::Vector3d>& points,
+                 double tolerance_m) {
+  std::vector<size_t> indices;
+  const std::vector<std::pair<size_t, double>> outside =
+      outsidePoints(pieces, points, tolerance_m, &indices);
+  std::vector<std::vector<Eigen::Vector3d>> extra(pieces.size());
+  for (size_t i = 0; i < outside.size(); ++i) extra[outside[i].first].push_back(points[indices[i]]);
+  std::vector<Eigen::Vector3d> missed;
+  for (size_t k = 0; k < pieces.size(); ++k) {
+    if (extra[k].empty()) continue;
+    TriangleMesh grown = pieces[k];
+    grown.vertices.insert(grown.vertices.end(), extra[k].begin(), extra[k].end());
+    pieces[k] = convexHull(grown);
+    missed.insert(missed.end(), extra[k].begin(), extra[k].end());
+  }
+  std::vector<double> residual(pieces.size(), 0.0);
+  for (const auto& [k, d] : outsidePoints(pieces, missed, tolerance_m, nullptr))
+    residual[k] = std::max(residual[k], d);
+  for (size_t k = 0; k < pieces.size(); ++k) {
+    if (!(residual[k] > 0)) continue;
+    TriangleMesh& piece = pieces[k];
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& v : piece.vertices) centroid += v;
+    centroid /= static_cast<double>(piece.vertices.size());
+    double nearest_face = std::numeric_limits<double>::infinity();
+    for (const auto& [n, d] : facePlanes(piece))
+      nearest_face = std::min(nearest_face, d - n.dot(centroid));
+    if (!(nearest_face > 0)) continue;
+    const double scale = 1.0 + 2.0 * (residual[k] + tolerance_m) / nearest_face;
+    for (Eigen::Vector3d& v : piece.vertices) v = centroid + (v - centroid) * scale;
+  }
+}
+
 }  // namespace
 
 LinkMeshMode linkMeshModeFromName(const std::string& name) {
@@ -227,13 +402,12 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
     throw Error(source + ": mesh has no volume to decompose");
   ConvexDecomposition d;
   d.key = meshKey(mesh, settings);
-  const fs::path folder = cacheFolder(settings);
+  const fs::path folder = cacheFolder("convex", settings.cache_dir);
   const fs::path file = folder.empty() ? fs::path() : folder / (d.key + ".json");
   if (!file.empty() && fs::is_regular_file(file)) {
     try {
-      std::ifstream in(file);
       ConvexDecomposition cached;
-      if (fromJson(nlohmann::json::parse(in), d.key, cached)) {
+      if (fromJson(nlohmann::json::parse(readCacheFile(file)), d.key, cached)) {
         cached.from_cache = true;
         return cached;
       }
@@ -242,8 +416,17 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
     spdlog::warn("{}: convex piece cache {} is unreadable; decomposing again", source,
                  file.string());
   }
+  const auto started = std::chrono::steady_clock::now();
+  auto stage = [&, last = started](const char* what) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("{}: {} in {:.3f} s", source, what,
+                  std::chrono::duration<double>(now - last).count());
+    last = now;
+  };
   const TriangleMesh solid = welded(mesh);
   const TriangleMesh hull = convexHull(solid);
+  stage("welding and hull");
+  d.triangles = static_cast<int>(solid.faces.size());
   d.mesh_volume = meshVolume(solid);
   d.hull_volume = meshVolume(hull);
   const bool closed = d.mesh_volume > 0 && d.mesh_volume <= d.hull_volume * (1 + 1e-6);
@@ -254,11 +437,46 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
         source, d.mesh_volume, d.hull_volume);
   }
   if (closed && d.hull_volume - d.mesh_volume > settings.concave_share * d.hull_volume) {
-    d.pieces = hacdPieces(solid, d.hull_volume, settings);
-    d.decomposed = d.pieces.size() > 1;
+    d.gap_m = gapDepth(hull, internal::SurfaceDistance(solid));
+    stage("gap depth");
+  }
+  if (d.gap_m > settings.min_gap_m) {
+    TriangleMesh work = solid;
+    if (d.triangles > settings.max_decomposition_triangles) {
+      if (std::optional<TriangleMesh> simple = internal::simplifyClosedMesh(
+              solid, static_cast<size_t>(settings.max_decomposition_triangles))) {
+        work = std::move(*simple);
+        const internal::SurfaceDistance simple_surface(work);
+        for (const Eigen::Vector3d& v : solid.vertices)
+          d.simplification_error_m = std::max(d.simplification_error_m, simple_surface.distance(v));
+        stage("simplification");
+      } else {
+        spdlog::warn(
+            "{}: {} triangles that CGAL cannot read as a closed 2-manifold; decomposing "
+            "them unsimplified (slow)",
+            source, d.triangles);
+      }
+    }
+    d.decomposed_triangles = static_cast<int>(work.faces.size());
+    std::vector<TriangleMesh> pieces = hacdPieces(work, d.hull_volume, settings);
+    d.hacd_pieces = static_cast<int>(pieces.size());
+    stage("HACD");
+    if (!pieces.empty()) {
+      pieces = mergePieces(std::move(pieces), std::max(1, settings.max_pieces),
+                           settings.merge_volume_share * d.hull_volume);
+      stage("merging");
+      Eigen::AlignedBox3d bounds;
+      for (const Eigen::Vector3d& v : solid.vertices) bounds.extend(v);
+      // Rounding of the hull computer, not a tolerance of the fit.
+      coverPoints(pieces, solid.vertices, 1e-9 * std::max(bounds.diagonal().norm(), 1e-3));
+      stage("covering");
+      d.pieces = std::move(pieces);
+      d.decomposed = d.pieces.size() > 1;
+    }
   }
   if (!d.decomposed) d.pieces = {hull};
-  if (!file.empty()) writeCache(file, d);
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (!file.empty()) writeCacheFile(file, toJson(d).dump() + "\n");
   return d;
 }
 

@@ -7,16 +7,21 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "fmp/core/error.h"
+#include "fmp/core/log.h"
 #include "fmp/core/mesh_io.h"
 
 namespace fmp {
@@ -364,18 +369,24 @@ struct RobotModel::Loader {
     std::map<std::string, int> link_index;
     for (size_t i = 0; i < order.size(); ++i) link_index[order[i]->name] = static_cast<int>(i);
     model.links_.resize(order.size());
+    std::vector<CollisionToAdd> shapes;
     for (size_t i = 0; i < order.size(); ++i) {
       const urdf::Link& ul = *order[i];
-      Link& link = model.links_[i];
-      link.name = ul.name;
+      model.links_[i].name = ul.name;
       std::vector<urdf::CollisionSharedPtr> collisions = ul.collision_array;
       if (collisions.empty() && ul.collision) collisions.push_back(ul.collision);
       for (size_t c = 0; c < collisions.size(); ++c) {
         const std::string where =
             source + ": link '" + ul.name + "' collision " + std::to_string(c);
-        addCollision(model, link, convertCollision(*collisions[c], where, urdf_dir, options), where,
-                     options);
+        shapes.push_back(
+            {i, convertCollision(*collisions[c], where, urdf_dir, options), where, {}});
       }
+    }
+    if (options.link_meshes == LinkMeshMode::Pieces) decomposeMeshes(shapes, options);
+    for (CollisionToAdd& c : shapes) addCollision(model, model.links_[c.link], c, options);
+    for (size_t i = 0; i < order.size(); ++i) {
+      const urdf::Link& ul = *order[i];
+      Link& link = model.links_[i];
       if (i == 0) continue;
       link.parent_joint = static_cast<int>(model.joints_.size());
       model.joints_.push_back(
@@ -399,9 +410,60 @@ struct RobotModel::Loader {
     }
   }
 
-  /// One collision shape of `link`; a mesh becomes its convex pieces in LinkMeshMode::Pieces.
-  static void addCollision(RobotModel& model, Link& link, PlacedShape placed,
-                           const std::string& where, const RobotLoadOptions& options) {
+  /// A collision shape read from the URDF, and its convex pieces once decomposed.
+  struct CollisionToAdd {
+    size_t link;
+    PlacedShape placed;
+    std::string where;
+    std::optional<ConvexDecomposition> pieces;
+  };
+
+  /// Decomposes every mesh shape, on up to one thread per core (each mesh is independent and
+  /// the result does not depend on the thread), printing what each became.
+  static void decomposeMeshes(std::vector<CollisionToAdd>& shapes,
+                              const RobotLoadOptions& options) {
+    std::vector<CollisionToAdd*> meshes;
+    for (CollisionToAdd& c : shapes)
+      if (std::holds_alternative<Mesh>(c.placed.shape)) meshes.push_back(&c);
+    if (meshes.empty()) return;
+    const size_t threads =
+        std::min<size_t>(meshes.size(), std::max(1u, std::thread::hardware_concurrency()));
+    std::atomic<size_t> next{0};
+    std::mutex report;
+    std::vector<std::exception_ptr> failures(meshes.size());
+    auto work = [&] {
+      for (size_t k = next++; k < meshes.size(); k = next++) {
+        CollisionToAdd& c = *meshes[k];
+        const Mesh& mesh = std::get<Mesh>(c.placed.shape);
+        try {
+          c.pieces = decomposeConvex(*mesh.mesh, c.where + " (" + mesh.source + ")",
+                                     options.decomposition);
+        } catch (...) {
+          failures[k] = std::current_exception();
+          continue;
+        }
+        const ConvexDecomposition& d = *c.pieces;
+        if (d.from_cache) continue;
+        std::lock_guard<std::mutex> lock(report);
+        spdlog::info("{}: {} triangles -> {} convex piece{} in {:.2f} s ({})", c.where, d.triangles,
+                     d.pieces.size(), d.pieces.size() == 1 ? "" : "s", d.seconds,
+                     d.decomposed ? fmt::format("gap {:.1f} mm, HACD on {} triangles",
+                                                d.gap_m * 1e3, d.decomposed_triangles)
+                                  : "its hull");
+      }
+    };
+    std::vector<std::thread> pool;
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    for (const std::exception_ptr& e : failures)
+      if (e) std::rethrow_exception(e);
+  }
+
+  /// One collision shape of `link`; a mesh becomes its convex pieces when it was decomposed.
+  static void addCollision(RobotModel& model, Link& link, CollisionToAdd& c,
+                           const RobotLoadOptions& options) {
+    PlacedShape& placed = c.placed;
     const auto* mesh = std::get_if<Mesh>(&placed.shape);
     if (!mesh) {
       link.collision.push_back(std::move(placed));
@@ -411,12 +473,13 @@ struct RobotModel::Loader {
     info.link = link.name;
     info.file = mesh->source;
     if (options.link_meshes == LinkMeshMode::Pieces) {
-      const ConvexDecomposition d =
-          decomposeConvex(*mesh->mesh, where + " (" + mesh->source + ")", options.decomposition);
+      const ConvexDecomposition& d = *c.pieces;
       info.decomposed = d.decomposed;
       info.pieces = static_cast<int>(d.pieces.size());
       info.mesh_volume_m3 = d.mesh_volume;
       info.hull_volume_m3 = d.hull_volume;
+      info.triangles = d.triangles;
+      info.gap_m = d.gap_m;
       for (size_t k = 0; k < d.pieces.size(); ++k) {
         PlacedShape piece;
         piece.parent_T_shape = placed.parent_T_shape;
@@ -428,6 +491,7 @@ struct RobotModel::Loader {
     } else {
       info.mesh_volume_m3 = meshVolume(*mesh->mesh);
       info.hull_volume_m3 = meshVolume(convexHull(*mesh->mesh));
+      info.triangles = static_cast<int>(mesh->mesh->faces.size());
       link.collision.push_back(std::move(placed));
     }
     model.link_meshes_.push_back(std::move(info));

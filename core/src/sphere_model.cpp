@@ -6,11 +6,17 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <type_traits>
+#include <variant>
 
+#include "fmp/core/cache.h"
 #include "fmp/core/error.h"
+#include "fmp/core/hash.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/log.h"
 #include "fmp/core/rng.h"
@@ -548,13 +554,88 @@ std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
   return out;
 }
 
+namespace {
+
+/// Bumped whenever the fit changes, so cached fits of older builds are not reused.
+constexpr int kSphereFitVersion = 1;
+
+/// Everything a default fit depends on: the URDF, every collision shape as loaded (convex
+/// pieces included) and the fit settings.
+std::string fitKey(const RobotModel& robot, const SphereFitSettings& settings) {
+  std::string bytes = "spheres|v" + std::to_string(kSphereFitVersion) + "|" +
+                      settings.toJson().dump() + "|" + robot.urdfText();
+  auto add = [&](const double* p, size_t n) {
+    bytes.append(reinterpret_cast<const char*>(p), n * sizeof(double));
+  };
+  for (const Link& link : robot.links()) {
+    bytes += "|" + link.name + "|" + std::to_string(link.body);
+    for (const PlacedShape& s : link.collision) {
+      bytes += shapeKind(s.shape);
+      add(s.parent_T_shape.matrix().data(), 16);
+      std::visit(
+          [&](const auto& shape) {
+            using T = std::decay_t<decltype(shape)>;
+            if constexpr (std::is_same_v<T, Mesh>) {
+              for (const Eigen::Vector3d& v : shape.mesh->vertices) add(v.data(), 3);
+            } else if constexpr (std::is_same_v<T, Box>) {
+              add(shape.size_m.data(), 3);
+            } else if constexpr (std::is_same_v<T, Sphere>) {
+              add(&shape.radius_m, 1);
+            } else {
+              add(&shape.radius_m, 1);
+              add(&shape.length_m, 1);
+            }
+          },
+          s.shape);
+    }
+  }
+  return hashDigits(contentHash(bytes));
+}
+
+std::optional<std::vector<CollisionSphere>> cachedFit(const RobotModel& robot,
+                                                      const std::filesystem::path& file) {
+  const nlohmann::json j = nlohmann::json::parse(readCacheFile(file), nullptr, false);
+  if (!j.is_object() || !j.contains("spheres") || !j["spheres"].is_array()) return std::nullopt;
+  std::vector<CollisionSphere> out;
+  for (const nlohmann::json& s : j["spheres"]) {
+    if (!s.is_array() || s.size() != 5 || !s[0].is_string()) return std::nullopt;
+    const int body = robot.findLink(s[0].get<std::string>());
+    if (body < 0 || robot.links()[static_cast<size_t>(body)].body != body) return std::nullopt;
+    out.push_back({body,
+                   Eigen::Vector3d(s[1].get<double>(), s[2].get<double>(), s[3].get<double>()),
+                   s[4].get<double>()});
+  }
+  if (out.empty()) return std::nullopt;
+  return out;
+}
+
+}  // namespace
+
 std::vector<CollisionSphere> robotSpheres(const RobotModel& robot) {
   if (!robot.collisionSpheres().empty()) return robot.collisionSpheres();
-  spdlog::debug(
-      "{}: no collision_spheres in the robot config; fitting them (fmp robot spheres --write "
-      "stores them)",
-      robot.source());
-  return fitSphereModel(robot).spheres;
+  const SphereFitSettings settings;
+  const std::filesystem::path folder = cacheFolder("spheres");
+  const std::filesystem::path file =
+      folder.empty() ? std::filesystem::path() : folder / (fitKey(robot, settings) + ".json");
+  if (!file.empty() && std::filesystem::is_regular_file(file)) {
+    if (std::optional<std::vector<CollisionSphere>> cached = cachedFit(robot, file)) return *cached;
+    spdlog::warn("{}: sphere model cache {} is unreadable; fitting again", robot.source(),
+                 file.string());
+  }
+  spdlog::info(
+      "{}: no collision_spheres in the robot config; fitting them once (cached in {}; fmp robot "
+      "spheres --write stores them in the config)",
+      robot.source(), file.empty() ? std::string("no cache folder") : folder.string());
+  std::vector<CollisionSphere> spheres = fitSphereModel(robot, settings).spheres;
+  if (!file.empty()) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const CollisionSphere& s : spheres) {
+      list.push_back({robot.links()[static_cast<size_t>(s.body)].name, s.center_body.x(),
+                      s.center_body.y(), s.center_body.z(), s.radius_m});
+    }
+    writeCacheFile(file, nlohmann::json{{"robot", robot.name()}, {"spheres", list}}.dump() + "\n");
+  }
+  return spheres;
 }
 
 }  // namespace fmp

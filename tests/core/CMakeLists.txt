@@ -9,3 +9,4 @@ fmp_add_test(job_runner_test SOURCES job_runner_test.cpp LIBS fmp::core Threads:
 fmp_add_test(convex_decomposition_test SOURCES convex_decomposition_test.cpp LIBS fmp::core)
 fmp_add_test(settings_fields_test SOURCES settings_fields_test.cpp LIBS fmp::core)
 fmp_add_test(hash_test SOURCES hash_test.cpp LIBS fmp::core)
+fmp_add_test(spherized_urdf_test SOURCES spherized_urdf_test.cpp LIBS fmp::core)

@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <map>
 
 #include "common/fixtures.h"
 #include "fmp/core/collision_world.h"
@@ -31,6 +34,24 @@ std::string writeGripperRobot(const fs::path& dir) {
     <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
 </robot>)";
   return path;
+}
+
+/// How far the point lies outside the convex piece (its farthest face plane; <= 0 inside).
+double outside(const TriangleMesh& piece, const Eigen::Vector3d& p) {
+  double worst = -std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3i& f : piece.faces) {
+    const Eigen::Vector3d& a = piece.vertices[static_cast<size_t>(f[0])];
+    const Eigen::Vector3d n = (piece.vertices[static_cast<size_t>(f[1])] - a)
+                                  .cross(piece.vertices[static_cast<size_t>(f[2])] - a);
+    if (n.norm() > 0) worst = std::max(worst, n.normalized().dot(p - a));
+  }
+  return worst;
+}
+
+double outsideAll(const std::vector<TriangleMesh>& pieces, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const TriangleMesh& piece : pieces) best = std::min(best, outside(piece, p));
+  return best;
 }
 
 TEST(ConvexDecomposition, UShapeVolumeAndHull) {
@@ -121,6 +142,62 @@ TEST(ConvexDecomposition, ANearlyConvexMeshKeepsItsHull) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "link meshes: expected hull or pieces, got 'convex'");
   }
+}
+
+TEST(ConvexDecomposition,
+     AFortyThousandTriangleGripperIsSimplifiedKeepsItsGapAndCoversEveryVertex) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  const TriangleMesh fine = test::subdivided(test::uShapeMesh(), 34);
+  ASSERT_GE(fine.faces.size(), 40000u);
+  EXPECT_NEAR(meshVolume(fine), meshVolume(test::uShapeMesh()), 1e-12);
+  const ConvexDecomposition d = decomposeConvex(fine, "fine u", s);
+  EXPECT_TRUE(d.decomposed);
+  EXPECT_EQ(d.triangles, static_cast<int>(fine.faces.size()));
+  EXPECT_LE(d.decomposed_triangles, s.max_decomposition_triangles);
+  EXPECT_GT(d.gap_m, 0.025);  // 3 cm from the top of the gap to either finger
+  EXPECT_GE(d.pieces.size(), 3u);
+  EXPECT_LE(d.pieces.size(), static_cast<size_t>(s.max_pieces));
+  // Conservative: every vertex of the 40 k-triangle mesh is inside a piece.
+  double worst = -1.0;
+  for (const Eigen::Vector3d& v : fine.vertices) worst = std::max(worst, outsideAll(d.pieces, v));
+  EXPECT_LE(worst, 1e-9);
+  // The gap stays open: the middle of it, 3 cm above the palm, is 2 cm from every piece's
+  // planes less the concavity HACD allows.
+  EXPECT_GT(outsideAll(d.pieces, Eigen::Vector3d(0.0, 0.0, 0.05)), 0.015);
+  // The piece bound holds when asked for fewer.
+  ConvexDecompositionSettings two = s;
+  two.max_pieces = 2;
+  EXPECT_LE(decomposeConvex(fine, "fine u", two).pieces.size(), 2u);
+  // Deterministic, cache or not.
+  fs::remove_all(s.cache_dir);
+  const ConvexDecomposition again = decomposeConvex(fine, "fine u", s);
+  ASSERT_EQ(again.pieces.size(), d.pieces.size());
+  for (size_t k = 0; k < d.pieces.size(); ++k)
+    EXPECT_EQ(again.pieces[k].vertices, d.pieces[k].vertices);
+  EXPECT_TRUE(decomposeConvex(fine, "fine u", s).from_cache);
+}
+
+TEST(ConvexDecomposition, AFortyThousandTriangleNearlyConvexTrayStaysOneHull) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  // A 10 x 10 x 5 cm tray whose 8 cm wide top is recessed 5 mm: 8 % of its hull is empty, so
+  // it passes the concave-share test, but the hull closes no gap deeper than 5 mm.
+  const TriangleMesh tray = test::subdivided(test::uShapeMesh(0.10, 0.10, 0.05, 0.045, 0.01), 34);
+  ASSERT_GE(tray.faces.size(), 40000u);
+  const ConvexDecomposition d = decomposeConvex(tray, "tray", s);
+  EXPECT_GT(d.hull_volume - d.mesh_volume, s.concave_share * d.hull_volume);
+  EXPECT_GT(d.gap_m, 0.004);
+  EXPECT_LT(d.gap_m, s.min_gap_m);
+  EXPECT_FALSE(d.decomposed);
+  EXPECT_EQ(d.pieces.size(), 1u);
+  // A deeper recess (15 mm) is a gap that matters.
+  const ConvexDecomposition deep = decomposeConvex(
+      test::subdivided(test::uShapeMesh(0.10, 0.10, 0.05, 0.035, 0.01), 34), "deep", s);
+  EXPECT_TRUE(deep.decomposed);
+  EXPECT_LE(deep.pieces.size(), 4u);
 }
 
 }  // namespace

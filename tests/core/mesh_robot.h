@@ -2,11 +2,14 @@
 // figures.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 #include "fmp/core/mesh_io.h"
 #include "fmp/core/rng.h"
@@ -15,6 +18,63 @@
 #include "fmp/core/tessellate.h"
 
 namespace fmp::test {
+
+/// Each triangle split into n² (n segments per edge), shared edge points shared: an indexed
+/// mesh of the same shape with n² times the triangles, as vendors' fine meshes are.
+inline TriangleMesh subdivided(const TriangleMesh& m, int n) {
+  TriangleMesh out = m;
+  std::map<std::tuple<int, int, int>, int> edge_points;
+  auto edgePoint = [&](int a, int b, int i) {  // point i of n along a -> b
+    if (i == 0) return a;
+    if (i == n) return b;
+    const int lo = std::min(a, b), hi = std::max(a, b), k = a < b ? i : n - i;
+    const auto [it, added] =
+        edge_points.emplace(std::make_tuple(lo, hi, k), static_cast<int>(out.vertices.size()));
+    if (added) {
+      const Eigen::Vector3d& p = m.vertices[static_cast<size_t>(lo)];
+      const Eigen::Vector3d& q = m.vertices[static_cast<size_t>(hi)];
+      out.vertices.push_back(p + (q - p) * (static_cast<double>(k) / n));
+    }
+    return it->second;
+  };
+  out.faces.clear();
+  for (const Eigen::Vector3i& f : m.faces) {
+    // Grid point (i, j): a + i/n (b - a) + j/n (c - a), i + j <= n.
+    std::vector<std::vector<int>> g(static_cast<size_t>(n + 1));
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        int v;
+        if (j == 0) {
+          v = edgePoint(f[0], f[1], i);
+        } else if (i == 0) {
+          v = edgePoint(f[0], f[2], j);
+        } else if (i + j == n) {
+          v = edgePoint(f[2], f[1], i);
+        } else {
+          const Eigen::Vector3d& a = m.vertices[static_cast<size_t>(f[0])];
+          v = static_cast<int>(out.vertices.size());
+          out.vertices.push_back(a + (m.vertices[static_cast<size_t>(f[1])] - a) * i / n +
+                                 (m.vertices[static_cast<size_t>(f[2])] - a) * j / n);
+        }
+        g[static_cast<size_t>(i)].push_back(v);
+      }
+    }
+    auto at = [&](int i, int j) { return g[static_cast<size_t>(i)][static_cast<size_t>(j)]; };
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; i + j < n; ++j) {
+        out.faces.emplace_back(at(i, j), at(i + 1, j), at(i, j + 1));
+        if (i + j + 1 < n) out.faces.emplace_back(at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+      }
+    }
+  }
+  return out;
+}
+
+/// The mesh subdivided until it has at least `min_triangles` triangles (unchanged for 0).
+inline TriangleMesh withAtLeast(const TriangleMesh& m, int min_triangles) {
+  const double ratio = static_cast<double>(min_triangles) / static_cast<double>(m.faces.size());
+  return ratio > 1 ? subdivided(m, static_cast<int>(std::ceil(std::sqrt(ratio)))) : m;
+}
 
 /// A noisy 24-gon tessellation of a shape: a genuine mesh (not a primitive) of about its size.
 inline TriangleMesh noisyMesh(const Shape& shape, uint64_t seed, double noise_m = 0.002) {
@@ -61,9 +121,10 @@ inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, dou
 /// the sampling pass and stored in `ur5e_mesh_gripper.fmp.json`. Returns the URDF path.
 /// With `one_piece_gripper`, the gripper is instead a single concave U-shaped STL (palm and
 /// fingers in one mesh, fingers along tool z, mounted beyond tool0's 6 cm tool volume, the gap
-/// centred 11 cm out), as many vendors ship it.
+/// centred 11 cm out), as many vendors ship it. With `min_triangles`, every mesh file is
+/// subdivided to at least that many triangles (same shapes, the size of vendors' meshes).
 inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int self_samples = 4000,
-                                        bool one_piece_gripper = false) {
+                                        bool one_piece_gripper = false, int min_triangles = 0) {
   std::filesystem::create_directories(dir);
   std::ifstream in(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   std::stringstream ss;
@@ -77,19 +138,21 @@ inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int se
   for (auto it = begin; it != std::sregex_iterator(); ++it, ++k) {
     const std::smatch& m = *it;
     const std::string file = "part_" + std::to_string(k) + ".stl";
-    saveMesh(
-        noisyMesh(Cylinder{std::stod(m[1].str()), std::stod(m[2].str())}, static_cast<uint64_t>(k)),
-        (dir / file).string(), "stlb");
+    saveMesh(withAtLeast(noisyMesh(Cylinder{std::stod(m[1].str()), std::stod(m[2].str())},
+                                   static_cast<uint64_t>(k)),
+                         min_triangles),
+             (dir / file).string(), "stlb");
     out += urdf.substr(last, static_cast<size_t>(m.position(0)) - last) + "<mesh filename=\"" +
            file + "\"/>";
     last = static_cast<size_t>(m.position(0) + m.length(0));
   }
   out += urdf.substr(last);
-  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.09, 0.04, 0.05)}, 101), (dir / "palm.stl").string(),
-           "stlb");
-  saveMesh(noisyMesh(Box{Eigen::Vector3d(0.014, 0.02, 0.055)}, 102, 0.001),
-           (dir / "finger.stl").string(), "stlb");
-  saveMesh(uShapeMesh(), (dir / "u_gripper.stl").string(), "stlb");
+  saveMesh(withAtLeast(noisyMesh(Box{Eigen::Vector3d(0.09, 0.04, 0.05)}, 101), min_triangles),
+           (dir / "palm.stl").string(), "stlb");
+  saveMesh(
+      withAtLeast(noisyMesh(Box{Eigen::Vector3d(0.014, 0.02, 0.055)}, 102, 0.001), min_triangles),
+      (dir / "finger.stl").string(), "stlb");
+  saveMesh(withAtLeast(uShapeMesh(), min_triangles), (dir / "u_gripper.stl").string(), "stlb");
   const std::string gripper = one_piece_gripper ? std::string(R"(
   <link name="gripper_palm"><collision><geometry><mesh filename="u_gripper.stl"/></geometry></collision></link>
   <joint name="tool0_palm" type="fixed"><parent link="tool0"/><child link="gripper_palm"/><origin xyz="0 0 0.06"/></joint>

@@ -95,6 +95,8 @@ struct LinkMeshInfo {
   bool decomposed{false};  ///< false: its hull
   double mesh_volume_m3{0.0};
   double hull_volume_m3{0.0};
+  int triangles{0};   ///< of the mesh file (coincident vertices merged when decomposed)
+  double gap_m{0.0};  ///< deepest gap its hull closes (0: not measured, nearly convex)
 };
 
 /// Immutable robot model: topologically ordered links and joints, the planning chain, limits and

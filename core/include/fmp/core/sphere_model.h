@@ -64,8 +64,25 @@ std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
 std::vector<Eigen::Vector3d> sampleBodySurface(const RobotModel& robot, int body,
                                                int samples_per_body, uint64_t seed);
 
-/// The robot's spheres: those stored in its config when present, otherwise a fresh fit with
-/// default settings (deterministic), so every URDF works without a `--write` step.
+/// The robot's spheres: those stored in its config when present, otherwise a fit with default
+/// settings (deterministic), so every URDF works without a `--write` step. The fit is cached on
+/// disk (`cacheFolder("spheres")`) by the content hash of the robot's URDF, collision geometry
+/// and fit settings, so it is computed once per robot, not once per process or worker.
 std::vector<CollisionSphere> robotSpheres(const RobotModel& robot);
+
+/// Spheres read from a spherized URDF.
+struct SpherizedUrdf {
+  std::vector<CollisionSphere> spheres;  ///< on the robot's bodies, centres in the body frame
+  int links{0};                          ///< links that carry spheres
+  int ignored_shapes{0};                 ///< collision shapes other than spheres (skipped)
+  std::string hash;                      ///< content hash of the file
+};
+
+/// Reads a spherized URDF (VAMP's and cuRobo's `*_spherized.urdf`: one `<collision>` with a
+/// `<sphere radius>` per sphere per link, centred at its `<origin xyz>` in the link frame) as
+/// the robot's sphere model: each sphere moves onto the body its link is fixed to. Throws
+/// fmp::Error naming the file, line, link and value for a sphere on a link the robot does not
+/// have, a radius that is not a positive number, or a file that is not a URDF.
+SpherizedUrdf readSpherizedUrdf(const RobotModel& robot, const std::string& path);
 
 }  // namespace fmp
