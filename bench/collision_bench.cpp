@@ -13,15 +13,22 @@
 
 namespace {
 
-/// 0: fmp's UR5e (cylinders), 1: the UR5e with STL links and a mesh gripper.
+/// 0: fmp's UR5e (cylinders), 1: the UR5e with STL links and a mesh gripper, 2: the same with
+/// a one-piece U gripper (decomposed into convex pieces).
 const fmp::RobotModel& robot(int which) {
   static const fmp::RobotModel ur5e =
       fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+  if (which == 0) return ur5e;
   static const fmp::RobotModel mesh = [] {
     const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_mesh_gripper";
     return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir));
   }();
-  return which == 0 ? ur5e : mesh;
+  if (which == 1) return mesh;
+  static const fmp::RobotModel u_gripper = [] {
+    const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_u_gripper";
+    return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir, 4000, true));
+  }();
+  return u_gripper;
 }
 
 const char* const kScenes[] = {"shelf1", "tabletop", "bins"};
@@ -120,6 +127,55 @@ void args(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_Bullet)->Apply(args);
 BENCHMARK(BM_SpheresOneLane)->Apply(args);
 BENCHMARK(BM_SpheresBatched)->Apply(args);
+
+/// `--checker spheres` as it was before Bullet was focused: the spheres screen, and a flagged
+/// configuration is asked of Bullet for the whole robot against every obstacle.
+class WholeRobotConfirm {
+ public:
+  explicit WholeRobotConfirm(const fmp::RobotModel& robot) : spheres_(robot), bullet_(robot) {}
+  void setObstacles(const std::vector<fmp::Obstacle>& obstacles) {
+    spheres_.setObstacles(obstacles);
+    bullet_.setObstacles(obstacles);
+  }
+  bool inCollision(const Eigen::VectorXd& q) {
+    if (!spheres_.inCollision(q)) return false;
+    ++flagged;
+    return bullet_.checkBatch({q}).flagged_count > 0;
+  }
+  int64_t flagged{0};
+
+ private:
+  fmp::SphereChecker spheres_;
+  fmp::CollisionWorld bullet_;
+};
+
+/// ScreenedChecker::inCollision on the mesh robots (range 0), one configuration per call: Bullet
+/// confirms flagged configurations for the whole robot (`BM_ScreenedWholeRobot`, before) or
+/// only for the pairs the spheres could not clear (`BM_ScreenedFocused`, today).
+void BM_ScreenedWholeRobot(benchmark::State& state) {
+  WholeRobotConfirm checker(robot(static_cast<int>(state.range(0))));
+  singleBench(state, checker);
+  state.counters["handed_over"] =
+      static_cast<double>(checker.flagged) / static_cast<double>(state.iterations());
+}
+void BM_ScreenedFocused(benchmark::State& state) {
+  fmp::ScreenedChecker checker(robot(static_cast<int>(state.range(0))));
+  singleBench(state, checker);
+  const fmp::ScreenStats& stats = checker.screenStats();
+  state.counters["handed_over"] =
+      static_cast<double>(stats.flagged) / static_cast<double>(stats.configurations);
+  state.counters["pairs_per_handover"] =
+      static_cast<double>(stats.pairs_to_bullet) / static_cast<double>(stats.flagged);
+}
+void screenedArgs(benchmark::internal::Benchmark* b) {
+  for (int r : {1, 2}) {
+    for (int s : {0, 1, 2}) {
+      for (int f : {0, 1}) b->Args({r, s, f});
+    }
+  }
+}
+BENCHMARK(BM_ScreenedWholeRobot)->Apply(screenedArgs);
+BENCHMARK(BM_ScreenedFocused)->Apply(screenedArgs);
 
 /// Motion checks at 0.01 rad between consecutive collision-free configurations 0.3 rad apart
 /// (per joint at most): how RRT-Connect extends.

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 
@@ -208,6 +209,12 @@ struct CollisionWorld::Impl {
   KinematicsData kin;
   std::vector<btTransform> element_tf;
   std::vector<btVector3> element_min, element_max;
+  // Focused queries (`inCollisionAmong`): the robot's elements of each body, which body pairs the
+  // whole-robot queries check, and which bodies are posed for the current query.
+  std::vector<std::vector<int>> body_elements;  ///< link index -> robot element indices
+  std::vector<char> body_pair_checked;          ///< links x links: 1 when in `self_pairs`
+  std::vector<uint64_t> body_posed;             ///< link index -> query stamp it was posed for
+  uint64_t query_stamp{0};
 
   explicit Impl(const RobotModel& model) : robot(&model), kin(model) {
     const auto& links = model.links();
@@ -235,6 +242,17 @@ struct CollisionWorld::Impl {
     }
     robot_elements = elements.size();
     robot_self_pairs = self_pairs.size();
+    const size_t n_links = links.size();
+    body_elements.resize(n_links);
+    for (size_t i = 0; i < elements.size(); ++i)
+      body_elements[static_cast<size_t>(elements[i].body)].push_back(static_cast<int>(i));
+    body_pair_checked.assign(n_links * n_links, 0);
+    for (const auto& [i, j] : self_pairs) {
+      const size_t a = static_cast<size_t>(elements[static_cast<size_t>(i)].body),
+                   b = static_cast<size_t>(elements[static_cast<size_t>(j)].body);
+      body_pair_checked[a * n_links + b] = body_pair_checked[b * n_links + a] = 1;
+    }
+    body_posed.assign(n_links, 0);
     element_tf.resize(elements.size());
     element_min.resize(elements.size());
     element_max.resize(elements.size());
@@ -283,11 +301,22 @@ struct CollisionWorld::Impl {
 
   void update(const Eigen::VectorXd& q) {
     forwardKinematics(*robot, kin, q);
-    for (size_t i = 0; i < elements.size(); ++i) {
-      const RobotElement& e = elements[i];
-      element_tf[i] = toBullet(kin.base_T_link[static_cast<size_t>(e.link)]) * e.link_T_shape;
-      e.shape->shape->getAabb(element_tf[i], element_min[i], element_max[i]);
-    }
+    for (size_t i = 0; i < elements.size(); ++i) poseElement(i);
+  }
+
+  /// Element i's transform and box at the link poses in `kin`.
+  void poseElement(size_t i) {
+    const RobotElement& e = elements[i];
+    element_tf[i] = toBullet(kin.base_T_link[static_cast<size_t>(e.link)]) * e.link_T_shape;
+    e.shape->shape->getAabb(element_tf[i], element_min[i], element_max[i]);
+  }
+
+  /// Poses a body's elements once per focused query.
+  void poseBody(int body) {
+    uint64_t& stamp = body_posed[static_cast<size_t>(body)];
+    if (stamp == query_stamp) return;
+    stamp = query_stamp;
+    for (int i : body_elements[static_cast<size_t>(body)]) poseElement(static_cast<size_t>(i));
   }
 
   /// Element vs obstacle, only when their boxes are within `pad`.
@@ -436,6 +465,61 @@ bool CollisionWorld::inSceneCollision(const Eigen::VectorXd& q) {
 bool CollisionWorld::inSelfCollision(const Eigen::VectorXd& q) {
   impl_->update(q);
   return impl_->selfContact();
+}
+
+bool CollisionWorld::inCollisionAmong(const Eigen::VectorXd& q, const CollisionFocus& focus,
+                                      double clearance_m) {
+  Impl& w = *impl_;
+  if (!w.attached.empty()) {
+    throw Error("collision world: a focused query cannot name the " +
+                std::to_string(w.attached.size()) + " held bodies; ask inCollision instead");
+  }
+  const int links = static_cast<int>(w.body_elements.size());
+  const int obstacles = obstacleCount();
+  auto checkBody = [&](int body) {
+    if (body < 0 || body >= links) {
+      throw Error("collision world: focus body " + std::to_string(body) + " out of range [0, " +
+                  std::to_string(links) + ")");
+    }
+  };
+  for (const auto& [body, o] : focus.scene_pairs) {
+    checkBody(body);
+    if (o < 0 || o >= obstacles) {
+      throw Error("collision world: focus obstacle " + std::to_string(o) + " out of range [0, " +
+                  std::to_string(obstacles) + ")");
+    }
+  }
+  for (const auto& [a, b] : focus.self_pairs) {
+    checkBody(a);
+    checkBody(b);
+  }
+  forwardKinematics(*w.robot, w.kin, q);
+  ++w.query_stamp;  // no body is posed yet; each is posed when a pair first needs it
+  // Every pair below is computed with the arguments the whole-robot queries use (checkBatch's
+  // sceneContact or sceneDistance, then selfContact), so each pair's answer is theirs.
+  const bool distance = clearance_m > 0;
+  for (const auto& [body, o] : focus.scene_pairs) {
+    w.poseBody(body);
+    const ObstacleEntry& entry = w.obstacles[static_cast<size_t>(o)];
+    for (int i : w.body_elements[static_cast<size_t>(body)]) {
+      const PairResult r =
+          w.elementObstacle(static_cast<size_t>(i), entry, distance ? clearance_m : 0.0, !distance);
+      if (distance ? r.distance < clearance_m : r.distance <= 0) return true;
+    }
+  }
+  const size_t n = static_cast<size_t>(links);
+  for (const auto& [a, b] : focus.self_pairs) {
+    if (!w.body_pair_checked[static_cast<size_t>(a) * n + static_cast<size_t>(b)]) continue;
+    w.poseBody(a);
+    w.poseBody(b);
+    for (int i : w.body_elements[static_cast<size_t>(a)]) {
+      for (int j : w.body_elements[static_cast<size_t>(b)]) {
+        // In the whole robot's order (lower element first), so GJK starts from the same guess.
+        if (w.elementPair(std::min(i, j), std::max(i, j), 0.0, false).distance <= 0) return true;
+      }
+    }
+  }
+  return false;
 }
 
 SignedDistance CollisionWorld::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {

@@ -326,6 +326,10 @@ struct SphereChecker::Model {
   std::vector<SphereGroup> groups;       ///< by body, in step order
   std::vector<int> body_step;            ///< link index -> step index (-1 when not a body)
   std::vector<SelfPair> self_pairs;
+  /// Bodies with collision geometry but no spheres (link indices), and their enabled pairs with
+  /// every other body with geometry: `focusAt` names them always.
+  std::vector<int> bare_bodies;
+  std::vector<std::pair<int, int>> bare_self_pairs;
   double reach_m{0};  ///< every sphere stays within this of the root origin
   Eigen::Vector3d reach_centre{Eigen::Vector3d::Zero()};
 };
@@ -786,6 +790,25 @@ std::shared_ptr<const SphereChecker::Model> buildModel(
       m->self_pairs.push_back({static_cast<int>(a), static_cast<int>(b)});
     }
   }
+  std::vector<char> has_geometry(links.size(), 0);
+  for (const Link& link : links) {
+    if (!link.collision.empty()) has_geometry[static_cast<size_t>(link.body)] = 1;
+  }
+  auto bare = [&](const BodyStep& st) {
+    return has_geometry[static_cast<size_t>(st.link)] && st.sphere_begin == st.sphere_end;
+  };
+  for (size_t a = 0; a < m->steps.size(); ++a) {
+    const BodyStep& sa = m->steps[a];
+    if (bare(sa)) m->bare_bodies.push_back(sa.link);
+    for (size_t b = a + 1; b < m->steps.size(); ++b) {
+      const BodyStep& sb = m->steps[b];
+      if (!(bare(sa) || bare(sb)) || !has_geometry[static_cast<size_t>(sa.link)] ||
+          !has_geometry[static_cast<size_t>(sb.link)])
+        continue;
+      if (robot.adjacent(sa.link, sb.link) || robot.collisionDisabled(sa.link, sb.link)) continue;
+      m->bare_self_pairs.emplace_back(sa.link, sb.link);
+    }
+  }
   return m;
 }
 
@@ -852,6 +875,9 @@ struct SphereChecker::Impl {
   Scratch scratch;
   KinematicsData kin;
   SphereCheckerStats stats;
+  // focusAt's workspace
+  std::vector<Eigen::Vector3d> focus_centres;
+  std::vector<std::pair<double, std::pair<int, int>>> ranked;
 
   explicit Impl(std::shared_ptr<const Model> m) : model(std::move(m)), kin(*model->robot) {
     const size_t steps = model->steps.size(), spheres = model->spheres.size();
@@ -1130,6 +1156,84 @@ std::vector<Proximity> SphereChecker::nearPairs(const Eigen::VectorXd& q, double
   return out;
 }
 
+void SphereChecker::focusAt(const Eigen::VectorXd& q, double clearance_m, bool scene, bool self,
+                            CollisionFocus& focus) {
+  const Model& m = *impl_->model;
+  focus.clear();
+  if (q.size() != m.robot->dof()) m.robot->checkConfiguration(q);
+  std::vector<Eigen::Vector3d>& centres = impl_->focus_centres;
+  impl_->spheresAt(q, centres);
+  auto& ranked = impl_->ranked;
+  // Deepest first: the likeliest contact is what Bullet tests first, and it stops there. Ties
+  // (and the bare bodies, ranked first) in index order, so the focus is deterministic.
+  auto emit = [&](std::vector<std::pair<int, int>>& out) {
+    std::sort(ranked.begin(), ranked.end());
+    for (const auto& r : ranked) out.push_back(r.second);
+    ranked.clear();
+  };
+  constexpr double kAlways = -std::numeric_limits<double>::infinity();
+  auto boundCentre = [&](const BodyStep& st) {
+    return Eigen::Vector3d(impl_->kin.base_T_link[static_cast<size_t>(st.link)] *
+                           Eigen::Vector3d(st.bound_c[0], st.bound_c[1], st.bound_c[2]));
+  };
+  if (scene) {
+    const double reach = clearance_m + kFocusPad_m;
+    ranked.clear();
+    for (const BodyStep& st : m.steps) {
+      if (st.sphere_begin == st.sphere_end) continue;
+      // The bound holds every sphere of the body (its radius is padded for the float centre).
+      const Eigen::Vector3d bound = boundCentre(st);
+      const double bound_r = static_cast<double>(st.bound_r);
+      for (const ObstacleData& o : impl_->active) {
+        double nearest = std::numeric_limits<double>::infinity();
+        if (o.type == kMesh) {
+          if (!o.mesh->within(bound, bound_r + reach)) continue;
+          for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
+            const double r = m.spheres[static_cast<size_t>(s)].radius_m;
+            const Eigen::Vector3d& c = centres[static_cast<size_t>(s)];
+            Eigen::Vector3d p;
+            if (o.mesh->nearest(c, r + reach, p)) nearest = std::min(nearest, (c - p).norm() - r);
+          }
+        } else {
+          if (obstacleDistance(o, bound) - bound_r >= reach) continue;
+          for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
+            nearest = std::min(nearest, obstacleDistance(o, centres[static_cast<size_t>(s)]) -
+                                            m.spheres[static_cast<size_t>(s)].radius_m);
+          }
+        }
+        if (nearest < reach) ranked.push_back({nearest, {st.link, o.source}});
+      }
+    }
+    for (int body : m.bare_bodies) {
+      for (const ObstacleData& o : impl_->all) ranked.push_back({kAlways, {body, o.source}});
+    }
+    emit(focus.scene_pairs);
+  }
+  if (self) {
+    ranked.clear();
+    for (const SelfPair& pair : m.self_pairs) {
+      const BodyStep& a = m.steps[static_cast<size_t>(pair.a)];
+      const BodyStep& b = m.steps[static_cast<size_t>(pair.b)];
+      if ((boundCentre(a) - boundCentre(b)).norm() - static_cast<double>(a.bound_r) -
+              static_cast<double>(b.bound_r) >=
+          kFocusPad_m)
+        continue;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (int i = a.sphere_begin; i < a.sphere_end; ++i) {
+        for (int j = b.sphere_begin; j < b.sphere_end; ++j) {
+          nearest = std::min(
+              nearest, (centres[static_cast<size_t>(i)] - centres[static_cast<size_t>(j)]).norm() -
+                           m.spheres[static_cast<size_t>(i)].radius_m -
+                           m.spheres[static_cast<size_t>(j)].radius_m);
+        }
+      }
+      if (nearest < kFocusPad_m) ranked.push_back({nearest, {a.link, b.link}});
+    }
+    for (const auto& pair : m.bare_self_pairs) ranked.push_back({kAlways, pair});
+    emit(focus.self_pairs);
+  }
+}
+
 SignedDistance SphereChecker::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
   SignedDistance out;
   out.distance_m = threshold_m;
@@ -1180,9 +1284,9 @@ void ScreenedChecker::setObstacles(const std::vector<Obstacle>& obstacles) {
 
 bool ScreenedChecker::confirm(const Eigen::VectorXd& q, const BatchOptions& options) {
   ++stats_.flagged;
-  BatchOptions one = options;
-  one.stop_at_first = true;
-  const bool hit = bullet_->checkBatch({q}, one).flagged_count > 0;
+  spheres_->focusAt(q, options.clearance_m, true, options.include_self, focus_);
+  stats_.pairs_to_bullet += static_cast<int64_t>(focus_.size());
+  const bool hit = bullet_->inCollisionAmong(q, focus_, options.clearance_m);
   if (!hit) ++stats_.cleared;
   return hit;
 }
@@ -1198,7 +1302,9 @@ bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
   if (bullet_only_) return bullet_->inSelfCollision(q);
   if (!spheres_->inSelfCollision(q)) return false;
   ++stats_.flagged;
-  const bool hit = bullet_->inSelfCollision(q);
+  spheres_->focusAt(q, 0.0, false, true, focus_);
+  stats_.pairs_to_bullet += static_cast<int64_t>(focus_.size());
+  const bool hit = bullet_->inCollisionAmong(q, focus_);
   if (!hit) ++stats_.cleared;
   return hit;
 }

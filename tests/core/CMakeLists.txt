@@ -10,3 +10,4 @@ fmp_add_test(convex_decomposition_test SOURCES convex_decomposition_test.cpp LIB
 fmp_add_test(settings_fields_test SOURCES settings_fields_test.cpp LIBS fmp::core)
 fmp_add_test(hash_test SOURCES hash_test.cpp LIBS fmp::core)
 fmp_add_test(spherized_urdf_test SOURCES spherized_urdf_test.cpp LIBS fmp::core)
+fmp_add_test(screened_focus_test SOURCES screened_focus_test.cpp LIBS fmp::core)

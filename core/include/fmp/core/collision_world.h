@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "fmp/core/collision_checker.h"
@@ -15,6 +16,24 @@ namespace fmp {
 /// Signed distance between two convex obstacles (base frame), with Bullet's GJK/EPA; the
 /// generator's placement test. Throws fmp::Error for meshes (concave).
 double obstacleDistance(const Obstacle& a, const Obstacle& b);
+
+/// The pairs a Bullet query is limited to (`CollisionWorld::inCollisionAmong`): what a
+/// conservative screen could not clear at one configuration. Bodies are link indices
+/// (`Link::body`, as `RobotModel::bodies()` lists them); obstacles are the world's indices.
+struct CollisionFocus {
+  /// (body, obstacle) pairs, tested in this order (likeliest contact first pays off: the query
+  /// stops at the first contact).
+  std::vector<std::pair<int, int>> scene_pairs;
+  /// (body, body) pairs, tested in this order; a pair the world does not check (one body,
+  /// adjacent or disabled bodies) is skipped.
+  std::vector<std::pair<int, int>> self_pairs;
+
+  void clear() {
+    scene_pairs.clear();
+    self_pairs.clear();
+  }
+  size_t size() const { return scene_pairs.size() + self_pairs.size(); }
+};
 
 /// Robot against scene obstacles with Bullet shapes: primitives stay primitives (box, cylinder,
 /// sphere, capsule), concave meshes become BVH triangle meshes, robot link meshes become convex
@@ -54,6 +73,16 @@ class CollisionWorld : public CollisionChecker {
   bool inCollision(const Eigen::VectorXd& q) override;
   bool inSceneCollision(const Eigen::VectorXd& q);
   bool inSelfCollision(const Eigen::VectorXd& q) override;
+
+  /// The verdict of `checkBatch({q}, {clearance_m})` restricted to the focus's pairs: true when
+  /// a listed (body, obstacle) pair is in contact (with `clearance_m` > 0: nearer than it, as
+  /// `sceneDistance` measures) or a listed self pair is in contact. Each pair is computed exactly
+  /// as the whole-robot queries compute it, so the verdict equals theirs whenever every pair left
+  /// out is clear. Only the named bodies' pieces are posed and tested. Throws fmp::Error when the
+  /// world holds bodies (`attachedCount() > 0`: a focus does not name them) or an index is out
+  /// of range.
+  bool inCollisionAmong(const Eigen::VectorXd& q, const CollisionFocus& focus,
+                        double clearance_m = 0.0);
 
   /// Minimum signed distance robot–scene; exact up to `threshold_m`.
   SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;

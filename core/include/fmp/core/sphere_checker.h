@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fmp/core/collision_checker.h"
+#include "fmp/core/collision_world.h"
 
 namespace fmp {
 
@@ -80,6 +81,22 @@ class SphereChecker : public CollisionChecker {
   int flagConfigurations(const Eigen::MatrixXd& qs, std::vector<char>& flags, double clearance_m,
                          bool include_self, bool stop_at_first, int lanes = kLanes);
 
+  /// Margin (m) of every test in `focusAt`, ten times the kernel's radius pad: a pair the float
+  /// kernel can flag is never left out.
+  static constexpr double kFocusPad_m = 1e-4;
+
+  /// The pairs the model cannot clear at q, in double precision (for a configuration the kernel
+  /// flagged): with `scene`, every (body, obstacle) pair where a sphere of the body comes nearer
+  /// than `clearance_m` + kFocusPad_m to the obstacle; with `self`, every enabled body pair
+  /// whose spheres come within kFocusPad_m of each other. Deepest first within each list.
+  /// Obstacles are indices in the list given to `setObstacles` (those out of reach never
+  /// appear). A body with collision geometry but no spheres is named with every obstacle and
+  /// every enabled partner: the model cannot speak for it. The spheres contain the exact
+  /// geometry, so every pair in contact (or nearer than `clearance_m`) there is named. Sets
+  /// `kinematics()` to q.
+  void focusAt(const Eigen::VectorXd& q, double clearance_m, bool scene, bool self,
+               CollisionFocus& focus);
+
   const SphereCheckerStats& stats() const;
   void resetStats();
 
@@ -91,24 +108,26 @@ class SphereChecker : public CollisionChecker {
   std::unique_ptr<Impl> impl_;
 };
 
-class CollisionWorld;
-
 /// Counters of a `ScreenedChecker`.
 struct ScreenStats {
   int64_t configurations{0};  ///< configurations answered
   int64_t flagged{0};         ///< the sphere model flagged them, so Bullet was asked
   int64_t cleared{0};         ///< of those, Bullet found free (the model's false collisions)
+  /// (body, obstacle) and (body, body) pairs Bullet was asked about for the flagged ones (only
+  /// those the spheres could not clear, never the whole robot)
+  int64_t pairs_to_bullet{0};
   int64_t distance_queries_to_bullet{
       0};  ///< distance queries with something near (Bullet answered)
 };
 
 /// The checker behind `--checker spheres`: the sphere model answers every query it can answer
 /// "free" (booleans) or "nothing within the threshold" (distances); everything else is asked of
-/// Bullet. The model is conservative, so every answer is exactly Bullet's, at the sphere
-/// model's cost wherever the robot is clear of obstacles (most of a planner's checks). The
-/// sphere model's own distances (lower bounds of Bullet's) stay available through `spheres()`.
-/// A scene with held bodies (`Obstacle::attached()`) is answered by Bullet alone: the sphere
-/// model does not carry them yet.
+/// Bullet. A flagged boolean query asks Bullet only about the (body, obstacle) and self pairs
+/// the spheres could not clear (`SphereChecker::focusAt`, `CollisionWorld::inCollisionAmong`). The
+/// model is conservative, so every answer is exactly Bullet's, at the sphere model's cost wherever
+/// the robot is clear of obstacles (most of a planner's checks). The sphere model's own distances
+/// (lower bounds of Bullet's) stay available through `spheres()`. A scene with held bodies
+/// (`Obstacle::attached()`) is answered by Bullet alone: the sphere model does not carry them yet.
 class ScreenedChecker : public CollisionChecker {
  public:
   /// The model must outlive the checker.
@@ -141,7 +160,8 @@ class ScreenedChecker : public CollisionChecker {
   const ScreenStats& screenStats() const { return stats_; }
 
  private:
-  /// Bullet's verdict on configurations the spheres flagged (counted).
+  /// Bullet's verdict on configurations the spheres flagged (counted), asked only about the pairs
+  /// the spheres could not clear.
   bool confirm(const Eigen::VectorXd& q, const BatchOptions& options);
 
   /// Added to a distance threshold before the spheres decide that nothing is near.
@@ -153,6 +173,7 @@ class ScreenedChecker : public CollisionChecker {
   bool kin_from_bullet_{false};
   bool bullet_only_{false};  ///< the scene has held bodies, which the sphere model lacks
   ScreenStats stats_;
+  CollisionFocus focus_;  ///< the pairs of the last confirmation (kept for its capacity)
 };
 
 }  // namespace fmp
