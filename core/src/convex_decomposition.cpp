@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -20,6 +21,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
 #include "fmp/core/log.h"
+#include "fmp/core/mesh_io.h"
 #include "fmp/core/rng.h"
 #include "mesh_simplify.h"
 
@@ -30,6 +32,15 @@ namespace {
 /// Bumped whenever the decomposition itself changes, so old cache files are not reused.
 constexpr int kAlgorithmVersion = 2;
 
+std::string settingsText(const ConvexDecompositionSettings& s) {
+  std::ostringstream settings;
+  settings.precision(17);
+  settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|"
+           << s.max_vertices_per_piece << "|" << s.min_gap_m << "|" << s.max_decomposition_triangles
+           << "|" << s.max_pieces << "|" << s.merge_volume_share;
+  return settings.str();
+}
+
 std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings& s) {
   std::string bytes;
   bytes.reserve(mesh.vertices.size() * 24 + mesh.faces.size() * 12 + 64);
@@ -37,12 +48,7 @@ std::string meshKey(const TriangleMesh& mesh, const ConvexDecompositionSettings&
     bytes.append(reinterpret_cast<const char*>(v.data()), 3 * sizeof(double));
   for (const Eigen::Vector3i& f : mesh.faces)
     bytes.append(reinterpret_cast<const char*>(f.data()), 3 * sizeof(int));
-  std::ostringstream settings;
-  settings.precision(17);
-  settings << "|v" << kAlgorithmVersion << "|" << s.concave_share << "|" << s.max_concavity << "|"
-           << s.max_vertices_per_piece << "|" << s.min_gap_m << "|" << s.max_decomposition_triangles
-           << "|" << s.max_pieces << "|" << s.merge_volume_share;
-  return hashDigits(contentHash(bytes + settings.str()));  // a file name: digits only
+  return hashDigits(contentHash(bytes + settingsText(s)));  // a file name: digits only
 }
 
 nlohmann::json toJson(const ConvexDecomposition& d) {
@@ -396,6 +402,51 @@ TriangleMesh convexHull(const TriangleMesh& mesh) {
   return out;
 }
 
+namespace {
+
+std::optional<ConvexDecomposition> readCached(const fs::path& file, const std::string& key,
+                                              const std::string& source) {
+  if (file.empty() || !fs::is_regular_file(file)) return std::nullopt;
+  try {
+    ConvexDecomposition cached;
+    if (fromJson(nlohmann::json::parse(readCacheFile(file)), key, cached)) {
+      cached.from_cache = true;
+      return cached;
+    }
+  } catch (const std::exception&) {
+  }
+  spdlog::warn("{}: convex piece cache {} is unreadable; decomposing again", source, file.string());
+  return std::nullopt;
+}
+
+}  // namespace
+
+ConvexDecomposition decomposeMeshFile(const std::string& path, const Eigen::Vector3d& scale,
+                                      const std::string& source,
+                                      const ConvexDecompositionSettings& settings) {
+  const fs::path folder = cacheFolder("convex", settings.cache_dir);
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  if (in) bytes << in.rdbuf();
+  std::ostringstream scale_text;
+  scale_text.precision(17);
+  scale_text << "|file|" << scale.x() << "," << scale.y() << "," << scale.z();
+  const std::string file_key =
+      "file-" + hashDigits(contentHash(bytes.str() + scale_text.str() + settingsText(settings)));
+  const fs::path index = folder.empty() ? fs::path() : folder / (file_key + ".json");
+  if (!index.empty() && fs::is_regular_file(index)) {
+    const nlohmann::json j = nlohmann::json::parse(readCacheFile(index), nullptr, false);
+    if (j.is_object() && j.value("mesh_key", "").size() > 0) {
+      const std::string key = j["mesh_key"].get<std::string>();
+      if (std::optional<ConvexDecomposition> d = readCached(folder / (key + ".json"), key, source))
+        return *d;
+    }
+  }
+  const ConvexDecomposition d = decomposeConvex(loadMesh(path, scale), source, settings);
+  if (!index.empty()) writeCacheFile(index, nlohmann::json{{"mesh_key", d.key}}.dump() + "\n");
+  return d;
+}
+
 ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string& source,
                                     const ConvexDecompositionSettings& settings) {
   if (mesh.vertices.size() < 4 || mesh.faces.empty())
@@ -404,18 +455,7 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
   d.key = meshKey(mesh, settings);
   const fs::path folder = cacheFolder("convex", settings.cache_dir);
   const fs::path file = folder.empty() ? fs::path() : folder / (d.key + ".json");
-  if (!file.empty() && fs::is_regular_file(file)) {
-    try {
-      ConvexDecomposition cached;
-      if (fromJson(nlohmann::json::parse(readCacheFile(file)), d.key, cached)) {
-        cached.from_cache = true;
-        return cached;
-      }
-    } catch (const std::exception&) {
-    }
-    spdlog::warn("{}: convex piece cache {} is unreadable; decomposing again", source,
-                 file.string());
-  }
+  if (std::optional<ConvexDecomposition> cached = readCached(file, d.key, source)) return *cached;
   const auto started = std::chrono::steady_clock::now();
   auto stage = [&, last = started](const char* what) mutable {
     const auto now = std::chrono::steady_clock::now();

@@ -200,8 +200,11 @@ std::string searchList(const fs::path& urdf_dir, const std::vector<std::string>&
   return s;
 }
 
+/// The shape of a URDF <collision>; a mesh is found but not read (`mesh_scale` receives its
+/// scale; `Mesh::mesh` stays empty until the loader reads the files, in parallel).
 PlacedShape convertCollision(const urdf::Collision& collision, const std::string& where,
-                             const fs::path& urdf_dir, const RobotLoadOptions& options) {
+                             const fs::path& urdf_dir, const RobotLoadOptions& options,
+                             Eigen::Vector3d& mesh_scale) {
   if (!collision.geometry) throw Error(where + ": <collision> without <geometry>");
   PlacedShape placed;
   placed.parent_T_shape = toIsometry(collision.origin);
@@ -235,9 +238,8 @@ PlacedShape convertCollision(const urdf::Collision& collision, const std::string
         throw Error(where + ": mesh '" + m.filename + "' not found (searched: " +
                     (path.empty() ? searchList(urdf_dir, options.package_paths) : path) + ")");
       }
-      auto mesh = std::make_shared<TriangleMesh>(
-          loadMesh(path, Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z)));
-      placed.shape = Mesh{std::move(mesh), path};
+      mesh_scale = Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z);
+      placed.shape = Mesh{nullptr, path};
       break;
     }
   }
@@ -378,11 +380,12 @@ struct RobotModel::Loader {
       for (size_t c = 0; c < collisions.size(); ++c) {
         const std::string where =
             source + ": link '" + ul.name + "' collision " + std::to_string(c);
-        shapes.push_back(
-            {i, convertCollision(*collisions[c], where, urdf_dir, options), where, {}});
+        CollisionToAdd shape{i, {}, where, Eigen::Vector3d::Ones(), {}};
+        shape.placed = convertCollision(*collisions[c], where, urdf_dir, options, shape.mesh_scale);
+        shapes.push_back(std::move(shape));
       }
     }
-    if (options.link_meshes == LinkMeshMode::Pieces) decomposeMeshes(shapes, options);
+    readMeshes(shapes, options);
     for (CollisionToAdd& c : shapes) addCollision(model, model.links_[c.link], c, options);
     for (size_t i = 0; i < order.size(); ++i) {
       const urdf::Link& ul = *order[i];
@@ -415,13 +418,14 @@ struct RobotModel::Loader {
     size_t link;
     PlacedShape placed;
     std::string where;
+    Eigen::Vector3d mesh_scale;
     std::optional<ConvexDecomposition> pieces;
   };
 
-  /// Decomposes every mesh shape, on up to one thread per core (each mesh is independent and
-  /// the result does not depend on the thread), printing what each became.
-  static void decomposeMeshes(std::vector<CollisionToAdd>& shapes,
-                              const RobotLoadOptions& options) {
+  /// Reads every mesh file and, in LinkMeshMode::Pieces, decomposes it (a cached file is not
+  /// read at all), on up to one thread per core: each mesh is independent and the result does
+  /// not depend on the thread. Prints what each new decomposition became.
+  static void readMeshes(std::vector<CollisionToAdd>& shapes, const RobotLoadOptions& options) {
     std::vector<CollisionToAdd*> meshes;
     for (CollisionToAdd& c : shapes)
       if (std::holds_alternative<Mesh>(c.placed.shape)) meshes.push_back(&c);
@@ -434,10 +438,15 @@ struct RobotModel::Loader {
     auto work = [&] {
       for (size_t k = next++; k < meshes.size(); k = next++) {
         CollisionToAdd& c = *meshes[k];
-        const Mesh& mesh = std::get<Mesh>(c.placed.shape);
+        Mesh& mesh = std::get<Mesh>(c.placed.shape);
         try {
-          c.pieces = decomposeConvex(*mesh.mesh, c.where + " (" + mesh.source + ")",
-                                     options.decomposition);
+          if (options.link_meshes == LinkMeshMode::Pieces) {
+            c.pieces = decomposeMeshFile(mesh.source, c.mesh_scale,
+                                         c.where + " (" + mesh.source + ")", options.decomposition);
+          } else {
+            mesh.mesh = std::make_shared<TriangleMesh>(loadMesh(mesh.source, c.mesh_scale));
+            continue;
+          }
         } catch (...) {
           failures[k] = std::current_exception();
           continue;

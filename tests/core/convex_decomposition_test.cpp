@@ -200,5 +200,30 @@ TEST(ConvexDecomposition, AFortyThousandTriangleNearlyConvexTrayStaysOneHull) {
   EXPECT_LE(deep.pieces.size(), 4u);
 }
 
+TEST(ConvexDecomposition, AMeshFileIsDecomposedOnceAndThenReadByItsBytesAndScale) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  saveMesh(test::uShapeMesh(), dir.file("u.stl"), "stlb");
+  const Eigen::Vector3d one = Eigen::Vector3d::Ones();
+  const ConvexDecomposition first = decomposeMeshFile(dir.file("u.stl"), one, "u", s);
+  const ConvexDecomposition second = decomposeMeshFile(dir.file("u.stl"), one, "u", s);
+  EXPECT_FALSE(first.from_cache);
+  EXPECT_TRUE(second.from_cache);
+  EXPECT_TRUE(first.decomposed);
+  EXPECT_EQ(first.key, second.key);
+  ASSERT_EQ(first.pieces.size(), second.pieces.size());
+  for (size_t k = 0; k < first.pieces.size(); ++k)
+    EXPECT_EQ(first.pieces[k].vertices, second.pieces[k].vertices);
+  // Another scale is another mesh; its pieces are twice as large.
+  const ConvexDecomposition twice = decomposeMeshFile(dir.file("u.stl"), 2 * one, "u", s);
+  EXPECT_FALSE(twice.from_cache);
+  EXPECT_NEAR(twice.hull_volume, 8 * first.hull_volume, 1e-9);
+  // A missing file is named.
+  EXPECT_TRUE(test::hasSubstr(
+      test::errorMessage([&] { decomposeMeshFile(dir.file("none.stl"), one, "u", s); }),
+      "none.stl: mesh file not found"));
+}
+
 }  // namespace
 }  // namespace fmp

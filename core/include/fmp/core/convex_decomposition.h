@@ -82,4 +82,11 @@ struct ConvexDecomposition {
 ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string& source,
                                     const ConvexDecompositionSettings& settings = {});
 
+/// `decomposeConvex` of a mesh file read with `loadMesh(path, scale)`, with one more cache
+/// level: the file's bytes and scale name the pieces, so a cached file is not parsed again
+/// (assimp takes most of a cached load of a vendor robot). `source` names it in messages.
+ConvexDecomposition decomposeMeshFile(const std::string& path, const Eigen::Vector3d& scale,
+                                      const std::string& source,
+                                      const ConvexDecompositionSettings& settings = {});
+
 }  // namespace fmp
