@@ -56,6 +56,21 @@ if(FMP_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+# --- the Python package (python/): pybind11 over the stage libraries, for Debian's python3 ---
+# Found as /usr/bin/python3 (the interpreter with python3-numpy), whatever python3 PATH finds
+# first; -DPython_EXECUTABLE=... builds it for another one (python/README.md).
+set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python the fmp package is built for")
+set(PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE FILEPATH "Python the fmp package is built for" FORCE)
+find_package(pybind11 CONFIG QUIET)
+set(FMP_PYTHON_DEFAULT OFF)
+if(pybind11_FOUND AND NOT FMP_SANITIZE AND NOT FMP_FUZZ)
+  set(FMP_PYTHON_DEFAULT ON)
+endif()
+option(FMP_BUILD_PYTHON "Build the fmp Python package (python/; needs pybind11-dev)" ${FMP_PYTHON_DEFAULT})
+if(FMP_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
 if(FMP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

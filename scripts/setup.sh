@@ -26,6 +26,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
+  python3-pybind11 pybind11-dev python3-pytest  # the fmp Python package (python/) and its tests
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
   clang-format  # .ci/run checks the tree against .clang-format
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
@@ -71,4 +72,13 @@ echo "setup: configuring $BUILD_DIR (Release, sanitize=$SANITIZE)"
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFMP_SANITIZE="$SANITIZE" >/dev/null
 echo "setup: building with $(nproc) jobs"
 cmake --build "$BUILD_DIR" -j "$(nproc)"
+# The Python package: a .pth file in /usr/bin/python3's site directory puts the build's python/
+# folder on sys.path, so `import fmp` works in every new shell (python/README.md).
+if [[ -f "$BUILD_DIR/python/fmp/__init__.py" ]]; then
+  site_dir=$(/usr/bin/python3 -c 'import site; print(site.getsitepackages()[0])')
+  pth="$site_dir/fmp-build.pth"
+  ${SUDO:-} mkdir -p "$site_dir"
+  echo "$(cd "$BUILD_DIR/python" && pwd)" | ${SUDO:-} tee "$pth" >/dev/null
+  echo "setup: /usr/bin/python3 imports fmp from $BUILD_DIR/python ($pth)"
+fi
 echo "setup: done; the fmp command is $BUILD_DIR/cli/fmp"

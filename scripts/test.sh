@@ -27,3 +27,9 @@ cmake --build "$BUILD_DIR" -j "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" "${LABELS[@]}"
+
+# The Python package's tests (pytest), against the package this build made.
+if [[ -f "$BUILD_DIR/python/fmp/__init__.py" && ${LABELS[*]} != "-L slurm" ]]; then
+  PYTHONPATH="$PWD/$BUILD_DIR/python" PYTHONDONTWRITEBYTECODE=1 FMP_BUILD_DIR="$PWD/$BUILD_DIR" \
+    /usr/bin/python3 -m pytest -q -p no:cacheprovider python/tests
+fi
