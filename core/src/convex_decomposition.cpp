@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 namespace {
 
 /// Bumped whenever the decomposition itself changes, so old cache files are not reused.
-constexpr int kAlgorithmVersion = 2;
+constexpr int kAlgorithmVersion = 3;
 
 std::string settingsText(const ConvexDecompositionSettings& s) {
   std::ostringstream settings;
@@ -318,6 +318,28 @@ std::vector<std::pair<size_t, double>> outsidePoints(const std::vector<TriangleM
   return out;
 }
 
+/// Inflates the convex piece about its centroid until every point lies inside it: each face
+/// plane moves out by at least the farthest point's distance outside it, plus `tolerance_m`.
+void inflateToCover(TriangleMesh& piece, const std::vector<Eigen::Vector3d>& points,
+                    double tolerance_m) {
+  const std::vector<std::pair<Eigen::Vector3d, double>> planes = facePlanes(piece);
+  double residual = 0.0;
+  for (const Eigen::Vector3d& p : points) {
+    double outside = -std::numeric_limits<double>::infinity();
+    for (const auto& [n, d] : planes) outside = std::max(outside, n.dot(p) - d);
+    residual = std::max(residual, outside);
+  }
+  if (!(residual > 0)) return;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : piece.vertices) centroid += v;
+  centroid /= static_cast<double>(piece.vertices.size());
+  double nearest_face = std::numeric_limits<double>::infinity();
+  for (const auto& [n, d] : planes) nearest_face = std::min(nearest_face, d - n.dot(centroid));
+  if (!(nearest_face > 0)) return;
+  const double scale = 1.0 + 2.0 * (residual + tolerance_m) / nearest_face;
+  for (Eigen::Vector3d& v : piece.vertices) v = centroid + (v - centroid) * scale;
+}
+
 /// Grows the pieces until every point lies inside one: a point outside all of them joins the
 /// piece it is nearest to, whose hull is recomputed; what the hull computer's rounding then
 /// still leaves out is covered by inflating that piece about its centroid until every face
@@ -337,22 +359,55 @@ void coverPoints(std::vector<TriangleMesh>& pieces, const std::vector<Eigen::Vec
     pieces[k] = convexHull(grown);
     missed.insert(missed.end(), extra[k].begin(), extra[k].end());
   }
-  std::vector<double> residual(pieces.size(), 0.0);
-  for (const auto& [k, d] : outsidePoints(pieces, missed, tolerance_m, nullptr))
-    residual[k] = std::max(residual[k], d);
-  for (size_t k = 0; k < pieces.size(); ++k) {
-    if (!(residual[k] > 0)) continue;
-    TriangleMesh& piece = pieces[k];
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const Eigen::Vector3d& v : piece.vertices) centroid += v;
-    centroid /= static_cast<double>(piece.vertices.size());
-    double nearest_face = std::numeric_limits<double>::infinity();
-    for (const auto& [n, d] : facePlanes(piece))
-      nearest_face = std::min(nearest_face, d - n.dot(centroid));
-    if (!(nearest_face > 0)) continue;
-    const double scale = 1.0 + 2.0 * (residual[k] + tolerance_m) / nearest_face;
-    for (Eigen::Vector3d& v : piece.vertices) v = centroid + (v - centroid) * scale;
+  std::vector<std::vector<Eigen::Vector3d>> still(pieces.size());
+  std::vector<size_t> which;
+  const auto left = outsidePoints(pieces, missed, tolerance_m, &which);
+  for (size_t i = 0; i < left.size(); ++i) still[left[i].first].push_back(missed[which[i]]);
+  for (size_t k = 0; k < pieces.size(); ++k) inflateToCover(pieces[k], still[k], tolerance_m);
+}
+
+/// The hull of the points with at most `max_vertices` vertices that still contains every point:
+/// the hull of that many of its vertices, chosen greedily (the farthest outside the hull so far,
+/// as quickhull would), inflated about its centroid until the vertices left out are inside
+/// (each face plane moves out by at least twice the farthest one's distance). Bullet's GJK
+/// walks every vertex of a hull for each support point, and a vendor mesh's hull has hundreds.
+TriangleMesh boundedHull(const TriangleMesh& points, int max_vertices) {
+  const TriangleMesh full = convexHull(points);
+  if (static_cast<int>(full.vertices.size()) <= max_vertices || max_vertices < 6) return full;
+  // Start from the extremes along the axes, then add the farthest vertex outside.
+  std::vector<bool> taken(full.vertices.size(), false);
+  TriangleMesh chosen;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (double sign : {1.0, -1.0}) {
+      size_t best = 0;
+      for (size_t v = 1; v < full.vertices.size(); ++v)
+        if (sign * full.vertices[v][axis] > sign * full.vertices[best][axis]) best = v;
+      if (!taken[best]) chosen.vertices.push_back(full.vertices[best]);
+      taken[best] = true;
+    }
   }
+  TriangleMesh inner = convexHull(chosen);
+  while (static_cast<int>(chosen.vertices.size()) < max_vertices) {
+    const std::vector<std::pair<Eigen::Vector3d, double>> planes = facePlanes(inner);
+    size_t farthest = 0;
+    double offset = 0.0;
+    for (size_t v = 0; v < full.vertices.size(); ++v) {
+      if (taken[v]) continue;
+      double outside = -std::numeric_limits<double>::infinity();
+      for (const auto& [n, d] : planes) outside = std::max(outside, n.dot(full.vertices[v]) - d);
+      if (outside > offset) {
+        offset = outside;
+        farthest = v;
+      }
+    }
+    if (!(offset > 0)) break;
+    taken[farthest] = true;
+    chosen.vertices.push_back(full.vertices[farthest]);
+    inner = convexHull(chosen);
+  }
+  if (inner.vertices.size() < 4) return full;
+  inflateToCover(inner, full.vertices, 0.0);
+  return inner;
 }
 
 }  // namespace
@@ -515,6 +570,8 @@ ConvexDecomposition decomposeConvex(const TriangleMesh& mesh, const std::string&
     }
   }
   if (!d.decomposed) d.pieces = {hull};
+  for (TriangleMesh& piece : d.pieces) piece = boundedHull(piece, settings.max_vertices_per_piece);
+  stage("bounding the vertices");
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (!file.empty()) writeCacheFile(file, toJson(d).dump() + "\n");
   return d;

@@ -200,6 +200,27 @@ TEST(ConvexDecomposition, AFortyThousandTriangleNearlyConvexTrayStaysOneHull) {
   EXPECT_LE(deep.pieces.size(), 4u);
 }
 
+TEST(ConvexDecomposition, AVendorSizedHullKeepsAtMostTheVertexBoundAndCoversEveryVertex) {
+  TempDir dir;
+  ConvexDecompositionSettings s;
+  s.cache_dir = (dir.path() / "cache").string();
+  // A noisy 42 k-triangle cylinder (an arm link as vendors mesh it): its hull has hundreds of
+  // vertices.
+  const TriangleMesh link = test::withAtLeast(test::noisyMesh(Cylinder{0.05, 0.3}, 3), 40000);
+  ASSERT_GE(link.faces.size(), 40000u);
+  const TriangleMesh full = convexHull(link);
+  ASSERT_GT(full.vertices.size(), 200u);
+  const ConvexDecomposition d = decomposeConvex(link, "link", s);
+  ASSERT_EQ(d.pieces.size(), 1u);
+  EXPECT_LE(d.pieces[0].vertices.size(), static_cast<size_t>(s.max_vertices_per_piece));
+  double worst = -1.0;
+  for (const Eigen::Vector3d& v : link.vertices) worst = std::max(worst, outside(d.pieces[0], v));
+  EXPECT_LE(worst, 1e-12);
+  // Tight: at most 1 % more volume than the exact hull.
+  EXPECT_LT(meshVolume(d.pieces[0]), 1.01 * meshVolume(full));
+  EXPECT_GE(meshVolume(d.pieces[0]), meshVolume(full));
+}
+
 TEST(ConvexDecomposition, AMeshFileIsDecomposedOnceAndThenReadByItsBytesAndScale) {
   TempDir dir;
   ConvexDecompositionSettings s;

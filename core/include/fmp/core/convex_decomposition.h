@@ -29,7 +29,10 @@ struct ConvexDecompositionSettings {
   double concave_share{0.05};
   /// HACD's largest allowed concavity of a piece, as a share of the mesh's largest extent.
   double max_concavity{0.01};
-  int max_vertices_per_piece{64};  ///< vertices of each piece's hull (HACD's bound)
+  /// Vertices of each piece (HACD's bound, then enforced on every piece and on a kept hull by
+  /// a conservative reduction: Bullet's GJK walks every vertex, and a vendor mesh's hull has
+  /// hundreds).
+  int max_vertices_per_piece{64};
   /// A mesh is decomposed only where its hull closes a gap: some point of the hull's surface
   /// lies farther than this from the mesh (m). A gap shallower than 8 mm is at most 16 mm wide,
   /// narrower than anything a planner threads between a gripper's fingers, and a nearly convex
