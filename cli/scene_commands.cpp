@@ -176,6 +176,7 @@ int importMoveItSetCommand(const ImportArgs& args, const RobotModel& robot) {
 int importMoveItCommand(const ImportArgs& args) {
   RobotLoadOptions load;
   load.link_meshes = linkMeshModeFromName(args.link_meshes);
+  load.package_paths = args.options.package_paths;
   const RobotModel robot = RobotModel::fromUrdfFile(args.robot, load);
   if (!args.dir.empty()) return importMoveItSetCommand(args, robot);
   db::Database db = db::Database::open(args.db);
@@ -320,6 +321,9 @@ void addSceneCommands(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"pieces", "hull"}))
       ->capture_default_str();
   mv->add_option("--robot", moveit->robot, "Robot URDF (default: fmp's own UR5e)");
+  mv->add_option("--package-path", moveit->options.package_paths,
+                 "Directory searched for package:// meshes of the robot and the scenes "
+                 "(repeatable; then ROS_PACKAGE_PATH, AMENT_PREFIX_PATH)");
   addImportOptions(mv, *moveit);
   mv->callback([&action, moveit, mv, scene_opt, dir_opt] {
     if (scene_opt->count() == 0 && dir_opt->count() == 0)

@@ -55,10 +55,13 @@ std::string fileHash(const std::string& path) {
 }
 
 nlohmann::json optionsJson(const ImportOptions& options) {
-  return {{"family", options.family},
-          {"split", options.split},
-          {"points", options.points},
-          {"seed", options.seed}};
+  nlohmann::json out{{"family", options.family},
+                     {"split", options.split},
+                     {"points", options.points},
+                     {"seed", options.seed}};
+  // Only when given, so the records of imports without it stay as they were.
+  if (!options.package_paths.empty()) out["package_paths"] = options.package_paths;
+  return out;
 }
 
 nlohmann::json robotJson(const RobotModel& robot) {
@@ -107,7 +110,7 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
                              CollisionWorld* world, std::string scene_hash = "",
                              std::string request_hash = "") {
   const std::string base_frame = linkName(robot, robot.baseLink());
-  ImportedScene imported = readMoveItScene(scene_yaml, base_frame);
+  ImportedScene imported = readMoveItScene(scene_yaml, base_frame, options.package_paths);
   size_t held = 0;
   for (const Obstacle& o : imported.obstacles) {
     if (!o.attached()) continue;

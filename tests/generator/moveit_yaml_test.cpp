@@ -125,6 +125,29 @@ TEST(ReadMoveItSceneTest, BothRowFormsAndReorderedFlowStyleGiveTheSameScene) {
   }
 }
 
+TEST(ImportMoveItTest, PackagePathsOfTheImportReachTheScenesMeshes) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "pkgs" / "my_meshes" / "meshes");
+  fs::copy_file(kData + "block.obj", dir.path() / "pkgs" / "my_meshes" / "meshes" / "b.obj");
+  std::ofstream(dir.file("pkg.yaml"))
+      << "world:\n  collision_objects:\n    - id: part\n      pose: {position: {x: 0.6, y: 0, z: "
+         "0.9}}\n      meshes:\n        - resource: package://my_meshes/meshes/b.obj\n";
+  db::Database db = db::Database::open(dir.file("pkg.db"));
+  ImportOptions options;
+  options.points = 64;
+  const RobotModel& robot = fmp::test::ur5e();
+  EXPECT_TRUE(hasSubstr(errorMessage([&] {
+                          importMoveIt(db, dir.file("pkg.yaml"), kData + "ur5e_request.yaml", robot,
+                                       options);
+                        }),
+                        "cannot load the mesh 'package://my_meshes/meshes/b.obj'"));
+  options.package_paths = {(dir.path() / "pkgs").string()};
+  const Scene scene = loadScene(
+      db, importMoveIt(db, dir.file("pkg.yaml"), kData + "ur5e_request.yaml", robot, options));
+  ASSERT_EQ(scene.obstacles.size(), 1u);
+  EXPECT_TRUE(std::holds_alternative<Mesh>(scene.obstacles[0].shape));
+}
+
 TEST(ImportMoveItTest, BothRowFormsGiveIdenticalImportedProblems) {
   TempDir dir;
   db::Database db = db::Database::open(dir.file("forms.db"));

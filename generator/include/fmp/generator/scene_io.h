@@ -114,6 +114,8 @@ struct ImportOptions {
   std::string split{"heldout"};    ///< train | val | heldout
   int points{4096};                ///< surface points sampled for the scene point cloud (>= 1)
   uint64_t seed{1};                ///< seed of the surface sampling
+  /// Searched first for a scene mesh's package://NAME/... resource (see readMoveItScene).
+  std::vector<std::string> package_paths;
 };
 
 /// Imports a PlanningScene YAML (and, when `request_yaml` is not empty, a MotionPlanRequest as
