@@ -25,6 +25,12 @@ target_include_directories(collision_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/c
 target_compile_definitions(collision_bench PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fmp_apply_common(collision_bench)
 
+# Not a benchmark itself: the sphere model's false-collision rate on a database's scenes.
+add_executable(sphere_fit_quality sphere_fit_quality.cpp)
+target_link_libraries(sphere_fit_quality PRIVATE fmp::generator)
+target_compile_definitions(sphere_fit_quality PRIVATE FMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fmp_apply_common(sphere_fit_quality)
+
 # Not a benchmark itself: writes the MoveIt-format problem set that scripts/bench_checkers.sh evaluates.
 add_executable(moveit_set moveit_set.cpp)
 target_link_libraries(moveit_set PRIVATE fmp::core)

@@ -1,0 +1,78 @@
+// The sphere model's false collisions on a robot's own scenes: the share of Bullet-free random
+// configurations the spheres flag (each costs a Bullet call), for fits of several sizes.
+//
+// Usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY...]
+// DB: a shard, suite or imported set; its first robots row is the robot (URDF text and config),
+// every scene of it is a scene. Without MAX_PER_BODY: the stored model (else the default fit),
+// then fits of 16 and 32 spheres per body.
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+
+#include "fmp/core/collision_world.h"
+#include "fmp/core/rng.h"
+#include "fmp/core/sphere_checker.h"
+#include "fmp/core/sphere_model.h"
+#include "fmp/db/database.h"
+#include "fmp/generator/scene_store.h"
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help") {
+    std::cout << "usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY...]\n";
+    return argc < 2 ? 2 : 0;
+  }
+  try {
+    fmp::db::Database db = fmp::db::Database::open(argv[1], fmp::db::OpenMode::ReadOnly);
+    const int per_scene = argc > 2 ? std::atoi(argv[2]) : 2000;
+    const std::optional<int64_t> robot_id = fmp::generator::soleRobotId(db);
+    const fmp::RobotModel robot =
+        robot_id
+            ? fmp::generator::loadStoredRobot(db, *robot_id)
+            : fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
+    std::vector<int> budgets;
+    for (int i = 3; i < argc; ++i) budgets.push_back(std::atoi(argv[i]));
+    if (budgets.empty()) budgets = {0, 16, 32};
+    std::vector<int64_t> scenes;
+    {
+      fmp::db::Statement st = db.prepare("SELECT id FROM scenes ORDER BY id");
+      while (st.step()) scenes.push_back(st.columnInt64(0));
+    }
+    std::cout << robot.name() << ": " << scenes.size() << " scenes x " << per_scene
+              << " random configurations\n";
+    for (int budget : budgets) {
+      fmp::SphereFitSettings fit;
+      if (budget > 0) fit.max_per_body = budget;
+      const std::vector<fmp::CollisionSphere> spheres =
+          budget > 0 ? fmp::fitSphereModel(robot, fit).spheres : fmp::robotSpheres(robot);
+      fmp::SphereChecker screen(robot, spheres);
+      fmp::CollisionWorld bullet(robot);
+      int64_t free = 0, false_collisions = 0, missed = 0;
+      for (int64_t id : scenes) {
+        const fmp::generator::Scene scene = fmp::generator::loadScene(db, id);
+        screen.setObstacles(scene.obstacles);
+        bullet.setObstacles(scene.obstacles);
+        fmp::Rng rng(fmp::deriveSeed(7, {static_cast<uint64_t>(id)}));
+        for (int i = 0; i < per_scene; ++i) {
+          const Eigen::VectorXd q = robot.randomConfiguration(rng);
+          const bool hit = bullet.inCollision(q), flagged = screen.inCollision(q);
+          free += !hit;
+          false_collisions += !hit && flagged;
+          missed += hit && !flagged;
+        }
+      }
+      std::cout << "  "
+                << (budget > 0 ? "fit, max " + std::to_string(budget) + " per body"
+                               : std::string("stored (or default) model"))
+                << ": " << spheres.size() << " spheres, false collisions " << std::fixed
+                << std::setprecision(2)
+                << 100.0 * static_cast<double>(false_collisions) /
+                       static_cast<double>(std::max<int64_t>(free, 1))
+                << " % of " << free << " free configurations, missed collisions " << missed
+                << std::defaultfloat << "\n";
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "sphere_fit_quality: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
