@@ -161,6 +161,11 @@ is free (fmp's motion rule: a itself is not checked; check it with valid()).)doc
       .def("distances", &distances, py::arg("q"), py::arg("threshold") = 1.0,
            "float[N]: minimum signed robot-scene distance (m, negative: penetration), exact below "
            "`threshold` and equal to it beyond")
+      .def("__repr__",
+           [](const PyChecker& c) {
+             return std::string("<fmp.Checker ") + checkerKindName(c.checker->kind()) + ", '" +
+                    c.robot->name() + "', " + std::to_string(c.obstacles.size()) + " obstacles>";
+           })
       .def("screen_stats", &screenStats,
            "the sphere tier's counters (configurations, flagged, cleared, ...); None for bullet");
 }
