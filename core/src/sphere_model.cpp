@@ -209,10 +209,34 @@ std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
   return pts;
 }
 
+/// What the sphere adds outside the hull, estimated as the caps it pushes through the hull's
+/// face planes (m³): a cap of height h of a sphere of radius r has volume πh²(3r − h)/3. Caps
+/// through several faces near an edge are counted once per face.
+double protrusion(const std::vector<std::pair<Eigen::Vector3d, double>>& faces,
+                  const Eigen::Vector3d& c, double r) {
+  double volume = 0.0;
+  for (const auto& [n, d] : faces) {
+    const double h = std::min(2 * r, r + n.dot(c) - d);
+    if (h > 0) volume += kPi * h * h * (3 * r - h) / 3;
+  }
+  return volume;
+}
+
 /// Cells of the samples' principal-axes box; one sphere per non-empty cell, centred on the cell's
-/// samples and enlarged by the covering tolerance.
-void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double tolerance,
-                  std::vector<LocalSphere>& out) {
+/// samples and enlarged by the covering tolerance. Of the grids whose non-empty cells fit the
+/// budget, the one whose spheres push the least volume out of the hull wins: the false
+/// collisions a model causes come from that volume (a least-total-volume rule chose few large
+/// spheres on a long hull and flagged 11 % of free configurations of a mesh UR5e).
+void coverSamples(const std::vector<Eigen::Vector3d>& pts, const Hull& hull, int budget,
+                  double tolerance, std::vector<LocalSphere>& out) {
+  // The hull's faces once each (its planes come one per triangle of a fanned polygon).
+  std::vector<std::pair<Eigen::Vector3d, double>> faces;
+  for (const auto& plane : hull.planes) {
+    const bool seen = std::any_of(faces.begin(), faces.end(), [&](const auto& f) {
+      return f.first.dot(plane.first) > 1 - 1e-12 && std::abs(f.second - plane.second) < 1e-12;
+    });
+    if (!seen) faces.push_back(plane);
+  }
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : pts) mean += p;
   mean /= static_cast<double>(pts.size());
@@ -237,7 +261,7 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double to
   }
   const Eigen::Vector3d size = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-6));
   // Every grid of the principal-axes box whose non-empty cells fit the budget is a candidate;
-  // the one with the least total sphere volume (Σ r³) wins, first found on ties.
+  // the one whose spheres protrude least wins, first found on ties.
   std::vector<LocalSphere> best;
   double best_volume = std::numeric_limits<double>::infinity();
   const int max_cells = 4 * std::max(1, budget);
@@ -268,7 +292,7 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, int budget, double to
           double r = 0;
           for (size_t i : ids) r = std::max(r, (pts[i] - c).norm());
           spheres.push_back({c, r + tolerance});
-          volume += std::pow(r + tolerance, 3);
+          volume += protrusion(faces, c, r + tolerance);
         }
         if (volume < best_volume) {
           best_volume = volume;
@@ -530,7 +554,8 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
       } else {
         const double tol = settings.mesh_sample_spacing_m / std::sqrt(3.0);
         tolerance = std::max(tolerance, tol);
-        coverSamples(hullSamples(s.hull, settings.mesh_sample_spacing_m), counts[i], tol, local);
+        coverSamples(hullSamples(s.hull, settings.mesh_sample_spacing_m), s.hull, counts[i], tol,
+                     local);
       }
       for (const LocalSphere& ls : local)
         report.spheres.push_back({body, s.body_T_shape * ls.c, ls.r});
@@ -557,7 +582,7 @@ std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
 namespace {
 
 /// Bumped whenever the fit changes, so cached fits of older builds are not reused.
-constexpr int kSphereFitVersion = 1;
+constexpr int kSphereFitVersion = 2;
 
 /// Everything a default fit depends on: the URDF, every collision shape as loaded (convex
 /// pieces included) and the fit settings.
