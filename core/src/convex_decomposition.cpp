@@ -22,7 +22,7 @@
 #include "fmp/core/hash.h"
 #include "fmp/core/log.h"
 #include "fmp/core/mesh_io.h"
-#include "fmp/core/rng.h"
+#include "fmp/core/tessellate.h"
 #include "mesh_simplify.h"
 
 namespace fmp {
@@ -172,46 +172,11 @@ std::vector<TriangleMesh> hacdPieces(const TriangleMesh& mesh, double whole_volu
   return out;
 }
 
-/// About `count` points on the mesh's triangles, area-weighted and seeded.
-std::vector<Eigen::Vector3d> surfaceSamples(const TriangleMesh& mesh, int count, uint64_t seed) {
-  std::vector<double> cumulative;
-  cumulative.reserve(mesh.faces.size());
-  double total = 0.0;
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a)
-                       .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
-                       .norm();
-    cumulative.push_back(total);
-  }
-  std::vector<Eigen::Vector3d> out;
-  if (!(total > 0)) return out;
-  Rng rng(seed);
-  out.reserve(static_cast<size_t>(count));
-  for (int i = 0; i < count; ++i) {
-    const size_t t =
-        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(),
-                                                      uniform01(rng) * total) -
-                                     cumulative.begin()),
-                 cumulative.size() - 1);
-    double u = uniform01(rng), v = uniform01(rng);
-    if (u + v > 1) {
-      u = 1 - u;
-      v = 1 - v;
-    }
-    const Eigen::Vector3i& f = mesh.faces[t];
-    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    out.push_back(a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) +
-                  v * (mesh.vertices[static_cast<size_t>(f[2])] - a));
-  }
-  return out;
-}
-
 /// The deepest gap the hull closes: the largest distance from a point of the hull's surface to
 /// the mesh (m), over seeded samples.
 double gapDepth(const TriangleMesh& hull, const internal::SurfaceDistance& mesh_surface) {
   double deepest = 0.0;
-  for (const Eigen::Vector3d& p : surfaceSamples(hull, 4000, 0x9a9))
+  for (const Eigen::Vector3d& p : sampleTriangles(hull, 4000, 0x9a9))
     deepest = std::max(deepest, mesh_surface.distance(p));
   return deepest;
 }

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "fmp/core/rng.h"
+
 namespace fmp {
 namespace {
 
@@ -83,6 +85,40 @@ void appendTransformed(TriangleMesh& out, const TriangleMesh& part,
   for (const Eigen::Vector3d& v : part.vertices) out.vertices.push_back(out_T_part * v);
   for (const Eigen::Vector3i& f : part.faces)
     out.faces.emplace_back(f + Eigen::Vector3i::Constant(offset));
+}
+
+std::vector<Eigen::Vector3d> sampleTriangles(const TriangleMesh& mesh, int count, uint64_t seed) {
+  std::vector<double> cumulative;
+  cumulative.reserve(mesh.faces.size());
+  double total = 0.0;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a)
+                       .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
+                       .norm();
+    cumulative.push_back(total);
+  }
+  std::vector<Eigen::Vector3d> out;
+  if (!(total > 0) || count <= 0) return out;
+  Rng rng(seed);
+  out.reserve(static_cast<size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const size_t t =
+        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(),
+                                                      uniform01(rng) * total) -
+                                     cumulative.begin()),
+                 cumulative.size() - 1);
+    double u = uniform01(rng), v = uniform01(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Eigen::Vector3i& f = mesh.faces[t];
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
+    out.push_back(a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) +
+                  v * (mesh.vertices[static_cast<size_t>(f[2])] - a));
+  }
+  return out;
 }
 
 }  // namespace fmp

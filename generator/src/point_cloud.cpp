@@ -23,37 +23,12 @@ TriangleMesh obstaclesMesh(const std::vector<Obstacle>& obstacles, int segments)
 
 std::vector<Eigen::Vector3f> sampleSurface(const TriangleMesh& mesh, int count, uint64_t seed) {
   if (mesh.faces.empty()) throw Error("point cloud: the scene mesh has no triangles");
-  std::vector<double> cumulative;
-  cumulative.reserve(mesh.faces.size());
-  double total = 0.0;
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    total += 0.5 * (mesh.vertices[static_cast<size_t>(f[1])] - a)
-                       .cross(mesh.vertices[static_cast<size_t>(f[2])] - a)
-                       .norm();
-    cumulative.push_back(total);
-  }
-  if (!(total > 0)) throw Error("point cloud: the scene mesh has zero area");
-  Rng rng(seed);
+  // At least one sample, so a mesh without area is refused whatever the count.
+  const std::vector<Eigen::Vector3d> samples = sampleTriangles(mesh, std::max(count, 1), seed);
+  if (samples.empty()) throw Error("point cloud: the scene mesh has zero area");
   std::vector<Eigen::Vector3f> points;
   points.reserve(static_cast<size_t>(std::max(count, 0)));
-  for (int i = 0; i < count; ++i) {
-    const double pick = uniform01(rng) * total;
-    const size_t t =
-        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) -
-                                     cumulative.begin()),
-                 cumulative.size() - 1);
-    const Eigen::Vector3i& f = mesh.faces[t];
-    double u = uniform01(rng), v = uniform01(rng);
-    if (u + v > 1) {
-      u = 1 - u;
-      v = 1 - v;
-    }
-    const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
-    const Eigen::Vector3d p = a + u * (mesh.vertices[static_cast<size_t>(f[1])] - a) +
-                              v * (mesh.vertices[static_cast<size_t>(f[2])] - a);
-    points.push_back(p.cast<float>());
-  }
+  for (int i = 0; i < count; ++i) points.push_back(samples[static_cast<size_t>(i)].cast<float>());
   return points;
 }
 
