@@ -1,7 +1,7 @@
 // The sphere model's false collisions on a robot's own scenes: the share of Bullet-free random
 // configurations the spheres flag (each costs a Bullet call), for fits of several sizes.
 //
-// Usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY...]
+// Usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY[:MESH_SPACING_M]...]
 // DB: a shard, suite or imported set; its first robots row is the robot (URDF text and config),
 // every scene of it is a scene. Without MAX_PER_BODY: the stored model (else the default fit),
 // then fits of 16 and 32 spheres per body.
@@ -18,7 +18,8 @@
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::cout << "usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY...]\n";
+    std::cout << "usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] "
+                 "[MAX_PER_BODY[:MESH_SPACING_M]...]\n";
     return argc < 2 ? 2 : 0;
   }
   try {
@@ -29,9 +30,14 @@ int main(int argc, char** argv) {
         robot_id
             ? fmp::generator::loadStoredRobot(db, *robot_id)
             : fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-    std::vector<int> budgets;
-    for (int i = 3; i < argc; ++i) budgets.push_back(std::atoi(argv[i]));
-    if (budgets.empty()) budgets = {0, 16, 32};
+    std::vector<std::pair<int, double>> budgets;  // (max per body, mesh spacing; 0 = default)
+    for (int i = 3; i < argc; ++i) {
+      const std::string a = argv[i];
+      const size_t colon = a.find(':');
+      budgets.emplace_back(std::atoi(a.substr(0, colon).c_str()),
+                           colon == std::string::npos ? 0.0 : std::atof(a.c_str() + colon + 1));
+    }
+    if (budgets.empty()) budgets = {{0, 0.0}, {16, 0.0}, {32, 0.0}};
     std::vector<int64_t> scenes;
     {
       fmp::db::Statement st = db.prepare("SELECT id FROM scenes ORDER BY id");
@@ -39,9 +45,10 @@ int main(int argc, char** argv) {
     }
     std::cout << robot.name() << ": " << scenes.size() << " scenes x " << per_scene
               << " random configurations\n";
-    for (int budget : budgets) {
+    for (const auto& [budget, spacing] : budgets) {
       fmp::SphereFitSettings fit;
       if (budget > 0) fit.max_per_body = budget;
+      if (spacing > 0) fit.mesh_sample_spacing_m = spacing;
       const std::vector<fmp::CollisionSphere> spheres =
           budget > 0 ? fmp::fitSphereModel(robot, fit).spheres : fmp::robotSpheres(robot);
       fmp::SphereChecker screen(robot, spheres);
@@ -61,7 +68,8 @@ int main(int argc, char** argv) {
         }
       }
       std::cout << "  "
-                << (budget > 0 ? "fit, max " + std::to_string(budget) + " per body"
+                << (budget > 0 ? "fit, max " + std::to_string(budget) + " per body, mesh spacing " +
+                                     std::to_string(fit.mesh_sample_spacing_m * 1e3) + " mm"
                                : std::string("stored (or default) model"))
                 << ": " << spheres.size() << " spheres, false collisions " << std::fixed
                 << std::setprecision(2)
