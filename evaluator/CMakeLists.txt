@@ -5,6 +5,7 @@ fmp_stage_library(evaluator SOURCES
   src/best_of_n.cpp
   src/diversity.cpp
   src/planners.cpp
+  src/external_planner.cpp
   src/guidance.cpp
   src/suite.cpp
   src/evaluate.cpp

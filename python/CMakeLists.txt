@@ -13,13 +13,17 @@ pybind11_add_module(fmp_python MODULE NO_EXTRAS
   src/module.cpp
   src/robot.cpp
   src/checker.cpp
-  src/data.cpp)
+  src/data.cpp
+  src/evaluate.cpp)
 set_target_properties(fmp_python PROPERTIES
   OUTPUT_NAME _fmp
   LIBRARY_OUTPUT_DIRECTORY "${FMP_PYTHON_PACKAGE_DIR}"
   CXX_VISIBILITY_PRESET hidden
   VISIBILITY_INLINES_HIDDEN ON)
-target_link_libraries(fmp_python PRIVATE fmp::core fmp::db fmp::generator nlohmann_json::nlohmann_json)
+# fmp::evaluator (fmp.evaluate) brings fmp::policy and so LibTorch, Debian's libtorch 1.13, the
+# one python3-torch loads too; no Torch header is included here.
+target_link_libraries(fmp_python PRIVATE fmp::core fmp::db fmp::generator fmp::evaluator
+                                         nlohmann_json::nlohmann_json)
 # The stage libraries' symbols stay inside the module (no clash with another extension's fmt,
 # spdlog or Eigen in the same process, PyTorch's above all).
 target_link_options(fmp_python PRIVATE "LINKER:--exclude-libs,ALL")

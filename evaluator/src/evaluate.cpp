@@ -721,6 +721,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   int done = 0, successes = 0;
   const JobWriter write = [&](size_t i, JobOutcome&& outcome) {
     Finished f;
+    if (!outcome.ok && !outcome.deadline && settings.stop_on_error) throw Error(outcome.failure);
     if (outcome.ok) {
       f = finishedFromJson(outcome.result);
     } else {

@@ -269,6 +269,13 @@ std::vector<JointPath> Planner::drawnCandidates(const Task&, TaskWorld&) {
 }
 
 std::string PlannerSpec::label() const {
+  if (isExternal()) {
+    std::string s = external_name + "-" + std::to_string(candidates);
+    if (!goal_completion) s += "@truncated";
+    if (selection != Selection::FirstValid) s += std::string("+") + selectionName(selection);
+    if (checker != CheckerKind::Spheres) s += std::string("@") + checkerKindName(checker);
+    return s;
+  }
   if (!isPolicy())
     return checker == CheckerKind::Spheres ? kind : kind + "@" + checkerKindName(checker);
   std::string s = family + "-" + std::to_string(candidates);
@@ -400,6 +407,18 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
                      {"budget_s", config.repair.budget_s},
                      {"optimizer", config.expert.toJson()["optimizer"]}};
     }
+  } else if (spec.isExternal()) {
+    j["name"] = spec.external_name;
+    j["candidates"] = spec.candidates;
+    j["selection"] = selectionName(spec.selection);
+    j["safety_distance_m"] = config.best_of_n.safety_distance_m;
+    j["include_self"] = config.best_of_n.include_self;
+    j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
+                         {"angle_rad", config.best_of_n.goal.angle_rad}};
+    j["goal_completion"] = spec.goal_completion;
+    j["max_step_rad"] = config.max_step_rad;
+    j["motion_resolution_rad"] = config.motion_resolution_rad;
+    j["policy_settings"] = spec.external_settings;
   } else if (spec.kind == "expert") {
     expert::ExpertSettings e = config.expert;
     e.checker = spec.checker;

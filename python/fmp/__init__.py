@@ -10,6 +10,7 @@ A second thin front end over the stage libraries the ``fmp`` command uses (the c
     q = robot.random_configurations(1000, seed=1)
     free = checker.valid(q)                      # bool[1000], Bullet's verdicts
     poses = robot.fk(q)["tool"]                  # [1000, 4, 4]
+    fmp.evaluate("suite.db", my_policy, "results.db", "mine", n=100)   # any policy, fmp's judge
 """
 
 import json as _json
@@ -19,7 +20,7 @@ import numpy as _np
 from . import _fmp
 from ._fmp import Checker, Error, Robot, Scene, __version__
 
-__all__ = ["Checker", "Database", "Error", "Robot", "Scene", "open", "__version__"]
+__all__ = ["Checker", "Database", "Error", "Robot", "Scene", "evaluate", "open", "__version__"]
 
 _SPLITS = ("train", "val", "heldout")
 
@@ -27,6 +28,53 @@ _SPLITS = ("train", "val", "heldout")
 def open(path):  # noqa: A001 - fmp.open reads as the file function it is
     """Opens an fmp database (shard, dataset, suite, results) read-only."""
     return Database(path)
+
+
+def _as_candidates(value):
+    """A policy's answer as numpy: torch tensors (or lists of them) through .numpy()."""
+    if isinstance(value, (list, tuple)):
+        return [_as_candidates(v) for v in value]
+    if hasattr(value, "detach") and hasattr(value, "numpy"):  # a torch.Tensor, without importing torch
+        return value.detach().cpu().numpy()
+    return value
+
+
+def evaluate(suite, policy, results, name, n=100, settings=None, *, seed=1, suite_name="",
+             checker="spheres", selection="first-valid", goal_completion=True,
+             task_timeout_s=60.0, limit=0, safety_distance_m=0.01, max_step_rad=0.0,
+             store_paths=True, on_error="raise", robot=None):
+    """Evaluates a Python policy on a held-out suite as `fmp eval` evaluates fmp-N.
+
+    `policy(task)` gets a dict per task: points float32 [P, 3] (the scene cloud, base frame, m),
+    start, goal float64 [dof] (rad), goal_pose [4, 4] (base_T_tip), robot (an fmp.Robot), dof,
+    n, seed (derived from `seed` and the problem id: the policy's randomness), problem_id,
+    scene_id, family and time_left_s. It returns up to n candidate paths, each starting at the
+    start: an array [N, K, dof] (numpy, torch, anything numpy converts) or a list of [K_i, dof]
+    arrays. fmp then does what it does for fmp-N: best-of-N (the first candidate, in order, that
+    reaches the goal pose within 5 cm / 15 deg with no waypoint closer than safety_distance_m to
+    the scene; `selection="min-cost"`: the least costly), goal completion of that choice, and
+    Bullet's judgement of SR, C, S, J. T is the wall-clock time from the task in to the chosen
+    path out, the policy call included.
+
+    Rows go to `results` (None: the suite file), the suite copied in first: one eval run labelled
+    "<name>-<n>" (planner kind "external") whose settings, and hash, hold `settings` (a JSON dict
+    naming the policy's own parameters) and every rule above. A second call with the same
+    arguments resumes: it skips tasks already done and writes no duplicate. Tasks run one at a
+    time in this thread's process (the GIL is held only for the policy call).
+
+    on_error="raise" (default): an exception of the policy, or an answer fmp cannot read (a wrong
+    shape, a candidate not starting at the start), stops the evaluation and is raised here, with
+    no row for that task; "record": an `error` row, and on. Returns a dict: results, label,
+    eval_run_id, run_id, suite_hash, tasks, pending, processed, by_status, screen_rejected,
+    seconds. `fmp report --results R.db` and `fmp view` read the rows as any eval run's.
+    """
+    if not callable(policy):
+        raise Error(f"policy: expected a callable (task dict -> candidates [N, K, dof]), got a "
+                    f"{type(policy).__name__}")
+    return _fmp.evaluate(suite, lambda task: _as_candidates(policy(task)), results, name, n,
+                         settings, seed, suite_name, checker, selection, goal_completion,
+                         task_timeout_s, limit, safety_distance_m, max_step_rad, store_paths,
+                         on_error, robot)
 
 
 def _column(rows, name):

@@ -46,5 +46,6 @@ std::string shapeText(const py::array& array);
 void bindRobot(py::module_& m);
 void bindChecker(py::module_& m);
 void bindData(py::module_& m);
+void bindEvaluate(py::module_& m);
 
 }  // namespace fmp::python

@@ -1,4 +1,5 @@
-// The compiled module fmp._fmp: fmp::Error as fmp.Error, and the robot, checker and data bindings.
+// The compiled module fmp._fmp: fmp::Error as fmp.Error, and the robot, checker, data and
+// evaluate bindings.
 #include <pybind11/pybind11.h>
 
 #include "bindings.h"
@@ -56,4 +57,5 @@ PYBIND11_MODULE(_fmp, m) {
   fmp::python::bindRobot(m);
   fmp::python::bindChecker(m);
   fmp::python::bindData(m);
+  fmp::python::bindEvaluate(m);
 }

@@ -41,6 +41,11 @@ struct EvalSettings {
   /// later call until it has failed this often; its row is then final unless `retry_errors`.
   int error_attempts{2};
   bool retry_errors{false};  ///< rerun every task whose row is `error`, however often it failed
+  /// A task whose planner threw stops the run: runEvaluation throws fmp::Error with the message
+  /// and writes no row for it (the rows before it stay, so a later call resumes there). For
+  /// front ends whose planner is the caller's own code (fmp.evaluate's Python policy), where
+  /// an exception is a bug to show rather than an outcome to store. Off: an `error` row.
+  bool stop_on_error{false};
   int diversity_queries{
       0};  ///< also run the diversity study on this many tasks (one per family first)
   bool diversity_only{false};

@@ -93,8 +93,14 @@ struct PlannerSpec {
   /// false is the paper's protocol (label suffix "@truncated").
   bool goal_completion{true};
   CheckerKind checker{CheckerKind::Spheres};  ///< hot-loop checker (best-of-N screen, OMPL, expert)
+  /// kind "external" (a planner whose candidates come from outside fmp, e.g. a Python policy
+  /// through fmp.evaluate; external_planner.h): its name, labelled "<name>-N", and its own
+  /// settings, stored and hashed with its eval run.
+  std::string external_name;
+  nlohmann::json external_settings = nlohmann::json::object();
 
   bool isPolicy() const { return kind == "fmp"; }
+  bool isExternal() const { return kind == "external"; }
   /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "dmp-100@ds10" (10 DDIM steps),
   /// "gmm-100", "det-1", "fmp-1@ns0.5" (noise scale other
   /// than 1), "fmp-100@truncated" (no goal
