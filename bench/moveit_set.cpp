@@ -2,12 +2,13 @@
 // layout: OUT_DIR/<family>/sceneNNNN.yaml (moveit_msgs/PlanningScene) and requestNNNN.yaml
 // (MotionPlanRequest with joint goals), numbered from 0001.
 //
-// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED] [fingers|u|vendor]
+// Usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY] [SEED] [fingers|u|vendor|vendor7]
 // OUT_DIR gets robot/ (fmp's UR5e with STL links and a mesh gripper, its self-collision config)
 // and the families cage, shelf and table. With `u`, the gripper is one concave U-shaped mesh and
 // a fourth family, grasp, puts a small can between its fingers at the goal (free for the true
 // mesh, in collision for its convex hull). `vendor` is `u` with every mesh file subdivided to at
-// least 40,000 triangles (the same shapes at the size of vendors' meshes). Goals put the gripper
+// least 40,000 triangles (the same shapes at the size of vendors' meshes); `vendor7` adds a roll
+// joint about the upper arm (a redundant 7-DOF arm of the same geometry). Goals put the gripper
 // inside the cage, between shelf boards or just above the table; starts are free configurations
 // whose straight joint-space segment to the goal collides (no trivial problems). Everything is
 // checked with Bullet, the gripper as convex pieces. The files are then read with `fmp import
@@ -162,7 +163,8 @@ void writeScene(const std::string& path, const std::string& name,
   std::ofstream out(path);
   out.precision(17);
   out << "# moveit_msgs/PlanningScene written by fmp's bench/moveit_set\nname: " << name
-      << "\nrobot_model_name: ur5e_mesh_gripper\nis_diff: true\nworld:\n  collision_objects:\n";
+      << "\nrobot_model_name: " << robot.name()
+      << "\nis_diff: true\nworld:\n  collision_objects:\n";
   for (const Obstacle& o : obstacles) {
     out << "    - id: " << o.name
         << "\n      header:\n        frame_id: base_link\n      primitives:\n";
@@ -203,22 +205,25 @@ void writeRequest(const std::string& path, const fmp::RobotModel& robot,
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
-    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1] [fingers|u|vendor]\n";
+    std::cout << "usage: moveit_set OUT_DIR [PROBLEMS_PER_FAMILY=10] [SEED=1] "
+                 "[fingers|u|vendor|vendor7]\n";
     return argc < 2 ? 2 : 0;
   }
   const std::filesystem::path out(argv[1]);
   const int per_family = argc > 2 ? std::atoi(argv[2]) : 10;
   const uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
   const std::string gripper = argc > 4 ? argv[4] : "fingers";
-  const bool vendor = gripper == "vendor";
+  const bool seven_dof = gripper == "vendor7";
+  const bool vendor = gripper == "vendor" || seven_dof;
   const bool u_gripper = gripper == "u" || vendor;
   if (!u_gripper && gripper != "fingers") {
-    std::cerr << "moveit_set: gripper: expected fingers, u or vendor, got '" << gripper << "'\n";
+    std::cerr << "moveit_set: gripper: expected fingers, u, vendor or vendor7, got '" << gripper
+              << "'\n";
     return 2;
   }
   std::filesystem::create_directories(out);
-  const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(
-      fmp::test::writeUr5eMeshGripper(out / "robot", 4000, u_gripper, vendor ? 40000 : 0));
+  const fmp::RobotModel robot = fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(
+      out / "robot", 4000, u_gripper, vendor ? 40000 : 0, seven_dof));
   fmp::CollisionWorld world(robot);
   fmp::KinematicsData kin(robot);
   // The gripper's tool point: between the fingertips (the U gripper's gap centre).
@@ -272,6 +277,6 @@ int main(int argc, char** argv) {
     }
     std::cout << name << ": " << written << " problems\n";
   }
-  std::cout << "robot: " << (out / "robot" / "ur5e_mesh_gripper.urdf").string() << "\n";
+  std::cout << "robot: " << robot.source() << "\n";
   return 0;
 }

@@ -11,6 +11,7 @@
 #include <string>
 #include <tuple>
 
+#include "fmp/core/error.h"
 #include "fmp/core/mesh_io.h"
 #include "fmp/core/rng.h"
 #include "fmp/core/robot_model.h"
@@ -122,9 +123,12 @@ inline TriangleMesh uShapeMesh(double width_m = 0.09, double depth_m = 0.04, dou
 /// With `one_piece_gripper`, the gripper is instead a single concave U-shaped STL (palm and
 /// fingers in one mesh, fingers along tool z, mounted beyond tool0's 6 cm tool volume, the gap
 /// centred 11 cm out), as many vendors ship it. With `min_triangles`, every mesh file is
-/// subdivided to at least that many triangles (same shapes, the size of vendors' meshes).
+/// subdivided to at least that many triangles (same shapes, the size of vendors' meshes). With
+/// `seven_dof`, a roll joint about the upper arm's own axis is added after the shoulder lift
+/// (a redundant 7-DOF arm of the same geometry, named ur5e_mesh_gripper_7dof).
 inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int self_samples = 4000,
-                                        bool one_piece_gripper = false, int min_triangles = 0) {
+                                        bool one_piece_gripper = false, int min_triangles = 0,
+                                        bool seven_dof = false) {
   std::filesystem::create_directories(dir);
   std::ifstream in(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
   std::stringstream ss;
@@ -166,15 +170,31 @@ inline std::string writeUr5eMeshGripper(const std::filesystem::path& dir, int se
   <joint name="palm_right" type="fixed"><parent link="gripper_palm"/><child link="finger_right"/><origin xyz="-0.03 0 0.05"/></joint>
 </robot>)");
   out = std::regex_replace(out, std::regex(R"(</robot>\s*$)"), gripper);
+  const std::string name = seven_dof ? "ur5e_mesh_gripper_7dof" : "ur5e_mesh_gripper";
   out = std::regex_replace(out, std::regex(R"re(<robot name="[^"]*")re"),
-                           "<robot name=\"ur5e_mesh_gripper\"");
-  const std::string path = (dir / "ur5e_mesh_gripper.urdf").string();
+                           "<robot name=\"" + name + "\"");
+  if (seven_dof) {
+    const std::string lift = R"(<child link="upper_arm_link"/>)";
+    const size_t at = out.find(lift);
+    if (at == std::string::npos) throw Error("writeUr5eMeshGripper: no shoulder lift joint");
+    out.replace(at, lift.size(), R"(<child link="upper_arm_roll_link"/>)");
+    out = std::regex_replace(out, std::regex(R"(</robot>\s*$)"), R"(
+  <link name="upper_arm_roll_link"/>
+  <joint name="upper_arm_roll_joint" type="revolute">
+    <parent link="upper_arm_roll_link"/>
+    <child link="upper_arm_link"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-3.141592653589793" upper="3.141592653589793" effort="150" velocity="3.141592653589793"/>
+  </joint>
+</robot>)");
+  }
+  const std::string path = (dir / (name + ".urdf")).string();
   std::ofstream(path) << out;
   RobotModel robot = RobotModel::fromUrdfFile(path);
   SelfCollisionSettings settings;
   settings.samples = self_samples;
   robot.setDisabledPairs(computeDisabledPairs(robot, settings).disabled);
-  robot.saveConfig((dir / "ur5e_mesh_gripper.fmp.json").string());
+  robot.saveConfig((dir / (name + ".fmp.json")).string());
   return path;
 }
 
