@@ -3,13 +3,18 @@
 
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <csignal>
 #include <exception>
 #include <mutex>
 #include <optional>
+#include <thread>
 
 #include "bindings.h"
 #include "fmp/core/error.h"
+#include "fmp/core/shutdown.h"
 #include "fmp/db/database.h"
 #include "fmp/evaluator/external_planner.h"
 #include "fmp/evaluator/suite.h"
@@ -27,7 +32,8 @@ struct PolicyCall {
   int dof{0};
   bool keep_failure{true};  ///< on_error "raise": the run stops at the first exception
   std::mutex mutex;
-  std::exception_ptr failure;  ///< the policy's first exception, raised again by evaluate()
+  std::exception_ptr failure;    ///< the policy's first exception, raised again by evaluate()
+  std::exception_ptr interrupt;  ///< KeyboardInterrupt (or a signal handler's exception)
 };
 
 py::array_t<double> vectorArray(const Eigen::VectorXd& v) {
@@ -124,13 +130,32 @@ std::vector<JointPath> candidatesFrom(const py::object& value, const PolicyCall&
   return out;
 }
 
+/// Keeps a worker thread's Python thread state from one policy call to the next (a fresh one
+/// per call cost about 0.1 ms a task here) and deletes it when the thread ends.
+struct KeptThreadState {
+  bool kept{false};
+  void keep(py::gil_scoped_acquire& gil) {
+    if (kept) return;
+    gil.inc_ref();
+    kept = true;
+  }
+  ~KeptThreadState() {
+    if (!kept) return;
+    py::gil_scoped_acquire gil;
+    gil.dec_ref();  // the count keep() added: this scope's end deletes the thread state
+  }
+};
+
 /// The policy's call on one task, from a worker thread: the GIL is taken for it only.
 std::vector<JointPath> callPolicy(PolicyCall& call, const evaluator::Task& task,
                                   nlohmann::json& details) {
+  static thread_local KeptThreadState kept_state;
   py::gil_scoped_acquire gil;
+  kept_state.keep(gil);
   try {
+    py::dict arguments = taskDict(task, call);
     const auto t0 = std::chrono::steady_clock::now();
-    py::object value = call.policy(taskDict(task, call));
+    py::object value = call.policy(arguments);
     details["policy_s"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return candidatesFrom(value, call);
@@ -222,14 +247,56 @@ py::dict evaluate(const py::object& suite, const py::object& policy, const py::o
           return callPolicy(call, task, details);
         });
   };
+  // The run goes on a thread of its own so that this (the main) thread can take Python's
+  // signals: Ctrl-C stops the run after the task in flight, whose row is written, and raises
+  // KeyboardInterrupt here (the rows so far stay; a later call resumes).
+  std::atomic<bool> interrupted{false};
+  const evaluator::EvalProgress stop_when_interrupted =
+      [&interrupted](const evaluator::EvalProgressInfo& p) {
+        if (interrupted && p.done < p.total)
+          throw Interrupted(SIGINT, "fmp.evaluate, after " + std::to_string(p.done) + " of " +
+                                        std::to_string(p.total) + " tasks");
+      };
   evaluator::EvalReport report;
-  try {
+  std::exception_ptr run_failure;
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  {
     py::gil_scoped_release release;
-    report = evaluator::runEvaluation(s, *model, factory);
-  } catch (...) {
-    // The policy's own exception (its type and traceback), else fmp's.
+    std::thread runner([&] {
+      try {
+        report = evaluator::runEvaluation(s, *model, factory, stop_when_interrupted);
+      } catch (...) {
+        run_failure = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      done = true;
+      finished.notify_all();
+    });
+    std::unique_lock<std::mutex> lock(mutex);
+    while (!done) {
+      finished.wait_for(lock, std::chrono::milliseconds(50));
+      if (done || interrupted) continue;
+      lock.unlock();
+      {
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) {
+          std::lock_guard<std::mutex> failure_lock(call.mutex);
+          call.interrupt = std::make_exception_ptr(py::error_already_set());
+          interrupted = true;
+        }
+      }
+      lock.lock();
+    }
+    lock.unlock();
+    runner.join();
+  }
+  // The interrupt first, then the policy's own exception (its type and traceback), else fmp's.
+  if (call.interrupt) std::rethrow_exception(call.interrupt);
+  if (run_failure) {
     if (call.failure) std::rethrow_exception(call.failure);
-    throw;
+    std::rethrow_exception(run_failure);
   }
   const evaluator::PlannerRunReport& run = report.runs.at(0);
   py::dict by_status;

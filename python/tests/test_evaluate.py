@@ -1,5 +1,8 @@
 """fmp.evaluate: a Python policy through fmp eval's best-of-N, Bullet judgement and rows."""
 import json
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
@@ -181,3 +184,56 @@ def test_the_policys_exception_is_raised_or_recorded(heldout, tmp_path):
         fmp.evaluate(suite, line, tmp_path / "r.db", "rrtc", n=1)
     with pytest.raises(fmp.Error, match="policy: expected a callable"):
         fmp.evaluate(suite, None, tmp_path / "r.db", "none", n=1)
+
+
+def test_ctrl_c_stops_after_the_task_in_flight_and_a_later_call_resumes(heldout, tmp_path):
+    suite, _ = heldout
+    calls = []
+
+    def interrupted(task):  # Ctrl-C while the policy works on the second task
+        calls.append(task["problem_id"])
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.3)
+        return line(task)
+
+    results = tmp_path / "r.db"
+    with pytest.raises(KeyboardInterrupt):
+        fmp.evaluate(suite, interrupted, results, "line", n=1)
+    written = cli_query(results, "SELECT count(*) AS n FROM eval_results")[0]["n"]
+    assert 2 <= written < 6  # the task in flight is written, the run stops there
+    assert cli_query(results, "SELECT status FROM runs WHERE kind = 'eval'") == [{"status": "interrupted"}]
+    out = fmp.evaluate(suite, line, results, "line", n=1)
+    assert out["pending"] == 6 - written
+    assert cli_query(results, "SELECT count(*) AS n, count(DISTINCT problem_id) AS d FROM eval_results") == [
+        {"n": 6, "d": 6}]
+
+
+class FakeTensor:
+    """What fmp.evaluate uses of a torch.Tensor (python3-torch is not needed by the tests)."""
+
+    def __init__(self, array):
+        self.array = array
+
+    def detach(self):
+        return self
+
+    def cpu(self):
+        return self
+
+    def numpy(self):
+        return self.array
+
+
+def test_lists_of_paths_and_tensors_are_candidates(heldout, tmp_path):
+    suite, _ = heldout
+
+    def ragged(task):  # two straight lines of different K, the first a torch-like tensor
+        return [FakeTensor(line(task, 0.1)[0]), line(task, 0.05)[0]]
+
+    out = fmp.evaluate(suite, ragged, tmp_path / "r.db", "ragged", n=2)
+    assert out["processed"] == 6 and out["by_status"] == {"collision": 6}
+    for r in fmp.open(tmp_path / "r.db").eval_results():
+        assert r["details"]["candidates"] == 2 and len(r["details"]["costs"]) == 2
+    with pytest.raises(fmp.Error, match=r"candidate 1 has shape \[\d+, 3\]"):
+        fmp.evaluate(suite, lambda t: [line(t)[0], line(t)[0][:, :3]], tmp_path / "r.db", "bad", n=2)
