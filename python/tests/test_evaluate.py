@@ -237,3 +237,22 @@ def test_lists_of_paths_and_tensors_are_candidates(heldout, tmp_path):
         assert r["details"]["candidates"] == 2 and len(r["details"]["costs"]) == 2
     with pytest.raises(fmp.Error, match=r"candidate 1 has shape \[\d+, 3\]"):
         fmp.evaluate(suite, lambda t: [line(t)[0], line(t)[0][:, :3]], tmp_path / "r.db", "bad", n=2)
+
+
+def test_a_torch_policy(heldout, tmp_path):
+    torch = pytest.importorskip("torch")  # python3-torch, the LibTorch fmp links
+    suite, rrtc = heldout
+    paths = {p: torch.from_numpy(w).float() for p, w in stored_paths(rrtc).items()}
+
+    def policy(task):  # float32 tensors, with grad: the start within float32 rounding
+        gen = torch.Generator().manual_seed(task["seed"] % 2**63)
+        path = paths.get(task["problem_id"], torch.from_numpy(line(task)[0]).float())
+        noisy = path[None].repeat(4, 1, 1)
+        noisy[1:, 1:] += 0.5 * torch.randn(3, path.shape[0] - 1, 6, generator=gen)
+        return torch.cat([noisy[1:], path[None]]).requires_grad_(True)
+
+    out = fmp.evaluate(suite, policy, tmp_path / "r.db", "torch", n=4)
+    assert out["by_status"].get("success", 0) == len(paths)
+    for r in fmp.open(tmp_path / "r.db").eval_results():
+        if r["status"] == "success":
+            assert r["details"]["chosen"] == 3  # the noisy ones collide or miss; the stored path
