@@ -26,7 +26,7 @@ PACKAGES=(
   libtorch-dev libopenblas0-pthread zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
-  python3-pybind11 pybind11-dev python3-pytest  # the fmp Python package (python/) and its tests
+  python3-pybind11 pybind11-dev python3-pytest python3-torch  # the fmp Python package (python/), its tests and torch policies
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer harnesses (fuzz/)
   clang-format  # .ci/run checks the tree against .clang-format
   slurm-wlm munge  # scripts/slurm and its local-cluster test (test.sh --slurm)
