@@ -422,9 +422,9 @@ struct RobotModel::Loader {
     std::optional<ConvexDecomposition> pieces;
   };
 
-  /// Reads every mesh file and, in LinkMeshMode::Pieces, decomposes it (a cached file is not
-  /// read at all), on up to one thread per core: each mesh is independent and the result does
-  /// not depend on the thread. Prints what each new decomposition became.
+  /// Reads every mesh file and, in LinkMeshMode::Pieces, decomposes it (a cached file is only
+  /// hashed, not parsed), on up to one thread per core: each mesh is independent and the result
+  /// does not depend on the thread. Prints what each new decomposition became.
   static void readMeshes(std::vector<CollisionToAdd>& shapes, const RobotLoadOptions& options) {
     std::vector<CollisionToAdd*> meshes;
     for (CollisionToAdd& c : shapes)
