@@ -48,19 +48,7 @@ class ExternalPlanner : public Planner {
           world.judge, out.path, task.goal, config_.max_step_rad, config_.motion_resolution_rad);
       out.details["goal_completion_s"] = secondsSince(tc);
     }
-    out.candidates_checked = sel.candidates_checked;
-    out.configurations_checked = sel.configurations_checked;
-    out.details["check_s"] = sel.check_s;
-    out.details["chosen"] = sel.chosen;
-    out.details["satisfied"] = sel.satisfied;
-    out.details["configurations_checked"] = sel.configurations_checked;
-    nlohmann::json costs = nlohmann::json::array(), goals = nlohmann::json::array();
-    for (const CandidateCheck& c : sel.checks) {
-      costs.push_back(c.cost);
-      goals.push_back(c.goal_waypoint);
-    }
-    out.details["costs"] = costs;
-    out.details["goal_waypoints"] = goals;
+    recordSelection(sel, out);
     return out;
   }
 

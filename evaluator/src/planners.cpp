@@ -65,19 +65,7 @@ class FmpPlanner : public Planner {
     out.outcome = PlanOutcome::Path;
     out.path = sel.path;
     if (spec_.goal_completion && sel.satisfied) completeToGoal(out, world.judge, task.goal);
-    out.candidates_checked = sel.candidates_checked;
-    out.configurations_checked = sel.configurations_checked;
-    out.details["check_s"] = sel.check_s;
-    out.details["chosen"] = sel.chosen;
-    out.details["satisfied"] = sel.satisfied;
-    out.details["configurations_checked"] = sel.configurations_checked;
-    nlohmann::json costs = nlohmann::json::array(), goals = nlohmann::json::array();
-    for (const CandidateCheck& c : sel.checks) {
-      costs.push_back(c.cost);
-      goals.push_back(c.goal_waypoint);
-    }
-    out.details["costs"] = costs;
-    out.details["goal_waypoints"] = goals;
+    recordSelection(sel, out);
     if (spec_.repair && !sel.satisfied) {
       RepairSettings repair = config_.repair;
       repair.budget_s = std::min(repair.budget_s, task.deadline.remainingS());
@@ -258,6 +246,22 @@ std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::
   const JointPath tail = interpolateToMaxStep({end, goal}, max_step_rad);
   path.insert(path.end(), tail.begin() + 1, tail.end());
   return "joined";
+}
+
+void recordSelection(const BestOfNResult& sel, PlannerOutput& out) {
+  out.candidates_checked = sel.candidates_checked;
+  out.configurations_checked = sel.configurations_checked;
+  out.details["check_s"] = sel.check_s;
+  out.details["chosen"] = sel.chosen;
+  out.details["satisfied"] = sel.satisfied;
+  out.details["configurations_checked"] = sel.configurations_checked;
+  nlohmann::json costs = nlohmann::json::array(), goals = nlohmann::json::array();
+  for (const CandidateCheck& c : sel.checks) {
+    costs.push_back(c.cost);
+    goals.push_back(c.goal_waypoint);
+  }
+  out.details["costs"] = costs;
+  out.details["goal_waypoints"] = goals;
 }
 
 std::vector<JointPath> Planner::sampleCandidates(const Task&, double&) {

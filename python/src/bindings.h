@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -39,6 +40,9 @@ void checkWithinLimits(const RobotModel& robot, const Configurations& q, const s
 
 /// A str or os.PathLike (pathlib.Path) as a path string.
 std::string pathText(const py::object& path);
+
+/// A pose as a row-major float64 [4, 4] array.
+py::array_t<double> poseArray(const Eigen::Isometry3d& pose);
 
 /// The shape as text for messages: "[3, 6]".
 std::string shapeText(const py::array& array);

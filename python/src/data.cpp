@@ -173,14 +173,6 @@ PyScene scene(PyDatabase& self, int64_t id) {
   return {id, generator::loadScene(self.db, id)};
 }
 
-py::array_t<double> poseArray(const Eigen::Isometry3d& pose) {
-  py::array_t<double> out({4, 4});
-  double* data = out.mutable_data();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) data[4 * r + c] = pose.matrix()(r, c);
-  return out;
-}
-
 }  // namespace
 
 void bindData(py::module_& m) {

@@ -42,14 +42,6 @@ py::array_t<double> vectorArray(const Eigen::VectorXd& v) {
   return out;
 }
 
-py::array_t<double> poseArray(const Eigen::Isometry3d& pose) {
-  py::array_t<double> out({4, 4});
-  double* data = out.mutable_data();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) data[4 * r + c] = pose.matrix()(r, c);
-  return out;
-}
-
 /// The task as the policy gets it: a dict of numpy arrays and numbers.
 py::dict taskDict(const evaluator::Task& task, const PolicyCall& call) {
   py::dict d;

@@ -182,6 +182,12 @@ py::array_t<double> vectorArray(const Eigen::VectorXd& v) {
 
 }  // namespace
 
+py::array_t<double> poseArray(const Eigen::Isometry3d& pose) {
+  py::array_t<double> out({4, 4});
+  writePose(pose, out.mutable_data());
+  return out;
+}
+
 void bindRobot(py::module_& m) {
   py::class_<PyRobot>(m, "Robot", R"doc(
 A robot model as fmp loads it (urdfdom + assimp): links, joints, limits, collision geometry.

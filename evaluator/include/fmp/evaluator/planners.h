@@ -50,6 +50,11 @@ struct PlannerOutput {
   nlohmann::json details = nlohmann::json::object();  ///< time split, solver detail, costs
 };
 
+/// Records a best-of-N selection in `out` as fmp-N and external planners store it: the
+/// candidate and configuration counters, and details check_s, chosen, satisfied,
+/// configurations_checked, costs and goal_waypoints.
+void recordSelection(const BestOfNResult& sel, PlannerOutput& out);
+
 /// The two collision tiers a planner sees, both holding the task's scene.
 struct TaskWorld {
   CollisionWorld& judge;     ///< Bullet, exact: what the evaluator's SR decision uses
