@@ -11,7 +11,8 @@ fmp_stage_library(evaluator SOURCES
   src/evaluate.cpp
   src/report.cpp
   src/ompl_benchmark.cpp
-  src/view.cpp)
+  src/view.cpp
+  src/cloud_plan.cpp)
 target_link_libraries(fmp_evaluator PUBLIC fmp::core fmp::db fmp::generator fmp::expert fmp::policy
                                            nlohmann_json::nlohmann_json
                       PRIVATE spdlog::spdlog)

@@ -5,3 +5,5 @@ fmp_add_test(evaluator_test
   LIBS fmp::evaluator)
 # The OMPL benchmark export reads its output back with SQLite's own API (not an fmp database).
 fmp_add_test(ompl_benchmark_test SOURCES ompl_benchmark_test.cpp LIBS fmp::evaluator PkgConfig::SQLITE3)
+# Point clouds from files, the robot self-filter and planning on a cloud with the shipped model.
+fmp_add_test(cloud_plan_test SOURCES cloud_plan_test.cpp LIBS fmp::evaluator)
