@@ -14,7 +14,8 @@ pybind11_add_module(fmp_python MODULE NO_EXTRAS
   src/robot.cpp
   src/checker.cpp
   src/data.cpp
-  src/evaluate.cpp)
+  src/evaluate.cpp
+  src/dataset.cpp)
 set_target_properties(fmp_python PROPERTIES
   OUTPUT_NAME _fmp
   LIBRARY_OUTPUT_DIRECTORY "${FMP_PYTHON_PACKAGE_DIR}"
@@ -22,7 +23,7 @@ set_target_properties(fmp_python PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON)
 # fmp::evaluator (fmp.evaluate) brings fmp::policy and so LibTorch, Debian's libtorch 1.13, the
 # one python3-torch loads too; no Torch header is included here.
-target_link_libraries(fmp_python PRIVATE fmp::core fmp::db fmp::generator fmp::evaluator
+target_link_libraries(fmp_python PRIVATE fmp::core fmp::db fmp::generator fmp::policy fmp::evaluator
                                          nlohmann_json::nlohmann_json)
 # The stage libraries' symbols stay inside the module (no clash with another extension's fmt,
 # spdlog or Eigen in the same process, PyTorch's above all).
@@ -32,7 +33,7 @@ target_compile_definitions(fmp_python PRIVATE
 fmp_apply_common(fmp_python)
 
 # The pure-Python files, copied beside the module at every build where they changed.
-set(FMP_PYTHON_SOURCES fmp/__init__.py)
+set(FMP_PYTHON_SOURCES fmp/__init__.py fmp/torch.py)
 set(copied)
 foreach(file ${FMP_PYTHON_SOURCES})
   set(out "${CMAKE_CURRENT_BINARY_DIR}/${file}")

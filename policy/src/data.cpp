@@ -49,9 +49,10 @@ Normalization Normalization::fromJson(const nlohmann::json& j, const std::string
   return n;
 }
 
-Dataset loadDataset(const TrainSettings& s, const ModelConfig& config) {
-  db::Database db = db::Database::open(
-      s.db_path);  // read-write: migrates an older schema (train writes a models row anyway)
+Dataset loadDataset(const TrainSettings& s, const ModelConfig& config, bool read_only) {
+  // Read-write migrates an older schema (train writes a models row anyway).
+  db::Database db =
+      db::Database::open(s.db_path, read_only ? db::OpenMode::ReadOnly : db::OpenMode::ReadWrite);
   db::Statement st = db.prepare(
       "SELECT t.id, t.problem_id, t.waypoints, t.waypoints_shape, p.scene_id, p.goal, "
       "p.goal_shape, p.split "

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "fmp/policy/train.h"
+#include "fmp/policy/training_data.h"
 #include "point_sets.h"
 
 namespace fmp::policy {
@@ -27,16 +28,6 @@ struct Trajectory {
   Eigen::VectorXd goal;
 };
 
-/// Per-joint statistics of the training split, saved with the model.
-struct Normalization {
-  Eigen::VectorXd q_mean, q_std;    ///< configurations (inputs q_t, q_goal)
-  Eigen::VectorXd dq_mean, dq_std;  ///< increments (the flow's data space)
-  double max_step_rad{0.0};         ///< largest |dq| seen (the dataset's step bound)
-
-  nlohmann::json toJson() const;
-  static Normalization fromJson(const nlohmann::json& json, const std::string& where);
-};
-
 struct Dataset {
   std::vector<SceneCloud> scenes;
   std::vector<Trajectory> train, val;
@@ -47,8 +38,10 @@ struct Dataset {
 
 /// Reads successful `expert` trajectories. Validation = problems with split `val` when there
 /// are any; otherwise a seeded `val_fraction` of the scenes. Never splits a scene.
-/// Throws fmp::Error naming the file when there is nothing to train on.
-Dataset loadDataset(const TrainSettings& settings, const ModelConfig& config);
+/// Throws fmp::Error naming the file when there is nothing to train on. `read_only`: opens the
+/// database read-only (readers); otherwise read-write, so an older schema migrates.
+Dataset loadDataset(const TrainSettings& settings, const ModelConfig& config,
+                    bool read_only = false);
 
 Normalization computeNormalization(const std::vector<Trajectory>& train);
 

@@ -20,7 +20,9 @@
 #include "fmp/db/provenance.h"
 #include "fmp/db/rows.h"
 #include "fmp/policy/policy.h"
+#include "fmp/policy/training_data.h"
 #include "model.h"
+#include "training_data_impl.h"
 
 namespace fmp::policy {
 
@@ -42,27 +44,22 @@ struct Batch {
   std::vector<double> scene_yaw;  // rotation of each scene about z (empty: none)
 };
 
-struct SampleRef {
-  int traj;
-  int t;
-};
-
 class Trainer {
  public:
   Trainer(const TrainSettings& s, const RobotModel& robot)
       : s_(s), robot_(robot), device_(parseDevice(s.device)) {}
 
   TrainResult run();
+  /// Reads the data and prepares its normalisation and point-set indices (no network).
+  void prepareData();
+  /// The batch of training step `step` (it depends only on the seed and the step).
+  Batch stepBatch(int step);
+  const TrainingData& data() const { return *data_; }
 
  private:
-  Batch makeBatch(const std::vector<const Trajectory*>& trajs, const std::vector<SampleRef>& refs,
-                  const std::vector<int>& scene_of_ref, const std::vector<double>& shift = {});
-  /// Draws each of the batch's `scenes` scenes' rotation (returned) and every sample's base-joint
-  /// shift (see augment.h).
-  std::vector<double> drawYaw(Rng& rng, const std::vector<SampleRef>& refs,
-                              const std::vector<int>& scene_of, size_t scenes,
-                              std::vector<double>& shift) const;
-  void augmentNormalization();
+  /// The samples of `keys` (keys[i] in batch scene scene_of[i]) as tensors on the device.
+  Batch makeBatch(Split split, const std::vector<SampleKey>& keys,
+                  const std::vector<int>& scene_of);
   torch::Tensor loss(FlowNet& net, const Batch& b, const torch::Tensor& tau,
                      const torch::Tensor& eps);
   torch::Tensor sceneTokens(FlowNet& net, const std::vector<int>& scenes,
@@ -78,19 +75,12 @@ class Trainer {
   const RobotModel& robot_;
   torch::Device device_;
   ModelConfig config_;
-  Dataset data_;
+  std::unique_ptr<TrainingData> data_;
   Normalization norm_;
-  std::unique_ptr<RobotCloud> cloud_;
   CloudIndex robot_index_;
   std::vector<CloudIndex> scene_index_;
   std::vector<torch::Tensor> scene_points_;
   NormalizationTensors norm_t_;  // norm_ on the device
-  std::vector<std::vector<SampleRef>> train_by_scene_;
-  std::vector<int> train_scenes_;
-  std::vector<SampleRef> val_refs_;
-  std::optional<YawSymmetry> yaw_;
-  std::vector<std::pair<double, double>>
-      yaw_span_;  // per training trajectory: [min, max] of the yaw joint
   FlowNet net_{nullptr}, ema_{nullptr};
   std::unique_ptr<torch::optim::AdamW> optim_;
   int64_t run_id_{0};
@@ -105,33 +95,22 @@ double Trainer::learningRate(int step) const {
   return lo + (s_.lr - lo) * 0.5 * (1.0 + std::cos(M_PI * std::min(1.0, progress)));
 }
 
-Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs,
-                         const std::vector<SampleRef>& refs, const std::vector<int>& scene_of_ref,
-                         const std::vector<double>& shift) {
-  const int b = static_cast<int>(refs.size()), dof = config_.dof, h = config_.chunk,
-            nr = cloud_->size();
+Batch Trainer::makeBatch(Split split, const std::vector<SampleKey>& keys,
+                         const std::vector<int>& scene_of_key) {
+  const int b = static_cast<int>(keys.size()), dof = config_.dof, h = config_.chunk,
+            nr = data_->impl().cloud->size();
   std::vector<float> q(static_cast<size_t>(b * dof)), goal(q.size()),
       pts(static_cast<size_t>(b) * static_cast<size_t>(nr) * 3);
   std::vector<float> x0(static_cast<size_t>(b * h * dof)), mask(static_cast<size_t>(b * h));
   std::vector<int64_t> scene_of(static_cast<size_t>(b));
   Batch out;
   for (int i = 0; i < b; ++i) {
-    const Trajectory& tr = *trajs[static_cast<size_t>(refs[static_cast<size_t>(i)].traj)];
-    const int t = refs[static_cast<size_t>(i)].t;
-    Eigen::VectorXd qt = tr.q.row(t).transpose();
-    Eigen::VectorXd gt = tr.goal;
-    if (!shift.empty()) {
-      qt[yaw_->q_index] += shift[static_cast<size_t>(i)];
-      gt[yaw_->q_index] += shift[static_cast<size_t>(i)];
-    }
-    for (int j = 0; j < dof; ++j) {
-      q[static_cast<size_t>(i * dof + j)] = static_cast<float>(qt[j]);
-      goal[static_cast<size_t>(i * dof + j)] = static_cast<float>(gt[j]);
-    }
-    cloud_->pointsAt(qt, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
-    targetChunk(tr, t, h, x0.data() + static_cast<size_t>(i * h * dof),
-                mask.data() + static_cast<size_t>(i * h));
-    scene_of[static_cast<size_t>(i)] = scene_of_ref[static_cast<size_t>(i)];
+    const size_t k = static_cast<size_t>(i);
+    data_->fill(
+        split, keys[k], q.data() + k * static_cast<size_t>(dof),
+        goal.data() + k * static_cast<size_t>(dof), pts.data() + k * static_cast<size_t>(nr) * 3,
+        x0.data() + k * static_cast<size_t>(h * dof), mask.data() + k * static_cast<size_t>(h));
+    scene_of[k] = scene_of_key[k];
   }
   auto f32 = [&](std::vector<float>& v, std::vector<int64_t> shape) {
     return torch::from_blob(v.data(), shape, torch::kFloat32).clone().to(device_);
@@ -145,59 +124,28 @@ Batch Trainer::makeBatch(const std::vector<const Trajectory*>& trajs,
   return out;
 }
 
-std::vector<double> Trainer::drawYaw(Rng& rng, const std::vector<SampleRef>& refs,
-                                     const std::vector<int>& scene_of, size_t scenes,
-                                     std::vector<double>& shift) const {
-  std::vector<double> yaw(scenes, 0.0);
-  shift.assign(refs.size(), 0.0);
-  for (size_t k = 0; k < scenes; ++k) {
-    // A rotation every sample of the scene can take (a shift within limits); a few tries, then
-    // none.
-    for (int attempt = 0; attempt < 8; ++attempt) {
-      const double theta = M_PI * (2.0 * uniform01(rng) - 1.0);
-      bool fits = true;
-      std::vector<std::pair<size_t, double>> shifts;
-      for (size_t i = 0; i < refs.size() && fits; ++i) {
-        if (scene_of[i] != static_cast<int>(k)) continue;
-        const auto& span = yaw_span_[static_cast<size_t>(refs[i].traj)];
-        const std::optional<double> d = yawShift(*yaw_, theta, span.first, span.second);
-        if (d)
-          shifts.push_back({i, *d});
-        else
-          fits = false;
-      }
-      if (!fits) continue;
-      for (const auto& [i, d] : shifts) shift[i] = d;
-      yaw[k] = yaw_->sign * theta;  // joint +θ about ∓z turns the arm by ±θ
-      break;
-    }
-  }
-  return yaw;
+Batch Trainer::stepBatch(int step) {
+  const StepBatch sb = data_->stepBatch(step);
+  Batch b = makeBatch(Split::Train, sb.keys, sb.scene_of);
+  b.scenes = sb.scenes;
+  b.scene_yaw = sb.scene_yaw;
+  return b;
 }
 
-void Trainer::augmentNormalization() {
-  // The yaw joint's statistics over rotated copies (8 evenly spaced angles per trajectory), so
-  // the network's inputs keep unit scale; the increments do not change under the shift.
-  const int qi = yaw_->q_index;
-  double n = 0, sum = 0, sum2 = 0;
-  for (size_t i = 0; i < data_.train.size(); ++i) {
-    const Trajectory& t = data_.train[i];
-    for (int k = 0; k < 8; ++k) {
-      const double theta = -M_PI + 2 * M_PI * (k + 0.5) / 8;
-      const std::optional<double> d =
-          yawShift(*yaw_, theta, yaw_span_[i].first, yaw_span_[i].second);
-      const double shift = d ? *d : 0.0;
-      for (Eigen::Index r = 0; r < t.q.rows(); ++r) {
-        const double v = t.q(r, qi) + shift;
-        sum += v;
-        sum2 += v * v;
-        n += 1;
-      }
-    }
+void Trainer::prepareData() {
+  data_ = std::make_unique<TrainingData>(s_, robot_);
+  s_.model = config_ = data_->settings().model;
+  norm_ = data_->normalization();
+  const TrainingData::Impl& d = data_->impl();
+  robot_index_ = toIndex(d.cloud->grouping(), config_, false, device_);
+  for (const SceneCloud& sc : d.data.scenes) {
+    scene_index_.push_back(toIndex(sc.grouping, config_, true, device_));
+    scene_points_.push_back(torch::from_blob(const_cast<float*>(sc.points.data()),
+                                             {config_.scene_points, 3}, torch::kFloat32)
+                                .clone()
+                                .to(device_));
   }
-  norm_.q_mean[qi] = sum / n;
-  norm_.q_std[qi] =
-      std::max(1e-2, std::sqrt(std::max(0.0, sum2 / n - norm_.q_mean[qi] * norm_.q_mean[qi])));
+  norm_t_ = NormalizationTensors(norm_, device_);
 }
 
 torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
@@ -209,7 +157,7 @@ torch::Tensor Trainer::sceneTokens(FlowNet& net, const std::vector<int>& scenes,
     torch::Tensor p = scene_points_[static_cast<size_t>(sc)];
     if (!yaw.empty() && yaw[k] != 0.0) {
       // Distances are unchanged, so the scene's precomputed grouping stays valid.
-      std::vector<float> turned = data_.scenes[static_cast<size_t>(sc)].points;
+      std::vector<float> turned = data_->impl().data.scenes[static_cast<size_t>(sc)].points;
       rotateAboutZ(turned.data(), config_.scene_points, yaw[k]);
       p = torch::from_blob(turned.data(), {config_.scene_points, 3}, torch::kFloat32)
               .clone()
@@ -236,15 +184,14 @@ double Trainer::validationLoss(FlowNet& net) {
   int64_t count = 0;
   const int bs = 64;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s_.seed, {0xFA11ULL}));
-  std::vector<const Trajectory*> trajs;
-  for (const Trajectory& t : data_.val) trajs.push_back(&t);
-  for (size_t start = 0; start < val_refs_.size(); start += bs) {
-    const size_t end = std::min(val_refs_.size(), start + bs);
-    std::vector<SampleRef> refs(val_refs_.begin() + static_cast<long>(start),
-                                val_refs_.begin() + static_cast<long>(end));
+  const std::vector<SampleKey> val_keys = data_->validationKeys();
+  for (size_t start = 0; start < val_keys.size(); start += bs) {
+    const size_t end = std::min(val_keys.size(), start + bs);
+    std::vector<SampleKey> keys(val_keys.begin() + static_cast<long>(start),
+                                val_keys.begin() + static_cast<long>(end));
     std::vector<int> scenes, scene_of;
-    for (const SampleRef& r : refs) {
-      const int sc = data_.val[static_cast<size_t>(r.traj)].scene;
+    for (const SampleKey& key : keys) {
+      const int sc = data_->sceneOf(Split::Val, key.index);
       auto it = std::find(scenes.begin(), scenes.end(), sc);
       if (it == scenes.end()) {
         scenes.push_back(sc);
@@ -253,9 +200,9 @@ double Trainer::validationLoss(FlowNet& net) {
         scene_of.push_back(static_cast<int>(it - scenes.begin()));
       }
     }
-    Batch b = makeBatch(trajs, refs, scene_of);
+    Batch b = makeBatch(Split::Val, keys, scene_of);
     b.scenes = scenes;
-    const int64_t n = static_cast<int64_t>(refs.size());
+    const int64_t n = static_cast<int64_t>(keys.size());
     const torch::Tensor tau = torch::rand({n}, gen).to(device_);
     const torch::Tensor eps = torch::randn({n, config_.chunk * config_.dof}, gen).to(device_);
     sum += loss(net, b, tau, eps).item<double>() * static_cast<double>(n);
@@ -271,7 +218,7 @@ void Trainer::saveCheckpoint(int step, const nlohmann::json& curve, double elaps
                                {"step", step},
                                {"curve", curve},
                                {"elapsed_s", elapsed},
-                               {"dataset_hash", data_.hash}};
+                               {"dataset_hash", data_->hash()}};
   archive.write("checkpoint", c10::IValue(meta.dump()));
   net_->save(net_ar);
   archive.write("net", net_ar);
@@ -295,8 +242,8 @@ nlohmann::json Trainer::modelMeta(int step, const nlohmann::json& curve, double 
   meta["config"] = config_.toJson();
   meta["normalization"] = norm_.toJson();
   meta["train_settings"] = s_.toJson();
-  meta["dataset_hash"] = data_.hash;
-  meta["dataset"] = data_.provenance;
+  meta["dataset_hash"] = data_->hash();
+  meta["dataset"] = data_->provenance();
   meta["robot"] = {{"name", robot_.name()},
                    {"urdf", robot_.source()},
                    {"urdf_hash", contentHash(robot_.urdfText())},
@@ -319,32 +266,7 @@ TrainResult Trainer::run() {
     throw Error("fmp train: --steps, --batch and --scenes-per-batch must be > 0");
   setTorchThreads(s_.threads);
   keepAllocatorMemory();
-  config_ = s_.model;
-  config_.dof = robot_.dof();
-  // Rollout length from the data: the longest trajectory's steps, rounded up to a multiple of H.
-  {
-    ModelConfig probe = config_;
-    probe.validate();
-  }
-  data_ = loadDataset(s_, config_);
-  if (s_.auto_rollout)
-    config_.rollout = ((data_.max_steps + config_.chunk - 1) / config_.chunk) * config_.chunk;
-  config_.validate();
-  s_.model = config_;
-  norm_ = computeNormalization(data_.train);
-  if (s_.augment == "yaw") {
-    yaw_ = yawSymmetry(robot_);
-    for (const Trajectory& t : data_.train) {
-      const auto col = t.q.col(yaw_->q_index);
-      yaw_span_.push_back({std::min(col.minCoeff(), t.goal[yaw_->q_index]),
-                           std::max(col.maxCoeff(), t.goal[yaw_->q_index])});
-    }
-    augmentNormalization();
-    spdlog::info("augmentation: yaw about the base z axis (joint {} shifted, q_std {:.3f})",
-                 yaw_->q_index, norm_.q_std[yaw_->q_index]);
-  } else if (s_.augment != "none") {
-    throw Error("fmp train: --augment must be none or yaw, got '" + s_.augment + "'");
-  }
+  prepareData();
 
   torch::manual_seed(s_.seed);  // parameter initialisation
   net_ = FlowNet(config_);
@@ -362,42 +284,11 @@ TrainResult Trainer::run() {
   optim_ = std::make_unique<torch::optim::AdamW>(
       net_->parameters(), torch::optim::AdamWOptions(s_.lr).weight_decay(s_.weight_decay));
 
-  cloud_ = std::make_unique<RobotCloud>(robot_, config_);
-  robot_index_ = toIndex(cloud_->grouping(), config_, false, device_);
-  for (SceneCloud& sc : data_.scenes) {
-    scene_index_.push_back(toIndex(sc.grouping, config_, true, device_));
-    scene_points_.push_back(
-        torch::from_blob(sc.points.data(), {config_.scene_points, 3}, torch::kFloat32)
-            .clone()
-            .to(device_));
-  }
-  norm_t_ = NormalizationTensors(norm_, device_);
-
-  // Samples: one per trajectory waypoint that has at least one increment ahead.
-  train_by_scene_.assign(data_.scenes.size(), {});
-  int64_t n_train_samples = 0;
-  for (size_t i = 0; i < data_.train.size(); ++i) {
-    for (int t = 0; t + 1 < data_.train[i].q.rows(); ++t)
-      train_by_scene_[static_cast<size_t>(data_.train[i].scene)].push_back(
-          {static_cast<int>(i), t});
-    n_train_samples += data_.train[i].q.rows() - 1;
-  }
-  for (size_t sc = 0; sc < train_by_scene_.size(); ++sc)
-    if (!train_by_scene_[sc].empty()) train_scenes_.push_back(static_cast<int>(sc));
-  {
-    std::vector<SampleRef> all;
-    for (size_t i = 0; i < data_.val.size(); ++i)
-      for (int t = 0; t + 1 < data_.val[i].q.rows(); ++t) all.push_back({static_cast<int>(i), t});
-    Rng rng(deriveSeed(s_.seed, {0x7A1ULL}));
-    std::shuffle(all.begin(), all.end(), rng);
-    if (static_cast<int>(all.size()) > s_.val_samples)
-      all.resize(static_cast<size_t>(s_.val_samples));
-    val_refs_ = all;
-  }
+  const int64_t n_train_samples = data_->size(Split::Train);
   const int epoch_steps = static_cast<int>(std::max<int64_t>(1, n_train_samples / s_.batch));
   const int eval_every = s_.eval_every > 0 ? s_.eval_every : epoch_steps;
   spdlog::info("{} training samples ({} steps per epoch, validation every {} steps on {} samples)",
-               n_train_samples, epoch_steps, eval_every, val_refs_.size());
+               n_train_samples, epoch_steps, eval_every, data_->validationKeys().size());
 
   // Resume.
   int step = 0;
@@ -413,7 +304,7 @@ TrainResult Trainer::run() {
     if (const auto differs = s_.resumeMismatch(meta["settings"]))
       throw Error(ckpt + ": checkpoint was made with other settings or data (" + *differs +
                   "); delete it or pass --no-resume");
-    if (canonicalHash(meta.value("dataset_hash", std::string())) != data_.hash)
+    if (canonicalHash(meta.value("dataset_hash", std::string())) != data_->hash())
       throw Error(ckpt +
                   ": checkpoint was made on other training rows (dataset hash differs); delete it "
                   "or pass --no-resume");
@@ -449,43 +340,11 @@ TrainResult Trainer::run() {
   int window_steps = 0, steps_this_run = 0;
   double data_s = 0.0,
          probe_s = 0.0;  // batch assembly (sampling, FK of the robot cloud, tensors); probes
-  const int per_scene_target = std::max(
-      1, s_.batch / std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size())));
-  std::vector<const Trajectory*> trajs;
-  for (const Trajectory& t : data_.train) trajs.push_back(&t);
   try {
     while (step < s_.steps) {
       // The step's batch and noise depend only on (seed, step): a resumed run sees the same.
-      Rng rng(deriveSeed(s_.seed, {static_cast<uint64_t>(step)}));
-      const int n_sc = std::min<int>(s_.scenes_per_batch, static_cast<int>(train_scenes_.size()));
-      std::vector<int> pool = train_scenes_;
-      std::vector<int> scenes;
-      for (int k = 0; k < n_sc; ++k) {
-        const size_t pick = static_cast<size_t>(rng() % pool.size());
-        scenes.push_back(pool[pick]);
-        pool.erase(pool.begin() + static_cast<long>(pick));
-      }
-      std::vector<SampleRef> refs;
-      std::vector<int> scene_of;
-      for (int k = 0; k < n_sc; ++k) {
-        const auto& samples = train_by_scene_[static_cast<size_t>(scenes[static_cast<size_t>(k)])];
-        const int count =
-            k + 1 == n_sc ? s_.batch - static_cast<int>(refs.size()) : per_scene_target;
-        for (int i = 0; i < count; ++i) {
-          refs.push_back(samples[static_cast<size_t>(rng() % samples.size())]);
-          scene_of.push_back(k);
-        }
-      }
       const auto data_t0 = Clock::now();
-      std::vector<double> shift, scene_yaw;
-      if (yaw_) {
-        // Its own stream, so the batches without augmentation stay what they were.
-        Rng yaw_rng(deriveSeed(s_.seed, {static_cast<uint64_t>(step), 0xA06ULL}));
-        scene_yaw = drawYaw(yaw_rng, refs, scene_of, scenes.size(), shift);
-      }
-      Batch b = makeBatch(trajs, refs, scene_of, shift);
-      b.scenes = scenes;
-      b.scene_yaw = std::move(scene_yaw);
+      Batch b = stepBatch(step);
       data_s += std::chrono::duration<double>(Clock::now() - data_t0).count();
       auto gen = at::make_generator<at::CPUGeneratorImpl>(
           deriveSeed(s_.seed, {static_cast<uint64_t>(step), 1}));
@@ -594,7 +453,7 @@ TrainResult Trainer::run() {
     db::Transaction tx(db);
     result.model_id = db::insertModel(
         db, {run_id_, meta["name"].get<std::string>(), s_.out_path, hash, config_.toJson().dump(),
-             norm_.toJson().dump(), meta["stats"].dump(), data_.hash});
+             norm_.toJson().dump(), meta["stats"].dump(), data_->hash()});
     tx.commit();
   }
   db::endRun(db, run_id_, "done");
@@ -616,6 +475,40 @@ TrainResult trainPolicy(const TrainSettings& settings, const RobotModel& robot) 
   } catch (const std::exception& e) {
     throw Error("fmp train: LibTorch error: " + torchMessage(e));
   }
+}
+
+std::map<std::string, FloatArray> trainerBatch(const TrainSettings& settings,
+                                               const RobotModel& robot, int step) {
+  Trainer trainer(settings, robot);
+  trainer.prepareData();
+  const Batch b = trainer.stepBatch(step);
+  auto array = [](const torch::Tensor& t) {
+    const torch::Tensor c = t.to(torch::kCPU).to(torch::kFloat32).contiguous();
+    FloatArray a;
+    a.shape = c.sizes().vec();
+    a.values.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+    return a;
+  };
+  std::map<std::string, FloatArray> out{{"q", array(b.q)},
+                                        {"goal", array(b.goal)},
+                                        {"target", array(b.x0)},
+                                        {"mask", array(b.mask)},
+                                        {"robot_points", array(b.robot_points)}};
+  // Each sample's scene cloud, turned as the trainer turns it for its scene tokens.
+  const TrainingData::Impl& d = trainer.data().impl();
+  FloatArray& scene = out["scene_points"];
+  const int ns = d.s.model.scene_points;
+  scene.shape = {b.q.size(0), ns, 3};
+  const torch::Tensor scene_of = b.scene_of.to(torch::kCPU);
+  for (int64_t i = 0; i < b.q.size(0); ++i) {
+    const int k = static_cast<int>(scene_of[i].item<int64_t>());
+    std::vector<float> p =
+        d.data.scenes[static_cast<size_t>(b.scenes[static_cast<size_t>(k)])].points;
+    if (b.scene_yaw[static_cast<size_t>(k)] != 0.0)
+      rotateAboutZ(p.data(), ns, b.scene_yaw[static_cast<size_t>(k)]);
+    scene.values.insert(scene.values.end(), p.begin(), p.end());
+  }
+  return out;
 }
 
 void writeUntrainedModel(const ModelConfig& config_in, const RobotModel& robot,

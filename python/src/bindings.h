@@ -51,5 +51,6 @@ void bindRobot(py::module_& m);
 void bindChecker(py::module_& m);
 void bindData(py::module_& m);
 void bindEvaluate(py::module_& m);
+void bindDataset(py::module_& m);
 
 }  // namespace fmp::python

@@ -58,4 +58,5 @@ PYBIND11_MODULE(_fmp, m) {
   fmp::python::bindChecker(m);
   fmp::python::bindData(m);
   fmp::python::bindEvaluate(m);
+  fmp::python::bindDataset(m);
 }
