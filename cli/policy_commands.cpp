@@ -10,6 +10,7 @@
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/db/database.h"
+#include "fmp/evaluator/cloud_plan.h"
 #include "fmp/evaluator/evaluate.h"
 #include "fmp/evaluator/suite.h"
 #include "fmp/generator/scene_store.h"
@@ -198,104 +199,176 @@ void addTrain(CLI::App& app, Action& action) {
   });
 }
 
+struct PlanOptions {
+  std::string model, db, cloud, start, goal, out, urdf{FMP_DEFAULT_URDF}, device{"cpu"};
+  int64_t problem{0};
+  evaluator::CloudPlanSettings cloud_plan;  ///< its `sample` serves the --db mode too
+  int threads{1};
+};
+
+/// --db/--problem: the N candidates for a stored problem, summarised, optionally as JSON.
+int planStoredProblem(const PlanOptions& o) {
+  const policy::SampleSettings& sample = o.cloud_plan.sample;
+  const RobotModel robot = RobotModel::fromUrdfFile(o.urdf);
+  db::Database db = db::Database::open(o.db, db::OpenMode::ReadOnly);
+  const generator::Problem problem = generator::loadProblem(db, o.problem);
+  const generator::Scene scene = generator::loadScene(db, problem.scene_id);
+  const auto policy = policy::FlowPolicy::load(resolveModel(o.model), robot, o.device);
+  const policy::PolicyQuery query{problem.start, problem.goal, scene.points};
+  const policy::Candidates c = policy->sample(query, sample);
+  // Summary: how close each candidate's closest waypoint gets to the goal pose.
+  KinematicsData kd(robot);
+  std::vector<double> best_dist;
+  nlohmann::json paths = nlohmann::json::array();
+  for (const JointPath& p : c.paths) {
+    double best = 1e9;
+    nlohmann::json jp = nlohmann::json::array();
+    for (const Eigen::VectorXd& q : p) {
+      forwardKinematicsUnchecked(robot, kd, q);
+      best = std::min(
+          best,
+          (endEffectorPose(robot, kd).translation() - problem.goal_pose.translation()).norm());
+      jp.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+    }
+    best_dist.push_back(best);
+    paths.push_back(jp);
+  }
+  std::vector<double> sorted = best_dist;
+  std::sort(sorted.begin(), sorted.end());
+  const int within = static_cast<int>(
+      std::count_if(sorted.begin(), sorted.end(), [](double d) { return d <= 0.05; }));
+  std::cout << "problem " << o.problem << " (" << problem.family << "): " << c.paths.size()
+            << " candidates of " << (c.paths.empty() ? 0 : c.paths.front().size())
+            << " waypoints in " << c.times.total_s * 1e3 << " ms (scene "
+            << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3
+            << " ms)\n"
+            << "  end effector within 5 cm of the goal at some waypoint: " << within << "/"
+            << c.paths.size() << "; closest approach median " << sorted[sorted.size() / 2]
+            << " m, best " << sorted.front() << " m\n";
+  if (!o.out.empty()) {
+    const nlohmann::json j = {{"problem_id", o.problem},
+                              {"model", o.model},
+                              {"model_hash", policy->metadata().value("file_hash", "")},
+                              {"candidates", sample.candidates},
+                              {"flow_steps", sample.flow_steps},
+                              {"noise_scale", sample.noise_scale},
+                              {"seed", sample.seed},
+                              {"rollout", c.paths.front().size() - 1},
+                              {"times_s",
+                               {{"scene_encode", c.times.scene_encode_s},
+                                {"rollout", c.times.rollout_s},
+                                {"total", c.times.total_s}}},
+                              {"closest_goal_distance_m", best_dist},
+                              {"paths", paths}};
+    std::ofstream out(o.out);
+    if (!out) throw Error(o.out + ": cannot write");
+    out << j.dump() << "\n";
+    std::cout << "  wrote " << o.out << "\n";
+  }
+  return 0;
+}
+
+/// --cloud: the robot's points removed, N candidates, best-of-N, the chosen path to --out.
+int planOnSensorCloud(const PlanOptions& o) {
+  const RobotModel robot = RobotModel::fromUrdfFile(o.urdf);
+  const size_t dof = static_cast<size_t>(robot.dof());
+  const std::vector<double> start = parseNumbers("--start", o.start, dof);
+  const std::vector<double> goal = parseNumbers("--goal", o.goal, dof);
+  const std::vector<Eigen::Vector3f> cloud = evaluator::readPointCloud(o.cloud);
+  const auto policy = policy::FlowPolicy::load(resolveModel(o.model), robot, o.device);
+  const evaluator::CloudPlanResult r = evaluator::planOnCloud(
+      *policy, robot, cloud, Eigen::Map<const Eigen::VectorXd>(start.data(), robot.dof()),
+      Eigen::Map<const Eigen::VectorXd>(goal.data(), robot.dof()), o.cloud_plan);
+  const evaluator::CloudPlanTimes& t = r.times;
+  std::cout << o.cloud << ": " << r.points_in << " points, " << r.points_removed
+            << " on the robot (margin " << o.cloud_plan.margin_m << " m)"
+            << (r.points_invalid ? ", " + std::to_string(r.points_invalid) + " not finite" : "")
+            << ", " << r.points_kept << " kept as " << r.obstacles << " boxes (" << r.voxels
+            << " voxels of " << o.cloud_plan.voxel_m << " m)\n"
+            << "  candidate " << r.chosen << " of " << r.candidates << " chosen, "
+            << (r.satisfied ? "satisfied (goal completion: " + r.goal_completion + ")"
+                            : "NOT satisfied (no candidate reaches the goal collision-free)")
+            << ", " << r.path.size() << " waypoints at " << r.step_rad << " rad\n"
+            << "  times: filter " << t.filter_s * 1e3 << " ms, obstacles " << t.obstacles_s * 1e3
+            << " ms, sample " << t.sample_s * 1e3 << " ms, select " << t.select_s * 1e3
+            << " ms, complete " << t.complete_s * 1e3 << " ms, total " << t.total_s * 1e3
+            << " ms\n";
+  if (!o.out.empty()) {
+    evaluator::writeCloudPlan(o.out, robot, r, o.cloud_plan,
+                              policy->metadata().value("file_hash", ""));
+    std::cout << "  wrote " << o.out << "\n";
+  }
+  return 0;
+}
+
 void addPlan(CLI::App& app, Action& action) {
-  struct Opts {
-    std::string model, db, out, urdf{FMP_DEFAULT_URDF}, device{"cpu"};
-    int64_t problem{0};
-    policy::SampleSettings sample;
-    int threads{1};
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<PlanOptions>();
+  policy::SampleSettings& sample = o->cloud_plan.sample;
   CLI::App* cmd = app.add_subcommand(
-      "plan", "Sample N candidate paths for one problem with a trained Flow Motion Policy");
+      "plan",
+      "Plan with a trained Flow Motion Policy: N candidates for a stored problem (--db, "
+      "--problem), or the chosen path on a sensor's point cloud (--cloud, --start, --goal)");
   cmd->add_option("--model", o->model,
                   "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp)")
       ->required();
-  cmd->add_option("--db", o->db, "Database holding the problem and its scene")
-      ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--problem", o->problem, "problems.id")->required();
-  cmd->add_option("--n", o->sample.candidates, "N candidates (one batched tensor)")
+  CLI::Option* db = cmd->add_option("--db", o->db, "Database holding the problem and its scene")
+                        ->check(CLI::ExistingFile);
+  CLI::Option* problem = cmd->add_option("--problem", o->problem, "problems.id (with --db)");
+  CLI::Option* cloud =
+      cmd->add_option("--cloud", o->cloud,
+                      "Point cloud in the robot base frame (m): .npy float32/float64 [P, 3] or "
+                      ".ply (ascii or binary_little_endian vertex x, y, z)")
+          ->check(CLI::ExistingFile);
+  CLI::Option* start = cmd->add_option("--start", o->start,
+                                       "With --cloud: start joint values, comma-separated (rad)");
+  CLI::Option* goal =
+      cmd->add_option("--goal", o->goal, "With --cloud: goal joint values, comma-separated (rad)");
+  db->needs(problem);
+  problem->needs(db);
+  cloud->needs(start)->needs(goal);
+  start->needs(cloud);
+  goal->needs(cloud);
+  db->excludes(cloud);
+  cmd->add_option("--margin", o->cloud_plan.margin_m,
+                  "With --cloud: points within this of the robot's sphere model at the start are "
+                  "the robot's own and removed (m)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--voxel", o->cloud_plan.voxel_m,
+                  "With --cloud: obstacle voxel edge (m); occupied voxels become boxes")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--n", sample.candidates, "N candidates (one batched tensor)")
       ->capture_default_str();
-  cmd->add_option("--steps", o->sample.flow_steps, "flow head: Euler flow steps from tau = 1 to 0")
+  cmd->add_option("--steps", sample.flow_steps, "flow head: Euler flow steps from tau = 1 to 0")
       ->capture_default_str();
-  cmd->add_option("--denoise-steps", o->sample.denoise_steps,
+  cmd->add_option("--denoise-steps", sample.denoise_steps,
                   "diffusion head: denoising steps (0 = the model's DDPM steps; fewer sample DDIM)")
       ->capture_default_str();
-  cmd->add_option("--rollout", o->sample.rollout_steps,
+  cmd->add_option("--rollout", sample.rollout_steps,
                   "T waypoints after the start (0 = the model's)")
       ->capture_default_str();
-  cmd->add_option("--seed", o->sample.seed, "Noise seed")->capture_default_str();
-  cmd->add_option("--noise-scale", o->sample.noise_scale,
+  cmd->add_option("--seed", sample.seed, "Noise seed")->capture_default_str();
+  cmd->add_option("--noise-scale", sample.noise_scale,
                   "Standard deviation of the initial noise (temperature; 1 = the trained prior)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--out", o->out, "Write the candidate paths as JSON here");
+  cmd->add_option("--out", o->out,
+                  "--db: the candidate paths as JSON; --cloud: the chosen path as F.json (path, "
+                  "counts, settings, model hash, times) or F.csv (joint names, one row per "
+                  "waypoint at the dataset step)");
   cmd->add_option("--threads", o->threads,
                   "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")
       ->capture_default_str();
   cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
   cmd->add_option("--urdf", o->urdf, "Robot URDF");
-  cmd->callback([&action, o] {
+  cmd->callback([&action, o, db, cloud] {
+    if (db->count() == 0 && cloud->count() == 0)
+      throw CLI::RequiredError(
+          "fmp plan needs --db with --problem, or --cloud with --start and --goal");
     action = [o] {
       policy::setTorchThreads(o->threads);
-      const RobotModel robot = RobotModel::fromUrdfFile(o->urdf);
-      db::Database db = db::Database::open(o->db, db::OpenMode::ReadOnly);
-      const generator::Problem problem = generator::loadProblem(db, o->problem);
-      const generator::Scene scene = generator::loadScene(db, problem.scene_id);
-      const auto policy = policy::FlowPolicy::load(resolveModel(o->model), robot, o->device);
-      const policy::PolicyQuery query{problem.start, problem.goal, scene.points};
-      const policy::Candidates c = policy->sample(query, o->sample);
-      // Summary: how close each candidate's closest waypoint gets to the goal pose.
-      KinematicsData kd(robot);
-      std::vector<double> best_dist;
-      nlohmann::json paths = nlohmann::json::array();
-      for (const JointPath& p : c.paths) {
-        double best = 1e9;
-        nlohmann::json jp = nlohmann::json::array();
-        for (const Eigen::VectorXd& q : p) {
-          forwardKinematicsUnchecked(robot, kd, q);
-          best = std::min(
-              best,
-              (endEffectorPose(robot, kd).translation() - problem.goal_pose.translation()).norm());
-          jp.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-        }
-        best_dist.push_back(best);
-        paths.push_back(jp);
-      }
-      std::vector<double> sorted = best_dist;
-      std::sort(sorted.begin(), sorted.end());
-      const int within = static_cast<int>(
-          std::count_if(sorted.begin(), sorted.end(), [](double d) { return d <= 0.05; }));
-      std::cout << "problem " << o->problem << " (" << problem.family << "): " << c.paths.size()
-                << " candidates of " << (c.paths.empty() ? 0 : c.paths.front().size())
-                << " waypoints in " << c.times.total_s * 1e3 << " ms (scene "
-                << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3
-                << " ms)\n"
-                << "  end effector within 5 cm of the goal at some waypoint: " << within << "/"
-                << c.paths.size() << "; closest approach median " << sorted[sorted.size() / 2]
-                << " m, best " << sorted.front() << " m\n";
-      if (!o->out.empty()) {
-        const nlohmann::json j = {{"problem_id", o->problem},
-                                  {"model", o->model},
-                                  {"model_hash", policy->metadata().value("file_hash", "")},
-                                  {"candidates", o->sample.candidates},
-                                  {"flow_steps", o->sample.flow_steps},
-                                  {"noise_scale", o->sample.noise_scale},
-                                  {"seed", o->sample.seed},
-                                  {"rollout", c.paths.front().size() - 1},
-                                  {"times_s",
-                                   {{"scene_encode", c.times.scene_encode_s},
-                                    {"rollout", c.times.rollout_s},
-                                    {"total", c.times.total_s}}},
-                                  {"closest_goal_distance_m", best_dist},
-                                  {"paths", paths}};
-        std::ofstream out(o->out);
-        if (!out) throw Error(o->out + ": cannot write");
-        out << j.dump() << "\n";
-        std::cout << "  wrote " << o->out << "\n";
-      }
-      return 0;
+      return o->cloud.empty() ? planStoredProblem(*o) : planOnSensorCloud(*o);
     };
   });
 }

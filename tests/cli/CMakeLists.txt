@@ -32,3 +32,7 @@ set_tests_properties(cli_upgrade_v8 PROPERTIES LABELS "unit" TIMEOUT 300)
 add_test(NAME cli_ompl_benchmark
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/ompl_benchmark_test.sh $<TARGET_FILE:fmp>)
 set_tests_properties(cli_ompl_benchmark PROPERTIES LABELS "unit" TIMEOUT 300)
+add_test(NAME cli_plan_cloud
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/plan_cloud_test.sh $<TARGET_FILE:fmp>
+                 ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
+set_tests_properties(cli_plan_cloud PROPERTIES LABELS "unit" TIMEOUT 120)
