@@ -15,6 +15,7 @@ pybind11_add_module(fmp_python MODULE NO_EXTRAS
   src/checker.cpp
   src/data.cpp
   src/evaluate.cpp
+  src/policy.cpp
   src/dataset.cpp)
 set_target_properties(fmp_python PROPERTIES
   OUTPUT_NAME _fmp

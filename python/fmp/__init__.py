@@ -11,6 +11,7 @@ A second thin front end over the stage libraries the ``fmp`` command uses (the c
     free = checker.valid(q)                      # bool[1000], Bullet's verdicts
     poses = robot.fk(q)["tool"]                  # [1000, 4, 4]
     fmp.evaluate("suite.db", my_policy, "results.db", "mine", n=100)   # any policy, fmp's judge
+    fmp.Policy("ur5e-fmp").plan(cloud, start, goal, n=100)    # a sensor's cloud, robot removed
 """
 
 import json as _json
@@ -18,9 +19,9 @@ import json as _json
 import numpy as _np
 
 from . import _fmp
-from ._fmp import Checker, Error, Robot, Scene, __version__
+from ._fmp import Checker, Error, Policy, Robot, Scene, __version__
 
-__all__ = ["Checker", "Database", "Error", "Robot", "Scene", "evaluate", "open", "__version__"]
+__all__ = ["Checker", "Database", "Error", "Policy", "Robot", "Scene", "evaluate", "open", "__version__"]
 
 _SPLITS = ("train", "val", "heldout")
 

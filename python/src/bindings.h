@@ -51,6 +51,7 @@ void bindRobot(py::module_& m);
 void bindChecker(py::module_& m);
 void bindData(py::module_& m);
 void bindEvaluate(py::module_& m);
+void bindPolicy(py::module_& m);
 void bindDataset(py::module_& m);
 
 }  // namespace fmp::python

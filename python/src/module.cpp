@@ -58,5 +58,6 @@ PYBIND11_MODULE(_fmp, m) {
   fmp::python::bindChecker(m);
   fmp::python::bindData(m);
   fmp::python::bindEvaluate(m);
+  fmp::python::bindPolicy(m);
   fmp::python::bindDataset(m);
 }
