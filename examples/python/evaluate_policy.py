@@ -9,6 +9,7 @@ ur5e-fmp) to the same file, and `fmp report` writes Table I of all three.
 
     python3 examples/python/evaluate_policy.py                          # heldout-v1, 2 per family
     python3 examples/python/evaluate_policy.py --suite suite.db --results results.db --n 100
+    python3 examples/python/evaluate_policy.py --torch-model work/bc.pt   # + train_policy.py's policy
 """
 import argparse
 import os
@@ -68,6 +69,8 @@ def main():
     parser.add_argument("--results", default="work/evaluate-policy/results.db")
     parser.add_argument("--n", type=int, default=16, help="candidates a task (the policy and fmp-N)")
     parser.add_argument("--model", default="ur5e-fmp", help="fmp-N's model ('' to leave fmp-N out)")
+    parser.add_argument("--torch-model", default=None,
+                        help="a policy file of train_policy.py, evaluated too (label bc-N)")
     parser.add_argument("--report", default=None, help="report folder (default: beside the results)")
     args = parser.parse_args()
     cli = fmp_cli()
@@ -81,6 +84,14 @@ def main():
     policy = ViaPolicy()
     out = fmp.evaluate(suite, policy, results, "via", n=args.n, settings=policy.settings())
     print(f"{out['label']}: {out['processed']} of {out['tasks']} tasks evaluated now, {out['by_status']}")
+    if args.torch_model:
+        import sys
+        sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+        from train_policy import TorchPlanner
+
+        bc = TorchPlanner(args.torch_model)
+        out = fmp.evaluate(suite, bc, results, "bc", n=args.n, settings=bc.settings())
+        print(f"{out['label']}: {out['processed']} of {out['tasks']} tasks evaluated now, {out['by_status']}")
     planners = [["--planner", "rrtc"]]
     if args.model:
         planners.append(["--planner", f"fmp-{args.n}", "--model", args.model])

@@ -27,3 +27,22 @@ def test_evaluate_policy_beside_rrtc_and_the_shipped_model(tmp_path):
     assert all(v.endswith("/6") for v in rows.values())
     report = (tmp_path / "report" / "report.md").read_text()
     assert "`via-4` = eval run" in report and "`fmp-4` = eval run" in report
+
+
+def test_train_a_torch_policy_then_evaluate_it_beside_rrtc_and_the_shipped_model(tmp_path):
+    env = {**os.environ, "FMP_CLI": str(FMP_CLI)}
+    model = tmp_path / "bc.pt"
+    done = subprocess.run([sys.executable, str(ROOT / "examples/python/train_policy.py"),
+                           "--db", str(tmp_path / "dataset.db"), "--scenes", "3", "--steps", "40",
+                           "--batch", "16", "--out", str(model)], capture_output=True, text=True,
+                          check=True, env=env)
+    first, last = map(float, re.search(r"first loss ([\d.]+), last ([\d.]+)", done.stdout).groups())
+    assert last < first, done.stdout  # it learns
+    assert model.exists()
+    done = subprocess.run([sys.executable, str(ROOT / "examples/python/evaluate_policy.py"),
+                           "--suite", str(tmp_path / "suite.db"), "--results", str(tmp_path / "results.db"),
+                           "--per-family", "1", "--n", "4", "--torch-model", str(model)],
+                          capture_output=True, text=True, check=True, env=env)
+    rows = dict(re.findall(r"^ *(\S+): SR +[\d.]+ % \((\d+/\d+)\)", done.stdout, re.M))
+    assert set(rows) == {"via-4", "bc-4", "rrtc", "fmp-4"}, done.stdout
+    assert all(v.endswith("/6") for v in rows.values())
