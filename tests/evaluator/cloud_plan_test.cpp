@@ -66,6 +66,19 @@ TEST(ReadPointCloud, NpyFloat32AndFloat64) {
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(b[0], Eigen::Vector3f(0.5f, -1, 2));
   EXPECT_FLOAT_EQ(b[1].z(), 1e-3f);
+
+  // Format 2.0: a 4-byte header length.
+  std::string v1 = npy("<f4", "(1, 3)", raw<float>({7, 8, 9}));
+  const uint32_t header_len = static_cast<unsigned char>(v1[8]);
+  std::string v2 = "\x93NUMPY";
+  v2 += '\x02';
+  v2 += '\x00';
+  v2 += raw<uint32_t>({header_len});
+  v2 += v1.substr(10);
+  writeBytes(dir.file("c.npy"), v2);
+  const auto c = readPointCloud(dir.file("c.npy"));
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0], Eigen::Vector3f(7, 8, 9));
 }
 
 TEST(ReadPointCloud, NpyRejectsWrongShapeDtypeOrderAndTruncation) {
@@ -82,6 +95,9 @@ TEST(ReadPointCloud, NpyRejectsWrongShapeDtypeOrderAndTruncation) {
   writeBytes(dir.file("short.npy"), npy("<f4", "(2, 3)", raw<float>({1, 2, 3})));
   EXPECT_TRUE(fmp::test::hasSubstr(errorOf([&] { readPointCloud(dir.file("short.npy")); }),
                                    "short.npy: truncated: shape (2, 3) needs 24 bytes"));
+  writeBytes(dir.file("big.npy"), npy("<f4", "(10000001, 3)", ""));
+  EXPECT_TRUE(fmp::test::hasSubstr(errorOf([&] { readPointCloud(dir.file("big.npy")); }),
+                                   "big.npy: 10000001 points, more than the cap of 10000000"));
   writeBytes(dir.file("x.txt"), "1 2 3\n");
   EXPECT_TRUE(fmp::test::hasSubstr(errorOf([&] { readPointCloud(dir.file("x.txt")); }),
                                    "unknown point cloud format '.txt'"));
