@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fmp/core/error.h"
+#include "fmp/policy/model_path.h"
 
 namespace fmp::cli {
 
@@ -96,12 +97,7 @@ class ProgressClock {
 /// A policy given as a model file, or by the name of a model shipped in the repository's
 /// models/ folder (`ur5e-fmp` -> models/ur5e-fmp.pt). "" stays "".
 inline std::string resolveModel(const std::string& given) {
-  if (given.empty() || std::filesystem::exists(given)) return given;
-  const std::filesystem::path shipped = sourceDir() / "models" / (given + ".pt");
-  if (given.find('/') == std::string::npos && std::filesystem::exists(shipped))
-    return shipped.string();
-  throw Error("--model " + given + ": no such file, and no shipped model " + shipped.string() +
-              " (shipped models are the .pt files of " + (sourceDir() / "models").string() + ")");
+  return policy::resolveModelPath(given, (sourceDir() / "models").string());
 }
 
 }  // namespace fmp::cli

@@ -10,6 +10,7 @@
 #include "bindings.h"
 #include "fmp/core/error.h"
 #include "fmp/evaluator/cloud_plan.h"
+#include "fmp/policy/model_path.h"
 
 namespace fmp::python {
 namespace {
@@ -26,23 +27,14 @@ struct PyPolicy {
   std::mutex mutex;
 };
 
-/// The CLI's rule (cli/parse.h resolveModel): an existing file, else a shipped model's name
-/// (no '/') in the source tree's models/ folder.
-std::string resolveModel(const std::string& given) {
-  if (std::filesystem::exists(given)) return given;
-  const std::filesystem::path models =
-      std::filesystem::path(FMP_DEFAULT_URDF).parent_path().parent_path().parent_path() / "models";
-  const std::filesystem::path shipped = models / (given + ".pt");
-  if (!given.empty() && given.find('/') == std::string::npos && std::filesystem::exists(shipped))
-    return shipped.string();
-  throw Error("model " + given + ": no such file, and no shipped model " + shipped.string() +
-              " (shipped models are the .pt files of " + models.string() + ")");
-}
-
 std::unique_ptr<PyPolicy> makePolicy(const py::object& model, const py::object& robot,
                                      const std::string& device) {
   auto p = std::make_unique<PyPolicy>();
-  p->model_path = resolveModel(pathText(model));
+  p->model_path = policy::resolveModelPath(
+      pathText(model),
+      (std::filesystem::path(FMP_DEFAULT_URDF).parent_path().parent_path().parent_path() / "models")
+          .string(),
+      "model");
   p->robot = robot.is_none()
                  ? std::make_shared<const RobotModel>(RobotModel::fromUrdfFile(FMP_DEFAULT_URDF))
                  : robot.cast<const PyRobot&>().model;
