@@ -178,6 +178,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "fmp-N+opt: time for all repairs of one task (s), counted in T")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-early-exit{false}", s->planner.policy_early_exit,
+                "fmp-N: roll every candidate out to T even after it reached the goal pose (to "
+                "measure what the early exit saves; the chosen paths are the same)");
   cmd->add_option("--rollout-steps", s->planner.rollout_steps,
                   "Policy roll-out length T (0 = the model's)")
       ->capture_default_str();

@@ -241,7 +241,8 @@ int planStoredProblem(const PlanOptions& o) {
             << " candidates of " << (c.paths.empty() ? 0 : c.paths.front().size())
             << " waypoints in " << c.times.total_s * 1e3 << " ms (scene "
             << c.times.scene_encode_s * 1e3 << " ms, rollout " << c.times.rollout_s * 1e3
-            << " ms)\n"
+            << " ms: robot clouds " << c.times.robot_cloud_s * 1e3 << " ms, encoder "
+            << c.times.encode_s * 1e3 << " ms, head " << c.times.head_s * 1e3 << " ms)\n"
             << "  end effector within 5 cm of the goal at some waypoint: " << within << "/"
             << c.paths.size() << "; closest approach median " << sorted[sorted.size() / 2]
             << " m, best " << sorted.front() << " m\n";

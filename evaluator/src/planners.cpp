@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 
 #include "fmp/core/error.h"
+#include "fmp/core/kinematics.h"
 #include "fmp/expert/planner.h"
 #include "fmp/policy/policy.h"
 
@@ -44,13 +46,26 @@ class FmpPlanner : public Planner {
 
   PlannerOutput plan(const Task& task, TaskWorld& world) override {
     const auto t0 = std::chrono::steady_clock::now();
-    policy::Candidates drawn = draw(task, spec_.guide ? &world.screen : nullptr);
+    // A candidate that reaches the goal pose ends there (best-of-N truncates it there anyway),
+    // so later policy calls roll out only the others.
+    KinematicsData kin(world.screen.robot());
+    const GoalTolerance tolerance = config_.best_of_n.goal;
+    std::function<bool(const Eigen::VectorXd&)> reached;
+    if (config_.policy_early_exit)
+      reached = [&](const Eigen::VectorXd& q) {
+        forwardKinematicsUnchecked(world.screen.robot(), kin, q);
+        return goalError(endEffectorPose(world.screen.robot(), kin), task.goal_pose)
+            .within(tolerance);
+      };
+    policy::Candidates drawn = draw(task, spec_.guide ? &world.screen : nullptr, reached);
     const std::vector<JointPath> candidates = std::move(drawn.paths);
     const double sampled_s = secondsSince(t0);
     PlannerOutput out;
     out.details["sample_s"] = sampled_s;
     out.details["policy_scene_encode_s"] = drawn.times.scene_encode_s;
     out.details["policy_rollout_s"] = drawn.times.rollout_s;
+    out.details["policy_encode_s"] = drawn.times.encode_s;
+    out.details["policy_head_s"] = drawn.times.head_s;
     if (spec_.guide) out.details["guidance_s"] = drawn.times.guidance_s;
     out.details["candidates"] = candidates.size();
     if (drawn.stopped_at_deadline) return stoppedAtDeadline(std::move(out), "sampling");
@@ -107,7 +122,9 @@ class FmpPlanner : public Planner {
   }
 
   /// N candidates; with `guide`, the sampler's last Euler steps follow the clearance cost on it.
-  policy::Candidates draw(const Task& task, CollisionChecker* guide) {
+  /// `done`: the sampler's early exit (SampleSettings::done), or none.
+  policy::Candidates draw(const Task& task, CollisionChecker* guide,
+                          std::function<bool(const Eigen::VectorXd&)> done = nullptr) {
     policy::PolicyQuery query;
     query.start = task.start;
     query.goal = task.goal;
@@ -120,6 +137,7 @@ class FmpPlanner : public Planner {
     s.rollout_steps = config_.rollout_steps;
     s.seed = task.seed;
     s.deadline = task.deadline;
+    s.done = std::move(done);
     if (guide) {
       const GuidanceSettings& g = config_.guidance;
       s.guidance.steps = g.steps;
@@ -393,6 +411,7 @@ nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig&
     j["noise_scale"] = spec.noise_scale;
     j["selection"] = selectionName(spec.selection);
     j["rollout_steps"] = config.rollout_steps;
+    if (!config.policy_early_exit) j["early_exit"] = false;  // absent: on (older runs' hash kept)
     j["safety_distance_m"] = config.best_of_n.safety_distance_m;
     j["include_self"] = config.best_of_n.include_self;
     j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},

@@ -267,6 +267,7 @@ std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js,
                                    const std::string& model_path, WorkerResources& resources) {
   PlannerConfig config;
   config.rollout_steps = js.value("rollout_steps", 0);
+  config.policy_early_exit = js.value("early_exit", true);
   config.model_path = model_path;
   config.best_of_n = bestOfNOf(js);
   if (js.contains("guidance")) {

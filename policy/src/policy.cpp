@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <numeric>
 #include <thread>
 
 #include "data.h"
@@ -133,6 +134,18 @@ torch::Tensor guideChunk(const torch::Tensor& x, const Eigen::MatrixXd& q_from, 
   return ((back - norm.dq_mean) / norm.dq_std).view({n, h * dof});
 }
 
+/// One candidate's head state as `n` candidates' (the rows the head and its noise need).
+HeadState shareHeadState(const HeadState& one, int64_t n) {
+  const auto rows = [n](const torch::Tensor& t) {
+    std::vector<int64_t> shape = t.sizes().vec();
+    shape[0] = n;
+    return t.expand(shape).contiguous();
+  };
+  HeadState out{rows(one.cond), {}};
+  for (const torch::Tensor& t : one.memory) out.memory.push_back(rows(t));
+  return out;
+}
+
 }  // namespace
 
 Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s) const {
@@ -174,39 +187,54 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
       scene_pts, {si.c1.unsqueeze(0), si.g1.unsqueeze(0), si.c2.unsqueeze(0), si.g2.unsqueeze(0)});
   const auto t1 = Clock::now();
 
-  const torch::Tensor goal =
-      ((vectorTensor(query.goal, m.device) - m.norm_t.q_mean) / m.norm_t.q_std)
-          .unsqueeze(0)
-          .expand({n, dof});
+  const torch::Tensor goal1 =
+      ((vectorTensor(query.goal, m.device) - m.norm_t.q_mean) / m.norm_t.q_std).unsqueeze(0);
   Eigen::MatrixXd q_cur = query.start.transpose().replicate(n, 1);  // N x dof
   out.paths.assign(static_cast<size_t>(n), JointPath{});
   for (int i = 0; i < n; ++i) {
     out.paths[static_cast<size_t>(i)].reserve(static_cast<size_t>(rollout + 1));
     out.paths[static_cast<size_t>(i)].push_back(query.start);
   }
+  // The candidates still rolled out (all of them unless settings.done ends some early).
+  const bool early_exit =
+      static_cast<bool>(s.done) && (head == Head::Flow || head == Head::Regression);
+  std::vector<int64_t> active(static_cast<size_t>(n));
+  std::iota(active.begin(), active.end(), 0);
   std::vector<float> pts(static_cast<size_t>(n) * static_cast<size_t>(nr) * 3),
       qf(static_cast<size_t>(n * dof));
   const std::function<bool()> stop = [&s] { return s.deadline.passed(); };
-  for (int call = 0; call < calls; ++call) {
+  for (int call = 0; call < calls && !active.empty(); ++call) {
     // Between calls too: the robot clouds and the condition of N candidates are one block each.
     if (s.deadline.passed()) {
       out.paths.clear();
       out.stopped_at_deadline = true;
       break;
     }
-    for (int i = 0; i < n; ++i) {
-      const Eigen::VectorXd qi = q_cur.row(i).transpose();
-      m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(i) * static_cast<size_t>(nr) * 3);
+    const int na = static_cast<int>(active.size());
+    // The first call sees every candidate at the start: one robot cloud, one input, one encoder
+    // pass, shared by all N (the encoder is most of a call's cost).
+    const int ne = call == 0 ? 1 : na;
+    const auto tc = Clock::now();
+    Eigen::MatrixXd q_act(na, dof);  // the active candidates' configurations
+    for (int r = 0; r < na; ++r) q_act.row(r) = q_cur.row(active[static_cast<size_t>(r)]);
+    for (int r = 0; r < ne; ++r) {
+      const Eigen::VectorXd qi = q_act.row(r).transpose();
+      m.cloud->pointsAt(qi, pts.data() + static_cast<size_t>(r) * static_cast<size_t>(nr) * 3);
       for (int j = 0; j < dof; ++j)
-        qf[static_cast<size_t>(i * dof + j)] = static_cast<float>(qi[j]);
+        qf[static_cast<size_t>(r * dof + j)] = static_cast<float>(qi[j]);
     }
     const torch::Tensor q =
-        (torch::from_blob(qf.data(), {n, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) /
+        (torch::from_blob(qf.data(), {ne, dof}, torch::kFloat32).to(m.device) - m.norm_t.q_mean) /
         m.norm_t.q_std;
     const torch::Tensor robot_pts =
-        torch::from_blob(pts.data(), {n, nr, 3}, torch::kFloat32).to(m.device);
-    const HeadState state =
-        m.net->prepareHead(m.net->encode(q, goal, robot_pts, m.robot_index, scene_tokens));
+        torch::from_blob(pts.data(), {ne, nr, 3}, torch::kFloat32).to(m.device);
+    const auto te = Clock::now();
+    HeadState state = m.net->prepareHead(
+        m.net->encode(q, goal1.expand({ne, dof}), robot_pts, m.robot_index, scene_tokens));
+    if (ne < na) state = shareHeadState(state, na);
+    const auto th = Clock::now();
+    out.times.robot_cloud_s += std::chrono::duration<double>(te - tc).count();
+    out.times.encode_s += std::chrono::duration<double>(th - te).count();
     // Independent noise per candidate and per call.
     auto gen =
         at::make_generator<at::CPUGeneratorImpl>(deriveSeed(s.seed, {static_cast<uint64_t>(call)}));
@@ -218,7 +246,10 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
     } else if (head == Head::Regression) {
       x = m.net->predict(state);
     } else {
+      // Every candidate's noise, ended ones' too, so the others' stay what they were.
       torch::Tensor noise = torch::randn({n, h * dof}, gen);
+      if (na < n)
+        noise = noise.index_select(0, torch::from_blob(active.data(), {na}, torch::kInt64));
       if (s.noise_scale != 1.0) noise.mul_(s.noise_scale);
       noise = noise.to(m.device);
       const auto net_at = [&](const torch::Tensor& xt, const torch::Tensor& tau) {
@@ -233,7 +264,7 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
             if (k < s.flow_steps - s.guidance.steps) return xk;
             const auto tg = Clock::now();
             const torch::Tensor next =
-                guideChunk(xk, q_cur, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
+                guideChunk(xk, q_act, apply, s.guidance, m.norm_t, m.norm.max_step_rad);
             out.times.guidance_s += std::chrono::duration<double>(Clock::now() - tg).count();
             return next;
           };
@@ -246,14 +277,24 @@ Candidates FlowPolicy::sample(const PolicyQuery& query, const SampleSettings& s)
       out.stopped_at_deadline = true;
       break;
     }
-    const torch::Tensor dq = incrementsOf(x, n, h, dof, m.norm_t);
+    out.times.head_s += std::chrono::duration<double>(Clock::now() - th).count();
+    const torch::Tensor dq = incrementsOf(x, na, h, dof, m.norm_t);
     const double* d = dq.data_ptr<double>();
+    std::vector<char> ended(static_cast<size_t>(na), 0);
     for (int step = 0; step < apply; ++step) {
-      for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < dof; ++j) q_cur(i, j) += d[(i * h + step) * dof + j];
-        out.paths[static_cast<size_t>(i)].push_back(q_cur.row(i).transpose());
+      for (int r = 0; r < na; ++r) {
+        if (ended[static_cast<size_t>(r)]) continue;
+        const int64_t i = active[static_cast<size_t>(r)];
+        for (int j = 0; j < dof; ++j) q_cur(i, j) += d[(r * h + step) * dof + j];
+        const Eigen::VectorXd qi = q_cur.row(i).transpose();
+        out.paths[static_cast<size_t>(i)].push_back(qi);
+        if (early_exit && s.done(qi)) ended[static_cast<size_t>(r)] = 1;
       }
     }
+    std::vector<int64_t> still;
+    for (int r = 0; r < na; ++r)
+      if (!ended[static_cast<size_t>(r)]) still.push_back(active[static_cast<size_t>(r)]);
+    active = std::move(still);
   }
   const auto t2 = Clock::now();
   out.times.scene_encode_s = std::chrono::duration<double>(t1 - t0).count();

@@ -35,7 +35,7 @@ check() {
 "$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner bitstar --time-limit 30 --task-timeout 1 \
   --isolation threads --hard-deadline 300 2>"$dir/err" || fail "fmp eval bitstar failed: $(cat "$dir/err")"
 check bitstar 1
-"$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner fmp-100 --model ur5e-fmp --rollout-steps 4096 \
+"$FMP" -q eval --suite "$dir/s.db" --results "$dir/r.db" --planner fmp-100 --model ur5e-fmp --rollout-steps 4096 --no-early-exit \
   --task-timeout 2 --isolation threads --hard-deadline 300 2>"$dir/err" || fail "fmp eval fmp-100 failed: $(cat "$dir/err")"
 check fmp-100 2
 echo "deadline_test: ok"

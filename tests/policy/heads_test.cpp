@@ -282,6 +282,74 @@ TEST(Heads, EveryHeadSavesLoadsAndSamplesTheSameCandidates) {
   }
 }
 
+/// The largest joint difference between two paths over their common waypoints.
+double furthestApart(const JointPath& a, const JointPath& b) {
+  double d = 0;
+  for (size_t t = 0; t < std::min(a.size(), b.size()); ++t)
+    d = std::max(d, (a[t] - b[t]).cwiseAbs().maxCoeff());
+  return d;
+}
+
+TEST(Heads, TheSharedFirstCallAndTheEarlyExitKeepEveryCandidatesSamples) {
+  TempDir dir;
+  const Eigen::VectorXd start = Eigen::VectorXd::Zero(6), goal = Eigen::VectorXd::Constant(6, 0.3);
+  std::vector<Eigen::Vector3f> cloud;
+  for (int i = 0; i < 200; ++i)
+    cloud.emplace_back(0.4f + 0.001f * i, -0.2f, 0.1f * static_cast<float>(i % 7));
+  for (ModelConfig c : everyHead(tinyConfig())) {
+    c.rollout = 48;  // three policy calls
+    const std::string what = c.head + "/" + c.head_arch,
+                      path = dir.file("s-" + c.head + "-" + c.head_arch + ".pt");
+    writeUntrainedModel(c, ur5e(), path, 5, 0.05);
+    const auto policy = FlowPolicy::load(path, ur5e());
+    SampleSettings s;
+    s.flow_steps = 3;
+    s.denoise_steps = c.head == "diffusion" ? 5 : 0;
+    s.candidates = 1;
+    const Candidates one = policy->sample({start, goal, cloud}, s);
+    s.candidates = 6;
+    const Candidates six = policy->sample({start, goal, cloud}, s);
+    ASSERT_EQ(six.paths.size(), 6u) << what;
+    // The first call encodes the start once for all six; candidate 0 is what a batch of one
+    // (nothing shared) gives, up to a batched product's last bits. (The mixture head draws its
+    // components row by row, so its batch of one draws other numbers.)
+    if (c.head != "gmm") EXPECT_LT(furthestApart(one.paths[0], six.paths[0]), 1e-4) << what;
+    if (c.head != "flow" && c.head != "regression") continue;
+    // Early exit: a candidate ends at the first waypoint `done` accepts; every path is a
+    // prefix of its full roll-out, so the others' samples are unchanged. The bar on q0 lies
+    // between the third and fourth candidates' largest q0, so three end early.
+    std::vector<double> highest;
+    for (const JointPath& p : six.paths) {
+      double m = -1e9;
+      for (size_t t = 1; t < p.size(); ++t) m = std::max(m, p[t][0]);
+      highest.push_back(m);
+    }
+    std::sort(highest.begin(), highest.end());
+    const double bar = 0.5 * (highest[2] + highest[3]);
+    int calls = 0;
+    s.done = [&](const Eigen::VectorXd& q) {
+      ++calls;
+      return q[0] > bar;
+    };
+    const Candidates cut = policy->sample({start, goal, cloud}, s);
+    int ended_early = 0;
+    for (size_t i = 0; i < 6; ++i) {
+      const JointPath& full = six.paths[i];
+      size_t first = full.size() - 1;
+      bool crossed = false;
+      for (size_t t = 1; t < full.size() && !crossed; ++t) {
+        crossed = full[t][0] > bar;
+        if (crossed) first = t;
+      }
+      ASSERT_EQ(cut.paths[i].size(), first + 1) << what << " candidate " << i;
+      EXPECT_LT(furthestApart(cut.paths[i], full), 1e-4) << what << " candidate " << i;
+      ended_early += crossed;
+    }
+    EXPECT_GT(calls, 0) << what;
+    if (c.head == "flow") EXPECT_EQ(ended_early, 3) << what;
+  }
+}
+
 TEST(Heads, BadHeadSettingsAreRefusedWithTheField) {
   ModelConfig c = tinyConfig();
   c.head = "gmm";

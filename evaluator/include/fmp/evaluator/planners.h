@@ -137,7 +137,11 @@ void checkModelHead(const PlannerSpec& spec, const std::string& model_head,
 /// Settings shared by the planners of one evaluation; stored with every eval run.
 struct PlannerConfig {
   BestOfNSettings best_of_n;
-  int rollout_steps{0};    ///< fmp: waypoints after the start; 0 = the model's default
+  int rollout_steps{0};  ///< fmp: waypoints after the start; 0 = the model's default
+  /// fmp-N: a candidate that reaches the goal pose is not rolled out further (its path ends
+  /// there, where best-of-N truncates it anyway; SampleSettings::done). Off only to measure
+  /// what it saves; stored in the settings only when off.
+  bool policy_early_exit{true};
   std::string model_path;  ///< fmp: the trained model
   std::string device{"cpu"};
   double time_limit_s{

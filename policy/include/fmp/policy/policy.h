@@ -61,6 +61,12 @@ struct SampleSettings {
   /// A caller's wall-clock stop, looked at before each Euler step of every policy call: past
   /// it, sampling returns at once with Candidates::stopped_at_deadline set.
   Deadline deadline;
+  /// Early exit: when set, asked about every new waypoint of a candidate; the first waypoint it
+  /// accepts ends that candidate's path, and later policy calls leave the candidate out (the
+  /// evaluator passes "reaches the goal pose", where best-of-N truncates the path anyway). Its
+  /// noise is drawn all the same, so every other candidate gets the increments it would get
+  /// without it. Flow and regression heads; the others (noise drawn inside) ignore it.
+  std::function<bool(const Eigen::VectorXd& q)> done;
 };
 
 /// Where the time of one sample() call went (seconds).
@@ -68,7 +74,10 @@ struct SampleTimes {
   double scene_encode_s{0.0};  ///< scene point cloud -> tokens, once per problem
   double rollout_s{
       0.0};  ///< all policy calls (robot cloud, encoder, flow head steps), guidance included
-  double guidance_s{0.0};  ///< of which the guidance steps (cost gradients and updates)
+  double guidance_s{0.0};     ///< of which the guidance steps (cost gradients and updates)
+  double robot_cloud_s{0.0};  ///< of which the robot clouds of the N candidates (FK, in C++)
+  double encode_s{0.0};       ///< of which the encoder passes (robot clouds, transformer)
+  double head_s{0.0};         ///< of which the head's steps (Euler / denoising / one pass)
   double total_s{0.0};
 };
 
