@@ -10,6 +10,7 @@ fmp_stage_library(evaluator SOURCES
   src/suite.cpp
   src/evaluate.cpp
   src/report.cpp
+  src/failure_report.cpp
   src/ompl_benchmark.cpp
   src/view.cpp
   src/cloud_plan.cpp)

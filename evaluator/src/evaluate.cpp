@@ -77,6 +77,30 @@ double number(const nlohmann::json& j) {
   return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>();
 }
 
+/// A path's first collision as stored in eval_results.details_json ("first_contact") and as it
+/// crosses from a worker process; null when there is none.
+nlohmann::json contactJson(const FirstContact& c) {
+  if (!c.found) return nullptr;
+  return {{"waypoint", c.waypoint}, {"on_segment", c.on_segment},
+          {"fraction", c.fraction}, {"self", c.self},
+          {"link", c.link},         {"other", c.other},
+          {"depth_m", c.depth_m}};
+}
+
+FirstContact contactFromJson(const nlohmann::json& j) {
+  FirstContact c;
+  if (j.is_null()) return c;
+  c.found = true;
+  c.waypoint = j.at("waypoint").get<int>();
+  c.on_segment = j.at("on_segment").get<bool>();
+  c.fraction = j.at("fraction").get<double>();
+  c.self = j.at("self").get<bool>();
+  c.link = j.at("link").get<std::string>();
+  c.other = j.at("other").get<std::string>();
+  c.depth_m = j.at("depth_m").get<double>();
+  return c;
+}
+
 /// A worker's answer, as it crosses from the worker process to the writer (doubles exact).
 nlohmann::json toJson(const Finished& f) {
   const PathMetrics& m = f.metrics;
@@ -90,6 +114,7 @@ nlohmann::json toJson(const Finished& f) {
       {"configurations_checked", f.output.configurations_checked},
       {"details", f.output.details},
       {"measured", f.measured},
+      {"first_contact", contactJson(m.first_contact)},
       {"metrics",
        {m.within_limits, m.collision_free, m.failure, m.goal_error.position_m,
         m.goal_error.angle_rad, m.reaches_goal, m.reaches_goal_strict, m.length_rad, m.smoothness,
@@ -110,6 +135,7 @@ Finished finishedFromJson(const nlohmann::json& j) {
   f.output.configurations_checked = j.at("configurations_checked").get<int64_t>();
   f.output.details = j.at("details");
   f.measured = j.at("measured").get<bool>();
+  f.metrics.first_contact = contactFromJson(j.value("first_contact", nlohmann::json()));
   const nlohmann::json& m = j.at("metrics");
   f.metrics.within_limits = m.at(0).get<bool>();
   f.metrics.collision_free = m.at(1).get<bool>();
@@ -449,6 +475,8 @@ void writeResult(db::Database& db, const Finished& f, const EvalRun& run, const 
       details["goal_error_deg"] = f.metrics.goal_error.angle_rad / kDegree;
       details["waypoints"] = f.metrics.waypoints;
       if (!f.metrics.failure.empty()) details["failure"] = f.metrics.failure;
+      if (f.metrics.first_contact.found)
+        details["first_contact"] = contactJson(f.metrics.first_contact);
       if (store_paths) {
         const JointPath& path = f.output.path;
         Eigen::MatrixXd w(static_cast<Eigen::Index>(path.size()), dof);

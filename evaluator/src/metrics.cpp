@@ -36,6 +36,36 @@ const char* taskStatusName(TaskStatus status) {
   return "error";
 }
 
+namespace {
+
+/// The deepest contact at a colliding configuration, placed at `fraction` of the path.
+FirstContact contactAt(CollisionWorld& world, const Eigen::VectorXd& q, int waypoint,
+                       bool on_segment, double fraction) {
+  FirstContact c;
+  c.found = true;
+  c.waypoint = waypoint;
+  c.on_segment = on_segment;
+  c.fraction = fraction;
+  const RobotModel& robot = world.robot();
+  const std::vector<Proximity> pairs = world.nearPairs(q, 1e-6, true);
+  const Proximity* deepest = nullptr;
+  for (const Proximity& p : pairs)
+    if (!deepest || p.distance_m < deepest->distance_m) deepest = &p;
+  if (!deepest) return c;
+  c.link = robot.links()[static_cast<size_t>(deepest->link)].name;
+  c.self = deepest->obstacle < 0;
+  if (c.self)
+    c.other = robot.links()[static_cast<size_t>(deepest->other_link)].name;
+  else if (deepest->obstacle < world.obstacleCount())
+    c.other = world.obstacle(deepest->obstacle).name;
+  else
+    c.other = "a held body";
+  c.depth_m = std::max(0.0, -deepest->distance_m);
+  return c;
+}
+
+}  // namespace
+
 PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
                         const Eigen::Isometry3d& goal_pose, const MetricSettings& settings,
                         const Eigen::VectorXd* goal_q) {
@@ -78,10 +108,13 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
     return m;  // the collision world refuses configurations outside the limits
   }
   m.collision_free = true;
+  const double last = std::max<double>(1.0, static_cast<double>(path.size() - 1));
   for (size_t t = 0; t < path.size(); ++t) {
     if (world.inCollision(path[t])) {
       m.collision_free = false;
       m.failure = "scene or self collision at waypoint " + std::to_string(t);
+      m.first_contact =
+          contactAt(world, path[t], static_cast<int>(t), false, static_cast<double>(t) / last);
       break;
     }
   }
@@ -90,6 +123,16 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
       m.collision_free = false;
       m.failure =
           "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
+      // The first colliding sample in path order (segmentFree checks coarse to fine).
+      const int n = segmentSteps(path[t - 1], path[t], settings.resolution_rad);
+      for (int i = 1; i <= n; ++i) {
+        const Eigen::VectorXd q = segmentPoint(path[t - 1], path[t], i, n);
+        if (!world.inCollision(q)) continue;
+        m.first_contact =
+            contactAt(world, q, static_cast<int>(t - 1), true,
+                      (static_cast<double>(t - 1) + static_cast<double>(i) / n) / last);
+        break;
+      }
     }
   }
   // Clearance at the configurations the collision check visits (not the coarser metric steps).

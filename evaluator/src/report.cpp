@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "failure_report.h"
 #include "fmp/core/error.h"
 #include "fmp/core/version.h"
 #include "fmp/db/database.h"
@@ -627,6 +628,11 @@ ReportResult writeReport(const ReportSettings& settings) {
       }
       out << "\n<details><summary>SQL</summary>\n\n```sql\n"
           << sql_status << ";\n```\n</details>\n";
+      {
+        std::vector<std::pair<int64_t, std::string>> runs;
+        for (const Column& c : table) runs.push_back({c.eval_run_id, c.label});
+        writeFailureBreakdown(out, db, runs);
+      }
 
       // The Pareto view: one point per planner (and per N), all tasks of the suite.
       const std::string sql_pareto =

@@ -7,3 +7,6 @@ fmp_add_test(evaluator_test
 fmp_add_test(ompl_benchmark_test SOURCES ompl_benchmark_test.cpp LIBS fmp::evaluator PkgConfig::SQLITE3)
 # Point clouds from files, the robot self-filter and planning on a cloud with the shipped model.
 fmp_add_test(cloud_plan_test SOURCES cloud_plan_test.cpp LIBS fmp::evaluator)
+# The failure breakdown: a known first contact (waypoint, segment, body, obstacle), path distance.
+fmp_add_test(failure_breakdown_test SOURCES failure_breakdown_test.cpp LIBS fmp::evaluator)
+target_include_directories(failure_breakdown_test PRIVATE ${PROJECT_SOURCE_DIR}/evaluator/src)

@@ -101,6 +101,14 @@ TEST(ReportTest, TableBlocksBoldTheBestValueAndPrintTheirSql) {
     EXPECT_EQ(cells.columnText(1), "100.0%");
   }
   EXPECT_EQ(seen, 2);
+  // Why the wall tasks fail: both lines first touch the wall, 2 tasks each, no self contact.
+  const size_t why = md.find("### Why tasks fail");
+  ASSERT_NE(why, std::string::npos) << md;
+  const size_t direct_row = md.find("| direct | 2 | 2 (0) | 0 | ", why);
+  ASSERT_NE(direct_row, std::string::npos) << md.substr(why);
+  EXPECT_NE(md.substr(direct_row, md.find('\n', direct_row) - direct_row).find("`wall` 2"),
+            std::string::npos)
+      << md.substr(why);
   // Header: machine, metric definitions.
   EXPECT_NE(md.find("**Machines**"), std::string::npos);
   EXPECT_NE(md.find("**Metric definitions**"), std::string::npos);

@@ -43,13 +43,26 @@ struct MetricSettings {
 };
 
 /// Everything measured on one returned path.
+/// Where a path first collides (the failure breakdown: which body, where along the path, how deep).
+struct FirstContact {
+  bool found{false};
+  int waypoint{-1};        ///< the colliding waypoint, or the start of the colliding segment
+  bool on_segment{false};  ///< between waypoints `waypoint` and `waypoint` + 1
+  double fraction{0.0};    ///< position along the path, 0 (start) to 1 (last waypoint)
+  bool self{false};        ///< robot–robot rather than robot–scene
+  std::string link;        ///< the robot body of the deepest pair ("" when Bullet names none)
+  std::string other;       ///< the obstacle's name, or the other body for a self contact
+  double depth_m{0.0};     ///< penetration depth of the deepest pair (m, >= 0)
+};
+
 struct PathMetrics {
   bool within_limits{false};
   bool collision_free{false};  ///< no scene or self contact at any waypoint or on any segment
   std::string failure;  ///< first violation found ("" when valid), e.g. "scene or self collision at
                         ///< waypoint 12"
-  GoalError goal_error;      ///< of the final waypoint
-  bool reaches_goal{false};  ///< within MetricSettings::goal
+  FirstContact first_contact;  ///< the first collision's details (found when one is)
+  GoalError goal_error;        ///< of the final waypoint
+  bool reaches_goal{false};    ///< within MetricSettings::goal
   bool reaches_goal_strict{false};
   double length_rad{0.0}, smoothness{0.0}, jerk{0.0};  ///< on the interpolated path
   int waypoints{0};                                    ///< of the interpolated path
