@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
           budget > 0 ? fmp::fitSphereModel(robot, fit).spheres : fmp::robotSpheres(robot);
       fmp::SphereChecker screen(robot, spheres);
       fmp::CollisionWorld bullet(robot);
-      int64_t free = 0, false_collisions = 0, missed = 0;
+      int64_t free = 0, false_collisions = 0, false_self = 0, missed = 0;
       for (int64_t id : scenes) {
         const fmp::generator::Scene scene = fmp::generator::loadScene(db, id);
         screen.setObstacles(scene.obstacles);
@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
           const bool hit = bullet.inCollision(q), flagged = screen.inCollision(q);
           free += !hit;
           false_collisions += !hit && flagged;
+          false_self += !hit && flagged && screen.inSelfCollision(q);
           missed += hit && !flagged;
         }
       }
@@ -75,8 +76,10 @@ int main(int argc, char** argv) {
                 << std::setprecision(2)
                 << 100.0 * static_cast<double>(false_collisions) /
                        static_cast<double>(std::max<int64_t>(free, 1))
-                << " % of " << free << " free configurations, missed collisions " << missed
-                << std::defaultfloat << "\n";
+                << " % of " << free << " free configurations ("
+                << 100.0 * static_cast<double>(false_self) /
+                       static_cast<double>(std::max<int64_t>(free, 1))
+                << " % self), missed collisions " << missed << std::defaultfloat << "\n";
     }
   } catch (const std::exception& e) {
     std::cerr << "sphere_fit_quality: " << e.what() << "\n";

@@ -5,12 +5,14 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <type_traits>
 #include <variant>
 
@@ -28,7 +30,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// A convex hull as triangles plus its face planes (outward normal n, offset d: n·x <= d inside).
 struct Hull {
-  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3d> points;    ///< the points it is the hull of
+  std::vector<Eigen::Vector3d> vertices;  ///< input points (btConvexHullComputer's, snapped)
   std::vector<Eigen::Vector3i> triangles;
   std::vector<std::pair<Eigen::Vector3d, double>> planes;
 };
@@ -41,9 +44,17 @@ Hull convexHull(const std::vector<Eigen::Vector3d>& points, const std::string& n
   computer.compute(coords.data(), static_cast<int>(3 * sizeof(double)),
                    static_cast<int>(points.size()), 0, 0);
   Hull hull;
+  hull.points = points;
   for (int i = 0; i < computer.vertices.size(); ++i) {
+    // The computer works on quantized coordinates; its vertices are snapped back onto the
+    // nearest input point, so the hull's corners are the mesh's own.
     const btVector3& v = computer.vertices[i];
-    hull.vertices.emplace_back(v.x(), v.y(), v.z());
+    const Eigen::Vector3d q(v.x(), v.y(), v.z());
+    const Eigen::Vector3d* nearest = &points.front();
+    for (const Eigen::Vector3d& p : points) {
+      if ((p - q).squaredNorm() < (*nearest - q).squaredNorm()) nearest = &p;
+    }
+    hull.vertices.push_back(*nearest);
   }
   for (int f = 0; f < computer.faces.size(); ++f) {
     const btConvexHullComputer::Edge* first = &computer.edges[computer.faces[f]];
@@ -68,7 +79,11 @@ Hull convexHull(const std::vector<Eigen::Vector3d>& points, const std::string& n
     if (n.norm() < 1e-15) continue;
     n.normalize();
     if (n.dot(p0 - centroid) < 0) n = -n;
-    hull.planes.emplace_back(n, n.dot(p0));
+    // A sliver triangle's normal is ill-conditioned; the offset that makes the plane support
+    // every vertex keeps each plane a true bound of the hull, whatever its normal.
+    double d = -std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& v : hull.vertices) d = std::max(d, n.dot(v));
+    hull.planes.emplace_back(n, d);
   }
   return hull;
 }
@@ -195,13 +210,19 @@ void bisectTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Ei
   }
 }
 
-std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
-  std::vector<Eigen::Vector3d> pts;
+/// The hull's triangles bisected until no edge is longer than `spacing`, three corners each.
+std::vector<Eigen::Vector3d> hullTriangles(const Hull& hull, double spacing) {
+  std::vector<Eigen::Vector3d> corners;
   for (const Eigen::Vector3i& t : hull.triangles) {
     bisectTriangle(hull.vertices[static_cast<size_t>(t[0])],
                    hull.vertices[static_cast<size_t>(t[1])],
-                   hull.vertices[static_cast<size_t>(t[2])], spacing, pts);
+                   hull.vertices[static_cast<size_t>(t[2])], spacing, corners);
   }
+  return corners;
+}
+
+/// The distinct corners of the bisected triangles, sorted.
+std::vector<Eigen::Vector3d> hullSamples(std::vector<Eigen::Vector3d> pts) {
   std::sort(pts.begin(), pts.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
   });
@@ -209,11 +230,52 @@ std::vector<Eigen::Vector3d> hullSamples(const Hull& hull, double spacing) {
   return pts;
 }
 
+/// Makes the spheres cover every bisected triangle exactly: a sphere holding a triangle's three
+/// corners holds the triangle (a ball is convex), so where no sphere holds all three, the one
+/// that needs to grow least grows to them. The hull's surface is then inside the spheres with
+/// no sampling tolerance.
+void coverTriangles(const std::vector<Eigen::Vector3d>& corners,
+                    std::vector<LocalSphere>& spheres) {
+  constexpr double kPad_m = 1e-9;  // rounding of the distances below
+  for (size_t t = 0; t + 2 < corners.size(); t += 3) {
+    size_t best = 0;
+    double best_growth = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < spheres.size(); ++k) {
+      double reach = 0;
+      for (size_t j = t; j < t + 3; ++j)
+        reach = std::max(reach, (corners[j] - spheres[k].c).norm() + kPad_m);
+      const double growth = reach - spheres[k].r;
+      if (growth <= 0) {
+        best_growth = 0;
+        break;
+      }
+      if (growth < best_growth) {
+        best_growth = growth;
+        best = k;
+      }
+    }
+    if (best_growth > 0) spheres[best].r += best_growth;
+  }
+}
+
+using Faces = std::vector<std::pair<Eigen::Vector3d, double>>;
+
+/// The hull's faces once each (its planes come one per triangle of a fanned polygon).
+Faces distinctFaces(const Hull& hull) {
+  Faces faces;
+  for (const auto& plane : hull.planes) {
+    const bool seen = std::any_of(faces.begin(), faces.end(), [&](const auto& f) {
+      return f.first.dot(plane.first) > 1 - 1e-12 && std::abs(f.second - plane.second) < 1e-12;
+    });
+    if (!seen) faces.push_back(plane);
+  }
+  return faces;
+}
+
 /// What the sphere adds outside the hull, estimated as the caps it pushes through the hull's
 /// face planes (m³): a cap of height h of a sphere of radius r has volume πh²(3r − h)/3. Caps
 /// through several faces near an edge are counted once per face.
-double protrusion(const std::vector<std::pair<Eigen::Vector3d, double>>& faces,
-                  const Eigen::Vector3d& c, double r) {
+double protrusion(const Faces& faces, const Eigen::Vector3d& c, double r) {
   double volume = 0.0;
   for (const auto& [n, d] : faces) {
     const double h = std::min(2 * r, r + n.dot(c) - d);
@@ -223,20 +285,13 @@ double protrusion(const std::vector<std::pair<Eigen::Vector3d, double>>& faces,
 }
 
 /// Cells of the samples' principal-axes box; one sphere per non-empty cell, centred on the cell's
-/// samples and enlarged by the covering tolerance. Of the grids whose non-empty cells fit the
+/// samples and reaching the farthest of them (`coverTriangles` then closes the gaps between
+/// samples). Of the grids whose non-empty cells fit the
 /// budget, the one whose spheres push the least volume out of the hull wins: the false
 /// collisions a model causes come from that volume (a least-total-volume rule chose few large
 /// spheres on a long hull and flagged 11 % of free configurations of a mesh UR5e).
-void coverSamples(const std::vector<Eigen::Vector3d>& pts, const Hull& hull, int budget,
-                  double tolerance, std::vector<LocalSphere>& out) {
-  // The hull's faces once each (its planes come one per triangle of a fanned polygon).
-  std::vector<std::pair<Eigen::Vector3d, double>> faces;
-  for (const auto& plane : hull.planes) {
-    const bool seen = std::any_of(faces.begin(), faces.end(), [&](const auto& f) {
-      return f.first.dot(plane.first) > 1 - 1e-12 && std::abs(f.second - plane.second) < 1e-12;
-    });
-    if (!seen) faces.push_back(plane);
-  }
+std::vector<LocalSphere> coverSamples(const std::vector<Eigen::Vector3d>& pts, const Faces& faces,
+                                      int budget) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : pts) mean += p;
   mean /= static_cast<double>(pts.size());
@@ -291,8 +346,8 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, const Hull& hull, int
           const Eigen::Vector3d c = mean + axes * (0.5 * (mlo + mhi));
           double r = 0;
           for (size_t i : ids) r = std::max(r, (pts[i] - c).norm());
-          spheres.push_back({c, r + tolerance});
-          volume += protrusion(faces, c, r + tolerance);
+          spheres.push_back({c, r});
+          volume += protrusion(faces, c, r);
         }
         if (volume < best_volume) {
           best_volume = volume;
@@ -301,7 +356,321 @@ void coverSamples(const std::vector<Eigen::Vector3d>& pts, const Hull& hull, int
       }
     }
   }
-  out.insert(out.end(), best.begin(), best.end());
+  return best;
+}
+
+/// Distance (m) from a point inside to the nearest of the given face planes: min of d − n·c.
+double depthInside(const Faces& faces, const Eigen::Vector3d& c) {
+  double depth = std::numeric_limits<double>::infinity();
+  for (const auto& [n, d] : faces) depth = std::min(depth, d - n.dot(c));
+  return depth;
+}
+
+/// The first sample in each cube of a grid, the cubes grown until at most `most` remain; `pts`
+/// is sorted, so the choice is deterministic.
+std::vector<Eigen::Vector3d> thinSamples(const std::vector<Eigen::Vector3d>& pts, double cell,
+                                         size_t most) {
+  for (;; cell *= 1.2) {
+    std::set<std::array<int64_t, 3>> seen;
+    std::vector<Eigen::Vector3d> out;
+    for (const Eigen::Vector3d& p : pts) {
+      const std::array<int64_t, 3> key{static_cast<int64_t>(std::floor(p.x() / cell)),
+                                       static_cast<int64_t>(std::floor(p.y() / cell)),
+                                       static_cast<int64_t>(std::floor(p.z() / cell))};
+      if (seen.insert(key).second) out.push_back(p);
+    }
+    if (out.size() <= most) return out;
+  }
+}
+
+/// A hull seen as a link: its long axis (the samples' principal axis), the faces along it (the
+/// sides: normals within about 14° of perpendicular to the axis; chamfers and caps are ends) and
+/// the hull's extent along it. Depth is measured to the sides, so a sphere near an end is as wide
+/// as the link there, as the cylinder cover's end spheres are.
+struct LinkFrame {
+  Eigen::Vector3d axis;
+  Faces sides;
+  double lo{0}, hi{0};
+};
+
+LinkFrame linkFrame(const std::vector<Eigen::Vector3d>& pts, const Faces& faces) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : pts) cov += (p - mean) * (p - mean).transpose();
+  LinkFrame frame;
+  frame.axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(2);
+  Eigen::Index big;  // a fixed sign, for determinism across Eigen versions
+  frame.axis.cwiseAbs().maxCoeff(&big);
+  if (frame.axis[big] < 0) frame.axis = -frame.axis;
+  for (const auto& face : faces) {
+    if (std::abs(face.first.dot(frame.axis)) < 0.25) frame.sides.push_back(face);
+  }
+  if (frame.sides.empty()) frame.sides = faces;
+  frame.lo = std::numeric_limits<double>::infinity();
+  frame.hi = -frame.lo;
+  for (const Eigen::Vector3d& p : pts) {
+    frame.lo = std::min(frame.lo, frame.axis.dot(p));
+    frame.hi = std::max(frame.hi, frame.axis.dot(p));
+  }
+  return frame;
+}
+
+/// Centres of maximal balls between the sides (points of the medial axis of the link's cross
+/// sections): for each sample on a side, the ball tangent to its face there, grown inward until
+/// it touches another side (the shrinking-ball construction, exact for a polytope); plus an
+/// interior grid. Only centres inside the hull are kept.
+std::vector<Eigen::Vector3d> medialCandidates(const Faces& faces, const LinkFrame& frame,
+                                              const std::vector<Eigen::Vector3d>& samples,
+                                              double step) {
+  constexpr size_t kMostBallCentres = 400;
+  std::vector<Eigen::Vector3d> out;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const Eigen::Vector3d& p : samples) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    size_t own = 0;  // the side the sample lies on: the plane it is nearest to
+    for (size_t f = 1; f < frame.sides.size(); ++f) {
+      if (frame.sides[f].first.dot(p) - frame.sides[f].second >
+          frame.sides[own].first.dot(p) - frame.sides[own].second)
+        own = f;
+    }
+    if (frame.sides[own].first.dot(p) - frame.sides[own].second < -1e-9) continue;  // an end
+    const Eigen::Vector3d& n = frame.sides[own].first;
+    double t = std::numeric_limits<double>::infinity();
+    for (size_t f = 0; f < frame.sides.size(); ++f) {
+      const double closing = 1 - frame.sides[f].first.dot(n);
+      if (f != own && closing > 1e-9)
+        t = std::min(t, (frame.sides[f].second - frame.sides[f].first.dot(p)) / closing);
+    }
+    if (t > 0 && std::isfinite(t)) out.push_back(p - t * n);
+  }
+  out = thinSamples(out, step, kMostBallCentres);
+  // The deepest point of each cross section, every `step` along the axis (pattern search on the
+  // depth, a concave function, within the section's plane).
+  const Eigen::Vector3d u = frame.axis.unitOrthogonal(), v = frame.axis.cross(u);
+  const std::array<Eigen::Vector3d, 4> moves{u, -u, v, -v};
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : samples) start += p;
+  start /= static_cast<double>(samples.size());
+  const double width = (hi - lo).norm();
+  for (double along = frame.lo + step / 2; along < frame.hi; along += step) {
+    Eigen::Vector3d c = start + (along - frame.axis.dot(start)) * frame.axis;
+    double best = depthInside(frame.sides, c);
+    for (double h = width / 4; h > 1e-5; h /= 2) {
+      for (bool moved = true; moved;) {
+        moved = false;
+        for (const Eigen::Vector3d& d : moves) {
+          const double t = depthInside(frame.sides, c + h * d);
+          if (t > best) {
+            best = t;
+            c += h * d;
+            moved = true;
+          }
+        }
+      }
+    }
+    out.push_back(c);
+  }
+  constexpr int kGrid = 8;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      for (int k = 0; k < kGrid; ++k) {
+        out.push_back(lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) /
+                                                  static_cast<double>(kGrid)));
+      }
+    }
+  }
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [&](const Eigen::Vector3d& c) { return depthInside(faces, c) <= 0; }),
+            out.end());
+  return out;
+}
+
+/// One mesh shape ready for medial covers: its samples, the thinned set the greedy cover works
+/// on (in axis order), the candidate centres with their depths, and per candidate the thinned
+/// samples it reaches, by how far beyond its depth (up to `ceiling`).
+struct MedialShape {
+  std::vector<Eigen::Vector3d> corners;  ///< of the bisected triangles
+  Faces faces;
+  LinkFrame frame;
+  std::vector<Eigen::Vector3d> samples, centres;
+  std::vector<double> depth;
+  double floor{0}, ceiling{0};
+  std::vector<std::vector<std::pair<float, uint32_t>>> reach;
+  size_t words{0};
+};
+
+MedialShape medialShape(std::vector<Eigen::Vector3d> corners,
+                        const std::vector<Eigen::Vector3d>& pts, Faces faces, double radial_excess,
+                        double spacing) {
+  constexpr size_t kGreedySamples = 1200;
+  MedialShape m;
+  m.frame = linkFrame(pts, faces);
+  m.samples = thinSamples(pts, spacing, kGreedySamples);
+  std::stable_sort(m.samples.begin(), m.samples.end(),
+                   [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+                     return m.frame.axis.dot(a) < m.frame.axis.dot(b);
+                   });
+  m.centres = medialCandidates(faces, m.frame, m.samples, spacing / 2);
+  double deepest = 0;
+  for (const Eigen::Vector3d& c : m.centres) {
+    m.depth.push_back(depthInside(m.frame.sides, c));
+    deepest = std::max(deepest, m.depth.back());
+  }
+  m.floor = radial_excess * deepest;
+  m.ceiling = 2 * deepest + spacing;
+  m.reach.resize(m.centres.size());
+  for (size_t c = 0; c < m.centres.size(); ++c) {
+    for (size_t s = 0; s < m.samples.size(); ++s) {
+      const double excess = (m.samples[s] - m.centres[c]).norm() - m.depth[c];
+      if (excess <= m.ceiling)
+        m.reach[c].emplace_back(static_cast<float>(excess), static_cast<uint32_t>(s));
+    }
+    std::sort(m.reach[c].begin(), m.reach[c].end());
+  }
+  m.words = (m.samples.size() + 63) / 64;
+  m.corners = std::move(corners);
+  m.faces = std::move(faces);
+  return m;
+}
+
+/// The candidates a greedy cover of the thinned samples with excess δ picks (spheres of radius
+/// depth + δ); empty when it needs more than `budget`. Two greedy rules, the smaller cover kept:
+/// most uncovered samples first (ties by least protrusion through the sides), and a sweep along
+/// the axis (of the candidates over the lowest uncovered sample, the one that leaves the lowest
+/// uncovered sample farthest along), which tiles a long hull as the cylinder cover does.
+std::vector<size_t> medialGreedy(const MedialShape& m, double delta, int budget) {
+  const size_t count = m.centres.size(), words = m.words;
+  std::vector<uint64_t> covers(count * words, 0);
+  std::vector<double> cost(count);
+  for (size_t c = 0; c < count; ++c) {
+    for (const auto& [excess, s] : m.reach[c]) {
+      if (excess > delta) break;
+      covers[c * words + s / 64] |= uint64_t{1} << (s % 64);
+    }
+    cost[c] = protrusion(m.frame.sides, m.centres[c], m.depth[c] + delta);
+  }
+  auto run = [&](bool sweep) {
+    std::vector<uint64_t> uncovered(words, ~uint64_t{0});
+    if (m.samples.size() % 64) uncovered.back() = (uint64_t{1} << (m.samples.size() % 64)) - 1;
+    // The first sample (in axis order) still uncovered once candidate c is added (none: count).
+    auto front = [&](size_t c, size_t from) {
+      for (size_t w = from; w < words; ++w) {
+        const uint64_t left = uncovered[w] & ~(c < count ? covers[c * words + w] : 0);
+        if (left) return 64 * w + static_cast<size_t>(__builtin_ctzll(left));
+      }
+      return m.samples.size();
+    };
+    std::vector<size_t> picks;
+    for (size_t first = front(count, 0); first < m.samples.size();) {
+      if (static_cast<int>(picks.size()) == budget) return std::vector<size_t>{};
+      const size_t from = first / 64;
+      const uint64_t bit = uint64_t{1} << (first % 64);
+      size_t best = count, best_gain = 0, best_front = 0;
+      for (size_t c = 0; c < count; ++c) {
+        if (sweep && !(covers[c * words + from] & bit)) continue;
+        size_t gain = 0;
+        for (size_t w = from; w < words; ++w)
+          gain += static_cast<size_t>(__builtin_popcountll(covers[c * words + w] & uncovered[w]));
+        const size_t reached = sweep ? front(c, from) : 0;
+        if (reached > best_front ||
+            (reached == best_front &&
+             (gain > best_gain || (gain == best_gain && gain > 0 && cost[c] < cost[best])))) {
+          best = c;
+          best_gain = gain;
+          best_front = reached;
+        }
+      }
+      if (best_gain == 0) return std::vector<size_t>{};
+      for (size_t w = from; w < words; ++w) uncovered[w] &= ~covers[best * words + w];
+      picks.push_back(best);
+      first = front(count, from);
+    }
+    return picks;
+  };
+  std::vector<size_t> most = run(false), swept = run(true);
+  if (most.empty() || (!swept.empty() && swept.size() < most.size())) return swept;
+  return most;
+}
+
+/// The picked spheres, grown where needed so that they hold every bisected triangle of the hull
+/// (the greedy cover saw only the thinned samples).
+std::vector<LocalSphere> medialSpheres(const MedialShape& m, const std::vector<size_t>& picks,
+                                       double delta) {
+  std::vector<LocalSphere> out;
+  for (size_t c : picks) out.push_back({m.centres[c], m.depth[c] + delta});
+  coverTriangles(m.corners, out);
+  return out;
+}
+
+/// Medial covers of a body's mesh shapes sharing `budget` spheres: shape i's spheres carry the
+/// excess clamp(δ, floor_i, ceiling_i), where floor_i is `radial_excess` times its largest depth
+/// (the rule the cylinder cover follows) and δ is 0 when every shape's floor cover fits, else
+/// the smallest δ whose covers fit together (bisection). Empty when none fits.
+std::vector<std::vector<LocalSphere>> coverMedial(const std::vector<MedialShape>& shapes,
+                                                  int budget) {
+  std::vector<std::vector<size_t>> picks(shapes.size());
+  auto excess = [&](size_t i, double delta) {
+    return std::clamp(delta, shapes[i].floor, shapes[i].ceiling);
+  };
+  auto fits = [&](double delta, std::vector<std::vector<size_t>>& out) {
+    int used = 0;
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      const int cap = budget - used - static_cast<int>(shapes.size() - i - 1);
+      if (cap < 1) return false;
+      out[i] = medialGreedy(shapes[i], excess(i, delta), cap);
+      if (out[i].empty()) return false;
+      used += static_cast<int>(out[i].size());
+    }
+    return true;
+  };
+  double delta = 0;
+  if (!fits(delta, picks)) {
+    double lo = 0, hi = 0;
+    for (const MedialShape& m : shapes) hi = std::max(hi, m.ceiling);
+    if (!fits(hi, picks)) return {};
+    for (int step = 0; step < 14; ++step) {
+      const double mid = 0.5 * (lo + hi);
+      std::vector<std::vector<size_t>> trial(shapes.size());
+      if (fits(mid, trial)) {
+        hi = mid;
+        picks = std::move(trial);
+      } else {
+        lo = mid;
+      }
+    }
+    delta = hi;
+  }
+  std::vector<std::vector<LocalSphere>> out;
+  for (size_t i = 0; i < shapes.size(); ++i)
+    out.push_back(medialSpheres(shapes[i], picks[i], excess(i, delta)));
+  return out;
+}
+
+/// Volume (m³) of the spheres' union outside the hull, counted on a 32³ grid over the spheres.
+double outsideVolume(const Faces& faces, const std::vector<LocalSphere>& spheres) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const LocalSphere& s : spheres) {
+    lo = lo.cwiseMin(Eigen::Vector3d(s.c.array() - s.r));
+    hi = hi.cwiseMax(Eigen::Vector3d(s.c.array() + s.r));
+  }
+  constexpr int kGrid = 32;
+  long outside = 0;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      for (int k = 0; k < kGrid; ++k) {
+        const Eigen::Vector3d p =
+            lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) / kGrid);
+        if (depthInside(faces, p) >= 0) continue;
+        outside += std::any_of(spheres.begin(), spheres.end(), [&](const LocalSphere& s) {
+          return (p - s.c).squaredNorm() <= s.r * s.r;
+        });
+      }
+    }
+  }
+  return static_cast<double>(outside) * (hi - lo).prod() / (kGrid * kGrid * kGrid);
 }
 
 // ---- surface samples and inside tests (for the report) ----
@@ -535,33 +904,61 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
                            ? natural
                            : std::max(1, natural * settings.max_per_body / natural_total));
     }
-    double tolerance = 0;
+    std::vector<std::vector<LocalSphere>> local(shapes.size());
+    std::vector<size_t> meshes;  // shapes covered through their hulls' samples
+    std::vector<MedialShape> medial_shapes;
+    int mesh_budget = 0;
     for (size_t i = 0; i < shapes.size(); ++i) {
       const BodyShape& s = shapes[i];
-      std::vector<LocalSphere> local;
       if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
-        coverCylinder(c->radius_m, c->length_m, counts[i], local);
+        coverCylinder(c->radius_m, c->length_m, counts[i], local[i]);
       } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
         if (c->length_m > 0 && counts[i] >= 3)
-          coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local);
-        if (c->length_m > 0 && counts[i] < 3) coverCylinder(c->radius_m, c->length_m, 1, local);
-        local.push_back({Eigen::Vector3d(0, 0, -c->length_m / 2), c->radius_m});
-        if (c->length_m > 0) local.push_back({Eigen::Vector3d(0, 0, c->length_m / 2), c->radius_m});
+          coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local[i]);
+        if (c->length_m > 0 && counts[i] < 3) coverCylinder(c->radius_m, c->length_m, 1, local[i]);
+        local[i].push_back({Eigen::Vector3d(0, 0, -c->length_m / 2), c->radius_m});
+        if (c->length_m > 0)
+          local[i].push_back({Eigen::Vector3d(0, 0, c->length_m / 2), c->radius_m});
       } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
-        local.push_back({Eigen::Vector3d::Zero(), c->radius_m});
+        local[i].push_back({Eigen::Vector3d::Zero(), c->radius_m});
       } else if (const auto* b = std::get_if<Box>(&s.shape)) {
-        coverBox(b->size_m, counts[i], local);
+        coverBox(b->size_m, counts[i], local[i]);
       } else {
-        const double tol = settings.mesh_sample_spacing_m / std::sqrt(3.0);
-        tolerance = std::max(tolerance, tol);
-        coverSamples(hullSamples(s.hull, settings.mesh_sample_spacing_m), s.hull, counts[i], tol,
-                     local);
+        std::vector<Eigen::Vector3d> corners =
+            hullTriangles(s.hull, settings.mesh_sample_spacing_m);
+        const std::vector<Eigen::Vector3d> pts = hullSamples(corners);
+        // The mesh's own points too, as triangles of one point each: any that the quantized
+        // hull left a hair outside are held all the same.
+        for (const Eigen::Vector3d& p : s.hull.points) corners.insert(corners.end(), {p, p, p});
+        Faces faces = distinctFaces(s.hull);
+        local[i] = coverSamples(pts, faces, counts[i]);
+        coverTriangles(corners, local[i]);
+        medial_shapes.push_back(medialShape(std::move(corners), pts, std::move(faces),
+                                            settings.radial_excess,
+                                            settings.mesh_sample_spacing_m));
+        meshes.push_back(i);
+        mesh_budget += counts[i];
       }
-      for (const LocalSphere& ls : local)
-        report.spheres.push_back({body, s.body_T_shape * ls.c, ls.r});
     }
-    BodySphereFit fit = measureBody(robot, body, shapes, report.spheres, 20000, 7);
-    fit.covering_tolerance_m = tolerance;
+    if (!meshes.empty()) {
+      // The body's meshes share their budget in the medial fit, which replaces the grid fit
+      // where it pushes less volume out of the links' sides (the grid fit stays when no medial
+      // cover fits the budget).
+      std::vector<std::vector<LocalSphere>> medial = coverMedial(medial_shapes, mesh_budget);
+      double medial_out = 0, grid_out = 0;
+      for (size_t k = 0; k < meshes.size() && !medial.empty(); ++k) {
+        medial_out += outsideVolume(medial_shapes[k].faces, medial[k]);
+        grid_out += outsideVolume(medial_shapes[k].faces, local[meshes[k]]);
+      }
+      if (!medial.empty() && medial_out < grid_out) {
+        for (size_t k = 0; k < meshes.size(); ++k) local[meshes[k]] = std::move(medial[k]);
+      }
+    }
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      for (const LocalSphere& ls : local[i])
+        report.spheres.push_back({body, shapes[i].body_T_shape * ls.c, ls.r});
+    }
+    const BodySphereFit fit = measureBody(robot, body, shapes, report.spheres, 20000, 7);
     report.bodies.push_back(fit);
   }
   return report;
@@ -582,7 +979,7 @@ std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
 namespace {
 
 /// Bumped whenever the fit changes, so cached fits of older builds are not reused.
-constexpr int kSphereFitVersion = 2;
+constexpr int kSphereFitVersion = 4;
 
 /// Everything a default fit depends on: the URDF, every collision shape as loaded (convex
 /// pieces included) and the fit settings.

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -87,14 +88,60 @@ TEST(SphereModel, MeshRobotSurfaceSamplesLieInsideTheSpheres) {
   const RobotModel ur5e_mesh =
       RobotModel::fromUrdfFile(test::writeUr5eMeshGripper(dir.path() / "ur5e_mesh", 500));
   expectCovered(ur5e_mesh, fitSphereModel(ur5e_mesh).spheres);
-  bool mesh_tolerance = false;
-  for (const BodySphereFit& b : report.bodies)
-    mesh_tolerance = mesh_tolerance || b.covering_tolerance_m > 0;
-  EXPECT_TRUE(mesh_tolerance);
+  // Mesh hulls are covered exactly (each bisected triangle inside one sphere), like primitives.
+  for (const BodySphereFit& b : report.bodies) EXPECT_EQ(b.covering_tolerance_m, 0.0) << b.name;
   // A tight budget still covers.
   SphereFitSettings few;
   few.max_per_body = 2;
   expectCovered(robot, fitSphereModel(robot, few).spheres);
+}
+
+TEST(SphereModel, MeshFitHoldsEveryVertexWithinTheBudget) {
+  test::ScratchDir dir;
+  const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
+  for (int budget : {16, 5, 2}) {
+    SphereFitSettings settings;
+    settings.max_per_body = budget;
+    const std::vector<CollisionSphere> spheres = fitSphereModel(robot, settings).spheres;
+    std::map<int, int> per_body;
+    for (const CollisionSphere& s : spheres) ++per_body[s.body];
+    for (const auto& [body, count] : per_body) EXPECT_LE(count, budget) << "body " << body;
+    expectCovered(robot, spheres);
+    // Every mesh vertex (its link is its own body here) lies inside a sphere of its body.
+    for (size_t l = 0; l < robot.links().size(); ++l) {
+      const Link& link = robot.links()[l];
+      for (const PlacedShape& ps : link.collision) {
+        const auto* mesh = std::get_if<Mesh>(&ps.shape);
+        if (!mesh) continue;
+        ASSERT_EQ(link.body, static_cast<int>(l)) << link.name;
+        double worst = -1e300;
+        for (const Eigen::Vector3d& v : mesh->mesh->vertices) {
+          double outside = 1e300;
+          for (const CollisionSphere& s : spheres) {
+            if (s.body == link.body)
+              outside =
+                  std::min(outside, (ps.parent_T_shape * v - s.center_body).norm() - s.radius_m);
+          }
+          worst = std::max(worst, outside);
+        }
+        EXPECT_LE(worst, 1e-12) << link.name << " with " << budget << " spheres per body";
+      }
+    }
+  }
+}
+
+TEST(SphereModel, MeshFitOfALongBoxProtrudesLessThanTheGridFitDid) {
+  test::ScratchDir dir;
+  const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
+  const SphereFitReport report = fitSphereModel(robot);
+  const auto upper = std::find_if(report.bodies.begin(), report.bodies.end(),
+                                  [](const BodySphereFit& b) { return b.name == "upper"; });
+  ASSERT_NE(upper, report.bodies.end());
+  // The 0.35 x 0.08 x 0.06 m box mesh: the principal-axes grid fit with every sphere enlarged
+  // by the 2.3 mm sampling tolerance had union volume 2.09 times the box's (excess 1.09, 16
+  // spheres); the exact cover with the medial fit beside the grid fit has 1.78 times.
+  EXPECT_LE(upper->spheres, 16);
+  EXPECT_LT(upper->excess_volume, 0.9);
 }
 
 TEST(SphereModel, FittingIsDeterministic) {

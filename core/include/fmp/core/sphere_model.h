@@ -16,9 +16,12 @@ struct SphereFitSettings {
   /// Cylinders and capsules get spheres until the sphere radius is at most (1 + this) times the
   /// shape radius (or the body's budget is spent).
   double radial_excess{0.05};
-  /// Mesh links (their convex hulls, as Bullet uses them) are covered through surface samples
-  /// no farther apart than this (m); the covering tolerance added to every mesh sphere is
-  /// spacing/√3, the farthest a hull point can be from its nearest sample.
+  /// Mesh links (their convex hulls, as Bullet uses them) are covered through their triangles
+  /// bisected until no edge is longer than this (m): spheres are fitted to the corners and grown
+  /// until each triangle lies in one sphere, so the hull's surface is covered exactly. Spheres
+  /// centred on the hull's medial axis (radius = depth + an excess, at least `radial_excess`
+  /// times the hull's depth, raised by bisection until the body's covers fit `max_per_body`)
+  /// replace the principal-axes grid fit where they push less volume out of the hulls.
   double mesh_sample_spacing_m{0.004};
 
   nlohmann::json toJson() const;
@@ -33,7 +36,7 @@ struct BodySphereFit {
   /// Largest distance (m) by which a check sample of the body's surface lies outside every
   /// sphere: 0 for a conservative model.
   double covering_error_m{0.0};
-  /// Tolerance the fit itself guarantees: 0 for primitives (exact), spacing/√3 for meshes.
+  /// Tolerance the fit itself guarantees: 0 (primitives and mesh hulls are covered exactly).
   double covering_tolerance_m{0.0};
   /// (volume of the union of spheres − volume of the body) / volume of the body, on a grid.
   double excess_volume{0.0};
@@ -49,8 +52,8 @@ struct SphereFitReport {
 
 /// Fits spheres to every body with collision geometry. Cylinders, capsules, spheres and boxes
 /// are covered analytically (every surface point inside a sphere, exactly); meshes through
-/// their convex hull's surface samples with the stated tolerance. Deterministic: the same
-/// model and settings give the same spheres. Throws fmp::Error for invalid settings.
+/// their convex hull's bisected triangles (each inside one sphere, so exactly too). Deterministic:
+/// the same model and settings give the same spheres. Throws fmp::Error for invalid settings.
 SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings& settings = {});
 
 /// Measures given spheres against the robot's geometry (what `fitSphereModel` reports, for
