@@ -17,6 +17,7 @@ function(fmp_add_test name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(contract)
 add_subdirectory(db)
 add_subdirectory(generator)
 add_subdirectory(expert)

@@ -1310,15 +1310,22 @@ bool ScreenedChecker::inSelfCollision(const Eigen::VectorXd& q) {
 }
 
 SignedDistance ScreenedChecker::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
-  if (bullet_only_) return bullet_->sceneDistance(q, threshold_m);
+  if (bullet_only_) {
+    kin_from_bullet_ = true;
+    return bullet_->sceneDistance(q, threshold_m);
+  }
   // The spheres contain the exact geometry, so nothing beyond the threshold for them is within it
   // for Bullet; only then is Bullet asked. The slack covers GJK's own tolerance.
   if (spheres_->sceneDistance(q, threshold_m + kDistanceSlack_m).beyond_threshold) {
+    // kinematics() is the last distance query's, Bullet asked or not (the contract test).
+    forwardKinematicsUnchecked(robot(), kin_, q);
+    kin_from_bullet_ = false;
     SignedDistance none;
     none.distance_m = threshold_m;
     return none;
   }
   ++stats_.distance_queries_to_bullet;
+  kin_from_bullet_ = true;
   return bullet_->sceneDistance(q, threshold_m);
 }
 
