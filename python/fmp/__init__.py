@@ -12,6 +12,9 @@ A second thin front end over the stage libraries the ``fmp`` command uses (the c
     poses = robot.fk(q)["tool"]                  # [1000, 4, 4]
     fmp.evaluate("suite.db", my_policy, "results.db", "mine", n=100)   # any policy, fmp's judge
     fmp.Policy("ur5e-fmp").plan(cloud, start, goal, n=100)    # a sensor's cloud, robot removed
+
+    from fmp.torch import TrajectoryDataset      # fmp train's samples as a torch Dataset (imports torch)
+    ds = TrajectoryDataset("dataset.db", split="train", chunk=16, augment="yaw")
 """
 
 import json as _json
