@@ -284,8 +284,12 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
   const auto t0 = std::chrono::steady_clock::now();
   const bool capped = settings.deadline.remainingS() < settings.time_limit_s;
   const double time_limit_s = std::min(settings.time_limit_s, settings.deadline.remainingS());
+  // The condition is evaluated in the planner's own loop. OMPL's solve(seconds) uses a watcher
+  // thread for limits of 1 s and more, whose start and join cost about as much as planning an
+  // easy problem (measured: 1.13 ms wall for 0.52 ms of CPU, bench/planner_bench).
   const ob::PlannerStatus status =
-      time_limit_s > 0 ? setup.solve(time_limit_s) : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
+      time_limit_s > 0 ? setup.solve(ob::timedPlannerTerminationCondition(time_limit_s))
+                       : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
   result.plan_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Stopped by the task's deadline rather than by its own time limit: a timeout, even when an
   // anytime planner (BIT*) holds a path by then. Otherwise whether such a task counts as solved
