@@ -17,6 +17,7 @@ fmp_stage_library(core SOURCES
   src/sphere_checker.cpp
   src/sphere_model.cpp
   src/spherized_urdf.cpp
+  src/srdf.cpp
   src/tessellate.cpp
   ${FMP_VERSION_CPP})
 add_dependencies(fmp_core fmp_version_file)

@@ -672,6 +672,11 @@ RobotModel RobotModel::fromUrdfString(const std::string& xml, const std::string&
   return model;
 }
 
+std::string resolveMeshUri(const std::string& uri, const std::string& urdf_dir,
+                           const std::vector<std::string>& package_paths) {
+  return resolveUri(uri, fs::path(urdf_dir), package_paths);
+}
+
 int RobotModel::findLink(const std::string& name) const {
   for (size_t i = 0; i < links_.size(); ++i) {
     if (links_[i].name == name) return static_cast<int>(i);
@@ -834,6 +839,24 @@ void RobotModel::loadConfigText(const std::string& text, const std::string& path
     setCollisionSpheres(spheres,
                         config["collision_spheres"].value("fit", nlohmann::json::object()).dump());
   }
+  if (config.contains("named_states")) {
+    const nlohmann::json& node = config["named_states"];
+    if (!node.is_object()) throw Error(path + ": /named_states: expected an object");
+    std::map<std::string, Eigen::VectorXd> states;
+    for (const auto& [name, values] : node.items()) {
+      const std::string ptr = path + ": /named_states/" + name;
+      if (!values.is_object()) throw Error(ptr + ": expected {\"joint\": value, ...}");
+      Eigen::VectorXd q = Eigen::VectorXd::Constant(dof(), std::nan(""));
+      for (const auto& [joint, value] : values.items()) {
+        const int j = joints_[static_cast<size_t>(jointIndex(joint))].chain_index;
+        if (j < 0) throw Error(ptr + "/" + joint + ": not a joint of the planning chain");
+        if (!value.is_number()) throw Error(ptr + "/" + joint + ": expected a number");
+        q[j] = value.get<double>();
+      }
+      states[name] = q;
+    }
+    setNamedStates(states);
+  }
   if (!config.contains("disabled_collision_pairs")) return;
   const nlohmann::json& arr = config["disabled_collision_pairs"];
   if (!arr.is_array()) throw Error(path + ": /disabled_collision_pairs: expected an array");
@@ -886,6 +909,15 @@ void RobotModel::saveConfig(const std::string& path, const std::string& provenan
     out["collision_spheres"] = {{"bodies", bodies},
                                 {"fit", nlohmann::json::parse(sphere_fit_json_)}};
   }
+  if (!named_states_.empty()) {
+    nlohmann::json states = nlohmann::json::object();
+    const std::vector<std::string> names = chainJointNames();
+    for (const auto& [name, q] : named_states_) {
+      states[name] = nlohmann::json::object();
+      for (int i = 0; i < dof(); ++i) states[name][names[static_cast<size_t>(i)]] = q[i];
+    }
+    out["named_states"] = states;
+  }
   out["provenance"] = nlohmann::json::parse(provenance_json);
   std::ofstream file(path);
   if (!file) throw Error(path + ": cannot write robot config");
@@ -925,7 +957,21 @@ void RobotModel::checkConfiguration(const Eigen::VectorXd& q, double tolerance) 
   }
 }
 
+void RobotModel::setNamedStates(const std::map<std::string, Eigen::VectorXd>& states) {
+  for (const auto& [name, q] : states) {
+    try {
+      checkConfiguration(q);
+    } catch (const Error& e) {
+      throw Error("named state '" + name + "': " + e.what());
+    }
+  }
+  named_states_ = states;
+}
+
 Eigen::VectorXd RobotModel::neutralConfiguration() const {
+  for (const char* name : {"ready", "home"}) {
+    if (const auto it = named_states_.find(name); it != named_states_.end()) return it->second;
+  }
   Eigen::VectorXd q = Eigen::VectorXd::Zero(dof());
   for (int i = 0; i < dof(); ++i) q[i] = std::clamp(0.0, lower_[i], upper_[i]);
   return q;

@@ -66,6 +66,12 @@ struct CollisionSphere {
   double radius_m{0.0};
 };
 
+/// Where a URDF mesh URI points, as the loader resolves it: `package://NAME/rest` searched in
+/// `package_paths` then the URDF's directory and its parent, `file://` and relative paths against
+/// `urdf_dir`. Empty when a package file is not found.
+std::string resolveMeshUri(const std::string& uri, const std::string& urdf_dir,
+                           const std::vector<std::string>& package_paths);
+
 /// How to turn a URDF into a planning model.
 struct RobotLoadOptions {
   /// Directories searched for `package://NAME/rest`: DIR/NAME/rest, and DIR/rest when DIR's own
@@ -161,13 +167,20 @@ class RobotModel {
   /// link that is not a body, or a radius that is not finite and > 0.
   void setCollisionSpheres(const std::vector<CollisionSphere>& spheres,
                            const std::string& fit_json = "{}");
-  /// Writes the robot config JSON (base, tip, held joints, disabled pairs, spheres) to `path`.
+  /// Named configurations (an SRDF's group states: `ready`, `home`, ...), planning-chain order.
+  const std::map<std::string, Eigen::VectorXd>& namedStates() const { return named_states_; }
+  /// Replaces the named states. Throws fmp::Error naming the state and joint for a wrong size or
+  /// a value outside the limits (`checkConfiguration`).
+  void setNamedStates(const std::map<std::string, Eigen::VectorXd>& states);
+  /// Writes the robot config JSON (base, tip, held joints, disabled pairs, spheres, named states)
+  /// to `path`.
   void saveConfig(const std::string& path, const std::string& provenance_json = "{}") const;
 
   /// Throws fmp::Error naming the URDF and joint when q has the wrong size, is not finite, or
   /// lies outside the limits by more than `tolerance`.
   void checkConfiguration(const Eigen::VectorXd& q, double tolerance = kJointLimitTolerance) const;
-  /// All zeros, moved into the limits where zero is outside them.
+  /// The named state `ready`, else `home`, else all zeros moved into the limits where zero is
+  /// outside them.
   Eigen::VectorXd neutralConfiguration() const;
   /// Uniform sample within the limits (continuous joints in [-pi, pi]).
   template <class Rng>
@@ -199,6 +212,7 @@ class RobotModel {
   std::vector<std::vector<char>> disabled_matrix_;  ///< by link index, symmetric
   std::vector<CollisionSphere> spheres_;
   std::string sphere_fit_json_{"{}"};
+  std::map<std::string, Eigen::VectorXd> named_states_;
 };
 
 template <class Rng>
