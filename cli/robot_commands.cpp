@@ -1,25 +1,31 @@
-// `fmp robot info|fk|check`: inspect a URDF as fmp sees it.
+// `fmp robot info|fk|check|spheres|setup`: inspect a URDF as fmp sees it, onboard a robot.
 #include <fmt/format.h>
+#include <tinyxml.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "commands.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/error.h"
+#include "fmp/core/hash.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/core/self_collision.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/core/sphere_model.h"
+#include "fmp/core/srdf.h"
 #include "fmp/core/version.h"
 #include "parse.h"
 
@@ -386,6 +392,243 @@ int robotSpheres(const RobotArgs& args, const SphereArgs& sa) {
   return 0;
 }
 
+struct SetupArgs {
+  std::string urdf, srdf, group, out, spheres_from_urdf;
+  std::vector<std::string> package_paths;
+  int samples{20000};
+  uint64_t seed{1};
+};
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read the file");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+/// Writes `text` to `path` unless the file already holds exactly these bytes (a second setup run
+/// with the same inputs leaves every file, and its time stamp, alone). True when it wrote.
+bool writeIfChanged(const std::filesystem::path& path, const std::string& text) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec) && readText(path.string()) == text) return false;
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw Error(path.string() + ": cannot write");
+  out << text;
+  if (!out) throw Error(path.string() + ": write failed");
+  return true;
+}
+
+/// The URDF text with every mesh URI replaced by the file the loader finds, relative to
+/// `out_dir`, so the copy loads from there without package paths. `meshes` counts them.
+std::string urdfWithResolvedMeshes(const std::string& urdf_path, const std::string& text,
+                                   const std::vector<std::string>& package_paths,
+                                   const std::filesystem::path& out_dir, int& meshes) {
+  namespace fs = std::filesystem;
+  TiXmlDocument doc;
+  doc.Parse(text.c_str());
+  if (doc.Error()) throw Error(urdf_path + ": XML error: " + doc.ErrorDesc());
+  std::set<std::string> uris;
+  std::vector<const TiXmlElement*> stack{doc.RootElement()};
+  while (!stack.empty()) {
+    const TiXmlElement* e = stack.back();
+    stack.pop_back();
+    if (!e) continue;
+    if (e->ValueStr() == "mesh" && e->Attribute("filename")) uris.insert(e->Attribute("filename"));
+    for (const TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement())
+      stack.push_back(c);
+  }
+  meshes = static_cast<int>(uris.size());
+  const std::string urdf_dir = fs::path(urdf_path).parent_path().string();
+  std::string out = text;
+  for (const std::string& uri : uris) {
+    const std::string file = resolveMeshUri(uri, urdf_dir.empty() ? "." : urdf_dir, package_paths);
+    if (file.empty()) throw Error(urdf_path + ": mesh '" + uri + "' not found (--package-path)");
+    const std::string relative =
+        fs::weakly_canonical(file).lexically_relative(fs::weakly_canonical(out_dir)).string();
+    if (relative == uri) continue;
+    for (const char quote : {'"', '\''}) {
+      const std::string from = std::string("filename=") + quote + uri + quote;
+      const std::string to = std::string("filename=") + quote + relative + quote;
+      for (size_t at = out.find(from); at != std::string::npos; at = out.find(from, at + to.size()))
+        out.replace(at, from.size(), to);
+    }
+  }
+  return out;
+}
+
+/// The SRDF's group to plan with: --group, else the only group with a chain.
+const SrdfGroup& chooseGroup(const Srdf& srdf, const std::string& wanted) {
+  std::string chains;
+  const SrdfGroup* only = nullptr;
+  int count = 0;
+  for (const SrdfGroup& g : srdf.groups) {
+    if (g.base_link.empty()) continue;
+    chains += (chains.empty() ? "" : ", ") + g.name;
+    only = &g;
+    ++count;
+  }
+  if (!wanted.empty()) {
+    const SrdfGroup* g = srdf.findGroup(wanted);
+    if (!g) throw Error(srdf.source + ": --group " + wanted + ": no such group (" + chains + ")");
+    if (g->base_link.empty())
+      throw Error(srdf.source + ":" + std::to_string(g->line) + ": group '" + wanted +
+                  "' has no <chain>; fmp plans a chain (" + chains + ")");
+    return *g;
+  }
+  if (count != 1) {
+    throw Error(srdf.source + ": " + std::to_string(count) + " groups with a <chain>" +
+                (chains.empty() ? "" : " (" + chains + ")") + "; name one with --group");
+  }
+  return *only;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string s;
+  for (const std::string& i : items) s += (s.empty() ? "" : ", ") + i;
+  return s;
+}
+
+int robotSetup(const SetupArgs& a) {
+  namespace fs = std::filesystem;
+  RobotLoadOptions options;
+  options.package_paths = a.package_paths;
+  options.config_text = "{}";  // the inputs alone, never a config left beside the URDF
+  const RobotModel plain = RobotModel::fromUrdfFile(a.urdf, options);
+  int movable = 0;
+  for (const Joint& j : plain.joints()) movable += j.movable();
+  std::cout << "urdf: " << a.urdf << ": robot '" << plain.name() << "', " << plain.links().size()
+            << " links, " << plain.joints().size() << " joints (" << movable << " movable), "
+            << plain.bodies().size() << " rigid bodies\n";
+
+  std::optional<Srdf> srdf;
+  const SrdfGroup* group = nullptr;
+  if (!a.srdf.empty()) {
+    srdf = readSrdfFile(a.srdf, plain);
+    group = &chooseGroup(*srdf, a.group);
+    std::vector<std::string> groups, states;
+    for (const SrdfGroup& g : srdf->groups) groups.push_back(g.name);
+    for (const SrdfState& s : srdf->states) states.push_back(s.name + " (" + s.group + ")");
+    std::cout << "srdf: " << a.srdf << ": " << srdf->groups.size() << " groups (" << join(groups)
+              << "), " << srdf->disabled_pairs.size() << " disabled pairs, " << srdf->states.size()
+              << " named states" << (states.empty() ? "" : " (") << join(states)
+              << (states.empty() ? "" : ")")
+              << "; ignored: " << (srdf->ignored.empty() ? "nothing" : join(srdf->ignored)) << "\n";
+    options.base_link = group->base_link;
+    options.tip_link = group->tip_link;
+  } else if (!a.group.empty()) {
+    throw Error("--group " + a.group + ": needs --srdf");
+  }
+  RobotModel robot = RobotModel::fromUrdfFile(a.urdf, options);
+  std::cout << "group: " << (group ? group->name : "(no SRDF)") << ", chain "
+            << robot.links()[static_cast<size_t>(robot.baseLink())].name << " -> "
+            << robot.links()[static_cast<size_t>(robot.tipLink())].name << ", " << robot.dof()
+            << " DOF (" << join(robot.chainJointNames()) << ")\n";
+
+  if (srdf) {
+    robot.setNamedStates(srdf->chainStates(robot, group->name));
+    std::vector<std::string> names;
+    for (const auto& [name, q] : robot.namedStates()) names.push_back(name);
+    const bool named = robot.namedStates().count("ready") || robot.namedStates().count("home");
+    std::cout << "named states: " << (names.empty() ? "none" : join(names)) << "; neutral start "
+              << (!named                               ? "all zeros (no 'ready' or 'home')"
+                  : robot.namedStates().count("ready") ? "'ready'"
+                                                       : "'home'")
+              << "\n";
+  }
+
+  nlohmann::json setup{{"urdf", fs::path(a.urdf).filename().string()},
+                       {"urdf_hash", contentHash(robot.urdfText())}};
+  if (srdf) {
+    std::vector<DisabledPair> pairs;
+    for (DisabledPair p : srdf->disabled_pairs) {
+      std::transform(p.reason.begin(), p.reason.end(), p.reason.begin(),
+                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      const int body_a = robot.links()[static_cast<size_t>(robot.linkIndex(p.link_a))].body;
+      const int body_b = robot.links()[static_cast<size_t>(robot.linkIndex(p.link_b))].body;
+      // The config re-derives fmp's adjacent pairs; one only the SRDF calls adjacent is kept.
+      if (p.reason == "adjacent" && !robot.adjacent(body_a, body_b)) p.reason = "never";
+      pairs.push_back(p);
+    }
+    robot.setDisabledPairs(pairs);
+    setup["srdf"] = fs::path(a.srdf).filename().string();
+    setup["srdf_hash"] = contentHash(readText(a.srdf));
+    setup["group"] = group->name;
+    setup["disabled_pairs"] = "srdf";
+  } else {
+    SelfCollisionSettings settings;
+    settings.samples = a.samples;
+    settings.seed = a.seed;
+    robot.setDisabledPairs(computeDisabledPairs(robot, settings).disabled);
+    setup["disabled_pairs"] = {{"samples", a.samples}, {"seed", a.seed}};
+  }
+  int adjacent = 0;
+  for (const DisabledPair& p : robot.disabledPairs()) adjacent += p.reason == "adjacent";
+  std::string contacts;
+  for (const auto& [body_a, body_b] :
+       CollisionWorld(robot).selfCollidingPairs(robot.neutralConfiguration(), false)) {
+    contacts += (contacts.empty() ? "" : ", ") + robot.links()[static_cast<size_t>(body_a)].name +
+                " - " + robot.links()[static_cast<size_t>(body_b)].name;
+  }
+  std::cout << "disabled pairs: " << robot.disabledPairs().size() - static_cast<size_t>(adjacent)
+            << (srdf ? " from the SRDF"
+                     : " by sampling (" + std::to_string(a.samples) + " samples, seed " +
+                           std::to_string(a.seed) + ")")
+            << ", " << adjacent << " adjacent (always skipped); neutral start "
+            << (contacts.empty() ? "free of self collision" : "IN SELF COLLISION: " + contacts)
+            << "\n";
+
+  int pieces = 0, decomposed = 0;
+  for (const LinkMeshInfo& m : robot.linkMeshes()) {
+    pieces += m.pieces;
+    decomposed += m.decomposed;
+  }
+  std::cout << "link meshes: " << robot.linkMeshes().size() << " (" << decomposed
+            << " concave, decomposed; " << pieces << " convex pieces in all)\n";
+
+  std::vector<CollisionSphere> spheres;
+  nlohmann::json fit;
+  std::vector<BodySphereFit> bodies;
+  if (!a.spheres_from_urdf.empty()) {
+    const SpherizedUrdf read = readSpherizedUrdf(robot, a.spheres_from_urdf);
+    spheres = read.spheres;
+    bodies = measureSphereFit(robot, spheres);
+    fit = {{"source", "spherized URDF"},
+           {"file", fs::path(a.spheres_from_urdf).filename().string()},
+           {"hash", read.hash}};
+  } else {
+    const SphereFitReport report = fitSphereModel(robot, SphereFitSettings{});
+    spheres = report.spheres;
+    bodies = report.bodies;
+    fit = report.toJson();
+  }
+  fit["code_version"] = codeVersion();
+  robot.setCollisionSpheres(spheres, fit.dump());
+  double worst = 0.0;
+  for (const BodySphereFit& b : bodies) worst = std::max(worst, b.covering_error_m);
+  std::cout << "spheres: " << spheres.size() << " on " << bodies.size() << " bodies ("
+            << (a.spheres_from_urdf.empty() ? "fitted" : "read from " + a.spheres_from_urdf)
+            << "), worst covering error " << fmt::format("{:.2f}", worst * 1e3) << " mm\n";
+
+  const fs::path out_dir(a.out);
+  fs::create_directories(out_dir);
+  int meshes = 0;
+  const fs::path urdf_out = out_dir / (robot.name() + ".urdf");
+  const bool urdf_written = writeIfChanged(
+      urdf_out, urdfWithResolvedMeshes(a.urdf, robot.urdfText(), a.package_paths, out_dir, meshes));
+  std::cout << (urdf_written ? "wrote " : "unchanged ") << urdf_out.string() << " (" << meshes
+            << " mesh files referenced where they are, none copied)\n";
+  const fs::path config_out = out_dir / (robot.name() + ".fmp.json");
+  const fs::path scratch = out_dir / ("." + robot.name() + ".fmp.json.tmp");
+  robot.saveConfig(scratch.string(),
+                   nlohmann::json{{"code_version", codeVersion()}, {"setup", setup}}.dump());
+  const std::string config_text = readText(scratch.string());
+  fs::remove(scratch);
+  std::cout << (writeIfChanged(config_out, config_text) ? "wrote " : "unchanged ")
+            << config_out.string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 void addRobotCommands(CLI::App& app, Action& action) {
@@ -463,6 +706,30 @@ void addRobotCommands(CLI::App& app, Action& action) {
                  "Store the spheres in the robot config (<urdf>.fmp.json, or --config)")
       ->excludes(wt);
   spheres->callback([&action, args, sa] { action = [=] { return robotSpheres(*args, *sa); }; });
+
+  auto setup = std::make_shared<SetupArgs>();
+  CLI::App* setup_cmd = robot->add_subcommand(
+      "setup",
+      "Onboard a robot in one command: URDF (+ SRDF) to <out>/<name>.urdf and <name>.fmp.json "
+      "(chain, disabled pairs, named states, sphere model)");
+  setup_cmd->add_option("--urdf", setup->urdf, "Robot URDF file")->required();
+  setup_cmd->add_option("--srdf", setup->srdf,
+                        "MoveIt SRDF: planning group (chain), disabled pairs, named states");
+  setup_cmd->add_option("--package-path", setup->package_paths,
+                        "Directory searched for package:// mesh URIs (repeatable)");
+  setup_cmd->add_option("--group", setup->group,
+                        "SRDF group to plan with (default: the only group with a chain)");
+  setup_cmd->add_option("--out", setup->out, "Output directory, e.g. robots/NAME/")->required();
+  setup_cmd
+      ->add_option("--spheres-from-urdf", setup->spheres_from_urdf,
+                   "Read the sphere model from a spherized URDF instead of fitting it")
+      ->check(CLI::ExistingFile);
+  setup_cmd
+      ->add_option("--samples", setup->samples,
+                   "Without an SRDF: random configurations for the disabled-pair sampling")
+      ->capture_default_str();
+  setup_cmd->add_option("--seed", setup->seed, "Seed of that sampling")->capture_default_str();
+  setup_cmd->callback([&action, setup] { action = [=] { return robotSetup(*setup); }; });
 }
 
 }  // namespace fmp::cli

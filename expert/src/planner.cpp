@@ -100,43 +100,41 @@ class SeededSampler : public ob::StateSampler {
 
 ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPtr& si,
                            double range) {
-  ob::PlannerPtr p;
-  if (name == "rrtc") {
-    auto r = std::make_shared<og::RRTConnect>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  } else if (name == "rrt") {
-    auto r = std::make_shared<og::RRT>(si);
-    if (range > 0) r->setRange(range);
-    p = r;
-  } else if (name == "rrtstar") {
-    p = std::make_shared<og::RRTstar>(si);
-  } else if (name == "informedrrtstar") {
-    p = std::make_shared<og::InformedRRTstar>(si);
-  } else if (name == "bitstar") {
+  // The planners with a step range take `range` (0: OMPL's default); the others refuse one, so
+  // a range is never silently ignored.
+  auto ranged = [range](auto planner) -> ob::PlannerPtr {
+    if (range > 0) planner->setRange(range);
+    return planner;
+  };
+  auto unranged = [range, &name](ob::PlannerPtr planner) {
+    if (range > 0) {
+      throw Error("planner '" + name + "' has no step range (range_rad " + std::to_string(range) +
+                  "); a range applies to rrtc, rrt, rrtstar, informedrrtstar, kpiece, lbkpiece, "
+                  "est and sbl");
+    }
+    return planner;
+  };
+  if (name == "rrtc") return ranged(std::make_shared<og::RRTConnect>(si));
+  if (name == "rrt") return ranged(std::make_shared<og::RRT>(si));
+  if (name == "rrtstar") return ranged(std::make_shared<og::RRTstar>(si));
+  if (name == "informedrrtstar") return ranged(std::make_shared<og::InformedRRTstar>(si));
+  if (name == "bitstar") {
     // Pruning off: OMPL 1.5's GNAT rebuilds itself whenever a removed sample was one of its
     // pivots, so pruning the 10^5 samples a fast checker makes in seconds took up to 97 s
     // inside one iterate() on a 1 s budget, with the termination condition never looked at
     // (docs/results/reliability/).
     auto b = std::make_shared<og::BITstar>(si);
     b->setPruning(false);
-    p = b;
-  } else if (name == "prm") {
-    p = std::make_shared<og::PRM>(si);
-  } else if (name == "kpiece") {
-    p = std::make_shared<og::KPIECE1>(si);
-  } else if (name == "lbkpiece") {
-    p = std::make_shared<og::LBKPIECE1>(si);
-  } else if (name == "est") {
-    p = std::make_shared<og::EST>(si);
-  } else if (name == "sbl") {
-    p = std::make_shared<og::SBL>(si);
-  } else {
-    std::string names;
-    for (const std::string& n : availablePlanners()) names += (names.empty() ? "" : ", ") + n;
-    throw Error("planner '" + name + "': unknown (choose one of " + names + ")");
+    return unranged(b);
   }
-  return p;
+  if (name == "prm") return unranged(std::make_shared<og::PRM>(si));
+  if (name == "kpiece") return ranged(std::make_shared<og::KPIECE1>(si));
+  if (name == "lbkpiece") return ranged(std::make_shared<og::LBKPIECE1>(si));
+  if (name == "est") return ranged(std::make_shared<og::EST>(si));
+  if (name == "sbl") return ranged(std::make_shared<og::SBL>(si));
+  std::string names;
+  for (const std::string& n : availablePlanners()) names += (names.empty() ? "" : ", ") + n;
+  throw Error("planner '" + name + "': unknown (choose one of " + names + ")");
 }
 
 Eigen::VectorXd toEigen(const ob::State* state, int dof) {

@@ -36,3 +36,6 @@ add_test(NAME cli_plan_cloud
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/plan_cloud_test.sh $<TARGET_FILE:fmp>
                  ${PROJECT_SOURCE_DIR}/tests/data/specs/mini_table.json)
 set_tests_properties(cli_plan_cloud PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_robot_setup
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/robot_setup_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_robot_setup PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -11,3 +11,5 @@ fmp_add_test(settings_fields_test SOURCES settings_fields_test.cpp LIBS fmp::cor
 fmp_add_test(hash_test SOURCES hash_test.cpp LIBS fmp::core)
 fmp_add_test(spherized_urdf_test SOURCES spherized_urdf_test.cpp LIBS fmp::core)
 fmp_add_test(screened_focus_test SOURCES screened_focus_test.cpp LIBS fmp::core)
+fmp_add_test(srdf_test SOURCES srdf_test.cpp LIBS fmp::core)
+fmp_add_test(panda_test SOURCES panda_test.cpp LIBS fmp::expert)

@@ -69,6 +69,32 @@ TEST_F(ExpertFixture, RrtConnectFindsAValidPathAndShortcuttingShortensIt) {
             PlanStatus::InvalidStart);
 }
 
+TEST_F(ExpertFixture, AStepRangeIsTakenByPlannersThatHaveOneAndRefusedByTheOthers) {
+  seedOmpl(1);
+  PlannerSettings s;
+  s.seed = 3;
+  s.time_limit_s = 2.0;
+  s.range_rad = 0.5;
+  for (const std::string planner : {"rrtc", "est"}) {
+    s.planner = planner;
+    EXPECT_EQ(planPath(world_, start_, goal_, s).status, PlanStatus::Solved) << planner;
+  }
+  // A range changes RRT-Connect's tree: another raw path than OMPL's default range.
+  s.planner = "rrtc";
+  const PlanResult short_steps = planPath(world_, start_, goal_, s);
+  s.range_rad = 0.0;
+  const PlanResult default_steps = planPath(world_, start_, goal_, s);
+  EXPECT_NE(short_steps.raw.size(), default_steps.raw.size());
+  s.range_rad = 0.5;
+  for (const std::string planner : {"bitstar", "prm"}) {
+    s.planner = planner;
+    EXPECT_TRUE(
+        fmp::test::hasSubstr(fmp::test::errorMessage([&] { planPath(world_, start_, goal_, s); }),
+                             "planner '" + planner + "' has no step range"))
+        << planner;
+  }
+}
+
 TEST_F(ExpertFixture, ExpertTrajectoryIsVerifiedSmoothAndClear) {
   seedOmpl(1);
   ExpertSettings s;

@@ -17,7 +17,9 @@ struct PlannerSettings {
   std::string planner{"rrtc"};  ///< see availablePlanners()
   double time_limit_s{5.0};
   double motion_resolution_rad{0.01};  ///< motion validation step (converted to OMPL's fraction)
-  double range_rad{0.0};               ///< planner step size; 0 = OMPL's default
+  /// Planner step size; 0 = OMPL's default. rrtc, rrt, rrtstar, informedrrtstar, kpiece,
+  /// lbkpiece, est and sbl take it; bitstar and prm have none and refuse one (fmp::Error).
+  double range_rad{0.0};
   int shortcut_iterations{60};         ///< 0 disables shortcutting
   /// A shortcut is taken only when every configuration on it keeps this scene clearance (m);
   /// 0: collision-free is enough. The expert keeps a margin above its d_safe, so the seed it
