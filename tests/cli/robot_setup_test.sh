@@ -76,6 +76,37 @@ grep -q "unchanged .*ur5e.urdf" "$TMP/ur5e2.txt" || fail "second ur5e run rewrot
 "$FMP" robot setup --urdf "$SRC/robots/ur5e/ur5e.urdf" --out "$TMP/sampled" --samples 500 \
   | grep -q "by sampling (500 samples, seed 1)" || fail "sampled pairs"
 
+# Mesh URIs: package:// resolved through --package-path and written relative to the output, so
+# the copy loads without it; no mesh file is copied.
+mkdir -p "$TMP/pkgs/blockpkg/meshes"
+cp "$SRC/tests/data/moveit/block.obj" "$TMP/pkgs/blockpkg/meshes/"
+cat > "$TMP/meshy.urdf" <<'XML'
+<?xml version="1.0"?>
+<robot name="meshy">
+  <link name="base"/>
+  <link name="arm">
+    <visual><geometry><mesh filename="package://blockpkg/meshes/block.obj"/></geometry></visual>
+    <collision><origin xyz="0.3 0 0"/><geometry><mesh filename="package://blockpkg/meshes/block.obj"/></geometry></collision>
+  </link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+</robot>
+XML
+"$FMP" robot setup --urdf "$TMP/meshy.urdf" --package-path "$TMP/pkgs" --out "$TMP/meshy" \
+  --samples 200 > "$TMP/meshy1.txt"
+cat "$TMP/meshy1.txt"
+grep -q "link meshes: 1 " "$TMP/meshy1.txt" || fail "mesh robot: link meshes"
+[ "$(grep -c 'filename="../pkgs/blockpkg/meshes/block.obj"' "$TMP/meshy/meshy.urdf")" = 2 ] \
+  || { cat "$TMP/meshy/meshy.urdf"; fail "mesh URIs not resolved"; }
+[ "$(find "$TMP/meshy" -type f | wc -l)" = 2 ] || fail "setup copied more than the URDF and config"
+"$FMP" robot info --urdf "$TMP/meshy/meshy.urdf" > /dev/null || fail "the copy does not load"
+cp "$TMP/meshy/meshy.fmp.json" "$TMP/meshy_first.json"
+"$FMP" robot setup --urdf "$TMP/meshy.urdf" --package-path "$TMP/pkgs" --out "$TMP/meshy" \
+  --samples 200 | grep -q "unchanged .*meshy.fmp.json" || fail "second mesh run rewrote the config"
+cmp "$TMP/meshy/meshy.fmp.json" "$TMP/meshy_first.json" || fail "second mesh run changed bytes"
+
 # An unknown link is refused with the file and line.
 sed 's/wrist_3_link/wrist_9_link/' "$TMP/ur5e.srdf" > "$TMP/bad.srdf"
 if "$FMP" robot setup --urdf "$SRC/robots/ur5e/ur5e.urdf" --srdf "$TMP/bad.srdf" \
