@@ -692,7 +692,8 @@ void addRobotCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   spheres
       ->add_option("--mesh-spacing", sa->fit.mesh_sample_spacing_m,
-                   "Mesh links: surface sample spacing (m); tolerance = spacing/sqrt(3)")
+                   "Mesh links: hull triangles are bisected to at most this edge (m), each held "
+                   "whole by a sphere")
       ->capture_default_str();
   spheres
       ->add_option("--agreement", sa->agreement,
