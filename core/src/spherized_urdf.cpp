@@ -10,6 +10,7 @@
 #include "fmp/core/hash.h"
 #include "fmp/core/kinematics.h"
 #include "fmp/core/sphere_model.h"
+#include "robot_xml.h"
 
 namespace fmp {
 namespace {
@@ -44,13 +45,7 @@ SpherizedUrdf readSpherizedUrdf(const RobotModel& robot, const std::string& path
   bytes << in.rdbuf();
   const std::string text = bytes.str();
   TiXmlDocument doc;
-  doc.Parse(text.c_str());
-  if (doc.Error()) {
-    throw Error(path + ":" + std::to_string(doc.ErrorRow()) + ": XML error: " + doc.ErrorDesc());
-  }
-  const TiXmlElement* root = doc.RootElement();
-  if (!root || root->ValueStr() != "robot")
-    throw Error(path + ": expected a URDF <robot> element at the top");
+  const TiXmlElement* root = &robotXmlRoot(doc, text, path, "a URDF");
 
   // Each link's pose in its body's frame: fixed joints fold links into bodies rigidly, so any
   // configuration shows it.

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "fmp/core/error.h"
+#include "robot_xml.h"
 
 namespace fmp {
 namespace {
@@ -130,13 +131,7 @@ std::map<std::string, Eigen::VectorXd> Srdf::chainStates(const RobotModel& robot
 
 Srdf parseSrdf(const std::string& xml, const std::string& source, const RobotModel& robot) {
   TiXmlDocument doc;
-  doc.Parse(xml.c_str());
-  if (doc.Error()) {
-    throw Error(source + ":" + std::to_string(doc.ErrorRow()) + ": XML error: " + doc.ErrorDesc());
-  }
-  const TiXmlElement* root = doc.RootElement();
-  if (!root || root->ValueStr() != "robot")
-    throw Error(source + ": expected an SRDF <robot> element at the top");
+  const TiXmlElement* root = &robotXmlRoot(doc, xml, source, "an SRDF");
   Srdf srdf;
   srdf.source = source;
   if (const char* name = root->Attribute("name")) srdf.robot_name = name;
