@@ -6,46 +6,19 @@
 #include <filesystem>
 #include <map>
 
+#include "bench_setup.h"
 #include "fmp/core/collision_world.h"
 #include "fmp/core/sphere_checker.h"
-#include "fmp/generator/generate.h"
-#include "mesh_robot.h"
 
 namespace {
 
-/// 0: fmp's UR5e (cylinders), 1: the UR5e with STL links and a mesh gripper, 2: the same with
-/// a one-piece U gripper (decomposed into convex pieces).
-const fmp::RobotModel& robot(int which) {
-  static const fmp::RobotModel ur5e =
-      fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  if (which == 0) return ur5e;
-  static const fmp::RobotModel mesh = [] {
-    const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_mesh_gripper";
-    return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir));
-  }();
-  if (which == 1) return mesh;
-  static const fmp::RobotModel u_gripper = [] {
-    const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_u_gripper";
-    return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir, 4000, true));
-  }();
-  return u_gripper;
-}
+const fmp::RobotModel& robot(int which) { return fmp::bench::benchRobot(which); }
 
 const char* const kScenes[] = {"shelf1", "tabletop", "bins"};
 
 /// A heldout-v1 scene (scenes/heldout/<name>.json, scene seed 1).
 const std::vector<fmp::Obstacle>& scene(int which) {
-  static std::map<int, std::vector<fmp::Obstacle>> cache;
-  auto it = cache.find(which);
-  if (it == cache.end()) {
-    const auto spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" +
-                                               kScenes[which] + ".json");
-    fmp::generator::SceneSettings settings;
-    settings.points = 64;
-    it = cache.emplace(which, fmp::generator::assembleScene(spec, 1, settings).scene.obstacles)
-             .first;
-  }
-  return it->second;
+  return fmp::bench::heldoutScene(kScenes[which]);
 }
 
 /// 4096 configurations: uniform random (`free_only` = 0) or only those Bullet calls free (1),

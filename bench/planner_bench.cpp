@@ -4,39 +4,16 @@
 // planning alone (`perf record build/bench/planner_bench`).
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
 #include <string>
 
+#include "bench_setup.h"
 #include "fmp/core/rng.h"
 #include "fmp/core/sphere_checker.h"
 #include "fmp/expert/planner.h"
-#include "fmp/generator/generate.h"
-#include "mesh_robot.h"
 
 namespace {
 
-/// 0: fmp's UR5e (cylinders); 1: the UR5e with STL links and a one-piece U gripper (convex
-/// pieces), as collision_bench builds it.
-const fmp::RobotModel& robot(int which) {
-  static const fmp::RobotModel ur5e =
-      fmp::RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/ur5e/ur5e.urdf");
-  if (which == 0) return ur5e;
-  static const fmp::RobotModel mesh = [] {
-    const auto dir = std::filesystem::temp_directory_path() / "fmp_bench_ur5e_u_gripper";
-    return fmp::RobotModel::fromUrdfFile(fmp::test::writeUr5eMeshGripper(dir, 4000, true));
-  }();
-  return mesh;
-}
-
 const char* const kScenes[] = {"tabletop", "shelf1", "bins"};
-
-std::vector<fmp::Obstacle> scene(int which) {
-  const auto spec = fmp::generator::loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/" +
-                                             kScenes[which] + ".json");
-  fmp::generator::SceneSettings settings;
-  settings.points = 64;
-  return fmp::generator::assembleScene(spec, 1, settings).scene.obstacles;
-}
 
 /// 32 seeded pairs of free configurations.
 std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> pairs(fmp::CollisionChecker& checker) {
@@ -54,8 +31,9 @@ std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> pairs(fmp::CollisionChe
 }
 
 void BM_RrtConnectScreened(benchmark::State& state) {
-  fmp::ScreenedChecker checker(robot(static_cast<int>(state.range(1))));
-  checker.setObstacles(scene(static_cast<int>(state.range(0))));
+  // fmp's UR5e or the mesh U-gripper robot (fmp::bench::benchRobot 0 or 2).
+  fmp::ScreenedChecker checker(fmp::bench::benchRobot(state.range(1) ? 2 : 0));
+  checker.setObstacles(fmp::bench::heldoutScene(kScenes[state.range(0)]));
   const auto problems = pairs(checker);
   fmp::expert::PlannerSettings s;
   s.planner = "rrtc";
