@@ -13,9 +13,7 @@ evaluate_policy.py --torch-model rolls out through fmp.evaluate beside rrtc and 
     python3 examples/python/evaluate_policy.py --torch-model work/bc.pt
 """
 import argparse
-import os
 import pathlib
-import shutil
 import subprocess
 import time
 
@@ -23,17 +21,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from evaluate_policy import fmp_cli  # the fmp command, found as the evaluation example finds it
 from fmp.torch import TrajectoryDataset
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-
-
-def fmp_cli():
-    """The fmp command: $FMP_CLI, else the build's, else the one on PATH."""
-    for candidate in (os.environ.get("FMP_CLI"), ROOT / "build" / "cli" / "fmp", shutil.which("fmp")):
-        if candidate and pathlib.Path(candidate).exists():
-            return str(candidate)
-    raise SystemExit("no fmp command: build it (scripts/setup.sh) or set FMP_CLI")
 
 
 class ChunkPolicy(nn.Module):
