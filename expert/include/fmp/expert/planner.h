@@ -20,7 +20,7 @@ struct PlannerSettings {
   /// Planner step size; 0 = OMPL's default. rrtc, rrt, rrtstar, informedrrtstar, kpiece,
   /// lbkpiece, est and sbl take it; bitstar and prm have none and refuse one (fmp::Error).
   double range_rad{0.0};
-  int shortcut_iterations{60};         ///< 0 disables shortcutting
+  int shortcut_iterations{60};  ///< 0 disables shortcutting
   /// A shortcut is taken only when every configuration on it keeps this scene clearance (m);
   /// 0: collision-free is enough. The expert keeps a margin above its d_safe, so the seed it
   /// hands the optimiser does not start by violating the clearance constraints.
