@@ -167,8 +167,9 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
     }
     // The seed alone at half the spacing (a polyline's corners weigh a quarter in S at half steps).
     const int k = waypointCount(seed, settings.optimizer);
-    const JointPath seed_path =
-        resampleKeepingVertices(seed, std::min(settings.optimizer.waypoints, 2 * k - 1));
+    // Never below k: past the waypoint cap, k is what the step bound needs.
+    const JointPath seed_path = resampleKeepingVertices(
+        seed, std::max(k, std::min(settings.optimizer.waypoints, 2 * k - 1)));
     return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
   result.status = ExpertStatus::SeedFailed;

@@ -581,7 +581,25 @@ int waypointCount(const JointPath& path, const OptimizerSettings& settings) {
   for (size_t i = 0; i + 1 < path.size(); ++i)
     travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
   const int k = static_cast<int>(std::ceil(travel / settings.waypoint_spacing_rad - 1e-9)) + 1;
-  return std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
+  const int capped =
+      std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
+  return std::max(capped, stepBoundCount(path, settings.max_step_rad, settings.waypoints));
+}
+
+int stepBoundCount(const JointPath& path, double max_step_rad, int waypoints) {
+  if (path.size() < 2 || !(max_step_rad > 0)) return 2;
+  double travel = 0;
+  for (size_t i = 0; i + 1 < path.size(); ++i)
+    travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
+  // Bounded for untrusted input: a seed this long is refused by the step check instead.
+  const int limit = std::max(2, 16 * waypoints);
+  const double steps = std::ceil(travel / max_step_rad - 1e-9);
+  if (!(steps + 1 < limit)) return limit;
+  int k = std::max(2, static_cast<int>(steps) + 1);
+  // The vertex-keeping resampling shares steps by length with whole steps per segment, so a
+  // segment may get a step above travel / (K − 1): add steps until none exceeds the bound.
+  while (k < limit && maxStep(resampleKeepingVertices(path, k)) > max_step_rad) ++k;
+  return std::min(k, limit);
 }
 
 OptimizeResult optimizeTrajectory(CollisionChecker& world, const JointPath& initial,

@@ -10,7 +10,9 @@
 namespace fmp::expert {
 
 struct OptimizerSettings {
-  int waypoints{128};  ///< K at most, start and goal included (both fixed)
+  /// K at most, start and goal included (both fixed), unless the seed needs more waypoints to
+  /// meet the step bound (see waypointCount).
+  int waypoints{128};
   /// K from the seed: its largest joint's travel over this spacing, plus one, within
   /// [min_waypoints, waypoints] (0 = always `waypoints`). Below the step bound, so the
   /// optimiser has room to bend the path.
@@ -87,8 +89,15 @@ struct OptimizeResult {
 /// so it does not cut the corners the shortcutter checked.
 JointPath resampleKeepingVertices(const JointPath& path, int count);
 
-/// K for a seed path under `settings` (see OptimizerSettings::waypoint_spacing_rad).
+/// K for a seed path under `settings` (see OptimizerSettings::waypoint_spacing_rad), and never
+/// below stepBoundCount: the `waypoints` cap gives way where the seed's travel needs more steps
+/// to meet the step bound (a capped K makes the initial guess violate |Δq| ≤ max_step, Ipopt
+/// then reports the NLP infeasible and the seed fallback cannot meet the bound either).
 int waypointCount(const JointPath& path, const OptimizerSettings& settings);
+
+/// The least K at which resampleKeepingVertices(path, K) meets |q_{k+1,j} − q_{k,j}| ≤
+/// max_step_rad (at most 16 × `waypoints`, for untrusted input; 2 for a path without travel).
+int stepBoundCount(const JointPath& path, double max_step_rad, int waypoints);
 
 /// Optimises `initial` (any number of waypoints; resampled to K keeping its vertices) in the
 /// world's scene: minimise Σ‖q_{k+1} − q_k‖² + w Σ‖q_{k+1} − 2q_k + q_{k−1}‖² subject to joint
