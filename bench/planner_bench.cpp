@@ -31,6 +31,7 @@ std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> pairs(fmp::CollisionChe
 }
 
 void BM_RrtConnectScreened(benchmark::State& state) {
+  fmp::expert::seedOmpl(1);  // OMPL logs warnings only, as in fmp eval (no per-plan lines)
   // fmp's UR5e or the mesh U-gripper robot (fmp::bench::benchRobot 0 or 2).
   fmp::ScreenedChecker checker(fmp::bench::benchRobot(state.range(1) ? 2 : 0));
   checker.setObstacles(fmp::bench::heldoutScene(kScenes[state.range(0)]));
@@ -55,6 +56,12 @@ void BM_RrtConnectScreened(benchmark::State& state) {
   state.counters["checks/plan"] =
       static_cast<double>(after.configurations - before.configurations) / plans;
   state.counters["to_bullet/plan"] = static_cast<double>(after.flagged - before.flagged) / plans;
+  // Of those, the ones Bullet found free: the sphere model's false collisions.
+  state.counters["cleared/plan"] = static_cast<double>(after.cleared - before.cleared) / plans;
+  state.counters["pairs/plan"] =
+      static_cast<double>(after.pairs_to_bullet - before.pairs_to_bullet) / plans;
+  state.counters["by_axis/plan"] =
+      static_cast<double>(after.pairs_settled_by_axis - before.pairs_settled_by_axis) / plans;
 }
 BENCHMARK(BM_RrtConnectScreened)->ArgsProduct({{0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
 

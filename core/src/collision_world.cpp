@@ -149,6 +149,21 @@ PairResult convexDistance(const btConvexShape* a, double margin_a, const btTrans
   return out;
 }
 
+/// The gap between two convex shapes along the unit axis `n` (pointing from b towards a):
+/// min over a of n·x minus max over b of n·x, margins taken off, from each shape's support point
+/// (what GJK itself asks the shapes). A positive gap proves the shapes apart by at least that
+/// much; it never exceeds the true distance.
+double gapAlong(const btConvexShape* a, double margin_a, const btTransform& ta,
+                const btConvexShape* b, double margin_b, const btTransform& tb,
+                const btVector3& n) {
+  const btVector3 on_a = ta * a->localGetSupportVertexWithoutMarginNonVirtual(-n * ta.getBasis());
+  const btVector3 on_b = tb * b->localGetSupportVertexWithoutMarginNonVirtual(n * tb.getBasis());
+  return n.dot(on_a) - n.dot(on_b) - margin_a - margin_b;
+}
+
+/// Below this a cached axis's gap is not trusted as a proof (rounding), and GJK decides.
+constexpr double kAxisGapMin_m = 1e-9;
+
 /// Nearest triangle of a BVH mesh to a convex robot element, within the query box.
 class TriangleScan : public btTriangleCallback {
  public:
@@ -215,6 +230,13 @@ struct CollisionWorld::Impl {
   std::vector<char> body_pair_checked;          ///< links x links: 1 when in `self_pairs`
   std::vector<uint64_t> body_posed;             ///< link index -> query stamp it was posed for
   uint64_t query_stamp{0};
+  /// Focused queries' separating axes: per convex pair the last normal GJK found between them,
+  /// in the first element's frame (it turns with that link), zero until GJK separated them.
+  /// Consecutive confirmations (along a motion, around a tree node) are near each other, so the
+  /// last axis usually still separates the pair and two support points settle it instead of GJK.
+  /// Self pairs at i * elements + j (i < j), scene pairs at elements² + i * obstacles + o.
+  std::vector<btVector3> axis_cache;
+  int64_t axis_settled{0};  ///< focused pairs a cached axis proved apart (no GJK)
 
   explicit Impl(const RobotModel& model) : robot(&model), kin(model) {
     const auto& links = model.links();
@@ -362,6 +384,43 @@ struct CollisionWorld::Impl {
                           elements[b].shape->core_margin, element_tf[b], need_depth);
   }
 
+  /// The index of a pair in `axis_cache`, which is sized for the current elements and obstacles.
+  size_t selfAxis(int i, int j) {
+    const size_t e = elements.size();
+    const size_t need = e * e + e * obstacles.size();
+    if (axis_cache.size() != need) axis_cache.assign(need, btVector3(0, 0, 0));
+    return static_cast<size_t>(i) * e + static_cast<size_t>(j);
+  }
+  size_t sceneAxis(size_t i, size_t o) {
+    const size_t e = elements.size();
+    selfAxis(0, 0);
+    return e * e + i * obstacles.size() + o;
+  }
+
+  /// True when the cached axis of a convex pair proves it more than `clearance_m` apart;
+  /// otherwise runs `exact` (GJK, as the whole-robot queries do), caches the normal of a
+  /// separated result and returns false.
+  template <class Exact>
+  bool apartByCachedAxis(size_t slot, size_t a, const btConvexShape* sa, double ma,
+                         const btTransform& ta, const btConvexShape* sb, double mb,
+                         const btTransform& tb, double clearance_m, Exact exact,
+                         PairResult& result) {
+    btVector3& axis = axis_cache[slot];
+    if (axis.length2() > 0.5) {
+      const btVector3 n = element_tf[a].getBasis() * axis;
+      if (gapAlong(sa, ma, ta, sb, mb, tb, n) > clearance_m + kAxisGapMin_m) {
+        ++axis_settled;
+        return true;
+      }
+    }
+    result = exact();
+    if (result.distance > 0 && std::isfinite(result.distance)) {
+      axis = element_tf[a].getBasis().transpose() * result.normal;
+      if (!(axis.length2() > 0.5)) axis.setZero();
+    }
+    return false;
+  }
+
   bool sceneContact() const {
     for (size_t i = 0; i < elements.size(); ++i) {
       for (const ObstacleEntry& o : obstacles) {
@@ -502,8 +561,19 @@ bool CollisionWorld::inCollisionAmong(const Eigen::VectorXd& q, const CollisionF
     w.poseBody(body);
     const ObstacleEntry& entry = w.obstacles[static_cast<size_t>(o)];
     for (int i : w.body_elements[static_cast<size_t>(body)]) {
-      const PairResult r =
-          w.elementObstacle(static_cast<size_t>(i), entry, distance ? clearance_m : 0.0, !distance);
+      const size_t e = static_cast<size_t>(i);
+      const double pad = distance ? clearance_m : 0.0;
+      auto exact = [&] { return w.elementObstacle(e, entry, pad, !distance); };
+      PairResult r;
+      if (entry.shape->concave || (e < entry.allowed.size() && entry.allowed[e]) ||
+          !overlaps(w.element_min[e], w.element_max[e], entry.aabb_min, entry.aabb_max, pad)) {
+        r = exact();  // a mesh obstacle, an allowed pair or boxes apart: no GJK to save
+      } else if (w.apartByCachedAxis(
+                     w.sceneAxis(e, static_cast<size_t>(o)), e, w.elements[e].shape->convex(),
+                     w.elements[e].shape->core_margin, w.element_tf[e], entry.shape->convex(),
+                     entry.shape->core_margin, entry.base_T_shape, pad, exact, r)) {
+        continue;
+      }
       if (distance ? r.distance < clearance_m : r.distance <= 0) return true;
     }
   }
@@ -515,12 +585,25 @@ bool CollisionWorld::inCollisionAmong(const Eigen::VectorXd& q, const CollisionF
     for (int i : w.body_elements[static_cast<size_t>(a)]) {
       for (int j : w.body_elements[static_cast<size_t>(b)]) {
         // In the whole robot's order (lower element first), so GJK starts from the same guess.
-        if (w.elementPair(std::min(i, j), std::max(i, j), 0.0, false).distance <= 0) return true;
+        const int lo = std::min(i, j), hi = std::max(i, j);
+        const size_t l = static_cast<size_t>(lo), h = static_cast<size_t>(hi);
+        if (!overlaps(w.element_min[l], w.element_max[l], w.element_min[h], w.element_max[h], 0.0))
+          continue;
+        PairResult r;
+        auto exact = [&] { return w.elementPair(lo, hi, 0.0, false); };
+        if (w.apartByCachedAxis(w.selfAxis(lo, hi), l, w.elements[l].shape->convex(),
+                                w.elements[l].shape->core_margin, w.element_tf[l],
+                                w.elements[h].shape->convex(), w.elements[h].shape->core_margin,
+                                w.element_tf[h], 0.0, exact, r))
+          continue;
+        if (r.distance <= 0) return true;
       }
     }
   }
   return false;
 }
+
+int64_t CollisionWorld::pairsSettledByAxis() const { return impl_->axis_settled; }
 
 SignedDistance CollisionWorld::sceneDistance(const Eigen::VectorXd& q, double threshold_m) {
   impl_->update(q);

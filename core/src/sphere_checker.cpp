@@ -1286,7 +1286,9 @@ bool ScreenedChecker::confirm(const Eigen::VectorXd& q, const BatchOptions& opti
   ++stats_.flagged;
   spheres_->focusAt(q, options.clearance_m, true, options.include_self, focus_);
   stats_.pairs_to_bullet += static_cast<int64_t>(focus_.size());
+  const int64_t settled_before = bullet_->pairsSettledByAxis();
   const bool hit = bullet_->inCollisionAmong(q, focus_, options.clearance_m);
+  stats_.pairs_settled_by_axis += bullet_->pairsSettledByAxis() - settled_before;
   if (!hit) ++stats_.cleared;
   return hit;
 }

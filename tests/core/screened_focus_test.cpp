@@ -212,6 +212,45 @@ TEST(ScreenedFocus, VerdictsEqualWholeRobotBulletOn100kConfigurations) {
   expectBulletVerdicts(22000, 1500);
 }
 
+TEST(ScreenedFocus, CachedSeparatingAxesKeepBulletsVerdictsAlongWalks) {
+  // Small steps, as a planner's motion checks make them: the axis GJK last found for a pair
+  // settles most later confirmations of it, and every verdict stays whole-robot Bullet's, down
+  // to the contact boundary (each walk ends bisected onto it).
+  const RobotModel& robot = meshRobot();
+  for (const Family& family : kFamilies) {
+    Rng rng(77);
+    const std::vector<Obstacle> scene = family.make(rng);
+    ScreenedChecker dut(robot);
+    CollisionWorld bullet(robot);
+    dut.setObstacles(scene);
+    bullet.setObstacles(scene);
+    int mismatch = 0, checked = 0, hits = 0;
+    for (int walk = 0; walk < 40; ++walk) {
+      Eigen::VectorXd q = robot.randomConfiguration(rng);
+      const Eigen::VectorXd dir = robot.randomConfiguration(rng) - q;
+      for (int step = 0; step < 300; ++step) {
+        q += dir * (0.002 * (0.5 + uniform01(rng)));
+        const bool want = bullet.inCollision(q);
+        hits += want;
+        mismatch += dut.inCollision(q) != want;
+        ++checked;
+      }
+    }
+    for (const Eigen::VectorXd& q : boundaryConfigurations(bullet, rng, 300)) {
+      mismatch += dut.inCollision(q) != bullet.inCollision(q);
+      ++checked;
+    }
+    EXPECT_EQ(mismatch, 0) << family.name << ": of " << checked;
+    EXPECT_GT(hits, 0) << family.name;
+    const ScreenStats& stats = dut.screenStats();
+    EXPECT_GT(stats.pairs_settled_by_axis, stats.flagged / 4)
+        << family.name << ": the cached axes are used";
+    std::printf("%s: %d configurations, %lld handed to Bullet, %lld piece pairs settled by axis\n",
+                family.name, checked, static_cast<long long>(stats.flagged),
+                static_cast<long long>(stats.pairs_settled_by_axis));
+  }
+}
+
 TEST(ScreenedFocus, InCollisionAmongTestsOnlyTheNamedPairs) {
   const RobotModel& robot = meshRobot();
   CollisionWorld dut(robot);

@@ -83,6 +83,10 @@ class CollisionWorld : public CollisionChecker {
   /// of range.
   bool inCollisionAmong(const Eigen::VectorXd& q, const CollisionFocus& focus,
                         double clearance_m = 0.0);
+  /// Pairs of focused queries settled without GJK: the separating axis GJK last found for the
+  /// pair (kept in the frame of the pair's first body) still parts them, proven by the two
+  /// support points along it. Consecutive confirmations are near each other, so it often does.
+  int64_t pairsSettledByAxis() const;
 
   /// Minimum signed distance robot–scene; exact up to `threshold_m`.
   SignedDistance sceneDistance(const Eigen::VectorXd& q, double threshold_m) override;

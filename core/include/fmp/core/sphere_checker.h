@@ -118,6 +118,9 @@ struct ScreenStats {
   int64_t pairs_to_bullet{0};
   int64_t distance_queries_to_bullet{
       0};  ///< distance queries with something near (Bullet answered)
+  /// Convex piece pairs of those that a cached separating axis settled without GJK
+  /// (`CollisionWorld::pairsSettledByAxis`).
+  int64_t pairs_settled_by_axis{0};
 };
 
 /// The checker behind `--checker spheres`: the sphere model answers every query it can answer
