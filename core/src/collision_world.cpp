@@ -528,6 +528,22 @@ bool CollisionWorld::inSelfCollision(const Eigen::VectorXd& q) {
 
 bool CollisionWorld::inCollisionAmong(const Eigen::VectorXd& q, const CollisionFocus& focus,
                                       double clearance_m) {
+  forwardKinematics(*impl_->robot, impl_->kin, q);
+  return focusedQuery(focus, clearance_m);
+}
+
+bool CollisionWorld::inCollisionAmong(const KinematicsData& poses, const CollisionFocus& focus,
+                                      double clearance_m) {
+  if (poses.base_T_link.size() != impl_->kin.base_T_link.size()) {
+    throw Error("collision world: poses of " + std::to_string(poses.base_T_link.size()) +
+                " links for robot '" + impl_->robot->name() + "' with " +
+                std::to_string(impl_->kin.base_T_link.size()));
+  }
+  impl_->kin = poses;
+  return focusedQuery(focus, clearance_m);
+}
+
+bool CollisionWorld::focusedQuery(const CollisionFocus& focus, double clearance_m) {
   Impl& w = *impl_;
   if (!w.attached.empty()) {
     throw Error("collision world: a focused query cannot name the " +
@@ -552,7 +568,6 @@ bool CollisionWorld::inCollisionAmong(const Eigen::VectorXd& q, const CollisionF
     checkBody(a);
     checkBody(b);
   }
-  forwardKinematics(*w.robot, w.kin, q);
   ++w.query_stamp;  // no body is posed yet; each is posed when a pair first needs it
   // Every pair below is computed with the arguments the whole-robot queries use (checkBatch's
   // sceneContact or sceneDistance, then selfContact), so each pair's answer is theirs.

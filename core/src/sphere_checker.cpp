@@ -877,6 +877,7 @@ struct SphereChecker::Impl {
   SphereCheckerStats stats;
   // focusAt's workspace
   std::vector<Eigen::Vector3d> focus_centres;
+  std::vector<Eigen::Vector3d> focus_group_centres;
   std::vector<std::pair<double, std::pair<int, int>>> ranked;
 
   explicit Impl(std::shared_ptr<const Model> m) : model(std::move(m)), kin(*model->robot) {
@@ -1163,6 +1164,18 @@ void SphereChecker::focusAt(const Eigen::VectorXd& q, double clearance_m, bool s
   if (q.size() != m.robot->dof()) m.robot->checkConfiguration(q);
   std::vector<Eigen::Vector3d>& centres = impl_->focus_centres;
   impl_->spheresAt(q, centres);
+  // The groups' bounding spheres (padded for float rounding like the bodies'), the middle level
+  // of the hierarchy: a group out of reach skips its spheres.
+  std::vector<Eigen::Vector3d>& groupCentres = impl_->focus_group_centres;
+  groupCentres.resize(m.groups.size());
+  for (const BodyStep& st : m.steps) {
+    const Eigen::Isometry3d& pose = impl_->kin.base_T_link[static_cast<size_t>(st.link)];
+    for (int g = st.group_begin; g < st.group_end; ++g) {
+      const SphereGroup& group = m.groups[static_cast<size_t>(g)];
+      groupCentres[static_cast<size_t>(g)] =
+          pose * Eigen::Vector3d(group.bound_c[0], group.bound_c[1], group.bound_c[2]);
+    }
+  }
   auto& ranked = impl_->ranked;
   // Deepest first: the likeliest contact is what Bullet tests first, and it stops there. Ties
   // (and the bare bodies, ranked first) in index order, so the focus is deterministic.
@@ -1196,9 +1209,16 @@ void SphereChecker::focusAt(const Eigen::VectorXd& q, double clearance_m, bool s
           }
         } else {
           if (obstacleDistance(o, bound) - bound_r >= reach) continue;
-          for (int s = st.sphere_begin; s < st.sphere_end; ++s) {
-            nearest = std::min(nearest, obstacleDistance(o, centres[static_cast<size_t>(s)]) -
-                                            m.spheres[static_cast<size_t>(s)].radius_m);
+          for (int g = st.group_begin; g < st.group_end; ++g) {
+            const SphereGroup& group = m.groups[static_cast<size_t>(g)];
+            if (obstacleDistance(o, groupCentres[static_cast<size_t>(g)]) -
+                    static_cast<double>(group.bound_r) >=
+                reach)
+              continue;  // none of its spheres comes within reach
+            for (int s = group.sphere_begin; s < group.sphere_end; ++s) {
+              nearest = std::min(nearest, obstacleDistance(o, centres[static_cast<size_t>(s)]) -
+                                              m.spheres[static_cast<size_t>(s)].radius_m);
+            }
           }
         }
         if (nearest < reach) ranked.push_back({nearest, {st.link, o.source}});
@@ -1219,12 +1239,24 @@ void SphereChecker::focusAt(const Eigen::VectorXd& q, double clearance_m, bool s
           kFocusPad_m)
         continue;
       double nearest = std::numeric_limits<double>::infinity();
-      for (int i = a.sphere_begin; i < a.sphere_end; ++i) {
-        for (int j = b.sphere_begin; j < b.sphere_end; ++j) {
-          nearest = std::min(
-              nearest, (centres[static_cast<size_t>(i)] - centres[static_cast<size_t>(j)]).norm() -
-                           m.spheres[static_cast<size_t>(i)].radius_m -
-                           m.spheres[static_cast<size_t>(j)].radius_m);
+      for (int ga = a.group_begin; ga < a.group_end; ++ga) {
+        const SphereGroup& group_a = m.groups[static_cast<size_t>(ga)];
+        for (int gb = b.group_begin; gb < b.group_end; ++gb) {
+          const SphereGroup& group_b = m.groups[static_cast<size_t>(gb)];
+          if ((groupCentres[static_cast<size_t>(ga)] - groupCentres[static_cast<size_t>(gb)])
+                      .norm() -
+                  static_cast<double>(group_a.bound_r) - static_cast<double>(group_b.bound_r) >=
+              kFocusPad_m)
+            continue;  // no sphere pair of these two groups comes within the pad
+          for (int i = group_a.sphere_begin; i < group_a.sphere_end; ++i) {
+            for (int j = group_b.sphere_begin; j < group_b.sphere_end; ++j) {
+              nearest = std::min(
+                  nearest,
+                  (centres[static_cast<size_t>(i)] - centres[static_cast<size_t>(j)]).norm() -
+                      m.spheres[static_cast<size_t>(i)].radius_m -
+                      m.spheres[static_cast<size_t>(j)].radius_m);
+            }
+          }
         }
       }
       if (nearest < kFocusPad_m) ranked.push_back({nearest, {a.link, b.link}});
@@ -1287,7 +1319,8 @@ bool ScreenedChecker::confirm(const Eigen::VectorXd& q, const BatchOptions& opti
   spheres_->focusAt(q, options.clearance_m, true, options.include_self, focus_);
   stats_.pairs_to_bullet += static_cast<int64_t>(focus_.size());
   const int64_t settled_before = bullet_->pairsSettledByAxis();
-  const bool hit = bullet_->inCollisionAmong(q, focus_, options.clearance_m);
+  // focusAt left the spheres' kinematics at q: Bullet poses its pieces from the same links.
+  const bool hit = bullet_->inCollisionAmong(spheres_->kinematics(), focus_, options.clearance_m);
   stats_.pairs_settled_by_axis += bullet_->pairsSettledByAxis() - settled_before;
   if (!hit) ++stats_.cleared;
   return hit;

@@ -83,6 +83,11 @@ class CollisionWorld : public CollisionChecker {
   /// of range.
   bool inCollisionAmong(const Eigen::VectorXd& q, const CollisionFocus& focus,
                         double clearance_m = 0.0);
+  /// The same at link poses already computed for the configuration (`poses` of this world's
+  /// robot, e.g. the sphere checker's for the q it just screened): no second forward kinematics.
+  /// `kinematics()` becomes `poses`.
+  bool inCollisionAmong(const KinematicsData& poses, const CollisionFocus& focus,
+                        double clearance_m = 0.0);
   /// Pairs of focused queries settled without GJK: the separating axis GJK last found for the
   /// pair (kept in the frame of the pair's first body) still parts them, proven by the two
   /// support points along it. Consecutive confirmations are near each other, so it often does.
@@ -122,6 +127,8 @@ class CollisionWorld : public CollisionChecker {
  private:
   struct Impl;
   explicit CollisionWorld(std::unique_ptr<Impl> impl);
+  /// `inCollisionAmong` once the links are posed.
+  bool focusedQuery(const CollisionFocus& focus, double clearance_m);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -10,7 +10,11 @@
 //   }
 //
 // Each path is a JSON pointer; each value is anything nlohmann::json converts both ways (an
-// Eigen::Isometry3d is written as its 4x4 matrix, row by row).
+// Eigen::Isometry3d is written as its 4x4 matrix, row by row), or a value with its own
+// conversion (settings::named for an enum written by name, settings::coded for any other).
+// A third argument makes a field conditional: it is written only when the condition holds
+// (`visit("/denoise_steps", s.denoise_steps, s.family == "dmp")`) and read whenever the JSON
+// holds it; a condition may look at fields listed before it, which are read first.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -18,6 +22,7 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <utility>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
@@ -45,12 +50,59 @@ struct adl_serializer<Eigen::Isometry3d> {
 
 namespace fmp::settings {
 
-/// Every listed field of `s`, at its path.
+/// A field stored in its own form: `write(value)` gives its JSON, `read(json, value)` sets it
+/// back (and may throw fmp::Error, which readJson prefixes with where and the path).
+template <class T, class Write, class Read>
+struct Coded {
+  T& value;
+  Write write;
+  Read read;
+};
+
+template <class T, class Write, class Read>
+Coded<T, Write, Read> coded(T& value, Write write, Read read) {
+  return {value, std::move(write), std::move(read)};
+}
+
+/// An enum (or any value with names) stored as its name: `name(value)` and `parse(text)`.
+template <class T, class Name, class Parse>
+auto named(T& value, Name name, Parse parse) {
+  return coded(
+      value, [name](const std::remove_const_t<T>& v) { return nlohmann::json(std::string(name(v))); },
+      [parse](const nlohmann::json& j, std::remove_const_t<T>& v) {
+        if (!j.is_string()) throw Error("expected a name, got " + j.dump());
+        v = parse(j.get<std::string>());
+      });
+}
+
+namespace internal {
+
+template <class T>
+nlohmann::json written(const T& value) {
+  return value;
+}
+template <class T, class Write, class Read>
+nlohmann::json written(const Coded<T, Write, Read>& field) {
+  return field.write(field.value);
+}
+
+template <class T>
+void read(const nlohmann::json& j, T& value) {
+  value = j.get<T>();
+}
+template <class T, class Write, class Read>
+void read(const nlohmann::json& j, Coded<T, Write, Read>&& field) {
+  field.read(j, field.value);
+}
+
+}  // namespace internal
+
+/// Every listed field of `s` (a conditional one where its condition holds), at its path.
 template <class S>
 nlohmann::json toJson(const S& s) {
   nlohmann::json j = nlohmann::json::object();
-  S::fields(s, [&](const char* path, const auto& value) {
-    j[nlohmann::json::json_pointer(path)] = value;
+  S::fields(s, [&](const char* path, auto&& value, bool written = true) {
+    if (written) j[nlohmann::json::json_pointer(path)] = internal::written(value);
   });
   return j;
 }
@@ -62,14 +114,16 @@ template <class S>
 void readJson(const nlohmann::json& j, S& s, const std::string& where) {
   if (!j.is_object())
     throw Error(where + ": expected a JSON object, got " + std::string(j.type_name()));
-  S::fields(s, [&](const char* path, auto& value) {
+  S::fields(s, [&](const char* path, auto&& value, bool = true) {
     const nlohmann::json::json_pointer pointer(path);
     if (!j.contains(pointer)) return;
     try {
-      value = j.at(pointer).get<std::decay_t<decltype(value)>>();
+      internal::read(j.at(pointer), std::forward<decltype(value)>(value));
     } catch (const nlohmann::json::exception&) {
       throw Error(where + ": " + std::string(path) + ": expected " +
-                  nlohmann::json(value).type_name() + ", got " + j.at(pointer).dump());
+                  internal::written(value).type_name() + ", got " + j.at(pointer).dump());
+    } catch (const Error& e) {
+      throw Error(where + ": " + std::string(path) + ": " + e.what());
     }
   });
 }
@@ -97,11 +151,11 @@ std::optional<std::string> firstDifference(const nlohmann::json& stored, const S
   const nlohmann::json defaults = toJson(S{});
   const nlohmann::json current = toJson(now);
   std::optional<std::string> found;
-  S::fields(now, [&](const char* path, const auto&) {
-    if (found) return;
+  S::fields(now, [&](const char* path, auto&&, bool written = true) {
+    if (found || !written) return;
     const nlohmann::json::json_pointer pointer(path);
     const nlohmann::json& was =
-        stored.is_object() && stored.contains(pointer) ? stored.at(pointer) : defaults.at(pointer);
+        stored.is_object() && stored.contains(pointer) ? stored.at(pointer) : defaults.value(pointer, current.at(pointer));
     if (was != current.at(pointer))
       found = std::string(path) + " = " + was.dump() + "; this run asks for " +
               current.at(pointer).dump();
