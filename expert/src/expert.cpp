@@ -11,6 +11,17 @@
 
 namespace fmp::expert {
 
+double luby(int i) {
+  if (i < 1) throw Error("luby: index must be >= 1, got " + std::to_string(i));
+  // i = 2^k - 1 ends a block of 2^(k-1); otherwise i repeats the sequence from the block's start.
+  for (;;) {
+    int k = 1;
+    while ((1 << k) - 1 < i) ++k;
+    if ((1 << k) - 1 == i) return static_cast<double>(1 << (k - 1));
+    i -= (1 << (k - 1)) - 1;
+  }
+}
+
 const char* expertStatusName(ExpertStatus status) {
   switch (status) {
     case ExpertStatus::Success:
@@ -173,18 +184,32 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
     return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
   result.status = ExpertStatus::SeedFailed;
-  for (int attempt = 0; attempt < settings.seed_attempts; ++attempt) {
+  // OMPL tries restart with a fresh seed at time limits that follow the Luby sequence in units
+  // of seed_restart_s (capped at the planner's limit): RRT-Connect's time on one problem is
+  // heavy-tailed (one 7-DOF cage problem: 3 of 12 seeds past 5 s, the others 0.08-4.8 s), so
+  // short restarts find a seed where two 5 s runs did not. A seed found counts against
+  // seed_attempts (the optimiser's tries); planning as a whole keeps the budget it had before
+  // restarts, seed_attempts x the planner's limit, and the problem budget.
+  const double plan_budget_s = settings.seed_attempts * settings.planner.time_limit_s;
+  double planning_s = 0;
+  int optimised = 0;
+  for (int attempt = 0; optimised < settings.seed_attempts; ++attempt) {
     const double left = settings.problem_timeout_s - elapsed();
     if (left <= 0) {
       result.status = ExpertStatus::Timeout;
       result.detail = "problem time budget spent after " + std::to_string(attempt) + " attempts";
       break;
     }
+    if (planning_s >= plan_budget_s) break;
     result.attempts = attempt + 1;
     PlannerSettings ps = settings.planner;
     ps.seed = deriveSeed(problem_seed, {static_cast<uint64_t>(attempt)});
-    ps.time_limit_s = std::min(ps.time_limit_s, left);
+    ps.time_limit_s = std::min({ps.time_limit_s, left, plan_budget_s - planning_s});
+    if (settings.seed_restart_s > 0)
+      ps.time_limit_s = std::min(ps.time_limit_s, settings.seed_restart_s * luby(attempt + 1));
+    const auto tp = std::chrono::steady_clock::now();
     const PlanResult plan = planPath(world, start, goal, ps);
+    planning_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();
     result.plan_s += plan.plan_time_s;
     result.simplify_s += plan.simplify_time_s;
     if (plan.status != PlanStatus::Solved) {
@@ -195,6 +220,7 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
       if (plan.status == PlanStatus::InvalidStart || plan.status == PlanStatus::InvalidGoal) break;
       continue;
     }
+    ++optimised;
     result.seed_raw = plan.raw;
     result.seed_simplified = plan.simplified;
     OptimizerSettings os = settings.optimizer;

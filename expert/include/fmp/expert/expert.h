@@ -20,7 +20,11 @@ struct ExpertSettings {
     return p;
   }();
   OptimizerSettings optimizer;
-  int seed_attempts{3};            ///< OMPL seeds tried when Ipopt fails
+  int seed_attempts{3};  ///< OMPL seeds handed to Ipopt (another when Ipopt fails)
+  /// OMPL tries restart with a fresh seed after seed_restart_s × luby(try) (1, 1, 2, 1, 1, 2, 4,
+  /// ...), each at most planner.time_limit_s, all together at most seed_attempts ×
+  /// planner.time_limit_s (0 = one try of planner.time_limit_s per attempt, no restarts).
+  double seed_restart_s{0.5};
   double problem_timeout_s{10.0};  ///< whole problem budget (planning + optimisation)
   double verify_resolution_rad{0.01};
   uint64_t run_seed{1};  ///< per-problem seeds derive from (run_seed, problem id)
@@ -65,6 +69,7 @@ struct ExpertSettings {
     visit("/optimizer/stall_gap", s.optimizer.stall_gap);
     visit("/optimizer/max_cpu_s", s.optimizer.max_cpu_s);
     visit("/seed_attempts", s.seed_attempts);
+    visit("/seed_restart_s", s.seed_restart_s);
     visit("/problem_timeout_s", s.problem_timeout_s);
     visit("/verify_resolution_rad", s.verify_resolution_rad);
     visit("/run_seed", s.run_seed);
@@ -86,6 +91,10 @@ enum class ExpertStatus {
   Timeout,
   Error
 };
+
+/// The Luby sequence 1, 1, 2, 1, 1, 2, 4, 1, 1, 2, ... at i >= 1 (the restart schedule of
+/// ExpertSettings::seed_restart_s); throws fmp::Error for i < 1.
+double luby(int i);
 
 /// "success", "seed_failed", "optimizer_failed", "verification_failed", "timeout", "error".
 const char* expertStatusName(ExpertStatus status);
@@ -110,7 +119,7 @@ struct ExpertResult {
   JointPath path;             ///< accepted trajectory (empty unless success)
   JointPath seed_raw;         ///< the OMPL path of the last attempt, as planned
   JointPath seed_simplified;  ///< after shortcutting
-  int attempts{0};
+  int attempts{0};            ///< OMPL tries (restarts included)
   int ipopt_iterations{0};
   int optimizer_evaluations{0};         ///< clearance-row evaluations, summed over attempts
   int64_t optimizer_configurations{0};  ///< sub-samples that needed witnesses, summed
