@@ -98,6 +98,25 @@ class SeededSampler : public ob::StateSampler {
   Rng rng_;
 };
 
+/// OMPL's joint space, less one set-up cost: `setup()` registers a random linear projection
+/// and samples states to size its cells (~0.1 ms a plan, a tenth of an easy RRT-Connect plan),
+/// which only the projection-based planners (KPIECE, LBKPIECE, SBL) use.
+class JointSpace : public ob::RealVectorStateSpace {
+ public:
+  JointSpace(unsigned dof, bool projections)
+      : ob::RealVectorStateSpace(dof), projections_(projections) {}
+  void registerProjections() override {
+    if (projections_) ob::RealVectorStateSpace::registerProjections();
+  }
+
+ private:
+  bool projections_;
+};
+
+bool usesProjection(const std::string& planner) {
+  return planner == "kpiece" || planner == "lbkpiece" || planner == "sbl";
+}
+
 ob::PlannerPtr makePlanner(const std::string& name, const ob::SpaceInformationPtr& si,
                            double range) {
   // The planners with a step range take `range` (0: OMPL's default); the others refuse one, so
@@ -252,7 +271,8 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
     result.status = PlanStatus::InvalidGoal;
     return result;
   }
-  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dof));
+  auto space =
+      std::make_shared<JointSpace>(static_cast<unsigned>(dof), usesProjection(settings.planner));
   ob::RealVectorBounds bounds(static_cast<unsigned>(dof));
   for (int i = 0; i < dof; ++i) {
     bounds.setLow(static_cast<unsigned>(i), robot.lowerLimits()[i]);
