@@ -159,7 +159,8 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
   // When the optimiser gives nothing valid: blends of the optimised path and the seed resampled
   // to the same K (nearest the optimised one first), then the shortcut seed itself; resampling
   // keeps the seed's vertices.
-  auto fallBack = [&](const JointPath& seed, const OptimizeResult* opt, const std::string& why) {
+  auto fallBack = [&](const JointPath& seed, const OptimizerSettings& os, const OptimizeResult* opt,
+                      const std::string& why) {
     if (!settings.seed_fallback) return false;
     if (opt && !opt->path.empty()) {
       const JointPath base = resampleKeepingVertices(seed, static_cast<int>(opt->path.size()));
@@ -177,12 +178,44 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
       }
     }
     // The seed alone at half the spacing (a polyline's corners weigh a quarter in S at half steps).
-    const int k = waypointCount(seed, settings.optimizer);
-    // Never below k: past the waypoint cap, k is what the step bound needs.
-    const JointPath seed_path = resampleKeepingVertices(
-        seed, std::max(k, std::min(settings.optimizer.waypoints, 2 * k - 1)));
+    const int k = waypointCount(seed, os);
+    const JointPath seed_path = resampleKeepingVertices(seed, std::min(os.waypoints, 2 * k - 1));
     return accept(seed_path, "seed", "seed fallback (" + why + ")").empty();
   };
+  // Optimises one seed (then blends, then the seed itself); true when a path was accepted.
+  auto optimiseSeed = [&](const JointPath& seed, OptimizerSettings os) {
+    os.max_cpu_s = std::min(os.max_cpu_s, std::max(0.05, settings.problem_timeout_s - elapsed()));
+    const OptimizeResult opt = optimizeTrajectory(world, seed, os);
+    result.optimize_s += opt.time_s;
+    result.ipopt_iterations += opt.iterations;
+    result.optimizer_evaluations += opt.evaluations;
+    result.optimizer_configurations += opt.configurations;
+    result.waypoints = opt.waypoints;
+    // An iterate cut short by the iteration or time limit is still a candidate: the
+    // independent verification below decides whether it is a valid trajectory.
+    if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed ||
+        opt.path.empty()) {
+      result.status = ExpertStatus::OptimizerFailed;
+      result.detail = "Ipopt: " + opt.ipopt_status;
+      return fallBack(seed, os, nullptr, result.detail);
+    }
+    const std::string source = converged(opt)                          ? "optimizer"
+                               : opt.status == OptimizeStatus::Stalled ? "optimizer_stalled"
+                               : opt.best_feasible                     ? "optimizer_best_feasible"
+                                                                       : "optimizer_last_iterate";
+    const std::string refused = accept(opt.path, source, "Ipopt: " + opt.ipopt_status);
+    if (refused.empty()) return true;
+    result.status =
+        converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
+    result.detail = refused + " (Ipopt: " + opt.ipopt_status + ")";
+    return fallBack(seed, os, &opt, "Ipopt: " + opt.ipopt_status + "; " + refused);
+  };
+  // A seed whose travel needs more than `waypoints` to meet the step bound: at the capped K its
+  // initial guess breaks the bound (Ipopt may still shorten it, or report the NLP infeasible).
+  // The shortest such seed is kept and, when every attempt failed, optimised at the K the step
+  // bound needs: other seeds come first, as they are usually shorter paths.
+  JointPath long_seed, long_seed_raw;
+  int long_seed_k = 0;
   result.status = ExpertStatus::SeedFailed;
   // OMPL tries restart with a fresh seed at time limits that follow the Luby sequence in units
   // of seed_restart_s (capped at the planner's limit): RRT-Connect's time on one problem is
@@ -223,33 +256,23 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
     ++optimised;
     result.seed_raw = plan.raw;
     result.seed_simplified = plan.simplified;
-    OptimizerSettings os = settings.optimizer;
-    os.max_cpu_s = std::min(os.max_cpu_s, std::max(0.05, settings.problem_timeout_s - elapsed()));
-    const OptimizeResult opt = optimizeTrajectory(world, plan.simplified, os);
-    result.optimize_s += opt.time_s;
-    result.ipopt_iterations += opt.iterations;
-    result.optimizer_evaluations += opt.evaluations;
-    result.optimizer_configurations += opt.configurations;
-    result.waypoints = opt.waypoints;
-    // An iterate cut short by the iteration or time limit is still a candidate: the
-    // independent verification below decides whether it is a valid trajectory.
-    if (opt.status == OptimizeStatus::Infeasible || opt.status == OptimizeStatus::Failed ||
-        opt.path.empty()) {
-      result.status = ExpertStatus::OptimizerFailed;
-      result.detail = "Ipopt: " + opt.ipopt_status;
-      if (fallBack(plan.simplified, nullptr, result.detail)) break;
-      continue;
+    if (optimiseSeed(plan.simplified, settings.optimizer)) break;
+    const int k = stepBoundCount(plan.simplified, settings.optimizer.max_step_rad,
+                                 settings.optimizer.waypoints);
+    if (k > settings.optimizer.waypoints && (long_seed.empty() || k < long_seed_k)) {
+      long_seed = plan.simplified;
+      long_seed_raw = plan.raw;
+      long_seed_k = k;
     }
-    const std::string source = converged(opt)                          ? "optimizer"
-                               : opt.status == OptimizeStatus::Stalled ? "optimizer_stalled"
-                               : opt.best_feasible                     ? "optimizer_best_feasible"
-                                                                       : "optimizer_last_iterate";
-    const std::string refused = accept(opt.path, source, "Ipopt: " + opt.ipopt_status);
-    if (refused.empty()) break;
-    result.status =
-        converged(opt) ? ExpertStatus::VerificationFailed : ExpertStatus::OptimizerFailed;
-    result.detail = refused + " (Ipopt: " + opt.ipopt_status + ")";
-    if (fallBack(plan.simplified, &opt, "Ipopt: " + opt.ipopt_status + "; " + refused)) break;
+  }
+  if (result.status != ExpertStatus::Success && result.status != ExpertStatus::Timeout &&
+      !long_seed.empty() && elapsed() < settings.problem_timeout_s) {
+    OptimizerSettings os = settings.optimizer;
+    os.waypoints = long_seed_k;
+    result.seed_raw = long_seed_raw;
+    result.seed_simplified = long_seed;
+    if (!optimiseSeed(long_seed, os))
+      result.detail += " (also at K = " + std::to_string(long_seed_k) + ")";
   }
   result.total_s = elapsed();
   return result;

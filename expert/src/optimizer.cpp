@@ -581,9 +581,7 @@ int waypointCount(const JointPath& path, const OptimizerSettings& settings) {
   for (size_t i = 0; i + 1 < path.size(); ++i)
     travel += (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
   const int k = static_cast<int>(std::ceil(travel / settings.waypoint_spacing_rad - 1e-9)) + 1;
-  const int capped =
-      std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
-  return std::max(capped, stepBoundCount(path, settings.max_step_rad, settings.waypoints));
+  return std::clamp(k, std::min(settings.min_waypoints, settings.waypoints), settings.waypoints);
 }
 
 int stepBoundCount(const JointPath& path, double max_step_rad, int waypoints) {

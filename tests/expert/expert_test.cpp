@@ -280,19 +280,18 @@ TEST(WaypointCount, FollowsTheLargestJointTravelWithinItsBounds) {
   EXPECT_EQ(waypointCount(pan, s), 128);
 }
 
-TEST(WaypointCount, TheCapGivesWayToTheStepBound) {
+TEST(StepBoundCount, IsTheLeastKWhoseStepsMeetTheBound) {
   OptimizerSettings s;  // 0.12 rad step bound, K at most 128
   // 20 rad needs 167 steps of at most 0.12 rad: 127 would make 0.157 rad steps.
   const JointPath shoulder = {Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 20.0)};
   EXPECT_EQ(stepBoundCount(shoulder, s.max_step_rad, s.waypoints), 168);
-  EXPECT_EQ(waypointCount(shoulder, s), 168);
+  EXPECT_EQ(waypointCount(shoulder, s), 128);  // the cap; the expert raises it (see below)
   // Whole steps per segment: 2 x 0.13 rad is 3 steps by travel, but each segment needs 2.
   const JointPath bent = {Eigen::Vector2d(0, 0), Eigen::Vector2d(0.13, 0),
                           Eigen::Vector2d(0.13, 0.13)};
   EXPECT_EQ(stepBoundCount(bent, s.max_step_rad, s.waypoints), 5);
   EXPECT_GT(maxStep(resampleKeepingVertices(bent, 4)), s.max_step_rad);
-  // Within the cap nothing changes; a path without travel needs its two ends.
-  EXPECT_EQ(waypointCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 12.0)}, s), 128);
+  // A path without travel needs its two ends.
   EXPECT_EQ(stepBoundCount({Eigen::Vector2d(1, 1), Eigen::Vector2d(1, 1)}, 0.12, 128), 2);
   // Untrusted input cannot make it unbounded.
   EXPECT_EQ(stepBoundCount({Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 1e9)}, 0.12, 128), 2048);
@@ -300,8 +299,9 @@ TEST(WaypointCount, TheCapGivesWayToTheStepBound) {
 
 TEST_F(ExpertFixture, ASeedLongerThanTheWaypointCapStillMeetsTheStepBound) {
   // 2.4 rad of shoulder pan needs at least 21 waypoints at 0.12 rad: with K capped at 12 the
-  // initial guess broke the step bound, Ipopt reported the NLP infeasible and the seed fallback
-  // was refused for the same step (the 7-DOF mesh arm's long seeds against K = 128).
+  // initial guess breaks the step bound, Ipopt reports the NLP infeasible and the seed fallback
+  // is refused for the same step (the 7-DOF mesh arm's long seeds against K = 128); the expert
+  // then optimises the seed again at the K the bound needs.
   seedOmpl(1);
   ExpertSettings s;
   s.optimizer.waypoints = 12;
@@ -312,8 +312,9 @@ TEST_F(ExpertFixture, ASeedLongerThanTheWaypointCapStillMeetsTheStepBound) {
   screen.setObstacles(wallScene());
   const ExpertResult r = solveExpert(world_, screen, start_, goal_, s, 7);
   ASSERT_EQ(r.status, ExpertStatus::Success) << r.detail;
+  EXPECT_GE(static_cast<int>(r.path.size()),
+            stepBoundCount(r.seed_simplified, s.optimizer.max_step_rad, s.optimizer.waypoints));
   EXPECT_GT(static_cast<int>(r.path.size()), s.optimizer.waypoints);
-  EXPECT_GE(static_cast<int>(r.path.size()), waypointCount(r.seed_simplified, s.optimizer));
   EXPECT_LE(maxStep(r.path), s.optimizer.max_step_rad + 1e-6);
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
 }

@@ -20,7 +20,10 @@ struct ExpertSettings {
     return p;
   }();
   OptimizerSettings optimizer;
-  int seed_attempts{3};  ///< OMPL seeds handed to Ipopt (another when Ipopt fails)
+  /// OMPL seeds handed to Ipopt (another when Ipopt fails). When all fail, the shortest seed
+  /// whose travel needs more than optimizer.waypoints to meet the step bound (stepBoundCount) is
+  /// optimised once more at the K it needs.
+  int seed_attempts{3};
   /// OMPL tries restart with a fresh seed after seed_restart_s × luby(try) (1, 1, 2, 1, 1, 2, 4,
   /// ...), each at most planner.time_limit_s, all together at most seed_attempts ×
   /// planner.time_limit_s (0 = one try of planner.time_limit_s per attempt, no restarts).

@@ -10,8 +10,8 @@
 namespace fmp::expert {
 
 struct OptimizerSettings {
-  /// K at most, start and goal included (both fixed), unless the seed needs more waypoints to
-  /// meet the step bound (see waypointCount).
+  /// K at most, start and goal included (both fixed). The expert raises it for a seed whose
+  /// travel needs more to meet the step bound, when no other seed gave a path (ExpertSettings).
   int waypoints{128};
   /// K from the seed: its largest joint's travel over this spacing, plus one, within
   /// [min_waypoints, waypoints] (0 = always `waypoints`). Below the step bound, so the
@@ -89,14 +89,13 @@ struct OptimizeResult {
 /// so it does not cut the corners the shortcutter checked.
 JointPath resampleKeepingVertices(const JointPath& path, int count);
 
-/// K for a seed path under `settings` (see OptimizerSettings::waypoint_spacing_rad), and never
-/// below stepBoundCount: the `waypoints` cap gives way where the seed's travel needs more steps
-/// to meet the step bound (a capped K makes the initial guess violate |Δq| ≤ max_step, Ipopt
-/// then reports the NLP infeasible and the seed fallback cannot meet the bound either).
+/// K for a seed path under `settings` (see OptimizerSettings::waypoint_spacing_rad).
 int waypointCount(const JointPath& path, const OptimizerSettings& settings);
 
 /// The least K at which resampleKeepingVertices(path, K) meets |q_{k+1,j} − q_{k,j}| ≤
 /// max_step_rad (at most 16 × `waypoints`, for untrusted input; 2 for a path without travel).
+/// Above `waypoints`, a capped K makes the initial guess break the step bound: Ipopt may then
+/// report the NLP infeasible, and the seed fallback cannot meet the bound either.
 int stepBoundCount(const JointPath& path, double max_step_rad, int waypoints);
 
 /// Optimises `initial` (any number of waypoints; resampled to K keeping its vertices) in the
