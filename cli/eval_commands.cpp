@@ -118,7 +118,9 @@ void addEvalCommand(CLI::App& app, Action& action) {
          "--planner", *planners,
          "fmp-N (N = 1 is FMP-1; fmp-N+guide, fmp-N+opt, fmp-N+guide+opt: clearance guidance, "
          "optimiser repair), dmp-N, gmm-N, det-1 (the diffusion, mixture and regression heads: the "
-         "model's head must match), rrtc, bitstar, expert, or another OMPL planner; repeatable")
+         "model's head must match), rrtc, bitstar, expert, or another OMPL planner, each with the "
+         "parts of the labels fmp eval writes (fmp-10@fs5@truncated+min-cost, rrtc@bullet; a "
+         "sweep option that is given overrides the label's part); repeatable")
       ->required();
   cmd->add_option("--model", s->planner.model_path,
                   "Trained policy for the fmp planners: a file from fmp train, or a shipped "
@@ -240,70 +242,46 @@ void addEvalCommand(CLI::App& app, Action& action) {
                   "convex hull per mesh (hull)")
       ->capture_default_str()
       ->check(CLI::IsMember({"pieces", "hull"}));
-  cmd->callback([&action, s, urdf, planners, ns, flow_steps, denoise_steps, selection, goal_deg,
-                 checkers, isolation, guide_space, goal_completion, noise_scales, link_meshes] {
+  cmd->callback([&action, cmd, s, urdf, planners, ns, flow_steps, denoise_steps, selection,
+                 goal_deg, checkers, isolation, guide_space, goal_completion, noise_scales,
+                 link_meshes] {
+    // The options that override a label's own part only when given.
+    struct Given {
+      bool checker, selection, goal_completion;
+    };
+    const auto given =
+        std::make_shared<Given>(Given{cmd->count("--checker") > 0, cmd->count("--selection") > 0,
+                                      cmd->count("--goal-completion") > 0});
     action = [s, urdf, planners, ns, flow_steps, denoise_steps, noise_scales, link_meshes,
-              selection, goal_deg, checkers, isolation, guide_space, goal_completion] {
+              selection, goal_deg, checkers, isolation, guide_space, goal_completion, given] {
       s->planner.guidance.waypoint_space = *guide_space == "waypoints";
       s->isolation = parseWorkerIsolation(*isolation);
-      std::vector<CheckerKind> checker_kinds;
-      for (const std::string& name : splitList(*checkers))
-        checker_kinds.push_back(parseCheckerKind(name));
-      if (checker_kinds.empty())
-        throw Error("--checker: expected spheres, bullet or spheres,bullet");
+      // A sweep left unset keeps what each --planner label says (e.g. rrtc@bullet, fmp-10@fs5).
+      evaluator::PlannerSweep sweep;
+      if (given->checker) {
+        for (const std::string& name : splitList(*checkers))
+          sweep.checkers.push_back(parseCheckerKind(name));
+        if (sweep.checkers.empty())
+          throw Error("--checker: expected spheres, bullet or spheres,bullet");
+      }
       s->metrics.goal.angle_rad = *goal_deg * evaluator::kDegree;
       s->metrics.strict_goal.angle_rad = *goal_deg * evaluator::kDegree;
       s->planner.best_of_n.goal = s->metrics.goal;
-      const evaluator::Selection sel = evaluator::parseSelection(*selection);
-      const std::vector<int> n_values = ns->empty() ? std::vector<int>{} : parseInts("--n", *ns);
-      const std::vector<int> fs_values =
-          flow_steps->empty() ? std::vector<int>{20} : parseInts("--flow-steps", *flow_steps);
-      const std::vector<int> ds_values = denoise_steps->empty()
-                                             ? std::vector<int>{0}
-                                             : parseInts("--denoise-steps", *denoise_steps);
-      const std::vector<double> ns_values =
-          noise_scales->empty() ? std::vector<double>{1.0}
-                                : parseNonNegativeDoubles("--noise-scale", *noise_scales);
-      for (const std::string& text : *planners) {
-        for (CheckerKind kind : checker_kinds) {
-          evaluator::PlannerSpec base = evaluator::parsePlannerSpec(text);
-          base.checker = kind;
-          if (!base.isPolicy()) {
-            s->planners.push_back(base);
-            continue;
-          }
-          base.selection = sel;
-          std::vector<int> n_list = n_values.empty() || base.family == "det"
-                                        ? std::vector<int>{base.candidates}
-                                        : n_values;
-          // Each family sweeps its own sampler's steps.
-          const std::vector<int> fs_list =
-              base.family == "fmp" ? fs_values : std::vector<int>{base.flow_steps};
-          const std::vector<int> ds_list = base.family == "dmp" ? ds_values : std::vector<int>{0};
-          std::vector<bool> completions;
-          if (*goal_completion != "off") completions.push_back(true);
-          if (*goal_completion != "on") completions.push_back(false);
-          for (int n : n_list) {
-            for (int fs : fs_list) {
-              for (int ds : ds_list) {
-                for (double scale : ns_values) {
-                  for (bool gc : completions) {
-                    evaluator::PlannerSpec p = base;
-                    p.candidates = n;
-                    p.flow_steps = fs;
-                    p.denoise_steps = ds;
-                    p.noise_scale = scale;
-                    p.goal_completion = gc;
-                    bool dup = false;
-                    for (const auto& q : s->planners) dup = dup || q.label() == p.label();
-                    if (!dup) s->planners.push_back(p);
-                  }
-                }
-              }
-            }
-          }
-        }
+      if (given->selection) sweep.selections = {evaluator::parseSelection(*selection)};
+      if (!ns->empty()) sweep.candidates = parseInts("--n", *ns);
+      if (!flow_steps->empty()) sweep.flow_steps = parseInts("--flow-steps", *flow_steps);
+      if (!denoise_steps->empty())
+        sweep.denoise_steps = parseInts("--denoise-steps", *denoise_steps);
+      if (!noise_scales->empty())
+        sweep.noise_scales = parseNonNegativeDoubles("--noise-scale", *noise_scales);
+      if (given->goal_completion) {
+        if (*goal_completion != "off") sweep.goal_completion.push_back(true);
+        if (*goal_completion != "on") sweep.goal_completion.push_back(false);
       }
+      std::vector<evaluator::PlannerSpec> labelled;
+      for (const std::string& text : *planners)
+        labelled.push_back(evaluator::parsePlannerSpec(text));
+      s->planners = evaluator::expandSweep(labelled, sweep);
       s->planner.model_path = resolveModel(s->planner.model_path);
       for (const auto& p : s->planners) {
         if (p.isPolicy() && s->planner.model_path.empty())

@@ -147,6 +147,7 @@ void addTrain(CLI::App& app, Action& action) {
                         "' is not an fmp planner (fmp-1, fmp-100, ...)");
         }
         if (specs.empty()) throw Error("--probe-planners: no planner given");
+        specs = evaluator::expandSweep(specs, {});  // no sweep: each label once
         {
           // Now, not at the first probe an hour in: the suite must open and be intact.
           db::Database suite_db = db::Database::open(*probe_suite, db::OpenMode::ReadOnly);

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cstdio>
 #include <functional>
+#include <optional>
+#include <type_traits>
 
 #include "fmp/core/error.h"
 #include "fmp/core/kinematics.h"
@@ -339,120 +341,280 @@ void checkModelHead(const PlannerSpec& spec, const std::string& model_head,
               " with this model)");
 }
 
-PlannerSpec parsePlannerSpec(const std::string& text) {
-  PlannerSpec spec;
-  if (text == "fmp") {
-    spec.kind = "fmp";
-    return spec;
+namespace {
+
+/// A label's parts after its base ("fmp-10@fs5+guide" -> "@fs5", "+guide"), each with its mark.
+/// A '+' inside a number ("@ns1e+03") does not start a part.
+std::vector<std::string> labelParts(const std::string& rest) {
+  std::vector<std::string> parts;
+  size_t begin = 0;
+  for (size_t i = 1; i <= rest.size(); ++i) {
+    const bool end = i == rest.size();
+    const bool exponent =
+        !end && rest[i] == '+' && rest[i - 1] == 'e' && rest.compare(begin, 3, "@ns") == 0;
+    if (end || ((rest[i] == '@' || rest[i] == '+') && !exponent)) {
+      parts.push_back(rest.substr(begin, i - begin));
+      begin = i;
+    }
   }
-  const std::string prefix = text.substr(0, 4);
-  bool policy = false;
-  for (const auto& [f, head] : policyFamilies()) policy = policy || prefix == f + "-";
-  if (policy) {
-    spec.kind = "fmp";
-    spec.family = text.substr(0, 3);
-    std::string n = text.substr(4);
-    // Suffixes, each at most once, in the order of the label: +guide, then +opt.
-    const size_t plus = n.find('+');
-    if (plus != std::string::npos) {
-      const std::string suffix = n.substr(plus);
-      n = n.substr(0, plus);
-      if (suffix == "+guide") {
-        spec.guide = true;
-      } else if (suffix == "+opt") {
-        spec.repair = true;
-      } else if (suffix == "+guide+opt") {
-        spec.guide = spec.repair = true;
-      } else {
-        throw Error("--planner " + text + ": unknown suffix '" + suffix + "' (" + spec.family +
-                    "-N takes " + (spec.family == "fmp" ? "+guide, +opt or +guide+opt)" : "+opt)"));
-      }
-      if (spec.guide && spec.family != "fmp")
-        throw Error("--planner " + text +
-                    ": +guide steers the flow head's Euler steps (fmp-N+guide only)");
+  return parts;
+}
+
+/// The number after a part's prefix ("@fs5" -> 5), or nothing when the rest is not one number.
+template <class T>
+std::optional<T> partNumber(const std::string& part, size_t prefix) {
+  const std::string digits = part.substr(prefix);
+  size_t used = 0;
+  T value{};
+  try {
+    if constexpr (std::is_integral_v<T>) {
+      value = std::stoi(digits, &used);
+    } else {
+      value = std::stod(digits, &used);
     }
-    size_t used = 0;
-    int value = 0;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (digits.empty() || used != digits.size()) return std::nullopt;
+  return value;
+}
+
+/// The parts a policy label may have, in the order PlannerSpec::label writes them.
+enum class LabelPart {
+  FlowSteps,
+  DenoiseSteps,
+  NoiseScale,
+  Truncated,
+  Selection,
+  Guide,
+  Opt,
+  Checker
+};
+
+const char* const kPolicyPartOrder =
+    "@fs<steps>, @ds<steps>, @ns<scale>, @truncated, +min-cost, +guide, +opt, @bullet";
+
+/// Sets the part `part` of policy label `text` in `spec`; returns which part it was.
+LabelPart readPolicyPart(const std::string& text, const std::string& part, PlannerSpec& spec) {
+  const auto bad = [&](const std::string& why) {
+    return Error("--planner " + text + ": '" + part + "': " + why);
+  };
+  if (part.rfind("@fs", 0) == 0) {
+    if (spec.family != "fmp") throw bad("@fs sets the flow head's Euler steps (fmp-N only)");
+    const auto v = partNumber<int>(part, 3);
+    if (!v || *v < 1) throw bad("expected @fs<Euler steps>, a positive integer");
+    spec.flow_steps = *v;
+    return LabelPart::FlowSteps;
+  }
+  if (part.rfind("@ds", 0) == 0) {
+    if (spec.family != "dmp")
+      throw bad("@ds sets the diffusion head's denoising steps (dmp-N only)");
+    const auto v = partNumber<int>(part, 3);
+    if (!v || *v < 0) throw bad("expected @ds<denoising steps>, an integer >= 0");
+    spec.denoise_steps = *v;
+    return LabelPart::DenoiseSteps;
+  }
+  if (part.rfind("@ns", 0) == 0) {
+    const auto v = partNumber<double>(part, 3);
+    if (!v || !(*v >= 0)) throw bad("expected @ns<noise scale>, a number >= 0");
+    spec.noise_scale = *v;
+    return LabelPart::NoiseScale;
+  }
+  if (part == "@truncated") {
+    spec.goal_completion = false;
+    return LabelPart::Truncated;
+  }
+  if (part == "+guide") {
+    if (spec.family != "fmp")
+      throw Error("--planner " + text +
+                  ": +guide steers the flow head's Euler steps (fmp-N+guide only)");
+    spec.guide = true;
+    return LabelPart::Guide;
+  }
+  if (part == "+opt") {
+    spec.repair = true;
+    return LabelPart::Opt;
+  }
+  if (part[0] == '+') {
     try {
-      value = std::stoi(n, &used);
-    } catch (const std::exception&) {
-      used = 0;
+      spec.selection = parseSelection(part.substr(1));
+    } catch (const Error&) {
+      throw bad("unknown suffix (" + spec.family + "-N takes " + kPolicyPartOrder + ")");
     }
-    if (used == 0 || used != n.size() || value < 1) {
+    return LabelPart::Selection;
+  }
+  try {
+    spec.checker = parseCheckerKind(part.substr(1));
+  } catch (const Error&) {
+    throw bad("unknown suffix (" + spec.family + "-N takes " + kPolicyPartOrder + ")");
+  }
+  return LabelPart::Checker;
+}
+
+/// fmp-N, dmp-N, gmm-N, det-1 (and "fmp", fmp-1) with the parts after `base`.
+PlannerSpec parsePolicyLabel(const std::string& text, const std::string& base,
+                             const std::string& rest) {
+  PlannerSpec spec;
+  spec.kind = "fmp";
+  spec.family = base.substr(0, 3);
+  if (base != "fmp") {
+    const auto n = partNumber<int>(base, 4);
+    if (!n || *n < 1) {
       throw Error("--planner " + text + ": expected " + spec.family +
                   "-N with N a positive integer (e.g. " + spec.family + "-1, " + spec.family +
                   "-100)");
     }
-    if (spec.family == "det" && value != 1)
-      throw Error("--planner " + text +
-                  ": the regression head is deterministic, so its N candidates would be one path N "
-                  "times and best-of-N has nothing to choose (use det-1)");
-    spec.candidates = value;
-    return spec;
+    spec.candidates = *n;
   }
-  if (text == "expert" || isOmplPlanner(text)) {
-    spec.kind = text;
-    return spec;
+  if (spec.family == "det" && spec.candidates != 1)
+    throw Error("--planner " + text +
+                ": the regression head is deterministic, so its N candidates would be one path N "
+                "times and best-of-N has nothing to choose (use det-1)");
+  std::optional<std::pair<LabelPart, std::string>> last;
+  for (const std::string& part : labelParts(rest)) {
+    const LabelPart which = readPolicyPart(text, part, spec);
+    if (last && which <= last->first) {
+      throw Error("--planner " + text + ": '" + part + "' after '" + last->second +
+                  "' (a label's parts go once each, in the order " + kPolicyPartOrder + ")");
+    }
+    last = {which, part};
+  }
+  return spec;
+}
+
+}  // namespace
+
+PlannerSpec parsePlannerSpec(const std::string& text) {
+  const size_t mark = text.find_first_of("@+");
+  const std::string base = text.substr(0, mark);
+  const std::string rest = mark == std::string::npos ? "" : text.substr(mark);
+  bool policy = base == "fmp";
+  for (const auto& [f, head] : policyFamilies()) policy = policy || base.rfind(f + "-", 0) == 0;
+  if (policy) return parsePolicyLabel(text, base, rest);
+  if (base == "expert" || isOmplPlanner(base)) {
+    PlannerSpec spec;
+    spec.kind = base;
+    if (rest.empty()) return spec;
+    if (rest[0] == '@' && rest.find_first_of("@+", 1) == std::string::npos) {
+      try {
+        spec.checker = parseCheckerKind(rest.substr(1));
+        return spec;
+      } catch (const Error&) {
+      }
+    }
+    throw Error("--planner " + text + ": '" + rest + "': unknown suffix (" + base +
+                " takes @bullet or @spheres, the hot-loop checker)");
   }
   std::string names = "fmp-N, dmp-N, gmm-N, det-1, expert";
   for (const std::string& p : expert::availablePlanners()) names += ", " + p;
   throw Error("--planner " + text + ": unknown planner (choose one of " + names + ")");
 }
 
-nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
-  nlohmann::json j{
-      {"planner", spec.label()}, {"kind", spec.kind}, {"checker", checkerKindName(spec.checker)}};
-  if (spec.isPolicy()) {
-    if (spec.family != "fmp")
-      j["family"] = spec.family;  // absent: fmp (the hash of older fmp runs is kept)
-    j["candidates"] = spec.candidates;
-    j["flow_steps"] = spec.flow_steps;
-    if (spec.family == "dmp") j["denoise_steps"] = spec.denoise_steps;
-    j["noise_scale"] = spec.noise_scale;
-    j["selection"] = selectionName(spec.selection);
-    j["rollout_steps"] = config.rollout_steps;
-    if (!config.policy_early_exit) j["early_exit"] = false;  // absent: on (older runs' hash kept)
-    j["safety_distance_m"] = config.best_of_n.safety_distance_m;
-    j["include_self"] = config.best_of_n.include_self;
-    j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
-                         {"angle_rad", config.best_of_n.goal.angle_rad}};
-    j["device"] = config.device;
-    j["goal_completion"] = spec.goal_completion;
-    if (spec.guide) {
-      j["guidance"] = {{"steps", config.guidance.steps},
-                       {"weight", config.guidance.weight},
-                       {"safety_distance_m", config.guidance.safety_distance_m},
-                       {"include_self", config.guidance.include_self},
-                       {"space", config.guidance.waypoint_space ? "waypoints" : "increments"}};
+std::vector<PlannerSpec> expandSweep(const std::vector<PlannerSpec>& planners,
+                                     const PlannerSweep& sweep) {
+  std::vector<PlannerSpec> out;
+  const auto add = [&out](const PlannerSpec& p) {
+    const std::string label = p.label();
+    for (const PlannerSpec& q : out)
+      if (q.label() == label) return;
+    out.push_back(p);
+  };
+  // A sweep's values, or the planner's own value when the sweep leaves it.
+  const auto valuesOr = [](const auto& values, auto own) {
+    return values.empty() ? std::vector<decltype(own)>{own} : values;
+  };
+  for (const PlannerSpec& planner : planners) {
+    for (CheckerKind checker : valuesOr(sweep.checkers, planner.checker)) {
+      PlannerSpec base = planner;
+      base.checker = checker;
+      if (!base.isPolicy()) {
+        add(base);
+        continue;
+      }
+      const std::vector<int> n_list = base.family == "det"
+                                          ? std::vector<int>{base.candidates}
+                                          : valuesOr(sweep.candidates, base.candidates);
+      // Each family sweeps its own sampler's steps.
+      const std::vector<int> fs_list = base.family == "fmp"
+                                           ? valuesOr(sweep.flow_steps, base.flow_steps)
+                                           : std::vector<int>{base.flow_steps};
+      const std::vector<int> ds_list = base.family == "dmp"
+                                           ? valuesOr(sweep.denoise_steps, base.denoise_steps)
+                                           : std::vector<int>{base.denoise_steps};
+      for (Selection selection : valuesOr(sweep.selections, base.selection)) {
+        for (int n : n_list) {
+          for (int fs : fs_list) {
+            for (int ds : ds_list) {
+              for (double scale : valuesOr(sweep.noise_scales, base.noise_scale)) {
+                for (bool gc : valuesOr(sweep.goal_completion, base.goal_completion)) {
+                  PlannerSpec p = base;
+                  p.selection = selection;
+                  p.candidates = n;
+                  p.flow_steps = fs;
+                  p.denoise_steps = ds;
+                  p.noise_scale = scale;
+                  p.goal_completion = gc;
+                  add(p);
+                }
+              }
+            }
+          }
+        }
+      }
     }
-    if (spec.repair) {
-      j["repair"] = {{"candidates", config.repair.candidates},
-                     {"budget_s", config.repair.budget_s},
-                     {"optimizer", config.expert.toJson()["optimizer"]}};
-    }
-  } else if (spec.isExternal()) {
-    j["name"] = spec.external_name;
-    j["candidates"] = spec.candidates;
-    j["selection"] = selectionName(spec.selection);
-    j["safety_distance_m"] = config.best_of_n.safety_distance_m;
-    j["include_self"] = config.best_of_n.include_self;
-    j["reached_goal"] = {{"position_m", config.best_of_n.goal.position_m},
-                         {"angle_rad", config.best_of_n.goal.angle_rad}};
-    j["goal_completion"] = spec.goal_completion;
-    j["max_step_rad"] = config.max_step_rad;
-    j["motion_resolution_rad"] = config.motion_resolution_rad;
-    j["policy_settings"] = spec.external_settings;
-  } else if (spec.kind == "expert") {
-    expert::ExpertSettings e = config.expert;
-    e.checker = spec.checker;
-    j["expert"] = e.toJson();
-  } else {
-    j["time_limit_s"] = config.time_limit_s;
-    j["shortcut_iterations"] = config.shortcut_iterations;
-    j["motion_resolution_rad"] = config.motion_resolution_rad;
-    j["max_step_rad"] = config.max_step_rad;
   }
-  return j;
+  return out;
+}
+
+nlohmann::json PlannerSettings::labelJson(const PlannerSpec& spec) { return spec.label(); }
+
+void PlannerSettings::readLabel(const nlohmann::json& j, PlannerSpec& spec) {
+  if (!j.is_string()) throw Error("expected a planner label, got " + j.dump());
+  // An external planner's label is its own name's; its fields after the label say the rest.
+  if (spec.isExternal()) return;
+  spec = parsePlannerSpec(j.get<std::string>());
+}
+
+CheckerKind PlannerSettings::parseChecker(const std::string& name) {
+  return parseCheckerKind(name, "checker");
+}
+
+const char* PlannerSettings::guidanceSpaceName(bool waypoint_space) {
+  return waypoint_space ? "waypoints" : "increments";
+}
+
+bool PlannerSettings::parseGuidanceSpace(const std::string& name) {
+  if (name == "waypoints") return true;
+  if (name == "increments") return false;
+  throw Error("unknown guidance space '" + name + "' (waypoints or increments)");
+}
+
+nlohmann::json PlannerSettings::optimizerJson(const expert::ExpertSettings& expert) {
+  return expert.toJson()["optimizer"];
+}
+
+void PlannerSettings::readOptimizer(const nlohmann::json& j, expert::ExpertSettings& expert) {
+  nlohmann::json all = expert.toJson();
+  all["optimizer"] = j;
+  expert = expert::ExpertSettings::fromJson(all);
+}
+
+nlohmann::json PlannerSettings::expertJson(const PlannerSettings& s) {
+  expert::ExpertSettings e = s.config.expert;
+  e.checker = s.spec.checker;
+  return e.toJson();
+}
+
+void PlannerSettings::readExpert(const nlohmann::json& j, PlannerSettings& s) {
+  s.config.expert = expert::ExpertSettings::fromJson(j);
+}
+
+nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config) {
+  return settings::toJson(PlannerSettings{spec, config});
+}
+
+PlannerSettings readPlannerSettings(const nlohmann::json& j, const std::string& where) {
+  return settings::fromJson<PlannerSettings>(j, where);
 }
 
 WorkerResources::WorkerResources() = default;

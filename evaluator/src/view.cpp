@@ -229,57 +229,14 @@ std::vector<TaskRow> taskRows(db::Database& results, const std::string& path, in
   return rows;
 }
 
-/// An fmp-N run's planner spec from its stored settings (its label's suffixes — @fs, @ns,
-/// @truncated, +min-cost, @bullet — are written by PlannerSpec::label, not parsed back).
-PlannerSpec policySpecOf(const json& js) {
-  PlannerSpec spec;
-  spec.kind = "fmp";
-  spec.family = js.value("family", spec.family);
-  spec.candidates = js.value("candidates", spec.candidates);
-  spec.flow_steps = js.value("flow_steps", spec.flow_steps);
-  spec.denoise_steps = js.value("denoise_steps", spec.denoise_steps);
-  spec.noise_scale = js.value("noise_scale", spec.noise_scale);
-  spec.selection =
-      parseSelection(js.value("selection", std::string(selectionName(spec.selection))));
-  spec.checker = parseCheckerKind(js.value("checker", std::string(checkerKindName(spec.checker))),
-                                  "eval run checker");
-  spec.guide = js.contains("guidance");
-  spec.goal_completion = js.value("goal_completion", spec.goal_completion);
-  spec.repair = false;  // the fan is what was drawn; repair works on it afterwards
-  return spec;
-}
-
-/// An fmp-N run's best-of-N rule (reached-goal tolerance, δ_safe, self collision) from its
-/// settings.
-BestOfNSettings bestOfNOf(const json& js) {
-  BestOfNSettings b;
-  b.safety_distance_m = js.value("safety_distance_m", b.safety_distance_m);
-  b.include_self = js.value("include_self", b.include_self);
-  if (js.contains("reached_goal")) {
-    b.goal.position_m = js["reached_goal"].value("position_m", b.goal.position_m);
-    b.goal.angle_rad = js["reached_goal"].value("angle_rad", b.goal.angle_rad);
-  }
-  return b;
-}
-
-/// The planner of an fmp-N run (`spec`, its stored settings `js`), to draw its candidates again.
-std::unique_ptr<Planner> plannerOf(const PlannerSpec& spec, const json& js,
-                                   const std::string& model_path, WorkerResources& resources) {
-  PlannerConfig config;
-  config.rollout_steps = js.value("rollout_steps", 0);
-  config.policy_early_exit = js.value("early_exit", true);
-  config.model_path = model_path;
-  config.best_of_n = bestOfNOf(js);
-  if (js.contains("guidance")) {
-    const json& g = js.at("guidance");
-    config.guidance.steps = g.value("steps", config.guidance.steps);
-    config.guidance.weight = g.value("weight", config.guidance.weight);
-    config.guidance.safety_distance_m =
-        g.value("safety_distance_m", config.guidance.safety_distance_m);
-    config.guidance.include_self = g.value("include_self", config.guidance.include_self);
-    config.guidance.waypoint_space = g.value("space", std::string("waypoints")) == "waypoints";
-  }
-  return makeBuiltinPlanner(spec, config, resources);
+/// An fmp-N run's planner spec and settings as its eval run stores them, to draw its candidates
+/// again: on the CPU, and without repair (the fan is what was drawn; repair works on it after).
+PlannerSettings fanPlannerOf(const json& js, const std::string& model_path) {
+  PlannerSettings p = readPlannerSettings(js, "eval run settings");
+  p.spec.repair = false;
+  p.config.device = "cpu";
+  p.config.model_path = model_path;
+  return p;
 }
 
 }  // namespace
@@ -493,7 +450,8 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
         CollisionWorld judge(*robot);
         judge.setObstacles(scene.obstacles);
         std::unique_ptr<CollisionChecker> spheres;
-        const PlannerSpec spec = policySpecOf(fan->settings);
+        const PlannerSettings stored = fanPlannerOf(fan->settings, model_path);
+        const PlannerSpec& spec = stored.spec;
         if (spec.checker == CheckerKind::Spheres) {
           spheres = makeChecker(CheckerKind::Spheres, *robot);
           spheres->setObstacles(scene.obstacles);
@@ -512,7 +470,7 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
           note("eval run " + std::to_string(fan->eval_run_id) + " sampled on " + device +
                "; the fan is drawn on the CPU, so it may differ");
         }
-        std::unique_ptr<Planner> planner = plannerOf(spec, fan->settings, model_path, resources);
+        std::unique_ptr<Planner> planner = makeBuiltinPlanner(spec, stored.config, resources);
         Task task;
         task.problem_id = o.task;
         task.scene_id = scene_id;
@@ -525,7 +483,7 @@ json buildViewData(const ViewOptions& o, ViewSummary* summary) {
             deriveSeed(fan->settings.value("seed", uint64_t{0}), {static_cast<uint64_t>(o.task)});
         const std::vector<JointPath> candidates = planner->drawnCandidates(task, world);
 
-        const BestOfNSettings rule = bestOfNOf(fan->settings);
+        const BestOfNSettings& rule = stored.config.best_of_n;
         const GoalTolerance& tol = rule.goal;
         BatchOptions batch;
         batch.clearance_m = rule.safety_distance_m;

@@ -19,14 +19,7 @@ namespace {
 using test::q6;
 using test::ur5e;
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no fmp::Error>";
-}
+std::string errorOf(const std::function<void()>& f) { return fmp::test::errorMessage(f); }
 
 void writeBytes(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);

@@ -136,8 +136,9 @@ TEST(PlannerSpec, GuideAndOptSuffixesParseLabelAndEnterTheSettings) {
     FAIL() << "a suffix out of order was taken";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
-                 "--planner fmp-100+opt+guide: unknown suffix '+opt+guide' (fmp-N takes +guide, "
-                 "+opt or +guide+opt)");
+                 "--planner fmp-100+opt+guide: '+guide' after '+opt' (a label's parts go once "
+                 "each, in the order @fs<steps>, @ds<steps>, @ns<scale>, @truncated, +min-cost, "
+                 "+guide, +opt, @bullet)");
   }
 }
 
@@ -161,24 +162,17 @@ TEST(PlannerSpec, AblationFamiliesParseLabelAndMustMatchTheModelsHead) {
   EXPECT_EQ(headOfFamily("det"), "regression");
   EXPECT_NO_THROW(checkModelHead(dmp, "diffusion", "m.pt"));
   EXPECT_NO_THROW(checkModelHead(parsePlannerSpec("rrtc"), "diffusion", "m.pt"));  // not a policy
-  const auto message = [](const std::function<void()>& f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_EQ(message([&] { checkModelHead(dmp, "gmm", "m.pt"); }),
+
+  EXPECT_EQ(fmp::test::errorMessage([&] { checkModelHead(dmp, "gmm", "m.pt"); }),
             "--planner dmp-100 samples a diffusion head, but m.pt has a gmm head (use gmm-N with "
             "this model)");
-  EXPECT_EQ(message([] { parsePlannerSpec("det-10"); }),
+  EXPECT_EQ(fmp::test::errorMessage([] { parsePlannerSpec("det-10"); }),
             "--planner det-10: the regression head is deterministic, so its N candidates would be "
             "one path N times and best-of-N "
             "has nothing to choose (use det-1)");
-  EXPECT_EQ(message([] { parsePlannerSpec("gmm-10+guide"); }),
+  EXPECT_EQ(fmp::test::errorMessage([] { parsePlannerSpec("gmm-10+guide"); }),
             "--planner gmm-10+guide: +guide steers the flow head's Euler steps (fmp-N+guide only)");
-  EXPECT_EQ(message([] { parsePlannerSpec("dmp-x"); }),
+  EXPECT_EQ(fmp::test::errorMessage([] { parsePlannerSpec("dmp-x"); }),
             "--planner dmp-x: expected dmp-N with N a positive integer (e.g. dmp-1, dmp-100)");
 }
 

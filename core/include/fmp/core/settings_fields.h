@@ -68,7 +68,8 @@ Coded<T, Write, Read> coded(T& value, Write write, Read read) {
 template <class T, class Name, class Parse>
 auto named(T& value, Name name, Parse parse) {
   return coded(
-      value, [name](const std::remove_const_t<T>& v) { return nlohmann::json(std::string(name(v))); },
+      value,
+      [name](const std::remove_const_t<T>& v) { return nlohmann::json(std::string(name(v))); },
       [parse](const nlohmann::json& j, std::remove_const_t<T>& v) {
         if (!j.is_string()) throw Error("expected a name, got " + j.dump());
         v = parse(j.get<std::string>());
@@ -154,8 +155,9 @@ std::optional<std::string> firstDifference(const nlohmann::json& stored, const S
   S::fields(now, [&](const char* path, auto&&, bool written = true) {
     if (found || !written) return;
     const nlohmann::json::json_pointer pointer(path);
-    const nlohmann::json& was =
-        stored.is_object() && stored.contains(pointer) ? stored.at(pointer) : defaults.value(pointer, current.at(pointer));
+    const nlohmann::json& was = stored.is_object() && stored.contains(pointer)
+                                    ? stored.at(pointer)
+                                    : defaults.value(pointer, current.at(pointer));
     if (was != current.at(pointer))
       found = std::string(path) + " = " + was.dump() + "; this run asks for " +
               current.at(pointer).dump();

@@ -13,6 +13,7 @@
 #include "fmp/core/collision_world.h"
 #include "fmp/core/deadline.h"
 #include "fmp/core/path_metrics.h"
+#include "fmp/core/settings_fields.h"
 #include "fmp/evaluator/best_of_n.h"
 #include "fmp/evaluator/guidance.h"
 #include "fmp/expert/expert.h"
@@ -106,12 +107,15 @@ struct PlannerSpec {
 
   bool isPolicy() const { return kind == "fmp"; }
   bool isExternal() const { return kind == "external"; }
-  /// "fmp-100", "fmp-100@fs5" (flow steps other than 20), "dmp-100@ds10" (10 DDIM steps),
-  /// "gmm-100", "det-1", "fmp-1@ns0.5" (noise scale other
-  /// than 1), "fmp-100@truncated" (no goal
-  /// completion), "fmp-100+min-cost", "fmp-100+guide",
-  /// "fmp-100+opt", "fmp-100+guide+opt", "rrtc", "rrtc@bullet" (the Bullet hot-loop checker
-  /// instead of the default spheres), ...
+  /// The label, parts in this order (each only when not the default):
+  ///   policies: <family>-N, @fs<flow steps> (fmp), @ds<denoise steps> (dmp), @ns<noise scale>
+  ///   (three significant digits), @truncated (no goal completion), +min-cost, +guide (fmp),
+  ///   +opt, @bullet (the Bullet hot-loop checker instead of the default spheres): "fmp-100",
+  ///   "fmp-100@fs5", "dmp-100@ds10", "gmm-100", "det-1", "fmp-1@ns0.5", "fmp-100@truncated",
+  ///   "fmp-100+min-cost", "fmp-100+guide+opt", "fmp-10@fs5@ns0.5@truncated+min-cost+guide@bullet";
+  ///   OMPL and expert: "rrtc", "rrtc@bullet", "expert";
+  ///   external: "<name>-N", then @truncated, +min-cost, @bullet.
+  /// parsePlannerSpec reads every built-in form back.
   std::string label() const;
 };
 
@@ -121,10 +125,31 @@ struct PlannerSpec {
 std::string completeToGoal(CollisionWorld& judge, JointPath& path, const Eigen::VectorXd& goal,
                            double max_step_rad, double resolution_rad);
 
-/// Parses "fmp-N", "fmp" (N = 1), either with "+guide" and/or "+opt", "dmp-N", "gmm-N" (with
-/// "+opt"), "det-1", "expert" or an OMPL planner name; throws fmp::Error naming the text and
-/// the choices otherwise.
+/// Parses a built-in planner's label (PlannerSpec::label: "fmp-N", "fmp" for fmp-1, "dmp-N",
+/// "gmm-N", "det-1", "expert", an OMPL planner name, each with the suffixes label writes), so
+/// that parsePlannerSpec(spec.label()) == spec for every built-in spec whose noise scale has at
+/// most three significant digits. Throws fmp::Error "--planner <text>: <the bad part>: <why>"
+/// for a label it cannot read (an unknown planner, a suffix out of order, twice or for another
+/// family, a bad number).
 PlannerSpec parsePlannerSpec(const std::string& text);
+
+/// The sweeps of one evaluation (fmp eval's --n, --flow-steps, ...): each list holds the values
+/// to run; an empty list keeps the value each planner's label gives.
+struct PlannerSweep {
+  std::vector<int> candidates;        ///< N: fmp, dmp and gmm planners (det-1 stays 1)
+  std::vector<int> flow_steps;        ///< the fmp family's Euler steps
+  std::vector<int> denoise_steps;     ///< the dmp family's denoising steps
+  std::vector<double> noise_scales;   ///< every policy
+  std::vector<bool> goal_completion;  ///< every policy: true (on), false (@truncated)
+  std::vector<CheckerKind> checkers;  ///< every planner
+  std::vector<Selection> selections;  ///< every policy
+};
+
+/// Every combination of `sweep`'s values for each of `planners`, in the order planner, checker,
+/// N, flow steps, denoise steps, noise scale, goal completion (the last varying fastest); a
+/// spec whose label came before is left out.
+std::vector<PlannerSpec> expandSweep(const std::vector<PlannerSpec>& planners,
+                                     const PlannerSweep& sweep);
 
 /// The model head a policy family needs: fmp -> flow, dmp -> diffusion, gmm -> gmm, det ->
 /// regression.
@@ -156,8 +181,82 @@ struct PlannerConfig {
   RepairSettings repair;          ///< fmp-N+opt
 };
 
-/// The settings of `spec` that determine its results, as JSON (hashed into eval_runs.config_hash).
+/// A planner spec with the shared settings it runs under, as eval_runs.settings_json holds them.
+/// Its field list is the one place that names what is stored of a planner: each kind stores
+/// the spec and the part of the config that determines its results. The JSON of every spec
+/// made before the list existed is kept byte for byte (tests/data/eval), so config hashes match.
+struct PlannerSettings {
+  PlannerSpec spec;
+  PlannerConfig config;
+
+  template <class Self, class Visit>
+  static void fields(Self& s, Visit&& visit) {
+    auto& p = s.spec;
+    auto& c = s.config;
+    // Read first: the label sets the whole spec (guide and repair are stored by it alone), the
+    // fields after it agree with it or refine it (the exact noise scale).
+    visit("/kind", p.kind);
+    visit("/planner", settings::coded(p, labelJson, readLabel));
+    visit("/checker", settings::named(p.checker, checkerKindName, parseChecker));
+    const auto policy = [&p] { return p.isPolicy(); };
+    const auto external = [&p] { return p.isExternal(); };
+    const auto ompl = [&p] { return !p.isPolicy() && !p.isExternal() && p.kind != "expert"; };
+    visit("/family", p.family, policy() && p.family != "fmp");  // absent: fmp (older hashes)
+    visit("/name", p.external_name, external());
+    visit("/candidates", p.candidates, policy() || external());
+    visit("/flow_steps", p.flow_steps, policy());
+    visit("/denoise_steps", p.denoise_steps, policy() && p.family == "dmp");
+    visit("/noise_scale", p.noise_scale, policy());
+    visit("/selection", settings::named(p.selection, selectionName, parseSelection),
+          policy() || external());
+    visit("/rollout_steps", c.rollout_steps, policy());
+    visit("/early_exit", c.policy_early_exit, policy() && !c.policy_early_exit);  // absent: on
+    visit("/safety_distance_m", c.best_of_n.safety_distance_m, policy() || external());
+    visit("/include_self", c.best_of_n.include_self, policy() || external());
+    visit("/reached_goal/position_m", c.best_of_n.goal.position_m, policy() || external());
+    visit("/reached_goal/angle_rad", c.best_of_n.goal.angle_rad, policy() || external());
+    visit("/device", c.device, policy());
+    visit("/goal_completion", p.goal_completion, policy() || external());
+    visit("/guidance/steps", c.guidance.steps, policy() && p.guide);
+    visit("/guidance/weight", c.guidance.weight, policy() && p.guide);
+    visit("/guidance/safety_distance_m", c.guidance.safety_distance_m, policy() && p.guide);
+    visit("/guidance/include_self", c.guidance.include_self, policy() && p.guide);
+    visit("/guidance/space",
+          settings::named(c.guidance.waypoint_space, guidanceSpaceName, parseGuidanceSpace),
+          policy() && p.guide);
+    visit("/repair/candidates", c.repair.candidates, policy() && p.repair);
+    visit("/repair/budget_s", c.repair.budget_s, policy() && p.repair);
+    visit("/repair/optimizer", settings::coded(c.expert, optimizerJson, readOptimizer),
+          policy() && p.repair);
+    visit("/policy_settings", p.external_settings, external());
+    visit("/expert", settings::coded(s, expertJson, readExpert), p.kind == "expert");
+    visit("/time_limit_s", c.time_limit_s, ompl());
+    visit("/shortcut_iterations", c.shortcut_iterations, ompl());
+    visit("/motion_resolution_rad", c.motion_resolution_rad, ompl() || external());
+    visit("/max_step_rad", c.max_step_rad, ompl() || external());
+  }
+
+ private:
+  // The stored forms of the fields that are not plain values.
+  static nlohmann::json labelJson(const PlannerSpec& spec);
+  static void readLabel(const nlohmann::json& j, PlannerSpec& spec);
+  static CheckerKind parseChecker(const std::string& name);
+  static const char* guidanceSpaceName(bool waypoint_space);
+  static bool parseGuidanceSpace(const std::string& name);
+  static nlohmann::json optimizerJson(const expert::ExpertSettings& expert);
+  static void readOptimizer(const nlohmann::json& j, expert::ExpertSettings& expert);
+  static nlohmann::json expertJson(const PlannerSettings& s);
+  static void readExpert(const nlohmann::json& j, PlannerSettings& s);
+};
+
+/// The settings of `spec` that determine its results, as JSON (hashed into eval_runs.config_hash):
+/// PlannerSettings' field list.
 nlohmann::json plannerSettingsJson(const PlannerSpec& spec, const PlannerConfig& config);
+
+/// The spec and settings of a stored planner (eval_runs.settings_json; other keys are ignored);
+/// a setting the JSON lacks keeps its default. Throws fmp::Error "<where>: <path>: ..." for a
+/// value it cannot read, the label's error for a built-in label it cannot parse.
+PlannerSettings readPlannerSettings(const nlohmann::json& j, const std::string& where);
 
 /// Per-worker resources the built-in planners share: the policy is loaded once per worker.
 struct WorkerResources {
