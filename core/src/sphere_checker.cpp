@@ -610,15 +610,37 @@ FMP_INLINE void kernel(const SphereChecker::Model& m, const std::vector<Obstacle
       near[l] = live[l] & (dx * dx + dy * dy + dz * dz < rb * rb ? 1 : 0);
     }
     if (!anyLane<L>(near)) continue;
-    for (int i = a.sphere_begin; i < a.sphere_end; ++i) {
-      const float* si = w.centres.data() + static_cast<size_t>(i) * 3 * L;
-      for (int j = b.sphere_begin; j < b.sphere_end; ++j) {
-        const float* sj = w.centres.data() + static_cast<size_t>(j) * 3 * L;
-        const float rs = m.sphere_r[static_cast<size_t>(i)] + m.sphere_r[static_cast<size_t>(j)];
-        for (int l = 0; l < L; ++l) {
-          const float dx = si[l] - sj[l], dy = si[L + l] - sj[L + l],
-                      dz = si[2 * L + l] - sj[2 * L + l];
-          flag[l] |= near[l] & (dx * dx + dy * dy + dz * dz < rs * rs ? 1 : 0);
+    // Group pairs next (the middle level): only spheres of groups whose bounds meet are paired.
+    const bool one_group = a.group_end - a.group_begin == 1 && b.group_end - b.group_begin == 1;
+    for (int ga = a.group_begin; ga < a.group_end; ++ga) {
+      const SphereGroup& group_a = m.groups[static_cast<size_t>(ga)];
+      const float* gca = w.group_centres.data() + static_cast<size_t>(ga) * 3 * L;
+      for (int gb = b.group_begin; gb < b.group_end; ++gb) {
+        const SphereGroup& group_b = m.groups[static_cast<size_t>(gb)];
+        const int32_t* lanes = near;
+        if (!one_group) {
+          const float* gcb = w.group_centres.data() + static_cast<size_t>(gb) * 3 * L;
+          const float rg = group_a.bound_r + group_b.bound_r;
+          for (int l = 0; l < L; ++l) {
+            const float dx = gca[l] - gcb[l], dy = gca[L + l] - gcb[L + l],
+                        dz = gca[2 * L + l] - gcb[2 * L + l];
+            group_near[l] = near[l] & (dx * dx + dy * dy + dz * dz < rg * rg ? 1 : 0);
+          }
+          if (!anyLane<L>(group_near)) continue;
+          lanes = group_near;
+        }
+        for (int i = group_a.sphere_begin; i < group_a.sphere_end; ++i) {
+          const float* si = w.centres.data() + static_cast<size_t>(i) * 3 * L;
+          for (int j = group_b.sphere_begin; j < group_b.sphere_end; ++j) {
+            const float* sj = w.centres.data() + static_cast<size_t>(j) * 3 * L;
+            const float rs =
+                m.sphere_r[static_cast<size_t>(i)] + m.sphere_r[static_cast<size_t>(j)];
+            for (int l = 0; l < L; ++l) {
+              const float dx = si[l] - sj[l], dy = si[L + l] - sj[L + l],
+                          dz = si[2 * L + l] - sj[2 * L + l];
+              flag[l] |= lanes[l] & (dx * dx + dy * dy + dz * dz < rs * rs ? 1 : 0);
+            }
+          }
         }
       }
     }
