@@ -1,13 +1,16 @@
 // The sphere model's false collisions on a robot's own scenes: the share of Bullet-free random
-// configurations the spheres flag (each costs a Bullet call), for fits of several sizes.
+// configurations the spheres flag (each costs a Bullet call), for fits of several sizes; the
+// false self collisions by body pair and by Bullet's self distance.
 //
 // Usage: sphere_fit_quality DB [CONFIGS_PER_SCENE=2000] [MAX_PER_BODY[:MESH_SPACING_M]...]
 // DB: a shard, suite or imported set; its first robots row is the robot (URDF text and config),
 // every scene of it is a scene. Without MAX_PER_BODY: the stored model (else the default fit),
 // then fits of 16 and 32 spheres per body.
+#include <algorithm>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <map>
 
 #include "fmp/core/collision_world.h"
 #include "fmp/core/rng.h"
@@ -54,6 +57,12 @@ int main(int argc, char** argv) {
       fmp::SphereChecker screen(robot, spheres);
       fmp::CollisionWorld bullet(robot);
       int64_t free = 0, false_collisions = 0, false_self = 0, missed = 0;
+      // False self collisions: by the body pairs the spheres could not clear, and by how far
+      // apart Bullet finds the robot's own pieces (what a tighter fit would have to resolve).
+      std::map<std::string, int64_t> by_pair;
+      const double gap_edges_m[] = {0.002, 0.005, 0.01, 0.02};
+      int64_t by_gap[5] = {0, 0, 0, 0, 0};
+      fmp::CollisionFocus focus;
       for (int64_t id : scenes) {
         const fmp::generator::Scene scene = fmp::generator::loadScene(db, id);
         screen.setObstacles(scene.obstacles);
@@ -64,8 +73,18 @@ int main(int argc, char** argv) {
           const bool hit = bullet.inCollision(q), flagged = screen.inCollision(q);
           free += !hit;
           false_collisions += !hit && flagged;
-          false_self += !hit && flagged && screen.inSelfCollision(q);
           missed += hit && !flagged;
+          if (hit || !flagged || !screen.inSelfCollision(q)) continue;
+          ++false_self;
+          screen.focusAt(q, 0.0, false, true, focus);
+          for (const auto& [a, b] : focus.self_pairs) {
+            ++by_pair[robot.links()[static_cast<size_t>(a)].name + " / " +
+                      robot.links()[static_cast<size_t>(b)].name];
+          }
+          const double gap = bullet.selfDistance(q, 0.05).distance_m;
+          int bin = 0;
+          while (bin < 4 && gap >= gap_edges_m[bin]) ++bin;
+          ++by_gap[bin];
         }
       }
       std::cout << "  "
@@ -80,6 +99,16 @@ int main(int argc, char** argv) {
                 << 100.0 * static_cast<double>(false_self) /
                        static_cast<double>(std::max<int64_t>(free, 1))
                 << " % self), missed collisions " << missed << std::defaultfloat << "\n";
+      if (false_self > 0) {
+        std::cout << "    false self collisions by Bullet's self distance: < 2 mm " << by_gap[0]
+                  << ", 2-5 mm " << by_gap[1] << ", 5-10 mm " << by_gap[2] << ", 10-20 mm "
+                  << by_gap[3] << ", >= 20 mm " << by_gap[4] << "\n";
+        std::vector<std::pair<int64_t, std::string>> pairs;
+        for (const auto& [name, n] : by_pair) pairs.emplace_back(n, name);
+        std::sort(pairs.rbegin(), pairs.rend());
+        for (size_t i = 0; i < std::min<size_t>(pairs.size(), 6); ++i)
+          std::cout << "    " << pairs[i].second << ": " << pairs[i].first << "\n";
+      }
     }
   } catch (const std::exception& e) {
     std::cerr << "sphere_fit_quality: " << e.what() << "\n";
