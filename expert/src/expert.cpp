@@ -271,8 +271,9 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
     os.waypoints = long_seed_k;
     result.seed_raw = long_seed_raw;
     result.seed_simplified = long_seed;
-    if (!optimiseSeed(long_seed, os))
-      result.detail += " (also at K = " + std::to_string(long_seed_k) + ")";
+    // Either way the detail says that the last try was at the step bound's K.
+    optimiseSeed(long_seed, os);
+    result.detail += " (the shortest long seed at K = " + std::to_string(long_seed_k) + ")";
   }
   result.total_s = elapsed();
   return result;

@@ -315,6 +315,7 @@ TEST_F(ExpertFixture, ASeedLongerThanTheWaypointCapStillMeetsTheStepBound) {
   EXPECT_GE(static_cast<int>(r.path.size()),
             stepBoundCount(r.seed_simplified, s.optimizer.max_step_rad, s.optimizer.waypoints));
   EXPECT_GT(static_cast<int>(r.path.size()), s.optimizer.waypoints);
+  EXPECT_NE(r.detail.find("the shortest long seed at K = "), std::string::npos) << r.detail;
   EXPECT_LE(maxStep(r.path), s.optimizer.max_step_rad + 1e-6);
   EXPECT_TRUE(verifyTrajectory(world_, r.path, start_, goal_, s.optimizer.max_step_rad, 0.01).ok);
 }
