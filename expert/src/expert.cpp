@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "fmp/core/error.h"
 #include "fmp/core/hash.h"
@@ -10,17 +11,6 @@
 #include "fmp/core/settings_fields.h"
 
 namespace fmp::expert {
-
-double luby(int i) {
-  if (i < 1) throw Error("luby: index must be >= 1, got " + std::to_string(i));
-  // i = 2^k - 1 ends a block of 2^(k-1); otherwise i repeats the sequence from the block's start.
-  for (;;) {
-    int k = 1;
-    while ((1 << k) - 1 < i) ++k;
-    if ((1 << k) - 1 == i) return static_cast<double>(1 << (k - 1));
-    i -= (1 << (k - 1)) - 1;
-  }
-}
 
 const char* expertStatusName(ExpertStatus status) {
   switch (status) {
@@ -217,12 +207,14 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
   JointPath long_seed, long_seed_raw;
   int long_seed_k = 0;
   result.status = ExpertStatus::SeedFailed;
-  // OMPL tries restart with a fresh seed at time limits that follow the Luby sequence in units
-  // of seed_restart_s (capped at the planner's limit): RRT-Connect's time on one problem is
-  // heavy-tailed (one 7-DOF cage problem: 3 of 12 seeds past 5 s, the others 0.08-4.8 s), so
-  // short restarts find a seed where two 5 s runs did not. A seed found counts against
-  // seed_attempts (the optimiser's tries); planning as a whole keeps the budget it had before
-  // restarts, seed_attempts x the planner's limit, and the problem budget.
+  // OMPL tries restart with a fresh seed at time limits that double from seed_restart_s up to
+  // the planner's limit (then stay there, the schedule without restarts): RRT-Connect's time on
+  // one problem is heavy-tailed (one 7-DOF cage problem: 3 of 12 seeds past 5 s, the others
+  // 0.08-4.8 s), so short tries find a seed where two 5 s runs did not, and doubling (rather
+  // than a Luby sequence) still reaches a long try early in a 10 s budget for a problem whose
+  // tree must grow for seconds. A seed found counts against seed_attempts (the optimiser's
+  // tries); planning as a whole keeps the budget it had before restarts, seed_attempts x the
+  // planner's limit, and the problem budget.
   const double plan_budget_s = settings.seed_attempts * settings.planner.time_limit_s;
   double planning_s = 0;
   int optimised = 0;
@@ -238,8 +230,10 @@ ExpertResult solveExpert(CollisionWorld& judge, CollisionChecker& world,
     PlannerSettings ps = settings.planner;
     ps.seed = deriveSeed(problem_seed, {static_cast<uint64_t>(attempt)});
     ps.time_limit_s = std::min({ps.time_limit_s, left, plan_budget_s - planning_s});
-    if (settings.seed_restart_s > 0)
-      ps.time_limit_s = std::min(ps.time_limit_s, settings.seed_restart_s * luby(attempt + 1));
+    if (settings.seed_restart_s > 0) {
+      ps.time_limit_s = std::min(ps.time_limit_s,
+                                 settings.seed_restart_s * std::ldexp(1.0, std::min(attempt, 30)));
+    }
     const auto tp = std::chrono::steady_clock::now();
     const PlanResult plan = planPath(world, start, goal, ps);
     planning_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();

@@ -355,18 +355,12 @@ TEST_F(ExpertFixture, SeedFallbackStoresTheSeedWhenTheOptimiserCannotMeetItsCons
   EXPECT_NE(solveExpert(world_, screen, start_, goal_, s, 7).status, ExpertStatus::Success);
 }
 
-TEST(Luby, IsTheRestartSequence) {
-  const double expected[] = {1, 1, 2, 1, 1, 2, 4, 1, 1, 2, 1, 1, 2, 4, 8, 1};
-  for (int i = 1; i <= 16; ++i) EXPECT_EQ(luby(i), expected[i - 1]) << "i = " << i;
-  EXPECT_THROW(luby(0), Error);
-}
-
 TEST_F(ExpertFixture, OmplTriesRestartWithAFreshSeedWithinThePlanningBudget) {
   seedOmpl(1);
   ExpertSettings s;
   s.optimizer.max_cpu_s = 60;
   s.problem_timeout_s = 120;
-  // Tries of 1 µs x luby(i) find no path through the wall until the schedule has grown (the
+  // Tries of 1 µs x 2^i find no path through the wall until the schedule has grown (the
   // seed takes tens of µs here): the seed is still found, after restarts.
   s.seed_restart_s = 1e-6;
   const ExpertResult r = solveExpert(world_, start_, goal_, s, 7);

@@ -24,9 +24,9 @@ struct ExpertSettings {
   /// whose travel needs more than optimizer.waypoints to meet the step bound (stepBoundCount) is
   /// optimised once more at the K it needs.
   int seed_attempts{3};
-  /// OMPL tries restart with a fresh seed after seed_restart_s × luby(try) (1, 1, 2, 1, 1, 2, 4,
-  /// ...), each at most planner.time_limit_s, all together at most seed_attempts ×
-  /// planner.time_limit_s (0 = one try of planner.time_limit_s per attempt, no restarts).
+  /// OMPL tries restart with a fresh seed after seed_restart_s × 2^try (0.5, 1, 2, 4 s), each at
+  /// most planner.time_limit_s, all together at most seed_attempts × planner.time_limit_s (0 = one
+  /// try of planner.time_limit_s per attempt, no restarts).
   double seed_restart_s{0.5};
   double problem_timeout_s{10.0};  ///< whole problem budget (planning + optimisation)
   double verify_resolution_rad{0.01};
@@ -94,10 +94,6 @@ enum class ExpertStatus {
   Timeout,
   Error
 };
-
-/// The Luby sequence 1, 1, 2, 1, 1, 2, 4, 1, 1, 2, ... at i >= 1 (the restart schedule of
-/// ExpertSettings::seed_restart_s); throws fmp::Error for i < 1.
-double luby(int i);
 
 /// "success", "seed_failed", "optimizer_failed", "verification_failed", "timeout", "error".
 const char* expertStatusName(ExpertStatus status);
