@@ -362,11 +362,12 @@ struct Goal {
   std::string target;
 };
 
-/// One goal in a weighted-random target region, or none (reason counted).
+/// One goal in a weighted-random target region, or none (reason counted); IK starts from
+/// `neutral`.
 std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene,
-                               const RobotModel& robot, CollisionWorld& world,
-                               CollisionChecker* screen, Rng& rng, Rejections& rejections,
-                               const std::string& exclude) {
+                               const RobotModel& robot, const Eigen::VectorXd& neutral,
+                               CollisionWorld& world, CollisionChecker* screen, Rng& rng,
+                               Rejections& rejections, const std::string& exclude) {
   std::vector<const TargetRegion*> regions;
   double total = 0;
   for (const TargetRegion& r : scene.targets) {
@@ -396,11 +397,7 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene,
   const Eigen::Isometry3d pose = targetPose(*region, point, rng);
   IkSettings ik;
   ik.restarts = spec.problems.ik_attempts;
-  Eigen::VectorXd seed = robot.neutralConfiguration();
-  if (static_cast<int>(spec.problems.neutral_q.size()) == robot.dof()) {
-    seed = Eigen::Map<const Eigen::VectorXd>(spec.problems.neutral_q.data(), robot.dof());
-  }
-  const IkResult result = solveIk(robot, pose, seed, rng, ik);
+  const IkResult result = solveIk(robot, pose, neutral, rng, ik);
   if (result.status != IkStatus::Solved) {
     ++rejections["goal:" + region->id + ":ik_failed"];
     return std::nullopt;
@@ -415,6 +412,27 @@ std::optional<Goal> sampleGoal(const Spec& spec, const AssembledScene& scene,
 
 }  // namespace
 
+Eigen::VectorXd neutralStart(const Spec& spec, const RobotModel& robot) {
+  const std::vector<double>& given = spec.problems.neutral_q;
+  if (!given.empty() && static_cast<int>(given.size()) != robot.dof()) {
+    throw Error(spec.path + ": /problems/neutral_q: expected " + std::to_string(robot.dof()) +
+                " joint values for robot '" + robot.name() + "', got " +
+                std::to_string(given.size()));
+  }
+  const std::map<std::string, Eigen::VectorXd>& named = robot.namedStates();
+  const bool has_named = named.count("ready") > 0 || named.count("home") > 0;
+  const std::vector<double>* values = nullptr;
+  if (!given.empty()) {
+    values = &given;
+  } else if (!has_named && robot.dof() == static_cast<int>(kUr5eNeutralQ.size())) {
+    values = &kUr5eNeutralQ;
+  } else {
+    return robot.neutralConfiguration();
+  }
+  const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(values->data(), robot.dof());
+  return q.cwiseMax(robot.lowerLimits()).cwiseMin(robot.upperLimits());
+}
+
 std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene,
                                     const RobotModel& robot, CollisionWorld& world, uint64_t seed,
                                     const ProblemSettings& settings, Rejections& rejections,
@@ -422,18 +440,14 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
   Rng rng(seed);
   world.setObstacles(scene.scene.obstacles);
   if (screen != nullptr) screen->setObstacles(scene.scene.obstacles);
-  Eigen::VectorXd neutral = robot.neutralConfiguration();
-  if (static_cast<int>(spec.problems.neutral_q.size()) == robot.dof()) {
-    neutral = Eigen::Map<const Eigen::VectorXd>(spec.problems.neutral_q.data(), robot.dof());
-    neutral = neutral.cwiseMax(robot.lowerLimits()).cwiseMin(robot.upperLimits());
-  }
+  const Eigen::VectorXd neutral = neutralStart(spec, robot);
   const bool neutral_free = configurationFree(world, screen, neutral, spec.problems.clearance_m);
   std::vector<Problem> problems;
   const int budget = settings.count * settings.tries_per_problem;
   for (int attempt = 0; attempt < budget && static_cast<int>(problems.size()) < settings.count;
        ++attempt) {
     const std::optional<Goal> goal =
-        sampleGoal(spec, scene, robot, world, screen, rng, rejections, "");
+        sampleGoal(spec, scene, robot, neutral, world, screen, rng, rejections, "");
     if (!goal) continue;
     const double total = spec.problems.start_neutral + spec.problems.start_target;
     const bool from_neutral = uniform01(rng) * total < spec.problems.start_neutral;
@@ -447,7 +461,7 @@ std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scen
       p.start_kind = "neutral";
     } else {
       const std::optional<Goal> start =
-          sampleGoal(spec, scene, robot, world, screen, rng, rejections, goal->target);
+          sampleGoal(spec, scene, robot, neutral, world, screen, rng, rejections, goal->target);
       if (!start) {
         ++rejections["start:target:failed"];
         continue;

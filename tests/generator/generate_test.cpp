@@ -220,6 +220,69 @@ TEST(SampleProblems, TheSphereScreenChangesNothingButSpeed) {
   }
 }
 
+/// fmp's Panda (robots/panda: URDF, SRDF-derived config with the named state `ready`).
+const RobotModel& panda() {
+  static const RobotModel robot =
+      RobotModel::fromUrdfFile(std::string(FMP_SOURCE_DIR) + "/robots/panda/panda.urdf");
+  return robot;
+}
+
+Eigen::VectorXd pandaReady() {
+  Eigen::VectorXd q(7);
+  q << 0, -0.785, 0, -2.356, 0, 1.571, 0.785;  // robots/panda/panda.srdf
+  return q;
+}
+
+TEST(NeutralStart, TheRobotsReadyStateElseTheUr5ePoseElseTheSpecs) {
+  Spec spec = loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/tabletop.json");
+  ASSERT_TRUE(spec.problems.neutral_q.empty());
+  // The Panda's config has `ready` (from its SRDF): that is the start, not a UR5e constant.
+  EXPECT_EQ(neutralStart(spec, panda()), pandaReady());
+  // The UR5e's config has no named state: the pose every UR5e suite and dataset was made with.
+  const Eigen::VectorXd ur5e_neutral = neutralStart(spec, ur5e());
+  ASSERT_EQ(ur5e_neutral.size(), 6);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(ur5e_neutral[i], kUr5eNeutralQ[static_cast<size_t>(i)]);
+  // A spec's own pose wins (moved into the limits), and is refused for a robot of another size.
+  spec.problems.neutral_q = {0.1, -1.0, 1.0, -1.0, -1.0, 9.0};
+  const Eigen::VectorXd given = neutralStart(spec, ur5e());
+  EXPECT_EQ(given[1], -1.0);
+  EXPECT_EQ(given[5], ur5e().upperLimits()[5]);
+  const std::string message = fmp::test::errorMessage([&] { neutralStart(spec, panda()); });
+  EXPECT_TRUE(fmp::test::hasSubstr(message, "tabletop.json: /problems/neutral_q: expected 7"));
+  EXPECT_TRUE(fmp::test::hasSubstr(message, "got 6"));
+}
+
+TEST(SampleProblems, APandaProblemFromAHeldoutSpecStartsAtReadyAndReachesItsGoal) {
+  Spec spec = loadSpec(std::string(FMP_SOURCE_DIR) + "/scenes/heldout/tabletop.json");
+  spec.problems.start_neutral = 1.0;  // every start is the neutral one (the spec mixes in 0.3)
+  spec.problems.start_target = 0.0;
+  SceneSettings settings;
+  settings.points = 64;
+  const AssembledScene scene = assembleScene(spec, 11, settings);
+  CollisionWorld world(panda());
+  SphereChecker screen(panda());
+  ProblemSettings ps;
+  ps.count = 6;
+  Rejections rejections;
+  const std::vector<Problem> problems =
+      sampleProblems(spec, scene, panda(), world, 3, ps, rejections, &screen);
+  ASSERT_EQ(problems.size(), 6u);
+  EXPECT_EQ(rejections.count("start:neutral:in_collision"), 0u);
+  KinematicsData data(panda());
+  CollisionWorld judge(panda());
+  judge.setObstacles(scene.scene.obstacles);
+  for (const Problem& p : problems) {
+    EXPECT_EQ(p.start_kind, "neutral");
+    EXPECT_EQ(p.start, pandaReady());
+    forwardKinematics(panda(), data, p.goal);
+    EXPECT_LT((endEffectorPose(panda(), data).translation() - p.goal_pose.translation()).norm(),
+              1e-3);
+    EXPECT_FALSE(judge.inCollision(p.start));
+    EXPECT_FALSE(judge.inCollision(p.goal));
+    EXPECT_GE(judge.sceneDistance(p.goal, 0.05).distance_m, spec.problems.clearance_m);
+  }
+}
+
 TEST(GenerateSettingsFields, EverySettingRoundTripsAndTheJobFieldsAreNotSettings) {
   GenerateSettings s;
   s.problems_per_scene = 7;

@@ -72,12 +72,20 @@ struct ProblemSettings {
   double check_resolution_rad{0.01};  ///< straight-line triviality check step
 };
 
+/// The neutral start (and IK seed) of `spec`'s problems for `robot`, moved into its limits:
+/// the spec's `problems.neutral_q` when it gives one, else the robot config's named state
+/// `ready` (else `home`, an SRDF's group states), else kUr5eNeutralQ for a 6-joint robot,
+/// else all zeros moved into the limits (RobotModel::neutralConfiguration). Throws fmp::Error
+/// naming the spec, the field and both sizes when the spec's neutral_q does not have the
+/// robot's joint count.
+Eigen::VectorXd neutralStart(const Spec& spec, const RobotModel& robot);
+
 /// Samples start/goal problems in an assembled scene (robot, scene ids and split left for the
 /// caller). Goals: poses in target regions, IK with restarts, free of collision with the spec's
-/// clearance. Starts: the neutral pose or another target's goal. Rejections are counted.
-/// With `screen` (a conservative checker such as the sphere model), a configuration or segment
-/// the screen calls free is accepted without Bullet and everything else goes to Bullet, so the
-/// problems are exactly those of Bullet alone, found faster. The screen's scene is set here.
+/// clearance. Starts: the neutral pose (neutralStart) or another target's goal. Rejections are
+/// counted. With `screen` (a conservative checker such as the sphere model), a configuration or
+/// segment the screen calls free is accepted without Bullet and everything else goes to Bullet, so
+/// the problems are exactly those of Bullet alone, found faster. The screen's scene is set here.
 std::vector<Problem> sampleProblems(const Spec& spec, const AssembledScene& scene,
                                     const RobotModel& robot, CollisionWorld& world, uint64_t seed,
                                     const ProblemSettings& settings, Rejections& rejections,

@@ -65,10 +65,17 @@ struct TargetSpec {
   double weight{1.0};
 };
 
+/// The UR5e's neutral pose (rad), what every spec's `neutral_q` defaulted to before robot
+/// configs carried named states: the neutral start of a 6-joint robot without `ready` or `home`
+/// (neutralStart), so the UR5e's suites and datasets stay as they were.
+inline const std::vector<double> kUr5eNeutralQ{0, -1.571, 1.571, -1.571, -1.571, 0};
+
 struct ProblemMix {
   double start_neutral{0.3};
   double start_target{0.7};
-  std::vector<double> neutral_q{0, -1.571, 1.571, -1.571, -1.571, 0};
+  /// The spec's neutral pose (rad); empty when the spec gives none, and the robot's own is used
+  /// (neutralStart in generate.h).
+  std::vector<double> neutral_q;
   bool keep_trivial{false};
   double clearance_m{0.01};
   int ik_attempts{30};
