@@ -112,6 +112,8 @@ nlohmann::json toJson(const Finished& f) {
       {"path", jointPathToJson(f.output.path)},
       {"candidates_checked", f.output.candidates_checked},
       {"configurations_checked", f.output.configurations_checked},
+      {"screen_check_s", f.output.screen_check_s},
+      {"screen_rejected", f.output.screen_rejected},
       {"details", f.output.details},
       {"measured", f.measured},
       {"first_contact", contactJson(m.first_contact)},
@@ -133,6 +135,8 @@ Finished finishedFromJson(const nlohmann::json& j) {
   f.output.path = jointPathFromJson(j.at("path"));
   f.output.candidates_checked = j.at("candidates_checked").get<int>();
   f.output.configurations_checked = j.at("configurations_checked").get<int64_t>();
+  f.output.screen_check_s = j.at("screen_check_s").get<double>();
+  f.output.screen_rejected = j.at("screen_rejected").get<int>();
   f.output.details = j.at("details");
   f.measured = j.at("measured").get<bool>();
   f.metrics.first_contact = contactFromJson(j.value("first_contact", nlohmann::json()));
@@ -722,7 +726,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
         timed.deadline = Deadline::after(settings.task_timeout_s, start);
         f.output = planner->plan(timed, task_world);
         f.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
-                   f.output.details.value("screen_check_s", 0.0);
+                   f.output.screen_check_s;
         if (f.output.outcome == PlanOutcome::Path && !f.output.path.empty()) {
           f.metrics =
               measurePath(world, f.output.path, task.goal_pose, settings.metrics, &task.goal);
@@ -772,7 +776,7 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
       if (pr.eval_run_id == run.id && pr.diversity == run.diversity) {
         ++pr.processed;
         ++pr.by_status[taskStatusName(f.status)];
-        pr.screen_rejected += f.output.details.value("screen_rejected", 0);
+        pr.screen_rejected += f.output.screen_rejected;
       }
     }
     if (progress) progress({done, static_cast<int>(jobs.size()), successes, run.label});

@@ -190,8 +190,10 @@ class OmplPlanner : public Planner {
           accepted = world.judge.segmentFree(r.simplified[i - 1], r.simplified[i],
                                              s.motion_resolution_rad);
         }
-        out.details["screen_rejected"] = accepted ? 0 : 1;
-        out.details["screen_check_s"] = secondsSince(tc);
+        out.screen_rejected = accepted ? 0 : 1;
+        out.screen_check_s = secondsSince(tc);
+        out.details["screen_rejected"] = out.screen_rejected;
+        out.details["screen_check_s"] = out.screen_check_s;
       }
       out.path = interpolateToMaxStep(r.simplified, config_.max_step_rad);
     } else if (r.status == expert::PlanStatus::Timeout) {
@@ -227,6 +229,7 @@ class ExpertPlanner : public Planner {
                    {"optimize_s", r.optimize_s},
                    {"verify_s", r.verify_s},
                    {"screen_rejected", r.screen_rejected}};
+    out.screen_rejected = r.screen_rejected;
     switch (r.status) {
       case expert::ExpertStatus::Success:
         out.outcome = PlanOutcome::Path;
