@@ -39,3 +39,9 @@ set_tests_properties(cli_plan_cloud PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_robot_setup
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/robot_setup_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_robot_setup PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_panda_pipeline
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/panda_pipeline_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_panda_pipeline PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_heldout_hash
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/heldout_hash_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_heldout_hash PROPERTIES LABELS "unit" TIMEOUT 120)
