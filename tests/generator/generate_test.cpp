@@ -446,7 +446,9 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
   }
 }
 
-TEST(GenerateShard, EveryShippedFamilyYieldsProblems) {
+/// Generates one scene of every shipped spec (training and held-out) for `robot`; returns how
+/// many families there were.
+int generateEveryShippedFamily(const RobotModel& robot, int problems_per_scene) {
   TempDir dir;
   int families = 0;
   for (const char* folder : {"specs", "heldout"}) {
@@ -456,18 +458,29 @@ TEST(GenerateShard, EveryShippedFamilyYieldsProblems) {
       GenerateSettings s;
       s.spec_path = entry.path().string();
       s.scenes = 1;
-      s.problems_per_scene = 2;
+      s.problems_per_scene = problems_per_scene;
       s.seed = 5;
       s.scene.points = 128;
       s.split = std::string(folder) == "heldout" ? "heldout" : "train";
       s.out = dir.file(entry.path().stem().string() + ".db");
-      const GenerateReport r = generateShard(s, ur5e());
+      const GenerateReport r = generateShard(s, robot);
       EXPECT_EQ(r.scenes_written, 1) << s.spec_path;
       EXPECT_GE(r.problems_written, 1) << s.spec_path;
+      EXPECT_EQ(r.rejections.count("start:neutral:in_collision"), 0u) << s.spec_path;
       ++families;
     }
   }
-  EXPECT_GE(families, 16);
+  return families;
+}
+
+TEST(GenerateShard, EveryShippedFamilyYieldsProblems) {
+  EXPECT_GE(generateEveryShippedFamily(ur5e(), 2), 16);
+}
+
+TEST(GenerateShard, EveryShippedFamilyYieldsPandaProblems) {
+  // The specs are in metres, written for the UR5e; the Panda (7 joints, its SRDF's ready as the
+  // neutral start) must find problems in every family too, its neutral start never in collision.
+  EXPECT_GE(generateEveryShippedFamily(panda(), 2), 16);
 }
 
 }  // namespace
