@@ -17,6 +17,7 @@
 #include "fmp/policy/policy.h"
 #include "fmp/policy/train.h"
 #include "parse.h"
+#include "stored_robot.h"
 
 namespace fmp::cli {
 
@@ -24,7 +25,7 @@ namespace {
 
 void addTrain(CLI::App& app, Action& action) {
   auto s = std::make_shared<policy::TrainSettings>();
-  auto urdf = std::make_shared<std::string>(FMP_DEFAULT_URDF);
+  auto urdf = std::make_shared<std::string>();
   auto model_file = std::make_shared<std::string>();
   auto no_resume = std::make_shared<bool>(false);
   auto small = std::make_shared<bool>(false);
@@ -117,7 +118,9 @@ void addTrain(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--probe-planners", *probe_planners, "fmp planners of the probe, comma-separated")
       ->capture_default_str();
-  cmd->add_option("--urdf", *urdf, "Robot URDF (the dataset's robot)");
+  cmd->add_option("--urdf", *urdf,
+                  "Robot URDF (default: the robot the dataset's problems were made for, as "
+                  "stored with them)");
   cmd->callback([&action, s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
     action = [s, urdf, model_file, no_resume, small, probe_suite, probe_planners] {
       if (*small) {
@@ -136,7 +139,7 @@ void addTrain(CLI::App& app, Action& action) {
         s->model = policy::ModelConfig::fromJson(merged, *model_file);
       }
       s->resume = !*no_resume;
-      const RobotModel robot = RobotModel::fromUrdfFile(*urdf);
+      const RobotModel robot = robotFor(*urdf, s->db_path);
       if (!probe_suite->empty()) {
         if (s->probe_every <= 0) s->probe_every = s->steps;
         std::vector<evaluator::PlannerSpec> specs;
@@ -201,7 +204,7 @@ void addTrain(CLI::App& app, Action& action) {
 }
 
 struct PlanOptions {
-  std::string model, db, cloud, start, goal, out, urdf{FMP_DEFAULT_URDF}, device{"cpu"};
+  std::string model, db, cloud, start, goal, out, urdf, device{"cpu"};
   int64_t problem{0};
   evaluator::CloudPlanSettings cloud_plan;  ///< its `sample` serves the --db mode too
   int threads{1};
@@ -210,7 +213,7 @@ struct PlanOptions {
 /// --db/--problem: the N candidates for a stored problem, summarised, optionally as JSON.
 int planStoredProblem(const PlanOptions& o) {
   const policy::SampleSettings& sample = o.cloud_plan.sample;
-  const RobotModel robot = RobotModel::fromUrdfFile(o.urdf);
+  const RobotModel robot = robotFor(o.urdf, o.db);
   db::Database db = db::Database::open(o.db, db::OpenMode::ReadOnly);
   const generator::Problem problem = generator::loadProblem(db, o.problem);
   const generator::Scene scene = generator::loadScene(db, problem.scene_id);
@@ -272,7 +275,7 @@ int planStoredProblem(const PlanOptions& o) {
 
 /// --cloud: the robot's points removed, N candidates, best-of-N, the chosen path to --out.
 int planOnSensorCloud(const PlanOptions& o) {
-  const RobotModel robot = RobotModel::fromUrdfFile(o.urdf);
+  const RobotModel robot = RobotModel::fromUrdfFile(o.urdf.empty() ? FMP_DEFAULT_URDF : o.urdf);
   const size_t dof = static_cast<size_t>(robot.dof());
   const std::vector<double> start = parseNumbers("--start", o.start, dof);
   const std::vector<double> goal = parseNumbers("--goal", o.goal, dof);
@@ -363,7 +366,9 @@ void addPlan(CLI::App& app, Action& action) {
                   "Matrix-product threads (0 = all cores; 1 measured fastest for sampling here)")
       ->capture_default_str();
   cmd->add_option("--device", o->device, "cpu or cuda")->capture_default_str();
-  cmd->add_option("--urdf", o->urdf, "Robot URDF");
+  cmd->add_option("--urdf", o->urdf,
+                  "Robot URDF (default: with --db, the robot stored with the problem; with "
+                  "--cloud, fmp's UR5e)");
   cmd->callback([&action, o, db, cloud] {
     if (db->count() == 0 && cloud->count() == 0)
       throw CLI::RequiredError(

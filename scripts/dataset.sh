@@ -3,7 +3,7 @@
 # few problems per scene, a validation split by scene, progress with ETA, resumable.
 # Usage: scripts/dataset.sh [--out DIR] [--scenes N] [--val-scenes V] [--problems M]
 #          [--shards S] [--workers W] [--seed X] [--timeout T] [--families "f1 f2 ..."]
-#          [--fmp PATH] [--no-expert] [-- extra fmp expert flags]
+#          [--robot NAME | --urdf PATH] [--fmp PATH] [--no-expert] [-- extra fmp expert flags]
 #   --out DIR         where everything goes (default work/dataset): shards/, logs/, dataset.db,
 #                     dataset.json (the settings and code version of the run)
 #   --scenes N        training scenes per family (default 185: 12 families -> 2,220 scenes;
@@ -17,6 +17,9 @@
 #                     validation shards with X + 1000 f + 500 + k (default 20000)
 #   --timeout T       fmp expert --timeout per problem, seconds (default 5)
 #   --families "..."  training spec names of scenes/specs/ (default: all of them)
+#   --robot NAME      a robot fmp ships, robots/NAME/NAME.urdf with its config (e.g. panda)
+#   --urdf PATH       any robot URDF (its <name>.fmp.json config beside it, if any; default: fmp's
+#                     UR5e). The shards store the robot; fmp expert and fmp train read it there
 #   --fmp PATH        the fmp binary (default build/cli/fmp)
 #   --no-expert       generate the shards only
 #   -- ...            passed to every fmp expert call
@@ -39,6 +42,7 @@ SEED=20000
 TIMEOUT=5
 FAMILIES=""
 FMP=build/cli/fmp
+URDF=""
 EXPERT=1
 EXTRA=()
 die() { echo "dataset.sh: $*" >&2; exit 2; }
@@ -54,6 +58,10 @@ while [[ $# -gt 0 ]]; do
     --timeout) TIMEOUT=$2; shift 2 ;;
     --families) FAMILIES=$2; shift 2 ;;
     --fmp) FMP=$2; shift 2 ;;
+    --robot)
+      [[ -f robots/$2/$2.urdf ]] || die "--robot '$2': no robots/$2/$2.urdf (robots fmp ships: $(ls robots | tr '\n' ' '))"
+      URDF=robots/$2/$2.urdf; shift 2 ;;
+    --urdf) URDF=$2; shift 2 ;;
     --no-expert) EXPERT=0; shift ;;
     --) shift; EXTRA=("$@"); break ;;
     -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
@@ -67,6 +75,10 @@ done
 ((SHARDS <= SCENES)) || die "--shards ($SHARDS) must not exceed --scenes ($SCENES)"
 [[ -x $FMP ]] || die "--fmp '$FMP' is not an executable (build first: bash scripts/setup.sh)"
 FMP=$(realpath "$FMP")
+if [[ -n $URDF ]]; then
+  [[ -f $URDF ]] || die "--urdf '$URDF': no such file"
+  URDF=$(realpath --relative-base="$ROOT" "$URDF")  # inside the tree: relative, so a clone resumes
+fi
 command -v sqlite3 >/dev/null || die "sqlite3 is needed for progress (apt-get install sqlite3, or run scripts/setup.sh)"
 if [[ -z $FAMILIES ]]; then
   FAMILIES=$(for f in scenes/specs/*.json; do basename "$f" .json; done | tr '\n' ' ')
@@ -79,8 +91,9 @@ for f in "${families[@]}"; do "$FMP" -q spec validate "scenes/specs/$f.json" >/d
 
 mkdir -p "$OUT/shards" "$OUT/logs"
 OUT=$(realpath "$OUT")
-settings=$(printf '{"families":"%s","scenes":%d,"val_scenes":%d,"problems":%d,"shards":%d,"seed":%d,"timeout":%s,"expert_args":"%s"}' \
-  "${families[*]}" "$SCENES" "$VAL_SCENES" "$PROBLEMS" "$SHARDS" "$SEED" "$TIMEOUT" "${EXTRA[*]:-}")
+settings=$(printf '{"families":"%s","scenes":%d,"val_scenes":%d,"problems":%d,"shards":%d,"seed":%d,"timeout":%s,"expert_args":"%s"%s}' \
+  "${families[*]}" "$SCENES" "$VAL_SCENES" "$PROBLEMS" "$SHARDS" "$SEED" "$TIMEOUT" "${EXTRA[*]:-}" \
+  "${URDF:+,\"urdf\":\"$URDF\"}")  # fmp's UR5e writes no urdf key: older runs still resume
 if [[ -f $OUT/settings.json ]]; then
   [[ $(cat "$OUT/settings.json") == "$settings" ]] || die "$OUT was made with other settings:
   there: $(cat "$OUT/settings.json")
@@ -153,7 +166,9 @@ run_stage() {  # $1 = generate|expert
     source scripts/slurm/lib.sh
     fmp_shard_state "$db" "$scenes" "$STAGE" >/dev/null && exit 0
     if [[ $STAGE == generate ]]; then
-      "$FMP" -q generate --spec "$spec" --scenes "$scenes" --problems-per-scene "$PROBLEMS" --seed "$seed" --split "$split" --out "$db" >>"$log" 2>&1
+      robot=()
+      [[ -n $URDF ]] && robot=(--urdf "$URDF")
+      "$FMP" -q generate --spec "$spec" --scenes "$scenes" --problems-per-scene "$PROBLEMS" --seed "$seed" --split "$split" "${robot[@]}" --out "$db" >>"$log" 2>&1
     else
       "$FMP" -q expert --db "$db" --workers 1 --timeout "$TIMEOUT" "${extra[@]}" >>"$log" 2>&1
     fi || { echo "dataset.sh: $STAGE failed on $db (see $log)" >&2; exit 1; }  # xargs goes on with the next shard
@@ -161,7 +176,7 @@ run_stage() {  # $1 = generate|expert
   return $rc
 }
 EXPERT_EXTRA="${EXTRA[*]:-}"
-export OUT FMP PROBLEMS TIMEOUT EXPERT_EXTRA
+export OUT FMP PROBLEMS TIMEOUT EXPERT_EXTRA URDF
 
 stage_start=$SECONDS
 echo "== generate: $total_scenes scenes (resumes: stored scenes are skipped) =="

@@ -45,3 +45,6 @@ set_tests_properties(cli_panda_pipeline PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_heldout_hash
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/heldout_hash_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_heldout_hash PROPERTIES LABELS "unit" TIMEOUT 120)
+add_test(NAME cli_panda_policy
+         COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/panda_policy_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_panda_policy PROPERTIES LABELS "unit" TIMEOUT 300)
