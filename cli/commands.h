@@ -16,6 +16,13 @@ void addWorkerOptions(CLI::App& cmd, int& workers, std::string& isolation, doubl
                       const std::string& item, const std::string& budget_flag,
                       const std::string& zero_means = "");
 
+/// `robots/NAME/NAME.urdf` of the source tree for a robot fmp ships; throws fmp::Error listing
+/// the shipped robots otherwise.
+std::string shippedRobotUrdf(const std::string& name);
+/// Adds `--robot NAME` (a shipped robot, `shippedRobotUrdf`) beside the command's `--urdf`
+/// option, which it sets and excludes.
+void addRobotNameOption(CLI::App& cmd, CLI::Option* urdf_option, std::string& urdf);
+
 /// Adds `fmp robot ...`; sets `action` when one of its subcommands is chosen.
 void addRobotCommands(CLI::App& app, Action& action);
 /// Adds `fmp db ...`.

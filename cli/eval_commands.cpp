@@ -65,9 +65,12 @@ void addSuiteCommand(CLI::App& app, Action& action) {
                 "Make the suite from problems already in --out (e.g. fmp import moveit)");
   cmd->add_option("--split", s->split, "With --existing: the problems' split")
       ->capture_default_str();
-  cmd->add_option(
-      "--urdf", *urdf,
-      "Robot URDF (default: fmp's UR5e; with --existing, the robot the problems store)");
+  addRobotNameOption(
+      *cmd,
+      cmd->add_option(
+          "--urdf", *urdf,
+          "Robot URDF (default: fmp's UR5e; with --existing, the robot the problems store)"),
+      *urdf);
   cmd->callback([&action, s, urdf, families] {
     action = [s, urdf, families] {
       if (!families->empty()) {

@@ -55,7 +55,8 @@ void addGenerateCommands(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--camera-target", *look, "Point the depth camera looks at x,y,z")
       ->capture_default_str();
-  cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e)");
+  addRobotNameOption(*cmd, cmd->add_option("--urdf", *urdf, "Robot URDF (default: fmp's UR5e)"),
+                     *urdf);
   cmd->add_option("--placement-tries", s->scene.placement_tries,
                   "Rejection-sampling tries per object")
       ->capture_default_str();

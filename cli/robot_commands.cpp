@@ -40,7 +40,9 @@ struct RobotArgs {
 };
 
 void addRobotOptions(CLI::App* cmd, RobotArgs& args) {
-  cmd->add_option("--urdf", args.urdf, "Robot URDF file (default: fmp's own UR5e)");
+  addRobotNameOption(
+      *cmd, cmd->add_option("--urdf", args.urdf, "Robot URDF file (default: fmp's own UR5e)"),
+      args.urdf);
   cmd->add_option("--package-path", args.package_paths,
                   "Directory searched for package:// mesh URIs (repeatable)");
   cmd->add_option("--base-link", args.base_link,

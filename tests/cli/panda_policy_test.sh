@@ -16,6 +16,15 @@ dataset() {
     --problems 3 --shards 1 --workers 1 --out "$dir/ds" "$@"
 }
 
+# --robot NAME names a shipped robot wherever --urdf is taken.
+"$FMP" robot info --robot panda >"$dir/info" 2>&1 || fail "robot info --robot panda: $(cat "$dir/info")"
+grep -q "dof 7, base panda_link0" "$dir/info" || fail "robot info --robot panda: $(head -n 3 "$dir/info")"
+if "$FMP" robot info --robot nobot >"$dir/info" 2>&1; then fail "--robot nobot was accepted"; fi
+grep -q "not a robot fmp ships (.*panda, ur5e)" "$dir/info" || fail "--robot nobot: $(cat "$dir/info")"
+if "$FMP" generate --robot panda --urdf x.urdf --spec s --out o >"$dir/info" 2>&1; then
+  fail "--robot with --urdf was accepted"
+fi
+
 dataset --robot panda >"$dir/out" 2>&1 || fail "dataset.sh --robot panda failed: $(tail -n 5 "$dir/out")"
 db=$dir/ds/dataset.db
 [[ $(query "$db" "SELECT group_concat(name || ' ' || dof) FROM robots") == "panda 7" ]] ||
