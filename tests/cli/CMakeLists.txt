@@ -39,12 +39,18 @@ set_tests_properties(cli_plan_cloud PROPERTIES LABELS "unit" TIMEOUT 120)
 add_test(NAME cli_robot_setup
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/robot_setup_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_robot_setup PROPERTIES LABELS "unit" TIMEOUT 120)
+# The Panda's IK-heavy generation and the expert run 10-15x slower under the sanitizers.
+if(FMP_SANITIZE)
+  set(FMP_PANDA_TEST_TIMEOUT 900)
+else()
+  set(FMP_PANDA_TEST_TIMEOUT 300)
+endif()
 add_test(NAME cli_panda_pipeline
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/panda_pipeline_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_panda_pipeline PROPERTIES LABELS "unit" TIMEOUT 120)
+set_tests_properties(cli_panda_pipeline PROPERTIES LABELS "unit" TIMEOUT ${FMP_PANDA_TEST_TIMEOUT})
 add_test(NAME cli_heldout_hash
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/heldout_hash_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_heldout_hash PROPERTIES LABELS "unit" TIMEOUT 120)
+set_tests_properties(cli_heldout_hash PROPERTIES LABELS "unit" TIMEOUT ${FMP_PANDA_TEST_TIMEOUT})
 add_test(NAME cli_panda_policy
          COMMAND ${FMP_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/panda_policy_test.sh $<TARGET_FILE:fmp> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_panda_policy PROPERTIES LABELS "unit" TIMEOUT 300)
+set_tests_properties(cli_panda_policy PROPERTIES LABELS "unit" TIMEOUT ${FMP_PANDA_TEST_TIMEOUT})
