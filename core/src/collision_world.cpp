@@ -384,17 +384,13 @@ struct CollisionWorld::Impl {
                           elements[b].shape->core_margin, element_tf[b], need_depth);
   }
 
-  /// The index of a pair in `axis_cache`, which is sized for the current elements and obstacles.
-  size_t selfAxis(int i, int j) {
+  /// A pair's slot in `axis_cache` (sized here for the current elements and obstacles): self
+  /// pairs (i < j) at i * elements + j, scene pairs (i, obstacle j) after them.
+  size_t axisSlot(size_t i, size_t j, bool scene) {
     const size_t e = elements.size();
     const size_t need = e * e + e * obstacles.size();
     if (axis_cache.size() != need) axis_cache.assign(need, btVector3(0, 0, 0));
-    return static_cast<size_t>(i) * e + static_cast<size_t>(j);
-  }
-  size_t sceneAxis(size_t i, size_t o) {
-    const size_t e = elements.size();
-    selfAxis(0, 0);
-    return e * e + i * obstacles.size() + o;
+    return scene ? e * e + i * obstacles.size() + j : i * e + j;
   }
 
   /// True when the cached axis of a convex pair proves it more than `clearance_m` apart;
@@ -584,7 +580,7 @@ bool CollisionWorld::focusedQuery(const CollisionFocus& focus, double clearance_
           !overlaps(w.element_min[e], w.element_max[e], entry.aabb_min, entry.aabb_max, pad)) {
         r = exact();  // a mesh obstacle, an allowed pair or boxes apart: no GJK to save
       } else if (w.apartByCachedAxis(
-                     w.sceneAxis(e, static_cast<size_t>(o)), e, w.elements[e].shape->convex(),
+                     w.axisSlot(e, static_cast<size_t>(o), true), e, w.elements[e].shape->convex(),
                      w.elements[e].shape->core_margin, w.element_tf[e], entry.shape->convex(),
                      entry.shape->core_margin, entry.base_T_shape, pad, exact, r)) {
         continue;
@@ -606,7 +602,7 @@ bool CollisionWorld::focusedQuery(const CollisionFocus& focus, double clearance_
           continue;
         PairResult r;
         auto exact = [&] { return w.elementPair(lo, hi, 0.0, false); };
-        if (w.apartByCachedAxis(w.selfAxis(lo, hi), l, w.elements[l].shape->convex(),
+        if (w.apartByCachedAxis(w.axisSlot(l, h, false), l, w.elements[l].shape->convex(),
                                 w.elements[l].shape->core_margin, w.element_tf[l],
                                 w.elements[h].shape->convex(), w.elements[h].shape->core_margin,
                                 w.element_tf[h], 0.0, exact, r))
