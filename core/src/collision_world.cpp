@@ -393,25 +393,26 @@ struct CollisionWorld::Impl {
     return scene ? e * e + i * obstacles.size() + j : i * e + j;
   }
 
-  /// True when the cached axis of a convex pair proves it more than `clearance_m` apart;
-  /// otherwise runs `exact` (GJK, as the whole-robot queries do), caches the normal of a
-  /// separated result and returns false.
+  /// True when the cached axis of robot element `a` and convex shape `b` (at `tb`) proves them
+  /// more than `clearance_m` apart; otherwise runs `exact` (GJK, as the whole-robot queries do),
+  /// caches the normal of a separated result and returns false.
   template <class Exact>
-  bool apartByCachedAxis(size_t slot, size_t a, const btConvexShape* sa, double ma,
-                         const btTransform& ta, const btConvexShape* sb, double mb,
-                         const btTransform& tb, double clearance_m, Exact exact,
-                         PairResult& result) {
+  bool apartByCachedAxis(size_t slot, size_t a, const BulletShape& b, const btTransform& tb,
+                         double clearance_m, Exact exact, PairResult& result) {
     btVector3& axis = axis_cache[slot];
+    const btTransform& ta = element_tf[a];
     if (axis.length2() > 0.5) {
-      const btVector3 n = element_tf[a].getBasis() * axis;
-      if (gapAlong(sa, ma, ta, sb, mb, tb, n) > clearance_m + kAxisGapMin_m) {
+      const btVector3 n = ta.getBasis() * axis;
+      const BulletShape& sa = *elements[a].shape;
+      if (gapAlong(sa.convex(), sa.core_margin, ta, b.convex(), b.core_margin, tb, n) >
+          clearance_m + kAxisGapMin_m) {
         ++axis_settled;
         return true;
       }
     }
     result = exact();
     if (result.distance > 0 && std::isfinite(result.distance)) {
-      axis = element_tf[a].getBasis().transpose() * result.normal;
+      axis = ta.getBasis().transpose() * result.normal;
       if (!(axis.length2() > 0.5)) axis.setZero();
     }
     return false;
@@ -576,13 +577,13 @@ bool CollisionWorld::focusedQuery(const CollisionFocus& focus, double clearance_
       const double pad = distance ? clearance_m : 0.0;
       auto exact = [&] { return w.elementObstacle(e, entry, pad, !distance); };
       PairResult r;
-      if (entry.shape->concave || (e < entry.allowed.size() && entry.allowed[e]) ||
+      // A mesh obstacle has no support function, and boxes apart need no GJK: `exact` alone.
+      // (An allowed pair's `exact` is infinitely far, so it never leaves an axis to try.)
+      if (entry.shape->concave ||
           !overlaps(w.element_min[e], w.element_max[e], entry.aabb_min, entry.aabb_max, pad)) {
-        r = exact();  // a mesh obstacle, an allowed pair or boxes apart: no GJK to save
-      } else if (w.apartByCachedAxis(
-                     w.axisSlot(e, static_cast<size_t>(o), true), e, w.elements[e].shape->convex(),
-                     w.elements[e].shape->core_margin, w.element_tf[e], entry.shape->convex(),
-                     entry.shape->core_margin, entry.base_T_shape, pad, exact, r)) {
+        r = exact();
+      } else if (w.apartByCachedAxis(w.axisSlot(e, static_cast<size_t>(o), true), e, *entry.shape,
+                                     entry.base_T_shape, pad, exact, r)) {
         continue;
       }
       if (distance ? r.distance < clearance_m : r.distance <= 0) return true;
@@ -602,10 +603,8 @@ bool CollisionWorld::focusedQuery(const CollisionFocus& focus, double clearance_
           continue;
         PairResult r;
         auto exact = [&] { return w.elementPair(lo, hi, 0.0, false); };
-        if (w.apartByCachedAxis(w.axisSlot(l, h, false), l, w.elements[l].shape->convex(),
-                                w.elements[l].shape->core_margin, w.element_tf[l],
-                                w.elements[h].shape->convex(), w.elements[h].shape->core_margin,
-                                w.element_tf[h], 0.0, exact, r))
+        if (w.apartByCachedAxis(w.axisSlot(l, h, false), l, *w.elements[h].shape, w.element_tf[h],
+                                0.0, exact, r))
           continue;
         if (r.distance <= 0) return true;
       }
