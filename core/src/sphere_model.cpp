@@ -284,14 +284,18 @@ double protrusion(const Faces& faces, const Eigen::Vector3d& c, double r) {
   return volume;
 }
 
-/// Cells of the samples' principal-axes box; one sphere per non-empty cell, centred on the cell's
-/// samples and reaching the farthest of them (`coverTriangles` then closes the gaps between
-/// samples). Of the grids whose non-empty cells fit the
-/// budget, the one whose spheres push the least volume out of the hull wins: the false
-/// collisions a model causes come from that volume (a least-total-volume rule chose few large
-/// spheres on a long hull and flagged 11 % of free configurations of a mesh UR5e).
-std::vector<LocalSphere> coverSamples(const std::vector<Eigen::Vector3d>& pts, const Faces& faces,
-                                      int budget) {
+/// One grid cover of a hull's samples: one sphere per non-empty cell of a grid of the samples'
+/// principal-axes box, centred on the cell's samples and reaching the farthest of them, with the
+/// volume its spheres push through the hull's faces.
+struct GridCover {
+  std::vector<LocalSphere> spheres;
+  double protrusion{0};
+};
+
+/// Every grid of the samples' principal-axes box whose non-empty cells fit the budget, in a fixed
+/// order (`coverTriangles` then closes the gaps between samples).
+std::vector<GridCover> gridCovers(const std::vector<Eigen::Vector3d>& pts, const Faces& faces,
+                                  int budget) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : pts) mean += p;
   mean /= static_cast<double>(pts.size());
@@ -315,10 +319,7 @@ std::vector<LocalSphere> coverSamples(const std::vector<Eigen::Vector3d>& pts, c
     hi = hi.cwiseMax(local[i]);
   }
   const Eigen::Vector3d size = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-6));
-  // Every grid of the principal-axes box whose non-empty cells fit the budget is a candidate;
-  // the one whose spheres protrude least wins, first found on ties.
-  std::vector<LocalSphere> best;
-  double best_volume = std::numeric_limits<double>::infinity();
+  std::vector<GridCover> out;
   const int max_cells = 4 * std::max(1, budget);
   for (int n0 = 1; n0 <= max_cells; ++n0) {
     for (int n1 = 1; n0 * n1 <= max_cells; ++n1) {
@@ -335,8 +336,7 @@ std::vector<LocalSphere> coverSamples(const std::vector<Eigen::Vector3d>& pts, c
           if (static_cast<int>(members.size()) > budget) break;
         }
         if (static_cast<int>(members.size()) > budget) continue;
-        std::vector<LocalSphere> spheres;
-        double volume = 0;
+        GridCover cover;
         for (const auto& [key, ids] : members) {
           Eigen::Vector3d mlo = Eigen::Vector3d::Constant(1e300), mhi = -mlo;
           for (size_t i : ids) {
@@ -346,17 +346,14 @@ std::vector<LocalSphere> coverSamples(const std::vector<Eigen::Vector3d>& pts, c
           const Eigen::Vector3d c = mean + axes * (0.5 * (mlo + mhi));
           double r = 0;
           for (size_t i : ids) r = std::max(r, (pts[i] - c).norm());
-          spheres.push_back({c, r});
-          volume += protrusion(faces, c, r);
+          cover.spheres.push_back({c, r});
+          cover.protrusion += protrusion(faces, c, r);
         }
-        if (volume < best_volume) {
-          best_volume = volume;
-          best = std::move(spheres);
-        }
+        out.push_back(std::move(cover));
       }
     }
   }
-  return best;
+  return out;
 }
 
 /// Distance (m) from a point inside to the nearest of the given face planes: min of d − n·c.
@@ -605,74 +602,6 @@ std::vector<LocalSphere> medialSpheres(const MedialShape& m, const std::vector<s
   return out;
 }
 
-/// Medial covers of a body's mesh shapes sharing `budget` spheres: shape i's spheres carry the
-/// excess clamp(δ, floor_i, ceiling_i), where floor_i is `radial_excess` times its largest depth
-/// (the rule the cylinder cover follows) and δ is 0 when every shape's floor cover fits, else
-/// the smallest δ whose covers fit together (bisection). Empty when none fits.
-std::vector<std::vector<LocalSphere>> coverMedial(const std::vector<MedialShape>& shapes,
-                                                  int budget) {
-  std::vector<std::vector<size_t>> picks(shapes.size());
-  auto excess = [&](size_t i, double delta) {
-    return std::clamp(delta, shapes[i].floor, shapes[i].ceiling);
-  };
-  auto fits = [&](double delta, std::vector<std::vector<size_t>>& out) {
-    int used = 0;
-    for (size_t i = 0; i < shapes.size(); ++i) {
-      const int cap = budget - used - static_cast<int>(shapes.size() - i - 1);
-      if (cap < 1) return false;
-      out[i] = medialGreedy(shapes[i], excess(i, delta), cap);
-      if (out[i].empty()) return false;
-      used += static_cast<int>(out[i].size());
-    }
-    return true;
-  };
-  double delta = 0;
-  if (!fits(delta, picks)) {
-    double lo = 0, hi = 0;
-    for (const MedialShape& m : shapes) hi = std::max(hi, m.ceiling);
-    if (!fits(hi, picks)) return {};
-    for (int step = 0; step < 14; ++step) {
-      const double mid = 0.5 * (lo + hi);
-      std::vector<std::vector<size_t>> trial(shapes.size());
-      if (fits(mid, trial)) {
-        hi = mid;
-        picks = std::move(trial);
-      } else {
-        lo = mid;
-      }
-    }
-    delta = hi;
-  }
-  std::vector<std::vector<LocalSphere>> out;
-  for (size_t i = 0; i < shapes.size(); ++i)
-    out.push_back(medialSpheres(shapes[i], picks[i], excess(i, delta)));
-  return out;
-}
-
-/// Volume (m³) of the spheres' union outside the hull, counted on a 32³ grid over the spheres.
-double outsideVolume(const Faces& faces, const std::vector<LocalSphere>& spheres) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-  for (const LocalSphere& s : spheres) {
-    lo = lo.cwiseMin(Eigen::Vector3d(s.c.array() - s.r));
-    hi = hi.cwiseMax(Eigen::Vector3d(s.c.array() + s.r));
-  }
-  constexpr int kGrid = 32;
-  long outside = 0;
-  for (int i = 0; i < kGrid; ++i) {
-    for (int j = 0; j < kGrid; ++j) {
-      for (int k = 0; k < kGrid; ++k) {
-        const Eigen::Vector3d p =
-            lo + (hi - lo).cwiseProduct(Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) / kGrid);
-        if (depthInside(faces, p) >= 0) continue;
-        outside += std::any_of(spheres.begin(), spheres.end(), [&](const LocalSphere& s) {
-          return (p - s.c).squaredNorm() <= s.r * s.r;
-        });
-      }
-    }
-  }
-  return static_cast<double>(outside) * (hi - lo).prod() / (kGrid * kGrid * kGrid);
-}
-
 // ---- surface samples and inside tests (for the report) ----
 
 double shapeArea(const BodyShape& s) {
@@ -839,6 +768,248 @@ BodySphereFit measureBody(const RobotModel& robot, int body, const std::vector<B
   return fit;
 }
 
+// ---- bodies with meshes ----
+
+/// The space around a body that none of its shapes fills, as cells of a grid over a box (body
+/// frame): what a body's spheres add there is what can make false collisions.
+class OutsideBody {
+ public:
+  OutsideBody(const std::vector<BodyShape>& shapes, const Eigen::Vector3d& lo,
+              const Eigen::Vector3d& hi)
+      : lo_(lo) {
+    constexpr double kMostCells = 6e5;
+    const Eigen::Vector3d size = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-6));
+    cell_ = std::max(0.002, std::cbrt(size.prod() / kMostCells));
+    for (int k = 0; k < 3; ++k) n_[k] = std::max(1, static_cast<int>(std::ceil(size[k] / cell_)));
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds;  // each shape's box
+    for (const BodyShape& s : shapes) {
+      Eigen::Vector3d slo = Eigen::Vector3d::Constant(1e300), shi = -slo;
+      auto add = [&](const Eigen::Vector3d& p) {
+        slo = slo.cwiseMin(p);
+        shi = shi.cwiseMax(p);
+      };
+      if (std::get_if<Mesh>(&s.shape)) {
+        for (const Eigen::Vector3d& v : s.hull.vertices) add(v);
+      } else {
+        Eigen::Vector3d half = Eigen::Vector3d::Zero();
+        if (const auto* b = std::get_if<Box>(&s.shape)) half = b->size_m / 2;
+        if (const auto* c = std::get_if<Cylinder>(&s.shape))
+          half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2);
+        if (const auto* c = std::get_if<Sphere>(&s.shape)) half.setConstant(c->radius_m);
+        if (const auto* c = std::get_if<Capsule>(&s.shape))
+          half = Eigen::Vector3d(c->radius_m, c->radius_m, c->length_m / 2 + c->radius_m);
+        for (int corner = 0; corner < 8; ++corner) {
+          const Eigen::Vector3d sign(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1, corner & 4 ? 1 : -1);
+          add(s.body_T_shape * half.cwiseProduct(sign));
+        }
+      }
+      bounds.emplace_back(slo, shi);
+    }
+    outside_.assign(static_cast<size_t>(n_.prod()), 1);
+    stamp_.assign(outside_.size(), 0);
+    for (int i = 0; i < n_[0]; ++i) {
+      for (int j = 0; j < n_[1]; ++j) {
+        for (int k = 0; k < n_[2]; ++k) {
+          const Eigen::Vector3d p = centre(i, j, k);
+          for (size_t s = 0; s < shapes.size(); ++s) {
+            if ((p.array() < bounds[s].first.array()).any() ||
+                (p.array() > bounds[s].second.array()).any())
+              continue;
+            if (insideShape(shapes[s], p)) {
+              outside_[index(i, j, k)] = 0;
+              break;
+            }
+          }
+        }
+      }
+    }
+  }
+
+  /// Volume (m³) of the grid's cells inside the body.
+  double bodyVolume() const {
+    const long inside = std::count(outside_.begin(), outside_.end(), uint8_t{0});
+    return static_cast<double>(inside) * cell_ * cell_ * cell_;
+  }
+
+  /// Volume (m³) of the spheres' union (body frame) outside every shape of the body.
+  double added(const std::vector<Eigen::Vector3d>& centres, const std::vector<double>& radii) {
+    ++epoch_;
+    long count = 0;
+    for (size_t s = 0; s < centres.size(); ++s) {
+      const Eigen::Vector3d& c = centres[s];
+      const double r2 = radii[s] * radii[s];
+      Eigen::Vector3i from, to;
+      for (int k = 0; k < 3; ++k) {
+        from[k] = std::max(0, static_cast<int>(std::floor((c[k] - radii[s] - lo_[k]) / cell_)));
+        to[k] =
+            std::min(n_[k] - 1, static_cast<int>(std::floor((c[k] + radii[s] - lo_[k]) / cell_)));
+      }
+      for (int i = from[0]; i <= to[0]; ++i) {
+        for (int j = from[1]; j <= to[1]; ++j) {
+          for (int k = from[2]; k <= to[2]; ++k) {
+            const size_t at = index(i, j, k);
+            if (stamp_[at] == epoch_ || (centre(i, j, k) - c).squaredNorm() > r2) continue;
+            stamp_[at] = epoch_;
+            count += outside_[at];
+          }
+        }
+      }
+    }
+    return static_cast<double>(count) * cell_ * cell_ * cell_;
+  }
+
+ private:
+  Eigen::Vector3d centre(int i, int j, int k) const {
+    return lo_ + cell_ * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+  }
+  size_t index(int i, int j, int k) const {
+    return (static_cast<size_t>(i) * static_cast<size_t>(n_[1]) + static_cast<size_t>(j)) *
+               static_cast<size_t>(n_[2]) +
+           static_cast<size_t>(k);
+  }
+
+  Eigen::Vector3d lo_;
+  double cell_{0};
+  Eigen::Vector3i n_;
+  std::vector<uint8_t> outside_;
+  std::vector<uint32_t> stamp_;
+  uint32_t epoch_{0};
+};
+
+/// Covers of one shape of a mesh body, of every size up to the budget (shape frame).
+std::vector<std::vector<LocalSphere>> shapeCovers(const BodyShape& s,
+                                                  const SphereFitSettings& settings, int budget) {
+  std::vector<std::vector<LocalSphere>> out;
+  if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
+    for (int n = 1; n <= budget; ++n)
+      coverCylinder(c->radius_m, c->length_m, n, out.emplace_back());
+  } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
+    const Eigen::Vector3d end(0, 0, c->length_m / 2);
+    for (int n = 1; n <= std::max(1, budget - 2); ++n) {
+      std::vector<LocalSphere>& cover = out.emplace_back();
+      if (c->length_m > 0) coverCylinder(c->radius_m, c->length_m, n, cover);
+      cover.push_back({-end, c->radius_m});
+      if (c->length_m > 0) cover.push_back({end, c->radius_m});
+    }
+  } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
+    out.push_back({{Eigen::Vector3d::Zero(), c->radius_m}});
+  } else if (const auto* b = std::get_if<Box>(&s.shape)) {
+    for (int n = 1; n <= budget; ++n) coverBox(b->size_m, n, out.emplace_back());
+  } else {
+    // Meshes: the grid covers (the few that protrude least of each size) and medial covers over
+    // a ladder of excesses, each grown to hold every bisected triangle of the hull.
+    std::vector<Eigen::Vector3d> corners = hullTriangles(s.hull, settings.mesh_sample_spacing_m);
+    const std::vector<Eigen::Vector3d> pts = hullSamples(corners);
+    for (const Eigen::Vector3d& p : s.hull.points) corners.insert(corners.end(), {p, p, p});
+    Faces faces = distinctFaces(s.hull);
+    std::vector<GridCover> grids = gridCovers(pts, faces, budget);
+    std::stable_sort(grids.begin(), grids.end(), [](const GridCover& a, const GridCover& b) {
+      return a.spheres.size() != b.spheres.size() ? a.spheres.size() < b.spheres.size()
+                                                  : a.protrusion < b.protrusion;
+    });
+    constexpr int kGridsPerSize = 3;
+    for (size_t i = 0, kept = 0; i < grids.size(); ++i) {
+      kept = i > 0 && grids[i].spheres.size() == grids[i - 1].spheres.size() ? kept + 1 : 0;
+      if (kept >= kGridsPerSize) continue;
+      coverTriangles(corners, grids[i].spheres);
+      out.push_back(std::move(grids[i].spheres));
+    }
+    const MedialShape m = medialShape(std::move(corners), pts, std::move(faces),
+                                      settings.radial_excess, settings.mesh_sample_spacing_m);
+    constexpr int kExcesses = 12;
+    for (int e = 0; e < kExcesses; ++e) {
+      const double delta = m.floor * std::pow(m.ceiling / std::max(m.floor, 1e-9),
+                                              static_cast<double>(e) / (kExcesses - 1));
+      const std::vector<size_t> picks = medialGreedy(m, delta, budget);
+      if (!picks.empty()) out.push_back(medialSpheres(m, picks, delta));
+    }
+  }
+  return out;
+}
+
+/// Spheres for a body with a mesh (a forearm hull; a gripper's flange, palm and fingers on one
+/// link): every shape gets its covers of every size up to the budget, each scored by the volume
+/// it adds outside the whole body, not outside its own shape (a flange's sphere that bulges into
+/// the palm adds nothing a false collision comes from; scored on its own shape, the best cover of
+/// a short flange cylinder was one sphere 1 cm wider than it), and the budget is shared among the
+/// shapes by dynamic programming: least added volume plus a price per sphere of
+/// `kVolumePerSphere` of the body's volume (a sphere that takes less than that off the excess is
+/// not worth a kernel lane; with no price a two-shape shoulder took 12 spheres where 4 did
+/// nearly as well). Shape frame, per shape.
+std::vector<std::vector<LocalSphere>> coverMeshBody(const std::vector<BodyShape>& shapes,
+                                                    const SphereFitSettings& settings) {
+  const int budget = std::max<int>(settings.max_per_body, static_cast<int>(shapes.size()));
+  const int each = budget - static_cast<int>(shapes.size()) + 1;
+  std::vector<std::vector<std::vector<LocalSphere>>> covers;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const BodyShape& s : shapes) {
+    covers.push_back(shapeCovers(s, settings, each));
+    for (const std::vector<LocalSphere>& cover : covers.back()) {
+      for (const LocalSphere& ls : cover) {
+        const Eigen::Vector3d c = s.body_T_shape * ls.c;
+        lo = lo.cwiseMin(Eigen::Vector3d(c.array() - ls.r));
+        hi = hi.cwiseMax(Eigen::Vector3d(c.array() + ls.r));
+      }
+    }
+  }
+  OutsideBody outside(shapes, lo, hi);
+  constexpr double kVolumePerSphere = 0.005;
+  const double price = kVolumePerSphere * outside.bodyVolume();
+  // best[k][n]: the cover of shape k with n spheres that adds least (-1: none of that size).
+  std::vector<std::vector<int>> best(shapes.size(), std::vector<int>(each + 1, -1));
+  std::vector<std::vector<double>> added(shapes.size(), std::vector<double>(each + 1, 0));
+  for (size_t k = 0; k < shapes.size(); ++k) {
+    for (size_t c = 0; c < covers[k].size(); ++c) {
+      const std::vector<LocalSphere>& cover = covers[k][c];
+      const int n = static_cast<int>(cover.size());
+      if (n < 1 || n > each) continue;
+      std::vector<Eigen::Vector3d> centres;
+      std::vector<double> radii;
+      for (const LocalSphere& ls : cover) {
+        centres.push_back(shapes[k].body_T_shape * ls.c);
+        radii.push_back(ls.r);
+      }
+      const double v = outside.added(centres, radii);
+      if (best[k][n] < 0 || v < added[k][n]) {
+        best[k][n] = static_cast<int>(c);
+        added[k][n] = v;
+      }
+    }
+  }
+  // total[k][u]: least added volume of shapes 0..k-1 with u spheres; choice[k][u]: shape k-1's n.
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> total(shapes.size() + 1, std::vector<double>(budget + 1, kNone));
+  std::vector<std::vector<int>> choice(shapes.size() + 1, std::vector<int>(budget + 1, 0));
+  total[0][0] = 0;
+  for (size_t k = 0; k < shapes.size(); ++k) {
+    for (int u = 0; u <= budget; ++u) {
+      if (total[k][u] == kNone) continue;
+      for (int n = 1; n <= each && u + n <= budget; ++n) {
+        if (best[k][n] < 0) continue;
+        const double t = total[k][u] + added[k][n] + price * n;
+        if (t < total[k + 1][u + n]) {
+          total[k + 1][u + n] = t;
+          choice[k + 1][u + n] = n;
+        }
+      }
+    }
+  }
+  int used = -1;
+  for (int u = 0; u <= budget; ++u) {
+    if (total[shapes.size()][u] < kNone &&
+        (used < 0 || total[shapes.size()][u] < total[shapes.size()][used]))
+      used = u;
+  }
+  if (used < 0) throw Error("sphere fit: no cover of a mesh body fits its budget");
+  std::vector<std::vector<LocalSphere>> out(shapes.size());
+  for (size_t k = shapes.size(); k > 0; --k) {
+    const int n = choice[k][used];
+    out[k - 1] = covers[k - 1][static_cast<size_t>(best[k - 1][n])];
+    used -= n;
+  }
+  return out;
+}
+
 }  // namespace
 
 nlohmann::json SphereFitSettings::toJson() const {
@@ -894,7 +1065,8 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
   for (int body : robot.bodies()) {
     const std::vector<BodyShape> shapes = bodyShapes(robot, body);
     if (shapes.empty()) continue;
-    // Share the budget by each shape's natural count (at least one sphere per shape).
+    // Primitive bodies share the budget by each shape's natural count (at least one sphere per
+    // shape); bodies with a mesh by `coverMeshBody`.
     std::vector<int> counts;
     int natural_total = 0;
     for (const BodyShape& s : shapes) natural_total += naturalCount(s, settings);
@@ -905,10 +1077,11 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
                            : std::max(1, natural * settings.max_per_body / natural_total));
     }
     std::vector<std::vector<LocalSphere>> local(shapes.size());
-    std::vector<size_t> meshes;  // shapes covered through their hulls' samples
-    std::vector<MedialShape> medial_shapes;
-    int mesh_budget = 0;
-    for (size_t i = 0; i < shapes.size(); ++i) {
+    const bool has_mesh = std::any_of(shapes.begin(), shapes.end(), [](const BodyShape& s) {
+      return std::holds_alternative<Mesh>(s.shape);
+    });
+    if (has_mesh) local = coverMeshBody(shapes, settings);
+    for (size_t i = 0; i < shapes.size() && !has_mesh; ++i) {
       const BodyShape& s = shapes[i];
       if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
         coverCylinder(c->radius_m, c->length_m, counts[i], local[i]);
@@ -923,35 +1096,6 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
         local[i].push_back({Eigen::Vector3d::Zero(), c->radius_m});
       } else if (const auto* b = std::get_if<Box>(&s.shape)) {
         coverBox(b->size_m, counts[i], local[i]);
-      } else {
-        std::vector<Eigen::Vector3d> corners =
-            hullTriangles(s.hull, settings.mesh_sample_spacing_m);
-        const std::vector<Eigen::Vector3d> pts = hullSamples(corners);
-        // The mesh's own points too, as triangles of one point each: any that the quantized
-        // hull left a hair outside are held all the same.
-        for (const Eigen::Vector3d& p : s.hull.points) corners.insert(corners.end(), {p, p, p});
-        Faces faces = distinctFaces(s.hull);
-        local[i] = coverSamples(pts, faces, counts[i]);
-        coverTriangles(corners, local[i]);
-        medial_shapes.push_back(medialShape(std::move(corners), pts, std::move(faces),
-                                            settings.radial_excess,
-                                            settings.mesh_sample_spacing_m));
-        meshes.push_back(i);
-        mesh_budget += counts[i];
-      }
-    }
-    if (!meshes.empty()) {
-      // The body's meshes share their budget in the medial fit, which replaces the grid fit
-      // where it pushes less volume out of the links' sides (the grid fit stays when no medial
-      // cover fits the budget).
-      std::vector<std::vector<LocalSphere>> medial = coverMedial(medial_shapes, mesh_budget);
-      double medial_out = 0, grid_out = 0;
-      for (size_t k = 0; k < meshes.size() && !medial.empty(); ++k) {
-        medial_out += outsideVolume(medial_shapes[k].faces, medial[k]);
-        grid_out += outsideVolume(medial_shapes[k].faces, local[meshes[k]]);
-      }
-      if (!medial.empty() && medial_out < grid_out) {
-        for (size_t k = 0; k < meshes.size(); ++k) local[meshes[k]] = std::move(medial[k]);
       }
     }
     for (size_t i = 0; i < shapes.size(); ++i) {
@@ -979,7 +1123,7 @@ std::vector<BodySphereFit> measureSphereFit(const RobotModel& robot,
 namespace {
 
 /// Bumped whenever the fit changes, so cached fits of older builds are not reused.
-constexpr int kSphereFitVersion = 4;
+constexpr int kSphereFitVersion = 5;
 
 /// Everything a default fit depends on: the URDF, every collision shape as loaded (convex
 /// pieces included) and the fit settings.

@@ -144,6 +144,43 @@ TEST(SphereModel, MeshFitOfALongBoxProtrudesLessThanTheGridFitDid) {
   EXPECT_LT(upper->excess_volume, 0.9);
 }
 
+TEST(SphereModel, AShapeIsCoveredAgainstItsWholeBodyNotItsOwnHull) {
+  // One link: a 4 cm x 6 cm cylinder mesh (a tool flange) between two wider discs (5 cm x 4 cm
+  // cylinder meshes) that its flat ends abut. Scored on its own hull, the cylinder's best cover was
+  // one 5 cm sphere, 1 cm wider than it all round, because more spheres along it bulge through
+  // its flat ends; those bulges lie in the discs, so scored on the body the cylinder gets
+  // several spheres, each at most 4.7 cm.
+  test::ScratchDir dir;
+  saveMesh(tessellate(Cylinder{0.04, 0.06}, 32), (dir.path() / "tool.stl").string(), "stlb");
+  saveMesh(tessellate(Cylinder{0.05, 0.04}, 32), (dir.path() / "plate.stl").string(), "stlb");
+  const std::string urdf = (dir.path() / "flange.urdf").string();
+  std::ofstream(urdf) << R"(<?xml version="1.0"?>
+<robot name="flange">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  <link name="tool">
+    <collision><origin xyz="0 0 0.02"/><geometry><mesh filename="plate.stl"/></geometry></collision>
+    <collision><origin xyz="0 0 0.07"/><geometry><mesh filename="tool.stl"/></geometry></collision>
+    <collision><origin xyz="0 0 0.12"/><geometry><mesh filename="plate.stl"/></geometry></collision>
+  </link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="tool"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+)";
+  const RobotModel robot = RobotModel::fromUrdfFile(urdf);
+  const SphereFitReport report = fitSphereModel(robot);
+  expectCovered(robot, report.spheres);
+  const int tool = robot.findLink("tool");
+  ASSERT_GE(tool, 0);
+  int on_cylinder = 0;
+  for (const CollisionSphere& s : report.spheres) {
+    if (s.body != tool || std::abs(s.center_body.z() - 0.07) > 0.03 ||
+        s.center_body.head<2>().norm() > 0.01)
+      continue;
+    ++on_cylinder;
+    EXPECT_LE(s.radius_m, 0.047) << "a sphere on the cylinder's axis at z " << s.center_body.z();
+  }
+  EXPECT_GE(on_cylinder, 2);
+}
+
 TEST(SphereModel, FittingIsDeterministic) {
   test::ScratchDir dir;
   const RobotModel robot = RobotModel::fromUrdfFile(writeMeshRobot(dir.path()));
