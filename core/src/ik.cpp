@@ -2,6 +2,7 @@
 #include "fmp/core/ik.h"
 
 #include <algorithm>
+#include <nlohmann/json.hpp>
 
 namespace fmp {
 namespace {
@@ -81,6 +82,70 @@ IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target
   }
   best.attempts = settings.restarts + 1;
   return best;
+}
+
+nlohmann::json IkChoice::toJson() const {
+  return {{"rule", "closest valid to the reference"},
+          {"solutions", solutions},
+          {"valid", valid},
+          {"attempts", attempts},
+          {"distance_rad", distance_rad},
+          {"chosen_valid", chosen_valid}};
+}
+
+IkChoice solveIkChoice(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
+                       const Eigen::VectorXd& reference, Rng& rng,
+                       const std::function<bool(const Eigen::VectorXd&)>& valid,
+                       const IkChoiceSettings& settings) {
+  IkSettings one = settings.ik;
+  one.restarts = 0;
+  IkChoice choice;
+  std::vector<IkResult> found;
+  std::vector<bool> accepted;
+  IkResult closest_miss;  // the best failed run, returned when no run reaches the pose
+  closest_miss.position_error_m = std::numeric_limits<double>::infinity();
+  for (int attempt = 0;
+       attempt < settings.attempts && static_cast<int>(found.size()) < settings.solutions;
+       ++attempt) {
+    ++choice.attempts;
+    const Eigen::VectorXd start = attempt == 0 ? reference : model.randomConfiguration(rng);
+    IkResult r = solveIk(model, base_T_target, start, rng, one);
+    if (r.status != IkStatus::Solved) {
+      if (r.position_error_m + r.rotation_error_rad <
+          closest_miss.position_error_m + closest_miss.rotation_error_rad)
+        closest_miss = r;
+      continue;
+    }
+    // The representation of a wrapping joint nearest the reference, not the run's start.
+    r.q = nearestEquivalent(model, r.q, reference);
+    const bool seen = std::any_of(found.begin(), found.end(), [&](const IkResult& f) {
+      return (f.q - r.q).cwiseAbs().maxCoeff() < settings.distinct_rad;
+    });
+    if (seen) continue;
+    accepted.push_back(!valid || valid(r.q));
+    choice.valid += accepted.back();
+    found.push_back(std::move(r));
+  }
+  choice.solutions = static_cast<int>(found.size());
+  for (const IkResult& f : found) choice.candidates.push_back(f.q);
+  choice.candidate_valid = accepted;
+  if (found.empty()) {
+    choice.result = closest_miss;
+    choice.result.attempts = choice.attempts;
+    return choice;
+  }
+  size_t best = found.size();
+  for (size_t i = 0; i < found.size(); ++i) {
+    if (choice.valid > 0 && !accepted[i]) continue;
+    if (best == found.size() ||
+        (found[i].q - reference).norm() < (found[best].q - reference).norm())
+      best = i;
+  }
+  choice.result = found[best];
+  choice.result.attempts = choice.attempts;
+  choice.distance_rad = (found[best].q - reference).norm();
+  choice.chosen_valid = accepted[best];
+  return choice;
 }
 
 }  // namespace fmp

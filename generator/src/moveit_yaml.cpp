@@ -942,7 +942,7 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   const Field orientations_c = goal.child("orientation_constraints");
   if (nc == 0 && (sequenceSize(positions_c) > 0 || sequenceSize(orientations_c) > 0)) {
     out.goal_pose = poseGoal(positions_c, orientations_c, robot, out.start);
-    out.goal = poseGoalConfiguration(robot, *out.goal_pose, out.start, yaml_path, 0);
+    out.goal = poseGoalConfiguration(robot, *out.goal_pose, out.start, yaml_path).result.q;
     return out;
   }
   for (const char* other : {"position_constraints", "orientation_constraints"}) {
@@ -963,21 +963,18 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   return out;
 }
 
-Eigen::VectorXd scene_io_detail::poseGoalConfiguration(const RobotModel& robot,
-                                                       const Eigen::Isometry3d& tip_goal,
-                                                       const Eigen::VectorXd& seed,
-                                                       const std::string& source, int attempt) {
-  Rng rng(deriveSeed(0x1c0ffee, {static_cast<uint64_t>(attempt)}));
-  IkSettings s;
-  s.restarts = 40;
-  const IkResult ik =
-      solveIk(robot, tip_goal, attempt == 0 ? seed : robot.randomConfiguration(rng), rng, s);
-  if (ik.status != IkStatus::Solved) {
+IkChoice scene_io_detail::poseGoalConfiguration(
+    const RobotModel& robot, const Eigen::Isometry3d& tip_goal, const Eigen::VectorXd& start,
+    const std::string& source, const std::function<bool(const Eigen::VectorXd&)>& valid) {
+  Rng rng(deriveSeed(0x1c0ffee, {0}));
+  const IkChoice choice = solveIkChoice(robot, tip_goal, start, rng, valid);
+  if (choice.result.status != IkStatus::Solved) {
     throw Error(source + ": goal_constraints/0: no IK solution reaches the goal pose (best " +
-                std::to_string(ik.position_error_m * 100) + " cm, " +
-                std::to_string(ik.rotation_error_rad) + " rad off)");
+                std::to_string(choice.result.position_error_m * 100) + " cm, " +
+                std::to_string(choice.result.rotation_error_rad) + " rad off, " +
+                std::to_string(choice.attempts) + " IK runs)");
   }
-  return ik.q;
+  return choice;
 }
 
 namespace {

@@ -168,15 +168,12 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   if (!world) world = &own.emplace(robot);
   world->setObstacles(scene.obstacles);
   const bool start_hit = world->inCollision(request->start);
+  std::optional<IkChoice> ik;
   if (request->goal_pose) {
-    // A pose goal: the first of a fixed sequence of IK solutions that is collision-free.
-    for (int attempt = 1; attempt <= 20 && world->inCollision(request->goal); ++attempt) {
-      try {
-        request->goal = poseGoalConfiguration(robot, *request->goal_pose, request->start,
-                                              request_yaml, attempt);
-      } catch (const Error&) {
-      }
-    }
+    // A pose goal: of its IK solutions, the collision-free one closest to the start.
+    ik = poseGoalConfiguration(robot, *request->goal_pose, request->start, request_yaml,
+                               [&](const Eigen::VectorXd& q) { return !world->inCollision(q); });
+    request->goal = ik->result.q;
   }
   const bool goal_hit = world->inCollision(request->goal);
   if (start_hit) out.collision = collidingPairs(*world, request->start, "start");
@@ -197,6 +194,7 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   problem.goal = request->goal;
   problem.goal_pose = request->goal_pose ? *request->goal_pose : endEffectorPose(robot, data);
   scene.metadata["request"]["goal"] = request->goal_pose ? "pose" : "joints";
+  if (ik) scene.metadata["request"]["ik"] = ik->toJson();
   problem.target_region = "imported";
   problem.problem_index = 0;
   problem.start_kind = "imported";

@@ -4,8 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <cctype>
+#include <functional>
 #include <string>
 
+#include "fmp/core/ik.h"
 #include "fmp/core/robot_model.h"
 
 namespace fmp::generator::scene_io_detail {
@@ -19,11 +21,12 @@ inline const std::string& linkName(const RobotModel& robot, int link) {
   return robot.links()[static_cast<size_t>(link)].name;
 }
 
-/// A configuration reaching the tool pose `tip_goal` (IK with restarts; attempt 0 starts from
-/// `seed`, attempt k > 0 from the k-th of a fixed sequence of random configurations). Throws
-/// fmp::Error naming `source` when none does. Defined in moveit_yaml.cpp.
-Eigen::VectorXd poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
-                                      const Eigen::VectorXd& seed, const std::string& source,
-                                      int attempt);
+/// The configuration reaching the tool pose `tip_goal` that a MoveIt request means: of the
+/// distinct IK solutions (`solveIkChoice`, a fixed seed sequence), the one closest to `start`
+/// among those `valid` accepts (collision-free, when the scene is known). Throws fmp::Error
+/// naming `source` when no solution reaches the pose. Defined in moveit_yaml.cpp.
+IkChoice poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
+                               const Eigen::VectorXd& start, const std::string& source,
+                               const std::function<bool(const Eigen::VectorXd&)>& valid = {});
 
 }  // namespace fmp::generator::scene_io_detail

@@ -478,6 +478,13 @@ TEST(ImportMoveItTest, APoseGoalIsSolvedByIkAndItsPoseIsTheProblemsGoalPose) {
   EXPECT_LT((p.goal_pose.matrix() - goal.matrix()).cwiseAbs().maxCoeff(),
             1e-9);  // SR is measured against the asked pose
   EXPECT_EQ(loadScene(db, 1).metadata["request"]["goal"], "pose");
+  // How the goal configuration was chosen among the pose's IK solutions (a UR5e has up to 8):
+  // the collision-free one closest to the start, recorded with the scene.
+  const nlohmann::json ik = loadScene(db, 1).metadata["request"]["ik"];
+  EXPECT_EQ(ik["rule"], "closest valid to the reference");
+  EXPECT_TRUE(ik["chosen_valid"].get<bool>());
+  EXPECT_GE(ik["solutions"].get<int>(), 2);
+  EXPECT_NEAR(ik["distance_rad"].get<double>(), (p.goal - p.start).norm(), 1e-9);
 
   std::ofstream(dir.file("mixed.yaml"))
       << poseRequest(goal, tip, Eigen::Vector3d::Zero(), "forearm_link");

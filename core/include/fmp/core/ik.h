@@ -2,6 +2,8 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <functional>
+#include <nlohmann/json_fwd.hpp>
 
 #include "fmp/core/kinematics.h"
 #include "fmp/core/rng.h"
@@ -33,5 +35,39 @@ struct IkResult {
 /// returned in the 2π-equivalent nearest the seed. Deterministic given seed and rng state.
 IkResult solveIk(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
                  const Eigen::VectorXd& seed, Rng& rng, const IkSettings& settings = {});
+
+/// How `solveIkChoice` picks among the solutions of an arm that reaches a pose in many ways (a
+/// redundant 7-DOF arm's self-motion, a 6-DOF arm's elbow and wrist flips).
+struct IkChoiceSettings {
+  int solutions{8};  ///< distinct solutions to collect before choosing
+  int attempts{24};  ///< IK runs: the first from the reference, then from random configurations
+  double distinct_rad{0.05};  ///< solutions whose joints all differ by less than this are one
+  IkSettings ik;              ///< each run (its `restarts` are not used: one start per run)
+};
+
+/// The chosen solution and how it was chosen.
+struct IkChoice {
+  IkResult result;   ///< the chosen solution; status NotConverged when no run reached the pose
+  int solutions{0};  ///< distinct solutions found
+  int valid{0};      ///< of them, accepted by the validity test (collision-free)
+  int attempts{0};   ///< IK runs made
+  double distance_rad{0.0};  ///< the chosen solution's joint-space distance to the reference
+  bool chosen_valid{false};  ///< false: no solution was valid, the closest one is returned
+  std::vector<Eigen::VectorXd> candidates;  ///< the distinct solutions, in the order found
+  std::vector<bool> candidate_valid;        ///< the validity test's answer for each
+  /// {"rule": "closest valid to the reference", solutions, valid, attempts, distance_rad,
+  /// chosen_valid}: what a problem or import records about its goal.
+  nlohmann::json toJson() const;
+};
+
+/// Collects distinct IK solutions of `base_T_target` (run 0 from `reference`, later runs from
+/// configurations drawn from `rng`) until `settings.solutions` are found or the runs are spent,
+/// then picks, among those `valid` accepts, the one closest to `reference` (Euclidean joint
+/// distance; the first found on ties); when none is valid, the closest of all (chosen_valid
+/// false). An empty `valid` accepts every solution. Deterministic given reference and rng state.
+IkChoice solveIkChoice(const RobotModel& model, const Eigen::Isometry3d& base_T_target,
+                       const Eigen::VectorXd& reference, Rng& rng,
+                       const std::function<bool(const Eigen::VectorXd&)>& valid,
+                       const IkChoiceSettings& settings = {});
 
 }  // namespace fmp
