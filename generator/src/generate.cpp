@@ -542,6 +542,10 @@ GenerateReport generateShard(const GenerateSettings& settings, const RobotModel&
   job["scenes"] = settings.scenes;
   job["robot"] = robot.name();
   job["urdf_hash"] = contentHash(robot.urdfText());
+  // How a goal pose becomes the goal configuration (a redundant arm has many): damped least
+  // squares from the neutral start, its first solution within tolerance; a solution in collision
+  // rejects the pose (sampleGoal).
+  job["goal_ik"] = "first IK solution from the neutral start; in collision rejects the pose";
   db::Database db = db::Database::open(settings.out);
   // A resumed job must use the same robot and settings as the rows already there; a setting its
   // run did not store (added since) counts as that setting's default. Runs' settings records are

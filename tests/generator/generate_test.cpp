@@ -403,11 +403,15 @@ TEST(GenerateShard, DeterministicResumableAndRefusesHeldout) {
     db::Database db = db::Database::open(s.out);
     db::Statement st = db.prepare(
         "SELECT json_extract(settings_json, '$.settings_hash'), "
-        "json_extract(settings_json, '$.base_clearance_m') FROM runs WHERE kind = 'generate' "
+        "json_extract(settings_json, '$.base_clearance_m'), "
+        "json_extract(settings_json, '$.goal_ik') FROM runs WHERE kind = 'generate' "
         "ORDER BY id LIMIT 1");
     ASSERT_TRUE(st.step());
     EXPECT_EQ(st.columnText(0), fmp::settings::hash(s));
     EXPECT_EQ(st.columnDouble(1), 0.2);
+    // How goal poses became configurations is on record with the run.
+    EXPECT_EQ(st.columnText(2),
+              "first IK solution from the neutral start; in collision rejects the pose");
     db.exec(
         "UPDATE runs SET settings_json = json_remove(settings_json, '$.settings_hash', "
         "'$.camera', '$.base_clearance_m', '$.max_triangles_per_object', '$.scene_retries', "
