@@ -648,6 +648,8 @@ EvalReport runEvaluation(const EvalSettings& settings_in, const RobotModel& robo
   }
   if (settings.metrics.max_step_rad <= 0) settings.metrics.max_step_rad = kDefaultMaxStepRad;
   settings.planner.max_step_rad = settings.metrics.max_step_rad;
+  // Planners check motions at the judge's segment step: a path they call free is judged free.
+  settings.planner.motion_resolution_rad = settings.metrics.resolution_rad;
   if (any_ompl) expert::seedOmpl(settings.seed);
 
   // 4. Eval runs: found by (suite, label, settings hash) or created; pending tasks for each.

@@ -66,6 +66,32 @@ FirstContact contactAt(CollisionWorld& world, const Eigen::VectorXd& q, int wayp
 
 }  // namespace
 
+JudgedHit firstJudgedCollision(CollisionChecker& world, const JointPath& path,
+                               double resolution_rad) {
+  JudgedHit hit;
+  const double last = std::max<double>(1.0, static_cast<double>(path.size() - 1));
+  for (size_t t = 0; t < path.size(); ++t) {
+    if (!world.inCollision(path[t])) continue;
+    return {true, static_cast<int>(t), false, path[t], static_cast<double>(t) / last};
+  }
+  for (size_t t = 1; t < path.size(); ++t) {
+    if (world.segmentFree(path[t - 1], path[t], resolution_rad)) continue;
+    // The first colliding sample in path order (segmentFree checks coarse to fine).
+    const int n = segmentSteps(path[t - 1], path[t], resolution_rad);
+    for (int i = 1; i <= n; ++i) {
+      const Eigen::VectorXd q = segmentPoint(path[t - 1], path[t], i, n);
+      if (!world.inCollision(q)) continue;
+      return {true, static_cast<int>(t - 1), true, q,
+              (static_cast<double>(t - 1) + static_cast<double>(i) / n) / last};
+    }
+    // The segment check failed but no sample of it alone collides: a collision all the same,
+    // located at the segment, without a configuration.
+    return {true, static_cast<int>(t - 1), true, Eigen::VectorXd(),
+            static_cast<double>(t - 1) / last};
+  }
+  return hit;
+}
+
 PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
                         const Eigen::Isometry3d& goal_pose, const MetricSettings& settings,
                         const Eigen::VectorXd* goal_q) {
@@ -107,33 +133,15 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
     m.min_clearance_m = m.min_self_clearance_m = std::nan("");
     return m;  // the collision world refuses configurations outside the limits
   }
-  m.collision_free = true;
-  const double last = std::max<double>(1.0, static_cast<double>(path.size() - 1));
-  for (size_t t = 0; t < path.size(); ++t) {
-    if (world.inCollision(path[t])) {
-      m.collision_free = false;
-      m.failure = "scene or self collision at waypoint " + std::to_string(t);
-      m.first_contact =
-          contactAt(world, path[t], static_cast<int>(t), false, static_cast<double>(t) / last);
-      break;
-    }
-  }
-  for (size_t t = 1; t < path.size() && m.collision_free; ++t) {
-    if (!world.segmentFree(path[t - 1], path[t], settings.resolution_rad)) {
-      m.collision_free = false;
-      m.failure =
-          "scene or self collision on segment " + std::to_string(t - 1) + "-" + std::to_string(t);
-      // The first colliding sample in path order (segmentFree checks coarse to fine).
-      const int n = segmentSteps(path[t - 1], path[t], settings.resolution_rad);
-      for (int i = 1; i <= n; ++i) {
-        const Eigen::VectorXd q = segmentPoint(path[t - 1], path[t], i, n);
-        if (!world.inCollision(q)) continue;
-        m.first_contact =
-            contactAt(world, q, static_cast<int>(t - 1), true,
-                      (static_cast<double>(t - 1) + static_cast<double>(i) / n) / last);
-        break;
-      }
-    }
+  const JudgedHit hit = firstJudgedCollision(world, path, settings.resolution_rad);
+  m.collision_free = !hit.found;
+  if (hit.found) {
+    m.failure = hit.on_segment
+                    ? "scene or self collision on segment " + std::to_string(hit.waypoint) + "-" +
+                          std::to_string(hit.waypoint + 1)
+                    : "scene or self collision at waypoint " + std::to_string(hit.waypoint);
+    if (hit.q.size() > 0)
+      m.first_contact = contactAt(world, hit.q, hit.waypoint, hit.on_segment, hit.fraction);
   }
   // Clearance at the configurations the collision check visits (not the coarser metric steps).
   m.min_clearance_m = m.min_self_clearance_m = settings.clearance_cap_m;

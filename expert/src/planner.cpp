@@ -256,6 +256,11 @@ JointPath shortcutPath(CollisionChecker& world, const JointPath& path, int itera
   return p;
 }
 
+double effectiveRangeRad(const PlannerSettings& settings) {
+  if (settings.range_rad > 0) return settings.range_rad;
+  return settings.planner == "rrtc" ? kRrtcRangeRad : 0.0;
+}
+
 PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
                     const Eigen::VectorXd& goal, const PlannerSettings& settings) {
   const RobotModel& robot = world.robot();
@@ -297,7 +302,8 @@ PlanResult planPath(CollisionChecker& world, const Eigen::VectorXd& start,
     g[static_cast<unsigned>(i)] = goal[i];
   }
   setup.setStartAndGoalStates(s, g);
-  setup.setPlanner(makePlanner(settings.planner, setup.getSpaceInformation(), settings.range_rad));
+  setup.setPlanner(
+      makePlanner(settings.planner, setup.getSpaceInformation(), effectiveRangeRad(settings)));
   setup.setup();
   const auto t0 = std::chrono::steady_clock::now();
   const bool capped = settings.deadline.remainingS() < settings.time_limit_s;

@@ -58,6 +58,32 @@ TEST(FailureBreakdown, ASegmentContactIsPlacedBetweenItsWaypoints) {
   EXPECT_EQ(m.failure, "scene or self collision on segment 3-4");
 }
 
+TEST(FailureBreakdown, TheJudgedCheckFindsWhatMeasurePathFindsAtItsStepOnly) {
+  // firstJudgedCollision is measurePath's collision rule, and what the OMPL planners check their
+  // returned path with: the same hit, and a step coarser than the segment misses the cube the
+  // judge's step finds (why a planner checking other points than the judge could return a path
+  // the judge calls a collision).
+  CollisionWorld world(fmp::test::ur5e());
+  const JointPath path = basePath(0.3, 10);
+  world.setObstacles(cubeAtTool(0.5 * (path[3] + path[4])));
+  const JudgedHit hit = firstJudgedCollision(world, path, MetricSettings{}.resolution_rad);
+  ASSERT_TRUE(hit.found);
+  EXPECT_TRUE(hit.on_segment);
+  EXPECT_EQ(hit.waypoint, 3);
+  ASSERT_EQ(hit.q.size(), 6);
+  EXPECT_TRUE(world.inCollision(hit.q));
+  const PathMetrics m = measurePath(world, path, test::tipPose(path.back()), MetricSettings{});
+  EXPECT_NEAR(hit.fraction, m.first_contact.fraction, 1e-12);
+  EXPECT_FALSE(firstJudgedCollision(world, path, 1.0).found);  // one sample per segment: its end
+  world.setObstacles(cubeAtTool(path[6]));
+  const JudgedHit at = firstJudgedCollision(world, path, 0.01);
+  ASSERT_TRUE(at.found);
+  EXPECT_FALSE(at.on_segment);
+  EXPECT_EQ(at.waypoint, 6);
+  world.setObstacles({});
+  EXPECT_FALSE(firstJudgedCollision(world, path, 0.01).found);
+}
+
 TEST(FailureBreakdown, AFreePathHasNoContact) {
   CollisionWorld world(fmp::test::ur5e());
   const PathMetrics m = measurePath(world, basePath(0.3, 10),

@@ -79,13 +79,23 @@ TEST_F(ExpertFixture, AStepRangeIsTakenByPlannersThatHaveOneAndRefusedByTheOther
     s.planner = planner;
     EXPECT_EQ(planPath(world_, start_, goal_, s).status, PlanStatus::Solved) << planner;
   }
-  // A range changes RRT-Connect's tree: another raw path than OMPL's default range.
+  // A range changes RRT-Connect's tree: another raw path than its default range.
   s.planner = "rrtc";
   const PlanResult short_steps = planPath(world_, start_, goal_, s);
   s.range_rad = 0.0;
   const PlanResult default_steps = planPath(world_, start_, goal_, s);
   EXPECT_NE(short_steps.raw.size(), default_steps.raw.size());
+  // No range given: RRT-Connect takes fmp's default step, the others OMPL's; bitstar and prm,
+  // which have no range, are not handed one.
+  for (const std::string planner : {"rrtc", "rrt", "est", "bitstar", "prm"}) {
+    s.planner = planner;
+    EXPECT_EQ(effectiveRangeRad(s), planner == "rrtc" ? kRrtcRangeRad : 0.0) << planner;
+  }
+  s.planner = "bitstar";
+  EXPECT_EQ(planPath(world_, start_, goal_, s).status, PlanStatus::Solved);
   s.range_rad = 0.5;
+  s.planner = "est";
+  EXPECT_EQ(effectiveRangeRad(s), 0.5);
   for (const std::string planner : {"bitstar", "prm"}) {
     s.planner = planner;
     EXPECT_TRUE(

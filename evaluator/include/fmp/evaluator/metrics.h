@@ -87,6 +87,19 @@ PathMetrics measurePath(CollisionWorld& world, const JointPath& path,
                         const Eigen::Isometry3d& goal_pose, const MetricSettings& settings,
                         const Eigen::VectorXd* goal_q = nullptr);
 
+/// Where the judge first finds `path` in collision: every waypoint in order, then every segment
+/// at `resolution_rad` (segmentFree's samples, `segmentPoint(a, b, i, n)`), the rule
+/// measurePath's `collision_free` follows. `found` false: the judge calls the path free.
+struct JudgedHit {
+  bool found{false};
+  int waypoint{-1};  ///< the colliding waypoint, or the first of the colliding segment
+  bool on_segment{false};
+  Eigen::VectorXd q;     ///< the colliding configuration (empty: a segment no sample of locates)
+  double fraction{0.0};  ///< position along the path, 0 (start) to 1 (last waypoint)
+};
+JudgedHit firstJudgedCollision(CollisionChecker& world, const JointPath& path,
+                               double resolution_rad);
+
 /// Outcome of one task, as stored in eval_results.status.
 enum class TaskStatus { Success, NoPath, Collision, GoalMissed, Timeout, Error };
 

@@ -13,12 +13,20 @@
 
 namespace fmp::expert {
 
+/// RRT-Connect's default step. OMPL's is a fifth of the joint space's extent, 5.8 rad for a
+/// UR5e's ±2π joints: one extension can cross the whole reachable workspace, and a narrow passage
+/// (a shelf's slot) is found only by luck. With 2 rad, on three sets and three seeds each (5 s,
+/// one worker): a vendor-mesh UR5e 117 -> 119 of 120 solved, a 7-DOF mesh arm 117 -> 120,
+/// heldout-v1 median 0.86 -> 0.52 ms (docs/results/real-robots/, third pass).
+constexpr double kRrtcRangeRad = 2.0;
+
 struct PlannerSettings {
   std::string planner{"rrtc"};  ///< see availablePlanners()
   double time_limit_s{5.0};
   double motion_resolution_rad{0.01};  ///< motion validation step (converted to OMPL's fraction)
-  /// Planner step size; 0 = OMPL's default. rrtc, rrt, rrtstar, informedrrtstar, kpiece,
-  /// lbkpiece, est and sbl take it; bitstar and prm have none and refuse one (fmp::Error).
+  /// Planner step size (rad, Euclidean in joint space); 0 = the default: kRrtcRangeRad for rrtc,
+  /// OMPL's own for the others. rrtc, rrt, rrtstar, informedrrtstar, kpiece, lbkpiece, est and
+  /// sbl take it; bitstar and prm have none and refuse one (fmp::Error).
   double range_rad{0.0};
   int shortcut_iterations{60};  ///< 0 disables shortcutting
   /// A shortcut is taken only when every configuration on it keeps this scene clearance (m);
@@ -44,6 +52,10 @@ struct PlanResult {
   double plan_time_s{0.0};
   double simplify_time_s{0.0};
 };
+
+/// The step the planner gets: `range_rad` when given, else kRrtcRangeRad for rrtc, else 0
+/// (OMPL's own default).
+double effectiveRangeRad(const PlannerSettings& settings);
 
 /// "rrtc", "rrt", "rrtstar", "bitstar", "prm", "kpiece", "est", "lbkpiece", "sbl",
 /// "informedrrtstar".
