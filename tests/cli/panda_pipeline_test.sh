@@ -36,4 +36,12 @@ for planner in rrtc expert; do
   solved=$(query "$dir/r.db" "SELECT sum(e.success_5cm) || '/' || count(*) FROM eval_results e JOIN eval_runs r ON r.id = e.eval_run_id WHERE r.planner = '$planner'")
   [[ $solved == "4/4" ]] || fail "$planner solved $solved Panda tasks"
 done
-echo "panda_pipeline_test: ok ($n_neutral of 4 starts at ready; rrtc and expert 4/4)"
+# The shipped Panda policy (models/panda-fmp.pt) by its name: a Panda model, and fmp-N on the
+# same tasks writes one judged row a task.
+"$FMP" model info panda-fmp >"$dir/info" 2>&1 || fail "model info panda-fmp failed: $(cat "$dir/info")"
+grep -q "robot panda" "$dir/info" || fail "panda-fmp is not a Panda model: $(cat "$dir/info")"
+"$FMP" -q eval --suite "$dir/p.db" --results "$dir/r.db" --planner fmp-10 --model panda-fmp \
+  --workers 1 2>"$dir/err" || fail "eval fmp-10 --model panda-fmp failed: $(cat "$dir/err")"
+rows=$(query "$dir/r.db" "SELECT count(*) || ' ' || sum(e.status IN ('success', 'collision', 'goal_missed')) FROM eval_results e JOIN eval_runs r ON r.id = e.eval_run_id WHERE r.planner = 'fmp-10'")
+[[ $rows == "4 4" ]] || fail "fmp-10 with panda-fmp: expected 4 judged rows, got '$rows'"
+echo "panda_pipeline_test: ok ($n_neutral of 4 starts at ready; rrtc and expert 4/4; panda-fmp judged on 4)"
