@@ -127,7 +127,7 @@ void addEvalCommand(CLI::App& app, Action& action) {
       ->required();
   cmd->add_option("--model", s->planner.model_path,
                   "Trained policy for the fmp planners: a file from fmp train, or a shipped "
-                  "model's name (models/: ur5e-fmp)");
+                  "model's name (models/: ur5e-fmp, panda-fmp)");
   cmd->add_option("--results", s->results_path,
                   "Results database (gets a copy of the suite; default: the suite file)");
   auto isolation = std::make_shared<std::string>("processes");
