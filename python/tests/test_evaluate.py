@@ -194,7 +194,9 @@ def test_ctrl_c_stops_after_the_task_in_flight_and_a_later_call_resumes(heldout,
         calls.append(task["problem_id"])
         if len(calls) == 2:
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.3)
+            # The main thread looks for signals every 50 ms; on a loaded machine (a sanitizer
+            # build beside it) 0.3 s was once not enough for it to be scheduled.
+            time.sleep(1.0)
         return line(task)
 
     results = tmp_path / "r.db"
