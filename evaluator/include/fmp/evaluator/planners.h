@@ -48,10 +48,12 @@ struct PlannerOutput {
   JointPath path;             ///< the chosen path (empty unless outcome is Path)
   int candidates_checked{0};  ///< best-of-N candidates examined (0 for planners without candidates)
   int64_t configurations_checked{0};  ///< collision-world distance queries spent on selection
-  /// Seconds of the call that were not planning (Bullet re-checking the screen's path at the
-  /// planner's own points): the evaluator leaves them out of T. Also stored in details.
+  /// Seconds of the call that were not planning (an OMPL planner's Bullet check of the path it
+  /// returns, at the judge's points): the evaluator leaves them out of T. Also in details.
   double screen_check_s{0.0};
-  /// Paths or candidates the screen passed and Bullet rejected (0 for a conservative screen).
+  /// Paths or candidates the planner's own checks passed and that check rejected: an OMPL path
+  /// grazing an obstacle between the planner's samples (it plans again), or what a screen let
+  /// through.
   int screen_rejected{0};
   nlohmann::json details = nlohmann::json::object();  ///< time split, solver detail, costs
 };
