@@ -313,8 +313,9 @@ void addPlan(CLI::App& app, Action& action) {
       "plan",
       "Plan with a trained Flow Motion Policy: N candidates for a stored problem (--db, "
       "--problem), or the chosen path on a sensor's point cloud (--cloud, --start, --goal)");
-  cmd->add_option("--model", o->model,
-                  "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp, panda-fmp)")
+  cmd->add_option(
+         "--model", o->model,
+         "Model file from fmp train, or a shipped model's name (models/: ur5e-fmp, panda-fmp)")
       ->required();
   CLI::Option* db = cmd->add_option("--db", o->db, "Database holding the problem and its scene")
                         ->check(CLI::ExistingFile);
@@ -389,7 +390,8 @@ void addModelInfo(CLI::App& app, Action& action) {
   group->require_subcommand(1);
   CLI::App* cmd = group->add_subcommand(
       "info", "What a model file says about itself: data, training, curve, probes");
-  cmd->add_option("model", *model, "Model file, or a shipped model's name (models/: ur5e-fmp, panda-fmp)")
+  cmd->add_option("model", *model,
+                  "Model file, or a shipped model's name (models/: ur5e-fmp, panda-fmp)")
       ->required();
   cmd->add_flag("--json", *json, "The whole metadata as JSON");
   cmd->callback([&action, model, json] {
