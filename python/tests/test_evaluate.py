@@ -194,14 +194,18 @@ def test_ctrl_c_stops_after_the_task_in_flight_and_a_later_call_resumes(heldout,
         calls.append(task["problem_id"])
         if len(calls) == 2:
             os.kill(os.getpid(), signal.SIGINT)
-            # The main thread looks for signals every 50 ms; on a loaded machine (a sanitizer
-            # build beside it) 0.3 s was once not enough for it to be scheduled.
-            time.sleep(1.0)
+            time.sleep(0.3)
         return line(task)
 
     results = tmp_path / "r.db"
-    with pytest.raises(KeyboardInterrupt):
-        fmp.evaluate(suite, interrupted, results, "line", n=1)
+    # Python's own Ctrl-C handler, whatever started the tests: a shell runs a command started
+    # with & (no job control) with SIGINT ignored, and then no KeyboardInterrupt ever comes.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            fmp.evaluate(suite, interrupted, results, "line", n=1)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     written = cli_query(results, "SELECT count(*) AS n FROM eval_results")[0]["n"]
     assert 2 <= written < 6  # the task in flight is written, the run stops there
     assert cli_query(results, "SELECT status FROM runs WHERE kind = 'eval'") == [{"status": "interrupted"}]
