@@ -18,10 +18,11 @@ struct SphereFitSettings {
   double radial_excess{0.05};
   /// Mesh links (their convex hulls, as Bullet uses them) are covered through their triangles
   /// bisected until no edge is longer than this (m): spheres are fitted to the corners and grown
-  /// until each triangle lies in one sphere, so the hull's surface is covered exactly. Spheres
-  /// centred on the hull's medial axis (radius = depth + an excess, at least `radial_excess`
-  /// times the hull's depth, raised by bisection until the body's covers fit `max_per_body`)
-  /// replace the principal-axes grid fit where they push less volume out of the hulls.
+  /// until each triangle lies in one sphere, so the hull's surface is covered exactly. A body
+  /// with a mesh is fitted as a whole: each shape's principal-axes grid covers and medial-axis
+  /// covers (radius = depth + an excess of at least `radial_excess` times the hull's depth) of
+  /// every size are scored by the volume they add outside the whole body, and `max_per_body` is
+  /// shared among its shapes by dynamic programming (least added volume, a price per sphere).
   double mesh_sample_spacing_m{0.004};
 
   nlohmann::json toJson() const;
