@@ -100,12 +100,10 @@ IkChoice solveIkChoice(const RobotModel& model, const Eigen::Isometry3d& base_T_
   IkSettings one = settings.ik;
   one.restarts = 0;
   IkChoice choice;
-  std::vector<IkResult> found;
-  std::vector<bool> accepted;
   IkResult closest_miss;  // the best failed run, returned when no run reaches the pose
   closest_miss.position_error_m = std::numeric_limits<double>::infinity();
-  for (int attempt = 0;
-       attempt < settings.attempts && static_cast<int>(found.size()) < settings.solutions;
+  for (int attempt = 0; attempt < settings.attempts &&
+                        static_cast<int>(choice.candidates.size()) < settings.solutions;
        ++attempt) {
     ++choice.attempts;
     const Eigen::VectorXd start = attempt == 0 ? reference : model.randomConfiguration(rng);
@@ -118,33 +116,40 @@ IkChoice solveIkChoice(const RobotModel& model, const Eigen::Isometry3d& base_T_
     }
     // The representation of a wrapping joint nearest the reference, not the run's start.
     r.q = nearestEquivalent(model, r.q, reference);
-    const bool seen = std::any_of(found.begin(), found.end(), [&](const IkResult& f) {
-      return (f.q - r.q).cwiseAbs().maxCoeff() < settings.distinct_rad;
-    });
-    if (seen) continue;
-    accepted.push_back(!valid || valid(r.q));
-    choice.valid += accepted.back();
-    found.push_back(std::move(r));
+    const bool seen =
+        std::any_of(choice.candidates.begin(), choice.candidates.end(), [&](const IkResult& f) {
+          return (f.q - r.q).cwiseAbs().maxCoeff() < settings.distinct_rad;
+        });
+    if (!seen) choice.candidates.push_back(std::move(r));
   }
-  choice.solutions = static_cast<int>(found.size());
-  for (const IkResult& f : found) choice.candidates.push_back(f.q);
-  choice.candidate_valid = accepted;
-  if (found.empty()) {
+  choice.solutions = static_cast<int>(choice.candidates.size());
+  if (choice.candidates.empty()) {
     choice.result = closest_miss;
     choice.result.attempts = choice.attempts;
     return choice;
   }
-  size_t best = found.size();
-  for (size_t i = 0; i < found.size(); ++i) {
-    if (choice.valid > 0 && !accepted[i]) continue;
-    if (best == found.size() ||
-        (found[i].q - reference).norm() < (found[best].q - reference).norm())
-      best = i;
+  return rechooseIk(std::move(choice), reference, valid);
+}
+
+IkChoice rechooseIk(IkChoice choice, const Eigen::VectorXd& reference,
+                    const std::function<bool(const Eigen::VectorXd&)>& valid) {
+  const std::vector<IkResult>& c = choice.candidates;
+  if (c.empty()) return choice;
+  choice.candidate_valid.clear();
+  choice.valid = 0;
+  for (const IkResult& r : c) {
+    choice.candidate_valid.push_back(!valid || valid(r.q));
+    choice.valid += choice.candidate_valid.back();
   }
-  choice.result = found[best];
+  size_t best = c.size();
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (choice.valid > 0 && !choice.candidate_valid[i]) continue;
+    if (best == c.size() || (c[i].q - reference).norm() < (c[best].q - reference).norm()) best = i;
+  }
+  choice.result = c[best];
   choice.result.attempts = choice.attempts;
-  choice.distance_rad = (found[best].q - reference).norm();
-  choice.chosen_valid = accepted[best];
+  choice.distance_rad = (c[best].q - reference).norm();
+  choice.chosen_valid = choice.candidate_valid[best];
   return choice;
 }
 

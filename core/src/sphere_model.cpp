@@ -140,6 +140,13 @@ void coverCylinder(double r, double length, int n, std::vector<LocalSphere>& out
     out.push_back({Eigen::Vector3d(0, 0, -length / 2 + h * (2 * i + 1)), radius});
 }
 
+/// A capsule: `axial` spheres along its cylinder (none when it is a sphere) and one per end cap.
+void coverCapsule(const Capsule& c, int axial, std::vector<LocalSphere>& out) {
+  if (c.length_m > 0) coverCylinder(c.radius_m, c.length_m, axial, out);
+  out.push_back({Eigen::Vector3d(0, 0, -c.length_m / 2), c.radius_m});
+  if (c.length_m > 0) out.push_back({Eigen::Vector3d(0, 0, c.length_m / 2), c.radius_m});
+}
+
 /// Cell counts for a box of `size` with at most `budget` cells, cells as cube-like as possible.
 Eigen::Vector3i cellCounts(const Eigen::Vector3d& size, int budget) {
   double edge = std::max(size.minCoeff(), 1e-6);
@@ -884,13 +891,7 @@ std::vector<std::vector<LocalSphere>> shapeCovers(const BodyShape& s,
     for (int n = 1; n <= budget; ++n)
       coverCylinder(c->radius_m, c->length_m, n, out.emplace_back());
   } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
-    const Eigen::Vector3d end(0, 0, c->length_m / 2);
-    for (int n = 1; n <= std::max(1, budget - 2); ++n) {
-      std::vector<LocalSphere>& cover = out.emplace_back();
-      if (c->length_m > 0) coverCylinder(c->radius_m, c->length_m, n, cover);
-      cover.push_back({-end, c->radius_m});
-      if (c->length_m > 0) cover.push_back({end, c->radius_m});
-    }
+    for (int n = 1; n <= std::max(1, budget - 2); ++n) coverCapsule(*c, n, out.emplace_back());
   } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
     out.push_back({{Eigen::Vector3d::Zero(), c->radius_m}});
   } else if (const auto* b = std::get_if<Box>(&s.shape)) {
@@ -1010,6 +1011,32 @@ std::vector<std::vector<LocalSphere>> coverMeshBody(const std::vector<BodyShape>
   return out;
 }
 
+/// Spheres for a body of primitive shapes, covered analytically: the budget is shared by each
+/// shape's natural count (at least one sphere per shape). Shape frame, per shape.
+std::vector<std::vector<LocalSphere>> coverPrimitiveBody(const std::vector<BodyShape>& shapes,
+                                                         const SphereFitSettings& settings) {
+  int natural_total = 0;
+  for (const BodyShape& s : shapes) natural_total += naturalCount(s, settings);
+  std::vector<std::vector<LocalSphere>> local(shapes.size());
+  for (size_t i = 0; i < shapes.size(); ++i) {
+    const BodyShape& s = shapes[i];
+    const int natural = naturalCount(s, settings);
+    const int count = natural_total <= settings.max_per_body
+                          ? natural
+                          : std::max(1, natural * settings.max_per_body / natural_total);
+    if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
+      coverCylinder(c->radius_m, c->length_m, count, local[i]);
+    } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
+      coverCapsule(*c, std::max(1, count - 2), local[i]);
+    } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
+      local[i].push_back({Eigen::Vector3d::Zero(), c->radius_m});
+    } else if (const auto* b = std::get_if<Box>(&s.shape)) {
+      coverBox(b->size_m, count, local[i]);
+    }
+  }
+  return local;
+}
+
 }  // namespace
 
 nlohmann::json SphereFitSettings::toJson() const {
@@ -1065,39 +1092,11 @@ SphereFitReport fitSphereModel(const RobotModel& robot, const SphereFitSettings&
   for (int body : robot.bodies()) {
     const std::vector<BodyShape> shapes = bodyShapes(robot, body);
     if (shapes.empty()) continue;
-    // Primitive bodies share the budget by each shape's natural count (at least one sphere per
-    // shape); bodies with a mesh by `coverMeshBody`.
-    std::vector<int> counts;
-    int natural_total = 0;
-    for (const BodyShape& s : shapes) natural_total += naturalCount(s, settings);
-    for (const BodyShape& s : shapes) {
-      const int natural = naturalCount(s, settings);
-      counts.push_back(natural_total <= settings.max_per_body
-                           ? natural
-                           : std::max(1, natural * settings.max_per_body / natural_total));
-    }
-    std::vector<std::vector<LocalSphere>> local(shapes.size());
     const bool has_mesh = std::any_of(shapes.begin(), shapes.end(), [](const BodyShape& s) {
       return std::holds_alternative<Mesh>(s.shape);
     });
-    if (has_mesh) local = coverMeshBody(shapes, settings);
-    for (size_t i = 0; i < shapes.size() && !has_mesh; ++i) {
-      const BodyShape& s = shapes[i];
-      if (const auto* c = std::get_if<Cylinder>(&s.shape)) {
-        coverCylinder(c->radius_m, c->length_m, counts[i], local[i]);
-      } else if (const auto* c = std::get_if<Capsule>(&s.shape)) {
-        if (c->length_m > 0 && counts[i] >= 3)
-          coverCylinder(c->radius_m, c->length_m, counts[i] - 2, local[i]);
-        if (c->length_m > 0 && counts[i] < 3) coverCylinder(c->radius_m, c->length_m, 1, local[i]);
-        local[i].push_back({Eigen::Vector3d(0, 0, -c->length_m / 2), c->radius_m});
-        if (c->length_m > 0)
-          local[i].push_back({Eigen::Vector3d(0, 0, c->length_m / 2), c->radius_m});
-      } else if (const auto* c = std::get_if<Sphere>(&s.shape)) {
-        local[i].push_back({Eigen::Vector3d::Zero(), c->radius_m});
-      } else if (const auto* b = std::get_if<Box>(&s.shape)) {
-        coverBox(b->size_m, counts[i], local[i]);
-      }
-    }
+    const std::vector<std::vector<LocalSphere>> local =
+        has_mesh ? coverMeshBody(shapes, settings) : coverPrimitiveBody(shapes, settings);
     for (size_t i = 0; i < shapes.size(); ++i) {
       for (const LocalSphere& ls : local[i])
         report.spheres.push_back({body, shapes[i].body_T_shape * ls.c, ls.r});

@@ -942,7 +942,8 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   const Field orientations_c = goal.child("orientation_constraints");
   if (nc == 0 && (sequenceSize(positions_c) > 0 || sequenceSize(orientations_c) > 0)) {
     out.goal_pose = poseGoal(positions_c, orientations_c, robot, out.start);
-    out.goal = poseGoalConfiguration(robot, *out.goal_pose, out.start, yaml_path).result.q;
+    out.goal_ik = poseGoalConfiguration(robot, *out.goal_pose, out.start, yaml_path);
+    out.goal = out.goal_ik->result.q;
     return out;
   }
   for (const char* other : {"position_constraints", "orientation_constraints"}) {
@@ -963,11 +964,12 @@ ImportedRequest readMoveItRequest(const std::string& yaml_path, const RobotModel
   return out;
 }
 
-IkChoice scene_io_detail::poseGoalConfiguration(
-    const RobotModel& robot, const Eigen::Isometry3d& tip_goal, const Eigen::VectorXd& start,
-    const std::string& source, const std::function<bool(const Eigen::VectorXd&)>& valid) {
+IkChoice scene_io_detail::poseGoalConfiguration(const RobotModel& robot,
+                                                const Eigen::Isometry3d& tip_goal,
+                                                const Eigen::VectorXd& start,
+                                                const std::string& source) {
   Rng rng(deriveSeed(0x1c0ffee, {0}));
-  const IkChoice choice = solveIkChoice(robot, tip_goal, start, rng, valid);
+  IkChoice choice = solveIkChoice(robot, tip_goal, start, rng, {});
   if (choice.result.status != IkStatus::Solved) {
     throw Error(source + ": goal_constraints/0: no IK solution reaches the goal pose (best " +
                 std::to_string(choice.result.position_error_m * 100) + " cm, " +

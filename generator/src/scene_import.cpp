@@ -169,10 +169,10 @@ PreparedMoveIt prepareMoveIt(const std::string& scene_yaml, const std::string& r
   world->setObstacles(scene.obstacles);
   const bool start_hit = world->inCollision(request->start);
   std::optional<IkChoice> ik;
-  if (request->goal_pose) {
+  if (request->goal_ik) {
     // A pose goal: of its IK solutions, the collision-free one closest to the start.
-    ik = poseGoalConfiguration(robot, *request->goal_pose, request->start, request_yaml,
-                               [&](const Eigen::VectorXd& q) { return !world->inCollision(q); });
+    ik = rechooseIk(*request->goal_ik, request->start,
+                    [&](const Eigen::VectorXd& q) { return !world->inCollision(q); });
     request->goal = ik->result.q;
   }
   const bool goal_hit = world->inCollision(request->goal);

@@ -4,7 +4,6 @@
 
 #include <Eigen/Geometry>
 #include <cctype>
-#include <functional>
 #include <string>
 
 #include "fmp/core/ik.h"
@@ -21,12 +20,11 @@ inline const std::string& linkName(const RobotModel& robot, int link) {
   return robot.links()[static_cast<size_t>(link)].name;
 }
 
-/// The configuration reaching the tool pose `tip_goal` that a MoveIt request means: of the
-/// distinct IK solutions (`solveIkChoice`, a fixed seed sequence), the one closest to `start`
-/// among those `valid` accepts (collision-free, when the scene is known). Throws fmp::Error
-/// naming `source` when no solution reaches the pose. Defined in moveit_yaml.cpp.
+/// The distinct IK solutions of the tool pose `tip_goal` a MoveIt request asks for
+/// (`solveIkChoice`, a fixed seed sequence), the one closest to `start` chosen; a prepared
+/// import chooses among them again with the scene's collision test (`rechooseIk`). Throws
+/// fmp::Error naming `source` when no solution reaches the pose. Defined in moveit_yaml.cpp.
 IkChoice poseGoalConfiguration(const RobotModel& robot, const Eigen::Isometry3d& tip_goal,
-                               const Eigen::VectorXd& start, const std::string& source,
-                               const std::function<bool(const Eigen::VectorXd&)>& valid = {});
+                               const Eigen::VectorXd& start, const std::string& source);
 
 }  // namespace fmp::generator::scene_io_detail

@@ -76,7 +76,8 @@ TEST(IkChoice, ARedundantArmGetsTheSolutionClosestToTheReference) {
   ASSERT_EQ(choice.result.status, IkStatus::Solved);
   ASSERT_GE(choice.solutions, 3) << "a 7-DOF arm reaches a pose in a continuum of ways";
   ASSERT_EQ(choice.candidates.size(), static_cast<size_t>(choice.solutions));
-  for (const Eigen::VectorXd& q : choice.candidates) {
+  for (const IkResult& candidate : choice.candidates) {
+    const Eigen::VectorXd& q = candidate.q;
     EXPECT_LE(choice.distance_rad, (q - reference).norm() + 1e-12);
     EXPECT_LT((tipPose(panda, q).translation() - tipPose(panda, goal).translation()).norm(), 2e-4);
   }
@@ -113,8 +114,13 @@ TEST(IkChoice, AnInvalidSolutionIsPassedOverAndUsedOnlyWhenNoneIsValid) {
   EXPECT_GT(second.distance_rad, free.distance_rad);
   for (size_t i = 0; i < second.candidates.size(); ++i) {
     if (second.candidate_valid[i])
-      EXPECT_LE(second.distance_rad, (second.candidates[i] - reference).norm() + 1e-12);
+      EXPECT_LE(second.distance_rad, (second.candidates[i].q - reference).norm() + 1e-12);
   }
+  // Chosen again among the same candidates with the test: the same choice, no IK run.
+  const IkChoice again = rechooseIk(free, reference, not_closest);
+  EXPECT_EQ(again.result.q, second.result.q);
+  EXPECT_EQ(again.valid, second.valid);
+  EXPECT_EQ(again.candidate_valid, second.candidate_valid);
   // Nothing valid: the closest solution all the same, marked as such.
   Rng rng3(3);
   const IkChoice none = solveIkChoice(panda, tipPose(panda, goal), reference, rng3,

@@ -53,8 +53,8 @@ struct IkChoice {
   int attempts{0};   ///< IK runs made
   double distance_rad{0.0};  ///< the chosen solution's joint-space distance to the reference
   bool chosen_valid{false};  ///< false: no solution was valid, the closest one is returned
-  std::vector<Eigen::VectorXd> candidates;  ///< the distinct solutions, in the order found
-  std::vector<bool> candidate_valid;        ///< the validity test's answer for each
+  std::vector<IkResult> candidates;   ///< the distinct solutions, in the order found
+  std::vector<bool> candidate_valid;  ///< the validity test's answer for each
   /// {"rule": "closest valid to the reference", solutions, valid, attempts, distance_rad,
   /// chosen_valid}: what a problem or import records about its goal.
   nlohmann::json toJson() const;
@@ -69,5 +69,11 @@ IkChoice solveIkChoice(const RobotModel& model, const Eigen::Isometry3d& base_T_
                        const Eigen::VectorXd& reference, Rng& rng,
                        const std::function<bool(const Eigen::VectorXd&)>& valid,
                        const IkChoiceSettings& settings = {});
+
+/// Chooses among `choice`'s candidates again with another validity test, without an IK run:
+/// what solveIkChoice would have chosen with that test (the solutions it collects do not depend
+/// on the test). For a pose goal read before its scene is known.
+IkChoice rechooseIk(IkChoice choice, const Eigen::VectorXd& reference,
+                    const std::function<bool(const Eigen::VectorXd&)>& valid);
 
 }  // namespace fmp

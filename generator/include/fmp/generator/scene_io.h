@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fmp/core/geometry.h"
+#include "fmp/core/ik.h"
 #include "fmp/core/robot_model.h"
 #include "fmp/db/database.h"
 #include "fmp/generator/scene_store.h"
@@ -96,6 +97,9 @@ struct ImportedRequest {
       goal;  ///< a joint goal; for a pose goal, an IK solution (prepared imports prefer a free one)
   /// A pose goal (position + orientation constraints): the tip pose it asks for, base frame.
   std::optional<Eigen::Isometry3d> goal_pose;
+  /// A pose goal's IK solutions and the one `goal` is (the closest to the start; a prepared
+  /// import chooses among them again with the scene's collision test, `rechooseIk`).
+  std::optional<IkChoice> goal_ik;
 };
 
 /// Reads `start_state/joint_state` and the first `goal_constraints` entry: its joint constraints,
